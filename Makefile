@@ -1,0 +1,116 @@
+# sdfc: build, test, install.  See README.md.
+#
+#   make deps      install the Debian packages (and npm modules) it needs
+#   make           build build/sdfc and its image plugin
+#   make run       deps + build + render the default example
+#   make test      the whole test suite, then again under ASan + UBSan
+#   make bench     timings (figures printed, never asserted)
+#   make install PREFIX=/usr/local DESTDIR=
+#   make clean
+#
+# CFLAGS is yours (optimisation, sanitizers); the project's warnings and
+# language flags are separate, so `make CFLAGS="-O1 -g -fsanitize=..."`
+# keeps -Werror.  BUILD picks the output folder.
+
+BUILD    ?= build
+CC       ?= cc
+CXX      ?= c++
+CFLAGS   ?= -O2 -g
+CXXFLAGS ?= -O2 -g
+LDFLAGS  ?=
+PREFIX   ?= /usr/local
+DESTDIR  ?=
+
+WARN     := -Wall -Wextra -Werror -Wshadow -Wstrict-prototypes -Wmissing-prototypes
+PROJ     := -std=c11 -D_GNU_SOURCE -ffp-contract=off -fno-math-errno -MMD -MP \
+            -Isrc -I$(BUILD)
+LIBS     := -lm -lpthread -ldl -ledit
+
+OIIO_CFLAGS := $(shell pkg-config --cflags OpenImageIO 2>/dev/null)
+OIIO_LIBS   := $(shell pkg-config --libs OpenImageIO 2>/dev/null || echo -lOpenImageIO -lOpenImageIO_Util)
+
+GEN_SRC  := $(BUILD)/gen/lexer.c $(BUILD)/gen/parser.c $(BUILD)/gen/stdlib_data.c
+GEN_HDR  := $(BUILD)/gen/parser.h
+SRC      := $(wildcard src/*.c)
+OBJ      := $(SRC:src/%.c=$(BUILD)/obj/%.o) $(GEN_SRC:$(BUILD)/gen/%.c=$(BUILD)/obj/gen_%.o)
+LIB_OBJ  := $(filter-out $(BUILD)/obj/main.o,$(OBJ))
+UNIT_SRC := $(wildcard tests/unit/test_*.c)
+UNIT_BIN := $(UNIT_SRC:tests/unit/%.c=$(BUILD)/tests/%)
+STDLIB   := $(sort $(wildcard stdlib/*.sdf))
+VERSION  := 0.1.0
+
+.PHONY: all deps run test test-fast test-asan bench install clean unit
+all: $(BUILD)/sdfc $(BUILD)/sdfc-image.so
+
+$(BUILD)/sdfc: $(OBJ)
+	$(CC) $(CFLAGS) $(LDFLAGS) -o $@ $(OBJ) $(LIBS)
+
+$(BUILD)/sdfc-image.so: src/image_oiio.cpp src/image.h
+	@mkdir -p $(dir $@)
+	$(CXX) $(CXXFLAGS) -std=c++17 -Wall -Wextra -Werror -fPIC -shared -Isrc $(OIIO_CFLAGS) \
+	    -o $@ src/image_oiio.cpp $(OIIO_LIBS)
+
+$(BUILD)/obj/%.o: src/%.c | $(GEN_HDR)
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS) $(WARN) $(PROJ) -DSDFC_VERSION='"$(VERSION)"' -c -o $@ $<
+
+# Generated code is compiled without -Wshadow etc. noise from the generators,
+# but still with -Werror for everything they do not emit themselves.
+$(BUILD)/obj/gen_%.o: $(BUILD)/gen/%.c | $(GEN_HDR)
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS) -Wall -Wextra -Werror -Wno-unused-function -Wno-unused-parameter \
+	    $(PROJ) -Ilang -c -o $@ $<
+
+$(BUILD)/gen/lexer.c: lang/lexer.re | $(GEN_HDR)
+	@mkdir -p $(dir $@)
+	re2c -W --no-generation-date -o $@ $<
+
+$(BUILD)/gen/parser.c $(BUILD)/gen/parser.h &: lang/parser.y
+	@mkdir -p $(BUILD)/gen
+	bison -Wall -Werror --defines=$(BUILD)/gen/parser.h -o $(BUILD)/gen/parser.c $<
+
+$(BUILD)/gen/stdlib_data.c: $(STDLIB) lang/embed.sh
+	@mkdir -p $(dir $@)
+	sh lang/embed.sh $(STDLIB) > $@.tmp && mv $@.tmp $@
+
+$(BUILD)/tests/%: tests/unit/%.c $(LIB_OBJ)
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS) $(WARN) $(PROJ) -Wno-missing-prototypes -o $@ $< $(LIB_OBJ) $(LIBS) -lcmocka
+
+unit: $(UNIT_BIN)
+
+deps:
+	@sh .ci/deps.sh
+
+run: deps
+	@$(MAKE) --no-print-directory all
+	@$(BUILD)/sdfc examples/sphere.sdf -o $(BUILD)/sphere.png && \
+	    echo "rendered examples/sphere.sdf to $(BUILD)/sphere.png"
+
+# The whole suite (tests/run.sh), then the sanitizer build of it.
+test: all unit
+	@sh tests/run.sh $(BUILD)
+	@$(MAKE) --no-print-directory test-asan
+
+test-fast: all unit
+	@SDFC_FAST=1 sh tests/run.sh $(BUILD)
+
+test-asan:
+	@$(MAKE) --no-print-directory BUILD=build-asan \
+	    CFLAGS="-O1 -g -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer" \
+	    LDFLAGS="-fsanitize=address,undefined" all unit
+	@SDFC_SANITIZE=1 ASAN_OPTIONS=detect_leaks=1 sh tests/run.sh build-asan
+
+bench: all
+	@sh tests/bench.sh $(BUILD)
+
+install: all
+	install -d $(DESTDIR)$(PREFIX)/bin $(DESTDIR)$(PREFIX)/lib/sdfc $(DESTDIR)$(PREFIX)/share/man/man1
+	install -m 755 $(BUILD)/sdfc $(DESTDIR)$(PREFIX)/bin/sdfc
+	install -m 755 $(BUILD)/sdfc-image.so $(DESTDIR)$(PREFIX)/lib/sdfc/sdfc-image.so
+	if [ -f docs/sdfc.1 ]; then install -m 644 docs/sdfc.1 $(DESTDIR)$(PREFIX)/share/man/man1/sdfc.1; fi
+
+clean:
+	rm -rf build build-asan
+
+-include $(OBJ:.o=.d)

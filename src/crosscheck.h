@@ -1,0 +1,48 @@
+/* crosscheck.h: running emitted GLSL without a GPU, on Mesa's llvmpipe, and
+ * comparing it with the CPU backend.
+ *
+ * libEGL and libGLESv2 are dlopen()ed when first needed (never linked), on
+ * an EGL_PLATFORM_SURFACELESS_MESA display with a GLES 3 context and a
+ * float framebuffer; without them the calls fail with a message saying
+ * which Debian packages to install.
+ */
+#ifndef SDFC_CROSSCHECK_H
+#define SDFC_CROSSCHECK_H
+
+#include "scene.h"
+
+#include <stdbool.h>
+#include <stddef.h>
+
+typedef struct GlHarness GlHarness;
+
+GlHarness *gl_open(char *err, size_t errlen);
+void gl_close(GlHarness *g);
+
+/* Evaluates `float entry(vec3 p)` of a paste snippet at n points (xyz
+ * interleaved) into out; false with the compile log in err. */
+bool gl_eval_points(GlHarness *g, const char *snippet, const char *entry,
+                    const float *xyz, int n, float *out, char *err, size_t errlen);
+
+/* Renders a full GLSL ES 3.00 fragment shader (as glsl_emit GLSL_FULL
+ * gives) at w×h; rgb receives w*h*3 linear floats, row 0 on top. */
+bool gl_render_full(GlHarness *g, const char *shader, int w, int h, float *rgb,
+                    char *err, size_t errlen);
+
+typedef struct CrossCheckReport {
+    int npoints;
+    double max_abs;             /* max |d_gl - d_cpu| */
+    double p99_abs;
+    double max_scaled;          /* max |d_gl - d_cpu| / max(1, |d_cpu|) */
+    double tolerance;           /* on the scaled difference */
+    float worst[3];             /* where max_scaled was found */
+    bool pass;
+} CrossCheckReport;
+
+/* The numeric cross-check of `sdfc --cross-check`: points on a grid over
+ * the scene's bounds plus points within a pixel of the surface (at least
+ * min_points), GLSL vs tape.  false with err when GL itself failed. */
+bool crosscheck_scene(const Scene *s, int min_points, double tolerance,
+                      CrossCheckReport *r, char *err, size_t errlen);
+
+#endif

@@ -1,0 +1,187 @@
+/* diag.c: diagnostics context and printer (see diag.h). */
+#include "diag.h"
+
+#include "mem.h"
+
+#include <stdarg.h>
+#include <stdlib.h>
+#include <string.h>
+
+typedef struct Source {
+    const char *file, *text;
+} Source;
+
+struct DiagCtx {
+    Diag *items;
+    int n, cap;
+    int errors, limit;
+    Source *sources;
+    int nsources, capsources;
+};
+
+DiagCtx *diag_new(void)
+{
+    DiagCtx *d = mem_alloc(sizeof *d);
+    d->limit = 50;
+    return d;
+}
+
+void diag_clear(DiagCtx *d)
+{
+    for (int i = 0; i < d->n; i++)
+        mem_free(d->items[i].msg);
+    d->n = 0;
+    d->errors = 0;
+}
+
+void diag_free(DiagCtx *d)
+{
+    if (!d)
+        return;
+    diag_clear(d);
+    mem_free(d->items);
+    mem_free(d->sources);
+    mem_free(d);
+}
+
+void diag_add_source(DiagCtx *d, const char *file, const char *text)
+{
+    for (int i = 0; i < d->nsources; i++)
+        if (strcmp(d->sources[i].file, file) == 0) {
+            d->sources[i].text = text;
+            return;
+        }
+    if (d->nsources == d->capsources) {
+        d->capsources = d->capsources ? d->capsources * 2 : 8;
+        d->sources = mem_realloc(d->sources, (size_t)d->capsources * sizeof(Source));
+    }
+    d->sources[d->nsources++] = (Source){file, text};
+}
+
+void diag_set_limit(DiagCtx *d, int max_errors) { d->limit = max_errors; }
+
+static void add(DiagCtx *d, DiagLevel level, SrcLoc loc, const char *fmt, va_list ap)
+{
+    if (level == DIAG_ERROR && d->errors++ >= d->limit)
+        return;
+    if (level != DIAG_ERROR && d->errors > d->limit)
+        return;
+    va_list ap2;
+    va_copy(ap2, ap);
+    int len = vsnprintf(NULL, 0, fmt, ap2);
+    va_end(ap2);
+    char *msg = mem_alloc((size_t)len + 1);
+    vsnprintf(msg, (size_t)len + 1, fmt, ap);
+    if (d->n == d->cap) {
+        d->cap = d->cap ? d->cap * 2 : 16;
+        d->items = mem_realloc(d->items, (size_t)d->cap * sizeof(Diag));
+    }
+    d->items[d->n++] = (Diag){level, loc, msg};
+}
+
+#define DEFINE_LEVEL(fn, level)                                            \
+    void fn(DiagCtx *d, SrcLoc loc, const char *fmt, ...)                  \
+    {                                                                      \
+        va_list ap;                                                        \
+        va_start(ap, fmt);                                                 \
+        add(d, level, loc, fmt, ap);                                       \
+        va_end(ap);                                                        \
+    }
+DEFINE_LEVEL(diag_error, DIAG_ERROR)
+DEFINE_LEVEL(diag_warning, DIAG_WARNING)
+DEFINE_LEVEL(diag_note, DIAG_NOTE)
+
+int diag_error_count(const DiagCtx *d) { return d->errors; }
+int diag_count(const DiagCtx *d) { return d->n; }
+const Diag *diag_get(const DiagCtx *d, int i) { return &d->items[i]; }
+
+static const char *find_line(const DiagCtx *d, SrcLoc loc, size_t *len)
+{
+    if (!loc.file || loc.line < 1)
+        return NULL;
+    const char *text = NULL;
+    for (int i = 0; i < d->nsources; i++)
+        if (strcmp(d->sources[i].file, loc.file) == 0)
+            text = d->sources[i].text;
+    if (!text)
+        return NULL;
+    for (int line = 1; line < loc.line; line++) {
+        const char *nl = strchr(text, '\n');
+        if (!nl)
+            return NULL;
+        text = nl + 1;
+    }
+    *len = strcspn(text, "\r\n");
+    return text;
+}
+
+static const char *level_name(DiagLevel l)
+{
+    return l == DIAG_ERROR ? "error" : l == DIAG_WARNING ? "warning" : "note";
+}
+
+void diag_print_one(const DiagCtx *d, const Diag *m, FILE *out, bool with_source)
+{
+    if (m->loc.file && m->loc.line > 0)
+        fprintf(out, "%s:%d:%d: %s: %s\n", m->loc.file, m->loc.line, m->loc.col,
+                level_name(m->level), m->msg);
+    else
+        fprintf(out, "sdfc: %s: %s\n", level_name(m->level), m->msg);
+    size_t len = 0;
+    const char *line = with_source ? find_line(d, m->loc, &len) : NULL;
+    if (!line)
+        return;
+    fprintf(out, "    %.*s\n    ", (int)len, line);
+    for (int i = 0; i + 1 < m->loc.col && (size_t)i < len; i++)
+        fputc(line[i] == '\t' ? '\t' : ' ', out);
+    fputs("^\n", out);
+}
+
+void diag_print(const DiagCtx *d, FILE *out)
+{
+    for (int i = 0; i < d->n; i++)
+        diag_print_one(d, &d->items[i], out, true);
+    if (d->errors > d->limit)
+        fprintf(out, "sdfc: too many errors (%d); stopped reporting after %d\n",
+                d->errors, d->limit);
+}
+
+static int edit_distance(const char *a, const char *b)
+{
+    size_t la = strlen(a), lb = strlen(b);
+    if (la > 63 || lb > 63)
+        return 99;
+    int row[64];
+    for (size_t j = 0; j <= lb; j++)
+        row[j] = (int)j;
+    for (size_t i = 1; i <= la; i++) {
+        int diag = row[0];
+        row[0] = (int)i;
+        for (size_t j = 1; j <= lb; j++) {
+            int up = row[j];
+            int best = diag + (a[i - 1] != b[j - 1]);
+            if (row[j - 1] + 1 < best)
+                best = row[j - 1] + 1;
+            if (up + 1 < best)
+                best = up + 1;
+            row[j] = best;
+            diag = up;
+        }
+    }
+    return row[lb];
+}
+
+const char *diag_nearest(const char *name, const char *const *candidates, int n)
+{
+    const char *best = NULL;
+    int best_d = 99;
+    int limit = strlen(name) <= 3 ? 1 : strlen(name) <= 6 ? 2 : 3;
+    for (int i = 0; i < n; i++) {
+        int dist = edit_distance(name, candidates[i]);
+        if (dist < best_d || (dist == best_d && best && strcmp(candidates[i], best) < 0)) {
+            best_d = dist;
+            best = candidates[i];
+        }
+    }
+    return best_d <= limit ? best : NULL;
+}

@@ -1,0 +1,64 @@
+/* diag.h: diagnostics, collected in a context and printed by the caller.
+ *
+ * Library code never prints or exits: it records errors, warnings and notes
+ * here with a source location, and main (or the REPL) decides how to show
+ * them and which exit status follows.  Printing gives the GCC form
+ *
+ *     file:line:col: error: message
+ *         <the source line>
+ *         ^
+ *
+ * Sources are registered once (diag_add_source) so that the printer can show
+ * the line; the text must outlive the context (it lives in the arena).
+ */
+#ifndef SDFC_DIAG_H
+#define SDFC_DIAG_H
+
+#include <stdbool.h>
+#include <stdio.h>
+
+typedef struct SrcLoc {
+    const char *file;   /* as the user named it; NULL: no location */
+    int line, col;      /* 1-based; col counts bytes */
+} SrcLoc;
+
+typedef enum { DIAG_ERROR, DIAG_WARNING, DIAG_NOTE } DiagLevel;
+
+typedef struct Diag {
+    DiagLevel level;
+    SrcLoc loc;
+    char *msg;
+} Diag;
+
+typedef struct DiagCtx DiagCtx;
+
+DiagCtx *diag_new(void);
+void diag_free(DiagCtx *d);
+void diag_add_source(DiagCtx *d, const char *file, const char *text);
+
+void diag_error(DiagCtx *d, SrcLoc loc, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+void diag_warning(DiagCtx *d, SrcLoc loc, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+void diag_note(DiagCtx *d, SrcLoc loc, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+
+int diag_error_count(const DiagCtx *d);
+int diag_count(const DiagCtx *d);
+const Diag *diag_get(const DiagCtx *d, int i);
+void diag_clear(DiagCtx *d);                 /* forget the messages, keep sources */
+
+/* Once the number of errors reaches the limit, further errors are counted
+ * but not stored (default 50). */
+void diag_set_limit(DiagCtx *d, int max_errors);
+
+/* Prints every message in order, each with its source line and caret. */
+void diag_print(const DiagCtx *d, FILE *out);
+/* One message; with_source false prints only the first line. */
+void diag_print_one(const DiagCtx *d, const Diag *m, FILE *out, bool with_source);
+
+/* The nearest of candidates to name by edit distance, or NULL when none is
+ * close enough to be a likely typo. */
+const char *diag_nearest(const char *name, const char *const *candidates, int n);
+
+#endif

@@ -1,0 +1,41 @@
+/* mem.h: the one family of allocation functions, and the arena.
+ *
+ * Every heap allocation in sdfc goes through mem_alloc/mem_realloc/mem_free
+ * (which abort with a message on exhaustion: sdfc has no useful way to go on
+ * without memory) or through an Arena.  An Arena owns everything allocated
+ * from it and frees it all at once: the AST, the symbol tables, the resolved
+ * scene and its tapes live in one arena per compilation, so an error path
+ * only has to free the arena.
+ */
+#ifndef SDFC_MEM_H
+#define SDFC_MEM_H
+
+#include <stddef.h>
+
+void *mem_alloc(size_t size);               /* zeroed */
+void *mem_realloc(void *p, size_t size);
+void mem_free(void *p);
+char *mem_strdup(const char *s);
+
+typedef struct Arena Arena;
+
+Arena *arena_new(void);
+void arena_free(Arena *a);                  /* frees every block; NULL is fine */
+void *arena_alloc(Arena *a, size_t size);   /* zeroed, aligned for any type */
+char *arena_strdup(Arena *a, const char *s);
+char *arena_strndup(Arena *a, const char *s, size_t n);
+char *arena_printf(Arena *a, const char *fmt, ...)
+    __attribute__((format(printf, 2, 3)));
+size_t arena_bytes(const Arena *a);         /* total bytes handed out */
+
+/* A growable array in an arena: ARRAY_PUSH(arena, items, n, cap, value). */
+void *arena_grow(Arena *a, void *items, int n, int *cap, size_t elem);
+#define ARRAY_PUSH(arena, items, n, cap, value)                               \
+    do {                                                                      \
+        if ((n) == (cap))                                                     \
+            (items) = arena_grow((arena), (items), (n), &(cap),              \
+                                 sizeof(*(items)));                           \
+        (items)[(n)++] = (value);                                             \
+    } while (0)
+
+#endif

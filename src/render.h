@@ -1,0 +1,79 @@
+/* render.h: the CPU renderer: camera rays, the sphere-tracing marcher, the
+ * shading pipeline built from what the scene declares, tiles over threads.
+ *
+ * Input: a Scene (its distance and material tapes, camera, lights) and
+ * RenderSettings (the scene's, with command-line overrides).  Output: a
+ * linear-light RGB float image, W*H*3, row 0 at the top, and exact counters.
+ * The result is identical for every thread count: tiles are independent
+ * and the counters are sums of integers.
+ *
+ * Only declared effects run: no shadow rays without a light's shadow, no AO
+ * samples without ao, no reflection rays without a reflective material, one
+ * sample per pixel without aa.
+ */
+#ifndef SDFC_RENDER_H
+#define SDFC_RENDER_H
+
+#include "scene.h"
+
+#include <stdint.h>
+
+typedef struct RenderStats {
+    uint64_t rays;            /* primary rays (W*H*aa*aa) */
+    double steps_mean;        /* march steps per primary ray */
+    uint64_t steps_p99;       /* 99th percentile of steps per primary ray */
+    uint64_t rays_stuck;      /* primary rays that ran out of steps */
+    uint64_t evals_primary;   /* field evaluations by primary marching */
+    uint64_t evals_normal;
+    uint64_t evals_shadow;
+    uint64_t evals_ao;
+    uint64_t evals_reflect;   /* marching and normals of reflection rays */
+    uint64_t evals_material;  /* material tape evaluations */
+    uint64_t evals_total;
+    double time_ms;
+} RenderStats;
+
+/* Prints the counters as `name: value` lines, the names of BRIEF §2. */
+void render_stats_print(const RenderStats *st, FILE *out);
+
+typedef void (*RenderProgress)(void *user, int done, int total);
+
+/* threads <= 0: all cores.  rgb receives W*H*3 floats. */
+void render_image(const Scene *scene, const RenderSettings *rs, int threads,
+                  float *rgb, RenderStats *stats, RenderProgress progress, void *user);
+
+/* The ray through pixel (i, j)'s sample (sx, sy) in [0,1)^2 (0.5, 0.5 is the
+ * centre), by the camera model of BRIEF §3. */
+void camera_ray(const Camera *cam, int width, int height, float px, float py,
+                float origin[3], float dir[3]);
+
+/* ---- marching one ray (REPL march / :trace, tests) -------------------- */
+
+typedef enum { MARCH_HIT, MARCH_MISS_FAR, MARCH_MISS_STEPS } MarchOutcome;
+
+typedef struct MarchParams {
+    float eps, eps_floor, relax, max_dist, lipschitz;
+    int max_steps;
+} MarchParams;
+
+MarchParams march_params(const Scene *s, const RenderSettings *rs);
+
+typedef struct MarchStep { float t, d; } MarchStep;
+
+typedef struct MarchResult {
+    MarchOutcome outcome;
+    float t;
+    int steps;
+    float p[3], n[3];
+} MarchResult;
+
+/* Marches one ray; when trace is not NULL, records up to max_trace steps. */
+MarchResult march_ray(const Tape *dist, TapeScratch *scratch, const MarchParams *mp,
+                      const float o[3], const float dir[3], NormalMethod nm,
+                      MarchStep *trace, int max_trace);
+
+/* The field's gradient at p by the given difference scheme (not normalised). */
+void field_gradient(const Tape *dist, TapeScratch *scratch, const float p[3],
+                    NormalMethod nm, float h, float grad[3]);
+
+#endif

@@ -1,0 +1,18 @@
+/* repl.h: `sdfc --repl [scene.sdf]` (BRIEF §6).
+ *
+ * Reads lines from in; on a terminal with line editing, history (in
+ * ~/.sdfc_history) and tab completion by libedit, else plain: no prompt,
+ * one result per input line, so it can be scripted.  Uses the same
+ * front end, scene evaluator and tape as the renderer: d(p) here is
+ * `sdfc --at` bit for bit.
+ */
+#ifndef SDFC_REPL_H
+#define SDFC_REPL_H
+
+#include <stdbool.h>
+#include <stdio.h>
+
+/* Returns the exit status (0 after :quit or end of input). */
+int repl_run(const char *scene_path, FILE *in, FILE *out, bool interactive);
+
+#endif

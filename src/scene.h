@@ -1,0 +1,169 @@
+/* scene.h: the resolved scene, shared by both backends.
+ *
+ * scene_build evaluates a checked Program at compile time: top-level lets,
+ * calls of functions that make shapes, the camera/light/render blocks and
+ * the `scene` expression.  Shapes are compile-time values: the result is a
+ * tree (a DAG: one shape may be used twice) of Shape nodes, each made by one
+ * `sdf(p) { ... }` literal with the values it captured, or by a builtin
+ * wrapper (color, material, lipschitz).  Every node knows its exactness and
+ * Lipschitz bound (BRIEF §7).
+ *
+ * For the CPU backend the root is lowered, by inlining every shape and
+ * point function with the point symbolic and everything else folded, into
+ * two tapes: the distance, and the distance with the material channels.
+ * The GLSL backend lowers the same Shape tree itself, from the AST bodies
+ * and the captured values, so the cross-check compares two lowerings.
+ */
+#ifndef SDFC_SCENE_H
+#define SDFC_SCENE_H
+
+#include "sema.h"
+#include "tape.h"
+
+typedef enum FieldKind {
+    FIELD_EXACT,        /* the Euclidean distance (L = 1) */
+    FIELD_BOUND,        /* a lower bound of the distance, 1-Lipschitz */
+    FIELD_LIPSCHITZ,    /* not 1-Lipschitz: carries a bound L > 1, marched by d/L */
+    FIELD_UNKNOWN       /* a user field with no declaration: assumed L = 1, audited */
+} FieldKind;
+
+const char *field_kind_name(FieldKind k);  /* "exact", "bound", "lipschitz", "unknown" */
+
+/* Material channels, in this order, in the material tape's outputs 1..10. */
+enum {
+    MAT_R, MAT_G, MAT_B, MAT_DIFFUSE, MAT_SPECULAR, MAT_SHININESS, MAT_REFLECT,
+    MAT_EMIT_R, MAT_EMIT_G, MAT_EMIT_B, MAT_CHANNELS
+};
+typedef struct Material { float v[MAT_CHANNELS]; } Material;
+extern const Material material_default;    /* grey 0.8, diffuse 1, no specular, shininess 32 */
+
+typedef struct Value Value;
+typedef struct Shape Shape;
+
+typedef enum ShapeKind {
+    SHAPE_FIELD,        /* an sdf(p) { } literal with its captured values */
+    SHAPE_MATERIAL,     /* color()/material() around kids[0] */
+    SHAPE_ALIAS         /* lipschitz()/exact()/bound()/preserve(): kids[0] with another bound */
+} ShapeKind;
+
+typedef struct Capture {                 /* a name the literal's body uses from outside it */
+    const Symbol *sym;
+    Value *value;
+} Capture;
+
+struct Shape {
+    int id;                              /* index in Scene.shapes */
+    ShapeKind kind;
+    const char *name;                    /* "sphere", "union", a user fn's name, or "sdf" */
+    const FnDecl *fn;                    /* function whose body made it; NULL at top level */
+    const Expr *lit;                     /* SHAPE_FIELD: the E_SDF literal */
+    Capture *captures;                   /* SHAPE_FIELD: values of the free names of lit */
+    int ncaptures;
+    SrcLoc loc;                          /* the call in the user's own source that made it */
+    Shape **kids;                        /* the shapes it captured (or wraps) */
+    int nkids;
+    FieldKind field;
+    float lipschitz;                     /* L >= 1 for all but FIELD_EXACT/BOUND at 1 */
+    Material mat;                        /* SHAPE_MATERIAL: the values */
+    unsigned mat_set;                    /* SHAPE_MATERIAL: bit MAT_x set when given */
+};
+
+typedef struct Record {
+    Field *fields;                       /* AST names and locations */
+    Value **values;
+    int n;
+} Record;
+
+struct Value {
+    Type type;
+    TNode c[4];                          /* bool/int/float/vecN: builder nodes (constants at top level) */
+    Shape *shape;                        /* T_SHAPE */
+    Record *record;                      /* T_RECORD */
+    int shadow;                          /* T_SHADOW: SHADOW_HARD / SHADOW_SOFT */
+    float shadow_k;
+    const char *str;                     /* T_STRING */
+};
+
+/* The constant components of a value known at compile time; false when
+ * some component depends on the point. */
+bool value_const(const struct Scene *s, const Value *v, float out[4]);
+const Value *shape_capture(const Shape *sh, const Symbol *sym);
+
+typedef struct Camera { float from[3], at[3], up[3], fov; } Camera;
+
+typedef enum { SHADOW_NONE, SHADOW_HARD, SHADOW_SOFT } ShadowKind;
+typedef enum { LIGHT_DIRECTIONAL, LIGHT_POINT } LightKind;
+
+typedef struct Light {
+    LightKind kind;
+    float dir[3];                        /* directional: the direction light travels (normalised) */
+    float pos[3];                        /* point */
+    float color[3];
+    float intensity;
+    ShadowKind shadow;
+    float shadow_k;                      /* soft(k): penumbra sharpness */
+    SrcLoc loc;
+} Light;
+
+typedef enum { NORMALS_CENTRAL, NORMALS_TETRA, NORMALS_DUAL } NormalMethod;
+
+/* Everything a render needs besides geometry; command-line values override
+ * the scene's after scene_build.  Defaults in docs/language.md. */
+typedef struct RenderSettings {
+    int width, height;
+    int aa;                              /* samples per pixel side; 1 = off */
+    int ao;                              /* AO samples; 0 = off */
+    float ao_radius;
+    float fog;                           /* density; 0 = off */
+    float fog_color[3];                  /* default: the background */
+    float background[3];
+    float ambient[3];                    /* sky/ambient term */
+    int bounces;                         /* reflection depth (used only with reflective materials) */
+    float eps;                           /* hit when d < eps * t (pixel-footprint cone) ... */
+    float eps_floor;                     /* ... or d < eps_floor */
+    int max_steps;
+    float relax;                         /* over-relaxation factor, 1 = plain sphere tracing */
+    float max_dist;                      /* far clip along the ray */
+    NormalMethod normals;
+    bool double_precision;               /* march in double (accuracy reference) */
+} RenderSettings;
+
+typedef struct Scene {
+    Program *prog;
+    Arena *arena;
+    TapeBuilder *tb;                     /* holds every TNode of every Value */
+    Shape *root;
+    Shape **shapes;                      /* every node, root last */
+    int nshapes;
+    Camera camera;
+    Light *lights;
+    int nlights;
+    RenderSettings render;
+    bool has_material;                   /* some color()/material() node */
+    bool has_reflect;                    /* some material with reflect > 0 */
+    bool has_emission;
+    float lipschitz;                     /* the root's L: the marcher steps by d / L */
+    Tape *dist;                          /* output 0: distance */
+    Tape *mat;                           /* outputs: distance, then MAT_CHANNELS */
+    float bounds_lo[3], bounds_hi[3];    /* of the root (clamped to a ±1e3 search box) */
+    bool bounded;                        /* false when the root reaches the search box */
+} Scene;
+
+/* Builds the scene.  scene_required: false for the REPL without a scene
+ * statement (root then NULL).  Returns NULL on error (diagnostics in diag). */
+Scene *scene_build(Program *prog, DiagCtx *diag, bool scene_required);
+
+/* The distance tape of any node (REPL, audit); tagged by shape id. */
+Tape *scene_shape_tape(Scene *s, Shape *sh);
+
+/* The default scene rendered by `sdfc -o out.png` with no scene file. */
+extern const char scene_default_source[];
+
+
+
+/* REPL support: evaluate a checked expression at compile time against the
+ * scene's globals (a shape applied to a constant point folds to a number);
+ * define one more checked top-level let.  false on error (diagnostics). */
+bool scene_eval_expr(Scene *s, DiagCtx *diag, const Expr *e, Value *out);
+bool scene_define(Scene *s, DiagCtx *diag, Item *let_item);
+#endif

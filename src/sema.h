@@ -1,0 +1,105 @@
+/* sema.h: names, scopes, imports and types.
+ *
+ * sema_load parses a scene file and everything it imports (the stdlib
+ * prelude is imported implicitly), resolves every name to a Symbol, checks
+ * and infers types, records implicit conversions in Expr.from/type, and
+ * returns the Program: all modules and the global scope.  Errors go to the
+ * DiagCtx; the Program is usable (for more diagnostics) but must not be
+ * evaluated when diag_error_count() > 0.
+ *
+ * One global namespace: every top-level name of every module loaded is
+ * visible everywhere (imports only decide which modules are loaded).  A name
+ * defined by the user shadows a stdlib name; two user definitions of one
+ * name are an error.  Functions overload by number of parameters.  A
+ * function with exactly two parameters, both `shape`, returning shape
+ * (union, intersect, ...) accepts two or more arguments, folded left.
+ */
+#ifndef SDFC_SEMA_H
+#define SDFC_SEMA_H
+
+#include "ast.h"
+
+typedef enum SymKind {
+    SYM_GLOBAL,     /* top-level let */
+    SYM_FN,         /* user or stdlib function (overloads chained by next) */
+    SYM_BUILTIN,    /* implemented in C: math, constructors, color, ... */
+    SYM_PARAM,      /* function parameter */
+    SYM_LOCAL,      /* let inside a function */
+    SYM_VAR,        /* var inside a function */
+    SYM_LOOP,       /* for counter (int) */
+    SYM_POINT       /* the p of sdf(p) { } (vec3) */
+} SymKind;
+
+typedef enum Builtin {
+    B_NONE,
+    /* math, componentwise where GLSL is */
+    B_SIN, B_COS, B_TAN, B_ASIN, B_ACOS, B_ATAN, B_POW, B_EXP, B_LOG, B_EXP2,
+    B_LOG2, B_SQRT, B_INVERSESQRT, B_ABS, B_SIGN, B_FLOOR, B_CEIL, B_FRACT,
+    B_ROUND, B_MOD, B_MIN, B_MAX, B_CLAMP, B_MIX, B_STEP, B_SMOOTHSTEP,
+    B_LENGTH, B_DISTANCE, B_DOT, B_CROSS, B_NORMALIZE, B_REFLECT, B_RADIANS,
+    B_DEGREES,
+    /* constructors */
+    B_FLOAT, B_INT, B_BOOL, B_VEC2, B_VEC3, B_VEC4,
+    /* shapes */
+    B_COLOR,        /* color(s, rgb) */
+    B_MATERIAL,     /* material(s, { ... }) */
+    B_LIPSCHITZ,    /* lipschitz(s, L): the field is L-Lipschitz */
+    B_EXACT,        /* exact(s): the field is an exact distance */
+    B_BOUND,        /* bound(s): a lower bound of distance, L = max of the captured shapes' L (1 if none) */
+    B_PRESERVE,     /* preserve(s): exactness and L of the one captured shape */
+    B_LIP,          /* lip(s) -> float: the declared bound L of s */
+    B_BOUNDS_LO,    /* bounds_lo(s) -> vec3: lower corner of s's bounding box */
+    B_BOUNDS_HI,
+    /* light blocks */
+    B_HARD,         /* shadow: hard */
+    B_SOFT,         /* shadow: soft(k) */
+    B_COUNT
+} Builtin;
+
+const char *builtin_name(Builtin b);
+
+struct Symbol {
+    SymKind kind;
+    const char *name;
+    SrcLoc loc;             /* where defined (none for builtins) */
+    Type type;              /* value type; for SYM_FN the return type */
+    FnDecl *fn;             /* SYM_FN */
+    Symbol *next;           /* SYM_FN: next overload */
+    Builtin builtin;        /* SYM_BUILTIN */
+    Item *item;             /* SYM_GLOBAL: its let item */
+    int index;              /* locals: slot number inside the function (eval uses it) */
+    bool used;
+};
+
+typedef struct Program {
+    Arena *arena;
+    Module *main;           /* the scene file (NULL for a REPL without one) */
+    Module **modules;       /* load order: prelude first, main last */
+    int nmodules;
+    Symbol **globals;       /* every top-level symbol, in definition order */
+    int nglobals;
+    struct Scope *scope;    /* the global scope (opaque) */
+} Program;
+
+/* Loads path (or "-" for stdin: text given) with its imports.  text may be
+ * NULL to read the file.  Returns NULL only when the file cannot be read
+ * (the diagnostic says why, and *io_error is set). */
+Program *sema_load(Arena *arena, DiagCtx *diag, const char *path, const char *text,
+                   bool *io_error);
+
+/* An empty program with only the stdlib prelude (REPL without a scene). */
+Program *sema_prelude(Arena *arena, DiagCtx *diag);
+
+/* Looks a global name up (user definitions first). */
+Symbol *sema_lookup(const Program *prog, const char *name);
+
+/* REPL: checks one more item in the program's global scope (a `let` adds or
+ * replaces a binding, a `fn` adds a function), or an expression.  Returns
+ * false on error (diagnostics in diag). */
+bool sema_add_item(Program *prog, DiagCtx *diag, Item *item);
+bool sema_check_expr(Program *prog, DiagCtx *diag, Expr *expr);
+
+/* Every global name (functions, lets, builtins), for tab completion. */
+int sema_names(const Program *prog, const char ***names);
+
+#endif

@@ -1,0 +1,124 @@
+/* tape.h: the CPU backend's flat register code for a field, and its
+ * evaluators.
+ *
+ * A field enters as a DAG built with the TapeBuilder: hash-consed nodes
+ * (the same op on the same operands is one node) with constants folded as
+ * they are built, in float32 with exactly the evaluator's semantics, so a
+ * constant expression folds to the bit pattern the tape would compute.
+ * tape_compile keeps the nodes the requested outputs need, orders them and
+ * assigns registers (reusing dead ones), giving a Tape: a flat array of
+ * instructions over a small register file.
+ *
+ * A Tape is evaluated
+ *   - over batches of points, structure of arrays (x[], y[], z[] in, one
+ *     array per output out), in float or in double (the reference);
+ *   - over intervals (a box of points in, a guaranteed enclosure of each
+ *     output's values over the box out), for bounds and, later, pruning.
+ * The inputs are always the three coordinates of the point; everything else
+ * is a constant baked into the tape.  A tape is immutable once compiled and
+ * may be evaluated by many threads at once, each with its own TapeScratch.
+ *
+ * Semantics of every op are GLSL's on float32 (mod is x - y*floor(x/y),
+ * comparisons give 1.0 or 0.0, SELECT is c != 0 ? a : b).  Booleans and
+ * integers are floats 0/1 and whole numbers.
+ */
+#ifndef SDFC_TAPE_H
+#define SDFC_TAPE_H
+
+#include "mem.h"
+
+#include <stdbool.h>
+#include <stdint.h>
+
+typedef enum TapeOp {
+    /* leaves */
+    TOP_CONST, TOP_X, TOP_Y, TOP_Z,
+    /* unary */
+    TOP_NEG, TOP_ABS, TOP_SQRT, TOP_INVSQRT, TOP_SQUARE, TOP_SIN, TOP_COS,
+    TOP_TAN, TOP_ASIN, TOP_ACOS, TOP_ATAN, TOP_EXP, TOP_LOG, TOP_EXP2, TOP_LOG2,
+    TOP_FLOOR, TOP_CEIL, TOP_FRACT, TOP_ROUND /* floor(x + 0.5) */, TOP_SIGN,
+    TOP_NOT,
+    /* binary */
+    TOP_ADD, TOP_SUB, TOP_MUL, TOP_DIV, TOP_MIN, TOP_MAX, TOP_POW, TOP_ATAN2,
+    TOP_MOD, TOP_STEP /* step(edge=a, x=b): b < a ? 0 : 1 */,
+    TOP_LT, TOP_LE, TOP_GT, TOP_GE, TOP_EQ, TOP_NE, TOP_AND, TOP_OR,
+    /* ternary */
+    TOP_SELECT /* a != 0 ? b : c */, TOP_CLAMP /* min(max(a, b), c) */,
+    TOP_MIX /* a + (b - a) * c */, TOP_FMA_UNUSED,
+    TOP_COUNT
+} TapeOp;
+
+const char *tape_op_name(TapeOp op);     /* "add", "sqrt", ... */
+int tape_op_arity(TapeOp op);            /* 0..3 */
+
+/* ---- building ---------------------------------------------------------- */
+
+typedef struct TapeBuilder TapeBuilder;
+typedef int32_t TNode;                   /* a node of the builder's DAG */
+
+TapeBuilder *tb_new(Arena *arena);
+TNode tb_const(TapeBuilder *b, float v);
+TNode tb_input(TapeBuilder *b, int axis); /* 0 x, 1 y, 2 z */
+TNode tb_op(TapeBuilder *b, TapeOp op, TNode a, TNode b2, TNode c); /* unused operands: -1 */
+TNode tb_op1(TapeBuilder *b, TapeOp op, TNode a);
+TNode tb_op2(TapeBuilder *b, TapeOp op, TNode a, TNode b2);
+TNode tb_op3(TapeBuilder *b, TapeOp op, TNode a, TNode b2, TNode c);
+bool tb_is_const(const TapeBuilder *b, TNode n, float *value);
+int tb_node_count(const TapeBuilder *b);
+/* Tag the nodes created from now on with a shape id (for tracing; -1 none). */
+void tb_set_tag(TapeBuilder *b, int tag);
+
+/* ---- compiled tape ------------------------------------------------------ */
+
+typedef struct TapeInstr {
+    uint8_t op;                          /* TapeOp */
+    uint16_t out, a, b, c;               /* registers */
+    float imm;                           /* TOP_CONST value */
+} TapeInstr;
+
+typedef struct Tape {
+    TapeInstr *code;
+    int ncode;
+    int nregs;
+    int noutputs;
+    uint16_t *outputs;                   /* register of each output after the run */
+    int32_t *tags;                       /* per instruction: the shape tag (tb_set_tag) */
+} Tape;
+
+/* Keeps what outputs[0..n-1] need; constant outputs become TOP_CONST. */
+Tape *tape_compile(const TapeBuilder *b, const TNode *outputs, int noutputs, Arena *arena);
+
+/* Human-readable listing, one instruction per line ("r3 = add r1 r2"). */
+char *tape_disassemble(const Tape *t, Arena *arena);
+
+/* ---- evaluation ---------------------------------------------------------- */
+
+enum { TAPE_BATCH = 256 };               /* points per pass through the tape */
+
+typedef struct TapeScratch TapeScratch;  /* per-thread registers */
+TapeScratch *tape_scratch_new(const Tape *t);
+void tape_scratch_free(TapeScratch *s);
+
+/* out[k][i] = output k at point (x[i], y[i], z[i]), i < n (any n: batched
+ * internally by TAPE_BATCH).  out may be NULL for outputs not wanted
+ * (out[k] == NULL). */
+void tape_eval(const Tape *t, TapeScratch *s, const float *x, const float *y,
+               const float *z, int n, float *const *out);
+/* One point, first output. */
+float tape_eval1(const Tape *t, TapeScratch *s, float x, float y, float z);
+/* The same code in double precision (the accuracy reference). */
+void tape_eval_double(const Tape *t, const double *x, const double *y,
+                      const double *z, int n, double *const *out);
+
+typedef struct Interval { float lo, hi; } Interval;
+/* out[k] encloses output k over the box x × y × z (NaN-free: an op whose
+ * result is unbounded gives [-inf, inf]). */
+void tape_eval_interval(const Tape *t, Interval x, Interval y, Interval z, Interval *out);
+
+/* Axis-aligned bounds of the set {output 0 <= 0} inside the search box
+ * [lo, hi], found by interval subdivision to the given depth (conservative:
+ * the set is inside the result).  Returns false when the set is empty. */
+bool tape_bounds(const Tape *t, const float lo[3], const float hi[3], int depth,
+                 float out_lo[3], float out_hi[3]);
+
+#endif
