@@ -53,6 +53,9 @@ typedef enum Builtin {
     /* light blocks */
     B_HARD,         /* shadow: hard */
     B_SOFT,         /* shadow: soft(k) */
+    /* checks */
+    B_REQUIRE,      /* require(cond: bool, message: string): a compile-time error at the
+                       user's call site when cond is false (stdlib argument checks) */
     B_COUNT
 } Builtin;
 
