@@ -38,6 +38,7 @@ typedef struct Material { float v[MAT_CHANNELS]; } Material;
 extern const Material material_default;    /* grey 0.8, diffuse 1, no specular, shininess 32 */
 
 typedef struct Value Value;
+typedef struct Scene Scene;
 typedef struct Shape Shape;
 
 typedef enum ShapeKind {
@@ -86,7 +87,7 @@ struct Value {
 
 /* The constant components of a value known at compile time; false when
  * some component depends on the point. */
-bool value_const(const struct Scene *s, const Value *v, float out[4]);
+bool value_const(const Scene *s, const Value *v, float out[4]);
 const Value *shape_capture(const Shape *sh, const Symbol *sym);
 
 typedef struct Camera { float from[3], at[3], up[3], fov; } Camera;
@@ -128,7 +129,7 @@ typedef struct RenderSettings {
     bool double_precision;               /* march in double (accuracy reference) */
 } RenderSettings;
 
-typedef struct Scene {
+struct Scene {
     Program *prog;
     Arena *arena;
     TapeBuilder *tb;                     /* holds every TNode of every Value */
@@ -147,7 +148,8 @@ typedef struct Scene {
     Tape *mat;                           /* outputs: distance, then MAT_CHANNELS */
     float bounds_lo[3], bounds_hi[3];    /* of the root (clamped to a ±1e3 search box) */
     bool bounded;                        /* false when the root reaches the search box */
-} Scene;
+    struct SceneState *state;            /* the evaluator's globals (REPL) */
+};
 
 /* Builds the scene.  scene_required: false for the REPL without a scene
  * statement (root then NULL).  Returns NULL on error (diagnostics in diag). */

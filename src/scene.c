@@ -1,0 +1,1568 @@
+/* scene.c: compile-time evaluation of a checked Program into a Scene.
+ *
+ * One evaluator does everything: it runs top-level lets, function calls
+ * that build shapes and the camera/light/render blocks with every value a
+ * constant, and it inlines shape applications `s(q)` with the point
+ * symbolic, so the same code both folds constants and emits the tape.
+ * Values are TapeBuilder nodes; the builder folds constants, so "is this
+ * known at compile time" is tb_is_const.
+ *
+ * Control flow over point-dependent values is if-converted: statements run
+ * under a `live` mask, assignments become select(live, new, old), and
+ * return/break/continue set masks that switch the rest off.  When a mask
+ * folds to a constant the dead side is not evaluated at all, so
+ * `if k <= 0.0 { return ...; }` on a constant k costs nothing.  Loops have
+ * constant bounds and are unrolled, within a budget.
+ *
+ * Materials ride along with floats (docs/internals.md, Materials).
+ *
+ * Does not: parse, type-check (sema did), or know about rendering.
+ */
+#include "scene.h"
+
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <string.h>
+
+const Material material_default = {{0.8f, 0.8f, 0.8f, 1.0f, 0.0f, 32.0f, 0.0f, 0.0f, 0.0f, 0.0f}};
+
+const char scene_default_source[] =
+    "// The built-in default scene: a sphere resting on a ground plane.\n"
+    "camera { from: [0, 1.5, 5]; at: [0, 0.5, 0]; fov: 45; }\n"
+    "light { dir: [-1, -2, -1]; color: [1, 1, 1]; }\n"
+    "render { background: [0.7, 0.8, 1.0]; }\n"
+    "let ball = sphere(1).translate([0, 1, 0]).color([0.9, 0.35, 0.2]);\n"
+    "let ground = plane([0, 1, 0], 0).color([0.55, 0.55, 0.5]);\n"
+    "scene ball | ground;\n";
+
+enum {
+    MAX_NODES = 4 * 1000 * 1000,    /* builder nodes for one scene */
+    MAX_DEPTH = 200,                /* nested calls while inlining */
+    MAX_ITERATIONS = 1000 * 1000    /* unrolled loop iterations, all loops */
+};
+
+const char *field_kind_name(FieldKind k)
+{
+    switch (k) {
+    case FIELD_EXACT: return "exact";
+    case FIELD_BOUND: return "bound";
+    case FIELD_LIPSCHITZ: return "lipschitz";
+    case FIELD_UNKNOWN: return "unknown";
+    }
+    return "?";
+}
+
+/* ---- environments -------------------------------------------------------- */
+
+typedef struct MatVal { TNode ch[MAT_CHANNELS]; } MatVal;
+
+typedef struct Binding {
+    const Symbol *sym;
+    Value v;
+} Binding;
+
+/* One activation: a function call or a shape application. */
+typedef struct Frame {
+    Binding *items;
+    int n, cap;
+    const Shape *shape;         /* shape application: captures and the point */
+    TNode point[3];
+    const FnDecl *fn;           /* function being run (NULL at top level) */
+} Frame;
+
+typedef struct Eval {
+    Scene *s;
+    DiagCtx *diag;
+    Arena *arena;
+    TapeBuilder *tb;
+    Frame globals;
+    Frame *frame;
+    int depth;
+    long iterations;
+    SrcLoc user_loc;            /* innermost call written in a user module */
+    bool failed;                /* an error was reported: unwind */
+    /* statement state */
+    TNode live;
+    TNode returned, broken, continued;
+    Value result;
+    bool has_result;
+    TNode one, zero;
+} Eval;
+
+static Value *lookup(Eval *ev, const Symbol *sym)
+{
+    Frame *f = ev->frame;
+    for (int i = f->n - 1; i >= 0; i--)
+        if (f->items[i].sym == sym)
+            return &f->items[i].v;
+    if (f->shape)
+        for (int i = 0; i < f->shape->ncaptures; i++)
+            if (f->shape->captures[i].sym == sym)
+                return f->shape->captures[i].value;
+    for (int i = ev->globals.n - 1; i >= 0; i--)
+        if (ev->globals.items[i].sym == sym)
+            return &ev->globals.items[i].v;
+    return NULL;
+}
+
+static void bind(Eval *ev, Frame *f, const Symbol *sym, Value v)
+{
+    for (int i = f->n - 1; i >= 0; i--)
+        if (f->items[i].sym == sym) {
+            f->items[i].v = v;
+            return;
+        }
+    Binding b = {sym, v};
+    ARRAY_PUSH(ev->arena, f->items, f->n, f->cap, b);
+}
+
+/* ---- errors ---------------------------------------------------------------- */
+
+static bool in_user_code(SrcLoc loc)
+{
+    return loc.file && strncmp(loc.file, "<stdlib>", 8) != 0;
+}
+
+__attribute__((format(printf, 3, 4)))
+static void eval_error(Eval *ev, SrcLoc loc, const char *fmt, ...)
+{
+    if (ev->failed)
+        return;
+    char buf[512];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(buf, sizeof buf, fmt, ap);
+    va_end(ap);
+    SrcLoc at = in_user_code(loc) || !ev->user_loc.file ? loc : ev->user_loc;
+    diag_error(ev->diag, at, "%s", buf);
+    ev->failed = true;
+}
+
+/* ---- values ---------------------------------------------------------------- */
+
+static Value vnum(Type t, const TNode *c)
+{
+    Value v = {0};
+    v.type = t;
+    int w = type_width(t);
+    for (int i = 0; i < 4; i++)
+        v.c[i] = i < w ? c[i] : -1;
+    return v;
+}
+
+static Value vscalar(Type t, TNode c) { return vnum(t, &c); }
+
+static TNode k(Eval *ev, float f) { return tb_const(ev->tb, f); }
+static TNode op1(Eval *ev, TapeOp op, TNode a) { return tb_op1(ev->tb, op, a); }
+static TNode op2(Eval *ev, TapeOp op, TNode a, TNode b) { return tb_op2(ev->tb, op, a, b); }
+static TNode op3(Eval *ev, TapeOp op, TNode a, TNode b, TNode c) { return tb_op3(ev->tb, op, a, b, c); }
+
+static bool is_const(Eval *ev, TNode n, float *f)
+{
+    float tmp;
+    return tb_is_const(ev->tb, n, f ? f : &tmp);
+}
+
+bool value_const(const Scene *s, const Value *v, float out[4])
+{
+    int w = type_width(v->type);
+    if (w == 0)
+        return false;
+    for (int i = 0; i < w; i++)
+        if (!tb_is_const(s->tb, v->c[i], &out[i]))
+            return false;
+    return true;
+}
+
+const Value *shape_capture(const Shape *sh, const Symbol *sym)
+{
+    for (int i = 0; i < sh->ncaptures; i++)
+        if (sh->captures[i].sym == sym)
+            return sh->captures[i].value;
+    return NULL;
+}
+
+static MatVal *mat_const(Eval *ev, const Material *m)
+{
+    MatVal *mv = arena_alloc(ev->arena, sizeof *mv);
+    for (int i = 0; i < MAT_CHANNELS; i++)
+        mv->ch[i] = k(ev, m->v[i]);
+    return mv;
+}
+
+static MatVal *mat_or_default(Eval *ev, const Value *v)
+{
+    return v->record ? (MatVal *)v->record : mat_const(ev, &material_default);
+}
+
+/* The material of a float rides in Value.record (a float has no record). */
+#define MAT(v) ((MatVal *)(v).record)
+
+static MatVal *mat_select(Eval *ev, TNode cond, const Value *a, const Value *b)
+{
+    if (!MAT(*a) && !MAT(*b))
+        return NULL;
+    float c;
+    if (is_const(ev, cond, &c))
+        return c != 0 ? MAT(*a) : MAT(*b);
+    MatVal *ma = mat_or_default(ev, a), *mb = mat_or_default(ev, b);
+    MatVal *r = arena_alloc(ev->arena, sizeof *r);
+    for (int i = 0; i < MAT_CHANNELS; i++)
+        r->ch[i] = ma->ch[i] == mb->ch[i] ? ma->ch[i] : op3(ev, TOP_SELECT, cond, ma->ch[i], mb->ch[i]);
+    return r;
+}
+
+static MatVal *mat_mix(Eval *ev, const Value *a, const Value *b, TNode t)
+{
+    if (!MAT(*a) && !MAT(*b))
+        return NULL;
+    MatVal *ma = mat_or_default(ev, a), *mb = mat_or_default(ev, b);
+    MatVal *r = arena_alloc(ev->arena, sizeof *r);
+    for (int i = 0; i < MAT_CHANNELS; i++)
+        r->ch[i] = ma->ch[i] == mb->ch[i] ? ma->ch[i] : op3(ev, TOP_MIX, ma->ch[i], mb->ch[i], t);
+    return r;
+}
+
+/* Converts v (of type from) to type to: int->float is free (ints are
+ * floats), a scalar broadcasts to a vector. */
+static Value convert(Value v, Type to)
+{
+    if (v.type == to || to == T_ERROR || v.type == T_ERROR)
+        return v;
+    int wf = type_width(v.type), wt = type_width(to);
+    if (wf == 1 && wt >= 1) {
+        Value r = v;
+        r.type = to;
+        for (int i = 1; i < 4; i++)
+            r.c[i] = i < wt ? v.c[0] : -1;
+        if (wt > 1)
+            r.record = NULL;
+        return r;
+    }
+    v.type = to;
+    return v;
+}
+
+/* select(cond, a, b) over whole values (numbers and materials). */
+static Value select_value(Eval *ev, TNode cond, Value a, Value b)
+{
+    float c;
+    if (is_const(ev, cond, &c))
+        return c != 0 ? a : b;
+    if (a.type == T_SHAPE || a.type == T_RECORD || a.type == T_SHADOW)
+        return a;           /* sema forbids point-dependent shapes */
+    Value r = a;
+    int w = type_width(a.type);
+    for (int i = 0; i < w; i++)
+        r.c[i] = a.c[i] == b.c[i] ? a.c[i] : op3(ev, TOP_SELECT, cond, a.c[i], b.c[i]);
+    r.record = w == 1 ? (Record *)mat_select(ev, cond, &a, &b) : NULL;
+    return r;
+}
+
+/* ---- shapes ---------------------------------------------------------------- */
+
+static Shape *new_shape(Eval *ev, ShapeKind kind, SrcLoc loc)
+{
+    Shape *sh = arena_alloc(ev->arena, sizeof *sh);
+    sh->kind = kind;
+    sh->id = ev->s->nshapes;
+    sh->loc = in_user_code(loc) || !ev->user_loc.file ? loc : ev->user_loc;
+    int cap = ev->s->nshapes;   /* grow by powers of two */
+    if ((cap & (cap - 1)) == 0) {
+        Shape **n = arena_alloc(ev->arena, sizeof(Shape *) * (size_t)(cap ? cap * 2 : 8));
+        if (cap)
+            memcpy(n, ev->s->shapes, sizeof(Shape *) * (size_t)cap);
+        ev->s->shapes = n;
+    }
+    ev->s->shapes[ev->s->nshapes++] = sh;
+    return sh;
+}
+
+static float kids_lipschitz(const Shape *sh)
+{
+    float L = 1;
+    for (int i = 0; i < sh->nkids; i++)
+        if (sh->kids[i]->lipschitz > L)
+            L = sh->kids[i]->lipschitz;
+    return L;
+}
+
+static Value apply_shape(Eval *ev, const Shape *sh, const TNode q[3], SrcLoc at);
+static void exec_stmt(Eval *ev, const Stmt *st);
+static Value eval_expr(Eval *ev, const Expr *e);
+
+/* Free names of an sdf literal's body: every name it uses that is not
+ * declared inside it (its own point, lets, vars, loop counters). */
+typedef struct NameSet { const Symbol **items; int n, cap; } NameSet;
+
+static bool nameset_has(const NameSet *s, const Symbol *sym)
+{
+    for (int i = 0; i < s->n; i++)
+        if (s->items[i] == sym)
+            return true;
+    return false;
+}
+
+static void nameset_add(Arena *a, NameSet *s, const Symbol *sym)
+{
+    if (sym && !nameset_has(s, sym))
+        ARRAY_PUSH(a, s->items, s->n, s->cap, sym);
+}
+
+static void free_names_stmt(Arena *a, const Stmt *st, NameSet *decl, NameSet *used);
+
+static void free_names_expr(Arena *a, const Expr *e, NameSet *decl, NameSet *used)
+{
+    if (!e)
+        return;
+    switch (e->kind) {
+    case E_NAME:
+        if (e->u.name.sym && e->u.name.sym->kind != SYM_FN && e->u.name.sym->kind != SYM_BUILTIN &&
+            e->u.name.sym->kind != SYM_POINT)
+            nameset_add(a, used, e->u.name.sym);
+        break;
+    case E_VECTOR:
+        for (int i = 0; i < e->u.vec.n; i++)
+            free_names_expr(a, e->u.vec.items[i], decl, used);
+        break;
+    case E_UNARY: free_names_expr(a, e->u.unary.a, decl, used); break;
+    case E_BINARY:
+        free_names_expr(a, e->u.binary.a, decl, used);
+        free_names_expr(a, e->u.binary.b, decl, used);
+        break;
+    case E_TERNARY:
+        free_names_expr(a, e->u.ternary.cond, decl, used);
+        free_names_expr(a, e->u.ternary.a, decl, used);
+        free_names_expr(a, e->u.ternary.b, decl, used);
+        break;
+    case E_CALL:
+        if (e->u.call.callee->kind != E_NAME || !e->u.call.fn)
+            free_names_expr(a, e->u.call.callee, decl, used);
+        for (int i = 0; i < e->u.call.nargs; i++)
+            free_names_expr(a, e->u.call.args[i], decl, used);
+        break;
+    case E_MEMBER: free_names_expr(a, e->u.member.obj, decl, used); break;
+    case E_INDEX:
+        free_names_expr(a, e->u.index.obj, decl, used);
+        free_names_expr(a, e->u.index.index, decl, used);
+        break;
+    case E_SDF: free_names_stmt(a, e->u.sdf.body, decl, used); break;
+    case E_RECORD:
+        for (int i = 0; i < e->u.record.n; i++)
+            free_names_expr(a, e->u.record.fields[i].value, decl, used);
+        break;
+    default: break;
+    }
+}
+
+static void free_names_stmt(Arena *a, const Stmt *st, NameSet *decl, NameSet *used)
+{
+    if (!st)
+        return;
+    switch (st->kind) {
+    case S_BLOCK:
+        for (int i = 0; i < st->u.block.n; i++)
+            free_names_stmt(a, st->u.block.items[i], decl, used);
+        break;
+    case S_LET:
+    case S_VAR:
+        free_names_expr(a, st->u.let.init, decl, used);
+        nameset_add(a, decl, st->u.let.sym);
+        break;
+    case S_ASSIGN:
+        free_names_expr(a, st->u.assign.target, decl, used);
+        free_names_expr(a, st->u.assign.value, decl, used);
+        break;
+    case S_IF:
+        free_names_expr(a, st->u.if_.cond, decl, used);
+        free_names_stmt(a, st->u.if_.then, decl, used);
+        free_names_stmt(a, st->u.if_.els, decl, used);
+        break;
+    case S_FOR:
+        nameset_add(a, decl, st->u.for_.sym);
+        free_names_expr(a, st->u.for_.lo, decl, used);
+        free_names_expr(a, st->u.for_.hi, decl, used);
+        free_names_stmt(a, st->u.for_.body, decl, used);
+        break;
+    case S_RETURN: free_names_expr(a, st->u.ret, decl, used); break;
+    case S_EXPR: free_names_expr(a, st->u.expr, decl, used); break;
+    default: break;
+    }
+}
+
+static Value make_literal(Eval *ev, const Expr *e)
+{
+    NameSet decl = {0}, used = {0};
+    free_names_stmt(ev->arena, e->u.sdf.body, &decl, &used);
+    Shape *sh = new_shape(ev, SHAPE_FIELD, e->loc);
+    sh->lit = e;
+    sh->fn = ev->frame->fn;
+    sh->name = sh->fn ? sh->fn->name : "sdf";
+    sh->captures = arena_alloc(ev->arena, sizeof(Capture) * (size_t)(used.n + 1));
+    sh->kids = arena_alloc(ev->arena, sizeof(Shape *) * (size_t)(used.n + 1));
+    for (int i = 0; i < used.n; i++) {
+        if (nameset_has(&decl, used.items[i]))
+            continue;
+        Value *v = lookup(ev, used.items[i]);
+        if (!v)
+            continue;   /* a function name used as a value: sema reported it */
+        Value *copy = arena_alloc(ev->arena, sizeof *copy);
+        *copy = *v;
+        sh->captures[sh->ncaptures++] = (Capture){used.items[i], copy};
+        if (v->type == T_SHAPE && v->shape) {
+            bool seen = false;
+            for (int j = 0; j < sh->nkids; j++)
+                seen |= sh->kids[j] == v->shape;
+            if (!seen)
+                sh->kids[sh->nkids++] = v->shape;
+        }
+    }
+    sh->field = FIELD_UNKNOWN;
+    sh->lipschitz = kids_lipschitz(sh);
+    Value v = {0};
+    v.type = T_SHAPE;
+    v.shape = sh;
+    return v;
+}
+
+/* The value of a shape applied at q: runs the literal's body with the
+ * point bound to q, in a fresh frame. */
+static Value apply_shape(Eval *ev, const Shape *sh, const TNode q[3], SrcLoc at)
+{
+    if (ev->failed)
+        return vscalar(T_FLOAT, ev->zero);
+    if (sh->kind == SHAPE_ALIAS)
+        return apply_shape(ev, sh->kids[0], q, at);
+    if (sh->kind == SHAPE_MATERIAL) {
+        Value v = apply_shape(ev, sh->kids[0], q, at);
+        MatVal *base = mat_or_default(ev, &v);
+        MatVal *m = arena_alloc(ev->arena, sizeof *m);
+        for (int i = 0; i < MAT_CHANNELS; i++)
+            m->ch[i] = sh->mat_set & (1u << i) ? k(ev, sh->mat.v[i]) : base->ch[i];
+        v.record = (Record *)m;
+        return v;
+    }
+    if (++ev->depth > MAX_DEPTH) {
+        eval_error(ev, at, "shapes nested deeper than %d", MAX_DEPTH);
+        ev->depth--;
+        return vscalar(T_FLOAT, ev->zero);
+    }
+    Frame f = {0};
+    f.shape = sh;
+    f.fn = sh->fn;
+    memcpy(f.point, q, sizeof f.point);
+    Frame *saved_frame = ev->frame;
+    TNode saved_live = ev->live, saved_ret = ev->returned, saved_brk = ev->broken,
+          saved_cont = ev->continued;
+    Value saved_result = ev->result;
+    bool saved_has = ev->has_result;
+    ev->frame = &f;
+    ev->live = ev->one;
+    ev->returned = ev->broken = ev->continued = ev->zero;
+    ev->has_result = false;
+    exec_stmt(ev, sh->lit->u.sdf.body);
+    Value r = ev->has_result ? ev->result : vscalar(T_FLOAT, ev->zero);
+    ev->frame = saved_frame;
+    ev->live = saved_live;
+    ev->returned = saved_ret;
+    ev->broken = saved_brk;
+    ev->continued = saved_cont;
+    ev->result = saved_result;
+    ev->has_result = saved_has;
+    ev->depth--;
+    return r;
+}
+
+/* ---- functions ------------------------------------------------------------- */
+
+static Value call_fn(Eval *ev, const FnDecl *fn, Value *args, SrcLoc at)
+{
+    if (++ev->depth > MAX_DEPTH) {
+        eval_error(ev, at, "calls nested deeper than %d", MAX_DEPTH);
+        ev->depth--;
+        return vscalar(T_FLOAT, ev->zero);
+    }
+    Frame f = {0};
+    f.fn = fn;
+    for (int i = 0; i < fn->nparams; i++)
+        bind(ev, &f, fn->params[i].sym, convert(args[i], fn->params[i].type));
+    Frame *saved_frame = ev->frame;
+    TNode saved_live = ev->live, saved_ret = ev->returned, saved_brk = ev->broken,
+          saved_cont = ev->continued;
+    Value saved_result = ev->result;
+    bool saved_has = ev->has_result;
+    /* A function runs wherever it is called from: under the caller's mask
+     * for its effects, but its own returns start fresh. */
+    ev->frame = &f;
+    ev->live = ev->one;
+    ev->returned = ev->broken = ev->continued = ev->zero;
+    ev->has_result = false;
+    exec_stmt(ev, fn->body);
+    Value r = ev->has_result ? ev->result : (Value){.type = T_VOID};
+    ev->frame = saved_frame;
+    ev->live = saved_live;
+    ev->returned = saved_ret;
+    ev->broken = saved_brk;
+    ev->continued = saved_cont;
+    ev->result = saved_result;
+    ev->has_result = saved_has;
+    ev->depth--;
+    return r;
+}
+
+/* ---- builtins -------------------------------------------------------------- */
+
+static Value map1(Eval *ev, TapeOp op, Value a)
+{
+    Value r = a;
+    int w = type_width(a.type);
+    for (int i = 0; i < w; i++)
+        r.c[i] = op1(ev, op, a.c[i]);
+    r.record = NULL;
+    return r;
+}
+
+/* Componentwise binary op; a scalar operand broadcasts. */
+static Value map2(Eval *ev, TapeOp op, Value a, Value b)
+{
+    int wa = type_width(a.type), wb = type_width(b.type);
+    Value r = wa >= wb ? a : b;
+    int w = wa > wb ? wa : wb;
+    for (int i = 0; i < w; i++)
+        r.c[i] = op2(ev, op, a.c[wa == 1 ? 0 : i], b.c[wb == 1 ? 0 : i]);
+    r.record = NULL;
+    return r;
+}
+
+static Value map3(Eval *ev, TapeOp op, Value a, Value b, Value c)
+{
+    int wa = type_width(a.type), wb = type_width(b.type), wc = type_width(c.type);
+    int w = wa;
+    if (wb > w) w = wb;
+    if (wc > w) w = wc;
+    Value r = vscalar(type_vec(w), ev->zero);
+    for (int i = 0; i < w; i++)
+        r.c[i] = op3(ev, op, a.c[wa == 1 ? 0 : i], b.c[wb == 1 ? 0 : i], c.c[wc == 1 ? 0 : i]);
+    return r;
+}
+
+static TNode dot_nodes(Eval *ev, Value a, Value b)
+{
+    int w = type_width(a.type);
+    TNode acc = op2(ev, TOP_MUL, a.c[0], b.c[0]);
+    for (int i = 1; i < w; i++)
+        acc = op2(ev, TOP_ADD, acc, op2(ev, TOP_MUL, a.c[i], b.c[i]));
+    return acc;
+}
+
+static TNode length_node(Eval *ev, Value a)
+{
+    if (type_width(a.type) == 1)
+        return op1(ev, TOP_ABS, a.c[0]);
+    return op1(ev, TOP_SQRT, dot_nodes(ev, a, a));
+}
+
+static bool const_float(Eval *ev, Value v, const Expr *e, const char *what, float *out)
+{
+    if (!is_const(ev, v.c[0], out)) {
+        eval_error(ev, e->loc, "%s must be a constant", what);
+        return false;
+    }
+    return true;
+}
+
+static Value shape_value(Shape *sh)
+{
+    Value v = {0};
+    v.type = T_SHAPE;
+    v.shape = sh;
+    return v;
+}
+
+/* exact(s), bound(s), preserve(s), lipschitz(s, L): on a fresh literal
+ * the node itself is annotated, otherwise an alias node carries the bound. */
+static Value annotate(Eval *ev, const Expr *call, Builtin b, Value s, float L)
+{
+    Shape *sh = s.shape;
+    if (!sh)
+        return s;
+    const Expr *arg = call->u.call.args[0];
+    if (arg->kind != E_SDF) {
+        Shape *alias = new_shape(ev, SHAPE_ALIAS, call->loc);
+        alias->name = sh->name;
+        alias->fn = sh->fn;
+        alias->kids = arena_alloc(ev->arena, sizeof(Shape *));
+        alias->kids[0] = sh;
+        alias->nkids = 1;
+        alias->field = sh->field;
+        alias->lipschitz = sh->lipschitz;
+        sh = alias;
+    }
+    switch (b) {
+    case B_EXACT:
+        sh->field = FIELD_EXACT;
+        sh->lipschitz = 1;
+        break;
+    case B_BOUND:
+        sh->lipschitz = kids_lipschitz(sh->kind == SHAPE_ALIAS ? sh->kids[0] : sh);
+        sh->field = sh->lipschitz <= 1 ? FIELD_BOUND : FIELD_LIPSCHITZ;
+        break;
+    case B_PRESERVE: {
+        const Shape *src = sh->kind == SHAPE_ALIAS ? sh->kids[0] : sh;
+        FieldKind worst = FIELD_EXACT;
+        for (int i = 0; i < src->nkids; i++)
+            if (src->kids[i]->field > worst)
+                worst = src->kids[i]->field;
+        sh->field = src->nkids ? worst : FIELD_BOUND;
+        sh->lipschitz = kids_lipschitz(src);
+        if (sh->field == FIELD_EXACT && sh->lipschitz > 1)
+            sh->field = FIELD_LIPSCHITZ;
+        break;
+    }
+    case B_LIPSCHITZ:
+        sh->lipschitz = L < 1 ? 1 : L;
+        sh->field = L <= 1 ? FIELD_BOUND : FIELD_LIPSCHITZ;
+        break;
+    default:
+        break;
+    }
+    return shape_value(sh);
+}
+
+static const Tape *shape_tape(Eval *ev, Shape *sh);
+
+static Value shape_bounds(Eval *ev, Shape *sh, bool hi)
+{
+    const Tape *t = shape_tape(ev, sh);
+    float lo3[3] = {-1e3f, -1e3f, -1e3f}, hi3[3] = {1e3f, 1e3f, 1e3f}, out_lo[3], out_hi[3];
+    if (!t || !tape_bounds(t, lo3, hi3, 10, out_lo, out_hi))
+        for (int i = 0; i < 3; i++)
+            out_lo[i] = out_hi[i] = 0;
+    TNode c[3];
+    for (int i = 0; i < 3; i++)
+        c[i] = k(ev, hi ? out_hi[i] : out_lo[i]);
+    return vnum(T_VEC3, c);
+}
+
+static Value eval_material_record(Eval *ev, const Expr *call, Value s, Value rec)
+{
+    Shape *sh = new_shape(ev, SHAPE_MATERIAL, call->loc);
+    sh->name = "material";
+    sh->kids = arena_alloc(ev->arena, sizeof(Shape *));
+    sh->kids[0] = s.shape;
+    sh->nkids = 1;
+    sh->field = s.shape ? s.shape->field : FIELD_UNKNOWN;
+    sh->lipschitz = s.shape ? s.shape->lipschitz : 1;
+    sh->mat = material_default;
+    static const struct { const char *name; int ch, width; } fields[] = {
+        {"color", MAT_R, 3}, {"diffuse", MAT_DIFFUSE, 1}, {"specular", MAT_SPECULAR, 1},
+        {"shininess", MAT_SHININESS, 1}, {"reflect", MAT_REFLECT, 1}, {"emission", MAT_EMIT_R, 3},
+    };
+    for (int i = 0; rec.record && i < rec.record->n; i++) {
+        const Field *f = &rec.record->fields[i];
+        for (size_t j = 0; j < sizeof fields / sizeof fields[0]; j++) {
+            if (strcmp(fields[j].name, f->name) != 0)
+                continue;
+            float c[4];
+            if (!value_const(ev->s, rec.record->values[i], c)) {
+                eval_error(ev, f->loc, "material field '%s' must be a constant", f->name);
+                return shape_value(sh);
+            }
+            int w = type_width(rec.record->values[i]->type);
+            for (int m = 0; m < fields[j].width; m++) {
+                float x = c[w == 1 ? 0 : m];
+                if (x < 0 || (fields[j].ch == MAT_REFLECT && x > 1)) {
+                    eval_error(ev, f->loc, "material %s must be %s, found %g", f->name,
+                               fields[j].ch == MAT_REFLECT ? "between 0 and 1" : "at least 0", x);
+                    return shape_value(sh);
+                }
+                sh->mat.v[fields[j].ch + m] = x;
+                sh->mat_set |= 1u << (fields[j].ch + m);
+            }
+        }
+    }
+    ev->s->has_material = true;
+    if ((sh->mat_set & (1u << MAT_REFLECT)) && sh->mat.v[MAT_REFLECT] > 0)
+        ev->s->has_reflect = true;
+    for (int c = MAT_EMIT_R; c <= MAT_EMIT_B; c++)
+        if ((sh->mat_set & (1u << c)) && sh->mat.v[c] > 0)
+            ev->s->has_emission = true;
+    return shape_value(sh);
+}
+
+static Value eval_builtin(Eval *ev, const Expr *e, Builtin b, Value *a, int n)
+{
+    Value r = a[0];
+    switch (b) {
+    case B_SIN: return map1(ev, TOP_SIN, a[0]);
+    case B_COS: return map1(ev, TOP_COS, a[0]);
+    case B_TAN: return map1(ev, TOP_TAN, a[0]);
+    case B_ASIN: return map1(ev, TOP_ASIN, a[0]);
+    case B_ACOS: return map1(ev, TOP_ACOS, a[0]);
+    case B_ATAN: return n == 2 ? map2(ev, TOP_ATAN2, a[0], a[1]) : map1(ev, TOP_ATAN, a[0]);
+    case B_POW: return map2(ev, TOP_POW, a[0], a[1]);
+    case B_EXP: return map1(ev, TOP_EXP, a[0]);
+    case B_LOG: return map1(ev, TOP_LOG, a[0]);
+    case B_EXP2: return map1(ev, TOP_EXP2, a[0]);
+    case B_LOG2: return map1(ev, TOP_LOG2, a[0]);
+    case B_SQRT: return map1(ev, TOP_SQRT, a[0]);
+    case B_INVERSESQRT: return map1(ev, TOP_INVSQRT, a[0]);
+    case B_ABS: r = map1(ev, TOP_ABS, a[0]); r.record = a[0].record; return r;
+    case B_SIGN: return map1(ev, TOP_SIGN, a[0]);
+    case B_FLOOR: return map1(ev, TOP_FLOOR, a[0]);
+    case B_CEIL: return map1(ev, TOP_CEIL, a[0]);
+    case B_FRACT: return map1(ev, TOP_FRACT, a[0]);
+    case B_ROUND: return map1(ev, TOP_ROUND, a[0]);
+    case B_MOD: return map2(ev, TOP_MOD, a[0], a[1]);
+    case B_MIN:
+    case B_MAX: {
+        r = map2(ev, b == B_MIN ? TOP_MIN : TOP_MAX, a[0], a[1]);
+        if (type_width(r.type) == 1 && (MAT(a[0]) || MAT(a[1]))) {
+            TNode cond = op2(ev, b == B_MIN ? TOP_LT : TOP_GT, a[0].c[0], a[1].c[0]);
+            r.record = (Record *)mat_select(ev, cond, &a[0], &a[1]);
+        }
+        return r;
+    }
+    case B_CLAMP: return map3(ev, TOP_CLAMP, a[0], a[1], a[2]);
+    case B_MIX:
+        r = map3(ev, TOP_MIX, a[0], a[1], a[2]);
+        if (type_width(r.type) == 1)
+            r.record = (Record *)mat_mix(ev, &a[0], &a[1], a[2].c[0]);
+        return r;
+    case B_STEP: return map2(ev, TOP_STEP, a[0], a[1]);
+    case B_SMOOTHSTEP: {
+        Value t = map2(ev, TOP_DIV, map2(ev, TOP_SUB, a[2], a[0]), map2(ev, TOP_SUB, a[1], a[0]));
+        Value zero = vscalar(T_FLOAT, ev->zero), one = vscalar(T_FLOAT, ev->one);
+        t = map3(ev, TOP_CLAMP, t, zero, one);
+        Value three_minus = map2(ev, TOP_SUB, vscalar(T_FLOAT, k(ev, 3)),
+                                 map2(ev, TOP_MUL, vscalar(T_FLOAT, k(ev, 2)), t));
+        return map2(ev, TOP_MUL, map2(ev, TOP_MUL, t, t), three_minus);
+    }
+    case B_LENGTH: return vscalar(T_FLOAT, length_node(ev, a[0]));
+    case B_DISTANCE: return vscalar(T_FLOAT, length_node(ev, map2(ev, TOP_SUB, a[0], a[1])));
+    case B_DOT: return vscalar(T_FLOAT, dot_nodes(ev, a[0], a[1]));
+    case B_CROSS: {
+        TNode c[3];
+        for (int i = 0; i < 3; i++) {
+            int j = (i + 1) % 3, l = (i + 2) % 3;
+            c[i] = op2(ev, TOP_SUB, op2(ev, TOP_MUL, a[0].c[j], a[1].c[l]),
+                       op2(ev, TOP_MUL, a[0].c[l], a[1].c[j]));
+        }
+        return vnum(T_VEC3, c);
+    }
+    case B_NORMALIZE: {
+        /* normalize(0) is 0 here, never NaN */
+        TNode len = length_node(ev, a[0]);
+        TNode safe = op2(ev, TOP_MAX, len, k(ev, 1e-30f));
+        return map2(ev, TOP_DIV, a[0], vscalar(T_FLOAT, safe));
+    }
+    case B_REFLECT: {
+        TNode d2 = op2(ev, TOP_MUL, k(ev, 2), dot_nodes(ev, a[1], a[0]));
+        return map2(ev, TOP_SUB, a[0], map2(ev, TOP_MUL, vscalar(T_FLOAT, d2), a[1]));
+    }
+    case B_RADIANS: return map2(ev, TOP_MUL, a[0], vscalar(T_FLOAT, k(ev, (float)(M_PI / 180.0))));
+    case B_DEGREES: return map2(ev, TOP_MUL, a[0], vscalar(T_FLOAT, k(ev, (float)(180.0 / M_PI))));
+    case B_FLOAT: r.type = T_FLOAT; r.c[0] = a[0].c[0]; r.record = a[0].record; return r;
+    case B_INT: {
+        TNode x = a[0].c[0];
+        TNode t = op2(ev, TOP_MUL, op1(ev, TOP_SIGN, x), op1(ev, TOP_FLOOR, op1(ev, TOP_ABS, x)));
+        return vscalar(T_INT, t);
+    }
+    case B_BOOL: return vscalar(T_BOOL, op2(ev, TOP_NE, a[0].c[0], ev->zero));
+    case B_VEC2:
+    case B_VEC3:
+    case B_VEC4: {
+        int w = b == B_VEC2 ? 2 : b == B_VEC3 ? 3 : 4;
+        TNode c[4];
+        int m = 0;
+        if (n == 1 && type_width(a[0].type) == 1) {
+            for (int i = 0; i < w; i++)
+                c[i] = a[0].c[0];
+        } else {
+            for (int i = 0; i < n && m < w; i++)
+                for (int j = 0; j < type_width(a[i].type) && m < w; j++)
+                    c[m++] = a[i].c[j];
+            for (; m < w; m++)
+                c[m] = ev->zero;
+        }
+        return vnum(type_vec(w), c);
+    }
+    case B_COLOR: {
+        Value rec = {0};
+        rec.type = T_RECORD;
+        Record *rc = arena_alloc(ev->arena, sizeof *rc);
+        rc->n = 1;
+        rc->fields = arena_alloc(ev->arena, sizeof(Field));
+        rc->fields[0] = (Field){"color", e->u.call.args[1]->loc, e->u.call.args[1]};
+        rc->values = arena_alloc(ev->arena, sizeof(Value *));
+        rc->values[0] = &a[1];
+        rec.record = rc;
+        Value v = eval_material_record(ev, e, a[0], rec);
+        if (v.shape)
+            v.shape->name = "color";
+        return v;
+    }
+    case B_MATERIAL: return eval_material_record(ev, e, a[0], a[1]);
+    case B_LIPSCHITZ: {
+        float L;
+        if (!const_float(ev, a[1], e->u.call.args[1], "a Lipschitz bound", &L))
+            return a[0];
+        if (!(L > 0) || isinf(L)) {
+            eval_error(ev, e->u.call.args[1]->loc, "Lipschitz bound must be positive and finite, found %g", L);
+            return a[0];
+        }
+        return annotate(ev, e, b, a[0], L);
+    }
+    case B_EXACT:
+    case B_BOUND:
+    case B_PRESERVE: return annotate(ev, e, b, a[0], 1);
+    case B_LIP: return vscalar(T_FLOAT, k(ev, a[0].shape ? a[0].shape->lipschitz : 1));
+    case B_BOUNDS_LO: return shape_bounds(ev, a[0].shape, false);
+    case B_BOUNDS_HI: return shape_bounds(ev, a[0].shape, true);
+    case B_HARD: {
+        Value v = {0};
+        v.type = T_SHADOW;
+        v.shadow = SHADOW_HARD;
+        return v;
+    }
+    case B_SOFT: {
+        Value v = {0};
+        v.type = T_SHADOW;
+        v.shadow = SHADOW_SOFT;
+        if (!const_float(ev, a[0], e->u.call.args[0], "soft shadow sharpness", &v.shadow_k))
+            return v;
+        if (!(v.shadow_k > 0))
+            eval_error(ev, e->u.call.args[0]->loc, "soft shadow sharpness must be positive, found %g", v.shadow_k);
+        return v;
+    }
+    case B_REQUIRE: {
+        float c;
+        if (!is_const(ev, a[0].c[0], &c)) {
+            eval_error(ev, e->loc, "require() needs a compile-time condition");
+        } else if (c == 0) {
+            const char *msg = n > 1 && a[1].str ? a[1].str : "requirement failed";
+            eval_error(ev, e->loc, "%s", msg);
+        }
+        Value v = {0};
+        v.type = T_VOID;
+        return v;
+    }
+    default:
+        eval_error(ev, e->loc, "'%s' cannot be evaluated here", builtin_name(b));
+        return r;
+    }
+}
+
+/* ---- expressions ----------------------------------------------------------- */
+
+static bool has_material_value(const Value *v) { return type_width(v->type) == 1 && MAT(*v); }
+
+static Value eval_arith(Eval *ev, int op, Value a, Value b)
+{
+    TapeOp top = op == OP_ADD ? TOP_ADD : op == OP_SUB ? TOP_SUB : op == OP_MUL ? TOP_MUL : TOP_DIV;
+    Value r = map2(ev, top, a, b);
+    if (type_width(r.type) == 1) {
+        bool ma = has_material_value(&a), mb = has_material_value(&b);
+        if (ma != mb)
+            r.record = ma ? a.record : b.record;
+    }
+    return r;
+}
+
+static Value eval_compare(Eval *ev, int op, Value a, Value b)
+{
+    TapeOp top;
+    switch (op) {
+    case OP_LT: top = TOP_LT; break;
+    case OP_GT: top = TOP_GT; break;
+    case OP_LE: top = TOP_LE; break;
+    case OP_GE: top = TOP_GE; break;
+    case OP_EQ: top = TOP_EQ; break;
+    default: top = TOP_NE; break;
+    }
+    int w = type_width(a.type) > type_width(b.type) ? type_width(a.type) : type_width(b.type);
+    Value r = map2(ev, top, a, b);
+    TNode acc = r.c[0];
+    for (int i = 1; i < w; i++)
+        acc = op2(ev, top == TOP_NE ? TOP_OR : TOP_AND, acc, r.c[i]);
+    return vscalar(T_BOOL, acc);
+}
+
+static Value call_shape_op(Eval *ev, const Expr *e, const char *name, Value a, Value b)
+{
+    Symbol *sym = sema_lookup(ev->s->prog, name);
+    while (sym && sym->kind == SYM_FN && sym->fn->nparams != 2)
+        sym = sym->next;
+    if (!sym || sym->kind != SYM_FN) {
+        eval_error(ev, e->loc, "'%s' is not defined", name);
+        return a;
+    }
+    Value args[2] = {a, b};
+    return call_fn(ev, sym->fn, args, e->loc);
+}
+
+static Value eval_binary(Eval *ev, const Expr *e)
+{
+    int op = e->u.binary.op;
+    if (op == OP_AND || op == OP_OR) {
+        Value a = eval_expr(ev, e->u.binary.a);
+        float c;
+        if (is_const(ev, a.c[0], &c) && ((op == OP_AND && c == 0) || (op == OP_OR && c != 0)))
+            return a;   /* short circuit on a constant */
+        Value b = eval_expr(ev, e->u.binary.b);
+        return vscalar(T_BOOL, op2(ev, op == OP_AND ? TOP_AND : TOP_OR, a.c[0], b.c[0]));
+    }
+    Value a = eval_expr(ev, e->u.binary.a);
+    Value b = eval_expr(ev, e->u.binary.b);
+    if (ev->failed)
+        return a;
+    if (a.type == T_SHAPE || b.type == T_SHAPE) {
+        const char *name = op == OP_UNION ? "union" : op == OP_INTERSECT ? "intersect" : "subtract";
+        return call_shape_op(ev, e, name, a, b);
+    }
+    switch (op) {
+    case OP_ADD:
+    case OP_SUB:
+    case OP_MUL:
+    case OP_DIV: return eval_arith(ev, op, a, b);
+    default: return eval_compare(ev, op, a, b);
+    }
+}
+
+static int swizzle_index(char ch)
+{
+    switch (ch) {
+    case 'x': case 'r': return 0;
+    case 'y': case 'g': return 1;
+    case 'z': case 'b': return 2;
+    case 'w': case 'a': return 3;
+    }
+    return -1;
+}
+
+static Value eval_call(Eval *ev, const Expr *e)
+{
+    int n = e->u.call.nargs;
+    Value *args = arena_alloc(ev->arena, sizeof(Value) * (size_t)(n + 1));
+    SrcLoc saved_user = ev->user_loc;
+    if (in_user_code(e->loc))
+        ev->user_loc = e->loc;
+    for (int i = 0; i < n && !ev->failed; i++)
+        args[i] = eval_expr(ev, e->u.call.args[i]);
+    Value r = {0};
+    r.type = T_FLOAT;
+    r.c[0] = ev->zero;
+    const Symbol *fn = e->u.call.fn;
+    if (ev->failed) {
+        /* nothing */
+    } else if (!fn) {
+        Value s = eval_expr(ev, e->u.call.callee);
+        if (s.type == T_SHAPE && s.shape && n == 1)
+            r = apply_shape(ev, s.shape, args[0].c, e->loc);
+        else
+            eval_error(ev, e->loc, "only a shape can be applied to a point");
+    } else if (fn->kind == SYM_BUILTIN) {
+        r = eval_builtin(ev, e, fn->builtin, args, n);
+    } else if (fn->kind == SYM_FN) {
+        const FnDecl *decl = fn->fn;
+        if (n > decl->nparams && decl->nparams == 2) {
+            /* union(a, b, c, ...) folds left */
+            r = call_fn(ev, decl, args, e->loc);
+            for (int i = 2; i < n && !ev->failed; i++) {
+                Value pair[2] = {r, args[i]};
+                r = call_fn(ev, decl, pair, e->loc);
+            }
+        } else {
+            r = call_fn(ev, decl, args, e->loc);
+        }
+    } else {
+        Value *v = lookup(ev, fn);
+        if (v && v->type == T_SHAPE && v->shape && n == 1)
+            r = apply_shape(ev, v->shape, args[0].c, e->loc);
+        else
+            eval_error(ev, e->loc, "only a shape can be applied to a point");
+    }
+    ev->user_loc = saved_user;
+    return r;
+}
+
+static Value eval_expr_raw(Eval *ev, const Expr *e)
+{
+    Value r = {0};
+    r.type = T_FLOAT;
+    r.c[0] = ev->zero;
+    if (ev->failed)
+        return r;
+    switch (e->kind) {
+    case E_NUMBER:
+        return vscalar(e->u.num.is_int ? T_INT : T_FLOAT, k(ev, (float)e->u.num.value));
+    case E_BOOL:
+        return vscalar(T_BOOL, e->u.boolean ? ev->one : ev->zero);
+    case E_STRING:
+        r.type = T_STRING;
+        r.str = e->u.str;
+        return r;
+    case E_NAME: {
+        const Symbol *sym = e->u.name.sym;
+        if (!sym)
+            break;
+        if (sym->kind == SYM_POINT) {
+            for (Frame *f = ev->frame; f; f = NULL)
+                if (f->shape)
+                    return vnum(T_VEC3, f->point);
+            eval_error(ev, e->loc, "'%s' is only defined inside its sdf literal", sym->name);
+            return r;
+        }
+        if (sym->kind == SYM_BUILTIN)
+            return eval_builtin(ev, e, sym->builtin, NULL, 0);
+        Value *v = lookup(ev, sym);
+        if (!v) {
+            eval_error(ev, e->loc, "'%s' has no value here", sym->name);
+            return r;
+        }
+        return *v;
+    }
+    case E_VECTOR: {
+        TNode c[4] = {-1, -1, -1, -1};
+        for (int i = 0; i < e->u.vec.n && i < 4; i++)
+            c[i] = eval_expr(ev, e->u.vec.items[i]).c[0];
+        return vnum(type_vec(e->u.vec.n), c);
+    }
+    case E_UNARY: {
+        Value a = eval_expr(ev, e->u.unary.a);
+        if (e->u.unary.op == OP_NOT || e->u.unary.op == '!')
+            return vscalar(T_BOOL, op1(ev, TOP_NOT, a.c[0]));
+        Value n = map1(ev, TOP_NEG, a);
+        n.record = type_width(a.type) == 1 ? a.record : NULL;
+        return n;
+    }
+    case E_BINARY:
+        return eval_binary(ev, e);
+    case E_TERNARY: {
+        Value c = eval_expr(ev, e->u.ternary.cond);
+        float cv;
+        if (is_const(ev, c.c[0], &cv))
+            return eval_expr(ev, cv != 0 ? e->u.ternary.a : e->u.ternary.b);
+        Value a = eval_expr(ev, e->u.ternary.a);
+        Value b = eval_expr(ev, e->u.ternary.b);
+        return select_value(ev, c.c[0], a, b);
+    }
+    case E_CALL:
+        return eval_call(ev, e);
+    case E_MEMBER: {
+        Value o = eval_expr(ev, e->u.member.obj);
+        const char *sw = e->u.member.name;
+        int n = (int)strlen(sw);
+        TNode c[4] = {-1, -1, -1, -1};
+        for (int i = 0; i < n && i < 4; i++) {
+            int idx = swizzle_index(sw[i]);
+            c[i] = idx >= 0 ? o.c[idx] : ev->zero;
+        }
+        return vnum(type_vec(n), c);
+    }
+    case E_INDEX: {
+        Value o = eval_expr(ev, e->u.index.obj);
+        Value i = eval_expr(ev, e->u.index.index);
+        float f;
+        if (!is_const(ev, i.c[0], &f) || f < 0 || f >= type_width(o.type)) {
+            eval_error(ev, e->u.index.index->loc, "index must be a constant from 0 to %d",
+                       type_width(o.type) - 1);
+            return r;
+        }
+        return vscalar(T_FLOAT, o.c[(int)f]);
+    }
+    case E_SDF:
+        return make_literal(ev, e);
+    case E_RECORD: {
+        Record *rc = arena_alloc(ev->arena, sizeof *rc);
+        rc->n = e->u.record.n;
+        rc->fields = e->u.record.fields;
+        rc->values = arena_alloc(ev->arena, sizeof(Value *) * (size_t)(rc->n + 1));
+        for (int i = 0; i < rc->n; i++) {
+            rc->values[i] = arena_alloc(ev->arena, sizeof(Value));
+            *rc->values[i] = eval_expr(ev, e->u.record.fields[i].value);
+        }
+        r.type = T_RECORD;
+        r.record = rc;
+        return r;
+    }
+    }
+    return r;
+}
+
+static Value eval_expr(Eval *ev, const Expr *e)
+{
+    if (tb_node_count(ev->tb) > MAX_NODES) {
+        eval_error(ev, e->loc, "scene too large: more than %d operations after inlining", MAX_NODES);
+        ev->failed = true;
+    }
+    Value v = eval_expr_raw(ev, e);
+    if (e->type != T_ERROR && e->type != T_VOID && v.type != e->type)
+        v = convert(v, e->type);
+    return v;
+}
+
+/* ---- statements ------------------------------------------------------------ */
+
+/* The mask under which the current statement runs. */
+static TNode cur_live(Eval *ev)
+{
+    TNode m = ev->live;
+    m = op2(ev, TOP_AND, m, op1(ev, TOP_NOT, ev->returned));
+    m = op2(ev, TOP_AND, m, op1(ev, TOP_NOT, ev->broken));
+    m = op2(ev, TOP_AND, m, op1(ev, TOP_NOT, ev->continued));
+    return m;
+}
+
+static bool is_dead(Eval *ev, TNode m)
+{
+    float c;
+    return ev->failed || (is_const(ev, m, &c) && c == 0);
+}
+
+static void assign(Eval *ev, const Stmt *st, TNode live)
+{
+    const Expr *t = st->u.assign.target;
+    const Expr *base = t->kind == E_MEMBER ? t->u.member.obj : t;
+    Value *slot = base->kind == E_NAME ? lookup(ev, base->u.name.sym) : NULL;
+    if (!slot) {
+        eval_error(ev, t->loc, "cannot assign to this expression");
+        return;
+    }
+    Value rhs = eval_expr(ev, st->u.assign.value);
+    if (ev->failed)
+        return;
+    Value cur = t->kind == E_MEMBER ? eval_expr(ev, t) : *slot;
+    Value nv = rhs;
+    if (st->u.assign.op != '=')
+        nv = eval_arith(ev, st->u.assign.op, cur, rhs);
+    nv = convert(nv, cur.type);
+    Value updated = *slot;
+    if (t->kind == E_MEMBER) {
+        const char *sw = t->u.member.name;
+        for (int i = 0; sw[i] && i < 4; i++) {
+            int idx = swizzle_index(sw[i]);
+            if (idx >= 0)
+                updated.c[idx] = nv.c[type_width(nv.type) == 1 ? 0 : i];
+        }
+    } else {
+        updated = nv;
+    }
+    *slot = select_value(ev, live, updated, *slot);
+}
+
+static void exec_for(Eval *ev, const Stmt *st, TNode live)
+{
+    Value lo = eval_expr(ev, st->u.for_.lo), hi = eval_expr(ev, st->u.for_.hi);
+    float a, b;
+    if (ev->failed)
+        return;
+    if (!is_const(ev, lo.c[0], &a) || !is_const(ev, hi.c[0], &b)) {
+        eval_error(ev, st->loc, "loop bounds must be constants");
+        return;
+    }
+    if (a != floorf(a) || b != floorf(b)) {
+        eval_error(ev, st->loc, "loop bounds must be integers, found %g..%g", a, b);
+        return;
+    }
+    TNode saved_live = ev->live, saved_brk = ev->broken, saved_cont = ev->continued;
+    ev->live = live;
+    ev->broken = ev->zero;
+    for (float i = a; i < b && !ev->failed; i++) {
+        if (++ev->iterations > MAX_ITERATIONS) {
+            eval_error(ev, st->loc, "loops unroll to more than %d iterations", MAX_ITERATIONS);
+            break;
+        }
+        ev->continued = ev->zero;
+        if (is_dead(ev, cur_live(ev)))
+            break;
+        Frame *f = ev->frame;
+        bind(ev, f, st->u.for_.sym, vscalar(T_INT, k(ev, i)));
+        exec_stmt(ev, st->u.for_.body);
+    }
+    ev->live = saved_live;
+    ev->broken = saved_brk;
+    ev->continued = saved_cont;
+}
+
+static void exec_stmt(Eval *ev, const Stmt *st)
+{
+    if (!st)
+        return;
+    TNode live = cur_live(ev);
+    if (is_dead(ev, live))
+        return;
+    switch (st->kind) {
+    case S_BLOCK:
+        for (int i = 0; i < st->u.block.n; i++)
+            exec_stmt(ev, st->u.block.items[i]);
+        break;
+    case S_LET:
+    case S_VAR: {
+        Value v = eval_expr(ev, st->u.let.init);
+        if (st->u.let.decl != T_VOID && st->u.let.decl != T_ERROR)
+            v = convert(v, st->u.let.decl);
+        bind(ev, ev->frame, st->u.let.sym, v);
+        break;
+    }
+    case S_ASSIGN:
+        assign(ev, st, live);
+        break;
+    case S_IF: {
+        Value c = eval_expr(ev, st->u.if_.cond);
+        float cv;
+        if (ev->failed)
+            break;
+        if (is_const(ev, c.c[0], &cv)) {
+            exec_stmt(ev, cv != 0 ? st->u.if_.then : st->u.if_.els);
+            break;
+        }
+        TNode saved = ev->live;
+        ev->live = op2(ev, TOP_AND, saved, c.c[0]);
+        exec_stmt(ev, st->u.if_.then);
+        ev->live = op2(ev, TOP_AND, saved, op1(ev, TOP_NOT, c.c[0]));
+        exec_stmt(ev, st->u.if_.els);
+        ev->live = saved;
+        break;
+    }
+    case S_FOR:
+        exec_for(ev, st, live);
+        break;
+    case S_BREAK:
+        ev->broken = op2(ev, TOP_OR, ev->broken, live);
+        break;
+    case S_CONTINUE:
+        ev->continued = op2(ev, TOP_OR, ev->continued, live);
+        break;
+    case S_RETURN: {
+        Value v = eval_expr(ev, st->u.ret);
+        if (ev->failed)
+            break;
+        ev->result = ev->has_result ? select_value(ev, live, v, ev->result) : v;
+        ev->has_result = true;
+        ev->returned = op2(ev, TOP_OR, ev->returned, live);
+        break;
+    }
+    case S_EXPR:
+        eval_expr(ev, st->u.expr);
+        break;
+    }
+}
+
+/* ---- tapes ------------------------------------------------------------------ */
+
+static const Tape *shape_tape(Eval *ev, Shape *sh)
+{
+    TNode q[3] = {tb_input(ev->tb, 0), tb_input(ev->tb, 1), tb_input(ev->tb, 2)};
+    tb_set_tag(ev->tb, sh->id);
+    Value d = apply_shape(ev, sh, q, sh->loc);
+    tb_set_tag(ev->tb, -1);
+    if (ev->failed)
+        return NULL;
+    return tape_compile(ev->tb, &d.c[0], 1, ev->arena);
+}
+
+static Eval eval_init(Scene *s, DiagCtx *diag)
+{
+    Eval ev = {0};
+    ev.s = s;
+    ev.diag = diag;
+    ev.arena = s->arena;
+    ev.tb = s->tb;
+    ev.frame = &ev.globals;
+    ev.one = tb_const(s->tb, 1);
+    ev.zero = tb_const(s->tb, 0);
+    ev.live = ev.one;
+    ev.returned = ev.broken = ev.continued = ev.zero;
+    return ev;
+}
+
+/* The globals live in the scene so that the REPL can evaluate more. */
+typedef struct SceneState { Frame globals; } SceneState;
+
+/* ---- blocks ----------------------------------------------------------------- */
+
+static bool field_vec(Eval *ev, const Field *f, int width, float *out)
+{
+    Value v = eval_expr(ev, f->value);
+    if (ev->failed)
+        return false;
+    float c[4];
+    if (!value_const(ev->s, &v, c)) {
+        eval_error(ev, f->loc, "'%s' must be a constant", f->name);
+        return false;
+    }
+    int w = type_width(v.type);
+    for (int i = 0; i < width; i++)
+        out[i] = c[w == 1 ? 0 : i];
+    for (int i = 0; i < width; i++)
+        if (!isfinite(out[i])) {
+            eval_error(ev, f->value->loc, "'%s' must be finite", f->name);
+            return false;
+        }
+    return true;
+}
+
+static void range_error(Eval *ev, const Field *f, const char *what, float v)
+{
+    eval_error(ev, f->value->loc, "%s must be %s, found %g", f->name, what, v);
+}
+
+static void eval_camera(Eval *ev, const Item *it)
+{
+    Camera *c = &ev->s->camera;
+    for (int i = 0; i < it->u.block.n && !ev->failed; i++) {
+        const Field *f = &it->u.block.fields[i];
+        if (!strcmp(f->name, "from")) field_vec(ev, f, 3, c->from);
+        else if (!strcmp(f->name, "at")) field_vec(ev, f, 3, c->at);
+        else if (!strcmp(f->name, "up")) field_vec(ev, f, 3, c->up);
+        else if (!strcmp(f->name, "fov") && field_vec(ev, f, 1, &c->fov) && !(c->fov > 0 && c->fov < 180))
+            range_error(ev, f, "between 0 and 180 degrees", c->fov);
+    }
+    float d[3] = {c->at[0] - c->from[0], c->at[1] - c->from[1], c->at[2] - c->from[2]};
+    if (!ev->failed && d[0] == 0 && d[1] == 0 && d[2] == 0)
+        eval_error(ev, it->loc, "camera 'from' and 'at' are the same point");
+}
+
+static void eval_light(Eval *ev, const Item *it)
+{
+    Light l = {0};
+    l.kind = LIGHT_DIRECTIONAL;
+    l.dir[0] = -1, l.dir[1] = -2, l.dir[2] = -1;
+    l.color[0] = l.color[1] = l.color[2] = 1;
+    l.intensity = 1;
+    l.loc = it->loc;
+    bool has_dir = false, has_pos = false;
+    for (int i = 0; i < it->u.block.n && !ev->failed; i++) {
+        const Field *f = &it->u.block.fields[i];
+        if (!strcmp(f->name, "dir")) has_dir = field_vec(ev, f, 3, l.dir);
+        else if (!strcmp(f->name, "pos")) has_pos = field_vec(ev, f, 3, l.pos);
+        else if (!strcmp(f->name, "color")) field_vec(ev, f, 3, l.color);
+        else if (!strcmp(f->name, "intensity") && field_vec(ev, f, 1, &l.intensity) && l.intensity < 0)
+            range_error(ev, f, "at least 0", l.intensity);
+        else if (!strcmp(f->name, "shadow")) {
+            Value v = eval_expr(ev, f->value);
+            if (v.type == T_SHADOW) {
+                l.shadow = v.shadow;
+                l.shadow_k = v.shadow_k;
+            }
+        }
+    }
+    if (ev->failed)
+        return;
+    if (has_dir && has_pos) {
+        eval_error(ev, it->loc, "a light has either 'dir' (directional) or 'pos' (point), not both");
+        return;
+    }
+    if (has_pos)
+        l.kind = LIGHT_POINT;
+    float len = sqrtf(l.dir[0] * l.dir[0] + l.dir[1] * l.dir[1] + l.dir[2] * l.dir[2]);
+    if (l.kind == LIGHT_DIRECTIONAL && !(len > 0)) {
+        eval_error(ev, it->loc, "light direction must not be zero");
+        return;
+    }
+    for (int i = 0; i < 3; i++)
+        l.dir[i] /= len;
+    Scene *s = ev->s;
+    Light *nl = arena_alloc(ev->arena, sizeof(Light) * (size_t)(s->nlights + 1));
+    if (s->nlights)
+        memcpy(nl, s->lights, sizeof(Light) * (size_t)s->nlights);
+    nl[s->nlights++] = l;
+    s->lights = nl;
+}
+
+static bool field_int(Eval *ev, const Field *f, int lo, int hi, int *out)
+{
+    float v;
+    if (!field_vec(ev, f, 1, &v))
+        return false;
+    if (v != floorf(v) || v < lo || v > hi) {
+        char what[64];
+        snprintf(what, sizeof what, "a whole number from %d to %d", lo, hi);
+        range_error(ev, f, what, v);
+        return false;
+    }
+    *out = (int)v;
+    return true;
+}
+
+static void eval_render(Eval *ev, const Item *it)
+{
+    RenderSettings *r = &ev->s->render;
+    bool fog_color = false;
+    for (int i = 0; i < it->u.block.n && !ev->failed; i++) {
+        const Field *f = &it->u.block.fields[i];
+        const char *n = f->name;
+        float v;
+        if (!strcmp(n, "size")) {
+            float sz[2];
+            if (field_vec(ev, f, 2, sz)) {
+                if (sz[0] != floorf(sz[0]) || sz[1] != floorf(sz[1]) || sz[0] < 1 || sz[1] < 1 ||
+                    sz[0] > 16384 || sz[1] > 16384)
+                    eval_error(ev, f->value->loc, "size must be two whole numbers from 1 to 16384, found [%g, %g]",
+                               sz[0], sz[1]);
+                else
+                    r->width = (int)sz[0], r->height = (int)sz[1];
+            }
+        } else if (!strcmp(n, "width")) field_int(ev, f, 1, 16384, &r->width);
+        else if (!strcmp(n, "height")) field_int(ev, f, 1, 16384, &r->height);
+        else if (!strcmp(n, "background")) field_vec(ev, f, 3, r->background);
+        else if (!strcmp(n, "ambient")) field_vec(ev, f, 3, r->ambient);
+        else if (!strcmp(n, "ao")) field_int(ev, f, 0, 64, &r->ao);
+        else if (!strcmp(n, "ao_radius")) { if (field_vec(ev, f, 1, &r->ao_radius) && !(r->ao_radius > 0)) range_error(ev, f, "positive", r->ao_radius); }
+        else if (!strcmp(n, "fog")) { if (field_vec(ev, f, 1, &r->fog) && r->fog < 0) range_error(ev, f, "at least 0", r->fog); }
+        else if (!strcmp(n, "fog_color")) fog_color = field_vec(ev, f, 3, r->fog_color);
+        else if (!strcmp(n, "bounces")) field_int(ev, f, 0, 16, &r->bounces);
+        else if (!strcmp(n, "aa")) field_int(ev, f, 1, 16, &r->aa);
+        else if (!strcmp(n, "eps")) { if (field_vec(ev, f, 1, &v) && !(v > 0)) range_error(ev, f, "positive", v); else r->eps = v; }
+        else if (!strcmp(n, "max_steps")) field_int(ev, f, 1, 100000, &r->max_steps);
+        else if (!strcmp(n, "relax")) { if (field_vec(ev, f, 1, &v) && !(v >= 1 && v < 2)) range_error(ev, f, "from 1 to below 2", v); else r->relax = v; }
+        else if (!strcmp(n, "max_dist")) { if (field_vec(ev, f, 1, &v) && !(v > 0)) range_error(ev, f, "positive", v); else r->max_dist = v; }
+    }
+    if (!fog_color)
+        memcpy(r->fog_color, r->background, sizeof r->fog_color);
+}
+
+static void settings_defaults(Scene *s)
+{
+    Camera *c = &s->camera;
+    c->from[0] = 0, c->from[1] = 1, c->from[2] = 5;
+    c->at[0] = c->at[1] = c->at[2] = 0;
+    c->up[0] = 0, c->up[1] = 1, c->up[2] = 0;
+    c->fov = 45;
+    RenderSettings *r = &s->render;
+    r->width = 640;
+    r->height = 480;
+    r->aa = 1;
+    r->ao = 0;
+    r->ao_radius = 0.5f;
+    r->fog = 0;
+    r->background[0] = 0.7f, r->background[1] = 0.8f, r->background[2] = 1.0f;
+    r->ambient[0] = 0.08f, r->ambient[1] = 0.09f, r->ambient[2] = 0.11f;
+    r->bounces = 1;
+    r->eps = 0.5f;
+    r->eps_floor = 1e-5f;
+    r->max_steps = 256;
+    r->relax = 1;
+    r->max_dist = 100;
+    r->normals = NORMALS_CENTRAL;
+    memcpy(r->fog_color, r->background, sizeof r->fog_color);
+}
+
+/* ---- the scene ---------------------------------------------------------------- */
+
+static void eval_global_let(Eval *ev, Item *it)
+{
+    Value v = eval_expr(ev, it->u.let.init);
+    if (it->u.let.decl != T_VOID && it->u.let.decl != T_ERROR)
+        v = convert(v, it->u.let.decl);
+    if (it->u.let.sym)
+        bind(ev, &ev->globals, it->u.let.sym, v);
+}
+
+static bool lower_root(Eval *ev)
+{
+    Scene *s = ev->s;
+    TNode q[3] = {tb_input(s->tb, 0), tb_input(s->tb, 1), tb_input(s->tb, 2)};
+    Value d = apply_shape(ev, s->root, q, s->root->loc);
+    if (ev->failed)
+        return false;
+    MatVal *m = mat_or_default(ev, &d);
+    TNode outs[1 + MAT_CHANNELS];
+    outs[0] = d.c[0];
+    memcpy(outs + 1, m->ch, sizeof m->ch);
+    s->dist = tape_compile(s->tb, outs, 1, s->arena);
+    s->mat = tape_compile(s->tb, outs, 1 + MAT_CHANNELS, s->arena);
+    s->lipschitz = s->root->lipschitz;
+    float lo[3] = {-1e3f, -1e3f, -1e3f}, hi[3] = {1e3f, 1e3f, 1e3f};
+    if (tape_bounds(s->dist, lo, hi, 10, s->bounds_lo, s->bounds_hi)) {
+        s->bounded = true;
+        for (int i = 0; i < 3; i++)
+            if (s->bounds_lo[i] <= -1e3f || s->bounds_hi[i] >= 1e3f)
+                s->bounded = false;
+    } else {
+        for (int i = 0; i < 3; i++)
+            s->bounds_lo[i] = -1, s->bounds_hi[i] = 1;
+        s->bounded = true;
+    }
+    return true;
+}
+
+Scene *scene_build(Program *prog, DiagCtx *diag, bool scene_required)
+{
+    Scene *s = arena_alloc(prog->arena, sizeof *s);
+    s->prog = prog;
+    s->arena = prog->arena;
+    s->tb = tb_new(prog->arena);
+    settings_defaults(s);
+    Eval ev = eval_init(s, diag);
+    const Item *scene_item = NULL;
+    bool have_light = false;
+    for (int mi = 0; mi < prog->nmodules && !ev.failed; mi++) {
+        Module *m = prog->modules[mi];
+        for (int i = 0; i < m->nitems && !ev.failed; i++) {
+            Item *it = m->items[i];
+            switch (it->kind) {
+            case I_LET: eval_global_let(&ev, it); break;
+            case I_CAMERA: if (m == prog->main) eval_camera(&ev, it); break;
+            case I_LIGHT: if (m == prog->main) { eval_light(&ev, it); have_light = true; } break;
+            case I_RENDER: if (m == prog->main) eval_render(&ev, it); break;
+            case I_SCENE: if (m == prog->main) scene_item = it; break;
+            default: break;
+            }
+        }
+    }
+    if (!ev.failed && !have_light) {
+        Item fake = {0};
+        fake.kind = I_LIGHT;
+        eval_light(&ev, &fake);
+    }
+    if (!ev.failed && scene_item) {
+        Value root = eval_expr(&ev, scene_item->u.scene);
+        if (!ev.failed && (root.type != T_SHAPE || !root.shape))
+            eval_error(&ev, scene_item->u.scene->loc, "the scene must be a shape");
+        else if (!ev.failed)
+            s->root = root.shape;
+    } else if (!ev.failed && scene_required) {
+        SrcLoc at = {prog->main ? prog->main->path : NULL, 1, 1};
+        eval_error(&ev, at, "no scene: add 'scene <shape>;'");
+    }
+    if (!ev.failed && s->root)
+        lower_root(&ev);
+    if (ev.failed || diag_error_count(diag) > 0)
+        return NULL;
+    SceneState *st = arena_alloc(s->arena, sizeof *st);
+    st->globals = ev.globals;
+    s->state = st;
+    return s;
+}
+
+Tape *scene_shape_tape(Scene *s, Shape *sh)
+{
+    DiagCtx *diag = diag_new();
+    Eval ev = eval_init(s, diag);
+    ev.globals = s->state->globals;
+    const Tape *t = shape_tape(&ev, sh);
+    diag_free(diag);
+    return (Tape *)t;
+}
+
+bool scene_eval_expr(Scene *s, DiagCtx *diag, const Expr *e, Value *out)
+{
+    Eval ev = eval_init(s, diag);
+    ev.globals = s->state->globals;
+    *out = eval_expr(&ev, e);
+    s->state->globals = ev.globals;
+    return !ev.failed;
+}
+
+bool scene_define(Scene *s, DiagCtx *diag, Item *let_item)
+{
+    Eval ev = eval_init(s, diag);
+    ev.globals = s->state->globals;
+    eval_global_let(&ev, let_item);
+    if (!ev.failed)
+        s->state->globals = ev.globals;
+    return !ev.failed;
+}
