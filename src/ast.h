@@ -83,7 +83,11 @@ struct Expr {
         struct { const char *id; Symbol *sym; } name;          /* sym: sema */
         struct { Expr **items; int n; } vec;
         struct { int op; Expr *a; } unary;
-        struct { int op; Expr *a, *b; } binary;
+        struct {
+            int op;
+            Expr *a, *b;
+            Symbol *fn;             /* sema: union/intersect/subtract for '|' '&' '-' on shapes, else NULL */
+        } binary;
         struct { Expr *cond, *a, *b; } ternary;
         struct {
             Expr *callee;
