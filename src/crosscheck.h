@@ -45,4 +45,23 @@ typedef struct CrossCheckReport {
 bool crosscheck_scene(const Scene *s, int min_points, double tolerance,
                       CrossCheckReport *r, char *err, size_t errlen);
 
+/* The defaults of `sdfc --cross-check`: |d_gl - d_cpu| <= 1e-4 * max(1, |d_cpu|)
+ * at 4,096 points or more. */
+#define CROSSCHECK_TOLERANCE 1e-4
+#define CROSSCHECK_MIN_POINTS 4096
+
+/* Fills r from the two evaluations of n points (xyz interleaved): max and
+ * 99th percentile of |gl - cpu|, the max scaled difference and where it is;
+ * pass when it is within tolerance (<= 0: CROSSCHECK_TOLERANCE).  Two NaNs
+ * agree, one NaN differs infinitely. */
+void crosscheck_compare(const float *xyz, const float *gl, const float *cpu, int n,
+                        double tolerance, CrossCheckReport *r);
+
+/* The full shader (glsl_emit GLSL_FULL with rs; NULL: the scene's settings)
+ * rendered on llvmpipe at rs->width × rs->height: rgb receives W*H*3
+ * floats, row 0 on top, as the shader writes them.  false with err when
+ * the GLSL backend or GL failed (`sdfc --gl-render`). */
+bool crosscheck_render_gl(const Scene *s, const RenderSettings *rs, float *rgb,
+                          char *err, size_t errlen);
+
 #endif
