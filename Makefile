@@ -80,7 +80,7 @@ $(BUILD)/tests/%: tests/unit/%.c $(LIB_OBJ)
 unit: $(UNIT_BIN)
 
 deps:
-	@sh .ci/deps.sh
+	@bash .ci/deps.sh
 
 run: deps
 	@$(MAKE) --no-print-directory all
@@ -89,20 +89,20 @@ run: deps
 
 # The whole suite (tests/run.sh), then the sanitizer build of it.
 test: all unit
-	@sh tests/run.sh $(BUILD)
+	@bash tests/run.sh $(BUILD)
 	@$(MAKE) --no-print-directory test-asan
 
 test-fast: all unit
-	@SDFC_FAST=1 sh tests/run.sh $(BUILD)
+	@SDFC_FAST=1 bash tests/run.sh $(BUILD)
 
 test-asan:
 	@$(MAKE) --no-print-directory BUILD=build-asan \
 	    CFLAGS="-O1 -g -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer" \
 	    LDFLAGS="-fsanitize=address,undefined" all unit
-	@SDFC_SANITIZE=1 ASAN_OPTIONS=detect_leaks=1 sh tests/run.sh build-asan
+	@SDFC_SANITIZE=1 ASAN_OPTIONS=detect_leaks=1 bash tests/run.sh build-asan
 
 bench: all
-	@sh tests/bench.sh $(BUILD)
+	@bash tests/bench.sh $(BUILD)
 
 install: all
 	install -d $(DESTDIR)$(PREFIX)/bin $(DESTDIR)$(PREFIX)/lib/sdfc $(DESTDIR)$(PREFIX)/share/man/man1
@@ -113,4 +113,4 @@ install: all
 clean:
 	rm -rf build build-asan
 
--include $(OBJ:.o=.d)
+-include $(OBJ:.o=.d) $(UNIT_BIN:=.d)

@@ -1,0 +1,133 @@
+#!/bin/bash
+# run.sh BUILD_DIR: the whole test suite (what `make test` runs).
+#
+# Groups, in order, one line each:
+#   unit/test_*     every cmocka binary BUILD/tests/test_* (built by `make unit`)
+#   golden          tests/golden.sh: tests/errors/*.sdf against their .err
+#   closed_form     tests/closed_form.py BUILD
+#   threads         tests/threads.sh: --threads 1 vs 2 give the same image and counts
+#   mutate          tests/mutate.py BUILD N: mutated examples through --check
+#   t_*.sh, *.test.sh   every such script under tests/ (GLSL, cross-check,
+#                   browser, REPL, ...), run as `bash SCRIPT BUILD_DIR`
+# then `N passed, M failed`; exit status 1 when anything failed.
+#
+# A group passes with exit 0, is skipped with exit 77 (a missing tool
+# outside CI; under CI=true a skip counts as a failure) and fails otherwise.
+# Its output goes to BUILD/test-logs/NAME.log; the last line is shown as its
+# summary and the tail of the log when it fails.  Environment of the groups:
+# see tests/lib.sh.
+#
+# SDFC_SANITIZE=1 (make test-asan): the same groups, fewer mutations, longer
+# time limits.  SDFC_FAST=1 (make test-fast): fewer mutations and the
+# optional groups' own quick modes.  MUTATE_N overrides the mutation count.
+set -u
+
+if [ $# -lt 1 ]; then
+    echo "usage: tests/run.sh BUILD_DIR" >&2
+    exit 2
+fi
+cd "$(dirname "$0")/.."
+ROOT=$(pwd)
+if [ ! -d "$1" ]; then
+    echo "run.sh: no build folder $1 (run make first)" >&2
+    exit 2
+fi
+BUILD_ABS=$(cd "$1" && pwd)
+BUILD=$1
+
+export SDFC="$BUILD_ABS/sdfc" SDFC_BUILD="$BUILD_ABS" SDFC_ROOT="$ROOT"
+export SDFC_SANITIZE="${SDFC_SANITIZE:-0}" SDFC_FAST="${SDFC_FAST:-0}"
+export CMOCKA_MESSAGE_OUTPUT=stdout
+export LC_ALL=C.UTF-8
+scale=1
+if [ "$SDFC_SANITIZE" = 1 ]; then
+    # A sanitizer report must never look like the scene's exit status 1.
+    export ASAN_OPTIONS="${ASAN_OPTIONS:+$ASAN_OPTIONS:}exitcode=86:abort_on_error=0"
+    export UBSAN_OPTIONS="${UBSAN_OPTIONS:+$UBSAN_OPTIONS:}print_stacktrace=1:halt_on_error=1:exitcode=87"
+    export LSAN_OPTIONS="${LSAN_OPTIONS:+$LSAN_OPTIONS:}exitcode=88:suppressions=$ROOT/tests/lsan.supp"
+    scale=3
+fi
+mutations=${MUTATE_N:-5000}
+if [ "$SDFC_SANITIZE" = 1 ]; then mutations=${MUTATE_N:-500}; fi
+if [ "$SDFC_FAST" = 1 ]; then mutations=${MUTATE_N:-300}; fi
+
+LOGS="$BUILD_ABS/test-logs"
+rm -rf "$LOGS"
+mkdir -p "$LOGS"
+
+passed=0 failed=0 skipped=0
+failed_names=()
+
+# group NAME TIMEOUT_S CMD...: runs one group and prints its line.
+group() {
+    local name=$1 limit=$(( $2 * scale )) log t0 t1 st status last
+    shift 2
+    log="$LOGS/${name//\//_}.log"
+    t0=$(date +%s.%N)
+    timeout -k 10 "$limit" "$@" >"$log" 2>&1 </dev/null
+    st=$?
+    t1=$(date +%s.%N)
+    last=$(grep -v '^[[:space:]]*$' "$log" | tail -n 1 | cut -c1-100)
+    if [ $st -eq 0 ]; then
+        status=PASS; passed=$((passed + 1))
+    elif [ $st -eq 77 ] && [ "${CI:-}" != true ]; then
+        status=SKIP; skipped=$((skipped + 1))
+    else
+        status=FAIL; failed=$((failed + 1)); failed_names+=("$name")
+        if [ $st -eq 124 ] || [ $st -eq 137 ]; then last="timed out after ${limit} s"; fi
+        if [ $st -eq 77 ]; then last="skipped, which CI counts as a failure: $last"; fi
+    fi
+    printf '%-4s %-24s %6.1fs  %s\n' "$status" "$name" "$(awk "BEGIN { print $t1 - $t0 }")" "$last"
+    if [ $status = FAIL ]; then
+        echo "     --- last lines of $log:"
+        tail -n 25 "$log" | sed 's/^/     | /'
+    fi
+}
+
+mode=
+[ "$SDFC_SANITIZE" = 1 ] && mode=" (ASan+UBSan)"
+[ "$SDFC_FAST" = 1 ] && mode="$mode (fast)"
+echo "== sdfc tests: $BUILD$mode"
+
+if [ ! -x "$SDFC" ]; then
+    echo "FAIL build: $SDFC does not exist"
+    failed=$((failed + 1))
+fi
+
+# 1. unit tests
+for src in tests/unit/test_*.c; do
+    [ -e "$src" ] || continue
+    name=$(basename "$src" .c)
+    if [ ! -x "$BUILD_ABS/tests/$name" ]; then
+        group "unit/$name" 5 sh -c "echo 'not built: $BUILD/tests/$name'; exit 1"
+    else
+        group "unit/$name" 300 "$BUILD_ABS/tests/$name"
+    fi
+done
+
+# 2.-5. the data-driven groups
+group golden 300 bash tests/golden.sh "$BUILD_ABS"
+if [ -f tests/closed_form.py ]; then
+    group closed_form 600 python3 tests/closed_form.py "$BUILD_ABS"
+else
+    group closed_form 5 sh -c "echo 'skip: tests/closed_form.py does not exist yet'; exit 77"
+fi
+group threads 300 bash tests/threads.sh "$BUILD_ABS"
+group mutate 600 python3 tests/mutate.py "$BUILD_ABS" "$mutations"
+
+# 6. plug-in groups
+for t in tests/t_*.sh tests/*.test.sh; do
+    [ -f "$t" ] || continue
+    name=$(basename "$t"); name=${name%.sh}; name=${name%.test}
+    group "$name" 600 bash "$t" "$BUILD_ABS"
+done
+
+if [ $failed -gt 0 ]; then
+    echo "failed: ${failed_names[*]} (logs in $LOGS)"
+fi
+if [ $skipped -gt 0 ]; then
+    echo "$passed passed, $failed failed, $skipped skipped"
+else
+    echo "$passed passed, $failed failed"
+fi
+[ $failed -eq 0 ]

@@ -1,0 +1,70 @@
+#!/bin/bash
+# threads.sh BUILD_DIR: the result does not depend on the thread count.
+#
+# Renders examples with --threads 1, 2 and 3 (an odd split of the tiles)
+# and requires byte-identical PNGs and identical --stats lines except
+# time.ms.  Also checks that --stats prints every counter of BRIEF §2 and
+# that rays = width * height for a scene without aa.
+# THREADS_EXAMPLES="a.sdf b.sdf" picks the scenes (default: every example;
+# SDFC_FAST=1: the first).
+set -u
+cd "$(dirname "$0")/.."
+. tests/lib.sh
+SDFC=$(sdfc_bin "${1:-build}")
+need cmp
+if [ ! -x "$SDFC" ]; then
+    echo "FAIL: no binary $SDFC"
+    exit 1
+fi
+
+shopt -s nullglob
+if [ -n "${THREADS_EXAMPLES:-}" ]; then
+    read -r -a scenes <<<"$THREADS_EXAMPLES"
+else
+    scenes=(examples/*.sdf)
+    [ "${SDFC_FAST:-0}" = 1 ] && scenes=("${scenes[@]:0:1}")
+fi
+[ ${#scenes[@]} -gt 0 ] || skip "no examples/*.sdf yet"
+
+W=160 H=120
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+names="rays steps.mean steps.p99 rays.stuck evals.primary evals.normal evals.shadow evals.ao evals.reflect evals.total time.ms"
+
+bad=0
+fail() {
+    echo "FAIL $s: $*"
+    bad=$((bad + 1))
+}
+
+for s in "${scenes[@]}"; do
+    ok=1
+    for n in 1 2 3; do
+        if ! "$SDFC" "$s" -o "$tmp/t$n.png" --size ${W}x$H --threads $n --stats \
+                >/dev/null 2>"$tmp/s$n.txt" </dev/null; then
+            fail "--threads $n failed: $(head -n 3 "$tmp/s$n.txt")"
+            ok=0
+            break
+        fi
+        grep -v '^time\.ms:' "$tmp/s$n.txt" >"$tmp/c$n.txt"
+    done
+    [ $ok = 1 ] || continue
+    for name in $names; do
+        grep -q "^$name: " "$tmp/s1.txt" || fail "--stats has no '$name:' line"
+    done
+    rays=$(sed -n 's/^rays: //p' "$tmp/s1.txt")
+    if ! grep -Eq '(^|[{;[:space:]])aa[[:space:]]*:' "$s" && [ "$rays" != $((W * H)) ]; then
+        fail "rays: $rays, expected $((W * H)) (no aa)"
+    fi
+    for n in 2 3; do
+        cmp -s "$tmp/t1.png" "$tmp/t$n.png" || fail "--threads 1 and $n give different images"
+        if ! cmp -s "$tmp/c1.txt" "$tmp/c$n.txt"; then
+            fail "--threads 1 and $n give different counts"
+            diff "$tmp/c1.txt" "$tmp/c$n.txt" | head -n 10 | sed 's/^/    /'
+        fi
+    done
+    echo "ok $s: $(sed -n 's/^evals.total: //p' "$tmp/s1.txt") evaluations, same for 1, 2, 3 threads"
+done
+
+echo "threads: ${#scenes[@]} scenes, $bad failures"
+[ $bad -eq 0 ]
