@@ -1,0 +1,544 @@
+/* main.c: the sdfc command line (BRIEF §2, docs/cli.md).
+ *
+ * Parses the arguments, loads and builds the scene, and runs one command:
+ * render to an image (default), --emit-glsl, --at, --check, --repl,
+ * --cross-check.  Only this file prints diagnostics and chooses the exit
+ * status: 0 success, 1 the scene has errors, 2 bad command line, 3 input or
+ * output failure.  The image writer (OpenImageIO) is loaded only by the
+ * render command; EGL/GLES only by --cross-check.
+ */
+#include "crosscheck.h"
+#include "glsl.h"
+#include "image.h"
+#include "render.h"
+#include "repl.h"
+#include "scene.h"
+#include "sema.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#ifndef SDFC_VERSION
+#define SDFC_VERSION "0.0.0"
+#endif
+
+enum { EXIT_SCENE = 1, EXIT_USAGE = 2, EXIT_IO = 3 };
+
+typedef enum {
+    CMD_RENDER, CMD_GLSL, CMD_AT, CMD_CHECK, CMD_REPL, CMD_CROSSCHECK, CMD_GL_RENDER
+} Command;
+
+typedef struct Options {
+    Command cmd;
+    const char *scene;          /* NULL: the built-in default scene (render only) */
+    const char *out;
+    GlslTarget glsl_target;
+    const char *glsl_entry;
+    float (*at)[3];
+    int nat;
+    int width, height;          /* 0: the scene's */
+    int threads;
+    bool stats, quiet;
+    float eps, relax, max_dist;
+    int max_steps;
+    int normals;                /* -1: the scene's */
+    bool double_precision;
+} Options;
+
+static const char usage_text[] =
+    "usage: sdfc SCENE.sdf -o OUT.png        render on the CPU (png, exr, jpg, tif)\n"
+    "       sdfc -o OUT.png                  render the built-in default scene\n"
+    "       sdfc --emit-glsl[=paste|full|shadertoy] SCENE.sdf [-o FILE] [--glsl-entry NAME]\n"
+    "       sdfc --at X,Y,Z [--at X,Y,Z ...] SCENE.sdf   print the distance at points\n"
+    "       sdfc --check SCENE.sdf           parse, type-check, audit Lipschitz bounds\n"
+    "       sdfc --repl [SCENE.sdf]          explore distances interactively\n"
+    "       sdfc --cross-check SCENE.sdf     compare the GLSL backend with the CPU one\n"
+    "       sdfc --help | --version\n"
+    "\n"
+    "A SCENE.sdf of '-' reads the scene from stdin.\n"
+    "\n"
+    "render options (command-line values override the scene's):\n"
+    "  -o, --output FILE        image to write; the format follows the extension\n"
+    "  -W, --width N            image width in pixels\n"
+    "  -H, --height N           image height in pixels\n"
+    "      --size WxH           both at once\n"
+    "      --threads N          worker threads (default: all cores); output is the same for any N\n"
+    "      --stats              print ray and evaluation counters to stderr\n"
+    "      --quiet              no progress bar\n"
+    "accuracy knobs:\n"
+    "      --eps E              hit when d < E x pixel footprint at t (default 0.5)\n"
+    "      --max-steps N        march step limit per ray (default 256)\n"
+    "      --relax R            over-relaxation factor in [1, 2) (default 1)\n"
+    "      --max-dist D         far limit along a ray (default 100)\n"
+    "      --normals M          central | tetra | dual (default central)\n"
+    "      --double             march and evaluate in double precision (reference)\n"
+    "\n"
+    "exit status: 0 success, 1 scene errors, 2 bad command line, 3 input/output failure\n";
+
+static void usage_error(const char *fmt, const char *arg)
+{
+    fprintf(stderr, "sdfc: ");
+    fprintf(stderr, fmt, arg);
+    fprintf(stderr, "\nTry 'sdfc --help'.\n");
+    exit(EXIT_USAGE);
+}
+
+static int parse_int(const char *opt, const char *s, int lo, int hi)
+{
+    char *end;
+    errno = 0;
+    long v = strtol(s, &end, 10);
+    if (errno || *end || end == s || v < lo || v > hi) {
+        fprintf(stderr, "sdfc: %s needs a whole number from %d to %d, found '%s'\nTry 'sdfc --help'.\n",
+                opt, lo, hi, s);
+        exit(EXIT_USAGE);
+    }
+    return (int)v;
+}
+
+static float parse_float(const char *opt, const char *s, float lo, float hi)
+{
+    char *end;
+    errno = 0;
+    float v = strtof(s, &end);
+    if (errno || *end || end == s || !isfinite(v) || v < lo || v > hi) {
+        fprintf(stderr, "sdfc: %s needs a number from %g to %g, found '%s'\nTry 'sdfc --help'.\n",
+                opt, lo, hi, s);
+        exit(EXIT_USAGE);
+    }
+    return v;
+}
+
+static void parse_point(const char *s, float p[3])
+{
+    char *end;
+    const char *cur = s;
+    for (int i = 0; i < 3; i++) {
+        errno = 0;
+        p[i] = strtof(cur, &end);
+        if (errno || end == cur || !isfinite(p[i]) || (i < 2 && *end != ',') || (i == 2 && *end))
+            usage_error("--at needs a point X,Y,Z, found '%s'", s);
+        cur = end + 1;
+    }
+}
+
+/* The value of an option: "--opt=value" or the next argument. */
+static const char *option_value(int argc, char **argv, int *i, const char *name)
+{
+    const char *arg = argv[*i];
+    size_t n = strlen(name);
+    if (strncmp(arg, name, n) == 0 && arg[n] == '=')
+        return arg + n + 1;
+    if (*i + 1 >= argc)
+        usage_error("%s needs a value", name);
+    return argv[++*i];
+}
+
+static bool is_option(const char *arg, const char *name)
+{
+    size_t n = strlen(name);
+    return strncmp(arg, name, n) == 0 && (arg[n] == 0 || arg[n] == '=');
+}
+
+static void set_command(Options *o, Command c, bool *set)
+{
+    if (*set && o->cmd != c)
+        usage_error("%s", "only one of --emit-glsl, --at, --check, --repl, --cross-check may be given");
+    o->cmd = c;
+    *set = true;
+}
+
+static Options parse_args(int argc, char **argv)
+{
+    Options o = {0};
+    o.cmd = CMD_RENDER;
+    o.normals = -1;
+    o.glsl_target = GLSL_PASTE;
+    bool cmd_set = false;
+    int cap = 0;
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
+            fputs(usage_text, stdout);
+            exit(0);
+        } else if (!strcmp(a, "--version")) {
+            printf("sdfc %s\n", SDFC_VERSION);
+            exit(0);
+        } else if (!strcmp(a, "-o") || is_option(a, "--output")) {
+            o.out = option_value(argc, argv, &i, a[1] == 'o' ? "-o" : "--output");
+        } else if (!strcmp(a, "--emit-glsl") || !strncmp(a, "--emit-glsl=", 12)) {
+            set_command(&o, CMD_GLSL, &cmd_set);
+            const char *t = a[11] == '=' ? a + 12 : "paste";
+            if (!strcmp(t, "paste")) o.glsl_target = GLSL_PASTE;
+            else if (!strcmp(t, "full")) o.glsl_target = GLSL_FULL;
+            else if (!strcmp(t, "shadertoy")) o.glsl_target = GLSL_SHADERTOY;
+            else usage_error("--emit-glsl target must be paste, full or shadertoy, found '%s'", t);
+        } else if (is_option(a, "--glsl-entry")) {
+            o.glsl_entry = option_value(argc, argv, &i, "--glsl-entry");
+            const char *s = o.glsl_entry;
+            bool ok = (*s == '_' || (*s >= 'a' && *s <= 'z') || (*s >= 'A' && *s <= 'Z'));
+            for (; *s; s++)
+                ok &= (*s == '_' || (*s >= 'a' && *s <= 'z') || (*s >= 'A' && *s <= 'Z') ||
+                       (*s >= '0' && *s <= '9'));
+            if (!ok || strncmp(o.glsl_entry, "gl_", 3) == 0)
+                usage_error("--glsl-entry needs a GLSL identifier, found '%s'", o.glsl_entry);
+        } else if (is_option(a, "--at")) {
+            set_command(&o, CMD_AT, &cmd_set);
+            const char *v = option_value(argc, argv, &i, "--at");
+            if (o.nat == cap) {
+                cap = cap ? cap * 2 : 8;
+                o.at = mem_realloc(o.at, sizeof(float[3]) * (size_t)cap);
+            }
+            parse_point(v, o.at[o.nat++]);
+        } else if (!strcmp(a, "--check")) {
+            set_command(&o, CMD_CHECK, &cmd_set);
+        } else if (!strcmp(a, "--repl")) {
+            set_command(&o, CMD_REPL, &cmd_set);
+        } else if (!strcmp(a, "--cross-check")) {
+            set_command(&o, CMD_CROSSCHECK, &cmd_set);
+        } else if (!strcmp(a, "--gl-render")) {
+            set_command(&o, CMD_GL_RENDER, &cmd_set);
+        } else if (!strcmp(a, "-W") || is_option(a, "--width")) {
+            o.width = parse_int("--width", option_value(argc, argv, &i, a[1] == 'W' ? "-W" : "--width"), 1, 16384);
+        } else if (!strcmp(a, "-H") || is_option(a, "--height")) {
+            o.height = parse_int("--height", option_value(argc, argv, &i, a[1] == 'H' ? "-H" : "--height"), 1, 16384);
+        } else if (is_option(a, "--size")) {
+            const char *v = option_value(argc, argv, &i, "--size");
+            int w, h;
+            char tail;
+            if (sscanf(v, "%dx%d%c", &w, &h, &tail) != 2 || w < 1 || h < 1 || w > 16384 || h > 16384)
+                usage_error("--size needs WxH with W and H from 1 to 16384, found '%s'", v);
+            o.width = w;
+            o.height = h;
+        } else if (is_option(a, "--threads")) {
+            o.threads = parse_int("--threads", option_value(argc, argv, &i, "--threads"), 1, 1024);
+        } else if (!strcmp(a, "--stats")) {
+            o.stats = true;
+        } else if (!strcmp(a, "--quiet") || !strcmp(a, "-q")) {
+            o.quiet = true;
+        } else if (is_option(a, "--eps")) {
+            o.eps = parse_float("--eps", option_value(argc, argv, &i, "--eps"), 1e-6f, 1e3f);
+        } else if (is_option(a, "--max-steps")) {
+            o.max_steps = parse_int("--max-steps", option_value(argc, argv, &i, "--max-steps"), 1, 1000000);
+        } else if (is_option(a, "--relax")) {
+            o.relax = parse_float("--relax", option_value(argc, argv, &i, "--relax"), 1, 1.99f);
+        } else if (is_option(a, "--max-dist")) {
+            o.max_dist = parse_float("--max-dist", option_value(argc, argv, &i, "--max-dist"), 1e-3f, 1e6f);
+        } else if (is_option(a, "--normals")) {
+            const char *v = option_value(argc, argv, &i, "--normals");
+            if (!strcmp(v, "central")) o.normals = NORMALS_CENTRAL;
+            else if (!strcmp(v, "tetra")) o.normals = NORMALS_TETRA;
+            else if (!strcmp(v, "dual")) o.normals = NORMALS_DUAL;
+            else usage_error("--normals must be central, tetra or dual, found '%s'", v);
+        } else if (!strcmp(a, "--double")) {
+            o.double_precision = true;
+        } else if (a[0] == '-' && a[1] != 0) {
+            usage_error("unknown option '%s'", a);
+        } else {
+            if (o.scene)
+                usage_error("only one scene file may be given (also found '%s')", a);
+            o.scene = a;
+        }
+    }
+    if (o.cmd == CMD_RENDER || o.cmd == CMD_GL_RENDER) {
+        if (!o.out)
+            usage_error("%s", "no output file: give -o OUT.png (or --emit-glsl, --at, --check, --repl)");
+        if (!image_format_supported(o.out))
+            usage_error("cannot tell the image format of '%s': use .png, .exr, .jpg or .tif", o.out);
+    } else if (o.cmd != CMD_REPL && !o.scene) {
+        usage_error("%s", "this command needs a scene file (or '-' for stdin)");
+    }
+    if (o.out && o.cmd != CMD_RENDER && o.cmd != CMD_GLSL && o.cmd != CMD_GL_RENDER)
+        usage_error("%s", "-o is only for rendering and --emit-glsl");
+    if (o.glsl_entry && o.cmd != CMD_GLSL)
+        usage_error("%s", "--glsl-entry is only for --emit-glsl");
+    return o;
+}
+
+/* ---- loading ---------------------------------------------------------------- */
+
+static char *read_stream(FILE *f)
+{
+    size_t n = 0, cap = 4096;
+    char *buf = mem_alloc(cap);
+    size_t got;
+    while ((got = fread(buf + n, 1, cap - n - 1, f)) > 0) {
+        n += got;
+        if (cap - n - 1 == 0) {
+            cap *= 2;
+            buf = mem_realloc(buf, cap);
+        }
+    }
+    buf[n] = 0;
+    return buf;
+}
+
+typedef struct Loaded {
+    Arena *arena;
+    DiagCtx *diag;
+    Program *prog;
+    Scene *scene;
+    char *stdin_text;
+} Loaded;
+
+static void loaded_free(Loaded *l)
+{
+    diag_free(l->diag);
+    arena_free(l->arena);
+    mem_free(l->stdin_text);
+}
+
+/* Loads and builds the scene; on failure prints and returns the exit code. */
+static int load_scene(const Options *o, Loaded *l, bool scene_required)
+{
+    l->arena = arena_new();
+    l->diag = diag_new();
+    const char *path = o->scene;
+    const char *text = NULL;
+    if (!path) {
+        path = "<default>";
+        text = scene_default_source;
+    } else if (!strcmp(path, "-")) {
+        l->stdin_text = read_stream(stdin);
+        path = "<stdin>";
+        text = l->stdin_text;
+    }
+    bool io_error = false;
+    l->prog = sema_load(l->arena, l->diag, path, text, &io_error);
+    if (!l->prog || diag_error_count(l->diag) > 0) {
+        diag_print(l->diag, stderr);
+        return io_error ? EXIT_IO : EXIT_SCENE;
+    }
+    l->scene = scene_build(l->prog, l->diag, scene_required);
+    if (!l->scene) {
+        diag_print(l->diag, stderr);
+        if (diag_error_count(l->diag) == 0)
+            fprintf(stderr, "sdfc: error: the scene could not be built\n");
+        return EXIT_SCENE;
+    }
+    diag_print(l->diag, stderr);    /* warnings */
+    return 0;
+}
+
+static RenderSettings settings_with_overrides(const Scene *s, const Options *o)
+{
+    RenderSettings rs = s->render;
+    if (o->width) rs.width = o->width;
+    if (o->height) rs.height = o->height;
+    if (o->eps > 0) rs.eps = o->eps;
+    if (o->max_steps > 0) rs.max_steps = o->max_steps;
+    if (o->relax > 0) rs.relax = o->relax;
+    if (o->max_dist > 0) rs.max_dist = o->max_dist;
+    if (o->normals >= 0) rs.normals = (NormalMethod)o->normals;
+    if (o->double_precision) rs.double_precision = true;
+    return rs;
+}
+
+/* ---- commands ----------------------------------------------------------------- */
+
+typedef struct Progress {
+    int last;
+    bool shown;
+} Progress;
+
+static void show_progress(void *user, int done, int total)
+{
+    Progress *p = user;
+    int pct = total ? (int)(100.0 * done / total) : 100;
+    if (pct == p->last)
+        return;
+    p->last = pct;
+    p->shown = true;
+    int bar = pct * 30 / 100;
+    fprintf(stderr, "\r[%.*s%*s] %3d%%", bar, "==============================", 30 - bar, "", pct);
+    fflush(stderr);
+}
+
+static double now_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec * 1e3 + ts.tv_nsec / 1e6;
+}
+
+static int cmd_render(const Options *o, Loaded *l)
+{
+    RenderSettings rs = settings_with_overrides(l->scene, o);
+    size_t n = (size_t)rs.width * (size_t)rs.height * 3;
+    float *rgb = mem_alloc(n * sizeof(float));
+    RenderStats st = {0};
+    Progress prog = {-1, false};
+    bool bar = !o->quiet && isatty(2);
+    double t0 = now_ms();
+    render_image(l->scene, &rs, o->threads, rgb, &st, bar ? show_progress : NULL, &prog);
+    st.time_ms = now_ms() - t0;
+    if (prog.shown)
+        fprintf(stderr, "\r%*s\r", 40, "");
+    char err[512];
+    bool ok = image_write(o->out, rgb, rs.width, rs.height, err, sizeof err);
+    mem_free(rgb);
+    if (!ok) {
+        fprintf(stderr, "sdfc: cannot write '%s': %s\n", o->out, err);
+        return EXIT_IO;
+    }
+    if (o->stats)
+        render_stats_print(&st, stderr);
+    return 0;
+}
+
+static int write_text(const char *path, const char *text)
+{
+    if (!path) {
+        fputs(text, stdout);
+        return fflush(stdout) == 0 ? 0 : EXIT_IO;
+    }
+    /* a temporary file in the same folder, renamed when complete */
+    size_t n = strlen(path);
+    char *tmp = mem_alloc(n + 16);
+    snprintf(tmp, n + 16, "%s.XXXXXX", path);
+    int fd = mkstemp(tmp);
+    if (fd < 0) {
+        fprintf(stderr, "sdfc: cannot write '%s': %s\n", path, strerror(errno));
+        mem_free(tmp);
+        return EXIT_IO;
+    }
+    FILE *f = fdopen(fd, "w");
+    bool ok = f && fputs(text, f) >= 0;
+    ok = f && fclose(f) == 0 && ok;
+    if (ok && rename(tmp, path) != 0)
+        ok = false;
+    if (!ok) {
+        fprintf(stderr, "sdfc: cannot write '%s': %s\n", path, strerror(errno));
+        unlink(tmp);
+    }
+    mem_free(tmp);
+    return ok ? 0 : EXIT_IO;
+}
+
+static int cmd_glsl(const Options *o, Loaded *l)
+{
+    RenderSettings rs = settings_with_overrides(l->scene, o);
+    GlslOptions go = {o->glsl_target, o->glsl_entry, o->scene ? o->scene : "<default>", &rs};
+    char *text = glsl_emit(l->scene, &go, l->diag, l->arena);
+    if (!text) {
+        diag_print(l->diag, stderr);
+        return EXIT_SCENE;
+    }
+    return write_text(o->out, text);
+}
+
+static int cmd_at(const Options *o, Loaded *l)
+{
+    TapeScratch *s = tape_scratch_new(l->scene->dist);
+    for (int i = 0; i < o->nat; i++)
+        printf("%.9g\n", tape_eval1(l->scene->dist, s, o->at[i][0], o->at[i][1], o->at[i][2]));
+    tape_scratch_free(s);
+    return fflush(stdout) == 0 ? 0 : EXIT_IO;
+}
+
+/* --check's lint: every field written in the user's own source (and the
+ * root) is sampled over the scene's bounds; a gradient above the declared
+ * bound is reported with the bound to declare. */
+static void audit_bounds(Loaded *l)
+{
+    Scene *s = l->scene;
+    enum { N = 2048 };
+    float lo[3], hi[3];
+    for (int i = 0; i < 3; i++) {
+        float pad = 0.1f * (s->bounds_hi[i] - s->bounds_lo[i]) + 0.1f;
+        lo[i] = s->bounds_lo[i] - pad;
+        hi[i] = s->bounds_hi[i] + pad;
+        if (lo[i] < -50) lo[i] = -50;
+        if (hi[i] > 50) hi[i] = 50;
+    }
+    for (int si = 0; si < s->nshapes; si++) {
+        Shape *sh = s->shapes[si];
+        if (sh->kind != SHAPE_FIELD || !sh->lit || !sh->lit->loc.file ||
+            !strncmp(sh->lit->loc.file, "<stdlib>", 8))
+            continue;
+        Tape *t = scene_shape_tape(s, sh);
+        if (!t)
+            continue;
+        TapeScratch *scr = tape_scratch_new(t);
+        unsigned seed = 12345u + (unsigned)si;
+        float worst = 0;
+        const float h = 1e-3f;
+        for (int i = 0; i < N; i++) {
+            float p[3];
+            for (int c = 0; c < 3; c++) {
+                seed = seed * 1664525u + 1013904223u;
+                p[c] = lo[c] + (hi[c] - lo[c]) * (float)(seed >> 8) / 16777216.0f;
+            }
+            float g2 = 0;
+            for (int c = 0; c < 3; c++) {
+                float a[3] = {p[0], p[1], p[2]}, b[3] = {p[0], p[1], p[2]};
+                a[c] += h;
+                b[c] -= h;
+                float d = (tape_eval1(t, scr, a[0], a[1], a[2]) - tape_eval1(t, scr, b[0], b[1], b[2])) / (2 * h);
+                g2 += d * d;
+            }
+            if (sqrtf(g2) > worst)
+                worst = sqrtf(g2);
+        }
+        tape_scratch_free(scr);
+        if (isfinite(worst) && worst > sh->lipschitz * 1.05f)
+            diag_warning(l->diag, sh->lit->loc,
+                         "field's gradient reaches %.3g, above its bound %.3g; declare .lipschitz(%.2g)",
+                         worst, sh->lipschitz, ceilf(worst * 1.1f * 100) / 100);
+    }
+}
+
+static int cmd_check(Loaded *l)
+{
+    diag_clear(l->diag);
+    audit_bounds(l);
+    diag_print(l->diag, stderr);
+    return 0;
+}
+
+static int cmd_crosscheck(const Options *o, Loaded *l)
+{
+    CrossCheckReport r = {0};
+    char err[2048];
+    (void)o;
+    if (!crosscheck_scene(l->scene, 4096, 1e-4, &r, err, sizeof err)) {
+        fprintf(stderr, "sdfc: cross-check failed to run: %s\n", err);
+        return EXIT_IO;
+    }
+    printf("points: %d\nmax_abs: %.3g\np99_abs: %.3g\nmax_rel: %.3g\ntolerance: %g\n%s\n", r.npoints,
+           r.max_abs, r.p99_abs, r.max_scaled, r.tolerance, r.pass ? "PASS" : "FAIL");
+    if (!r.pass)
+        printf("worst point: %.9g,%.9g,%.9g\n", r.worst[0], r.worst[1], r.worst[2]);
+    return r.pass ? 0 : EXIT_SCENE;
+}
+
+int main(int argc, char **argv)
+{
+    Options o = parse_args(argc, argv);
+    if (o.cmd == CMD_REPL) {
+        int rc = repl_run(o.scene, stdin, stdout, isatty(0) && isatty(1));
+        mem_free(o.at);
+        return rc;
+    }
+    Loaded l = {0};
+    int rc = load_scene(&o, &l, true);
+    if (rc == 0) {
+        switch (o.cmd) {
+        case CMD_RENDER: rc = cmd_render(&o, &l); break;
+        case CMD_GLSL: rc = cmd_glsl(&o, &l); break;
+        case CMD_AT: rc = cmd_at(&o, &l); break;
+        case CMD_CHECK: rc = cmd_check(&l); break;
+        case CMD_CROSSCHECK: rc = cmd_crosscheck(&o, &l); break;
+        case CMD_GL_RENDER: rc = EXIT_USAGE; fprintf(stderr, "sdfc: --gl-render is not available\n"); break;
+        case CMD_REPL: break;
+        }
+    }
+    loaded_free(&l);
+    mem_free(o.at);
+    return rc;
+}
