@@ -1,11 +1,11 @@
-/* stdlib.h: the standard library modules embedded in the binary.
+/* stdlib_files.h: the standard library modules embedded in the binary.
  *
  * The modules are the files stdlib/NAME.sdf, turned into C strings at build
  * time (lang/embed.sh).  `core` is the prelude, loaded into every program;
  * the others are loaded by `import "NAME";`.
  */
-#ifndef SDFC_STDLIB_H
-#define SDFC_STDLIB_H
+#ifndef SDFC_STDLIB_FILES_H
+#define SDFC_STDLIB_FILES_H
 
 typedef struct StdlibFile {
     const char *name;   /* "core", "noise", ... */
