@@ -3,7 +3,9 @@
 #   make deps      install the Debian packages (and npm modules) it needs
 #   make           build build/sdfc and its image plugin
 #   make run       deps + build + render the default example
-#   make test      the whole test suite, then again under ASan + UBSan
+#   make test      deps + build + the whole test suite, then again under ASan + UBSan
+#   make test-fast the suite once, quickly (no deps, no sanitizers)
+#   make test-asan the suite on the ASan + UBSan build (build-asan/)
 #   make bench     timings (figures printed, never asserted)
 #   make install PREFIX=/usr/local DESTDIR=
 #   make clean
@@ -87,8 +89,11 @@ run: deps
 	@$(BUILD)/sdfc examples/sphere.sdf -o $(BUILD)/sphere.png && \
 	    echo "rendered examples/sphere.sdf to $(BUILD)/sphere.png"
 
-# The whole suite (tests/run.sh), then the sanitizer build of it.
-test: all unit
+# The whole suite (tests/run.sh), then the sanitizer build of it.  Like
+# run, it installs what is missing first (a sub-make, so that pkg-config
+# is asked again once the packages are there).
+test: deps
+	@$(MAKE) --no-print-directory all unit
 	@bash tests/run.sh $(BUILD)
 	@$(MAKE) --no-print-directory test-asan
 
