@@ -39,13 +39,8 @@
 #include <stdarg.h>
 #include <stdint.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
-
-/* <stdlib.h> is hidden by the project's src/stdlib.h (the embedded .sdf
- * library) under -Isrc, so the two functions needed here are declared as
- * POSIX gives them. */
-int setenv(const char *name, const char *value, int overwrite);
-void qsort(void *base, size_t n, size_t size, int (*cmp)(const void *, const void *));
 
 #define GL_INSTALL_HINT \
     "install libegl1 libegl-mesa0 libgles2 libgl1-mesa-dri (apt-get)"
