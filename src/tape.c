@@ -1,0 +1,868 @@
+/* tape.c: the TapeBuilder (hash-consed DAG with constant folding), the
+ * compiler to flat register code, and the evaluators (float batches, double
+ * batches, intervals) plus interval bounds.  See tape.h.
+ *
+ * Data enters as builder calls (tb_const, tb_input, tb_op*) from the scene
+ * lowering; it leaves as an immutable Tape.  Every op's point semantics live
+ * in tape_ops.inc, shared by the folder and both interpreters, so folding
+ * is bit-identical to evaluation.  The interval versions are here: each
+ * encloses the float results of the op over its argument boxes (ops through
+ * libm are widened by two ulps, since libm is not exactly monotonic).
+ *
+ * Simplifications at build time are only those exact in IEEE float for
+ * every input, signed zeros and NaN included: x*1, 1*x, x/1, x-(+0),
+ * x+(-0), -(-x), |(-x)|, ||x||, x*x -> square x, min(x,x), max(x,x),
+ * select with a constant condition or equal arms, x+(-y) -> x-y,
+ * x-(-y) -> x+y.  (x+0 is not one: -0 + 0 = +0.)
+ */
+#include "tape.h"
+
+#include <float.h>
+#include <stdio.h>
+#include <string.h>
+#include <tgmath.h>
+
+/* ---- the op semantics, in float and double ---------------------------- */
+
+#define T float
+#define FN(name) opf_##name
+#include "tape_ops.inc"
+#undef T
+#undef FN
+#define T double
+#define FN(name) opd_##name
+#include "tape_ops.inc"
+#undef T
+#undef FN
+
+static const char *const op_names[TOP_COUNT] = {
+    "const", "x", "y", "z",
+    "neg", "abs", "sqrt", "invsqrt", "square", "sin", "cos", "tan", "asin",
+    "acos", "atan", "exp", "log", "exp2", "log2", "floor", "ceil", "fract",
+    "round", "sign", "not",
+    "add", "sub", "mul", "div", "min", "max", "pow", "atan2", "mod", "step",
+    "lt", "le", "gt", "ge", "eq", "ne", "and", "or",
+    "select", "clamp", "mix", "fma",
+};
+
+const char *tape_op_name(TapeOp op)
+{
+    return (unsigned)op < TOP_COUNT ? op_names[op] : "?";
+}
+
+int tape_op_arity(TapeOp op)
+{
+    if (op <= TOP_Z)
+        return 0;
+    if (op <= TOP_NOT)
+        return 1;
+    if (op <= TOP_OR)
+        return 2;
+    if (op < TOP_COUNT)
+        return 3;
+    return 0;
+}
+
+/* ---- builder ------------------------------------------------------------ */
+
+typedef struct BNode {
+    TapeOp op;
+    TNode a, b, c;
+    float imm;
+    int32_t tag;
+} BNode;
+
+struct TapeBuilder {
+    Arena *arena;
+    BNode *nodes;
+    int n, cap;
+    TNode *table;                        /* open addressing, -1 empty */
+    int table_size;                      /* power of two */
+    int32_t tag;
+};
+
+static uint32_t float_bits(float v)
+{
+    uint32_t u;
+    memcpy(&u, &v, sizeof u);
+    return u;
+}
+
+static uint32_t node_hash(TapeOp op, TNode a, TNode b, TNode c, float imm)
+{
+    uint32_t h = 2166136261u;
+    uint32_t parts[5] = { (uint32_t)op, (uint32_t)a, (uint32_t)b, (uint32_t)c,
+                          float_bits(imm) };
+    for (int i = 0; i < 5; i++) {
+        h ^= parts[i];
+        h *= 16777619u;
+        h ^= h >> 15;
+    }
+    return h;
+}
+
+static void table_resize(TapeBuilder *b, int size)
+{
+    b->table = arena_alloc(b->arena, (size_t)size * sizeof *b->table);
+    b->table_size = size;
+    for (int i = 0; i < size; i++)
+        b->table[i] = -1;
+    for (int k = 0; k < b->n; k++) {
+        const BNode *nd = &b->nodes[k];
+        uint32_t h = node_hash(nd->op, nd->a, nd->b, nd->c, nd->imm);
+        int mask = size - 1, j = (int)(h & (uint32_t)mask);
+        while (b->table[j] >= 0)
+            j = (j + 1) & mask;
+        b->table[j] = k;
+    }
+}
+
+TapeBuilder *tb_new(Arena *arena)
+{
+    TapeBuilder *b = arena_alloc(arena, sizeof *b);
+    b->arena = arena;
+    b->tag = -1;
+    table_resize(b, 256);
+    return b;
+}
+
+void tb_set_tag(TapeBuilder *b, int tag) { b->tag = tag; }
+int tb_node_count(const TapeBuilder *b) { return b->n; }
+
+/* The one node for (op, a, b, c, imm): found in the table or appended. */
+static TNode intern(TapeBuilder *b, TapeOp op, TNode a, TNode b2, TNode c, float imm)
+{
+    uint32_t h = node_hash(op, a, b2, c, imm);
+    int mask = b->table_size - 1, j = (int)(h & (uint32_t)mask);
+    for (; b->table[j] >= 0; j = (j + 1) & mask) {
+        const BNode *nd = &b->nodes[b->table[j]];
+        if (nd->op == op && nd->a == a && nd->b == b2 && nd->c == c &&
+            float_bits(nd->imm) == float_bits(imm))
+            return b->table[j];
+    }
+    BNode nd = { op, a, b2, c, imm, b->tag };
+    ARRAY_PUSH(b->arena, b->nodes, b->n, b->cap, nd);
+    b->table[j] = b->n - 1;
+    if (2 * b->n > b->table_size)
+        table_resize(b, 2 * b->table_size);
+    return b->n - 1;
+}
+
+TNode tb_const(TapeBuilder *b, float v) { return intern(b, TOP_CONST, -1, -1, -1, v); }
+
+TNode tb_input(TapeBuilder *b, int axis)
+{
+    return intern(b, (TapeOp)(TOP_X + (axis < 0 ? 0 : axis > 2 ? 2 : axis)), -1, -1, -1, 0.0f);
+}
+
+bool tb_is_const(const TapeBuilder *b, TNode n, float *value)
+{
+    if (n < 0 || n >= b->n || b->nodes[n].op != TOP_CONST)
+        return false;
+    if (value)
+        *value = b->nodes[n].imm;
+    return true;
+}
+
+static bool is_const_bits(const TapeBuilder *b, TNode n, uint32_t bits)
+{
+    float v;
+    return tb_is_const(b, n, &v) && float_bits(v) == bits;
+}
+
+static TapeOp node_op(const TapeBuilder *b, TNode n) { return b->nodes[n].op; }
+
+/* Rewrites exact in IEEE float; returns the node or -1 to build normally. */
+static TNode simplify(TapeBuilder *b, TapeOp *op, TNode *a, TNode *b2, TNode *c)
+{
+    const uint32_t one = 0x3f800000u, pzero = 0u, nzero = 0x80000000u;
+    float cv;
+    switch (*op) {
+    case TOP_NEG:
+        if (node_op(b, *a) == TOP_NEG)
+            return b->nodes[*a].a;
+        break;
+    case TOP_ABS:
+        if (node_op(b, *a) == TOP_ABS)
+            return *a;
+        if (node_op(b, *a) == TOP_NEG)
+            *a = b->nodes[*a].a;
+        break;
+    case TOP_SQUARE:
+        if (node_op(b, *a) == TOP_NEG)
+            *a = b->nodes[*a].a;
+        break;
+    case TOP_MUL:
+        if (is_const_bits(b, *b2, one))
+            return *a;
+        if (is_const_bits(b, *a, one))
+            return *b2;
+        if (*a == *b2) {
+            *op = TOP_SQUARE;
+            *b2 = -1;
+        }
+        break;
+    case TOP_DIV:
+        if (is_const_bits(b, *b2, one))
+            return *a;
+        break;
+    case TOP_SUB:
+        if (is_const_bits(b, *b2, pzero))
+            return *a;
+        if (node_op(b, *b2) == TOP_NEG) {
+            *op = TOP_ADD;
+            *b2 = b->nodes[*b2].a;
+        }
+        break;
+    case TOP_ADD:
+        if (is_const_bits(b, *b2, nzero))
+            return *a;
+        if (is_const_bits(b, *a, nzero))
+            return *b2;
+        if (node_op(b, *b2) == TOP_NEG) {
+            *op = TOP_SUB;
+            *b2 = b->nodes[*b2].a;
+        }
+        break;
+    case TOP_MIN: case TOP_MAX:
+        if (*a == *b2)
+            return *a;
+        break;
+    case TOP_SELECT:
+        if (tb_is_const(b, *a, &cv))
+            return cv != 0 ? *b2 : *c;
+        if (*b2 == *c)
+            return *b2;
+        break;
+    default:
+        break;
+    }
+    return -1;
+}
+
+TNode tb_op(TapeBuilder *b, TapeOp op, TNode a, TNode b2, TNode c)
+{
+    int arity = tape_op_arity(op);
+    if (op <= TOP_Z || op >= TOP_COUNT)
+        return op == TOP_CONST ? tb_const(b, 0.0f) : tb_input(b, op - TOP_X);
+    if (arity < 2)
+        b2 = -1;
+    if (arity < 3)
+        c = -1;
+    TNode check[3] = { a, b2, c };
+    for (int j = 0; j < arity; j++)
+        if (check[j] < 0 || check[j] >= b->n)
+            return tb_const(b, __builtin_nanf(""));   /* a caller's bug: visible as NaN */
+    /* Simplification may rewrite the op into one whose operands are all
+     * constant, so fold after it, and simplify again after a rewrite. */
+    for (;;) {
+        TapeOp before = op;
+        TNode r = simplify(b, &op, &a, &b2, &c);
+        if (r >= 0)
+            return r;
+        if (op == before)
+            break;
+    }
+    float va = 0, vb = 0, vc = 0;
+    arity = tape_op_arity(op);
+    if (tb_is_const(b, a, &va) && (arity < 2 || tb_is_const(b, b2, &vb)) &&
+        (arity < 3 || tb_is_const(b, c, &vc)))
+        return tb_const(b, opf_apply(op, va, vb, vc));
+    return intern(b, op, a, b2, c, 0.0f);
+}
+
+TNode tb_op1(TapeBuilder *b, TapeOp op, TNode a) { return tb_op(b, op, a, -1, -1); }
+TNode tb_op2(TapeBuilder *b, TapeOp op, TNode a, TNode b2) { return tb_op(b, op, a, b2, -1); }
+TNode tb_op3(TapeBuilder *b, TapeOp op, TNode a, TNode b2, TNode c) { return tb_op(b, op, a, b2, c); }
+
+/* ---- compiling ------------------------------------------------------------ */
+
+/* Dead code elimination (marks from the outputs; nodes are created after
+ * their operands, so index order is a topological order), then register
+ * allocation by linear scan: an operand's register is freed at its last
+ * use, after the result's register is taken, so a result never shares a
+ * register with its operands (the lane loops use restrict pointers). */
+Tape *tape_compile(const TapeBuilder *b, const TNode *outputs, int noutputs, Arena *arena)
+{
+    int n = b->n;
+    char *live = mem_alloc((size_t)n + 1);
+    int *last = mem_alloc(((size_t)n + 1) * sizeof *last);
+    int *reg = mem_alloc(((size_t)n + 1) * sizeof *reg);
+    for (int k = 0; k < noutputs; k++)
+        if (outputs[k] >= 0 && outputs[k] < n)
+            live[outputs[k]] = 1;
+    int ncode = 0;
+    for (int k = n - 1; k >= 0; k--) {
+        if (!live[k])
+            continue;
+        ncode++;
+        const BNode *nd = &b->nodes[k];
+        TNode ops[3] = { nd->a, nd->b, nd->c };
+        for (int j = 0; j < tape_op_arity(nd->op); j++)
+            live[ops[j]] = 1;
+    }
+    bool need_zero = false;              /* an invalid output gets constant 0 */
+    for (int k = 0; k < noutputs; k++)
+        if (outputs[k] < 0 || outputs[k] >= n)
+            need_zero = true;
+
+    Tape *t = arena_alloc(arena, sizeof *t);
+    t->code = arena_alloc(arena, ((size_t)ncode + 1) * sizeof *t->code);
+    t->tags = arena_alloc(arena, ((size_t)ncode + 1) * sizeof *t->tags);
+    t->noutputs = noutputs;
+    t->outputs = arena_alloc(arena, ((size_t)noutputs + 1) * sizeof *t->outputs);
+
+    /* last use, as an instruction index; outputs live to the end */
+    int idx = 0;
+    for (int k = 0; k < n; k++) {
+        if (!live[k])
+            continue;
+        last[k] = -1;
+        const BNode *nd = &b->nodes[k];
+        TNode ops[3] = { nd->a, nd->b, nd->c };
+        for (int j = 0; j < tape_op_arity(nd->op); j++)
+            last[ops[j]] = idx;
+        idx++;
+    }
+    for (int k = 0; k < noutputs; k++)
+        if (outputs[k] >= 0 && outputs[k] < n)
+            last[outputs[k]] = ncode + 1;
+
+    int *free_regs = mem_alloc(((size_t)ncode + 2) * sizeof *free_regs);
+    int nfree = 0, nregs = 0;
+    idx = 0;
+    for (int k = 0; k < n; k++) {
+        if (!live[k])
+            continue;
+        const BNode *nd = &b->nodes[k];
+        TNode ops[3] = { nd->a, nd->b, nd->c };
+        int ar = tape_op_arity(nd->op);
+        TapeInstr *in = &t->code[idx];
+        in->op = (uint8_t)nd->op;
+        in->imm = nd->op == TOP_CONST ? nd->imm : 0.0f;
+        uint16_t *slots[3] = { &in->a, &in->b, &in->c };
+        for (int j = 0; j < ar; j++)
+            *slots[j] = (uint16_t)reg[ops[j]];
+        /* the result's register first: it never aliases an operand's */
+        reg[k] = nfree > 0 ? free_regs[--nfree] : nregs++;
+        for (int j = 0; j < ar; j++) {
+            bool dup = false;            /* free a register once even if used twice */
+            for (int i = 0; i < j; i++)
+                dup |= ops[i] == ops[j];
+            if (!dup && last[ops[j]] == idx)
+                free_regs[nfree++] = reg[ops[j]];
+        }
+        in->out = (uint16_t)reg[k];
+        t->tags[idx] = nd->tag;
+        idx++;
+    }
+    if (need_zero) {
+        TapeInstr *in = &t->code[idx];
+        memset(in, 0, sizeof *in);
+        in->op = TOP_CONST;
+        in->out = (uint16_t)nregs;
+        t->tags[idx] = -1;
+        reg[n] = nregs++;
+        idx++;
+    }
+    t->ncode = idx;
+    t->nregs = nregs > 0 ? nregs : 1;
+    for (int k = 0; k < noutputs; k++)
+        t->outputs[k] = (uint16_t)(outputs[k] >= 0 && outputs[k] < n ? reg[outputs[k]] : reg[n]);
+    mem_free(free_regs);
+    mem_free(live);
+    mem_free(last);
+    mem_free(reg);
+    return t;
+}
+
+char *tape_disassemble(const Tape *t, Arena *arena)
+{
+    size_t cap = 64 + (size_t)(t->ncode + t->noutputs) * 64, len = 0;
+    char *buf = mem_alloc(cap);
+    for (int k = 0; k < t->ncode; k++) {
+        const TapeInstr *in = &t->code[k];
+        int ar = tape_op_arity((TapeOp)in->op);
+        len += (size_t)snprintf(buf + len, cap - len, "r%u = %s", in->out,
+                                tape_op_name((TapeOp)in->op));
+        if (in->op == TOP_CONST)
+            len += (size_t)snprintf(buf + len, cap - len, " %.9g", (double)in->imm);
+        uint16_t ops[3] = { in->a, in->b, in->c };
+        for (int j = 0; j < ar; j++)
+            len += (size_t)snprintf(buf + len, cap - len, " r%u", ops[j]);
+        len += (size_t)snprintf(buf + len, cap - len, "\n");
+    }
+    for (int k = 0; k < t->noutputs; k++)
+        len += (size_t)snprintf(buf + len, cap - len, "out%d = r%u\n", k, t->outputs[k]);
+    char *s = arena_strdup(arena, buf);
+    mem_free(buf);
+    return s;
+}
+
+/* ---- point evaluation ------------------------------------------------------ */
+
+struct TapeScratch {
+    int nregs;
+    float *regs;                         /* nregs rows of TAPE_BATCH */
+};
+
+TapeScratch *tape_scratch_new(const Tape *t)
+{
+    TapeScratch *s = mem_alloc(sizeof *s);
+    s->nregs = t->nregs;
+    s->regs = mem_alloc((size_t)t->nregs * TAPE_BATCH * sizeof *s->regs);
+    return s;
+}
+
+void tape_scratch_free(TapeScratch *s)
+{
+    if (!s)
+        return;
+    mem_free(s->regs);
+    mem_free(s);
+}
+
+void tape_eval(const Tape *t, TapeScratch *s, const float *x, const float *y,
+               const float *z, int n, float *const *out)
+{
+    for (int base = 0; base < n; base += TAPE_BATCH) {
+        int m = n - base < TAPE_BATCH ? n - base : TAPE_BATCH;
+        opf_run(t, s->regs, x + base, y + base, z + base, m);
+        for (int k = 0; k < t->noutputs; k++)
+            if (out && out[k])
+                memcpy(out[k] + base, s->regs + (size_t)t->outputs[k] * TAPE_BATCH,
+                       (size_t)m * sizeof(float));
+    }
+}
+
+float tape_eval1(const Tape *t, TapeScratch *s, float x, float y, float z)
+{
+    opf_run(t, s->regs, &x, &y, &z, 1);
+    return t->noutputs > 0 ? s->regs[(size_t)t->outputs[0] * TAPE_BATCH] : 0.0f;
+}
+
+void tape_eval_double(const Tape *t, const double *x, const double *y,
+                      const double *z, int n, double *const *out)
+{
+    double *regs = mem_alloc((size_t)t->nregs * TAPE_BATCH * sizeof *regs);
+    for (int base = 0; base < n; base += TAPE_BATCH) {
+        int m = n - base < TAPE_BATCH ? n - base : TAPE_BATCH;
+        opd_run(t, regs, x + base, y + base, z + base, m);
+        for (int k = 0; k < t->noutputs; k++)
+            if (out && out[k])
+                memcpy(out[k] + base, regs + (size_t)t->outputs[k] * TAPE_BATCH,
+                       (size_t)m * sizeof(double));
+    }
+    mem_free(regs);
+}
+
+/* ---- interval evaluation ------------------------------------------------- */
+
+static const float INF = __builtin_inff();
+static const Interval IV_ALL = { -__builtin_inff(), __builtin_inff() };
+static const Interval IV_BOOL = { 0.0f, 1.0f };
+
+static Interval iv(float lo, float hi) { Interval r = { lo, hi }; return r; }
+static float fmin2(float a, float b) { return a < b ? a : b; }
+static float fmax2(float a, float b) { return a > b ? a : b; }
+static Interval hull(Interval a, Interval b) { return iv(fmin2(a.lo, b.lo), fmax2(a.hi, b.hi)); }
+static bool iv_has(Interval a, float v) { return a.lo <= v && v <= a.hi; }
+
+/* Two ulps outward: libm's float functions are within an ulp but not
+ * exactly monotonic. */
+static Interval widen(Interval a)
+{
+    for (int i = 0; i < 2; i++) {
+        a.lo = nextafterf(a.lo, -INF);
+        a.hi = nextafterf(a.hi, INF);
+    }
+    return a;
+}
+
+/* An increasing function from libm on [lo, hi]. */
+static Interval increasing(float (*f)(float), Interval a)
+{
+    return widen(iv(f(a.lo), f(a.hi)));
+}
+
+static float lf_atan(float a) { return opf_atan(a); }
+static float lf_tan(float a) { return opf_tan(a); }
+static float lf_asin(float a) { return opf_asin(a); }
+static float lf_acos(float a) { return opf_acos(a); }
+static float lf_exp(float a) { return opf_exp(a); }
+static float lf_exp2(float a) { return opf_exp2(a); }
+static float lf_log(float a) { return opf_log(a); }
+static float lf_log2(float a) { return opf_log2(a); }
+
+/* sin over [lo, hi] + phase (phase 0: sin, pi/2: cos), extrema located in
+ * double with a margin so a critical point near an end is not missed. */
+static Interval iv_sinus(Interval a, double phase, bool is_cos)
+{
+    if (!(a.hi - a.lo < 6.0f) || fabs(a.lo) > 1e5f || fabs(a.hi) > 1e5f)
+        return iv(-1.0f, 1.0f);
+    const double twopi = 6.283185307179586, halfpi = 1.5707963267948966, m = 1e-6;
+    double lo = (double)a.lo + phase, hi = (double)a.hi + phase;
+    float v0 = is_cos ? opf_cos(a.lo) : opf_sin(a.lo);
+    float v1 = is_cos ? opf_cos(a.hi) : opf_sin(a.hi);
+    Interval r = widen(iv(fmin2(v0, v1), fmax2(v0, v1)));
+    /* maxima of sin at pi/2 + 2 pi k, minima at -pi/2 + 2 pi k */
+    double kmax = ceil((lo - m - halfpi) / twopi);
+    if (halfpi + twopi * kmax <= hi + m)
+        r.hi = 1.0f;
+    double kmin = ceil((lo - m + halfpi) / twopi);
+    if (-halfpi + twopi * kmin <= hi + m)
+        r.lo = -1.0f;
+    r.lo = fmax2(r.lo, -1.0f);
+    r.hi = fmin2(r.hi, 1.0f);
+    return r;
+}
+
+static Interval iv_tan(Interval a)
+{
+    if (!(a.hi - a.lo < 3.0f) || fabs(a.lo) > 1e5f || fabs(a.hi) > 1e5f)
+        return IV_ALL;
+    const double pi = 3.141592653589793, halfpi = 1.5707963267948966, m = 1e-6;
+    double k = ceil(((double)a.lo - m - halfpi) / pi);
+    if (halfpi + pi * k <= (double)a.hi + m)
+        return IV_ALL;                   /* a pole inside */
+    return increasing(lf_tan, a);
+}
+
+static Interval iv_square(Interval a)
+{
+    float l = a.lo * a.lo, h = a.hi * a.hi;
+    if (a.lo >= 0)
+        return iv(l, h);
+    if (a.hi <= 0)
+        return iv(h, l);
+    return iv(0.0f, fmax2(l, h));
+}
+
+static float mul0(float a, float b)     /* corner product: 0 * inf = 0 */
+{
+    return a == 0 || b == 0 ? 0.0f : a * b;
+}
+
+static Interval iv_mul(Interval a, Interval b)
+{
+    float p[4] = { mul0(a.lo, b.lo), mul0(a.lo, b.hi), mul0(a.hi, b.lo), mul0(a.hi, b.hi) };
+    Interval r = iv(p[0], p[0]);
+    for (int i = 1; i < 4; i++)
+        r = hull(r, iv(p[i], p[i]));
+    return r;
+}
+
+static Interval iv_div(Interval a, Interval b)
+{
+    if (b.lo <= 0 && b.hi >= 0)
+        return IV_ALL;
+    float p[4] = { a.lo / b.lo, a.lo / b.hi, a.hi / b.lo, a.hi / b.hi };
+    Interval r = iv(p[0], p[0]);
+    for (int i = 1; i < 4; i++) {
+        if (p[i] != p[i])
+            return IV_ALL;
+        r = hull(r, iv(p[i], p[i]));
+    }
+    return r;
+}
+
+static Interval iv_min(Interval a, Interval b) { return iv(fmin2(a.lo, b.lo), fmin2(a.hi, b.hi)); }
+static Interval iv_max(Interval a, Interval b) { return iv(fmax2(a.lo, b.lo), fmax2(a.hi, b.hi)); }
+static Interval iv_add(Interval a, Interval b) { return iv(a.lo + b.lo, a.hi + b.hi); }
+static Interval iv_sub(Interval a, Interval b) { return iv(a.lo - b.hi, a.hi - b.lo); }
+static Interval iv_floor(Interval a) { return iv(opf_floor(a.lo), opf_floor(a.hi)); }
+
+static Interval iv_pow(Interval a, Interval b)
+{
+    float cand[5];
+    int nc = 0;
+    if (b.lo == b.hi && opf_floor(b.lo) == b.lo && fabs(b.lo) < 1e7f) {
+        /* integer exponent: any sign of base */
+        float e = b.lo;
+        if (e < 0 && a.lo <= 0 && a.hi >= 0)
+            return IV_ALL;
+        cand[nc++] = opf_pow(a.lo, e);
+        cand[nc++] = opf_pow(a.hi, e);
+        if (a.lo < 0 && a.hi > 0)
+            cand[nc++] = opf_pow(0.0f, e);
+    } else {
+        if (a.lo < 0)
+            return IV_ALL;               /* negative base: NaN or sign flips */
+        cand[nc++] = opf_pow(a.lo, b.lo);
+        cand[nc++] = opf_pow(a.lo, b.hi);
+        cand[nc++] = opf_pow(a.hi, b.lo);
+        cand[nc++] = opf_pow(a.hi, b.hi);
+        if (a.lo <= 1 && a.hi >= 1)
+            cand[nc++] = 1.0f;
+    }
+    Interval r = iv(INF, -INF);
+    for (int i = 0; i < nc; i++) {
+        if (cand[i] != cand[i])
+            return IV_ALL;
+        r = hull(r, iv(cand[i], cand[i]));
+    }
+    r = widen(r);
+    if (a.lo >= 0 || (b.lo == b.hi && fmod((double)b.lo, 2.0) == 0))
+        r.lo = fmax2(r.lo, 0.0f);
+    return r;
+}
+
+/* atan2(y = a, x = b): the angle range of a box is spanned by its corners
+ * unless the box holds the origin or crosses the cut along -x. */
+static Interval iv_atan2(Interval a, Interval b)
+{
+    const float pi = 3.14159274f;        /* float(pi) rounds up: encloses atan2f */
+    if (b.lo <= 0 && iv_has(a, 0.0f))
+        return widen(iv(-pi, pi));
+    float c[4] = { opf_atan2(a.lo, b.lo), opf_atan2(a.lo, b.hi),
+                   opf_atan2(a.hi, b.lo), opf_atan2(a.hi, b.hi) };
+    Interval r = iv(c[0], c[0]);
+    for (int i = 1; i < 4; i++) {
+        if (c[i] != c[i])
+            return widen(iv(-pi, pi));
+        r = hull(r, iv(c[i], c[i]));
+    }
+    return widen(r);
+}
+
+static Interval iv_mod(Interval a, Interval b)
+{
+    if (b.lo == b.hi && b.lo != 0 && a.lo == a.lo && a.hi == a.hi) {
+        float q0 = opf_floor(a.lo / b.lo), q1 = opf_floor(a.hi / b.lo);
+        if (q0 == q1 && fabs(q0) < 1e7f) {  /* one period: monotone in a */
+            float r0 = opf_mod(a.lo, b.lo), r1 = opf_mod(a.hi, b.lo);
+            return iv(r0, r1);           /* increasing in a for either sign of b */
+        }
+    }
+    if (b.lo <= 0 && b.hi >= 0)
+        return IV_ALL;
+    /* The composition of the enclosures encloses the float computation
+     * itself; |a - b floor(a/b)| < |b| (up to the rounding of the quotient
+     * and the product, the slack) tightens it. */
+    Interval comp = iv_sub(a, iv_mul(b, iv_floor(iv_div(a, b))));
+    float big = fmax2(fabs(b.lo), fabs(b.hi));
+    float slack = 4.0f * fmax2(fabs(a.lo), fabs(a.hi)) * 6e-8f + big * 1e-6f;
+    Interval lim = b.lo > 0 ? iv(-slack, big + slack) : iv(-big - slack, slack);
+    if (comp.lo != comp.lo || comp.hi != comp.hi)
+        return lim;
+    Interval r = iv(fmax2(lim.lo, comp.lo), fmin2(lim.hi, comp.hi));
+    return r.lo <= r.hi ? r : lim;
+}
+
+/* Truth of an interval: 1 surely non-zero, 0 surely zero, -1 unknown. */
+static int truth(Interval a)
+{
+    if (a.lo == 0 && a.hi == 0)
+        return 0;
+    if (!iv_has(a, 0.0f))
+        return 1;
+    return -1;
+}
+
+static Interval iv_truth(int t) { return t < 0 ? IV_BOOL : iv((float)t, (float)t); }
+
+static Interval iv_less(Interval a, Interval b, bool or_equal)
+{
+    if (or_equal ? a.hi <= b.lo : a.hi < b.lo)
+        return iv(1.0f, 1.0f);
+    if (or_equal ? a.lo > b.hi : a.lo >= b.hi)
+        return iv(0.0f, 0.0f);
+    return IV_BOOL;
+}
+
+static Interval iv_eq(Interval a, Interval b)
+{
+    if (a.lo == a.hi && b.lo == b.hi && a.lo == b.lo)
+        return iv(1.0f, 1.0f);
+    if (a.hi < b.lo || b.hi < a.lo)
+        return iv(0.0f, 0.0f);
+    return IV_BOOL;
+}
+
+static Interval iv_not(Interval a)
+{
+    int t = truth(a);
+    return iv_truth(t < 0 ? -1 : !t);
+}
+
+static Interval iv_apply(TapeOp op, Interval a, Interval b, Interval c)
+{
+    switch (op) {
+    case TOP_CONST: case TOP_X: case TOP_Y: case TOP_Z: case TOP_COUNT:
+        return IV_ALL;
+    case TOP_NEG: return iv(-a.hi, -a.lo);
+    case TOP_ABS:
+        if (a.lo >= 0) return a;
+        if (a.hi <= 0) return iv(-a.hi, -a.lo);
+        return iv(0.0f, fmax2(-a.lo, a.hi));
+    case TOP_SQRT:
+        if (a.hi < 0) return IV_ALL;     /* NaN everywhere */
+        return iv(opf_sqrt(fmax2(a.lo, 0.0f)), opf_sqrt(a.hi));
+    case TOP_INVSQRT:
+        if (a.lo <= 0) return IV_ALL;
+        return iv(opf_invsqrt(a.hi), opf_invsqrt(a.lo));
+    case TOP_SQUARE: return iv_square(a);
+    case TOP_SIN: return iv_sinus(a, 0.0, false);
+    case TOP_COS: return iv_sinus(a, 1.5707963267948966, true);
+    case TOP_TAN: return iv_tan(a);
+    case TOP_ASIN:
+        if (a.hi < -1 || a.lo > 1) return IV_ALL;
+        return increasing(lf_asin, iv(fmax2(a.lo, -1.0f), fmin2(a.hi, 1.0f)));
+    case TOP_ACOS: {
+        if (a.hi < -1 || a.lo > 1) return IV_ALL;
+        Interval r = widen(iv(lf_acos(fmin2(a.hi, 1.0f)), lf_acos(fmax2(a.lo, -1.0f))));
+        return iv(fmax2(r.lo, 0.0f), r.hi);
+    }
+    case TOP_ATAN: return increasing(lf_atan, a);
+    case TOP_EXP: { Interval r = increasing(lf_exp, a); return iv(fmax2(r.lo, 0.0f), r.hi); }
+    case TOP_EXP2: { Interval r = increasing(lf_exp2, a); return iv(fmax2(r.lo, 0.0f), r.hi); }
+    case TOP_LOG:
+        if (a.hi < 0) return IV_ALL;
+        return widen(iv(a.lo <= 0 ? -INF : lf_log(a.lo), lf_log(a.hi)));
+    case TOP_LOG2:
+        if (a.hi < 0) return IV_ALL;
+        return widen(iv(a.lo <= 0 ? -INF : lf_log2(a.lo), lf_log2(a.hi)));
+    case TOP_FLOOR: return iv_floor(a);
+    case TOP_CEIL: return iv(opf_ceil(a.lo), opf_ceil(a.hi));
+    case TOP_ROUND: return iv(opf_round(a.lo), opf_round(a.hi));
+    case TOP_FRACT:
+        if (opf_floor(a.lo) == opf_floor(a.hi) && fabs(a.lo) < 1e7f)
+            return iv(opf_fract(a.lo), opf_fract(a.hi));
+        return iv(0.0f, 1.0f);
+    case TOP_SIGN: return iv(opf_sign(a.lo), opf_sign(a.hi));
+    case TOP_NOT: return iv_not(a);
+    case TOP_ADD: return iv_add(a, b);
+    case TOP_SUB: return iv_sub(a, b);
+    case TOP_MUL: return iv_mul(a, b);
+    case TOP_DIV: return iv_div(a, b);
+    case TOP_MIN: return iv_min(a, b);
+    case TOP_MAX: return iv_max(a, b);
+    case TOP_POW: return iv_pow(a, b);
+    case TOP_ATAN2: return iv_atan2(a, b);
+    case TOP_MOD: return iv_mod(a, b);
+    case TOP_STEP: { Interval l = iv_less(b, a, false); return iv(1.0f - l.hi, 1.0f - l.lo); }
+    case TOP_LT: return iv_less(a, b, false);
+    case TOP_LE: return iv_less(a, b, true);
+    case TOP_GT: return iv_less(b, a, false);
+    case TOP_GE: return iv_less(b, a, true);
+    case TOP_EQ: return iv_eq(a, b);
+    case TOP_NE: { Interval e = iv_eq(a, b); return iv(1.0f - e.hi, 1.0f - e.lo); }
+    case TOP_AND: {
+        int ta = truth(a), tbv = truth(b);
+        if (ta == 0 || tbv == 0) return iv(0.0f, 0.0f);
+        return iv_truth(ta == 1 && tbv == 1 ? 1 : -1);
+    }
+    case TOP_OR: {
+        int ta = truth(a), tbv = truth(b);
+        if (ta == 1 || tbv == 1) return iv(1.0f, 1.0f);
+        return iv_truth(ta == 0 && tbv == 0 ? 0 : -1);
+    }
+    case TOP_SELECT: {
+        int tc = truth(a);
+        return tc == 1 ? b : tc == 0 ? c : hull(b, c);
+    }
+    case TOP_CLAMP: return iv_min(iv_max(a, b), c);
+    case TOP_MIX: return iv_add(a, iv_mul(iv_sub(b, a), c));
+    case TOP_FMA_UNUSED: return iv_add(iv_mul(a, b), c);
+    }
+    return IV_ALL;
+}
+
+void tape_eval_interval(const Tape *t, Interval x, Interval y, Interval z, Interval *out)
+{
+    Interval regs_small[64];
+    Interval *regs = t->nregs <= 64 ? regs_small : mem_alloc((size_t)t->nregs * sizeof *regs);
+    for (int k = 0; k < t->ncode; k++) {
+        const TapeInstr *in = &t->code[k];
+        Interval r;
+        switch ((TapeOp)in->op) {
+        case TOP_CONST: r = iv(in->imm, in->imm); break;
+        case TOP_X: r = x; break;
+        case TOP_Y: r = y; break;
+        case TOP_Z: r = z; break;
+        default: {
+            int ar = tape_op_arity((TapeOp)in->op);
+            Interval a = regs[in->a];
+            Interval b = ar >= 2 ? regs[in->b] : IV_ALL;
+            Interval c = ar >= 3 ? regs[in->c] : IV_ALL;
+            r = iv_apply((TapeOp)in->op, a, b, c);
+        }
+        }
+        if (r.lo != r.lo)                /* NaN-free */
+            r.lo = -INF;
+        if (r.hi != r.hi)
+            r.hi = INF;
+        if (r.lo > r.hi)
+            r = IV_ALL;
+        regs[in->out] = r;
+    }
+    for (int k = 0; k < t->noutputs; k++)
+        out[k] = regs[t->outputs[k]];
+    if (regs != regs_small)
+        mem_free(regs);
+}
+
+/* ---- bounds by subdivision ----------------------------------------------- */
+
+typedef struct BoundsWalk {
+    const Tape *t;
+    Interval *out;                       /* noutputs scratch */
+    bool found;
+    float lo[3], hi[3];
+} BoundsWalk;
+
+static bool box_inside(const BoundsWalk *w, const float lo[3], const float hi[3])
+{
+    if (!w->found)
+        return false;
+    for (int i = 0; i < 3; i++)
+        if (lo[i] < w->lo[i] || hi[i] > w->hi[i])
+            return false;
+    return true;
+}
+
+static void bounds_cell(BoundsWalk *w, const float lo[3], const float hi[3], int depth)
+{
+    if (box_inside(w, lo, hi))
+        return;                          /* cannot grow the hull */
+    tape_eval_interval(w->t, iv(lo[0], hi[0]), iv(lo[1], hi[1]), iv(lo[2], hi[2]), w->out);
+    Interval d = w->out[0];
+    if (d.lo > 0)
+        return;                          /* no point of the cell is inside */
+    if (depth <= 0 || d.hi <= 0) {
+        for (int i = 0; i < 3; i++) {
+            w->lo[i] = w->found ? fmin2(w->lo[i], lo[i]) : lo[i];
+            w->hi[i] = w->found ? fmax2(w->hi[i], hi[i]) : hi[i];
+        }
+        w->found = true;
+        return;
+    }
+    float mid[3];
+    for (int i = 0; i < 3; i++)
+        mid[i] = lo[i] + (hi[i] - lo[i]) * 0.5f;
+    for (int k = 0; k < 8; k++) {
+        float clo[3], chi[3];
+        for (int i = 0; i < 3; i++) {
+            bool upper = (k >> i) & 1;
+            clo[i] = upper ? mid[i] : lo[i];
+            chi[i] = upper ? hi[i] : mid[i];
+        }
+        bounds_cell(w, clo, chi, depth - 1);
+    }
+}
+
+bool tape_bounds(const Tape *t, const float lo[3], const float hi[3], int depth,
+                 float out_lo[3], float out_hi[3])
+{
+    if (t->noutputs < 1)
+        return false;
+    BoundsWalk w = { .t = t, .found = false };
+    w.out = mem_alloc((size_t)t->noutputs * sizeof *w.out);
+    bounds_cell(&w, lo, hi, depth);
+    mem_free(w.out);
+    for (int i = 0; i < 3; i++) {
+        out_lo[i] = w.found ? w.lo[i] : 0.0f;
+        out_hi[i] = w.found ? w.hi[i] : 0.0f;
+    }
+    return w.found;
+}

@@ -1,0 +1,183 @@
+/* tape_ops.inc: the semantics of every tape op, written once over a type.
+ *
+ * tape.c includes this file twice, with T = float (the evaluator and the
+ * constant folder) and T = double (the accuracy reference), and FN(name)
+ * giving each copy its own names.  <tgmath.h> is in effect, so sqrt(a)
+ * is sqrtf for a float and sqrt for a double.  Because the folder and the
+ * interpreter call these same functions (and the build has
+ * -ffp-contract=off, no -ffast-math), a folded constant has exactly the bit
+ * pattern the tape would compute at run time.
+ *
+ * Semantics are GLSL's: min(a, b) = b < a ? b : a, max(a, b) = a < b ? b : a,
+ * mod(a, b) = a - b * floor(a / b), comparisons give 1 or 0, select(c, a, b)
+ * = c != 0 ? a : b.
+ */
+
+static inline T FN(neg)(T a) { return -a; }
+static inline T FN(abs)(T a) { return fabs(a); }
+static inline T FN(sqrt)(T a) { return sqrt(a); }
+static inline T FN(invsqrt)(T a) { return (T)1 / sqrt(a); }
+static inline T FN(square)(T a) { return a * a; }
+static inline T FN(sin)(T a) { return sin(a); }
+static inline T FN(cos)(T a) { return cos(a); }
+static inline T FN(tan)(T a) { return tan(a); }
+static inline T FN(asin)(T a) { return asin(a); }
+static inline T FN(acos)(T a) { return acos(a); }
+static inline T FN(atan)(T a) { return atan(a); }
+static inline T FN(exp)(T a) { return exp(a); }
+static inline T FN(log)(T a) { return log(a); }
+static inline T FN(exp2)(T a) { return exp2(a); }
+static inline T FN(log2)(T a) { return log2(a); }
+static inline T FN(floor)(T a) { return floor(a); }
+static inline T FN(ceil)(T a) { return ceil(a); }
+static inline T FN(fract)(T a) { return a - floor(a); }
+static inline T FN(round)(T a) { return floor(a + (T)0.5); }
+static inline T FN(sign)(T a) { return a > 0 ? (T)1 : a < 0 ? (T)-1 : (T)0; }
+static inline T FN(not)(T a) { return a == 0 ? (T)1 : (T)0; }
+
+static inline T FN(add)(T a, T b) { return a + b; }
+static inline T FN(sub)(T a, T b) { return a - b; }
+static inline T FN(mul)(T a, T b) { return a * b; }
+static inline T FN(div)(T a, T b) { return a / b; }
+static inline T FN(min)(T a, T b) { return b < a ? b : a; }
+static inline T FN(max)(T a, T b) { return a < b ? b : a; }
+static inline T FN(pow)(T a, T b) { return pow(a, b); }
+static inline T FN(atan2)(T a, T b) { return atan2(a, b); }
+static inline T FN(mod)(T a, T b) { return a - b * floor(a / b); }
+static inline T FN(step)(T a, T b) { return b < a ? (T)0 : (T)1; }
+static inline T FN(lt)(T a, T b) { return a < b ? (T)1 : (T)0; }
+static inline T FN(le)(T a, T b) { return a <= b ? (T)1 : (T)0; }
+static inline T FN(gt)(T a, T b) { return a > b ? (T)1 : (T)0; }
+static inline T FN(ge)(T a, T b) { return a >= b ? (T)1 : (T)0; }
+static inline T FN(eq)(T a, T b) { return a == b ? (T)1 : (T)0; }
+static inline T FN(ne)(T a, T b) { return a != b ? (T)1 : (T)0; }
+static inline T FN(and)(T a, T b) { return (a != 0) & (b != 0) ? (T)1 : (T)0; }
+static inline T FN(or)(T a, T b) { return (a != 0) | (b != 0) ? (T)1 : (T)0; }
+
+static inline T FN(select)(T a, T b, T c) { return a != 0 ? b : c; }
+static inline T FN(clamp)(T a, T b, T c) { return FN(min)(FN(max)(a, b), c); }
+static inline T FN(mix)(T a, T b, T c) { return a + (b - a) * c; }
+static inline T FN(fma)(T a, T b, T c) { return a * b + c; }
+
+/* One op on scalars: the constant folder (and single-point helpers). */
+__attribute__((unused)) static T FN(apply)(TapeOp op, T a, T b, T c)
+{
+    switch (op) {
+    case TOP_NEG: return FN(neg)(a);
+    case TOP_ABS: return FN(abs)(a);
+    case TOP_SQRT: return FN(sqrt)(a);
+    case TOP_INVSQRT: return FN(invsqrt)(a);
+    case TOP_SQUARE: return FN(square)(a);
+    case TOP_SIN: return FN(sin)(a);
+    case TOP_COS: return FN(cos)(a);
+    case TOP_TAN: return FN(tan)(a);
+    case TOP_ASIN: return FN(asin)(a);
+    case TOP_ACOS: return FN(acos)(a);
+    case TOP_ATAN: return FN(atan)(a);
+    case TOP_EXP: return FN(exp)(a);
+    case TOP_LOG: return FN(log)(a);
+    case TOP_EXP2: return FN(exp2)(a);
+    case TOP_LOG2: return FN(log2)(a);
+    case TOP_FLOOR: return FN(floor)(a);
+    case TOP_CEIL: return FN(ceil)(a);
+    case TOP_FRACT: return FN(fract)(a);
+    case TOP_ROUND: return FN(round)(a);
+    case TOP_SIGN: return FN(sign)(a);
+    case TOP_NOT: return FN(not)(a);
+    case TOP_ADD: return FN(add)(a, b);
+    case TOP_SUB: return FN(sub)(a, b);
+    case TOP_MUL: return FN(mul)(a, b);
+    case TOP_DIV: return FN(div)(a, b);
+    case TOP_MIN: return FN(min)(a, b);
+    case TOP_MAX: return FN(max)(a, b);
+    case TOP_POW: return FN(pow)(a, b);
+    case TOP_ATAN2: return FN(atan2)(a, b);
+    case TOP_MOD: return FN(mod)(a, b);
+    case TOP_STEP: return FN(step)(a, b);
+    case TOP_LT: return FN(lt)(a, b);
+    case TOP_LE: return FN(le)(a, b);
+    case TOP_GT: return FN(gt)(a, b);
+    case TOP_GE: return FN(ge)(a, b);
+    case TOP_EQ: return FN(eq)(a, b);
+    case TOP_NE: return FN(ne)(a, b);
+    case TOP_AND: return FN(and)(a, b);
+    case TOP_OR: return FN(or)(a, b);
+    case TOP_SELECT: return FN(select)(a, b, c);
+    case TOP_CLAMP: return FN(clamp)(a, b, c);
+    case TOP_MIX: return FN(mix)(a, b, c);
+    case TOP_FMA_UNUSED: return FN(fma)(a, b, c);
+    case TOP_CONST: case TOP_X: case TOP_Y: case TOP_Z: case TOP_COUNT:
+        break;
+    }
+    return (T)0;
+}
+
+/* Lane loops, one per op, over restrict pointers: the register allocator
+ * never gives a result the register of one of its operands, so the rows do
+ * not alias and GCC vectorises these at -O2 (the trip count is padded to a
+ * multiple of 8 lanes; the padding lanes hold stale but initialised
+ * values and are never read out). */
+#define LANES1(f)                                                            \
+    static inline void FN(lanes_##f)(T *restrict o, const T *restrict a, int m) \
+    { for (int i = 0; i < m; i++) o[i] = FN(f)(a[i]); }
+#define LANES2(f)                                                            \
+    static inline void FN(lanes_##f)(T *restrict o, const T *restrict a,     \
+                                     const T *restrict b, int m)             \
+    { for (int i = 0; i < m; i++) o[i] = FN(f)(a[i], b[i]); }
+#define LANES3(f)                                                            \
+    static inline void FN(lanes_##f)(T *restrict o, const T *restrict a,     \
+                                     const T *restrict b, const T *restrict c, int m) \
+    { for (int i = 0; i < m; i++) o[i] = FN(f)(a[i], b[i], c[i]); }
+LANES1(neg) LANES1(abs) LANES1(sqrt) LANES1(invsqrt) LANES1(square)
+LANES1(sin) LANES1(cos) LANES1(tan) LANES1(asin) LANES1(acos) LANES1(atan)
+LANES1(exp) LANES1(log) LANES1(exp2) LANES1(log2) LANES1(floor) LANES1(ceil)
+LANES1(fract) LANES1(round) LANES1(sign) LANES1(not)
+LANES2(add) LANES2(sub) LANES2(mul) LANES2(div) LANES2(min) LANES2(max)
+LANES2(pow) LANES2(atan2) LANES2(mod) LANES2(step) LANES2(lt) LANES2(le)
+LANES2(gt) LANES2(ge) LANES2(eq) LANES2(ne) LANES2(and) LANES2(or)
+LANES3(select) LANES3(clamp) LANES3(mix) LANES3(fma)
+#undef LANES1
+#undef LANES2
+#undef LANES3
+
+/* The dispatch loop: one switch per instruction, a tight loop over the
+ * lanes of the batch inside each case.  regs holds nregs rows of
+ * TAPE_BATCH values; x, y, z hold m values (m <= TAPE_BATCH). */
+static void FN(run)(const Tape *t, T *regs, const T *x, const T *y, const T *z, int m)
+{
+#define R(k) (regs + (size_t)(k) * TAPE_BATCH)
+#define CASE1(OP, f) case OP: FN(lanes_##f)(o, R(in->a), mm); break;
+#define CASE2(OP, f) case OP: FN(lanes_##f)(o, R(in->a), R(in->b), mm); break;
+#define CASE3(OP, f) case OP: FN(lanes_##f)(o, R(in->a), R(in->b), R(in->c), mm); break;
+    int mm = (m + 7) & ~7;
+    for (int k = 0; k < t->ncode; k++) {
+        const TapeInstr *in = &t->code[k];
+        T *o = R(in->out);
+        switch ((TapeOp)in->op) {
+        case TOP_CONST: { T v = (T)in->imm; for (int i = 0; i < mm; i++) o[i] = v; } break;
+        case TOP_X: for (int i = 0; i < m; i++) o[i] = x[i]; break;
+        case TOP_Y: for (int i = 0; i < m; i++) o[i] = y[i]; break;
+        case TOP_Z: for (int i = 0; i < m; i++) o[i] = z[i]; break;
+        CASE1(TOP_NEG, neg) CASE1(TOP_ABS, abs) CASE1(TOP_SQRT, sqrt)
+        CASE1(TOP_INVSQRT, invsqrt) CASE1(TOP_SQUARE, square) CASE1(TOP_SIN, sin)
+        CASE1(TOP_COS, cos) CASE1(TOP_TAN, tan) CASE1(TOP_ASIN, asin)
+        CASE1(TOP_ACOS, acos) CASE1(TOP_ATAN, atan) CASE1(TOP_EXP, exp)
+        CASE1(TOP_LOG, log) CASE1(TOP_EXP2, exp2) CASE1(TOP_LOG2, log2)
+        CASE1(TOP_FLOOR, floor) CASE1(TOP_CEIL, ceil) CASE1(TOP_FRACT, fract)
+        CASE1(TOP_ROUND, round) CASE1(TOP_SIGN, sign) CASE1(TOP_NOT, not)
+        CASE2(TOP_ADD, add) CASE2(TOP_SUB, sub) CASE2(TOP_MUL, mul)
+        CASE2(TOP_DIV, div) CASE2(TOP_MIN, min) CASE2(TOP_MAX, max)
+        CASE2(TOP_POW, pow) CASE2(TOP_ATAN2, atan2) CASE2(TOP_MOD, mod)
+        CASE2(TOP_STEP, step) CASE2(TOP_LT, lt) CASE2(TOP_LE, le)
+        CASE2(TOP_GT, gt) CASE2(TOP_GE, ge) CASE2(TOP_EQ, eq) CASE2(TOP_NE, ne)
+        CASE2(TOP_AND, and) CASE2(TOP_OR, or)
+        CASE3(TOP_SELECT, select) CASE3(TOP_CLAMP, clamp) CASE3(TOP_MIX, mix)
+        CASE3(TOP_FMA_UNUSED, fma)
+        case TOP_COUNT: break;
+        }
+    }
+#undef CASE1
+#undef CASE2
+#undef CASE3
+#undef R
+}

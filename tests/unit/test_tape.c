@@ -1,0 +1,442 @@
+/* test_tape.c: the tape builder, compiler and evaluators.
+ *
+ * Every op is checked on floats against a reference written here from libm
+ * and the GLSL definitions; constant folding against evaluation bit for
+ * bit; every interval op for enclosure on random boxes; bounds of a sphere;
+ * register reuse on a long chain.
+ */
+#include <stdarg.h>
+#include <stddef.h>
+#include <setjmp.h>
+#include <stdint.h>
+#include <cmocka.h>
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "tape.h"
+
+static uint64_t rng_state = 0x9e3779b97f4a7c15ull;
+
+static uint32_t rng_next(void)
+{
+    rng_state ^= rng_state << 13;
+    rng_state ^= rng_state >> 7;
+    rng_state ^= rng_state << 17;
+    return (uint32_t)(rng_state >> 16);
+}
+
+static float rng_uniform(float lo, float hi)
+{
+    return lo + (hi - lo) * (float)(rng_next() & 0xffffff) / (float)0xffffff;
+}
+
+/* A test value: mostly moderate, sometimes special (0, -0, integers, halves,
+ * large, tiny). */
+static float rng_value(void)
+{
+    static const float special[] = { 0.0f, -0.0f, 1.0f, -1.0f, 0.5f, -0.5f, 2.0f,
+                                     3.0f, -2.5f, 1e-30f, 1e8f, -1e8f, 0.25f };
+    uint32_t k = rng_next() % 10;
+    if (k == 0)
+        return special[rng_next() % (sizeof special / sizeof special[0])];
+    if (k == 1)
+        return rng_uniform(-1000.0f, 1000.0f);
+    if (k == 2)
+        return (float)((int)(rng_next() % 11) - 5);
+    return rng_uniform(-4.0f, 4.0f);
+}
+
+static bool same_bits(float a, float b)
+{
+    if (isnan(a) && isnan(b))
+        return true;
+    uint32_t ua, ub;
+    memcpy(&ua, &a, 4);
+    memcpy(&ub, &b, 4);
+    return ua == ub;
+}
+
+/* The reference semantics, from libm and the definitions in tape.h. */
+static float ref_op(TapeOp op, float a, float b, float c)
+{
+    switch (op) {
+    case TOP_NEG: return -a;
+    case TOP_ABS: return fabsf(a);
+    case TOP_SQRT: return sqrtf(a);
+    case TOP_INVSQRT: return 1.0f / sqrtf(a);
+    case TOP_SQUARE: return a * a;
+    case TOP_SIN: return sinf(a);
+    case TOP_COS: return cosf(a);
+    case TOP_TAN: return tanf(a);
+    case TOP_ASIN: return asinf(a);
+    case TOP_ACOS: return acosf(a);
+    case TOP_ATAN: return atanf(a);
+    case TOP_EXP: return expf(a);
+    case TOP_LOG: return logf(a);
+    case TOP_EXP2: return exp2f(a);
+    case TOP_LOG2: return log2f(a);
+    case TOP_FLOOR: return floorf(a);
+    case TOP_CEIL: return ceilf(a);
+    case TOP_FRACT: return a - floorf(a);
+    case TOP_ROUND: return floorf(a + 0.5f);
+    case TOP_SIGN: return a > 0 ? 1.0f : a < 0 ? -1.0f : 0.0f;
+    case TOP_NOT: return a == 0 ? 1.0f : 0.0f;
+    case TOP_ADD: return a + b;
+    case TOP_SUB: return a - b;
+    case TOP_MUL: return a * b;
+    case TOP_DIV: return a / b;
+    case TOP_MIN: return b < a ? b : a;
+    case TOP_MAX: return a < b ? b : a;
+    case TOP_POW: return powf(a, b);
+    case TOP_ATAN2: return atan2f(a, b);
+    case TOP_MOD: return a - b * floorf(a / b);
+    case TOP_STEP: return b < a ? 0.0f : 1.0f;
+    case TOP_LT: return a < b;
+    case TOP_LE: return a <= b;
+    case TOP_GT: return a > b;
+    case TOP_GE: return a >= b;
+    case TOP_EQ: return a == b;
+    case TOP_NE: return a != b;
+    case TOP_AND: return a != 0 && b != 0;
+    case TOP_OR: return a != 0 || b != 0;
+    case TOP_SELECT: return a != 0 ? b : c;
+    case TOP_CLAMP: { float m = a < b ? b : a; return c < m ? c : m; }
+    case TOP_MIX: return a + (b - a) * c;
+    case TOP_FMA_UNUSED: return a * b + c;
+    default: return 0.0f;
+    }
+}
+
+/* A tape computing op(x, y, z) (as many operands as the op takes). */
+static Tape *op_tape(Arena *arena, TapeOp op)
+{
+    TapeBuilder *b = tb_new(arena);
+    TNode x = tb_input(b, 0), y = tb_input(b, 1), z = tb_input(b, 2);
+    TNode r = tb_op(b, op, x, tape_op_arity(op) >= 2 ? y : -1, tape_op_arity(op) >= 3 ? z : -1);
+    return tape_compile(b, &r, 1, arena);
+}
+
+enum { NPTS = 1000 };
+
+static void test_ops_vs_libm(void **state)
+{
+    (void)state;
+    static float x[NPTS], y[NPTS], z[NPTS], out[NPTS];
+    for (int op = TOP_NEG; op < TOP_COUNT; op++) {
+        Arena *arena = arena_new();
+        Tape *t = op_tape(arena, (TapeOp)op);
+        for (int i = 0; i < NPTS; i++) {
+            x[i] = rng_value();
+            y[i] = rng_value();
+            z[i] = rng_value();
+            if (op == TOP_SELECT && i % 3 == 0)
+                x[i] = 0.0f;
+            if (op == TOP_ASIN || op == TOP_ACOS)
+                x[i] = rng_uniform(-1.1f, 1.1f);
+        }
+        float *outs[1] = { out };
+        TapeScratch *s = tape_scratch_new(t);
+        tape_eval(t, s, x, y, z, NPTS, outs);
+        for (int i = 0; i < NPTS; i++) {
+            float want = ref_op((TapeOp)op, x[i], y[i], z[i]);
+            if (!same_bits(out[i], want))
+                fail_msg("%s(%.9g, %.9g, %.9g) = %.9g, want %.9g", tape_op_name((TapeOp)op),
+                         (double)x[i], (double)y[i], (double)z[i], (double)out[i], (double)want);
+            if (i < 20)
+                assert_true(same_bits(tape_eval1(t, s, x[i], y[i], z[i]), want));
+        }
+        tape_scratch_free(s);
+        arena_free(arena);
+    }
+}
+
+static void test_double_eval(void **state)
+{
+    (void)state;
+    Arena *arena = arena_new();
+    TapeBuilder *b = tb_new(arena);
+    TNode x = tb_input(b, 0), y = tb_input(b, 1), z = tb_input(b, 2);
+    TNode len = tb_op1(b, TOP_SQRT, tb_op2(b, TOP_ADD, tb_op2(b, TOP_ADD,
+                    tb_op2(b, TOP_MUL, x, x), tb_op2(b, TOP_MUL, y, y)), tb_op2(b, TOP_MUL, z, z)));
+    TNode d = tb_op2(b, TOP_SUB, len, tb_const(b, 1.0f));
+    Tape *t = tape_compile(b, &d, 1, arena);
+    double px[300], py[300], pz[300], out[300];
+    for (int i = 0; i < 300; i++) {
+        px[i] = rng_uniform(-3, 3);
+        py[i] = rng_uniform(-3, 3);
+        pz[i] = rng_uniform(-3, 3);
+    }
+    double *outs[1] = { out };
+    tape_eval_double(t, px, py, pz, 300, outs);
+    for (int i = 0; i < 300; i++) {
+        double want = sqrt(px[i] * px[i] + py[i] * py[i] + pz[i] * pz[i]) - 1.0;
+        assert_true(out[i] == want);
+    }
+    arena_free(arena);
+}
+
+static void test_fold_equals_eval(void **state)
+{
+    (void)state;
+    Arena *arena = arena_new();
+    for (int op = TOP_NEG; op < TOP_COUNT; op++) {
+        Tape *t = op_tape(arena, (TapeOp)op);
+        TapeScratch *s = tape_scratch_new(t);
+        for (int k = 0; k < 300; k++) {
+            TapeBuilder *b = tb_new(arena);
+            float va = rng_value(), vb = rng_value(), vc = rng_value();
+            if (op == TOP_SELECT && k % 2)
+                va = 0.0f;
+            TNode r = tb_op(b, (TapeOp)op, tb_const(b, va), tb_const(b, vb), tb_const(b, vc));
+            float folded;
+            assert_true(tb_is_const(b, r, &folded));
+            float evaluated = tape_eval1(t, s, va, vb, vc);
+            if (!same_bits(folded, evaluated))
+                fail_msg("fold %s(%.9g, %.9g, %.9g) = %.9g, eval %.9g", tape_op_name((TapeOp)op),
+                         (double)va, (double)vb, (double)vc, (double)folded, (double)evaluated);
+            /* a compiled constant output is the folded value */
+            Tape *tc = tape_compile(b, &r, 1, arena);
+            assert_int_equal(tc->ncode, 1);
+            assert_int_equal(tc->code[0].op, TOP_CONST);
+            TapeScratch *sc = tape_scratch_new(tc);
+            assert_true(same_bits(tape_eval1(tc, sc, 0, 0, 0), folded));
+            tape_scratch_free(sc);
+        }
+        tape_scratch_free(s);
+    }
+    arena_free(arena);
+}
+
+/* A random box: narrow or wide, around 0 or away from it, sometimes a point. */
+static Interval rng_box(TapeOp op, int arg)
+{
+    float c = rng_value(), w;
+    switch (rng_next() % 5) {
+    case 0: w = 0.0f; break;
+    case 1: w = rng_uniform(0.0f, 0.01f); break;
+    case 2: w = rng_uniform(0.0f, 1.0f); break;
+    case 3: w = rng_uniform(0.0f, 10.0f); break;
+    default: w = rng_uniform(0.0f, 200.0f); break;
+    }
+    if (op == TOP_POW && arg == 1 && rng_next() % 3 == 0) {
+        c = (float)((int)(rng_next() % 9) - 4);   /* integer exponents */
+        w = 0.0f;
+    }
+    if ((op == TOP_MOD) && arg == 1 && rng_next() % 2 == 0)
+        w = 0.0f;                                 /* a constant period */
+    Interval r = { c - w, c + w };
+    if (rng_next() % 4 == 0)
+        r.lo = c;                                 /* one end exactly on a value */
+    return r;
+}
+
+static float sample_in(Interval a, int k)
+{
+    if (k == 0)
+        return a.lo;
+    if (k == 1)
+        return a.hi;
+    if (k == 2 && a.lo <= 0 && a.hi >= 0)
+        return rng_next() % 2 ? 0.0f : -0.0f;
+    float v = rng_uniform(a.lo, a.hi);
+    return v < a.lo ? a.lo : v > a.hi ? a.hi : v;
+}
+
+static void test_interval_enclosure(void **state)
+{
+    (void)state;
+    for (int op = TOP_NEG; op < TOP_COUNT; op++) {
+        Arena *arena = arena_new();
+        Tape *t = op_tape(arena, (TapeOp)op);
+        TapeScratch *s = tape_scratch_new(t);
+        int ar = tape_op_arity((TapeOp)op);
+        for (int box = 0; box < 400; box++) {
+            Interval in[3];
+            for (int j = 0; j < 3; j++)
+                in[j] = rng_box((TapeOp)op, j);
+            if ((op == TOP_SELECT || op == TOP_NOT || op == TOP_AND || op == TOP_OR) &&
+                box % 3 == 0) {
+                in[0].lo = 0.0f;
+                in[0].hi = box % 2 ? 0.0f : 1.0f;
+            }
+            Interval out;
+            tape_eval_interval(t, in[0], in[1], in[2], &out);
+            assert_false(isnan(out.lo) || isnan(out.hi));
+            assert_true(out.lo <= out.hi);
+            for (int k = 0; k < 40; k++) {
+                float p[3];
+                for (int j = 0; j < 3; j++)
+                    p[j] = j < ar ? sample_in(in[j], (k + j) % 40) : in[j].lo;
+                float v = tape_eval1(t, s, p[0], p[1], p[2]);
+                if (isnan(v))
+                    continue;            /* intervals enclose the non-NaN values */
+                if (!(out.lo <= v && v <= out.hi))
+                    fail_msg("%s over [%.9g,%.9g] [%.9g,%.9g] [%.9g,%.9g] gave [%.9g,%.9g] "
+                             "but (%.9g, %.9g, %.9g) -> %.9g",
+                             tape_op_name((TapeOp)op), (double)in[0].lo, (double)in[0].hi,
+                             (double)in[1].lo, (double)in[1].hi, (double)in[2].lo,
+                             (double)in[2].hi, (double)out.lo, (double)out.hi,
+                             (double)p[0], (double)p[1], (double)p[2], (double)v);
+            }
+        }
+        tape_scratch_free(s);
+        arena_free(arena);
+    }
+}
+
+static void test_interval_tight_cases(void **state)
+{
+    (void)state;
+    Arena *arena = arena_new();
+    Interval out;
+    Interval a = { 0.1f, 0.2f }, wide = { -1.0f, 1.0f }, pos = { 1.0f, 2.0f };
+    tape_eval_interval(op_tape(arena, TOP_SIN), (Interval){ 1.0f, 2.0f }, a, a, &out);
+    assert_true(out.hi == 1.0f && out.lo > 0.84f && out.lo < 0.842f);
+    tape_eval_interval(op_tape(arena, TOP_DIV), pos, wide, a, &out);
+    assert_true(isinf(out.lo) && isinf(out.hi));
+    tape_eval_interval(op_tape(arena, TOP_LT), a, pos, a, &out);
+    assert_true(out.lo == 1.0f && out.hi == 1.0f);
+    tape_eval_interval(op_tape(arena, TOP_LT), pos, a, a, &out);
+    assert_true(out.lo == 0.0f && out.hi == 0.0f);
+    tape_eval_interval(op_tape(arena, TOP_LT), a, wide, a, &out);
+    assert_true(out.lo == 0.0f && out.hi == 1.0f);
+    tape_eval_interval(op_tape(arena, TOP_SELECT), (Interval){ 1, 1 }, a, pos, &out);
+    assert_true(out.lo == a.lo && out.hi == a.hi);
+    tape_eval_interval(op_tape(arena, TOP_SELECT), (Interval){ 0, 0 }, a, pos, &out);
+    assert_true(out.lo == pos.lo && out.hi == pos.hi);
+    tape_eval_interval(op_tape(arena, TOP_SELECT), (Interval){ 0, 1 }, a, pos, &out);
+    assert_true(out.lo == a.lo && out.hi == pos.hi);
+    tape_eval_interval(op_tape(arena, TOP_FLOOR), (Interval){ 0.5f, 2.5f }, a, a, &out);
+    assert_true(out.lo == 0.0f && out.hi == 2.0f);
+    tape_eval_interval(op_tape(arena, TOP_SQUARE), wide, a, a, &out);
+    assert_true(out.lo == 0.0f && out.hi == 1.0f);
+    arena_free(arena);
+}
+
+static Tape *sphere_tape(Arena *arena, float r)
+{
+    TapeBuilder *b = tb_new(arena);
+    TNode x = tb_input(b, 0), y = tb_input(b, 1), z = tb_input(b, 2);
+    TNode s = tb_op2(b, TOP_ADD, tb_op2(b, TOP_ADD, tb_op2(b, TOP_MUL, x, x),
+                                        tb_op2(b, TOP_MUL, y, y)), tb_op2(b, TOP_MUL, z, z));
+    TNode d = tb_op2(b, TOP_SUB, tb_op1(b, TOP_SQRT, s), tb_const(b, r));
+    return tape_compile(b, &d, 1, arena);
+}
+
+static void test_bounds_sphere(void **state)
+{
+    (void)state;
+    Arena *arena = arena_new();
+    Tape *t = sphere_tape(arena, 1.0f);
+    float lo[3] = { -4, -4, -4 }, hi[3] = { 4, 4, 4 }, blo[3], bhi[3];
+    assert_true(tape_bounds(t, lo, hi, 7, blo, bhi));
+    float cell = 8.0f / 128.0f;
+    for (int i = 0; i < 3; i++) {
+        assert_true(blo[i] <= -1.0f && blo[i] >= -1.0f - 2 * cell);
+        assert_true(bhi[i] >= 1.0f && bhi[i] <= 1.0f + 2 * cell);
+    }
+    /* a sphere outside the search box: empty */
+    TapeBuilder *b = tb_new(arena);
+    TNode x = tb_input(b, 0);
+    TNode d = tb_op2(b, TOP_SUB, tb_op1(b, TOP_ABS, tb_op2(b, TOP_SUB, x, tb_const(b, 10))),
+                     tb_const(b, 1));
+    Tape *far = tape_compile(b, &d, 1, arena);
+    assert_false(tape_bounds(far, lo, hi, 5, blo, bhi));
+    arena_free(arena);
+}
+
+static void test_register_reuse(void **state)
+{
+    (void)state;
+    Arena *arena = arena_new();
+    TapeBuilder *b = tb_new(arena);
+    TNode x = tb_input(b, 0), y = tb_input(b, 1);
+    TNode acc = x;
+    for (int i = 0; i < 2000; i++) {
+        TNode term = tb_op1(b, TOP_SIN, tb_op2(b, TOP_MUL, acc, tb_const(b, 1.0f + (float)i * 1e-3f)));
+        acc = tb_op2(b, TOP_ADD, tb_op2(b, TOP_MAX, acc, term), y);
+    }
+    Tape *t = tape_compile(b, &acc, 1, arena);
+    assert_true(t->ncode > 8000);
+    assert_true(t->nregs <= 6);
+    /* the chain still computes the same thing as a direct loop */
+    TapeScratch *s = tape_scratch_new(t);
+    float vx = 0.3f, vy = 0.01f, want = vx;
+    for (int i = 0; i < 2000; i++) {
+        float term = sinf(want * (1.0f + (float)i * 1e-3f));
+        float m = want < term ? term : want;
+        want = m + vy;
+    }
+    assert_true(same_bits(tape_eval1(t, s, vx, vy, 0), want));
+    tape_scratch_free(s);
+    arena_free(arena);
+}
+
+static void test_builder_sharing_and_dce(void **state)
+{
+    (void)state;
+    Arena *arena = arena_new();
+    TapeBuilder *b = tb_new(arena);
+    TNode x = tb_input(b, 0), y = tb_input(b, 1);
+    TNode a1 = tb_op2(b, TOP_ADD, x, y), a2 = tb_op2(b, TOP_ADD, x, y);
+    assert_int_equal(a1, a2);
+    assert_int_equal(tb_const(b, 2.0f), tb_const(b, 2.0f));
+    assert_int_not_equal(tb_const(b, 0.0f), tb_const(b, -0.0f));
+    /* exact simplifications */
+    assert_int_equal(tb_op2(b, TOP_MUL, x, tb_const(b, 1.0f)), x);
+    assert_int_equal(tb_op2(b, TOP_SUB, x, tb_const(b, 0.0f)), x);
+    assert_int_not_equal(tb_op2(b, TOP_ADD, x, tb_const(b, 0.0f)), x);  /* -0 + 0 = +0 */
+    assert_int_equal(tb_op2(b, TOP_MIN, x, x), x);
+    assert_int_equal(tb_op3(b, TOP_SELECT, tb_const(b, 1.0f), x, y), x);
+    assert_int_equal(tb_op3(b, TOP_SELECT, tb_const(b, 0.0f), x, y), y);
+    assert_int_equal(tb_op1(b, TOP_NEG, tb_op1(b, TOP_NEG, x)), x);
+    /* folding: sqrt(2) * sqrt(2) is the float product, not 2 */
+    TNode r2 = tb_op1(b, TOP_SQRT, tb_const(b, 2.0f));
+    float v;
+    assert_true(tb_is_const(b, tb_op2(b, TOP_MUL, r2, r2), &v));
+    assert_true(v == sqrtf(2.0f) * sqrtf(2.0f));
+    /* dead code: an unused node does not reach the tape */
+    tb_op1(b, TOP_COS, y);
+    TNode out[2] = { a1, tb_const(b, 5.0f) };
+    Tape *t = tape_compile(b, out, 2, arena);
+    assert_int_equal(t->ncode, 4);       /* x, y, add, const */
+    char *dis = tape_disassemble(t, arena);
+    assert_non_null(strstr(dis, "add"));
+    assert_non_null(strstr(dis, "const 5"));
+    assert_non_null(strstr(dis, "out1 = r"));
+    assert_null(strstr(dis, "cos"));
+    TapeScratch *s = tape_scratch_new(t);
+    float px[700], py[700], pz[700], o0[700], o1[700];
+    for (int i = 0; i < 700; i++) {
+        px[i] = (float)i;
+        py[i] = 0.5f;
+        pz[i] = 0;
+    }
+    float *outs[2] = { o0, o1 };
+    tape_eval(t, s, px, py, pz, 700, outs);
+    for (int i = 0; i < 700; i++) {
+        assert_true(o0[i] == (float)i + 0.5f);
+        assert_true(o1[i] == 5.0f);
+    }
+    float *only1[2] = { NULL, o1 };
+    tape_eval(t, s, px, py, pz, 3, only1);
+    tape_scratch_free(s);
+    arena_free(arena);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_ops_vs_libm),
+        cmocka_unit_test(test_double_eval),
+        cmocka_unit_test(test_fold_equals_eval),
+        cmocka_unit_test(test_interval_enclosure),
+        cmocka_unit_test(test_interval_tight_cases),
+        cmocka_unit_test(test_bounds_sphere),
+        cmocka_unit_test(test_register_reuse),
+        cmocka_unit_test(test_builder_sharing_and_dce),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
