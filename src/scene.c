@@ -693,7 +693,7 @@ static Value eval_material_record(Eval *ev, const Expr *call, Value s, Value rec
 
 static Value eval_builtin(Eval *ev, const Expr *e, Builtin b, Value *a, int n)
 {
-    Value r = a[0];
+    Value r = n > 0 ? a[0] : vscalar(T_FLOAT, ev->zero);
     switch (b) {
     case B_SIN: return map1(ev, TOP_SIN, a[0]);
     case B_COS: return map1(ev, TOP_COS, a[0]);
