@@ -1,0 +1,294 @@
+/* repl_probe.c: which node gives the distance, a march step by step, and
+ * the Lipschitz audit of the REPL (see repl_probe.h).
+ *
+ * Each Shape node has its own distance tape (scene_shape_tape), made here
+ * on first use and kept with a scratch for it.  The tapes evaluate a node
+ * in its own coordinates: for a node under a transform (translate(union(a,
+ * b))), the kids are compared at the untransformed point, so the leaf found
+ * is a good guess there, not a proof (docs/repl.md).
+ */
+#include "repl_probe.h"
+
+#include "mem.h"
+#include "render.h"
+#include "tape.h"
+
+#include <math.h>
+#include <string.h>
+
+struct Probe {
+    Scene *scene;
+    int n;                      /* scene->nshapes */
+    Tape **tapes;               /* by Shape.id; NULL until made (or when none) */
+    TapeScratch **scratch;
+    bool *made;
+    TapeScratch *dist_scratch;  /* for scene->dist (the march) */
+};
+
+Probe *probe_new(Scene *scene)
+{
+    Probe *p = mem_alloc(sizeof *p);
+    p->scene = scene;
+    p->n = scene->nshapes;
+    p->tapes = mem_alloc((size_t)(p->n + 1) * sizeof *p->tapes);
+    p->scratch = mem_alloc((size_t)(p->n + 1) * sizeof *p->scratch);
+    p->made = mem_alloc((size_t)(p->n + 1) * sizeof *p->made);
+    return p;
+}
+
+void probe_free(Probe *p)
+{
+    if (!p)
+        return;
+    for (int i = 0; i < p->n; i++)
+        tape_scratch_free(p->scratch[i]);
+    tape_scratch_free(p->dist_scratch);
+    mem_free(p->tapes);
+    mem_free(p->scratch);
+    mem_free(p->made);
+    mem_free(p);
+}
+
+/* The node's own tape, NULL when it has none. */
+static Tape *node_tape(Probe *p, const Shape *sh)
+{
+    int id = sh->id;
+    if (id < 0 || id >= p->n)
+        return NULL;
+    if (!p->made[id]) {
+        p->made[id] = true;
+        p->tapes[id] = scene_shape_tape(p->scene, p->scene->shapes[id]);
+        if (p->tapes[id])
+            p->scratch[id] = tape_scratch_new(p->tapes[id]);
+    }
+    return p->tapes[id];
+}
+
+static float node_value(Probe *p, const Shape *sh, const float x[3])
+{
+    Tape *t = node_tape(p, sh);
+    return t ? tape_eval1(t, p->scratch[sh->id], x[0], x[1], x[2]) : NAN;
+}
+
+const Shape *probe_leaf_at(Probe *p, const float x[3])
+{
+    const Shape *sh = p->scene->root;
+    if (!sh)
+        return NULL;
+    float v = node_value(p, sh, x);
+    for (int depth = 0; sh->nkids > 0 && depth < p->n; depth++) {
+        const Shape *best = sh->kids[0];
+        float best_v = node_value(p, best, x);
+        for (int k = 1; k < sh->nkids; k++) {
+            float kv = node_value(p, sh->kids[k], x);
+            if (!isfinite(best_v) || (isfinite(kv) && fabsf(kv - v) < fabsf(best_v - v))) {
+                best = sh->kids[k];
+                best_v = kv;
+            }
+        }
+        sh = best;
+        v = best_v;
+    }
+    return sh;
+}
+
+const char *probe_node_label(const Shape *sh)
+{
+    static char buf[256];
+    const char *name = sh->name ? sh->name : "sdf";
+    if (sh->loc.file && sh->loc.line > 0 && strncmp(sh->loc.file, "<stdlib>", 8) != 0)
+        snprintf(buf, sizeof buf, "%s (line %d)", name, sh->loc.line);
+    else
+        snprintf(buf, sizeof buf, "%s", name);
+    return buf;
+}
+
+static void print_vec3(FILE *out, const float v[3])
+{
+    fprintf(out, "[%.9g, %.9g, %.9g]", (double)v[0], (double)v[1], (double)v[2]);
+}
+
+/* Why the march stopped, in words, with the numbers that decided it. */
+static void print_stop(FILE *out, const MarchParams *mp, const MarchResult *r, const MarchStep *last)
+{
+    switch (r->outcome) {
+    case MARCH_HIT: {
+        float thr = mp->eps * r->t > mp->eps_floor ? mp->eps * r->t : mp->eps_floor;
+        fprintf(out, "stopped: hit, d = %.9g below max(eps*t, eps_floor) = %.9g\n",
+                last ? (double)last->d : (double)NAN, (double)thr);
+        break;
+    }
+    case MARCH_MISS_FAR:
+        fprintf(out, "stopped: miss, t = %.9g passed max_dist = %.9g\n", (double)r->t,
+                (double)mp->max_dist);
+        break;
+    case MARCH_MISS_STEPS:
+        fprintf(out, "stopped: miss, ran out of steps (max_steps = %d) at t = %.9g\n",
+                mp->max_steps, (double)r->t);
+        break;
+    }
+}
+
+void probe_trace(Probe *p, const float o[3], const float dir[3], FILE *out)
+{
+    const Scene *s = p->scene;
+    MarchParams mp = march_params(s, &s->render);
+    int max_trace = mp.max_steps + 2;
+    MarchStep *trace = mem_alloc((size_t)max_trace * sizeof *trace);
+    for (int i = 0; i < max_trace; i++)
+        trace[i] = (MarchStep){NAN, NAN};
+    if (!p->dist_scratch)
+        p->dist_scratch = tape_scratch_new(s->dist);
+    MarchResult r = march_ray(s->dist, p->dist_scratch, &mp, o, dir, s->render.normals, trace,
+                              max_trace);
+    fprintf(out, "%4s  %15s  %15s  %s\n", "step", "t", "d", "nearest node");
+    const MarchStep *last = NULL;
+    for (int i = 0; i < max_trace && !isnan(trace[i].t); i++) {
+        const MarchStep *st = &trace[i];
+        float x[3];
+        for (int c = 0; c < 3; c++)
+            x[c] = o[c] + st->t * dir[c];
+        const Shape *leaf = probe_leaf_at(p, x);
+        fprintf(out, "%4d  %15.9g  %15.9g  %s", i, (double)st->t, (double)st->d,
+                leaf ? probe_node_label(leaf) : "?");
+        if (last && ((last->d > 0 && st->d < 0) || (last->d < 0 && st->d > 0)))
+            fputs("  <- overshoot: d changed sign", out);
+        fputc('\n', out);
+        last = st;
+    }
+    print_stop(out, &mp, &r, last);
+    if (r.outcome == MARCH_HIT) {
+        fprintf(out, "hit t=%.9g steps=%d p=", (double)r.t, r.steps);
+        print_vec3(out, r.p);
+        fputs(" n=", out);
+        print_vec3(out, r.n);
+    } else {
+        fprintf(out, "miss steps=%d t=%.9g", r.steps, (double)r.t);
+    }
+    fputc('\n', out);
+    mem_free(trace);
+}
+
+/* ---- the audit ----------------------------------------------------------- */
+
+enum { AUDIT_POINTS = 4096 };
+
+/* The box a node is sampled over: its own bounds when it has some, else
+ * the scene's; padded, and kept within ±50 (a plane reaches the search box). */
+static void audit_box(Probe *p, Tape *t, float lo[3], float hi[3])
+{
+    const Scene *s = p->scene;
+    const float search_lo[3] = {-1e3f, -1e3f, -1e3f}, search_hi[3] = {1e3f, 1e3f, 1e3f};
+    float olo[3], ohi[3];
+    bool own = tape_bounds(t, search_lo, search_hi, 10, olo, ohi);
+    for (int i = 0; own && i < 3; i++)
+        if (olo[i] <= -999.0f || ohi[i] >= 999.0f)
+            own = false;
+    for (int i = 0; i < 3; i++) {
+        float a = own ? olo[i] : s->bounds_lo[i], b = own ? ohi[i] : s->bounds_hi[i];
+        float pad = 0.1f * (b - a) + 0.1f;
+        lo[i] = fmaxf(a - pad, -50.0f);
+        hi[i] = fminf(b + pad, 50.0f);
+        if (!(lo[i] < hi[i])) {
+            lo[i] = -1.0f;
+            hi[i] = 1.0f;
+        }
+    }
+}
+
+/* The largest |grad| of the node's field found at AUDIT_POINTS points of
+ * its box, by central differences (one batch of 6 evaluations a point). */
+static float audit_node(Probe *p, const Shape *sh)
+{
+    Tape *t = node_tape(p, sh);
+    if (!t)
+        return NAN;
+    float lo[3], hi[3];
+    audit_box(p, t, lo, hi);
+    enum { N = AUDIT_POINTS * 6 };
+    float *x = mem_alloc(N * sizeof *x), *y = mem_alloc(N * sizeof *y);
+    float *z = mem_alloc(N * sizeof *z), *d = mem_alloc(N * sizeof *d);
+    const float h = 1e-3f;
+    unsigned seed = 2654435761u ^ (unsigned)sh->id;
+    for (int i = 0; i < AUDIT_POINTS; i++) {
+        float q[3];
+        for (int c = 0; c < 3; c++) {
+            seed = seed * 1664525u + 1013904223u;
+            q[c] = lo[c] + (hi[c] - lo[c]) * (float)(seed >> 8) / 16777216.0f;
+        }
+        for (int k = 0; k < 6; k++) {
+            float e[3] = {q[0], q[1], q[2]};
+            e[k / 2] += k % 2 ? -h : h;
+            x[6 * i + k] = e[0];
+            y[6 * i + k] = e[1];
+            z[6 * i + k] = e[2];
+        }
+    }
+    float *outs[1] = {d};
+    tape_eval(t, p->scratch[sh->id], x, y, z, N, outs);
+    float worst = 0;
+    for (int i = 0; i < AUDIT_POINTS; i++) {
+        float g2 = 0;
+        for (int c = 0; c < 3; c++) {
+            float g = (d[6 * i + 2 * c] - d[6 * i + 2 * c + 1]) / (2 * h);
+            g2 += g * g;
+        }
+        float g = sqrtf(g2);
+        if (isfinite(g) && g > worst)
+            worst = g;
+    }
+    mem_free(x);
+    mem_free(y);
+    mem_free(z);
+    mem_free(d);
+    return worst;
+}
+
+/* x rounded up to two significant digits: the bound to suggest. */
+static double round_up_2(double x)
+{
+    if (!(x > 0))
+        return x;
+    double m = pow(10.0, floor(log10(x)) - 1);
+    return ceil(x / m - 1e-9) * m;
+}
+
+int probe_audit(Probe *p, FILE *out)
+{
+    const Scene *s = p->scene;
+    /* A node wrapped by lipschitz()/exact()/bound() is declared by the
+     * wrapper; a color()/material() node has its kid's field. */
+    bool *covered = mem_alloc((size_t)(p->n + 1) * sizeof *covered);
+    for (int i = 0; i < p->n; i++) {
+        const Shape *sh = s->shapes[i];
+        if (sh->kind == SHAPE_ALIAS)
+            for (int k = 0; k < sh->nkids; k++)
+                if (sh->kids[k]->id >= 0 && sh->kids[k]->id < p->n)
+                    covered[sh->kids[k]->id] = true;
+    }
+    fprintf(out, "%-28s  %-9s  %12s  %12s\n", "node", "kind", "declared L", "max |grad|");
+    int exceeded = 0, audited = 0;
+    for (int i = 0; i < p->n; i++) {
+        const Shape *sh = s->shapes[i];
+        if (covered[i] || sh->kind == SHAPE_MATERIAL)
+            continue;
+        float worst = audit_node(p, sh);
+        if (isnan(worst))
+            continue;
+        audited++;
+        fprintf(out, "%-28s  %-9s  %12.9g  %12.9g", probe_node_label(sh),
+                field_kind_name(sh->field), (double)sh->lipschitz, (double)worst);
+        if (worst > sh->lipschitz * 1.05f) {
+            fprintf(out, "  exceeded: declare .lipschitz(%g)", round_up_2(worst * 1.1));
+            exceeded++;
+        }
+        fputc('\n', out);
+    }
+    fprintf(out, "%d node%s, %d points each: ", audited, audited == 1 ? "" : "s", AUDIT_POINTS);
+    if (exceeded)
+        fprintf(out, "%d above the declared bound\n", exceeded);
+    else
+        fputs("every gradient within its declared bound\n", out);
+    mem_free(covered);
+    return exceeded;
+}
