@@ -11,6 +11,8 @@
 
 #include "parser.h"     /* TK_ codes: build/gen/parser.h, next to this file */
 
+#include <stdarg.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -32,14 +34,17 @@ static SrcLoc loc_at(const Lexer *lx, const unsigned char *p)
 }
 
 /* Reports a lexical error at p; returns TK_YYerror for the caller to pass on. */
-static int lex_error(Lexer *lx, const unsigned char *p, const char *what, const char *quoted)
+__attribute__((format(printf, 3, 4)))
+static int lex_error(Lexer *lx, const unsigned char *p, const char *fmt, ...)
 {
     lx->errors++;
     if (lx->diag) {
-        if (quoted)
-            diag_error(lx->diag, loc_at(lx, p), "%s '%s'", what, quoted);
-        else
-            diag_error(lx->diag, loc_at(lx, p), "%s", what);
+        char msg[256];
+        va_list ap;
+        va_start(ap, fmt);
+        vsnprintf(msg, sizeof msg, fmt, ap);
+        va_end(ap);
+        diag_error(lx->diag, loc_at(lx, p), "%s", msg);
     }
     return TK_YYerror;
 }
@@ -60,8 +65,10 @@ static void push_opener(Lexer *lx, char ch, SrcLoc loc)
     ARRAY_PUSH(lx->arena, lx->open, lx->nopen, lx->capopen, ((Opener){ch, loc}));
 }
 
-/* A closer pops its opener and any unclosed ones inside it; a closer with
- * no opener is an error. */
+/* A closer pops its opener and any unclosed ones inside it.  A ')' or ']'
+ * that closes nothing open, right after an unclosed '(' or '[', closes that
+ * one (the parser reports the mismatch); any other closer with no opener is
+ * the lexer's error. */
 static int pop_opener(Lexer *lx, char ch, int kind)
 {
     for (int i = lx->nopen - 1; i >= 0; i--)
@@ -69,9 +76,12 @@ static int pop_opener(Lexer *lx, char ch, int kind)
             lx->nopen = i;
             return kind;
         }
+    if (ch != '}' && lx->nopen > 0 && lx->open[lx->nopen - 1].ch != '{') {
+        lx->nopen--;
+        return kind;
+    }
     lx->unmatched = true;
-    char text[2] = {ch, 0};
-    return lex_error(lx, lx->tok, "unmatched", text);
+    return lex_error(lx, lx->tok, "unmatched '%c'", ch);
 }
 
 /* `// text` lines on their own, one right after the other, form a doc. */
@@ -144,7 +154,7 @@ static int block_comment(Lexer *lx)
 /* After the opening quote: the string up to the closing one, unescaped. */
 static int string_literal(Lexer *lx, Token *t)
 {
-    const unsigned char *p = lx->cur;
+    const unsigned char *p = lx->cur, *bad = NULL;
     char *out = arena_alloc(lx->arena, (size_t)(lx->lim - p) + 1);
     size_t n = 0;
     for (;;) {
@@ -152,11 +162,11 @@ static int string_literal(Lexer *lx, Token *t)
             if (p >= lx->lim)
                 lx->unterminated = true;
             lx->cur = p;
-            return lex_error(lx, lx->tok, "unterminated string", NULL);
+            return lex_error(lx, lx->tok, "unterminated string");
         }
         if (*p == '"')
             break;
-        if (*p == '\\') {
+        if (*p == '\\' && p + 1 < lx->lim && p[1] != '\n') {
             char c = (char)p[1];
             if (c == 'n')
                 out[n++] = '\n';
@@ -164,11 +174,8 @@ static int string_literal(Lexer *lx, Token *t)
                 out[n++] = '\t';
             else if (c == '\\' || c == '"')
                 out[n++] = c;
-            else {
-                lx->cur = p + (p[1] && p[1] != '\n' ? 2 : 1);
-                char esc[3] = {'\\', c && c != '\n' ? c : 0, 0};
-                return lex_error(lx, p, "unknown escape sequence", esc);
-            }
+            else if (!bad)
+                bad = p;
             p += 2;
             continue;
         }
@@ -176,6 +183,8 @@ static int string_literal(Lexer *lx, Token *t)
     }
     out[n] = 0;
     lx->cur = p + 1;
+    if (bad)
+        return lex_error(lx, bad, "unknown escape sequence '\\%c' in string", bad[1]);
     t->text = out;
     return TK_STRING;
 }
@@ -191,16 +200,16 @@ static int number(Lexer *lx, Token *t)
     t->is_int = strcspn(text, ".eE") == len;
     t->num = strtod(text, NULL);
     if (t->is_int && t->num > 2147483647.0)
-        return lex_error(lx, lx->tok, "integer literal too large:", text);
+        return lex_error(lx, lx->tok, "integer literal '%s' is too large", text);
     if (!t->is_int && t->num > 3.4028234663852886e38)
-        return lex_error(lx, lx->tok, "number out of range:", text);
+        return lex_error(lx, lx->tok, "number '%s' is out of the float range", text);
     return TK_NUMBER;
 }
 
 static int bad_number(Lexer *lx)
 {
     char *text = arena_strndup(lx->arena, (const char *)lx->tok, (size_t)(lx->cur - lx->tok));
-    return lex_error(lx, lx->tok, "invalid number", text);
+    return lex_error(lx, lx->tok, "invalid number '%s'", text);
 }
 
 static int bad_character(Lexer *lx)
@@ -220,7 +229,7 @@ static int bad_character(Lexer *lx)
         text[0] = (char)*p;
         text[1] = 0;
     }
-    return lex_error(lx, p, "unexpected character", text);
+    return lex_error(lx, p, "unexpected character '%s'", text);
 }
 
 static int scan(Lexer *lx, Token *t)

@@ -34,6 +34,7 @@ struct Parser {
     bool semi_sent;             /* REPL: the ';' implied at the end was sent */
     int last_kind;
     Token look;                 /* the token most recently read */
+    const char *prev_ident;     /* the identifier read before it, if it was one */
     Item **items;
     int nitems, capitems;
     ReplInput *repl_out;
@@ -250,6 +251,7 @@ stmts
     : %empty                        { $$ = (StmtList){0}; }
     | stmts stmt                    { $$ = $1; ARRAY_PUSH(A, $$.items, $$.n, $$.cap, $2); }
     | stmts error ";"               { $$ = $1; }
+    | stmts error block             { $$ = $1; }
     ;
 
 /* stmt := ('let' | 'var') IDENT (':' type)? '=' expr ';' | lvalue op expr ';'
@@ -578,6 +580,7 @@ static int yylex(YYSTYPE *lval, YYLTYPE *lloc, Parser *p)
         p->semi_sent = true;
         k = t.kind = TK_SEMI;
     }
+    p->prev_ident = p->last_kind == TK_IDENT ? p->look.text : NULL;
     p->look = t;
     p->last_kind = k;
     lval->tok = t;
@@ -602,14 +605,12 @@ static bool expects(const yysymbol_kind_t *exp, int n, yysymbol_kind_t k)
 /* How a token is named in a message: ';' 'scene' identifier number ... */
 static const char *symbol_text(yysymbol_kind_t k, char *buf, size_t size)
 {
-    const char *name = yysymbol_name(k);
     if (k == YYSYMBOL_YYEOF)
         return "end of file";
-    if (name[0] == '"') {
-        snprintf(buf, size, "'%.*s'", (int)strlen(name) - 2, name + 1);
-        return buf;
-    }
-    return name;
+    if (k == YYSYMBOL_IDENT || k == YYSYMBOL_NUMBER || k == YYSYMBOL_STRING || k >= YYNTOKENS)
+        return yysymbol_name(k);
+    snprintf(buf, size, "'%s'", yysymbol_name(k));
+    return buf;
 }
 
 static void found_text(const Parser *p, yysymbol_kind_t k, char *buf, size_t size)
@@ -633,7 +634,7 @@ static void found_text(const Parser *p, yysymbol_kind_t k, char *buf, size_t siz
 static bool is_keyword(yysymbol_kind_t k)
 {
     const char *name = yysymbol_name(k);
-    return name[0] == '"' && ((name[1] >= 'a' && name[1] <= 'z'));
+    return k >= YYSYMBOL_IMPORT && k < YYNTOKENS && name[0] >= 'a' && name[0] <= 'z';
 }
 
 static bool is_closer(yysymbol_kind_t k)
@@ -696,6 +697,46 @@ static const char *semicolon_context(const yypcontext_t *ctx)
     }
 }
 
+/* What a '{' would open: "after the if condition", ... */
+static const char *brace_context(const yypcontext_t *ctx)
+{
+    int nest = 0;
+    for (int i = 0;; i++) {
+        yysymbol_kind_t k = stack_symbol(ctx, i);
+        if (k == YYSYMBOL_YYEMPTY)
+            return "";
+        if (is_closer(k))
+            nest++;
+        else if (k == YYSYMBOL_LPAREN || k == YYSYMBOL_LBRACKET || k == YYSYMBOL_LBRACE) {
+            if (nest == 0)
+                return "";
+            nest--;
+        } else if (nest == 0) {
+            switch (k) {
+            case YYSYMBOL_IF: return " after the if condition";
+            case YYSYMBOL_FOR: return " after the for range";
+            case YYSYMBOL_ELSE: return " after 'else'";
+            case YYSYMBOL_SDF: return " to start the sdf body";
+            case YYSYMBOL_FN: return " to start the function body";
+            case YYSYMBOL_CAMERA: return " after 'camera'";
+            case YYSYMBOL_LIGHT: return " after 'light'";
+            case YYSYMBOL_RENDER: return " after 'render'";
+            case YYSYMBOL_stmts:
+            case YYSYMBOL_program:
+                return "";
+            default:
+                break;
+            }
+        }
+    }
+}
+
+static bool is_comparison(yysymbol_kind_t k)
+{
+    return k == YYSYMBOL_LT || k == YYSYMBOL_GT || k == YYSYMBOL_LE || k == YYSYMBOL_GE ||
+           k == YYSYMBOL_EQ || k == YYSYMBOL_NE;
+}
+
 static int yyreport_syntax_error(const yypcontext_t *ctx, Parser *p)
 {
     enum { MAX = YYNTOKENS };
@@ -728,7 +769,16 @@ static int yyreport_syntax_error(const yypcontext_t *ctx, Parser *p)
         }
     }
     yysymbol_kind_t top = stack_symbol(ctx, 0);
-    if (expects(exp, n, YYSYMBOL_SEMI)) {
+    if (is_comparison(look) && stack_symbol(ctx, 1) == YYSYMBOL_cmp_op) {
+        diag_error(p->diag, loc, "comparisons do not chain (use '&&' between two of them), found %s",
+                   found);
+    } else if (n == 1 && exp[0] == YYSYMBOL_COLON && top == YYSYMBOL_IDENT) {
+        yysymbol_kind_t below = stack_symbol(ctx, 1);
+        const char *what = below == YYSYMBOL_LPAREN || below == YYSYMBOL_COMMA ? "parameter name"
+                                                                               : "field name";
+        diag_error(p->diag, loc, "expected ':' after %s '%s', found %s", what,
+                   p->prev_ident ? p->prev_ident : "?", found);
+    } else if (expects(exp, n, YYSYMBOL_SEMI)) {
         diag_error(p->diag, loc, "expected ';' after %s, found %s", semicolon_context(ctx), found);
     } else if (expects(exp, n, YYSYMBOL_LET) && expects(exp, n, YYSYMBOL_FN)) {
         diag_error(p->diag, loc,
@@ -750,9 +800,12 @@ static int yyreport_syntax_error(const yypcontext_t *ctx, Parser *p)
                    symbol_text(top, a, sizeof a), found);
     } else if (expects(exp, n, YYSYMBOL_ARROW) && expects(exp, n, YYSYMBOL_LBRACE)) {
         diag_error(p->diag, loc, "expected '->' or '{' after the parameter list, found %s", found);
-    } else if (expects(exp, n, YYSYMBOL_LBRACE) && n > 2) {
+    } else if (expects(exp, n, YYSYMBOL_LBRACE) && (n > 2 || !expects(exp, n, YYSYMBOL_ARROW))) {
         /* after an if condition, a for range: the operators are possible too */
-        diag_error(p->diag, loc, "expected '{', found %s", found);
+        diag_error(p->diag, loc, "expected '{'%s, found %s", brace_context(ctx), found);
+    } else if (n == 1 && top == YYSYMBOL_IDENT && p->prev_ident) {
+        diag_error(p->diag, loc, "expected %s after '%s', found %s",
+                   symbol_text(exp[0], a, sizeof a), p->prev_ident, found);
     } else if (n == 1) {
         diag_error(p->diag, loc, "expected %s, found %s", symbol_text(exp[0], a, sizeof a), found);
     } else if (n == 2) {
