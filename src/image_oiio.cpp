@@ -1,0 +1,189 @@
+// image_oiio.cpp: the OpenImageIO plugin (built as sdfc-image.so), the only
+// C++ in sdfc.  It exports the two C functions of image.h and nothing else
+// that sdfc uses; image.c dlopen()s it when an image is written or read.
+//
+// Writing: PNG, JPEG and TIFF get 8-bit values encoded here with the sRGB
+// curve (round to nearest, clamped); EXR gets linear half floats.  The image
+// is written to a temporary `.name.XXXXXX.ext` beside the target (so the
+// format still follows the extension), then renamed over the target; on
+// any failure the temporary is removed, so no partial file is ever left and
+// an existing file is never harmed.
+//
+// Reading: any format OpenImageIO knows; 8- and 16-bit data is decoded from
+// sRGB to linear, float data is taken as linear.  The buffer is malloc()ed
+// here (the plugin cannot reach sdfc's allocator); image.c copies it.
+
+#include "image.h"
+
+#include <OpenImageIO/imageio.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstdarg>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include <sys/stat.h>
+#include <unistd.h>
+
+using OIIO::ImageInput;
+using OIIO::ImageOutput;
+using OIIO::ImageSpec;
+using OIIO::TypeDesc;
+
+static void set_error(char *err, size_t errlen, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+
+static void set_error(char *err, size_t errlen, const char *fmt, ...)
+{
+    if (!err || errlen == 0)
+        return;
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(err, errlen, fmt, ap);
+    va_end(ap);
+}
+
+// Linear [0, 1] to the sRGB-encoded value (IEC 61966-2-1 piecewise curve).
+static float srgb_encode(float v)
+{
+    if (!(v > 0.0f))                     // negative and NaN
+        return 0.0f;
+    if (v >= 1.0f)
+        return 1.0f;
+    return v <= 0.0031308f ? 12.92f * v : 1.055f * std::pow(v, 1.0f / 2.4f) - 0.055f;
+}
+
+static float srgb_decode(float e)
+{
+    if (!(e > 0.0f))
+        return 0.0f;
+    return e <= 0.04045f ? e / 12.92f : std::pow((e + 0.055f) / 1.055f, 2.4f);
+}
+
+static std::string extension_of(const std::string &path)
+{
+    size_t slash = path.find_last_of('/');
+    size_t dot = path.find_last_of('.');
+    if (dot == std::string::npos || (slash != std::string::npos && dot < slash))
+        return "";
+    return path.substr(dot);
+}
+
+extern "C" int sdfc_image_plugin_write(const char *path, const float *rgb, int w, int h,
+                                       int srgb, char *err, size_t errlen)
+{
+    std::string target(path);
+    size_t slash = target.find_last_of('/');
+    std::string dir = slash == std::string::npos ? "" : target.substr(0, slash + 1);
+    std::string base = slash == std::string::npos ? target : target.substr(slash + 1);
+    std::string ext = extension_of(base);
+    std::string stem = base.substr(0, base.size() - ext.size());
+    std::string tmpl = dir + "." + stem + ".XXXXXX" + ext;
+    std::vector<char> tmp(tmpl.begin(), tmpl.end());
+    tmp.push_back('\0');
+    int fd = mkstemps(tmp.data(), (int)ext.size());
+    if (fd < 0) {
+        set_error(err, errlen, "cannot create a file in '%s': %s",
+                  dir.empty() ? "." : dir.c_str(), std::strerror(errno));
+        return 0;
+    }
+    // mkstemps makes the file 0600; give the image the usual permissions.
+    mode_t mask = umask(0);
+    umask(mask);
+    (void)fchmod(fd, 0666 & ~mask);
+    close(fd);
+
+    bool ok = false;
+    std::string why;
+    auto out = ImageOutput::create(tmp.data());
+    if (!out) {
+        why = OIIO::geterror();
+    } else {
+        size_t n = (size_t)w * (size_t)h * 3;
+        ImageSpec spec(w, h, 3, srgb ? TypeDesc::UINT8 : TypeDesc::HALF);
+        if (srgb) {
+            spec.attribute("oiio:ColorSpace", "sRGB");
+            spec.attribute("CompressionQuality", 95);
+        } else {
+            spec.attribute("oiio:ColorSpace", "Linear");
+        }
+        if (!out->open(tmp.data(), spec)) {
+            why = out->geterror();
+        } else {
+            bool wrote;
+            if (srgb) {
+                std::vector<unsigned char> px(n);
+                for (size_t i = 0; i < n; i++)
+                    px[i] = (unsigned char)std::lround(srgb_encode(rgb[i]) * 255.0f);
+                wrote = out->write_image(TypeDesc::UINT8, px.data());
+            } else {
+                std::vector<float> px(rgb, rgb + n);
+                for (size_t i = 0; i < n; i++)     // half cannot hold NaN usefully
+                    if (!std::isfinite(px[i]))
+                        px[i] = 0.0f;
+                wrote = out->write_image(TypeDesc::FLOAT, px.data());
+            }
+            if (!wrote)
+                why = out->geterror();
+            if (!out->close() && wrote) {
+                wrote = false;
+                why = out->geterror();
+            }
+            ok = wrote;
+        }
+    }
+    if (ok && std::rename(tmp.data(), path) != 0) {
+        why = std::string("cannot rename the temporary file: ") + std::strerror(errno);
+        ok = false;
+    }
+    if (!ok) {
+        std::remove(tmp.data());
+        set_error(err, errlen, "cannot write '%s': %s", path,
+                  why.empty() ? "unknown OpenImageIO error" : why.c_str());
+    }
+    return ok ? 1 : 0;
+}
+
+extern "C" int sdfc_image_plugin_read(const char *path, float **rgb, int *w, int *h,
+                                      char *err, size_t errlen)
+{
+    *rgb = nullptr;
+    auto in = ImageInput::open(path);
+    if (!in) {
+        set_error(err, errlen, "cannot read '%s': %s", path, OIIO::geterror().c_str());
+        return 0;
+    }
+    const ImageSpec &spec = in->spec();
+    int nch = spec.nchannels;
+    if (spec.width <= 0 || spec.height <= 0 || nch <= 0) {
+        set_error(err, errlen, "cannot read '%s': empty image", path);
+        return 0;
+    }
+    size_t npix = (size_t)spec.width * (size_t)spec.height;
+    std::vector<float> data(npix * (size_t)nch);
+    if (!in->read_image(0, 0, 0, nch, TypeDesc::FLOAT, data.data())) {
+        set_error(err, errlen, "cannot read '%s': %s", path, in->geterror().c_str());
+        return 0;
+    }
+    bool encoded = spec.format.basetype == TypeDesc::UINT8 ||
+                   spec.format.basetype == TypeDesc::UINT16;
+    float *outp = (float *)std::malloc(npix * 3 * sizeof(float));
+    if (!outp) {
+        set_error(err, errlen, "cannot read '%s': out of memory", path);
+        return 0;
+    }
+    for (size_t i = 0; i < npix; i++)
+        for (int c = 0; c < 3; c++) {
+            float v = data[i * (size_t)nch + (size_t)(c < nch ? c : 0)];
+            outp[i * 3 + (size_t)c] = encoded ? srgb_decode(v) : v;
+        }
+    in->close();
+    *rgb = outp;
+    *w = spec.width;
+    *h = spec.height;
+    return 1;
+}
