@@ -1,0 +1,1926 @@
+/* glsl.c: lowering the resolved shape tree to readable GLSL (BRIEF §5).
+ *
+ * Input: a Scene from scene_build, whose nodes keep the AST of the
+ * `sdf(p) { }` literal that made them, the function that made it and the
+ * values it captured.  Output: GLSL functions, one per function *instance*:
+ *
+ *   - a literal whose captured names are all non-shape parameters of the
+ *     function that made it (a primitive such as sphere(r)) becomes one
+ *     generic function `float sdfc_sphere(vec3 p, float r)`, shared by
+ *     every node it made and called with the captured values as literals;
+ *   - any other literal (an operator capturing shapes, a literal capturing
+ *     locals or globals) becomes a function specialised to its node, the
+ *     captured numbers written as literals and a call `s(q)` of a captured
+ *     shape written as the call of that shape's own function;
+ *   - a user point function becomes `sdfc_NAME(...)`; shape parameters and
+ *     parameters that bound a loop are specialised away (GLSL ES 1.00 wants
+ *     constant loop bounds), giving sdfc_NAME_2, ... when needed.
+ *
+ * With materials (sdfColor, full shaders) every instance whose result can
+ * carry a material has a second variant returning an `sdfc_Surface` (the
+ * distance and the ten material channels), by the rules of
+ * docs/internals.md: a shape's value carries its material, min/max pick a
+ * side, mix blends, negation and arithmetic with a plain operand keep it,
+ * everything else drops it (the value goes on as a plain float).
+ *
+ * Functions are written in dependency order (a callee before its caller);
+ * the struct and the small sdfc_surf_* helpers first, only those used.
+ * What GLSL cannot express (a loop bound not known at compile time, a shape
+ * built inside a field body) is reported at its source line and the
+ * result is NULL.  src/glsl_shader.c writes the rest of whole shaders.
+ */
+#include "glsl_priv.h"
+
+#include <math.h>
+#include <stdarg.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#ifndef SDFC_VERSION
+#define SDFC_VERSION "unknown"
+#endif
+
+/* ---- text buffers --------------------------------------------------------- */
+
+void gbuf_puts(GlslBuf *b, const char *s)
+{
+    size_t len = strlen(s);
+    if (b->n + len + 1 > b->cap) {
+        size_t cap = b->cap ? b->cap : 1024;
+        while (cap < b->n + len + 1)
+            cap *= 2;
+        b->s = mem_realloc(b->s, cap);
+        b->cap = cap;
+    }
+    memcpy(b->s + b->n, s, len + 1);
+    b->n += len;
+}
+
+void gbuf_printf(GlslBuf *b, const char *fmt, ...)
+{
+    char small[512];
+    va_list ap;
+    va_start(ap, fmt);
+    int len = vsnprintf(small, sizeof small, fmt, ap);
+    va_end(ap);
+    if (len < (int)sizeof small) {
+        gbuf_puts(b, small);
+        return;
+    }
+    char *big = mem_alloc((size_t)len + 1);
+    va_start(ap, fmt);
+    vsnprintf(big, (size_t)len + 1, fmt, ap);
+    va_end(ap);
+    gbuf_puts(b, big);
+    mem_free(big);
+}
+
+void gbuf_free(GlslBuf *b)
+{
+    mem_free(b->s);
+    b->s = NULL;
+    b->n = b->cap = 0;
+}
+
+void glsl_format_float(char *buf, float v)
+{
+    if (isnan(v)) {
+        strcpy(buf, "0.0");
+        return;
+    }
+    if (isinf(v)) {                     /* GLSL has no literal for it */
+        strcpy(buf, v > 0 ? "3.4028235e38" : "-3.4028235e38");
+        return;
+    }
+    if (v == 0.0f) {
+        strcpy(buf, signbit(v) ? "-0.0" : "0.0");
+        return;
+    }
+    char tmp[32];
+    for (int prec = 6; prec <= 9; prec++) {     /* the shortest that reads back */
+        snprintf(tmp, sizeof tmp, "%.*g", prec, (double)v);
+        if (strtof(tmp, NULL) == v)
+            break;
+    }
+    /* a decimal point before any exponent: 1e-05 -> 1.0e-05, 3 -> 3.0 */
+    char *e = strchr(tmp, 'e');
+    if (!strchr(tmp, '.')) {
+        if (e) {
+            size_t head = (size_t)(e - tmp);
+            snprintf(buf, 48, "%.*s.0%s", (int)head, tmp, e);
+        } else {
+            snprintf(buf, 48, "%s.0", tmp);
+        }
+    } else {
+        snprintf(buf, 48, "%s", tmp);
+    }
+}
+
+/* ---- generator state ------------------------------------------------------ */
+
+typedef struct Val {                    /* a compile-time value */
+    Type type;
+    float v[4];
+} Val;
+
+typedef struct Binding {                /* a name replaced by its compile-time value */
+    const Symbol *sym;
+    const Shape *shape;                 /* a shape, or NULL for a value */
+    Val val;
+} Binding;
+
+typedef enum { INST_LIT, INST_FN, INST_MATNODE } InstKind;
+
+typedef struct Instance {
+    InstKind kind;
+    const Expr *lit;                    /* INST_LIT */
+    const FnDecl *fn;                   /* INST_FN; INST_LIT: the function that made it */
+    const Shape *shape;                 /* INST_LIT: the first node; INST_MATNODE: the node */
+    const Symbol *fnsym;                /* INST_FN: for the return type */
+    Binding *binds;
+    int nbinds;
+    const Symbol **params;              /* INST_LIT generic: the captured parameters */
+    int nparams;
+    bool mat;                           /* the material variant */
+    bool carries;                       /* mat: returns sdfc_Surface */
+    const char *name;
+    int state;                          /* 0 not written, 1 being written, 2 written */
+} Instance;
+
+enum {                                  /* the small helpers of material variants */
+    H_SURFACE, H_PLAIN, H_MIN, H_MAX, H_MIX, H_NEG, H_ADD, H_SUB, H_RSUB, H_MUL,
+    H_DIV, H_RDIV, H_COUNT
+};
+static const char *const helper_names[H_COUNT] = {
+    "sdfc_Surface", "sdfc_plain", "sdfc_surf_min", "sdfc_surf_max", "sdfc_surf_mix",
+    "sdfc_surf_neg", "sdfc_surf_add", "sdfc_surf_sub", "sdfc_surf_rsub",
+    "sdfc_surf_mul", "sdfc_surf_div", "sdfc_surf_rdiv",
+};
+
+typedef struct NeedConst {              /* which parameters of a function bound a loop */
+    const FnDecl *fn;
+    bool *need;
+} NeedConst;
+
+typedef struct Gen {
+    const Scene *scene;
+    DiagCtx *diag;
+    Arena *tmp;                         /* every intermediate string and table */
+    GlslBuf fns;                        /* the functions, callee before caller */
+    const char **names;
+    int nnames, capnames;
+    Instance **insts;
+    int ninsts, capinsts;
+    NeedConst *needs;
+    int nneeds, capneeds;
+    signed char *carry_memo;            /* per shape id: -1 unknown, 0, 1, 2 computing */
+    bool helper[H_COUNT];
+    bool failed;
+} Gen;
+
+typedef struct Fx {                     /* one function being written */
+    Gen *g;
+    const Binding *binds;
+    int nbinds;
+    Binding *consts;                    /* immutable locals with a known value */
+    int nconsts, capconsts;
+    const Symbol **matvars;             /* locals of type sdfc_Surface */
+    int nmatvars, capmatvars;
+    bool mat;
+    bool carries;
+    GlslBuf body;
+    int indent;
+} Fx;
+
+typedef struct Out {                    /* an emitted expression */
+    const char *s;
+    int prec;
+    bool mat;                           /* of type sdfc_Surface */
+} Out;
+
+/* GLSL precedences, higher binds tighter */
+enum { P_TERN = 3, P_OR = 4, P_AND = 6, P_EQ = 10, P_REL = 11, P_ADD = 13, P_MUL = 14,
+       P_UNARY = 15, P_POST = 16 };
+
+static void fail(Gen *g, SrcLoc loc, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
+static void fail(Gen *g, SrcLoc loc, const char *fmt, ...)
+{
+    char msg[512];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    va_end(ap);
+    diag_error(g->diag, loc, "GLSL: %s", msg);
+    g->failed = true;
+}
+
+static Out out_mk(Gen *g, int prec, bool mat, const char *s)
+{
+    (void)g;
+    Out o = {s, prec, mat};
+    return o;
+}
+
+static const char *paren(Gen *g, Out o, int need)
+{
+    if (o.prec >= need)
+        return o.s;
+    return arena_printf(g->tmp, "(%s)", o.s);
+}
+
+static const char *glsl_type(Type t)
+{
+    switch (t) {
+    case T_BOOL: return "bool";
+    case T_INT: return "int";
+    case T_FLOAT: return "float";
+    case T_VEC2: return "vec2";
+    case T_VEC3: return "vec3";
+    case T_VEC4: return "vec4";
+    default: return "float";
+    }
+}
+
+/* ---- names ---------------------------------------------------------------- */
+
+static const char *const reserved_words[] = {
+    /* keywords and reserved words of GLSL ES 1.00 and 3.00 */
+    "attribute", "const", "uniform", "varying", "layout", "centroid", "flat", "smooth",
+    "break", "continue", "do", "for", "while", "switch", "case", "default", "if", "else",
+    "in", "out", "inout", "float", "int", "void", "bool", "true", "false", "invariant",
+    "discard", "return", "mat2", "mat3", "mat4", "mat2x2", "mat2x3", "mat2x4", "mat3x2",
+    "mat3x3", "mat3x4", "mat4x2", "mat4x3", "mat4x4", "vec2", "vec3", "vec4", "ivec2",
+    "ivec3", "ivec4", "bvec2", "bvec3", "bvec4", "uint", "uvec2", "uvec3", "uvec4",
+    "lowp", "mediump", "highp", "precision", "sampler2D", "sampler3D", "samplerCube",
+    "sampler2DShadow", "samplerCubeShadow", "sampler2DArray", "sampler2DArrayShadow",
+    "isampler2D", "isampler3D", "isamplerCube", "isampler2DArray", "usampler2D",
+    "usampler3D", "usamplerCube", "usampler2DArray", "struct", "asm", "class", "union",
+    "enum", "typedef", "template", "this", "packed", "goto", "inline", "noinline",
+    "volatile", "public", "static", "extern", "external", "interface", "long", "short",
+    "double", "half", "fixed", "unsigned", "superp", "input", "output", "hvec2", "hvec3",
+    "hvec4", "dvec2", "dvec3", "dvec4", "fvec2", "fvec3", "fvec4", "sampler1D",
+    "sampler1DShadow", "sampler2DRect", "sampler3DRect", "sampler2DRectShadow",
+    "sampler1DArray", "sampler1DArrayShadow", "isampler1D", "usampler1D", "samplerBuffer",
+    "isamplerBuffer", "usamplerBuffer", "sizeof", "cast", "namespace", "using", "resource",
+    "patch", "sample", "subroutine", "common", "partition", "active", "filter", "image1D",
+    "image2D", "image3D", "imageCube", "iimage2D", "uimage2D", "coherent", "restrict",
+    "readonly", "writeonly", "buffer", "shared", "atomic_uint", "noperspective", "precise",
+    "row_major", "main", "sdf", "sdfColor",
+    /* built-in functions (a local of that name would hide them) */
+    "radians", "degrees", "sin", "cos", "tan", "asin", "acos", "atan", "sinh", "cosh",
+    "tanh", "asinh", "acosh", "atanh", "pow", "exp", "log", "exp2", "log2", "sqrt",
+    "inversesqrt", "abs", "sign", "floor", "trunc", "round", "roundEven", "ceil", "fract",
+    "mod", "modf", "min", "max", "clamp", "mix", "step", "smoothstep", "isnan", "isinf",
+    "floatBitsToInt", "floatBitsToUint", "intBitsToFloat", "uintBitsToFloat",
+    "packSnorm2x16", "unpackSnorm2x16", "packUnorm2x16", "unpackUnorm2x16",
+    "packHalf2x16", "unpackHalf2x16", "length", "distance", "dot", "cross", "normalize",
+    "faceforward", "reflect", "refract", "matrixCompMult", "outerProduct", "transpose",
+    "determinant", "inverse", "lessThan", "lessThanEqual", "greaterThan",
+    "greaterThanEqual", "equal", "notEqual", "any", "all", "not", "texture", "texture2D",
+    "textureCube", "texture2DProj", "texture2DLod", "textureSize", "textureLod",
+    "textureProj", "texelFetch", "textureGrad", "textureOffset", "dFdx", "dFdy", "fwidth",
+};
+
+static bool is_reserved(const char *name)
+{
+    for (size_t i = 0; i < sizeof reserved_words / sizeof reserved_words[0]; i++)
+        if (strcmp(reserved_words[i], name) == 0)
+            return true;
+    return false;
+}
+
+/* A user's local name as GLSL accepts it: kept unless it is a GLSL word,
+ * reserved (gl_, __) or could meet one of ours (sdfc_). */
+static const char *local_name(Gen *g, const char *name)
+{
+    if (!is_reserved(name) && strncmp(name, "gl_", 3) != 0 && !strstr(name, "__") &&
+        strncmp(name, "sdfc_", 5) != 0)
+        return name;
+    char *s = arena_printf(g->tmp, "sdfc_v_%s", name);
+    for (char *q = s; (q = strstr(q, "__")) != NULL;)
+        q[1] = 'x';
+    return s;
+}
+
+static bool name_taken(const Gen *g, const char *name)
+{
+    for (int i = 0; i < g->nnames; i++)
+        if (strcmp(g->names[i], name) == 0)
+            return true;
+    return false;
+}
+
+static void name_reserve(Gen *g, const char *name)
+{
+    ARRAY_PUSH(g->tmp, g->names, g->nnames, g->capnames, name);
+}
+
+/* sdfc_BASE, or sdfc_BASE_2, ... when taken. */
+static const char *unique_name(Gen *g, const char *base)
+{
+    char *clean = arena_strdup(g->tmp, base);
+    for (char *q = clean; *q; q++)
+        if (!((*q >= 'a' && *q <= 'z') || (*q >= 'A' && *q <= 'Z') ||
+              (*q >= '0' && *q <= '9') || *q == '_'))
+            *q = '_';
+    for (char *q; (q = strstr(clean, "__")) != NULL;)
+        memmove(q, q + 1, strlen(q));
+    const char *name = arena_printf(g->tmp, "sdfc_%s", clean);
+    for (int k = 2; name_taken(g, name); k++)
+        name = arena_printf(g->tmp, "sdfc_%s_%d", clean, k);
+    name_reserve(g, name);
+    return name;
+}
+
+/* ---- literals -------------------------------------------------------------- */
+
+static const char *float_lit(Gen *g, float v)
+{
+    char buf[48];
+    glsl_format_float(buf, v);
+    return arena_strdup(g->tmp, buf);
+}
+
+static Out val_lit(Gen *g, const Val *v)
+{
+    switch (v->type) {
+    case T_BOOL:
+        return out_mk(g, P_POST, false, v->v[0] != 0.0f ? "true" : "false");
+    case T_INT:
+        return out_mk(g, v->v[0] < 0 ? P_UNARY : P_POST, false,
+                      arena_printf(g->tmp, "%d", (int)v->v[0]));
+    case T_VEC2:
+    case T_VEC3:
+    case T_VEC4: {
+        int w = type_width(v->type);
+        bool same = true;
+        for (int i = 1; i < w; i++)
+            same = same && v->v[i] == v->v[0] && signbit(v->v[i]) == signbit(v->v[0]);
+        const char *s = arena_printf(g->tmp, "%s(%s", glsl_type(v->type), float_lit(g, v->v[0]));
+        for (int i = 1; i < w && !same; i++)
+            s = arena_printf(g->tmp, "%s, %s", s, float_lit(g, v->v[i]));
+        return out_mk(g, P_POST, false, arena_printf(g->tmp, "%s)", s));
+    }
+    default: {
+        const char *s = float_lit(g, v->v[0]);
+        return out_mk(g, s[0] == '-' ? P_UNARY : P_POST, false, s);
+    }
+    }
+}
+
+static bool value_to_val(const Gen *g, const Value *value, Val *out)
+{
+    memset(out, 0, sizeof *out);
+    out->type = value->type;
+    if (type_width(value->type) == 0)
+        return false;
+    return value_const(g->scene, value, out->v);
+}
+
+/* ---- helpers of the material variants -------------------------------------- */
+
+static void need_helper(Gen *g, int h)
+{
+    g->helper[H_SURFACE] = true;
+    g->helper[h] = true;
+}
+
+static void write_helpers(const Gen *g, GlslBuf *b)
+{
+    if (!g->helper[H_SURFACE])
+        return;
+    const Material *m = &material_default;
+    char c[MAT_CHANNELS][48];
+    for (int i = 0; i < MAT_CHANNELS; i++)
+        glsl_format_float(c[i], m->v[i]);
+    gbuf_puts(b, "// a distance with the material of the surface it comes from:\n"
+                 "// brdf = (diffuse, specular, shininess, reflect)\n"
+                 "struct sdfc_Surface { float d; vec3 color; vec4 brdf; vec3 emission; };\n");
+    if (g->helper[H_PLAIN])
+        gbuf_printf(b, "sdfc_Surface sdfc_plain(float d) {\n"
+                       "    return sdfc_Surface(d, vec3(%s, %s, %s), vec4(%s, %s, %s, %s), vec3(%s, %s, %s));\n}\n",
+                    c[MAT_R], c[MAT_G], c[MAT_B], c[MAT_DIFFUSE], c[MAT_SPECULAR],
+                    c[MAT_SHININESS], c[MAT_REFLECT], c[MAT_EMIT_R], c[MAT_EMIT_G], c[MAT_EMIT_B]);
+    if (g->helper[H_MIN])
+        gbuf_puts(b, "sdfc_Surface sdfc_surf_min(sdfc_Surface a, sdfc_Surface b) {\n"
+                     "    if (b.d < a.d) return b;\n    return a;\n}\n");
+    if (g->helper[H_MAX])
+        gbuf_puts(b, "sdfc_Surface sdfc_surf_max(sdfc_Surface a, sdfc_Surface b) {\n"
+                     "    if (b.d > a.d) return b;\n    return a;\n}\n");
+    if (g->helper[H_MIX])
+        gbuf_puts(b, "sdfc_Surface sdfc_surf_mix(sdfc_Surface a, sdfc_Surface b, float t) {\n"
+                     "    return sdfc_Surface(mix(a.d, b.d, t), mix(a.color, b.color, t),\n"
+                     "                        mix(a.brdf, b.brdf, t), mix(a.emission, b.emission, t));\n}\n");
+    static const struct { int h; const char *text; } ops[] = {
+        {H_NEG, "sdfc_Surface sdfc_surf_neg(sdfc_Surface a) { a.d = -a.d; return a; }\n"},
+        {H_ADD, "sdfc_Surface sdfc_surf_add(sdfc_Surface a, float c) { a.d = a.d + c; return a; }\n"},
+        {H_SUB, "sdfc_Surface sdfc_surf_sub(sdfc_Surface a, float c) { a.d = a.d - c; return a; }\n"},
+        {H_RSUB, "sdfc_Surface sdfc_surf_rsub(float c, sdfc_Surface a) { a.d = c - a.d; return a; }\n"},
+        {H_MUL, "sdfc_Surface sdfc_surf_mul(sdfc_Surface a, float c) { a.d = a.d * c; return a; }\n"},
+        {H_DIV, "sdfc_Surface sdfc_surf_div(sdfc_Surface a, float c) { a.d = a.d / c; return a; }\n"},
+        {H_RDIV, "sdfc_Surface sdfc_surf_rdiv(float c, sdfc_Surface a) { a.d = c / a.d; return a; }\n"},
+    };
+    for (size_t i = 0; i < sizeof ops / sizeof ops[0]; i++)
+        if (g->helper[ops[i].h])
+            gbuf_puts(b, ops[i].text);
+}
+
+/* ---- forward declarations of the mutually recursive parts ------------------ */
+
+static Out emit_expr(Fx *fx, const Expr *e, bool want_mat);
+static void emit_stmt(Fx *fx, const Stmt *s);
+static bool expr_carries(Fx *fx, const Expr *e);
+static bool shape_carries(Gen *g, const Shape *sh);
+static Instance *lit_instance(Gen *g, const Shape *sh, bool mat, const char ***args, int *nargs);
+static void write_instance(Gen *g, Instance *in);
+
+static void fx_init(Fx *fx, Gen *g, const Binding *binds, int nbinds, bool mat)
+{
+    memset(fx, 0, sizeof *fx);
+    fx->g = g;
+    fx->binds = binds;
+    fx->nbinds = nbinds;
+    fx->mat = mat;
+    fx->indent = 1;
+}
+
+/* A name the instance replaces by its compile-time value. */
+static const Binding *fx_bound(const Fx *fx, const Symbol *sym)
+{
+    for (int i = 0; i < fx->nbinds; i++)
+        if (fx->binds[i].sym == sym)
+            return &fx->binds[i];
+    return NULL;
+}
+
+/* ... or, for folding, a local whose value is known. */
+static const Binding *fx_binding(const Fx *fx, const Symbol *sym)
+{
+    for (int i = 0; i < fx->nbinds; i++)
+        if (fx->binds[i].sym == sym)
+            return &fx->binds[i];
+    for (int i = fx->nconsts - 1; i >= 0; i--)
+        if (fx->consts[i].sym == sym)
+            return &fx->consts[i];
+    return NULL;
+}
+
+static bool is_matvar(const Fx *fx, const Symbol *sym)
+{
+    for (int i = 0; i < fx->nmatvars; i++)
+        if (fx->matvars[i] == sym)
+            return true;
+    return false;
+}
+
+/* The type an expression has before its implicit conversion. */
+static Type natural_type(const Expr *e)
+{
+    return e->from != T_ERROR ? e->from : e->type;
+}
+
+/* ---- compile-time values ----------------------------------------------------- */
+
+/* The value of a global let (or any expression sema resolved to globals). */
+static bool global_value(Gen *g, const Expr *e, Value *out)
+{
+    memset(out, 0, sizeof *out);
+    return scene_eval_expr((Scene *)g->scene, g->diag, e, out);
+}
+
+static bool fold(Fx *fx, const Expr *e, Val *out);
+
+static bool fold_natural(Fx *fx, const Expr *e, Val *out)
+{
+    memset(out, 0, sizeof *out);
+    out->type = natural_type(e);
+    Val a, b;
+    switch (e->kind) {
+    case E_NUMBER:
+        out->v[0] = (float)e->u.num.value;
+        return true;
+    case E_BOOL:
+        out->v[0] = e->u.boolean ? 1.0f : 0.0f;
+        return true;
+    case E_NAME: {
+        const Binding *bd = fx_binding(fx, e->u.name.sym);
+        if (bd) {
+            if (bd->shape)
+                return false;
+            *out = bd->val;
+            return true;
+        }
+        if (e->u.name.sym && e->u.name.sym->kind == SYM_GLOBAL) {
+            Value v;
+            return global_value(fx->g, e, &v) && value_to_val(fx->g, &v, out);
+        }
+        return false;
+    }
+    case E_UNARY:
+        if (!fold(fx, e->u.unary.a, &a))
+            return false;
+        for (int i = 0; i < 4; i++)
+            out->v[i] = e->u.unary.op == '!' ? (a.v[i] == 0.0f) : -a.v[i];
+        return true;
+    case E_BINARY: {
+        if (!fold(fx, e->u.binary.a, &a) || !fold(fx, e->u.binary.b, &b))
+            return false;
+        int wa = type_width(a.type), wb = type_width(b.type);
+        bool isint = a.type == T_INT && b.type == T_INT;
+        for (int i = 0; i < 4; i++) {
+            float x = a.v[wa == 1 ? 0 : i], y = b.v[wb == 1 ? 0 : i];
+            float r;
+            switch (e->u.binary.op) {
+            case OP_ADD: r = x + y; break;
+            case OP_SUB: r = x - y; break;
+            case OP_MUL: r = x * y; break;
+            case OP_DIV:
+                if (isint && y == 0.0f)
+                    return false;
+                r = isint ? truncf(x / y) : x / y;
+                break;
+            case OP_LT: r = x < y; break;
+            case OP_GT: r = x > y; break;
+            case OP_LE: r = x <= y; break;
+            case OP_GE: r = x >= y; break;
+            case OP_EQ: r = x == y; break;
+            case OP_NE: r = x != y; break;
+            case OP_AND: r = x != 0.0f && y != 0.0f; break;
+            case OP_OR: r = x != 0.0f || y != 0.0f; break;
+            default: return false;
+            }
+            out->v[i] = r;
+        }
+        return true;
+    }
+    case E_TERNARY:
+        if (!fold(fx, e->u.ternary.cond, &a))
+            return false;
+        return fold(fx, a.v[0] != 0.0f ? e->u.ternary.a : e->u.ternary.b, out);
+    case E_VECTOR: {
+        int k = 0;
+        for (int i = 0; i < e->u.vec.n; i++) {
+            if (!fold(fx, e->u.vec.items[i], &a))
+                return false;
+            for (int j = 0; j < type_width(a.type) && k < 4; j++)
+                out->v[k++] = a.v[j];
+        }
+        return true;
+    }
+    case E_MEMBER: {
+        if (!fold(fx, e->u.member.obj, &a))
+            return false;
+        const char *n = e->u.member.name;
+        for (int i = 0; n[i] && i < 4; i++) {
+            const char *pos = strchr("xyzw", n[i]);
+            const char *col = strchr("rgba", n[i]);
+            int k = pos ? (int)(pos - "xyzw") : col ? (int)(col - "rgba") : 0;
+            out->v[i] = a.v[type_width(a.type) == 1 ? 0 : k];
+        }
+        return true;
+    }
+    case E_CALL: {
+        const Symbol *fn = e->u.call.fn;
+        if (!fn || fn->kind != SYM_BUILTIN || e->u.call.nargs < 1 || e->u.call.nargs > 2)
+            return false;
+        if (!fold(fx, e->u.call.args[0], &a))
+            return false;
+        if (e->u.call.nargs == 2 && !fold(fx, e->u.call.args[1], &b))
+            return false;
+        for (int i = 0; i < 4; i++) {
+            float x = a.v[type_width(a.type) == 1 ? 0 : i];
+            float y = e->u.call.nargs == 2 ? b.v[type_width(b.type) == 1 ? 0 : i] : 0.0f;
+            switch (fn->builtin) {
+            case B_INT: out->v[i] = truncf(x); break;
+            case B_FLOAT: out->v[i] = x; break;
+            case B_ABS: out->v[i] = fabsf(x); break;
+            case B_FLOOR: out->v[i] = floorf(x); break;
+            case B_CEIL: out->v[i] = ceilf(x); break;
+            case B_ROUND: out->v[i] = floorf(x + 0.5f); break;
+            case B_MIN: if (e->u.call.nargs != 2) return false; out->v[i] = y < x ? y : x; break;
+            case B_MAX: if (e->u.call.nargs != 2) return false; out->v[i] = x < y ? y : x; break;
+            default: return false;
+            }
+        }
+        return true;
+    }
+    default:
+        return false;
+    }
+}
+
+/* The compile-time value of e after its conversion, when it has one. */
+static bool fold(Fx *fx, const Expr *e, Val *out)
+{
+    if (!fold_natural(fx, e, out))
+        return false;
+    if (type_width(out->type) == 1 && type_width(e->type) > 1)
+        for (int i = 1; i < 4; i++)
+            out->v[i] = out->v[0];
+    if (e->type == T_INT)
+        for (int i = 0; i < 4; i++)
+            out->v[i] = truncf(out->v[i]);
+    out->type = e->type;
+    return true;
+}
+
+/* ---- which parameters bound loops (GLSL ES 1.00 needs them constant) ------ */
+
+typedef struct SymList {
+    const Symbol **items;
+    int n, cap;
+} SymList;
+
+static bool symlist_has(const SymList *l, const Symbol *s)
+{
+    for (int i = 0; i < l->n; i++)
+        if (l->items[i] == s)
+            return true;
+    return false;
+}
+
+static void symlist_add(Gen *g, SymList *l, const Symbol *s)
+{
+    if (!symlist_has(l, s))
+        ARRAY_PUSH(g->tmp, l->items, l->n, l->cap, s);
+}
+
+typedef struct LetInit {                /* a local and the expression it was made from */
+    const Symbol *sym;
+    const Expr *init;
+} LetInit;
+
+typedef struct LoopScan {
+    LetInit *lets;
+    int nlets, caplets;
+    SymList need;                       /* names a loop bound depends on */
+} LoopScan;
+
+static const bool *fn_need_const(Gen *g, const FnDecl *fn);
+
+/* Adds the names e depends on (through the lets it reads) to scan->need. */
+static void scan_deps(Gen *g, LoopScan *scan, const Expr *e)
+{
+    if (!e)
+        return;
+    switch (e->kind) {
+    case E_NAME: {
+        const Symbol *s = e->u.name.sym;
+        if (!s || symlist_has(&scan->need, s))
+            return;
+        symlist_add(g, &scan->need, s);
+        for (int i = 0; i < scan->nlets; i++)
+            if (scan->lets[i].sym == s)
+                scan_deps(g, scan, scan->lets[i].init);
+        return;
+    }
+    case E_VECTOR:
+        for (int i = 0; i < e->u.vec.n; i++)
+            scan_deps(g, scan, e->u.vec.items[i]);
+        return;
+    case E_UNARY: scan_deps(g, scan, e->u.unary.a); return;
+    case E_BINARY:
+        scan_deps(g, scan, e->u.binary.a);
+        scan_deps(g, scan, e->u.binary.b);
+        return;
+    case E_TERNARY:
+        scan_deps(g, scan, e->u.ternary.cond);
+        scan_deps(g, scan, e->u.ternary.a);
+        scan_deps(g, scan, e->u.ternary.b);
+        return;
+    case E_CALL:
+        for (int i = 0; i < e->u.call.nargs; i++)
+            scan_deps(g, scan, e->u.call.args[i]);
+        return;
+    case E_MEMBER: scan_deps(g, scan, e->u.member.obj); return;
+    case E_INDEX:
+        scan_deps(g, scan, e->u.index.obj);
+        scan_deps(g, scan, e->u.index.index);
+        return;
+    default:
+        return;
+    }
+}
+
+/* Calls inside e whose callee needs a constant argument make that
+ * argument's names needed too. */
+static void scan_calls(Gen *g, LoopScan *scan, const Expr *e)
+{
+    if (!e)
+        return;
+    switch (e->kind) {
+    case E_VECTOR:
+        for (int i = 0; i < e->u.vec.n; i++)
+            scan_calls(g, scan, e->u.vec.items[i]);
+        return;
+    case E_UNARY: scan_calls(g, scan, e->u.unary.a); return;
+    case E_BINARY:
+        scan_calls(g, scan, e->u.binary.a);
+        scan_calls(g, scan, e->u.binary.b);
+        return;
+    case E_TERNARY:
+        scan_calls(g, scan, e->u.ternary.cond);
+        scan_calls(g, scan, e->u.ternary.a);
+        scan_calls(g, scan, e->u.ternary.b);
+        return;
+    case E_CALL: {
+        for (int i = 0; i < e->u.call.nargs; i++)
+            scan_calls(g, scan, e->u.call.args[i]);
+        const Symbol *fn = e->u.call.fn;
+        if (fn && fn->kind == SYM_FN && fn->fn && fn->type != T_SHAPE) {
+            const bool *need = fn_need_const(g, fn->fn);
+            for (int i = 0; i < e->u.call.nargs && i < fn->fn->nparams; i++)
+                if (need[i])
+                    scan_deps(g, scan, e->u.call.args[i]);
+        }
+        return;
+    }
+    case E_MEMBER: scan_calls(g, scan, e->u.member.obj); return;
+    case E_INDEX: scan_calls(g, scan, e->u.index.obj); return;
+    default:
+        return;
+    }
+}
+
+static void scan_stmt(Gen *g, LoopScan *scan, const Stmt *s)
+{
+    if (!s)
+        return;
+    switch (s->kind) {
+    case S_BLOCK:
+        for (int i = 0; i < s->u.block.n; i++)
+            scan_stmt(g, scan, s->u.block.items[i]);
+        return;
+    case S_LET:
+    case S_VAR: {
+        LetInit li = {s->u.let.sym, s->u.let.init};
+        ARRAY_PUSH(g->tmp, scan->lets, scan->nlets, scan->caplets, li);
+        scan_calls(g, scan, s->u.let.init);
+        return;
+    }
+    case S_ASSIGN: scan_calls(g, scan, s->u.assign.value); return;
+    case S_IF:
+        scan_calls(g, scan, s->u.if_.cond);
+        scan_stmt(g, scan, s->u.if_.then);
+        scan_stmt(g, scan, s->u.if_.els);
+        return;
+    case S_FOR:
+        scan_deps(g, scan, s->u.for_.lo);
+        scan_deps(g, scan, s->u.for_.hi);
+        scan_stmt(g, scan, s->u.for_.body);
+        return;
+    case S_RETURN: scan_calls(g, scan, s->u.ret); return;
+    case S_EXPR: scan_calls(g, scan, s->u.expr); return;
+    default:
+        return;
+    }
+}
+
+static void scan_body(Gen *g, const Stmt *body, SymList *need)
+{
+    LoopScan scan;
+    memset(&scan, 0, sizeof scan);
+    scan_stmt(g, &scan, body);
+    *need = scan.need;
+}
+
+/* need[i]: parameter i of fn must be known at compile time. */
+static const bool *fn_need_const(Gen *g, const FnDecl *fn)
+{
+    for (int i = 0; i < g->nneeds; i++)
+        if (g->needs[i].fn == fn)
+            return g->needs[i].need;
+    bool *need = arena_alloc(g->tmp, sizeof(bool) * (size_t)(fn->nparams + 1));
+    NeedConst nc = {fn, need};
+    ARRAY_PUSH(g->tmp, g->needs, g->nneeds, g->capneeds, nc);   /* no recursion in the language */
+    SymList deps;
+    scan_body(g, fn->body, &deps);
+    for (int i = 0; i < fn->nparams; i++)
+        need[i] = symlist_has(&deps, fn->params[i].sym);
+    return need;
+}
+
+/* ---- instances -------------------------------------------------------------- */
+
+static bool binds_equal(const Binding *a, int na, const Binding *b, int nb)
+{
+    if (na != nb)
+        return false;
+    for (int i = 0; i < na; i++) {
+        if (a[i].sym != b[i].sym || a[i].shape != b[i].shape)
+            return false;
+        if (!a[i].shape && (a[i].val.type != b[i].val.type ||
+                            memcmp(a[i].val.v, b[i].val.v, sizeof a[i].val.v) != 0))
+            return false;
+    }
+    return true;
+}
+
+static Instance *find_instance(Gen *g, InstKind kind, const void *key, bool mat,
+                               const Binding *binds, int nbinds, bool generic)
+{
+    for (int i = 0; i < g->ninsts; i++) {
+        Instance *in = g->insts[i];
+        const void *k = kind == INST_LIT ? (const void *)in->lit
+                      : kind == INST_FN ? (const void *)in->fn : (const void *)in->shape;
+        if (in->kind == kind && k == key && in->mat == mat &&
+            (in->params != NULL) == generic && binds_equal(in->binds, in->nbinds, binds, nbinds))
+            return in;
+    }
+    return NULL;
+}
+
+static Instance *new_instance(Gen *g, InstKind kind)
+{
+    Instance *in = arena_alloc(g->tmp, sizeof *in);
+    in->kind = kind;
+    ARRAY_PUSH(g->tmp, g->insts, g->ninsts, g->capinsts, in);
+    return in;
+}
+
+/* Sets fx->matvars (locals that hold an sdfc_Surface) to a fixed point and
+ * returns whether some return of body carries a material. */
+static bool stmt_returns_mat(Fx *fx, const Stmt *s, bool *changed)
+{
+    if (!s)
+        return false;
+    bool any = false;
+    switch (s->kind) {
+    case S_BLOCK:
+        for (int i = 0; i < s->u.block.n; i++)
+            any |= stmt_returns_mat(fx, s->u.block.items[i], changed);
+        return any;
+    case S_LET:
+    case S_VAR:
+        if (s->u.let.sym && !is_matvar(fx, s->u.let.sym) && expr_carries(fx, s->u.let.init)) {
+            ARRAY_PUSH(fx->g->tmp, fx->matvars, fx->nmatvars, fx->capmatvars, s->u.let.sym);
+            *changed = true;
+        }
+        return false;
+    case S_ASSIGN: {
+        const Expr *t = s->u.assign.target;
+        if (s->u.assign.op == '=' && t->kind == E_NAME && t->u.name.sym &&
+            t->u.name.sym->type == T_FLOAT && !is_matvar(fx, t->u.name.sym) &&
+            expr_carries(fx, s->u.assign.value)) {
+            ARRAY_PUSH(fx->g->tmp, fx->matvars, fx->nmatvars, fx->capmatvars, t->u.name.sym);
+            *changed = true;
+        }
+        return false;
+    }
+    case S_IF:
+        any |= stmt_returns_mat(fx, s->u.if_.then, changed);
+        any |= stmt_returns_mat(fx, s->u.if_.els, changed);
+        return any;
+    case S_FOR:
+        return stmt_returns_mat(fx, s->u.for_.body, changed);
+    case S_RETURN:
+        return expr_carries(fx, s->u.ret);
+    default:
+        return false;
+    }
+}
+
+static bool analyse_mat(Fx *fx, const Stmt *body)
+{
+    bool changed = true, carries = false;
+    for (int round = 0; changed && round < 32; round++) {
+        changed = false;
+        carries = stmt_returns_mat(fx, body, &changed);
+    }
+    return carries;
+}
+
+static Binding *capture_binds(Gen *g, const Shape *sh, int *n)
+{
+    Binding *b = arena_alloc(g->tmp, sizeof *b * (size_t)(sh->ncaptures + 1));
+    int k = 0;
+    for (int i = 0; i < sh->ncaptures; i++) {
+        const Capture *c = &sh->captures[i];
+        b[k].sym = c->sym;
+        if (c->value->type == T_SHAPE) {
+            b[k].shape = c->value->shape;
+        } else if (!value_to_val(g, c->value, &b[k].val)) {
+            fail(g, sh->loc, "the value of '%s' captured by this shape is not known at compile time",
+                 c->sym->name);
+            continue;
+        }
+        k++;
+    }
+    *n = k;
+    return b;
+}
+
+/* Whether a node's literal can be the generic function of its primitive:
+ * it captures only non-shape parameters of the function that made it, and
+ * none of them bounds a loop. */
+static bool lit_is_generic(Gen *g, const Shape *sh)
+{
+    const FnDecl *fn = sh->fn;
+    if (!fn)
+        return false;
+    for (int i = 0; i < sh->ncaptures; i++) {
+        const Capture *c = &sh->captures[i];
+        if (c->value->type == T_SHAPE || type_width(c->value->type) == 0)
+            return false;
+        bool param = false;
+        for (int j = 0; j < fn->nparams; j++)
+            param = param || fn->params[j].sym == c->sym;
+        if (!param)
+            return false;
+        float tmp[4];
+        if (!value_const(g->scene, c->value, tmp))
+            return false;
+    }
+    SymList deps;
+    scan_body(g, sh->lit->u.sdf.body, &deps);
+    for (int i = 0; i < sh->ncaptures; i++)
+        if (symlist_has(&deps, sh->captures[i].sym))
+            return false;
+    return true;
+}
+
+/* The instance that computes node sh (a SHAPE_FIELD); *args receives the
+ * extra arguments of a generic call (the captured values, as literals). */
+static Instance *lit_instance(Gen *g, const Shape *sh, bool mat, const char ***args, int *nargs)
+{
+    bool generic = lit_is_generic(g, sh);
+    Binding *binds = NULL;
+    int nbinds = 0;
+    if (!generic)
+        binds = capture_binds(g, sh, &nbinds);
+    if (args) {
+        *nargs = 0;
+        *args = NULL;
+    }
+    Instance *in = find_instance(g, INST_LIT, sh->lit, mat, binds, nbinds, generic);
+    if (!in) {
+        in = new_instance(g, INST_LIT);
+        in->lit = sh->lit;
+        in->fn = sh->fn;
+        in->shape = sh;
+        in->binds = binds;
+        in->nbinds = nbinds;
+        in->mat = mat;
+        if (generic) {
+            in->params = arena_alloc(g->tmp, sizeof *in->params * (size_t)(sh->fn->nparams + 1));
+            for (int j = 0; j < sh->fn->nparams; j++)
+                for (int i = 0; i < sh->ncaptures; i++)
+                    if (sh->captures[i].sym == sh->fn->params[j].sym)
+                        in->params[in->nparams++] = sh->captures[i].sym;
+        }
+        if (mat) {
+            Fx fx;
+            fx_init(&fx, g, binds, nbinds, true);
+            in->carries = analyse_mat(&fx, sh->lit->u.sdf.body);
+        }
+        const char *base = generic ? sh->fn->name
+                                   : arena_printf(g->tmp, "%s_%d", sh->name ? sh->name : "sdf", sh->id);
+        in->name = unique_name(g, mat ? arena_printf(g->tmp, "%s_m", base) : base);
+    }
+    if (args && generic) {
+        const char **a = arena_alloc(g->tmp, sizeof *a * (size_t)(in->nparams + 1));
+        for (int j = 0; j < in->nparams; j++) {
+            const Value *v = shape_capture(sh, in->params[j]);
+            Val val;
+            if (!v || !value_to_val(g, v, &val)) {
+                fail(g, sh->loc, "no compile-time value for '%s'", in->params[j]->name);
+                a[j] = "0.0";
+                continue;
+            }
+            a[j] = val_lit(g, &val).s;
+        }
+        *args = a;
+        *nargs = in->nparams;
+    }
+    return in;
+}
+
+static bool shape_carries(Gen *g, const Shape *sh)
+{
+    while (sh->kind == SHAPE_ALIAS)
+        sh = sh->kids[0];
+    if (sh->kind == SHAPE_MATERIAL)
+        return true;
+    signed char *memo = &g->carry_memo[sh->id];
+    if (*memo == 0 || *memo == 1)
+        return *memo;
+    if (*memo == 2)
+        return false;
+    *memo = 2;
+    Instance *in = lit_instance(g, sh, true, NULL, NULL);
+    *memo = in->carries ? 1 : 0;
+    return in->carries;
+}
+
+static Instance *matnode_instance(Gen *g, const Shape *sh)
+{
+    Instance *in = find_instance(g, INST_MATNODE, sh, true, NULL, 0, false);
+    if (!in) {
+        in = new_instance(g, INST_MATNODE);
+        in->shape = sh;
+        in->mat = true;
+        in->carries = true;
+        in->name = unique_name(g, arena_printf(g->tmp, "%s_%d", sh->name ? sh->name : "color", sh->id));
+    }
+    return in;
+}
+
+/* ---- shapes named inside bodies ---------------------------------------------- */
+
+static const Shape *resolve_shape(Fx *fx, const Expr *e)
+{
+    if (e->kind == E_NAME) {
+        const Binding *bd = fx_binding(fx, e->u.name.sym);
+        if (bd && bd->shape)
+            return bd->shape;
+        if (e->u.name.sym && e->u.name.sym->kind == SYM_GLOBAL) {
+            Value v;
+            if (global_value(fx->g, e, &v) && v.type == T_SHAPE && v.shape)
+                return v.shape;
+        }
+    }
+    fail(fx->g, e->loc, "this shape is built inside a field body; GLSL needs every shape "
+                        "resolved at compile time (bind it outside the sdf literal)");
+    return NULL;
+}
+
+static const char *call_text(Gen *g, const char *name, const char *first, const char **rest, int nrest)
+{
+    const char *s = arena_printf(g->tmp, "%s(%s", name, first);
+    for (int i = 0; i < nrest; i++)
+        s = arena_printf(g->tmp, "%s, %s", s, rest[i]);
+    return arena_printf(g->tmp, "%s)", s);
+}
+
+/* The call of shape sh at the point text arg. */
+static Out emit_shape_call(Fx *fx, const Shape *sh, const char *arg, bool mat)
+{
+    Gen *g = fx->g;
+    while (sh->kind == SHAPE_ALIAS || (!mat && sh->kind == SHAPE_MATERIAL))
+        sh = sh->kids[0];
+    if (mat && sh->kind == SHAPE_MATERIAL) {
+        Instance *in = matnode_instance(g, sh);
+        write_instance(g, in);
+        return out_mk(g, P_POST, true, call_text(g, in->name, arg, NULL, 0));
+    }
+    const char **args;
+    int nargs;
+    Instance *in = lit_instance(g, sh, mat, &args, &nargs);
+    write_instance(g, in);
+    return out_mk(g, P_POST, mat && in->carries, call_text(g, in->name, arg, args, nargs));
+}
+
+/* ---- materials along expressions --------------------------------------------- */
+
+static bool is_minmax_mix(const Expr *e)
+{
+    const Symbol *fn = e->u.call.fn;
+    return fn && fn->kind == SYM_BUILTIN &&
+           (fn->builtin == B_MIN || fn->builtin == B_MAX || fn->builtin == B_MIX) &&
+           e->u.call.nargs >= 2;
+}
+
+static Instance *fn_instance(Fx *fx, const Expr *call, bool mat, const char ***args, int *nargs);
+
+/* Whether e, in a material variant, gives an sdfc_Surface. */
+static bool expr_carries(Fx *fx, const Expr *e)
+{
+    if (!fx->mat || !e || e->type != T_FLOAT || natural_type(e) != T_FLOAT)
+        return false;
+    switch (e->kind) {
+    case E_NAME:
+        return is_matvar(fx, e->u.name.sym);
+    case E_UNARY:
+        return e->u.unary.op == '-' && expr_carries(fx, e->u.unary.a);
+    case E_BINARY: {
+        int op = e->u.binary.op;
+        if (op != OP_ADD && op != OP_SUB && op != OP_MUL && op != OP_DIV)
+            return false;
+        return expr_carries(fx, e->u.binary.a) != expr_carries(fx, e->u.binary.b);
+    }
+    case E_TERNARY:
+        return expr_carries(fx, e->u.ternary.a) || expr_carries(fx, e->u.ternary.b);
+    case E_CALL: {
+        const Symbol *fn = e->u.call.fn;
+        if (!fn) {
+            const Expr *c = e->u.call.callee;
+            if (c->kind != E_NAME)
+                return false;
+            const Binding *bd = fx_binding(fx, c->u.name.sym);
+            if (bd && bd->shape)
+                return shape_carries(fx->g, bd->shape);
+            if (c->u.name.sym && c->u.name.sym->kind == SYM_GLOBAL) {
+                Value v;
+                if (global_value(fx->g, c, &v) && v.type == T_SHAPE && v.shape)
+                    return shape_carries(fx->g, v.shape);
+            }
+            return false;
+        }
+        if (fn->kind == SYM_BUILTIN)
+            return is_minmax_mix(e) &&
+                   (expr_carries(fx, e->u.call.args[0]) || expr_carries(fx, e->u.call.args[1]));
+        if (fn->kind == SYM_FN && fn->type != T_SHAPE) {
+            bool failed = fx->g->failed;
+            Instance *in = fn_instance(fx, e, true, NULL, NULL);
+            fx->g->failed = failed;     /* reported again when it is written */
+            return in && in->carries;
+        }
+        return false;
+    }
+    default:
+        return false;
+    }
+}
+
+static const char *lift(Fx *fx, Out o)
+{
+    if (o.mat)
+        return o.s;
+    need_helper(fx->g, H_PLAIN);
+    return arena_printf(fx->g->tmp, "sdfc_plain(%s)", o.s);
+}
+
+/* ---- expressions ---------------------------------------------------------------- */
+
+static Out convert(Fx *fx, Out o, Type from, Type to)
+{
+    if (from == to || to == T_ERROR || from == T_ERROR || o.mat)
+        return o;
+    return out_mk(fx->g, P_POST, false, arena_printf(fx->g->tmp, "%s(%s)", glsl_type(to), o.s));
+}
+
+static Out emit_number(Fx *fx, const Expr *e)
+{
+    Val v;
+    memset(&v, 0, sizeof v);
+    v.type = e->type;
+    for (int i = 0; i < 4; i++)
+        v.v[i] = (float)e->u.num.value;
+    if (e->type == T_INT && !e->u.num.is_int)
+        v.v[0] = truncf(v.v[0]);
+    return val_lit(fx->g, &v);
+}
+
+static Out emit_name(Fx *fx, const Expr *e, bool mat)
+{
+    Gen *g = fx->g;
+    const Symbol *sym = e->u.name.sym;
+    const Binding *bd = fx_bound(fx, sym);
+    if (bd) {
+        if (bd->shape) {
+            fail(g, e->loc, "a shape can only be applied to a point here");
+            return out_mk(g, P_POST, false, "0.0");
+        }
+        return val_lit(g, &bd->val);
+    }
+    if (!sym) {
+        fail(g, e->loc, "unresolved name '%s'", e->u.name.id);
+        return out_mk(g, P_POST, false, "0.0");
+    }
+    if (sym->kind == SYM_GLOBAL) {
+        Value v;
+        Val val;
+        if (!global_value(g, e, &v) || !value_to_val(g, &v, &val)) {
+            fail(g, e->loc, "the global '%s' has no compile-time value GLSL can use", sym->name);
+            return out_mk(g, P_POST, false, "0.0");
+        }
+        return val_lit(g, &val);
+    }
+    if (sym->kind == SYM_FN || sym->kind == SYM_BUILTIN) {
+        fail(g, e->loc, "a function is not a value in GLSL");
+        return out_mk(g, P_POST, false, "0.0");
+    }
+    const char *name = local_name(g, sym->name);
+    if (is_matvar(fx, sym))
+        return mat ? out_mk(g, P_POST, true, name)
+                   : out_mk(g, P_POST, false, arena_printf(g->tmp, "%s.d", name));
+    return out_mk(g, P_POST, false, name);
+}
+
+static const char *binop_text(int op, int *prec)
+{
+    switch (op) {
+    case OP_ADD: *prec = P_ADD; return "+";
+    case OP_SUB: *prec = P_ADD; return "-";
+    case OP_MUL: *prec = P_MUL; return "*";
+    case OP_DIV: *prec = P_MUL; return "/";
+    case OP_LT: *prec = P_REL; return "<";
+    case OP_GT: *prec = P_REL; return ">";
+    case OP_LE: *prec = P_REL; return "<=";
+    case OP_GE: *prec = P_REL; return ">=";
+    case OP_EQ: *prec = P_EQ; return "==";
+    case OP_NE: *prec = P_EQ; return "!=";
+    case OP_AND: *prec = P_AND; return "&&";
+    case OP_OR: *prec = P_OR; return "||";
+    default: *prec = 0; return NULL;
+    }
+}
+
+static Out emit_binary(Fx *fx, const Expr *e, bool mat)
+{
+    Gen *g = fx->g;
+    int op = e->u.binary.op, prec;
+    const char *text = binop_text(op, &prec);
+    if (!text || e->type == T_SHAPE) {
+        fail(g, e->loc, "a shape operator inside a field body cannot be lowered to GLSL; "
+                        "combine the shapes outside the sdf literal");
+        return out_mk(g, P_POST, false, "0.0");
+    }
+    if (mat) {
+        bool ma = expr_carries(fx, e->u.binary.a);
+        Out a = emit_expr(fx, e->u.binary.a, ma);
+        Out b = emit_expr(fx, e->u.binary.b, !ma);
+        int h;
+        const char *s;
+        switch (op) {
+        case OP_ADD: h = H_ADD; s = ma ? arena_printf(g->tmp, "sdfc_surf_add(%s, %s)", a.s, b.s)
+                                       : arena_printf(g->tmp, "sdfc_surf_add(%s, %s)", b.s, a.s); break;
+        case OP_MUL: h = H_MUL; s = ma ? arena_printf(g->tmp, "sdfc_surf_mul(%s, %s)", a.s, b.s)
+                                       : arena_printf(g->tmp, "sdfc_surf_mul(%s, %s)", b.s, a.s); break;
+        case OP_SUB: h = ma ? H_SUB : H_RSUB;
+            s = arena_printf(g->tmp, "%s(%s, %s)", helper_names[h], a.s, b.s); break;
+        default: h = ma ? H_DIV : H_RDIV;
+            s = arena_printf(g->tmp, "%s(%s, %s)", helper_names[h], a.s, b.s); break;
+        }
+        need_helper(g, h);
+        return out_mk(g, P_POST, true, s);
+    }
+    Out a = emit_expr(fx, e->u.binary.a, false);
+    Out b = emit_expr(fx, e->u.binary.b, false);
+    /* left-associative: the right operand needs a tighter binding; the
+     * comparisons do not chain in GLSL */
+    int left_need = (prec == P_REL || prec == P_EQ) ? prec + 1 : prec;
+    return out_mk(g, prec, false, arena_printf(g->tmp, "%s %s %s", paren(g, a, left_need), text,
+                                               paren(g, b, prec + 1)));
+}
+
+static const char *builtin_glsl(Builtin b)
+{
+    switch (b) {
+    case B_SIN: return "sin";
+    case B_COS: return "cos";
+    case B_TAN: return "tan";
+    case B_ASIN: return "asin";
+    case B_ACOS: return "acos";
+    case B_ATAN: return "atan";
+    case B_POW: return "pow";
+    case B_EXP: return "exp";
+    case B_LOG: return "log";
+    case B_EXP2: return "exp2";
+    case B_LOG2: return "log2";
+    case B_SQRT: return "sqrt";
+    case B_INVERSESQRT: return "inversesqrt";
+    case B_ABS: return "abs";
+    case B_SIGN: return "sign";
+    case B_FLOOR: return "floor";
+    case B_CEIL: return "ceil";
+    case B_FRACT: return "fract";
+    case B_MOD: return "mod";
+    case B_MIN: return "min";
+    case B_MAX: return "max";
+    case B_CLAMP: return "clamp";
+    case B_MIX: return "mix";
+    case B_STEP: return "step";
+    case B_SMOOTHSTEP: return "smoothstep";
+    case B_LENGTH: return "length";
+    case B_DISTANCE: return "distance";
+    case B_DOT: return "dot";
+    case B_CROSS: return "cross";
+    case B_NORMALIZE: return "normalize";
+    case B_REFLECT: return "reflect";
+    case B_RADIANS: return "radians";
+    case B_DEGREES: return "degrees";
+    case B_FLOAT: return "float";
+    case B_INT: return "int";
+    case B_BOOL: return "bool";
+    case B_VEC2: return "vec2";
+    case B_VEC3: return "vec3";
+    case B_VEC4: return "vec4";
+    default: return NULL;
+    }
+}
+
+static Out emit_builtin(Fx *fx, const Expr *e, bool mat)
+{
+    Gen *g = fx->g;
+    Builtin b = e->u.call.fn->builtin;
+    int n = e->u.call.nargs;
+    Expr *const *args = e->u.call.args;
+    if (b == B_LIP) {
+        const Shape *sh = n == 1 ? resolve_shape(fx, args[0]) : NULL;
+        Val v = {T_FLOAT, {sh ? sh->lipschitz : 1.0f, 0, 0, 0}};
+        return val_lit(g, &v);
+    }
+    const char *name = builtin_glsl(b);
+    if (!name) {
+        fail(g, e->loc, "'%s' inside a field body cannot be lowered to GLSL", builtin_name(b));
+        return out_mk(g, P_POST, false, "0.0");
+    }
+    if (mat) {                          /* min, max or mix with a material side */
+        Out a = emit_expr(fx, args[0], true), c = emit_expr(fx, args[1], true);
+        int h = b == B_MIN ? H_MIN : b == B_MAX ? H_MAX : H_MIX;
+        need_helper(g, h);
+        if (b == B_MIX) {
+            Out t = emit_expr(fx, args[2], false);
+            return out_mk(g, P_POST, true, arena_printf(g->tmp, "sdfc_surf_mix(%s, %s, %s)",
+                                                        lift(fx, a), lift(fx, c), t.s));
+        }
+        return out_mk(g, P_POST, true, arena_printf(g->tmp, "%s(%s, %s)", helper_names[h],
+                                                    lift(fx, a), lift(fx, c)));
+    }
+    /* ES 1.00 has abs/sign/min/max/clamp on floats only */
+    bool int_math = natural_type(e) == T_INT &&
+                    (b == B_ABS || b == B_SIGN || b == B_MIN || b == B_MAX || b == B_CLAMP);
+    const char *s = NULL;
+    for (int i = 0; i < n; i++) {
+        Out a = emit_expr(fx, args[i], false);
+        const char *t = int_math && args[i]->type == T_INT ? arena_printf(g->tmp, "float(%s)", a.s) : a.s;
+        if (b == B_ROUND)
+            t = arena_printf(g->tmp, "%s + 0.5", t);
+        s = s ? arena_printf(g->tmp, "%s, %s", s, t) : t;
+    }
+    s = arena_printf(g->tmp, "%s(%s)", b == B_ROUND ? "floor" : name, s ? s : "");
+    if (int_math)
+        s = arena_printf(g->tmp, "int(%s)", s);
+    return out_mk(g, P_POST, false, s);
+}
+
+/* The instance of the user function a call names: shape parameters and
+ * parameters that bound loops take the call's compile-time values. */
+static Instance *fn_instance(Fx *fx, const Expr *call, bool mat, const char ***args, int *nargs)
+{
+    Gen *g = fx->g;
+    const Symbol *sym = call->u.call.fn;
+    const FnDecl *fn = sym->fn;
+    const bool *need = fn_need_const(g, fn);
+    int n = call->u.call.nargs < fn->nparams ? call->u.call.nargs : fn->nparams;
+    Binding *binds = arena_alloc(g->tmp, sizeof *binds * (size_t)(n + 1));
+    int nbinds = 0;
+    const char **a = arena_alloc(g->tmp, sizeof *a * (size_t)(n + 1));
+    int na = 0;
+    for (int i = 0; i < n; i++) {
+        const Expr *arg = call->u.call.args[i];
+        const Param *prm = &fn->params[i];
+        if (prm->type == T_SHAPE) {
+            const Shape *sh = resolve_shape(fx, arg);
+            if (!sh)
+                return NULL;
+            binds[nbinds].sym = prm->sym;
+            binds[nbinds++].shape = sh;
+        } else if (need[i]) {
+            Val v;
+            if (!fold(fx, arg, &v)) {
+                fail(g, arg->loc, "'%s' bounds a loop in '%s', so GLSL ES 1.00 needs this argument "
+                                  "known at compile time", prm->name, fn->name);
+                return NULL;
+            }
+            binds[nbinds].sym = prm->sym;
+            binds[nbinds].shape = NULL;
+            binds[nbinds++].val = v;
+        } else if (args) {
+            a[na++] = emit_expr(fx, arg, false).s;
+        }
+    }
+    if (args) {
+        *args = a;
+        *nargs = na;
+    }
+    Instance *in = find_instance(g, INST_FN, fn, mat, binds, nbinds, false);
+    if (in)
+        return in;
+    in = new_instance(g, INST_FN);
+    in->fn = fn;
+    in->fnsym = sym;
+    in->binds = binds;
+    in->nbinds = nbinds;
+    in->mat = mat;
+    if (mat) {
+        Fx sub;
+        fx_init(&sub, g, binds, nbinds, true);
+        in->carries = analyse_mat(&sub, fn->body);
+    }
+    int count = 0;
+    for (int i = 0; i < g->ninsts; i++)
+        count += g->insts[i]->kind == INST_FN && g->insts[i]->fn == fn && g->insts[i]->mat == mat;
+    const char *base = count > 1 ? arena_printf(g->tmp, "%s_%d", fn->name, count) : fn->name;
+    in->name = unique_name(g, mat ? arena_printf(g->tmp, "%s_m", base) : base);
+    return in;
+}
+
+static Out emit_call(Fx *fx, const Expr *e, bool mat)
+{
+    Gen *g = fx->g;
+    const Symbol *fn = e->u.call.fn;
+    if (!fn) {
+        const Shape *sh = resolve_shape(fx, e->u.call.callee);
+        if (!sh || e->u.call.nargs != 1)
+            return out_mk(g, P_POST, false, "0.0");
+        Out p = emit_expr(fx, e->u.call.args[0], false);
+        return emit_shape_call(fx, sh, p.s, mat);
+    }
+    if (fn->kind == SYM_BUILTIN)
+        return emit_builtin(fx, e, mat);
+    if (fn->kind != SYM_FN || !fn->fn || fn->type == T_SHAPE) {
+        fail(g, e->loc, "a function that makes a shape cannot be called inside a field body in "
+                        "GLSL; make the shape outside the sdf literal");
+        return out_mk(g, P_POST, false, "0.0");
+    }
+    const char **args;
+    int nargs;
+    Instance *in = fn_instance(fx, e, mat, &args, &nargs);
+    if (!in)
+        return out_mk(g, P_POST, false, "0.0");
+    write_instance(g, in);
+    const char *s = arena_printf(g->tmp, "%s(", in->name);
+    for (int i = 0; i < nargs; i++)
+        s = arena_printf(g->tmp, "%s%s%s", s, i ? ", " : "", args[i]);
+    return out_mk(g, P_POST, mat && in->carries, arena_printf(g->tmp, "%s)", s));
+}
+
+static Out emit_member(Fx *fx, const Expr *e)
+{
+    Gen *g = fx->g;
+    Out o = emit_expr(fx, e->u.member.obj, false);
+    const char *name = e->u.member.name;
+    if (type_width(e->u.member.obj->type) == 1) {      /* GLSL ES cannot swizzle a scalar */
+        if (strlen(name) == 1)
+            return o;
+        return out_mk(g, P_POST, false, arena_printf(g->tmp, "vec%d(%s)", (int)strlen(name), o.s));
+    }
+    return out_mk(g, P_POST, false, arena_printf(g->tmp, "%s.%s", paren(g, o, P_POST), name));
+}
+
+static Out emit_raw(Fx *fx, const Expr *e, bool mat)
+{
+    Gen *g = fx->g;
+    switch (e->kind) {
+    case E_NUMBER:
+        return emit_number(fx, e);
+    case E_BOOL:
+        return out_mk(g, P_POST, false, e->u.boolean ? "true" : "false");
+    case E_NAME:
+        return emit_name(fx, e, mat);
+    case E_VECTOR: {
+        const char *s = NULL;
+        for (int i = 0; i < e->u.vec.n; i++) {
+            Out it = emit_expr(fx, e->u.vec.items[i], false);
+            s = s ? arena_printf(g->tmp, "%s, %s", s, it.s) : it.s;
+        }
+        return out_mk(g, P_POST, false, arena_printf(g->tmp, "%s(%s)", glsl_type(natural_type(e)), s ? s : ""));
+    }
+    case E_UNARY: {
+        Out a = emit_expr(fx, e->u.unary.a, mat);
+        if (e->u.unary.op == '!')
+            return out_mk(g, P_UNARY, false, arena_printf(g->tmp, "!%s", paren(g, a, P_UNARY)));
+        if (mat) {
+            need_helper(g, H_NEG);
+            return out_mk(g, P_POST, true, arena_printf(g->tmp, "sdfc_surf_neg(%s)", a.s));
+        }
+        const char *s = paren(g, a, P_UNARY);
+        if (s[0] == '-')
+            s = arena_printf(g->tmp, "(%s)", s);
+        return out_mk(g, P_UNARY, false, arena_printf(g->tmp, "-%s", s));
+    }
+    case E_BINARY:
+        return emit_binary(fx, e, mat);
+    case E_TERNARY: {
+        Out c = emit_expr(fx, e->u.ternary.cond, false);
+        Out a = emit_expr(fx, e->u.ternary.a, mat);
+        Out b = emit_expr(fx, e->u.ternary.b, mat);
+        const char *sa = mat ? lift(fx, a) : paren(g, a, P_TERN + 1);
+        const char *sb = mat ? lift(fx, b) : paren(g, b, P_TERN);
+        return out_mk(g, P_TERN, mat, arena_printf(g->tmp, "%s ? %s : %s", paren(g, c, P_OR), sa, sb));
+    }
+    case E_CALL:
+        return emit_call(fx, e, mat);
+    case E_MEMBER:
+        return emit_member(fx, e);
+    case E_INDEX: {
+        Out o = emit_expr(fx, e->u.index.obj, false);
+        Val v;
+        if (!fold(fx, e->u.index.index, &v)) {
+            fail(g, e->u.index.index->loc, "an index must be known at compile time");
+            return o;
+        }
+        if (type_width(e->u.index.obj->type) == 1)
+            return o;
+        return out_mk(g, P_POST, false, arena_printf(g->tmp, "%s[%d]", paren(g, o, P_POST), (int)v.v[0]));
+    }
+    default:
+        fail(g, e->loc, "this expression cannot be lowered to GLSL inside a field body");
+        return out_mk(g, P_POST, false, "0.0");
+    }
+}
+
+static Out emit_expr(Fx *fx, const Expr *e, bool want_mat)
+{
+    bool mat = want_mat && expr_carries(fx, e);
+    Out o = emit_raw(fx, e, mat);
+    if (e->kind == E_NUMBER)
+        return o;
+    return convert(fx, o, natural_type(e), e->type);
+}
+
+/* ---- statements ------------------------------------------------------------------ */
+
+static void put_indent(Fx *fx)
+{
+    for (int i = 0; i < fx->indent; i++)
+        gbuf_puts(&fx->body, "    ");
+}
+
+static void emit_block(Fx *fx, const Stmt *s)
+{
+    gbuf_puts(&fx->body, "{\n");
+    fx->indent++;
+    if (s->kind == S_BLOCK) {
+        for (int i = 0; i < s->u.block.n; i++)
+            emit_stmt(fx, s->u.block.items[i]);
+    } else {
+        emit_stmt(fx, s);
+    }
+    fx->indent--;
+    put_indent(fx);
+    gbuf_puts(&fx->body, "}");
+}
+
+static void emit_if(Fx *fx, const Stmt *s)
+{
+    Out c = emit_expr(fx, s->u.if_.cond, false);
+    gbuf_printf(&fx->body, "if (%s) ", c.s);
+    emit_block(fx, s->u.if_.then);
+    if (s->u.if_.els) {
+        gbuf_puts(&fx->body, " else ");
+        if (s->u.if_.els->kind == S_IF)
+            emit_if(fx, s->u.if_.els);
+        else
+            emit_block(fx, s->u.if_.els);
+    }
+}
+
+static void emit_for(Fx *fx, const Stmt *s)
+{
+    Gen *g = fx->g;
+    Val lo, hi;
+    if (!fold(fx, s->u.for_.lo, &lo) || !fold(fx, s->u.for_.hi, &hi)) {
+        fail(g, s->loc, "GLSL ES 1.00 needs the bounds of this loop known at compile time");
+        return;
+    }
+    const char *i = local_name(g, s->u.for_.var);
+    gbuf_printf(&fx->body, "for (int %s = %d; %s < %d; %s++) ", i, (int)lo.v[0], i, (int)hi.v[0], i);
+    emit_block(fx, s->u.for_.body);
+}
+
+static void emit_stmt(Fx *fx, const Stmt *s)
+{
+    Gen *g = fx->g;
+    if (s->kind == S_EXPR)             /* expressions have no effects */
+        return;
+    put_indent(fx);
+    switch (s->kind) {
+    case S_BLOCK:
+        emit_block(fx, s);
+        break;
+    case S_LET:
+    case S_VAR: {
+        const Symbol *sym = s->u.let.sym;
+        Type t = sym ? sym->type : s->u.let.init->type;
+        if (t == T_SHAPE || type_width(t) == 0) {
+            fail(g, s->loc, "a %s local inside a field body cannot be lowered to GLSL; "
+                            "bind it outside the sdf literal", type_name(t));
+            break;
+        }
+        const char *name = local_name(g, s->u.let.name);
+        if (sym && is_matvar(fx, sym)) {
+            Out v = emit_expr(fx, s->u.let.init, true);
+            gbuf_printf(&fx->body, "sdfc_Surface %s = %s;", name, lift(fx, v));
+            need_helper(g, H_SURFACE);
+            break;
+        }
+        Out v = emit_expr(fx, s->u.let.init, false);
+        gbuf_printf(&fx->body, "%s %s = %s;", glsl_type(t), name, v.s);
+        Binding known;
+        memset(&known, 0, sizeof known);
+        if (s->kind == S_LET && sym && fold(fx, s->u.let.init, &known.val)) {
+            known.sym = sym;
+            ARRAY_PUSH(g->tmp, fx->consts, fx->nconsts, fx->capconsts, known);
+        }
+        break;
+    }
+    case S_ASSIGN: {
+        const Expr *t = s->u.assign.target;
+        int op = s->u.assign.op;
+        const char *ops = op == '=' ? "=" : op == '+' ? "+=" : op == '-' ? "-=" : op == '*' ? "*=" : "/=";
+        if (t->kind == E_NAME && is_matvar(fx, t->u.name.sym)) {
+            const char *name = local_name(g, t->u.name.sym->name);
+            if (op == '=') {
+                Out v = emit_expr(fx, s->u.assign.value, true);
+                gbuf_printf(&fx->body, "%s = %s;", name, lift(fx, v));
+            } else {
+                Out v = emit_expr(fx, s->u.assign.value, false);
+                gbuf_printf(&fx->body, "%s.d %s %s;", name, ops, v.s);
+            }
+            break;
+        }
+        Out target = emit_raw(fx, t, false);
+        Out v = emit_expr(fx, s->u.assign.value, false);
+        gbuf_printf(&fx->body, "%s %s %s;", target.s, ops, v.s);
+        break;
+    }
+    case S_IF:
+        emit_if(fx, s);
+        break;
+    case S_FOR:
+        emit_for(fx, s);
+        break;
+    case S_BREAK:
+        gbuf_puts(&fx->body, "break;");
+        break;
+    case S_CONTINUE:
+        gbuf_puts(&fx->body, "continue;");
+        break;
+    case S_RETURN: {
+        Out v = emit_expr(fx, s->u.ret, fx->carries);
+        gbuf_printf(&fx->body, "return %s;", fx->carries ? lift(fx, v) : v.s);
+        break;
+    }
+    default:
+        break;
+    }
+    gbuf_puts(&fx->body, "\n");
+}
+
+/* ---- writing instances ------------------------------------------------------------- */
+
+static void write_comment_loc(GlslBuf *b, const char *what, SrcLoc loc)
+{
+    gbuf_printf(b, "// %s", what);
+    if (loc.file) {
+        gbuf_puts(b, ", ");
+        for (const char *q = loc.file; *q; q++) {   /* plain ASCII in comments */
+            char c[2] = {(*q >= 32 && *q < 127) ? *q : '?', 0};
+            gbuf_puts(b, c);
+        }
+        gbuf_printf(b, ":%d:%d", loc.line, loc.col);
+    }
+    gbuf_puts(b, "\n");
+}
+
+static void write_body(Gen *g, Fx *fx, const Stmt *body)
+{
+    if (body->kind == S_BLOCK)
+        for (int i = 0; i < body->u.block.n; i++)
+            emit_stmt(fx, body->u.block.items[i]);
+    else
+        emit_stmt(fx, body);
+    (void)g;
+}
+
+static void write_matnode(Gen *g, Instance *in)
+{
+    const Shape *sh = in->shape;
+    Fx fx;
+    fx_init(&fx, g, NULL, 0, true);
+    const Shape *kid = sh->kids[0];
+    Out inner = emit_shape_call(&fx, kid, "p", shape_carries(g, kid));
+    GlslBuf *b = &fx.body;
+    gbuf_printf(b, "    sdfc_Surface s = %s;\n", lift(&fx, inner));
+    char c[MAT_CHANNELS][48];
+    for (int i = 0; i < MAT_CHANNELS; i++)
+        glsl_format_float(c[i], sh->mat.v[i]);
+    unsigned set = sh->mat_set;
+    unsigned rgb = (1u << MAT_R) | (1u << MAT_G) | (1u << MAT_B);
+    unsigned emi = (1u << MAT_EMIT_R) | (1u << MAT_EMIT_G) | (1u << MAT_EMIT_B);
+    if ((set & rgb) == rgb)
+        gbuf_printf(b, "    s.color = vec3(%s, %s, %s);\n", c[MAT_R], c[MAT_G], c[MAT_B]);
+    else
+        for (int i = MAT_R; i <= MAT_B; i++)
+            if (set & (1u << i))
+                gbuf_printf(b, "    s.color.%c = %s;\n", "rgb"[i - MAT_R], c[i]);
+    for (int i = MAT_DIFFUSE; i <= MAT_REFLECT; i++)
+        if (set & (1u << i))
+            gbuf_printf(b, "    s.brdf.%c = %s;\n", "xyzw"[i - MAT_DIFFUSE], c[i]);
+    if ((set & emi) == emi)
+        gbuf_printf(b, "    s.emission = vec3(%s, %s, %s);\n", c[MAT_EMIT_R], c[MAT_EMIT_G], c[MAT_EMIT_B]);
+    else
+        for (int i = MAT_EMIT_R; i <= MAT_EMIT_B; i++)
+            if (set & (1u << i))
+                gbuf_printf(b, "    s.emission.%c = %s;\n", "rgb"[i - MAT_EMIT_R], c[i]);
+    gbuf_puts(b, "    return s;\n");
+    need_helper(g, H_SURFACE);
+    write_comment_loc(&g->fns, sh->name ? sh->name : "material", sh->loc);
+    gbuf_printf(&g->fns, "sdfc_Surface %s(vec3 p) {\n%s}\n", in->name, b->s ? b->s : "");
+    gbuf_free(b);
+}
+
+/* Writes in (and, first, everything it calls) unless it is written. */
+static void write_instance(Gen *g, Instance *in)
+{
+    if (in->state == 2)
+        return;
+    if (in->state == 1) {
+        fail(g, in->shape ? in->shape->loc : in->fn->loc, "recursion cannot be lowered to GLSL");
+        return;
+    }
+    in->state = 1;
+    if (in->kind == INST_MATNODE) {
+        write_matnode(g, in);
+        in->state = 2;
+        return;
+    }
+    Fx fx;
+    fx_init(&fx, g, in->binds, in->nbinds, in->mat);
+    const Stmt *body;
+    const char *sig;
+    const char *ret;
+    if (in->mat) {
+        in->carries = analyse_mat(&fx, in->kind == INST_LIT ? in->lit->u.sdf.body : in->fn->body);
+        fx.carries = in->carries;
+    }
+    if (in->kind == INST_LIT) {
+        body = in->lit->u.sdf.body;
+        ret = fx.carries ? "sdfc_Surface" : "float";
+        sig = arena_printf(g->tmp, "vec3 %s", local_name(g, in->lit->u.sdf.param));
+        for (int i = 0; i < in->nparams; i++)
+            sig = arena_printf(g->tmp, "%s, %s %s", sig, glsl_type(in->params[i]->type),
+                               local_name(g, in->params[i]->name));
+    } else {
+        body = in->fn->body;
+        Type rt = in->fn->ret != T_VOID ? in->fn->ret : in->fnsym->type;
+        ret = fx.carries ? "sdfc_Surface" : glsl_type(rt);
+        sig = "";
+        for (int i = 0; i < in->fn->nparams; i++) {
+            bool bound = false;
+            for (int j = 0; j < in->nbinds; j++)
+                bound = bound || in->binds[j].sym == in->fn->params[i].sym;
+            if (!bound)
+                sig = arena_printf(g->tmp, "%s%s%s %s", sig, *sig ? ", " : "",
+                                   glsl_type(in->fn->params[i].type),
+                                   local_name(g, in->fn->params[i].name));
+        }
+    }
+    write_body(g, &fx, body);
+    if (fx.carries)
+        need_helper(g, H_SURFACE);
+    if (in->kind == INST_LIT) {
+        const Shape *sh = in->shape;
+        if (in->params)
+            write_comment_loc(&g->fns, arena_printf(g->tmp, "%s%s", sh->fn->name,
+                                                    in->mat ? " (with materials)" : ""), sh->fn->loc);
+        else
+            write_comment_loc(&g->fns, arena_printf(g->tmp, "%s%s", sh->name ? sh->name : "sdf",
+                                                    in->mat ? " (with materials)" : ""), sh->loc);
+    } else {
+        write_comment_loc(&g->fns, arena_printf(g->tmp, "fn %s", in->fn->name), in->fn->loc);
+    }
+    gbuf_printf(&g->fns, "%s %s(%s) {\n%s}\n", ret, in->name, sig, fx.body.s ? fx.body.s : "");
+    gbuf_free(&fx.body);
+    in->state = 2;
+}
+
+/* ---- entry points --------------------------------------------------------------------- */
+
+static void gen_init(Gen *g, const Scene *s, DiagCtx *diag)
+{
+    memset(g, 0, sizeof *g);
+    g->scene = s;
+    g->diag = diag;
+    g->tmp = arena_new();
+    g->carry_memo = arena_alloc(g->tmp, (size_t)(s->nshapes + 1));
+    memset(g->carry_memo, -1, (size_t)(s->nshapes + 1));
+    for (int i = 0; i < H_COUNT; i++)
+        name_reserve(g, helper_names[i]);
+    static const char *const ours[] = {"sdfc_expr", "sdfc_scene", "sdfc_surface", "sdfc_march",
+        "sdfc_normal", "sdfc_shadow", "sdfc_ao", "sdfc_fog", "sdfc_shade", "sdfc_camera",
+        "sdfc_render", "sdfc_color", "sdfc_srgb", "sdfc_trace", "sdfc_light", "sdfc_reflect",
+        "sdfc_pixel", "sdfc_sky", "sdfc_hit"};
+    for (size_t i = 0; i < sizeof ours / sizeof ours[0]; i++)
+        name_reserve(g, ours[i]);
+}
+
+static void gen_free(Gen *g)
+{
+    gbuf_free(&g->fns);
+    arena_free(g->tmp);
+}
+
+static void write_header(GlslBuf *b, const char *scene_name)
+{
+    gbuf_puts(b, "// generated by sdfc " SDFC_VERSION " from ");
+    for (const char *q = scene_name ? scene_name : "<stdin>"; *q; q++) {
+        char c[2] = {(*q >= 32 && *q < 127) ? *q : '?', 0};
+        gbuf_puts(b, c);
+    }
+    gbuf_puts(b, "\n");
+}
+
+static bool valid_entry(const char *e)
+{
+    if (!e || !*e || (e[0] >= '0' && e[0] <= '9') || is_reserved(e) || strncmp(e, "gl_", 3) == 0 ||
+        strstr(e, "__") || strncmp(e, "sdfc_", 5) == 0)
+        return false;
+    for (const char *q = e; *q; q++)
+        if (!((*q >= 'a' && *q <= 'z') || (*q >= 'A' && *q <= 'Z') || (*q >= '0' && *q <= '9') || *q == '_'))
+            return false;
+    return true;
+}
+
+char *glsl_emit(const Scene *s, const GlslOptions *opt, DiagCtx *diag, Arena *arena)
+{
+    GlslTarget target = opt ? opt->target : GLSL_PASTE;
+    const char *entry = opt && opt->entry ? opt->entry : "sdf";
+    SrcLoc none = {0};
+    if (!s || !s->root) {
+        diag_error(diag, none, "GLSL: the scene has no `scene` statement");
+        return NULL;
+    }
+    if (!valid_entry(entry) || (strcmp(entry, "sdf") != 0 && strcmp(entry, "sdfColor") == 0)) {
+        diag_error(diag, none, "GLSL: '%s' cannot name the distance function "
+                               "(a GLSL identifier, not reserved, not starting with sdfc_)", entry);
+        return NULL;
+    }
+    Gen g;
+    gen_init(&g, s, diag);
+    const char *colour = s->has_material ? "sdfColor" : NULL;
+    if (colour && strcmp(entry, colour) == 0) {
+        diag_error(diag, none, "GLSL: the entry cannot be called sdfColor");
+        gen_free(&g);
+        return NULL;
+    }
+    Fx fx;
+    fx_init(&fx, &g, NULL, 0, false);
+    Out d = emit_shape_call(&fx, s->root, "p", false);
+    const char *surf = NULL;
+    if (s->has_material) {
+        fx.mat = true;
+        bool carries = shape_carries(&g, s->root);
+        Out m = emit_shape_call(&fx, s->root, "p", carries);
+        surf = lift(&fx, m);
+    }
+    GlslBuf out = {0};
+    write_header(&out, opt ? opt->scene_name : NULL);
+    GlslBuf text = {0};
+    write_helpers(&g, &text);
+    gbuf_puts(&text, g.fns.s ? g.fns.s : "");
+    gbuf_printf(&text, "// the scene distance\nfloat %s(vec3 p) {\n    return %s;\n}\n", entry, d.s);
+    if (surf)
+        gbuf_printf(&text, "// the colour of the surface nearest to p\nvec3 sdfColor(vec3 p) {\n"
+                           "    return %s.color;\n}\n", surf);
+    char *result = NULL;
+    if (!g.failed) {
+        if (target == GLSL_PASTE) {
+            gbuf_puts(&out, text.s);
+        } else {
+            /* the #version line must come first: the comment follows it */
+            GlslBuf full = {0};
+            gbuf_puts(&full, "#version 300 es\n");
+            gbuf_puts(&full, out.s);
+            gbuf_puts(&full, "precision highp float;\nprecision highp int;\n");
+            gbuf_puts(&full, text.s);
+            if (surf)
+                gbuf_printf(&full, "sdfc_Surface sdfc_surface(vec3 p) {\n    return %s;\n}\n", surf);
+            GlslSceneFns fns = {entry, surf ? "sdfc_surface" : NULL};
+            const RenderSettings *rs = opt && opt->rs ? opt->rs : &s->render;
+            glsl_write_shader(&full, s, rs, target, &fns);
+            gbuf_free(&out);
+            out = full;
+        }
+        result = arena_strdup(arena, out.s);
+    }
+    gbuf_free(&text);
+    gbuf_free(&out);
+    gen_free(&g);
+    return result;
+}
+
+char *glsl_emit_expr(const Scene *s, const Expr *e, DiagCtx *diag, Arena *arena)
+{
+    Gen g;
+    gen_init(&g, s, diag);
+    GlslBuf text = {0};
+    Fx fx;
+    fx_init(&fx, &g, NULL, 0, false);
+    if (e->type == T_SHAPE) {
+        Value v;
+        memset(&v, 0, sizeof v);
+        if (scene_eval_expr((Scene *)s, diag, e, &v) && v.shape) {
+            Out d = emit_shape_call(&fx, v.shape, "p", false);
+            write_helpers(&g, &text);
+            gbuf_puts(&text, g.fns.s ? g.fns.s : "");
+            gbuf_printf(&text, "float sdfc_expr(vec3 p) {\n    return %s;\n}\n", d.s);
+        } else {
+            g.failed = true;
+        }
+    } else {
+        Out o = emit_expr(&fx, e, false);
+        write_helpers(&g, &text);
+        gbuf_puts(&text, g.fns.s ? g.fns.s : "");
+        gbuf_printf(&text, "%s\n", o.s);
+    }
+    char *result = g.failed ? NULL : arena_strdup(arena, text.s ? text.s : "");
+    gbuf_free(&text);
+    gen_free(&g);
+    return result;
+}
