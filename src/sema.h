@@ -105,4 +105,9 @@ bool sema_check_expr(Program *prog, DiagCtx *diag, Expr *expr);
 /* Every global name (functions, lets, builtins), for tab completion. */
 int sema_names(const Program *prog, const char ***names);
 
+/* Tests: use files[0..n) instead of the embedded stdlib (stdlib_files.h) for the
+ * loads that follow; NULL restores the embedded one. */
+struct StdlibFile;
+void sema_use_stdlib(const struct StdlibFile *files, int n);
+
 #endif

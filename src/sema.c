@@ -1,0 +1,2441 @@
+/* sema.c: names, scopes, imports and types (see sema.h).
+ *
+ * sema_load reads the main file, parses it and, depth first, every module it
+ * imports (the stdlib prelude first of all), so Program.modules is in load
+ * order with the prelude first and the main file last.  Then every
+ * top-level name of every module is entered into the one global scope (user
+ * modules in one level, stdlib modules in another, builtins in a third), and
+ * every item is checked in load order.
+ *
+ * Checking fills the AST's sema fields: Expr.type/from, E_NAME symbols, the
+ * function or builtin of every call, the Symbol of every let/var/for/param.
+ * Functions are checked on demand, the first time a call needs their return
+ * type; a call of a function whose check is still in progress is recursion.
+ * Top-level lets are likewise checked on demand (a function may use a let
+ * defined below it); that a let uses only lets defined above it, directly or
+ * through the functions it calls, is checked at the end.
+ *
+ * Besides its type, every checked expression yields a dependency mask: does
+ * its value depend on the point of the enclosing sdf(p) { }, on a var, or on
+ * parameter i of the function being checked?  Shapes, loop bounds, indices
+ * and require() conditions must not depend on the point; a function
+ * remembers which of its parameters flow into such places, so that the
+ * check happens again at every call with the arguments' masks.
+ *
+ * What it does not do: values (a negative radius, a zero image size) are the
+ * evaluator's business (scene.c).
+ */
+#include "sema.h"
+
+#include "stdlib_files.h"
+
+#include <errno.h>
+#include <limits.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* ---- dependency masks -------------------------------------------------- */
+
+typedef uint64_t Dep;
+#define DEP_POINT ((Dep)1)
+#define DEP_VAR ((Dep)2)
+#define DEP_PARAM(i) ((i) < 62 ? (Dep)4 << (i) : 0)
+#define DEP_PARAMS (~(Dep)3)
+
+/* ---- symbols and scopes ------------------------------------------------ */
+
+enum { LV_USER, LV_STD, LV_COUNT };
+
+typedef struct Sym Sym;
+typedef struct FnInfo FnInfo;
+
+/* What a function body or a top-level let uses, for the order check. */
+typedef struct Uses {
+    Sym **globals;
+    int nglobals, capglobals;
+    FnInfo **calls;
+    int ncalls, capcalls;
+} Uses;
+
+struct FnInfo {
+    Sym *sym;
+    FnDecl *decl;
+    int state;                  /* 0 unchecked, 1 being checked, 2 done */
+    Dep shape_params;           /* params that flow into a shape */
+    Dep const_params;           /* params that flow into a require() condition */
+    Dep loop_params;            /* params that flow into a loop bound or an index */
+    Uses uses;
+    int visit;
+};
+
+/* Every Symbol sema makes is the first member of a Sym. */
+struct Sym {
+    Symbol s;
+    Dep dep;                    /* locals: what the value depends on */
+    int level;                  /* LV_USER or LV_STD for globals */
+    int order;                  /* globals: definition order */
+    int state;                  /* global let: 0 unchecked, 1 being checked, 2 done */
+    FnInfo *info;               /* SYM_FN */
+    Uses *uses;                 /* global let */
+    Module *module;
+    Sym *lnext;                 /* next overload in the same level */
+};
+
+typedef struct Binding {
+    const char *name;
+    Sym *value[LV_COUNT];       /* a top-level let */
+    Sym *fns[LV_COUNT];         /* functions, chained by lnext */
+    Sym *builtin;
+} Binding;
+
+typedef struct Local {
+    const char *name;
+    Sym *sym;
+    int block;                  /* block depth, for redefinition in one block */
+} Local;
+
+typedef struct Loading {
+    const char *key, *display;
+} Loading;
+
+typedef struct Loaded {
+    const char *key;
+    Module *module;
+} Loaded;
+
+struct Scope {
+    Arena *arena;
+    DiagCtx *diag;
+    Program *prog;
+    Binding **table;            /* open addressing, power of two */
+    int cap, count;
+    Sym *builtins[B_COUNT];
+    Local *locals;
+    int nlocals, caplocals;
+    int block_depth;
+    int order;
+    int visit;
+    Loading *stack;
+    int nstack, capstack;
+    Loaded *loaded;
+    int nloaded, caploaded;
+    Module *repl;
+    bool repl_mode;
+    bool parse_failed;
+    Item *scene_item, *camera_item, *render_item;
+    int capglobals, capmodules;
+};
+
+typedef struct Scope Checker;
+
+/* One function body or sdf body being checked. */
+typedef struct Frame {
+    struct Frame *up;           /* the frame an sdf literal stands in */
+    FnInfo *fn;                 /* the function being checked (also in its sdf bodies) */
+    Module *module;
+    bool is_sdf;
+    const char *point;          /* sdf: the name of its point */
+    int base;                   /* first local of this frame */
+    int slots;
+    Type ret;                   /* declared return type; T_VOID: infer */
+    Expr **rets;
+    int nrets, caprets;
+    Dep captures;               /* sdf: what the captured names depend on */
+    int loops;
+    Dep control;                /* what the enclosing if conditions depend on */
+    int let_order;              /* top-level let being checked; INT_MAX elsewhere */
+    Uses *uses;
+} Frame;
+
+/* ---- small helpers ----------------------------------------------------- */
+
+static bool is_num(Type t) { return t == T_INT || t == T_FLOAT; }
+static bool is_vec(Type t) { return t == T_VEC2 || t == T_VEC3 || t == T_VEC4; }
+static bool is_scalar(Type t) { return t == T_BOOL || is_num(t); }
+
+static const char *plural(int n) { return n == 1 ? "" : "s"; }
+
+static bool convertible(Type from, Type to)
+{
+    if (from == to || from == T_ERROR || to == T_ERROR)
+        return true;
+    if (from == T_INT && to == T_FLOAT)
+        return true;
+    return is_num(from) && is_vec(to);
+}
+
+/* Records an implicit conversion of e to type to; false when there is none. */
+static bool coerce(Expr *e, Type to)
+{
+    if (!convertible(e->type, to))
+        return false;
+    if (e->type != T_ERROR && to != T_ERROR)
+        e->type = to;
+    return true;
+}
+
+/* The common type of two values that must agree (?: arms, returns). */
+static Type unify(Type a, Type b)
+{
+    if (a == T_ERROR || b == T_ERROR)
+        return T_ERROR;
+    if (a == b)
+        return a;
+    if (is_num(a) && is_num(b))
+        return T_FLOAT;
+    if (is_vec(a) && is_num(b))
+        return a;
+    if (is_num(a) && is_vec(b))
+        return b;
+    return T_VOID;
+}
+
+static unsigned hash_name(const char *s)
+{
+    unsigned h = 2166136261u;
+    for (; *s; s++)
+        h = (h ^ (unsigned char)*s) * 16777619u;
+    return h;
+}
+
+static Binding *binding(Checker *C, const char *name, bool create)
+{
+    if (C->cap == 0 && !create)
+        return NULL;
+    if (create && (C->count + 1) * 2 > C->cap) {
+        int ncap = C->cap ? C->cap * 2 : 256;
+        Binding **nt = arena_alloc(C->arena, sizeof(Binding *) * (size_t)ncap);
+        for (int i = 0; i < C->cap; i++) {
+            Binding *b = C->table[i];
+            if (!b)
+                continue;
+            unsigned j = hash_name(b->name) & (unsigned)(ncap - 1);
+            while (nt[j])
+                j = (j + 1) & (unsigned)(ncap - 1);
+            nt[j] = b;
+        }
+        C->table = nt;
+        C->cap = ncap;
+    }
+    unsigned j = hash_name(name) & (unsigned)(C->cap - 1);
+    while (C->table[j]) {
+        if (strcmp(C->table[j]->name, name) == 0)
+            return C->table[j];
+        j = (j + 1) & (unsigned)(C->cap - 1);
+    }
+    if (!create)
+        return NULL;
+    Binding *b = arena_alloc(C->arena, sizeof *b);
+    b->name = arena_strdup(C->arena, name);
+    C->table[j] = b;
+    C->count++;
+    return b;
+}
+
+static Sym *new_sym(Checker *C, SymKind kind, const char *name, SrcLoc loc, Type type)
+{
+    Sym *s = arena_alloc(C->arena, sizeof *s);
+    s->s.kind = kind;
+    s->s.name = name;
+    s->s.loc = loc;
+    s->s.type = type;
+    return s;
+}
+
+/* Public overload chain: user overloads, then stdlib ones. */
+static void relink(Binding *b)
+{
+    Sym *last = NULL;
+    for (int lv = 0; lv < LV_COUNT; lv++)
+        for (Sym *f = b->fns[lv]; f; f = f->lnext) {
+            if (last)
+                last->s.next = &f->s;
+            last = f;
+        }
+    if (last)
+        last->s.next = NULL;
+}
+
+static void uses_global(Checker *C, Uses *u, Sym *g)
+{
+    if (!u)
+        return;
+    for (int i = 0; i < u->nglobals; i++)
+        if (u->globals[i] == g)
+            return;
+    ARRAY_PUSH(C->arena, u->globals, u->nglobals, u->capglobals, g);
+}
+
+static void uses_call(Checker *C, Uses *u, FnInfo *f)
+{
+    if (!u)
+        return;
+    for (int i = 0; i < u->ncalls; i++)
+        if (u->calls[i] == f)
+            return;
+    ARRAY_PUSH(C->arena, u->calls, u->ncalls, u->capcalls, f);
+}
+
+static Frame *root_frame(Frame *F)
+{
+    while (F->up)
+        F = F->up;
+    return F;
+}
+
+static int frame_level(const Frame *F)
+{
+    return F->module && F->module->is_stdlib ? LV_STD : LV_USER;
+}
+
+/* ---- builtins ---------------------------------------------------------- */
+
+typedef struct BuiltinDef {
+    const char *name;
+    Builtin b;
+    int min, max;               /* arity; max -1: a value, not a function */
+} BuiltinDef;
+
+static const BuiltinDef builtin_defs[] = {
+    {"sin", B_SIN, 1, 1}, {"cos", B_COS, 1, 1}, {"tan", B_TAN, 1, 1},
+    {"asin", B_ASIN, 1, 1}, {"acos", B_ACOS, 1, 1}, {"atan", B_ATAN, 1, 2},
+    {"pow", B_POW, 2, 2}, {"exp", B_EXP, 1, 1}, {"log", B_LOG, 1, 1},
+    {"exp2", B_EXP2, 1, 1}, {"log2", B_LOG2, 1, 1}, {"sqrt", B_SQRT, 1, 1},
+    {"inversesqrt", B_INVERSESQRT, 1, 1}, {"abs", B_ABS, 1, 1}, {"sign", B_SIGN, 1, 1},
+    {"floor", B_FLOOR, 1, 1}, {"ceil", B_CEIL, 1, 1}, {"fract", B_FRACT, 1, 1},
+    {"round", B_ROUND, 1, 1}, {"mod", B_MOD, 2, 2}, {"min", B_MIN, 2, 2},
+    {"max", B_MAX, 2, 2}, {"clamp", B_CLAMP, 3, 3}, {"mix", B_MIX, 3, 3},
+    {"step", B_STEP, 2, 2}, {"smoothstep", B_SMOOTHSTEP, 3, 3},
+    {"length", B_LENGTH, 1, 1}, {"distance", B_DISTANCE, 2, 2}, {"dot", B_DOT, 2, 2},
+    {"cross", B_CROSS, 2, 2}, {"normalize", B_NORMALIZE, 1, 1},
+    {"reflect", B_REFLECT, 2, 2}, {"radians", B_RADIANS, 1, 1},
+    {"degrees", B_DEGREES, 1, 1},
+    {"float", B_FLOAT, 1, 1}, {"int", B_INT, 1, 1}, {"bool", B_BOOL, 1, 1},
+    {"vec2", B_VEC2, 1, 2}, {"vec3", B_VEC3, 1, 3}, {"vec4", B_VEC4, 1, 4},
+    {"color", B_COLOR, 2, 2}, {"material", B_MATERIAL, 2, 2},
+    {"lipschitz", B_LIPSCHITZ, 2, 2}, {"exact", B_EXACT, 1, 1}, {"bound", B_BOUND, 1, 1},
+    {"preserve", B_PRESERVE, 1, 1}, {"lip", B_LIP, 1, 1},
+    {"bounds_lo", B_BOUNDS_LO, 1, 1}, {"bounds_hi", B_BOUNDS_HI, 1, 1},
+    {"hard", B_HARD, 0, -1}, {"soft", B_SOFT, 1, 1},
+    {"require", B_REQUIRE, 2, 2},
+};
+#define NBUILTINS ((int)(sizeof builtin_defs / sizeof builtin_defs[0]))
+
+const char *builtin_name(Builtin b)
+{
+    for (int i = 0; i < NBUILTINS; i++)
+        if (builtin_defs[i].b == b)
+            return builtin_defs[i].name;
+    return "?";
+}
+
+static const BuiltinDef *builtin_def(Builtin b)
+{
+    for (int i = 0; i < NBUILTINS; i++)
+        if (builtin_defs[i].b == b)
+            return &builtin_defs[i];
+    return NULL;
+}
+
+/* ---- field tables: blocks and material records ------------------------- */
+
+typedef struct FieldDef {
+    const char *name;
+    Type type;
+} FieldDef;
+
+static const FieldDef camera_fields[] = {
+    {"from", T_VEC3}, {"at", T_VEC3}, {"up", T_VEC3}, {"fov", T_FLOAT}, {NULL, T_VOID}};
+static const FieldDef light_fields[] = {
+    {"dir", T_VEC3}, {"pos", T_VEC3}, {"color", T_VEC3}, {"intensity", T_FLOAT},
+    {"shadow", T_SHADOW}, {NULL, T_VOID}};
+static const FieldDef render_fields[] = {
+    {"size", T_VEC2}, {"width", T_INT}, {"height", T_INT}, {"background", T_VEC3},
+    {"ambient", T_VEC3}, {"ao", T_INT}, {"ao_radius", T_FLOAT}, {"fog", T_FLOAT},
+    {"fog_color", T_VEC3}, {"bounces", T_INT}, {"aa", T_INT}, {"eps", T_FLOAT},
+    {"max_steps", T_INT}, {"relax", T_FLOAT}, {"max_dist", T_FLOAT}, {NULL, T_VOID}};
+static const FieldDef material_fields[] = {
+    {"color", T_VEC3}, {"diffuse", T_FLOAT}, {"specular", T_FLOAT}, {"shininess", T_FLOAT},
+    {"reflect", T_FLOAT}, {"emission", T_VEC3}, {NULL, T_VOID}};
+
+/* ---- diagnostics helpers ----------------------------------------------- */
+
+static void unknown_name(Checker *C, Frame *F, const char *name, SrcLoc loc);
+static void ensure_fn(Checker *C, FnInfo *fi);
+static void ensure_let(Checker *C, Sym *g);
+
+/* diag_nearest, and besides a name with two neighbouring letters swapped
+ * ('fvo' for 'fov'), which edit distance counts as two changes. */
+static const char *nearest(const char *name, const char *const *cands, int n)
+{
+    const char *best = diag_nearest(name, cands, n);
+    if (best)
+        return best;
+    size_t len = strlen(name);
+    for (int i = 0; i < n; i++) {
+        const char *c = cands[i];
+        if (strlen(c) != len)
+            continue;
+        size_t k = 0;
+        while (k < len && c[k] == name[k])
+            k++;
+        if (k + 1 < len && c[k] == name[k + 1] && c[k + 1] == name[k] &&
+            strcmp(c + k + 2, name + k + 2) == 0)
+            return c;
+    }
+    return NULL;
+}
+
+/* ---- locals ------------------------------------------------------------ */
+
+static void push_local(Checker *C, Frame *F, Sym *s)
+{
+    (void)F;
+    Local l = {s->s.name, s, C->block_depth};
+    ARRAY_PUSH(C->arena, C->locals, C->nlocals, C->caplocals, l);
+}
+
+/* A local visible from F: searched through the sdf frames up to the
+ * function (or top-level) frame.  *idx receives its position. */
+static Sym *find_local(Checker *C, Frame *F, const char *name, int *idx)
+{
+    int lo = root_frame(F)->base;
+    for (int i = C->nlocals - 1; i >= lo; i--)
+        if (strcmp(C->locals[i].name, name) == 0) {
+            if (idx)
+                *idx = i;
+            return C->locals[i].sym;
+        }
+    return NULL;
+}
+
+/* Declares a local in the current block; a second one of the same name in
+ * the same block is an error. */
+static Sym *declare_local(Checker *C, Frame *F, SymKind kind, const char *name, SrcLoc loc,
+                          Type type, Dep dep)
+{
+    for (int i = C->nlocals - 1; i >= F->base && C->locals[i].block == C->block_depth; i--)
+        if (strcmp(C->locals[i].name, name) == 0) {
+            diag_error(C->diag, loc, "'%s' is already defined in this block", name);
+            diag_note(C->diag, C->locals[i].sym->s.loc, "the first '%s' is here", name);
+            break;
+        }
+    Sym *s = new_sym(C, kind, name, loc, type);
+    s->dep = dep;
+    s->s.index = F->slots++;
+    push_local(C, F, s);
+    return s;
+}
+
+/* Notes that the local at idx is used from F: every sdf frame between
+ * captures it. */
+static void capture_local(Frame *F, int idx, Sym *s)
+{
+    for (Frame *f = F; f; f = f->up)
+        if (f->is_sdf && idx < f->base)
+            f->captures |= s->dep;
+}
+
+/* Is the local at idx defined outside the innermost sdf frame? */
+static bool captured_by_sdf(Frame *F, int idx)
+{
+    for (Frame *f = F; f; f = f->up)
+        if (f->is_sdf)
+            return idx < f->base;
+    return false;
+}
+
+/* ---- dependency checks ------------------------------------------------- */
+
+static const char *point_name(Frame *F)
+{
+    for (Frame *f = F; f; f = f->up)
+        if (f->is_sdf)
+            return f->point;
+    return "p";
+}
+
+/* A shape is made from values of mask dep. */
+static bool shape_made(Checker *C, Frame *F, Dep dep, SrcLoc loc)
+{
+    if (dep & DEP_POINT) {
+        diag_error(C->diag, loc, "a shape cannot depend on the point '%s'", point_name(F));
+        return false;
+    }
+    if (F->fn)
+        F->fn->shape_params |= dep & DEP_PARAMS;
+    return true;
+}
+
+/* A value that must be known at compile time (loop bound, index, require). */
+static bool must_be_const(Checker *C, Frame *F, Dep dep, bool allow_var, SrcLoc loc,
+                          const char *msg)
+{
+    if ((dep & DEP_POINT) || (!allow_var && (dep & DEP_VAR))) {
+        diag_error(C->diag, loc, "%s", msg);
+        return false;
+    }
+    if (F->fn) {
+        if (allow_var)
+            F->fn->const_params |= dep & DEP_PARAMS;
+        else
+            F->fn->loop_params |= dep & DEP_PARAMS;
+    }
+    return true;
+}
+
+/* ---- expressions ------------------------------------------------------- */
+
+static Dep check_expr(Checker *C, Frame *F, Expr *e);
+static void check_stmt(Checker *C, Frame *F, Stmt *s);
+
+static Expr *set_type(Expr *e, Type t)
+{
+    e->type = e->from = t;
+    return e;
+}
+
+static Dep check_name(Checker *C, Frame *F, Expr *e)
+{
+    const char *name = e->u.name.id;
+    int idx;
+    Sym *l = find_local(C, F, name, &idx);
+    if (l) {
+        e->u.name.sym = &l->s;
+        l->s.used = true;
+        capture_local(F, idx, l);
+        set_type(e, l->s.type);
+        return l->dep;
+    }
+    Binding *b = binding(C, name, false);
+    int lv0 = frame_level(F);
+    for (int lv = lv0; b && lv < LV_COUNT; lv++) {
+        Sym *g = b->value[lv];
+        if (g) {
+            e->u.name.sym = &g->s;
+            g->s.used = true;
+            uses_global(C, root_frame(F)->uses, g);
+            if (g->order >= F->let_order) {
+                diag_error(C->diag, e->loc, "'%s' is used before its definition", name);
+                diag_note(C->diag, g->s.loc, "'%s' is defined here", name);
+                set_type(e, T_ERROR);
+                return 0;
+            }
+            if (g->state == 0)
+                ensure_let(C, g);
+            /* state 1: a let that uses itself through a function; the
+             * order check at the end reports it */
+            set_type(e, g->state == 2 ? g->s.type : (g->s.type != T_VOID ? g->s.type : T_ERROR));
+            return 0;
+        }
+        if (b->fns[lv]) {
+            diag_error(C->diag, e->loc, "'%s' is a function: call it with (...)", name);
+            set_type(e, T_ERROR);
+            return 0;
+        }
+    }
+    if (b && b->builtin) {
+        Sym *s = b->builtin;
+        if (builtin_def(s->s.builtin)->max < 0) {
+            e->u.name.sym = &s->s;
+            set_type(e, s->s.type);
+            return 0;
+        }
+        diag_error(C->diag, e->loc, "'%s' is a function: call it with (...)", name);
+        set_type(e, T_ERROR);
+        return 0;
+    }
+    unknown_name(C, F, name, e->loc);
+    set_type(e, T_ERROR);
+    return 0;
+}
+
+static const char *arith_verb(int op, Type a, Type b, char *buf, size_t size)
+{
+    const char *an = type_name(a), *bn = type_name(b);
+    switch (op) {
+    case OP_ADD: snprintf(buf, size, "cannot add %s and %s", an, bn); break;
+    case OP_SUB: snprintf(buf, size, "cannot subtract %s from %s", bn, an); break;
+    case OP_MUL: snprintf(buf, size, "cannot multiply %s by %s", an, bn); break;
+    default: snprintf(buf, size, "cannot divide %s by %s", an, bn); break;
+    }
+    return buf;
+}
+
+/* The type of a op b for + - * /, or T_VOID when there is none. */
+static Type arith_type(Type a, Type b)
+{
+    if (a == T_INT && b == T_INT)
+        return T_INT;
+    if (is_num(a) && is_num(b))
+        return T_FLOAT;
+    if (is_vec(a) && is_num(b))
+        return a;
+    if (is_num(a) && is_vec(b))
+        return b;
+    if (is_vec(a) && a == b)
+        return a;
+    return T_VOID;
+}
+
+static const char *op_text(int op)
+{
+    switch (op) {
+    case OP_LT: return "<";
+    case OP_GT: return ">";
+    case OP_LE: return "<=";
+    case OP_GE: return ">=";
+    case OP_EQ: return "==";
+    case OP_NE: return "!=";
+    case OP_AND: return "&&";
+    case OP_OR: return "||";
+    case OP_UNION: return "|";
+    case OP_INTERSECT: return "&";
+    case OP_ADD: return "+";
+    case OP_SUB: return "-";
+    case OP_MUL: return "*";
+    case OP_DIV: return "/";
+    }
+    return "?";
+}
+
+static Sym *shape_operator(Checker *C, Frame *F, const char *name, SrcLoc loc);
+
+static Dep check_binary(Checker *C, Frame *F, Expr *e)
+{
+    int op = e->u.binary.op;
+    Expr *a = e->u.binary.a, *b = e->u.binary.b;
+    Dep dep = check_expr(C, F, a) | check_expr(C, F, b);
+    Type ta = a->type, tb = b->type;
+    set_type(e, T_ERROR);
+    if (ta == T_ERROR || tb == T_ERROR)
+        return dep;
+    char buf[160];
+    switch (op) {
+    case OP_UNION:
+    case OP_INTERSECT:
+        if (ta != T_SHAPE || tb != T_SHAPE) {
+            diag_error(C->diag, e->loc, "'%s' needs two shapes, found %s and %s", op_text(op),
+                       type_name(ta), type_name(tb));
+            return dep;
+        }
+        /* fall through */
+    case OP_SUB:
+        if (ta == T_SHAPE && tb == T_SHAPE) {
+            const char *fname = op == OP_UNION ? "union" : op == OP_INTERSECT ? "intersect" : "subtract";
+            Sym *fn = shape_operator(C, F, fname, e->loc);
+            if (fn) {
+                e->u.binary.fn = &fn->s;
+                set_type(e, T_SHAPE);
+            }
+            return dep;
+        }
+        /* fall through */
+    case OP_ADD:
+    case OP_MUL:
+    case OP_DIV: {
+        Type t = arith_type(ta, tb);
+        if (t == T_VOID) {
+            diag_error(C->diag, e->loc, "%s", arith_verb(op, ta, tb, buf, sizeof buf));
+            return dep;
+        }
+        coerce(a, t == T_INT ? T_INT : is_vec(t) && is_num(ta) ? t : is_vec(t) ? ta : T_FLOAT);
+        coerce(b, t == T_INT ? T_INT : is_vec(t) && is_num(tb) ? t : is_vec(t) ? tb : T_FLOAT);
+        set_type(e, t);
+        return dep;
+    }
+    case OP_LT:
+    case OP_GT:
+    case OP_LE:
+    case OP_GE:
+    case OP_EQ:
+    case OP_NE:
+        if (is_num(ta) && is_num(tb)) {
+            Type t = ta == T_INT && tb == T_INT ? T_INT : T_FLOAT;
+            coerce(a, t);
+            coerce(b, t);
+        } else if (!((op == OP_EQ || op == OP_NE) && ta == T_BOOL && tb == T_BOOL)) {
+            diag_error(C->diag, e->loc, "cannot compare %s and %s", type_name(ta), type_name(tb));
+            return dep;
+        }
+        set_type(e, T_BOOL);
+        return dep;
+    case OP_AND:
+    case OP_OR:
+        if (ta != T_BOOL || tb != T_BOOL) {
+            diag_error(C->diag, e->loc, "'%s' needs bool operands, found %s and %s", op_text(op),
+                       type_name(ta), type_name(tb));
+            return dep;
+        }
+        set_type(e, T_BOOL);
+        return dep;
+    }
+    diag_error(C->diag, e->loc, "unknown operator");
+    return dep;
+}
+
+static Dep check_unary(Checker *C, Frame *F, Expr *e)
+{
+    Expr *a = e->u.unary.a;
+    Dep dep = check_expr(C, F, a);
+    set_type(e, T_ERROR);
+    if (a->type == T_ERROR)
+        return dep;
+    if (e->u.unary.op == OP_NOT) {
+        if (a->type != T_BOOL)
+            diag_error(C->diag, e->loc, "'!' needs a bool, found %s", type_name(a->type));
+        else
+            set_type(e, T_BOOL);
+    } else if (is_num(a->type) || is_vec(a->type)) {
+        set_type(e, a->type);
+    } else {
+        diag_error(C->diag, e->loc, "cannot negate %s", type_name(a->type));
+    }
+    return dep;
+}
+
+static Dep check_ternary(Checker *C, Frame *F, Expr *e)
+{
+    Expr *c = e->u.ternary.cond, *a = e->u.ternary.a, *b = e->u.ternary.b;
+    Dep dc = check_expr(C, F, c);
+    if (!coerce(c, T_BOOL) || c->type != T_BOOL)
+        if (c->type != T_ERROR)
+            diag_error(C->diag, c->loc, "condition of '?:' must be bool, found %s",
+                       type_name(c->type));
+    Dep dep = dc | check_expr(C, F, a) | check_expr(C, F, b);
+    Type t = unify(a->type, b->type);
+    set_type(e, T_ERROR);
+    if (t == T_VOID) {
+        diag_error(C->diag, e->loc, "the two arms of '?:' differ: %s and %s", type_name(a->type),
+                   type_name(b->type));
+        return dep;
+    }
+    coerce(a, t);
+    coerce(b, t);
+    set_type(e, t);
+    if (t == T_SHAPE)
+        shape_made(C, F, dc | F->control, c->loc);
+    return dep;
+}
+
+static int swizzle_component(char ch, int *set)
+{
+    const char *xyzw = "xyzw", *rgba = "rgba";
+    const char *p = strchr(xyzw, ch);
+    if (ch && p) {
+        *set = 0;
+        return (int)(p - xyzw);
+    }
+    p = strchr(rgba, ch);
+    if (ch && p) {
+        *set = 1;
+        return (int)(p - rgba);
+    }
+    return -1;
+}
+
+/* The type of obj.name as a swizzle of type t, or T_ERROR (reported). */
+static Type swizzle_type(Checker *C, Frame *F, Type t, const char *name, SrcLoc loc, bool assign)
+{
+    (void)F;
+    if (t == T_ERROR)
+        return T_ERROR;
+    if (!is_vec(t)) {
+        Binding *b = binding(C, name, false);
+        if (b && (b->fns[LV_USER] || b->fns[LV_STD] || (b->builtin && builtin_def(b->builtin->s.builtin)->max >= 0)))
+            diag_error(C->diag, loc, "cannot take '.%s' of %s; did you mean '.%s()'?", name,
+                       type_name(t), name);
+        else
+            diag_error(C->diag, loc, "cannot swizzle %s: '.%s' needs a vector", type_name(t), name);
+        return T_ERROR;
+    }
+    size_t n = strlen(name);
+    int set0 = -1;
+    bool seen[4] = {false};
+    if (n < 1 || n > 4) {
+        diag_error(C->diag, loc, "invalid swizzle '.%s' of %s", name, type_name(t));
+        return T_ERROR;
+    }
+    for (size_t i = 0; i < n; i++) {
+        int set;
+        int k = swizzle_component(name[i], &set);
+        if (k < 0 || (set0 >= 0 && set != set0)) {
+            diag_error(C->diag, loc, "invalid swizzle '.%s' of %s (use xyzw or rgba)", name,
+                       type_name(t));
+            return T_ERROR;
+        }
+        set0 = set;
+        if (k >= type_width(t)) {
+            diag_error(C->diag, loc, "swizzle '.%s' is out of range for %s", name, type_name(t));
+            return T_ERROR;
+        }
+        if (assign && seen[k]) {
+            diag_error(C->diag, loc, "cannot assign to '.%s': a component is repeated", name);
+            return T_ERROR;
+        }
+        seen[k] = true;
+    }
+    return type_vec((int)n);
+}
+
+static Dep check_member(Checker *C, Frame *F, Expr *e)
+{
+    Dep dep = check_expr(C, F, e->u.member.obj);
+    SrcLoc loc = e->u.member.name_loc.line > 0 ? e->u.member.name_loc : e->loc;
+    set_type(e, swizzle_type(C, F, e->u.member.obj->type, e->u.member.name, loc, false));
+    return dep;
+}
+
+static Dep check_index(Checker *C, Frame *F, Expr *e)
+{
+    Expr *obj = e->u.index.obj, *ix = e->u.index.index;
+    Dep dep = check_expr(C, F, obj);
+    Dep di = check_expr(C, F, ix);
+    set_type(e, T_ERROR);
+    if (ix->type != T_ERROR && ix->type != T_INT) {
+        diag_error(C->diag, ix->loc, "index must be int, found %s", type_name(ix->type));
+        return dep | di;
+    }
+    must_be_const(C, F, di, false, ix->loc, "index must be a constant int");
+    if (obj->type == T_ERROR)
+        return dep | di;
+    if (!is_vec(obj->type)) {
+        diag_error(C->diag, e->loc, "cannot index %s: '[ ]' needs a vector", type_name(obj->type));
+        return dep | di;
+    }
+    if (ix->kind == E_NUMBER && (ix->u.num.value < 0 || ix->u.num.value >= type_width(obj->type))) {
+        diag_error(C->diag, ix->loc, "index %g is out of range for %s", ix->u.num.value,
+                   type_name(obj->type));
+        return dep | di;
+    }
+    set_type(e, T_FLOAT);
+    return dep | di;
+}
+
+static Dep check_vector(Checker *C, Frame *F, Expr *e)
+{
+    Dep dep = 0;
+    bool ok = true;
+    for (int i = 0; i < e->u.vec.n; i++) {
+        Expr *it = e->u.vec.items[i];
+        dep |= check_expr(C, F, it);
+        if (it->type == T_ERROR) {
+            ok = false;
+        } else if (!is_num(it->type)) {
+            diag_error(C->diag, it->loc, "a vector item must be a number, found %s",
+                       type_name(it->type));
+            ok = false;
+        } else {
+            coerce(it, T_FLOAT);
+        }
+    }
+    if (e->u.vec.n < 2 || e->u.vec.n > 4) {
+        diag_error(C->diag, e->loc, "a vector has 2 to 4 items, found %d", e->u.vec.n);
+        ok = false;
+    }
+    set_type(e, ok ? type_vec(e->u.vec.n) : T_ERROR);
+    return dep;
+}
+
+static bool ends_in_return(const Stmt *s)
+{
+    if (!s)
+        return false;
+    switch (s->kind) {
+    case S_RETURN: return true;
+    case S_BLOCK:
+        for (int i = 0; i < s->u.block.n; i++)
+            if (ends_in_return(s->u.block.items[i]))
+                return true;
+        return false;
+    case S_IF: return s->u.if_.els && ends_in_return(s->u.if_.then) && ends_in_return(s->u.if_.els);
+    default: return false;
+    }
+}
+
+/* Checks the statements of a function or sdf body in the current block
+ * (the parameters' one). */
+static void check_body(Checker *C, Frame *F, Stmt *body)
+{
+    if (!body)
+        return;
+    if (body->kind != S_BLOCK) {
+        check_stmt(C, F, body);
+        return;
+    }
+    for (int i = 0; i < body->u.block.n; i++)
+        check_stmt(C, F, body->u.block.items[i]);
+}
+
+/* After a body: the return type (declared, or agreed by every return). */
+static Type finish_returns(Checker *C, Frame *F, Stmt *body, const char *what, SrcLoc where)
+{
+    Type t = F->ret;
+    if (t == T_VOID) {
+        for (int i = 0; i < F->nrets; i++) {
+            Type r = F->rets[i]->type;
+            if (t == T_VOID) {
+                t = r;
+                continue;
+            }
+            Type u = unify(t, r);
+            if (u == T_VOID) {
+                diag_error(C->diag, F->rets[i]->loc, "%s returns %s here but %s above", what,
+                           type_name(r), type_name(t));
+                t = T_ERROR;
+                break;
+            }
+            t = u;
+        }
+        for (int i = 0; i < F->nrets; i++)
+            coerce(F->rets[i], t);
+    }
+    if (!ends_in_return(body)) {
+        SrcLoc loc = body && body->kind == S_BLOCK && body->u.block.close.line > 0
+                         ? body->u.block.close : where;
+        diag_error(C->diag, loc, "missing return at the end of %s", what);
+        if (F->ret == T_VOID)
+            t = T_ERROR;
+    }
+    return t == T_VOID ? T_ERROR : t;
+}
+
+static Dep check_sdf(Checker *C, Frame *F, Expr *e)
+{
+    Frame f = {0};
+    f.up = F;
+    f.fn = F->fn;
+    f.module = F->module;
+    f.is_sdf = true;
+    f.point = e->u.sdf.param;
+    f.base = C->nlocals;
+    f.ret = T_FLOAT;
+    f.let_order = INT_MAX;
+    f.uses = F->uses;
+    int saved_depth = C->block_depth++;
+    SrcLoc ploc = e->u.sdf.param_loc.line > 0 ? e->u.sdf.param_loc : e->loc;
+    declare_local(C, &f, SYM_POINT, e->u.sdf.param, ploc, T_VEC3, DEP_POINT);
+    check_body(C, &f, e->u.sdf.body);
+    finish_returns(C, &f, e->u.sdf.body, "the sdf body", e->loc);
+    C->nlocals = f.base;
+    C->block_depth = saved_depth;
+    set_type(e, T_SHAPE);
+    shape_made(C, F, f.captures, e->loc);
+    return f.captures & ~DEP_POINT;
+}
+
+/* ---- calls ------------------------------------------------------------- */
+
+typedef struct Arities {
+    unsigned mask;              /* bit n: takes n arguments */
+    bool fold;                  /* takes 2 or more */
+} Arities;
+
+static void arities_text(Arities a, char *buf, size_t size)
+{
+    int list[33], n = 0;
+    for (int i = 0; i < 32; i++)
+        if (a.mask & (1u << i))
+            list[n++] = i;
+    size_t len = 0;
+    buf[0] = 0;
+    for (int i = 0; i < n; i++) {
+        const char *sep = i == 0 ? "" : i == n - 1 && !a.fold ? " or " : ", ";
+        len += (size_t)snprintf(buf + len, size - len, "%s%d", sep, list[i]);
+        if (len >= size)
+            return;
+    }
+    if (a.fold)
+        snprintf(buf + len, size - len, "%s2 or more", n ? " or " : "");
+}
+
+static bool is_fold_fn(Checker *C, Sym *f)
+{
+    FnDecl *d = f->s.fn;
+    if (d->nparams != 2 || d->params[0].type != T_SHAPE || d->params[1].type != T_SHAPE)
+        return false;
+    if (d->ret == T_SHAPE)
+        return true;
+    if (d->ret != T_VOID)
+        return false;
+    if (f->info->state == 0)
+        ensure_fn(C, f->info);
+    return f->s.type == T_SHAPE;
+}
+
+/* The overload of name for nargs arguments; *fold set for the fold-left
+ * use; *builtin set when a builtin is chosen. */
+static Sym *pick_overload(Checker *C, Binding *b, int lv0, int nargs, bool *fold, Arities *ar)
+{
+    *fold = false;
+    memset(ar, 0, sizeof *ar);
+    for (int lv = lv0; lv < LV_COUNT; lv++)
+        for (Sym *f = b->fns[lv]; f; f = f->lnext) {
+            if (f->s.fn->nparams < 32)
+                ar->mask |= 1u << f->s.fn->nparams;
+        }
+    if (b->builtin) {
+        const BuiltinDef *d = builtin_def(b->builtin->s.builtin);
+        for (int i = d->min; i <= d->max; i++)
+            ar->mask |= 1u << i;
+    }
+    for (int lv = lv0; lv < LV_COUNT; lv++) {
+        for (Sym *f = b->fns[lv]; f; f = f->lnext)
+            if (f->s.fn->nparams == nargs)
+                return f;
+    }
+    if (b->builtin) {
+        const BuiltinDef *d = builtin_def(b->builtin->s.builtin);
+        if (nargs >= d->min && nargs <= d->max)
+            return b->builtin;
+    }
+    for (int lv = lv0; lv < LV_COUNT; lv++)
+        for (Sym *f = b->fns[lv]; f; f = f->lnext)
+            if (is_fold_fn(C, f)) {
+                ar->fold = true;
+                if (nargs >= 2) {
+                    *fold = true;
+                    return f;
+                }
+            }
+    return NULL;
+}
+
+/* The global function for a shape operator (union, ...). */
+static Sym *shape_operator(Checker *C, Frame *F, const char *name, SrcLoc loc)
+{
+    Binding *b = binding(C, name, false);
+    bool fold;
+    Arities ar;
+    Sym *f = b ? pick_overload(C, b, frame_level(F), 2, &fold, &ar) : NULL;
+    if (!f || f->s.kind != SYM_FN) {
+        diag_error(C->diag, loc, "this operator on shapes needs the function '%s(a, b)', which is not defined",
+                   name);
+        return NULL;
+    }
+    if (f->info->state == 1) {
+        diag_error(C->diag, loc, "recursive call of '%s' (GLSL has no recursion)", name);
+        return NULL;
+    }
+    ensure_fn(C, f->info);
+    uses_call(C, root_frame(F)->uses, f->info);
+    return f;
+}
+
+static void arg_error(Checker *C, Expr *arg, int i, const char *fname, const char *want)
+{
+    diag_error(C->diag, arg->loc, "argument %d of '%s' must be %s, found %s", i + 1, fname, want,
+               type_name(arg->type));
+}
+
+/* Checks args[i] against type want (with conversions). */
+static bool check_arg(Checker *C, Expr *arg, int i, const char *fname, Type want)
+{
+    if (arg->type == T_ERROR)
+        return false;
+    if (!coerce(arg, want)) {
+        arg_error(C, arg, i, fname, type_name(want));
+        return false;
+    }
+    return true;
+}
+
+static Dep check_record(Checker *C, Frame *F, Expr *e, const FieldDef *defs, const char *what);
+
+/* genType arguments: kinds 'g' (the common float/vecN type) or 'f' (that
+ * type or a float).  Returns the common type or T_ERROR. */
+static Type check_gen(Checker *C, Expr **args, int n, const char *kinds, const char *fname)
+{
+    int width = 1;
+    for (int i = 0; i < n; i++) {
+        Type t = args[i]->type;
+        if (t == T_ERROR)
+            return T_ERROR;
+        if (!is_num(t) && !is_vec(t)) {
+            arg_error(C, args[i], i, fname, "a float or a vector");
+            return T_ERROR;
+        }
+        if (type_width(t) > width)
+            width = type_width(t);
+    }
+    Type g = type_vec(width);
+    for (int i = 0; i < n; i++) {
+        Type t = args[i]->type;
+        if (is_vec(t) && t != g) {
+            char want[32];
+            snprintf(want, sizeof want, "%s%s", kinds[i] == 'f' ? "float or " : "", type_name(g));
+            arg_error(C, args[i], i, fname, want);
+            return T_ERROR;
+        }
+        coerce(args[i], kinds[i] == 'f' && is_num(t) ? T_FLOAT : g);
+    }
+    return g;
+}
+
+static Type check_builtin(Checker *C, Frame *F, Expr *e, Builtin bi, Dep *deps)
+{
+    Expr **args = e->u.call.args;
+    int n = e->u.call.nargs;
+    const char *fname = builtin_name(bi);
+    Dep all = 0;
+    for (int i = 0; i < n; i++)
+        all |= deps[i];
+    for (int i = 0; i < n; i++)
+        if (args[i]->type == T_ERROR && !(bi == B_MATERIAL && i == 1))
+            return T_ERROR;
+    switch (bi) {
+    case B_SIN: case B_COS: case B_TAN: case B_ASIN: case B_ACOS: case B_EXP: case B_LOG:
+    case B_EXP2: case B_LOG2: case B_SQRT: case B_INVERSESQRT: case B_ABS: case B_SIGN:
+    case B_FLOOR: case B_CEIL: case B_FRACT: case B_ROUND: case B_RADIANS: case B_DEGREES:
+    case B_NORMALIZE:
+        return check_gen(C, args, n, "g", fname);
+    case B_ATAN:
+        return check_gen(C, args, n, "gg", fname);
+    case B_POW:
+    case B_REFLECT:
+        return check_gen(C, args, n, "gg", fname);
+    case B_MOD:
+    case B_MIN:
+    case B_MAX:
+        return check_gen(C, args, n, "gf", fname);
+    case B_CLAMP:
+        return check_gen(C, args, n, "gff", fname);
+    case B_MIX:
+        return check_gen(C, args, n, "ggf", fname);
+    case B_STEP:
+        return check_gen(C, args, n, "fg", fname);
+    case B_SMOOTHSTEP:
+        return check_gen(C, args, n, "ffg", fname);
+    case B_LENGTH:
+        return check_gen(C, args, n, "g", fname) == T_ERROR ? T_ERROR : T_FLOAT;
+    case B_DISTANCE:
+    case B_DOT:
+        return check_gen(C, args, n, "gg", fname) == T_ERROR ? T_ERROR : T_FLOAT;
+    case B_CROSS:
+        return check_arg(C, args[0], 0, fname, T_VEC3) && check_arg(C, args[1], 1, fname, T_VEC3)
+                   ? T_VEC3 : T_ERROR;
+    case B_FLOAT:
+    case B_INT:
+    case B_BOOL:
+        if (!is_scalar(args[0]->type)) {
+            diag_error(C->diag, args[0]->loc, "'%s' needs a scalar, found %s", fname,
+                       type_name(args[0]->type));
+            return T_ERROR;
+        }
+        return bi == B_FLOAT ? T_FLOAT : bi == B_INT ? T_INT : T_BOOL;
+    case B_VEC2:
+    case B_VEC3:
+    case B_VEC4: {
+        int want = bi == B_VEC2 ? 2 : bi == B_VEC3 ? 3 : 4, total = 0;
+        for (int i = 0; i < n; i++) {
+            Type t = args[i]->type;
+            if (!is_num(t) && !is_vec(t)) {
+                arg_error(C, args[i], i, fname, "a number or a vector");
+                return T_ERROR;
+            }
+            total += type_width(t);
+            if (is_num(t))
+                coerce(args[i], T_FLOAT);
+        }
+        if (total != want && !(n == 1 && is_num(args[0]->type))) {
+            diag_error(C->diag, e->loc, "'%s' needs %d components, found %d", fname, want, total);
+            return T_ERROR;
+        }
+        return type_vec(want);
+    }
+    case B_COLOR:
+        if (!check_arg(C, args[0], 0, fname, T_SHAPE) || !check_arg(C, args[1], 1, fname, T_VEC3))
+            return T_ERROR;
+        shape_made(C, F, all, e->loc);
+        return T_SHAPE;
+    case B_MATERIAL:
+        if (!check_arg(C, args[0], 0, fname, T_SHAPE))
+            return T_ERROR;
+        if (args[1]->type != T_RECORD) {
+            if (args[1]->type != T_ERROR)
+                arg_error(C, args[1], 1, fname, "a record { color: ...; }");
+            return T_ERROR;
+        }
+        shape_made(C, F, all, e->loc);
+        return T_SHAPE;
+    case B_LIPSCHITZ:
+        if (!check_arg(C, args[0], 0, fname, T_SHAPE) || !check_arg(C, args[1], 1, fname, T_FLOAT))
+            return T_ERROR;
+        shape_made(C, F, all, e->loc);
+        return T_SHAPE;
+    case B_EXACT:
+    case B_BOUND:
+    case B_PRESERVE:
+        if (!check_arg(C, args[0], 0, fname, T_SHAPE))
+            return T_ERROR;
+        shape_made(C, F, all, e->loc);
+        return T_SHAPE;
+    case B_LIP:
+        return check_arg(C, args[0], 0, fname, T_SHAPE) ? T_FLOAT : T_ERROR;
+    case B_BOUNDS_LO:
+    case B_BOUNDS_HI:
+        return check_arg(C, args[0], 0, fname, T_SHAPE) ? T_VEC3 : T_ERROR;
+    case B_SOFT:
+        return check_arg(C, args[0], 0, fname, T_FLOAT) ? T_SHADOW : T_ERROR;
+    case B_REQUIRE:
+        if (!check_arg(C, args[0], 0, fname, T_BOOL) || !check_arg(C, args[1], 1, fname, T_STRING))
+            return T_ERROR;
+        must_be_const(C, F, deps[0], true, args[0]->loc,
+                      "the condition of 'require' cannot depend on the point");
+        return T_VOID;
+    case B_HARD:
+    case B_NONE:
+    case B_COUNT:
+        break;
+    }
+    return T_ERROR;
+}
+
+/* s(q): a shape value applied to a point. */
+static Dep check_apply(Checker *C, Frame *F, Expr *e, Dep dep)
+{
+    int n = e->u.call.nargs;
+    for (int i = 0; i < n; i++)
+        dep |= check_expr(C, F, e->u.call.args[i]);
+    set_type(e, T_ERROR);
+    if (n != 1) {
+        diag_error(C->diag, e->loc, "a shape takes 1 argument (a vec3 point), found %d", n);
+        return dep;
+    }
+    Expr *q = e->u.call.args[0];
+    if (q->type == T_ERROR)
+        return dep;
+    if (!coerce(q, T_VEC3)) {
+        diag_error(C->diag, q->loc, "a shape is applied to a vec3, found %s", type_name(q->type));
+        return dep;
+    }
+    set_type(e, T_FLOAT);
+    return dep;
+}
+
+static Dep check_call_args(Checker *C, Frame *F, Expr *e, Dep *deps, bool record_ok)
+{
+    Dep all = 0;
+    for (int i = 0; i < e->u.call.nargs; i++) {
+        Expr *a = e->u.call.args[i];
+        if (record_ok && i == 1 && a->kind == E_RECORD)
+            deps[i] = check_record(C, F, a, material_fields, "material");
+        else
+            deps[i] = check_expr(C, F, a);
+        all |= deps[i];
+    }
+    return all;
+}
+
+static Dep check_call(Checker *C, Frame *F, Expr *e)
+{
+    Expr *callee = e->u.call.callee;
+    int n = e->u.call.nargs;
+    Dep *deps = arena_alloc(C->arena, sizeof(Dep) * (size_t)(n + 1));
+    e->u.call.fn = NULL;
+    if (callee->kind != E_NAME) {
+        Dep dc = check_expr(C, F, callee);
+        if (callee->type == T_SHAPE)
+            return check_apply(C, F, e, dc);
+        Dep all = check_call_args(C, F, e, deps, false);
+        if (callee->type != T_ERROR)
+            diag_error(C->diag, e->loc, "cannot call %s: only functions and shapes take arguments",
+                       type_name(callee->type));
+        set_type(e, T_ERROR);
+        return dc | all;
+    }
+    const char *name = callee->u.name.id;
+    set_type(callee, T_VOID);
+    if (!e->u.call.method) {
+        Sym *l = find_local(C, F, name, NULL);
+        Binding *b0 = binding(C, name, false);
+        int lv0 = frame_level(F);
+        bool value = l != NULL;
+        for (int lv = lv0; !value && b0 && lv < LV_COUNT; lv++) {
+            if (b0->value[lv])
+                value = true;
+            if (b0->fns[lv])
+                break;
+        }
+        if (value) {
+            Dep dc = check_expr(C, F, callee);
+            if (callee->type == T_SHAPE || callee->type == T_ERROR) {
+                if (callee->type == T_ERROR) {
+                    check_call_args(C, F, e, deps, false);
+                    set_type(e, T_ERROR);
+                    return dc;
+                }
+                return check_apply(C, F, e, dc);
+            }
+            check_call_args(C, F, e, deps, false);
+            diag_error(C->diag, callee->loc, "'%s' is %s %s, not a function or a shape", name,
+                       callee->type == T_INT ? "an" : "a", type_name(callee->type));
+            set_type(e, T_ERROR);
+            return dc;
+        }
+    }
+    Binding *b = binding(C, name, false);
+    Dep all = check_call_args(C, F, e, deps, true);
+    set_type(e, T_ERROR);
+    if (!b || (!b->fns[LV_USER] && !b->fns[LV_STD] && !b->builtin) ||
+        (frame_level(F) == LV_STD && !b->fns[LV_STD] && !b->builtin)) {
+        unknown_name(C, F, name, callee->loc);
+        return all;
+    }
+    bool fold;
+    Arities ar;
+    Sym *f = pick_overload(C, b, frame_level(F), n, &fold, &ar);
+    if (!f) {
+        char list[96];
+        arities_text(ar, list, sizeof list);
+        bool one = !ar.fold && ar.mask == 2;
+        diag_error(C->diag, callee->loc, "'%s' takes %s argument%s, found %d", name, list,
+                   one ? "" : "s", n);
+        return all;
+    }
+    callee->u.name.sym = &f->s;
+    e->u.call.fn = &f->s;
+    f->s.used = true;
+    for (int i = 0; i < n; i++)
+        if (e->u.call.args[i]->kind == E_RECORD &&
+            !(f->s.kind == SYM_BUILTIN && f->s.builtin == B_MATERIAL && i == 1)) {
+            diag_error(C->diag, e->u.call.args[i]->loc,
+                       "a record can only be the second argument of 'material'");
+            return all;
+        }
+    if (f->s.kind == SYM_BUILTIN) {
+        set_type(e, check_builtin(C, F, e, f->s.builtin, deps));
+        return all;
+    }
+    FnInfo *fi = f->info;
+    if (fi->state == 1) {
+        diag_error(C->diag, callee->loc, "recursive call of '%s' (GLSL has no recursion)", name);
+        set_type(e, f->s.fn->ret != T_VOID ? f->s.fn->ret : T_ERROR);
+        return all;
+    }
+    ensure_fn(C, fi);
+    uses_call(C, root_frame(F)->uses, fi);
+    FnDecl *d = f->s.fn;
+    bool ok = true;
+    for (int i = 0; i < n; i++) {
+        Type want = fold ? T_SHAPE : d->params[i].type;
+        if (!check_arg(C, e->u.call.args[i], i, name, want))
+            ok = false;
+    }
+    if (!ok)
+        return all;
+    /* what the callee needs constant, checked with this call's arguments;
+     * one error per call */
+    bool makes_shape = f->s.type == T_SHAPE;
+    for (int i = 0; i < n; i++) {
+        int pi = fold ? (i == 0 ? 0 : 1) : i;
+        Expr *a = e->u.call.args[i];
+        if ((makes_shape || (fi->shape_params & DEP_PARAM(pi))) && !shape_made(C, F, deps[i], a->loc))
+            break;
+        char msg[160];
+        if (fi->loop_params & DEP_PARAM(pi)) {
+            snprintf(msg, sizeof msg,
+                     "argument %d of '%s' must be a constant (a loop bound or an index in '%s')",
+                     i + 1, name, name);
+            if (!must_be_const(C, F, deps[i], false, a->loc, msg))
+                break;
+        }
+        if (fi->const_params & DEP_PARAM(pi)) {
+            snprintf(msg, sizeof msg, "argument %d of '%s' cannot depend on the point '%s'",
+                     i + 1, name, point_name(F));
+            if (!must_be_const(C, F, deps[i], true, a->loc, msg))
+                break;
+        }
+    }
+    set_type(e, f->s.type == T_VOID ? T_ERROR : f->s.type);
+    return all;
+}
+
+/* { name: value; ... } checked against a table of fields. */
+static Dep check_record(Checker *C, Frame *F, Expr *e, const FieldDef *defs, const char *what)
+{
+    Dep dep = 0;
+    const char *names[32];
+    int nn = 0;
+    for (int k = 0; defs[k].name; k++)
+        names[nn++] = defs[k].name;
+    for (int i = 0; i < e->u.record.n; i++) {
+        Field *fl = &e->u.record.fields[i];
+        dep |= check_expr(C, F, fl->value);
+        int k = 0;
+        while (defs[k].name && strcmp(defs[k].name, fl->name) != 0)
+            k++;
+        if (!defs[k].name) {
+            const char *near = nearest(fl->name, names, nn);
+            if (near)
+                diag_error(C->diag, fl->loc, "unknown field '%s' in %s; did you mean '%s'?",
+                           fl->name, what, near);
+            else
+                diag_error(C->diag, fl->loc, "unknown field '%s' in %s", fl->name, what);
+            continue;
+        }
+        for (int j = 0; j < i; j++)
+            if (strcmp(e->u.record.fields[j].name, fl->name) == 0) {
+                diag_error(C->diag, fl->loc, "field '%s' is given twice", fl->name);
+                diag_note(C->diag, e->u.record.fields[j].loc, "the first '%s' is here", fl->name);
+                break;
+            }
+        if (!coerce(fl->value, defs[k].type))
+            diag_error(C->diag, fl->value->loc, "field '%s' of %s must be %s, found %s", fl->name,
+                       what, type_name(defs[k].type), type_name(fl->value->type));
+    }
+    set_type(e, T_RECORD);
+    return dep;
+}
+
+static Dep check_expr(Checker *C, Frame *F, Expr *e)
+{
+    switch (e->kind) {
+    case E_NUMBER:
+        set_type(e, e->u.num.is_int ? T_INT : T_FLOAT);
+        return 0;
+    case E_BOOL:
+        set_type(e, T_BOOL);
+        return 0;
+    case E_STRING:
+        set_type(e, T_STRING);
+        return 0;
+    case E_NAME: return check_name(C, F, e);
+    case E_VECTOR: return check_vector(C, F, e);
+    case E_UNARY: return check_unary(C, F, e);
+    case E_BINARY: return check_binary(C, F, e);
+    case E_TERNARY: return check_ternary(C, F, e);
+    case E_CALL: return check_call(C, F, e);
+    case E_MEMBER: return check_member(C, F, e);
+    case E_INDEX: return check_index(C, F, e);
+    case E_SDF: return check_sdf(C, F, e);
+    case E_RECORD: {
+        diag_error(C->diag, e->loc, "a record can only be the second argument of 'material'");
+        Dep d = check_record(C, F, e, material_fields, "material");
+        set_type(e, T_ERROR);
+        return d;
+    }
+    }
+    set_type(e, T_ERROR);
+    return 0;
+}
+
+/* A value that must be an ordinary value (not a record, not void). */
+static bool value_ok(Checker *C, Expr *e, const char *what)
+{
+    if (e->type == T_VOID) {
+        diag_error(C->diag, e->loc, "%s has no value", what);
+        e->type = T_ERROR;
+        return false;
+    }
+    if (e->type == T_STRING) {
+        diag_error(C->diag, e->loc, "a string can only be a path or a message");
+        e->type = T_ERROR;
+        return false;
+    }
+    return true;
+}
+
+/* ---- statements -------------------------------------------------------- */
+
+static void check_let_stmt(Checker *C, Frame *F, Stmt *s)
+{
+    bool is_var = s->kind == S_VAR;
+    Expr *init = s->u.let.init;
+    Dep dep = check_expr(C, F, init);
+    value_ok(C, init, "the initializer");
+    Type t = init->type;
+    if (s->u.let.decl != T_VOID) {
+        if (!coerce(init, s->u.let.decl))
+            diag_error(C->diag, init->loc, "'%s' is declared %s, found %s", s->u.let.name,
+                       type_name(s->u.let.decl), type_name(init->type));
+        t = s->u.let.decl;
+    }
+    SrcLoc loc = s->u.let.name_loc.line > 0 ? s->u.let.name_loc : s->loc;
+    Sym *sym = declare_local(C, F, is_var ? SYM_VAR : SYM_LOCAL, s->u.let.name, loc, t,
+                             dep | (is_var ? DEP_VAR : 0));
+    s->u.let.sym = &sym->s;
+}
+
+static const char *assign_what(SymKind k)
+{
+    switch (k) {
+    case SYM_GLOBAL:
+    case SYM_LOCAL: return "it is a let binding";
+    case SYM_PARAM: return "it is a parameter";
+    case SYM_LOOP: return "it is a loop counter";
+    case SYM_POINT: return "it is the point of an sdf literal";
+    default: return "it is not a variable";
+    }
+}
+
+static void check_assign(Checker *C, Frame *F, Stmt *s)
+{
+    Expr *target = s->u.assign.target, *value = s->u.assign.value;
+    Expr *base = target->kind == E_MEMBER ? target->u.member.obj : target;
+    Dep dv = check_expr(C, F, value);
+    value_ok(C, value, "the value");
+    if (base->kind != E_NAME) {
+        diag_error(C->diag, target->loc, "cannot assign to this expression");
+        return;
+    }
+    const char *name = base->u.name.id;
+    int idx;
+    Sym *v = find_local(C, F, name, &idx);
+    if (!v) {
+        Dep d = check_expr(C, F, base);
+        (void)d;
+        if (base->type != T_ERROR && base->u.name.sym)
+            diag_error(C->diag, base->loc, "cannot assign to '%s': %s", name,
+                       assign_what(base->u.name.sym->kind));
+        return;
+    }
+    base->u.name.sym = &v->s;
+    set_type(base, v->s.type);
+    if (v->s.kind != SYM_VAR) {
+        diag_error(C->diag, base->loc, "cannot assign to '%s': %s", name, assign_what(v->s.kind));
+        return;
+    }
+    if (captured_by_sdf(F, idx)) {
+        diag_error(C->diag, base->loc,
+                   "cannot assign to '%s' inside an sdf literal: the shape captured its value", name);
+        return;
+    }
+    Type tt = v->s.type;
+    if (target->kind == E_MEMBER) {
+        SrcLoc loc = target->u.member.name_loc.line > 0 ? target->u.member.name_loc : target->loc;
+        tt = swizzle_type(C, F, v->s.type, target->u.member.name, loc, true);
+        set_type(target, tt);
+    }
+    if (tt == T_ERROR || value->type == T_ERROR)
+        return;
+    int op = s->u.assign.op;
+    if (op != '=') {
+        Type r = arith_type(tt, value->type);
+        if (tt == T_SHAPE || value->type == T_SHAPE || r == T_VOID) {
+            char buf[160];
+            diag_error(C->diag, s->loc, "%s", arith_verb(op, tt, value->type, buf, sizeof buf));
+            return;
+        }
+        if (!convertible(r, tt)) {
+            diag_error(C->diag, value->loc, "cannot assign %s to '%s' (%s)", type_name(r), name,
+                       type_name(tt));
+            return;
+        }
+        coerce(value, is_vec(r) && is_num(value->type) ? r : is_vec(r) ? value->type
+                      : r == T_INT ? T_INT : T_FLOAT);
+    } else if (!coerce(value, tt)) {
+        diag_error(C->diag, value->loc, "cannot assign %s to '%s' (%s)", type_name(value->type),
+                   name, type_name(tt));
+        return;
+    }
+    v->dep |= dv | F->control;
+    if (tt == T_SHAPE)
+        shape_made(C, F, dv | F->control, s->loc);
+}
+
+static void check_block(Checker *C, Frame *F, Stmt *s)
+{
+    int mark = C->nlocals;
+    C->block_depth++;
+    if (s->kind == S_BLOCK) {
+        for (int i = 0; i < s->u.block.n; i++)
+            check_stmt(C, F, s->u.block.items[i]);
+    } else {
+        check_stmt(C, F, s);
+    }
+    C->block_depth--;
+    C->nlocals = mark;
+}
+
+static void check_for(Checker *C, Frame *F, Stmt *s)
+{
+    Expr *lo = s->u.for_.lo, *hi = s->u.for_.hi;
+    Dep dep = 0;
+    Expr *bounds[2] = {lo, hi};
+    for (int i = 0; i < 2; i++) {
+        Expr *b = bounds[i];
+        Dep d = check_expr(C, F, b);
+        if (b->type != T_ERROR && b->type != T_INT) {
+            diag_error(C->diag, b->loc, "loop bound must be int, found %s", type_name(b->type));
+            continue;
+        }
+        if (b->type == T_INT)
+            must_be_const(C, F, d, false, b->loc, "loop bound must be a constant");
+        dep |= d;
+    }
+    int mark = C->nlocals;
+    C->block_depth++;
+    SrcLoc vloc = s->u.for_.var_loc.line > 0 ? s->u.for_.var_loc : s->loc;
+    Sym *i = declare_local(C, F, SYM_LOOP, s->u.for_.var, vloc, T_INT,
+                           dep & ~(DEP_POINT | DEP_VAR));
+    s->u.for_.sym = &i->s;
+    F->loops++;
+    check_block(C, F, s->u.for_.body);
+    F->loops--;
+    C->block_depth--;
+    C->nlocals = mark;
+}
+
+static void check_stmt(Checker *C, Frame *F, Stmt *s)
+{
+    switch (s->kind) {
+    case S_BLOCK:
+        check_block(C, F, s);
+        break;
+    case S_LET:
+    case S_VAR:
+        check_let_stmt(C, F, s);
+        break;
+    case S_ASSIGN:
+        check_assign(C, F, s);
+        break;
+    case S_IF: {
+        Expr *c = s->u.if_.cond;
+        Dep d = check_expr(C, F, c);
+        if (c->type != T_ERROR && c->type != T_BOOL)
+            diag_error(C->diag, c->loc, "condition of 'if' must be bool, found %s",
+                       type_name(c->type));
+        Dep saved = F->control;
+        F->control |= d;
+        check_block(C, F, s->u.if_.then);
+        if (s->u.if_.els)
+            check_block(C, F, s->u.if_.els);
+        F->control = saved;
+        break;
+    }
+    case S_FOR:
+        check_for(C, F, s);
+        break;
+    case S_BREAK:
+    case S_CONTINUE:
+        if (F->loops == 0)
+            diag_error(C->diag, s->loc, "'%s' outside a loop",
+                       s->kind == S_BREAK ? "break" : "continue");
+        break;
+    case S_RETURN: {
+        Expr *r = s->u.ret;
+        if (!r) {
+            diag_error(C->diag, s->loc, "'return' needs a value");
+            break;
+        }
+        Dep d = check_expr(C, F, r);
+        value_ok(C, r, "the returned expression");
+        if (F->ret != T_VOID && !coerce(r, F->ret)) {
+            if (F->is_sdf)
+                diag_error(C->diag, r->loc, "an sdf body must return float, found %s",
+                           type_name(r->type));
+            else
+                diag_error(C->diag, r->loc, "'%s' returns %s, found %s", F->fn->decl->name,
+                           type_name(F->ret), type_name(r->type));
+        }
+        ARRAY_PUSH(C->arena, F->rets, F->nrets, F->caprets, r);
+        if (r->type == T_SHAPE)
+            shape_made(C, F, F->control, r->loc);
+        (void)d;
+        break;
+    }
+    case S_EXPR:
+        check_expr(C, F, s->u.expr);
+        if (s->u.expr->kind == E_RECORD)
+            break;
+        break;
+    }
+}
+
+/* ---- functions and top-level lets -------------------------------------- */
+
+static void check_fn(Checker *C, FnInfo *fi)
+{
+    FnDecl *d = fi->decl;
+    fi->state = 1;
+    Frame f = {0};
+    f.fn = fi;
+    f.module = d->module;
+    f.base = C->nlocals;
+    f.ret = d->ret;
+    f.let_order = INT_MAX;
+    f.uses = &fi->uses;
+    int saved_depth = C->block_depth;
+    C->block_depth = 0;
+    for (int i = 0; i < d->nparams; i++) {
+        Param *p = &d->params[i];
+        Sym *s = declare_local(C, &f, SYM_PARAM, p->name, p->loc, p->type, DEP_PARAM(i));
+        p->sym = &s->s;
+    }
+    check_body(C, &f, d->body);
+    char what[160];
+    snprintf(what, sizeof what, "'%s'", d->name);
+    Type t = finish_returns(C, &f, d->body, what, d->loc);
+    fi->sym->s.type = t;
+    C->nlocals = f.base;
+    C->block_depth = saved_depth;
+    fi->state = 2;
+}
+
+static void ensure_fn(Checker *C, FnInfo *fi)
+{
+    if (fi->state == 0)
+        check_fn(C, fi);
+}
+
+/* A top-level let's initializer, checked in a frame of its own. */
+static void check_global_let(Checker *C, Sym *g)
+{
+    Item *it = g->s.item;
+    g->state = 1;
+    Frame f = {0};
+    f.module = g->module;
+    f.base = C->nlocals;
+    f.ret = T_VOID;
+    f.let_order = g->order;
+    f.uses = g->uses;
+    int saved_depth = C->block_depth;
+    C->block_depth = 0;
+    Expr *init = it->u.let.init;
+    check_expr(C, &f, init);
+    value_ok(C, init, "the initializer");
+    Type t = init->type;
+    if (it->u.let.decl != T_VOID) {
+        if (!coerce(init, it->u.let.decl))
+            diag_error(C->diag, init->loc, "'%s' is declared %s, found %s", it->u.let.name,
+                       type_name(it->u.let.decl), type_name(init->type));
+        t = it->u.let.decl;
+    } else if (t == T_SHADOW) {
+        /* fine: a shadow value for a light */
+    }
+    g->s.type = t;
+    C->nlocals = f.base;
+    C->block_depth = saved_depth;
+    g->state = 2;
+}
+
+static void ensure_let(Checker *C, Sym *g)
+{
+    if (g->state == 0)
+        check_global_let(C, g);
+}
+
+/* ---- unknown names ----------------------------------------------------- */
+
+static void unknown_name(Checker *C, Frame *F, const char *name, SrcLoc loc)
+{
+    int cap = C->count + C->nlocals + 1;
+    const char **cands = arena_alloc(C->arena, sizeof(char *) * (size_t)cap);
+    int n = 0;
+    int lo = root_frame(F)->base;
+    for (int i = lo; i < C->nlocals; i++)
+        cands[n++] = C->locals[i].name;
+    int lv0 = frame_level(F);
+    for (int i = 0; i < C->cap; i++) {
+        Binding *b = C->table[i];
+        if (!b)
+            continue;
+        bool vis = b->builtin != NULL;
+        for (int lv = lv0; lv < LV_COUNT; lv++)
+            vis = vis || b->value[lv] || b->fns[lv];
+        if (vis)
+            cands[n++] = b->name;
+    }
+    const char *near = nearest(name, cands, n);
+    if (near)
+        diag_error(C->diag, loc, "unknown name '%s'; did you mean '%s'?", name, near);
+    else
+        diag_error(C->diag, loc, "unknown name '%s'", name);
+}
+
+/* ---- registration of top-level names ----------------------------------- */
+
+static SrcLoc item_name_loc(const Item *it)
+{
+    if (it->kind == I_LET)
+        return it->u.let.name_loc.line > 0 ? it->u.let.name_loc : it->loc;
+    return it->u.fn->loc.line > 0 ? it->u.fn->loc : it->loc;
+}
+
+static void duplicate(Checker *C, const char *name, SrcLoc loc, SrcLoc first, const char *extra)
+{
+    diag_error(C->diag, loc, "'%s'%s is already defined", name, extra);
+    diag_note(C->diag, first, "the first definition of '%s' is here", name);
+}
+
+/* Enters a let or fn item of module m; replace (REPL) drops an earlier
+ * user definition of the same kind instead of reporting it. */
+static Sym *register_item(Checker *C, Module *m, Item *it, bool replace)
+{
+    int lv = m->is_stdlib ? LV_STD : LV_USER;
+    Program *P = C->prog;
+    if (it->kind == I_LET) {
+        const char *name = it->u.let.name;
+        Binding *b = binding(C, name, true);
+        SrcLoc loc = item_name_loc(it);
+        if (!replace && b->value[lv]) {
+            duplicate(C, name, loc, b->value[lv]->s.loc, "");
+            return NULL;
+        }
+        if (!replace && b->fns[lv]) {
+            duplicate(C, name, loc, b->fns[lv]->s.loc, "");
+            return NULL;
+        }
+        Sym *g = new_sym(C, SYM_GLOBAL, name, loc, it->u.let.decl);
+        g->level = lv;
+        g->order = C->order++;
+        g->s.index = g->order;
+        g->s.item = it;
+        g->module = m;
+        g->uses = arena_alloc(C->arena, sizeof(Uses));
+        it->u.let.sym = &g->s;
+        if (replace)
+            b->fns[lv] = NULL;
+        b->value[lv] = g;
+        relink(b);
+        ARRAY_PUSH(C->arena, P->globals, P->nglobals, C->capglobals, &g->s);
+        return g;
+    }
+    FnDecl *d = it->u.fn;
+    d->module = m;
+    Binding *b = binding(C, d->name, true);
+    SrcLoc loc = item_name_loc(it);
+    if (b->value[lv]) {
+        if (!replace) {
+            duplicate(C, d->name, loc, b->value[lv]->s.loc, "");
+            return NULL;
+        }
+        b->value[lv] = NULL;
+    }
+    Sym **link = &b->fns[lv];
+    for (; *link; link = &(*link)->lnext)
+        if ((*link)->s.fn->nparams == d->nparams) {
+            if (!replace) {
+                char extra[64];
+                snprintf(extra, sizeof extra, " with %d parameter%s", d->nparams,
+                         plural(d->nparams));
+                duplicate(C, d->name, loc, (*link)->s.loc, extra);
+                return NULL;
+            }
+            *link = (*link)->lnext;
+            break;
+        }
+    Sym *f = new_sym(C, SYM_FN, d->name, loc, d->ret);
+    f->level = lv;
+    f->order = C->order++;
+    f->s.fn = d;
+    f->module = m;
+    f->info = arena_alloc(C->arena, sizeof(FnInfo));
+    f->info->sym = f;
+    f->info->decl = d;
+    /* append, so that overloads keep their source order */
+    Sym **tail = &b->fns[lv];
+    while (*tail)
+        tail = &(*tail)->lnext;
+    *tail = f;
+    relink(b);
+    ARRAY_PUSH(C->arena, P->globals, P->nglobals, C->capglobals, &f->s);
+    return f;
+}
+
+/* ---- camera, light, render and scene items ----------------------------- */
+
+static void top_frame(Frame *f, Module *m)
+{
+    memset(f, 0, sizeof *f);
+    f->module = m;
+    f->let_order = INT_MAX;
+    f->ret = T_VOID;
+}
+
+static void check_fields(Checker *C, Frame *F, Item *it, const FieldDef *defs, const char *what)
+{
+    const char *names[32];
+    int nn = 0;
+    for (int k = 0; defs[k].name; k++)
+        names[nn++] = defs[k].name;
+    for (int i = 0; i < it->u.block.n; i++) {
+        Field *fl = &it->u.block.fields[i];
+        check_expr(C, F, fl->value);
+        int k = 0;
+        while (defs[k].name && strcmp(defs[k].name, fl->name) != 0)
+            k++;
+        if (!defs[k].name) {
+            const char *near = nearest(fl->name, names, nn);
+            if (near)
+                diag_error(C->diag, fl->loc, "unknown field '%s' in %s; did you mean '%s'?",
+                           fl->name, what, near);
+            else
+                diag_error(C->diag, fl->loc, "unknown field '%s' in %s", fl->name, what);
+            continue;
+        }
+        bool twice = false;
+        for (int j = 0; j < i && !twice; j++)
+            if (strcmp(it->u.block.fields[j].name, fl->name) == 0) {
+                diag_error(C->diag, fl->loc, "field '%s' is given twice in %s", fl->name, what);
+                diag_note(C->diag, it->u.block.fields[j].loc, "the first '%s' is here", fl->name);
+                twice = true;
+            }
+        if (twice)
+            continue;
+        if (value_ok(C, fl->value, "the value") && !coerce(fl->value, defs[k].type))
+            diag_error(C->diag, fl->value->loc, "field '%s' of %s must be %s, found %s", fl->name,
+                       what, type_name(defs[k].type), type_name(fl->value->type));
+    }
+}
+
+static const Field *find_field(const Item *it, const char *name)
+{
+    for (int i = 0; i < it->u.block.n; i++)
+        if (strcmp(it->u.block.fields[i].name, name) == 0)
+            return &it->u.block.fields[i];
+    return NULL;
+}
+
+static void check_block_item(Checker *C, Module *m, Item *it)
+{
+    Frame f;
+    top_frame(&f, m);
+    const char *what = it->kind == I_CAMERA ? "camera" : it->kind == I_LIGHT ? "light" : "render";
+    Item **first = it->kind == I_CAMERA ? &C->camera_item : it->kind == I_RENDER ? &C->render_item : NULL;
+    if (first) {
+        if (*first && !C->repl_mode) {
+            diag_error(C->diag, it->loc, "a second %s block: only one is allowed", what);
+            diag_note(C->diag, (*first)->loc, "the first %s block is here", what);
+        } else {
+            *first = it;
+        }
+    }
+    const FieldDef *defs = it->kind == I_CAMERA ? camera_fields
+                           : it->kind == I_LIGHT ? light_fields : render_fields;
+    check_fields(C, &f, it, defs, what);
+    if (it->kind == I_LIGHT) {
+        const Field *dir = find_field(it, "dir"), *pos = find_field(it, "pos");
+        if (dir && pos)
+            diag_error(C->diag, pos->loc,
+                       "a light has 'dir' (directional) or 'pos' (point light), not both");
+    }
+}
+
+static void check_scene_item(Checker *C, Module *m, Item *it)
+{
+    Frame f;
+    top_frame(&f, m);
+    Expr *e = it->u.scene;
+    check_expr(C, &f, e);
+    if (e->type != T_ERROR && e->type != T_SHAPE)
+        diag_error(C->diag, e->loc, "the scene must be a shape, found %s", type_name(e->type));
+    if (C->repl_mode) {
+        C->scene_item = it;
+        return;
+    }
+    if (m != C->prog->main) {
+        diag_error(C->diag, it->loc, "a scene belongs in the main file, not in an imported module");
+        return;
+    }
+    if (C->scene_item) {
+        diag_error(C->diag, it->loc, "a second scene: a file has exactly one");
+        diag_note(C->diag, C->scene_item->loc, "the first scene is here");
+        return;
+    }
+    C->scene_item = it;
+}
+
+/* ---- the order of top-level lets --------------------------------------- */
+
+/* Searches the functions called (transitively) from u for a use of a let
+ * defined at or after order. */
+static Sym *late_global(Checker *C, Uses *u, int order, FnInfo **via)
+{
+    for (int i = 0; i < u->ncalls; i++) {
+        FnInfo *f = u->calls[i];
+        if (f->visit == C->visit)
+            continue;
+        f->visit = C->visit;
+        for (int j = 0; j < f->uses.nglobals; j++) {
+            Sym *g = f->uses.globals[j];
+            if (g->s.kind == SYM_GLOBAL && g->order >= order) {
+                *via = f;
+                return g;
+            }
+        }
+        Sym *g = late_global(C, &f->uses, order, via);
+        if (g) {
+            if (!*via)
+                *via = f;
+            return g;
+        }
+    }
+    return NULL;
+}
+
+static void check_let_order(Checker *C, int from)
+{
+    Program *P = C->prog;
+    for (int i = from; i < P->nglobals; i++) {
+        Sym *g = (Sym *)P->globals[i];
+        if (g->s.kind != SYM_GLOBAL || !g->uses || g->state != 2)
+            continue;
+        C->visit++;
+        FnInfo *via = NULL;
+        Sym *late = late_global(C, g->uses, g->order, &via);
+        if (!late)
+            continue;
+        if (late == g)
+            diag_error(C->diag, g->s.loc, "'%s' uses itself through a call of '%s'", g->s.name,
+                       via->decl->name);
+        else {
+            diag_error(C->diag, g->s.loc,
+                       "'%s' calls '%s', which uses '%s' before its definition", g->s.name,
+                       via->decl->name, late->s.name);
+            diag_note(C->diag, late->s.loc, "'%s' is defined here", late->s.name);
+        }
+    }
+}
+
+/* ---- loading modules --------------------------------------------------- */
+
+static const StdlibFile *test_stdlib;
+static int test_nstdlib = -1;
+
+void sema_use_stdlib(const StdlibFile *files, int n)
+{
+    test_stdlib = files;
+    test_nstdlib = files ? n : -1;
+}
+
+static const StdlibFile *std_find(const char *name)
+{
+    const StdlibFile *files = test_nstdlib >= 0 ? test_stdlib : stdlib_files;
+    int n = test_nstdlib >= 0 ? test_nstdlib : stdlib_nfiles;
+    for (int i = 0; i < n; i++)
+        if (strcmp(files[i].name, name) == 0)
+            return &files[i];
+    return NULL;
+}
+
+/* Reads a whole stream into the arena; NULL with errno set on failure. */
+static char *read_stream(Arena *a, FILE *f)
+{
+    size_t len = 0, cap = 4096;
+    char *buf = mem_alloc(cap);
+    for (;;) {
+        if (len + 1 >= cap) {
+            cap *= 2;
+            buf = mem_realloc(buf, cap);
+        }
+        size_t got = fread(buf + len, 1, cap - len - 1, f);
+        len += got;
+        if (got == 0)
+            break;
+    }
+    if (ferror(f)) {
+        int err = errno ? errno : EIO;
+        mem_free(buf);
+        errno = err;
+        return NULL;
+    }
+    char *text = arena_strndup(a, buf, len);
+    mem_free(buf);
+    return text;
+}
+
+static char *read_file(Arena *a, const char *path)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f)
+        return NULL;
+    errno = 0;
+    char *text = read_stream(a, f);
+    int err = errno;
+    fclose(f);
+    errno = err;
+    return text;
+}
+
+static bool ends_with(const char *s, const char *suffix)
+{
+    size_t n = strlen(s), k = strlen(suffix);
+    return n >= k && strcmp(s + n - k, suffix) == 0;
+}
+
+/* The folder of a module path as shown ("." when it has none). */
+static const char *folder_of(Arena *a, const char *path)
+{
+    if (!path || path[0] == '<' || !strchr(path, '/'))
+        return ".";
+    const char *slash = strrchr(path, '/');
+    if (slash == path)
+        return "/";
+    return arena_strndup(a, path, (size_t)(slash - path));
+}
+
+static Module *find_loaded(Checker *C, const char *key)
+{
+    for (int i = 0; i < C->nloaded; i++)
+        if (strcmp(C->loaded[i].key, key) == 0)
+            return C->loaded[i].module;
+    return NULL;
+}
+
+static Module *load_text(Checker *C, const char *display, const char *key, const char *text,
+                         bool is_std);
+
+static Module *resolve_import(Checker *C, Module *m, Item *it)
+{
+    const char *s = it->u.import.path ? it->u.import.path : "";
+    SrcLoc loc = it->u.import.path_loc.line > 0 ? it->u.import.path_loc : it->loc;
+    bool plain = !strchr(s, '/') && !ends_with(s, ".sdf");
+    const char *display, *key, *text = NULL;
+    bool is_std = false;
+    const StdlibFile *sf = plain ? std_find(s) : NULL;
+    if (sf) {
+        display = key = arena_printf(C->arena, "<stdlib>/%s.sdf", s);
+        text = sf->text;
+        is_std = true;
+    } else {
+        const char *file = ends_with(s, ".sdf") ? s : arena_printf(C->arena, "%s.sdf", s);
+        const char *dir = m == C->repl && C->prog->main ? folder_of(C->arena, C->prog->main->path)
+                                                         : folder_of(C->arena, m->path);
+        display = file[0] == '/' ? file : arena_printf(C->arena, "%s/%s", dir, file);
+        char *real = m->is_stdlib ? NULL : realpath(display, NULL);
+        if (!real) {
+            if (plain)
+                diag_error(C->diag, loc, "cannot find module '%s' (looked in the stdlib and %s)", s,
+                           display);
+            else
+                diag_error(C->diag, loc, "cannot find module '%s' (looked in %s)", s, display);
+            return NULL;
+        }
+        key = arena_strdup(C->arena, real);
+        free(real);
+    }
+    for (int i = 0; i < C->nstack; i++)
+        if (strcmp(C->stack[i].key, key) == 0) {
+            size_t len = 0;
+            for (int j = i; j < C->nstack; j++)
+                len += strlen(C->stack[j].display) + 4;
+            len += strlen(C->stack[i].display) + 1;
+            char *chain = arena_alloc(C->arena, len);
+            for (int j = i; j < C->nstack; j++) {
+                strcat(chain, C->stack[j].display);
+                strcat(chain, " -> ");
+            }
+            strcat(chain, C->stack[i].display);
+            diag_error(C->diag, loc, "import cycle: %s", chain);
+            return NULL;
+        }
+    Module *done = find_loaded(C, key);
+    if (done)
+        return done;
+    if (!text) {
+        text = read_file(C->arena, display);
+        if (!text) {
+            diag_error(C->diag, loc, "cannot read '%s': %s", display, strerror(errno));
+            return NULL;
+        }
+    }
+    return load_text(C, display, key, text, is_std);
+}
+
+/* Parses one module, then (depth first) what it imports; appends it to
+ * Program.modules after them. */
+static Module *load_text(Checker *C, const char *display, const char *key, const char *text,
+                         bool is_std)
+{
+    Program *P = C->prog;
+    diag_add_source(C->diag, display, text);
+    int before = diag_error_count(C->diag);
+    Module *m = parse_module(C->arena, C->diag, display, text);
+    if (diag_error_count(C->diag) > before)
+        C->parse_failed = true;
+    m->path = display;
+    m->text = text;
+    m->is_stdlib = is_std;
+    Loaded l = {key, m};
+    ARRAY_PUSH(C->arena, C->loaded, C->nloaded, C->caploaded, l);
+    Loading s = {key, display};
+    ARRAY_PUSH(C->arena, C->stack, C->nstack, C->capstack, s);
+    for (int i = 0; i < m->nitems; i++) {
+        Item *it = m->items[i];
+        if (it->kind == I_FN)
+            it->u.fn->module = m;
+        if (it->kind == I_IMPORT)
+            it->u.import.module = resolve_import(C, m, it);
+    }
+    C->nstack--;
+    ARRAY_PUSH(C->arena, P->modules, P->nmodules, C->capmodules, m);
+    return m;
+}
+
+static void load_prelude(Checker *C)
+{
+    const StdlibFile *sf = std_find(STDLIB_PRELUDE);
+    if (!sf)
+        return;
+    const char *path = "<stdlib>/" STDLIB_PRELUDE ".sdf";
+    load_text(C, path, path, sf->text, true);
+}
+
+/* Enters the names of modules[from..] and checks their items. */
+static void check_modules(Checker *C, int from)
+{
+    Program *P = C->prog;
+    if (C->parse_failed)
+        return;
+    int first_global = P->nglobals;
+    for (int i = from; i < P->nmodules; i++) {
+        Module *m = P->modules[i];
+        for (int j = 0; j < m->nitems; j++) {
+            Item *it = m->items[j];
+            if (it->kind == I_LET || it->kind == I_FN)
+                register_item(C, m, it, false);
+        }
+    }
+    for (int i = from; i < P->nmodules; i++) {
+        Module *m = P->modules[i];
+        for (int j = 0; j < m->nitems; j++) {
+            Item *it = m->items[j];
+            switch (it->kind) {
+            case I_LET:
+                if (it->u.let.sym)
+                    ensure_let(C, (Sym *)it->u.let.sym);
+                break;
+            case I_FN:
+                for (int k = 0; k < P->nglobals; k++) {
+                    Sym *f = (Sym *)P->globals[k];
+                    if (f->s.kind == SYM_FN && f->s.fn == it->u.fn) {
+                        ensure_fn(C, f->info);
+                        break;
+                    }
+                }
+                break;
+            case I_CAMERA:
+            case I_LIGHT:
+            case I_RENDER:
+                check_block_item(C, m, it);
+                break;
+            case I_SCENE:
+                check_scene_item(C, m, it);
+                break;
+            case I_IMPORT:
+                break;
+            }
+        }
+    }
+    check_let_order(C, first_global);
+}
+
+/* ---- the public interface ---------------------------------------------- */
+
+static Checker *new_checker(Arena *arena, DiagCtx *diag)
+{
+    Program *P = arena_alloc(arena, sizeof *P);
+    Checker *C = arena_alloc(arena, sizeof *C);
+    P->arena = arena;
+    P->scope = C;
+    C->arena = arena;
+    C->diag = diag;
+    C->prog = P;
+    for (int i = 0; i < NBUILTINS; i++) {
+        const BuiltinDef *d = &builtin_defs[i];
+        SrcLoc none = {NULL, 0, 0};
+        Sym *s = new_sym(C, SYM_BUILTIN, d->name, none, d->b == B_HARD ? T_SHADOW : T_VOID);
+        s->s.builtin = d->b;
+        s->level = LV_COUNT;
+        C->builtins[d->b] = s;
+        binding(C, d->name, true)->builtin = s;
+    }
+    return C;
+}
+
+Program *sema_load(Arena *arena, DiagCtx *diag, const char *path, const char *text,
+                   bool *io_error)
+{
+    if (io_error)
+        *io_error = false;
+    bool is_stdin = strcmp(path, "-") == 0;
+    const char *display = is_stdin ? "<stdin>" : arena_strdup(arena, path);
+    if (!text) {
+        errno = 0;
+        text = is_stdin ? read_stream(arena, stdin) : read_file(arena, path);
+        if (!text) {
+            SrcLoc none = {NULL, 0, 0};
+            diag_error(diag, none, "cannot read '%s': %s", is_stdin ? "<stdin>" : path,
+                       strerror(errno ? errno : EIO));
+            if (io_error)
+                *io_error = true;
+            return NULL;
+        }
+    }
+    Checker *C = new_checker(arena, diag);
+    Program *P = C->prog;
+    load_prelude(C);
+    const char *key = display;
+    if (!is_stdin) {
+        char *real = realpath(path, NULL);
+        if (real) {
+            key = arena_strdup(arena, real);
+            free(real);
+        }
+    }
+    /* the main module goes last: it is loaded after the prelude, and its
+     * imports are appended before it */
+    P->main = load_text(C, display, key, text, false);
+    check_modules(C, 0);
+    if (!C->parse_failed && !C->scene_item) {
+        SrcLoc top = {display, 1, 1};
+        diag_error(diag, top, "no scene: add 'scene <shape>;' at end of file");
+    }
+    return P;
+}
+
+Program *sema_prelude(Arena *arena, DiagCtx *diag)
+{
+    Checker *C = new_checker(arena, diag);
+    load_prelude(C);
+    check_modules(C, 0);
+    return C->prog;
+}
+
+Symbol *sema_lookup(const Program *prog, const char *name)
+{
+    Checker *C = prog->scope;
+    Binding *b = binding(C, name, false);
+    if (!b)
+        return NULL;
+    for (int lv = 0; lv < LV_COUNT; lv++) {
+        if (b->value[lv])
+            return &b->value[lv]->s;
+        if (b->fns[lv])
+            return &b->fns[lv]->s;
+    }
+    return b->builtin ? &b->builtin->s : NULL;
+}
+
+static Module *repl_module(Checker *C)
+{
+    if (!C->repl) {
+        C->repl = arena_alloc(C->arena, sizeof(Module));
+        C->repl->path = "<repl>";
+        C->repl->text = "";
+    }
+    return C->repl;
+}
+
+static void append_item(Checker *C, Module *m, Item *it)
+{
+    Item **items = arena_alloc(C->arena, sizeof(Item *) * (size_t)(m->nitems + 1));
+    if (m->nitems)
+        memcpy(items, m->items, sizeof(Item *) * (size_t)m->nitems);
+    items[m->nitems++] = it;
+    m->items = items;
+}
+
+/* REPL: let x = ...; the initializer sees the earlier binding of x. */
+static void repl_let(Checker *C, Module *m, Item *it)
+{
+    Frame f;
+    top_frame(&f, m);
+    Uses *u = arena_alloc(C->arena, sizeof *u);
+    f.uses = u;
+    f.base = C->nlocals;
+    int before = diag_error_count(C->diag);
+    Expr *init = it->u.let.init;
+    check_expr(C, &f, init);
+    value_ok(C, init, "the initializer");
+    Type t = init->type;
+    if (it->u.let.decl != T_VOID) {
+        if (!coerce(init, it->u.let.decl))
+            diag_error(C->diag, init->loc, "'%s' is declared %s, found %s", it->u.let.name,
+                       type_name(it->u.let.decl), type_name(init->type));
+        t = it->u.let.decl;
+    }
+    if (diag_error_count(C->diag) > before)
+        return;
+    Sym *g = register_item(C, m, it, true);
+    g->s.type = t;
+    g->uses = u;
+    g->state = 2;
+}
+
+bool sema_add_item(Program *prog, DiagCtx *diag, Item *item)
+{
+    Checker *C = prog->scope;
+    C->diag = diag;
+    C->repl_mode = true;
+    int before = diag_error_count(diag);
+    Module *m = repl_module(C);
+    append_item(C, m, item);
+    switch (item->kind) {
+    case I_LET:
+        repl_let(C, m, item);
+        break;
+    case I_FN: {
+        Binding *b = binding(C, item->u.fn->name, true);
+        Binding saved = *b;
+        Sym *f = register_item(C, m, item, true);
+        if (f)
+            ensure_fn(C, f->info);
+        if (diag_error_count(diag) > before) {
+            *b = saved;
+            relink(b);
+        }
+        break;
+    }
+    case I_IMPORT: {
+        int from = prog->nmodules;
+        C->parse_failed = false;
+        item->u.import.module = resolve_import(C, m, item);
+        check_modules(C, from);
+        break;
+    }
+    case I_CAMERA:
+    case I_LIGHT:
+    case I_RENDER:
+        check_block_item(C, m, item);
+        break;
+    case I_SCENE:
+        check_scene_item(C, m, item);
+        break;
+    }
+    return diag_error_count(diag) == before;
+}
+
+bool sema_check_expr(Program *prog, DiagCtx *diag, Expr *expr)
+{
+    Checker *C = prog->scope;
+    C->diag = diag;
+    C->repl_mode = true;
+    int before = diag_error_count(diag);
+    Frame f;
+    top_frame(&f, repl_module(C));
+    f.base = C->nlocals;
+    check_expr(C, &f, expr);
+    if (expr->type == T_STRING)
+        value_ok(C, expr, "the expression");
+    return diag_error_count(diag) == before;
+}
+
+static int cmp_names(const void *a, const void *b)
+{
+    return strcmp(*(const char *const *)a, *(const char *const *)b);
+}
+
+int sema_names(const Program *prog, const char ***names)
+{
+    Checker *C = prog->scope;
+    const char **out = arena_alloc(C->arena, sizeof(char *) * (size_t)(C->count + 1));
+    int n = 0;
+    for (int i = 0; i < C->cap; i++) {
+        Binding *b = C->table[i];
+        if (!b)
+            continue;
+        bool any = b->builtin != NULL;
+        for (int lv = 0; lv < LV_COUNT; lv++)
+            any = any || b->value[lv] || b->fns[lv];
+        if (any)
+            out[n++] = b->name;
+    }
+    qsort(out, (size_t)n, sizeof *out, cmp_names);
+    *names = out;
+    return n;
+}
