@@ -404,6 +404,7 @@ char *tape_disassemble(const Tape *t, Arena *arena)
 struct TapeScratch {
     int nregs;
     float *regs;                         /* nregs rows of TAPE_BATCH */
+    float *dual;                         /* tape_eval_grad: 4 rows per register, on first use */
 };
 
 TapeScratch *tape_scratch_new(const Tape *t)
@@ -419,6 +420,7 @@ void tape_scratch_free(TapeScratch *s)
     if (!s)
         return;
     mem_free(s->regs);
+    mem_free(s->dual);
     mem_free(s);
 }
 
@@ -454,6 +456,105 @@ void tape_eval_double(const Tape *t, const double *x, const double *y,
                        (size_t)m * sizeof(double));
     }
     mem_free(regs);
+}
+
+/* ---- gradients by dual numbers ---------------------------------------------- */
+
+/* d * g, with 0 when g is 0 (so an infinite partial derivative times a
+ * constant operand is 0, not NaN). */
+static inline float dprod(float d, float g) { return g == 0 ? 0.0f : d * g; }
+
+/* One op's value (the evaluator's own) and its partial derivatives. */
+static float dual_partials(TapeOp op, float a, float b, float c, float d[3])
+{
+    float v = opf_apply(op, a, b, c);
+    d[0] = d[1] = d[2] = 0.0f;
+    const float ln2 = 0.693147181f;
+    switch (op) {
+    case TOP_NEG: d[0] = -1; break;
+    case TOP_ABS: d[0] = a < 0 ? -1.0f : 1.0f; break;
+    case TOP_SQRT: d[0] = 0.5f / v; break;
+    case TOP_INVSQRT: d[0] = -0.5f * v / a; break;
+    case TOP_SQUARE: d[0] = 2 * a; break;
+    case TOP_SIN: d[0] = opf_cos(a); break;
+    case TOP_COS: d[0] = -opf_sin(a); break;
+    case TOP_TAN: d[0] = 1 + v * v; break;
+    case TOP_ASIN: d[0] = 1 / opf_sqrt(1 - a * a); break;
+    case TOP_ACOS: d[0] = -1 / opf_sqrt(1 - a * a); break;
+    case TOP_ATAN: d[0] = 1 / (1 + a * a); break;
+    case TOP_EXP: d[0] = v; break;
+    case TOP_LOG: d[0] = 1 / a; break;
+    case TOP_EXP2: d[0] = v * ln2; break;
+    case TOP_LOG2: d[0] = 1 / (a * ln2); break;
+    case TOP_FRACT: d[0] = 1; break;
+    case TOP_ADD: d[0] = 1; d[1] = 1; break;
+    case TOP_SUB: d[0] = 1; d[1] = -1; break;
+    case TOP_MUL: d[0] = b; d[1] = a; break;
+    case TOP_DIV: d[0] = 1 / b; d[1] = -v / b; break;
+    case TOP_MIN: d[b < a ? 1 : 0] = 1; break;
+    case TOP_MAX: d[a < b ? 1 : 0] = 1; break;
+    case TOP_POW:
+        d[0] = b == 0 ? 0.0f : b * opf_pow(a, b - 1);
+        d[1] = a > 0 ? v * opf_log(a) : 0.0f;
+        break;
+    case TOP_ATAN2: { float r2 = a * a + b * b; d[0] = b / r2; d[1] = -a / r2; } break;
+    case TOP_MOD: d[0] = 1; d[1] = -opf_floor(a / b); break;
+    case TOP_SELECT: d[a != 0 ? 1 : 2] = 1; break;
+    case TOP_CLAMP: {
+        float m = opf_max(a, b);
+        d[c < m ? 2 : a < b ? 1 : 0] = 1;
+    } break;
+    case TOP_MIX: d[0] = 1 - c; d[1] = c; d[2] = b - a; break;
+    case TOP_FMA_UNUSED: d[0] = b; d[1] = a; d[2] = 1; break;
+    default: break;                      /* piecewise constant: 0 */
+    }
+    return v;
+}
+
+void tape_eval_grad(const Tape *t, TapeScratch *s, const float *x, const float *y,
+                    const float *z, int n, float *value, float *gx, float *gy, float *gz)
+{
+    if (!s->dual)
+        s->dual = mem_alloc((size_t)s->nregs * 4 * TAPE_BATCH * sizeof *s->dual);
+#define DROW(r, k) (s->dual + ((size_t)(r) * 4 + (k)) * TAPE_BATCH)
+    for (int base = 0; base < n; base += TAPE_BATCH) {
+        int m = n - base < TAPE_BATCH ? n - base : TAPE_BATCH;
+        for (int k = 0; k < t->ncode; k++) {
+            const TapeInstr *in = &t->code[k];
+            TapeOp op = (TapeOp)in->op;
+            float *o[4] = { DROW(in->out, 0), DROW(in->out, 1), DROW(in->out, 2), DROW(in->out, 3) };
+            if (op <= TOP_Z) {
+                const float *src = op == TOP_X ? x + base : op == TOP_Y ? y + base : z + base;
+                for (int i = 0; i < m; i++) {
+                    o[0][i] = op == TOP_CONST ? in->imm : src[i];
+                    for (int j = 0; j < 3; j++)
+                        o[1 + j][i] = (int)op == TOP_X + j ? 1.0f : 0.0f;
+                }
+                continue;
+            }
+            int ar = tape_op_arity(op);
+            uint16_t regs[3] = { in->a, in->b, in->c };
+            for (int i = 0; i < m; i++) {
+                float v[3] = { 0, 0, 0 }, d[3];
+                for (int j = 0; j < ar; j++)
+                    v[j] = DROW(regs[j], 0)[i];
+                float r = dual_partials(op, v[0], v[1], v[2], d);
+                float g[3] = { 0, 0, 0 };
+                for (int j = 0; j < ar; j++)
+                    for (int c = 0; c < 3; c++)
+                        g[c] += dprod(d[j], DROW(regs[j], 1 + c)[i]);
+                o[0][i] = r;
+                for (int c = 0; c < 3; c++)
+                    o[1 + c][i] = g[c];
+            }
+        }
+        int out = t->noutputs > 0 ? t->outputs[0] : 0;
+        float *dst[4] = { value, gx, gy, gz };
+        for (int c = 0; c < 4; c++)
+            if (dst[c] && t->noutputs > 0)
+                memcpy(dst[c] + base, DROW(out, c), (size_t)m * sizeof(float));
+    }
+#undef DROW
 }
 
 /* ---- interval evaluation ------------------------------------------------- */

@@ -110,6 +110,14 @@ float tape_eval1(const Tape *t, TapeScratch *s, float x, float y, float z);
 void tape_eval_double(const Tape *t, const double *x, const double *y,
                       const double *z, int n, double *const *out);
 
+/* Output 0 and its gradient at n points by forward-mode automatic
+ * differentiation (dual numbers): the value is exactly tape_eval's; the
+ * gradient is the derivative of the float code (piecewise ops such as min,
+ * abs, select take the derivative of the chosen branch; floor, step and
+ * comparisons have derivative 0).  Any of value/gx/gy/gz may be NULL. */
+void tape_eval_grad(const Tape *t, TapeScratch *s, const float *x, const float *y,
+                    const float *z, int n, float *value, float *gx, float *gy, float *gz);
+
 typedef struct Interval { float lo, hi; } Interval;
 /* out[k] encloses output k over the box x × y × z (NaN-free: an op whose
  * result is unbounded gives [-inf, inf]). */

@@ -347,6 +347,76 @@ static void test_bounds_sphere(void **state)
     arena_free(arena);
 }
 
+/* Dual numbers against finite differences of the double evaluator. */
+static void test_gradient_dual(void **state)
+{
+    (void)state;
+    Arena *arena = arena_new();
+    TapeBuilder *b = tb_new(arena);
+    TNode x = tb_input(b, 0), y = tb_input(b, 1), z = tb_input(b, 2), one = tb_const(b, 1);
+    TNode terms[] = {
+        tb_op2(b, TOP_MUL, tb_op1(b, TOP_SIN, x), y),
+        tb_op2(b, TOP_DIV, tb_op1(b, TOP_EXP, tb_op2(b, TOP_MUL, z, tb_const(b, 0.3f))),
+               tb_op2(b, TOP_ADD, one, tb_op2(b, TOP_MUL, x, x))),
+        tb_op2(b, TOP_POW, tb_op2(b, TOP_ADD, tb_op1(b, TOP_SQUARE, y), one), tb_const(b, 1.5f)),
+        tb_op2(b, TOP_ATAN2, y, tb_op2(b, TOP_ADD, x, tb_const(b, 3))),
+        tb_op3(b, TOP_MIX, x, y, tb_op1(b, TOP_COS, z)),
+        tb_op1(b, TOP_SQRT, tb_op2(b, TOP_ADD, tb_op2(b, TOP_ADD, tb_op2(b, TOP_MUL, x, x),
+               tb_op1(b, TOP_SQUARE, y)), tb_op2(b, TOP_ADD, tb_op1(b, TOP_SQUARE, z), one))),
+        tb_op1(b, TOP_LOG, tb_op2(b, TOP_ADD, tb_op1(b, TOP_ABS, z), tb_const(b, 2))),
+        tb_op2(b, TOP_MIN, tb_op2(b, TOP_SUB, x, y), tb_op2(b, TOP_MUL, z, tb_const(b, 2))),
+    };
+    TNode f = terms[0];
+    for (size_t i = 1; i < sizeof terms / sizeof terms[0]; i++)
+        f = tb_op2(b, TOP_ADD, f, terms[i]);
+    Tape *t = tape_compile(b, &f, 1, arena);
+    TapeScratch *s = tape_scratch_new(t);
+    enum { N = 300 };
+    static float px[N], py[N], pz[N], v[N], g[3][N], plain[N];
+    for (int i = 0; i < N; i++) {
+        px[i] = rng_uniform(-2, 2);
+        py[i] = rng_uniform(-2, 2);
+        pz[i] = rng_uniform(-2, 2);
+    }
+    tape_eval_grad(t, s, px, py, pz, N, v, g[0], g[1], g[2]);
+    float *outs[1] = { plain };
+    tape_eval(t, s, px, py, pz, N, outs);
+    int checked = 0;
+    for (int i = 0; i < N; i++) {
+        assert_true(same_bits(v[i], plain[i]));      /* the value is the evaluator's */
+        double xs[7], ys[7], zs[7], o[7];
+        const double h = 1e-5;
+        for (int k = 0; k < 7; k++) {
+            xs[k] = px[i] + (k == 1 ? h : k == 2 ? -h : 0);
+            ys[k] = py[i] + (k == 3 ? h : k == 4 ? -h : 0);
+            zs[k] = pz[i] + (k == 5 ? h : k == 6 ? -h : 0);
+        }
+        double *od[1] = { o };
+        tape_eval_double(t, xs, ys, zs, 7, od);
+        if (fabs((double)px[i] - py[i] - 2 * pz[i]) < 1e-2 || fabs(pz[i]) < 1e-2)
+            continue;                    /* near a kink of min or abs */
+        for (int c = 0; c < 3; c++) {
+            double fd = (o[1 + 2 * c] - o[2 + 2 * c]) / (2 * h);
+            if (fabs(fd - g[c][i]) > 1e-3 * (1 + fabs(fd)))
+                fail_msg("gradient %d at (%g, %g, %g): dual %.9g, differences %.9g", c,
+                         (double)px[i], (double)py[i], (double)pz[i], (double)g[c][i], fd);
+        }
+        checked++;
+    }
+    assert_true(checked > N / 2);
+    /* a sphere: the gradient is p / |p| */
+    Tape *sp = sphere_tape(arena, 1.0f);
+    TapeScratch *ss = tape_scratch_new(sp);
+    float qx = 0.3f, qy = -1.2f, qz = 2.0f, gv[3];
+    tape_eval_grad(sp, ss, &qx, &qy, &qz, 1, NULL, &gv[0], &gv[1], &gv[2]);
+    float len = sqrtf(qx * qx + qy * qy + qz * qz);
+    assert_true(fabsf(gv[0] - qx / len) < 1e-6f && fabsf(gv[1] - qy / len) < 1e-6f &&
+                fabsf(gv[2] - qz / len) < 1e-6f);
+    tape_scratch_free(ss);
+    tape_scratch_free(s);
+    arena_free(arena);
+}
+
 static void test_register_reuse(void **state)
 {
     (void)state;
@@ -435,6 +505,7 @@ int main(void)
         cmocka_unit_test(test_interval_enclosure),
         cmocka_unit_test(test_interval_tight_cases),
         cmocka_unit_test(test_bounds_sphere),
+        cmocka_unit_test(test_gradient_dual),
         cmocka_unit_test(test_register_reuse),
         cmocka_unit_test(test_builder_sharing_and_dce),
     };
