@@ -1263,19 +1263,18 @@ static const Tape *shape_tape(Eval *ev, Shape *sh)
     return tape_compile(ev->tb, &d.c[0], 1, ev->arena);
 }
 
-static Eval eval_init(Scene *s, DiagCtx *diag)
+static void eval_init(Eval *ev, Scene *s, DiagCtx *diag)
 {
-    Eval ev = {0};
-    ev.s = s;
-    ev.diag = diag;
-    ev.arena = s->arena;
-    ev.tb = s->tb;
-    ev.frame = &ev.globals;
-    ev.one = tb_const(s->tb, 1);
-    ev.zero = tb_const(s->tb, 0);
-    ev.live = ev.one;
-    ev.returned = ev.broken = ev.continued = ev.zero;
-    return ev;
+    memset(ev, 0, sizeof *ev);
+    ev->s = s;
+    ev->diag = diag;
+    ev->arena = s->arena;
+    ev->tb = s->tb;
+    ev->frame = &ev->globals;
+    ev->one = tb_const(s->tb, 1);
+    ev->zero = tb_const(s->tb, 0);
+    ev->live = ev->one;
+    ev->returned = ev->broken = ev->continued = ev->zero;
 }
 
 /* The globals live in the scene so that the REPL can evaluate more. */
@@ -1496,7 +1495,8 @@ Scene *scene_build(Program *prog, DiagCtx *diag, bool scene_required)
     s->arena = prog->arena;
     s->tb = tb_new(prog->arena);
     settings_defaults(s);
-    Eval ev = eval_init(s, diag);
+    Eval ev;
+    eval_init(&ev, s, diag);
     const Item *scene_item = NULL;
     bool have_light = false;
     for (int mi = 0; mi < prog->nmodules && !ev.failed; mi++) {
@@ -1541,7 +1541,8 @@ Scene *scene_build(Program *prog, DiagCtx *diag, bool scene_required)
 Tape *scene_shape_tape(Scene *s, Shape *sh)
 {
     DiagCtx *diag = diag_new();
-    Eval ev = eval_init(s, diag);
+    Eval ev;
+    eval_init(&ev, s, diag);
     ev.globals = s->state->globals;
     const Tape *t = shape_tape(&ev, sh);
     diag_free(diag);
@@ -1550,7 +1551,8 @@ Tape *scene_shape_tape(Scene *s, Shape *sh)
 
 bool scene_eval_expr(Scene *s, DiagCtx *diag, const Expr *e, Value *out)
 {
-    Eval ev = eval_init(s, diag);
+    Eval ev;
+    eval_init(&ev, s, diag);
     ev.globals = s->state->globals;
     *out = eval_expr(&ev, e);
     s->state->globals = ev.globals;
@@ -1559,7 +1561,8 @@ bool scene_eval_expr(Scene *s, DiagCtx *diag, const Expr *e, Value *out)
 
 bool scene_define(Scene *s, DiagCtx *diag, Item *let_item)
 {
-    Eval ev = eval_init(s, diag);
+    Eval ev;
+    eval_init(&ev, s, diag);
     ev.globals = s->state->globals;
     eval_global_let(&ev, let_item);
     if (!ev.failed)
