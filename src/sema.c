@@ -880,7 +880,10 @@ static Type finish_returns(Checker *C, Frame *F, Stmt *body, const char *what, S
                 t = r;
                 continue;
             }
+            /* returns agree up to int -> float, no broadcast */
             Type u = unify(t, r);
+            if (u != T_ERROR && is_vec(u) && (is_num(t) || is_num(r)))
+                u = T_VOID;
             if (u == T_VOID) {
                 diag_error(C->diag, F->rets[i]->loc, "%s returns %s here but %s above", what,
                            type_name(r), type_name(t));
@@ -937,7 +940,7 @@ static void arities_text(Arities a, char *buf, size_t size)
 {
     int list[33], n = 0;
     for (int i = 0; i < 32; i++)
-        if (a.mask & (1u << i))
+        if ((a.mask & (1u << i)) && !(a.fold && i >= 2))
             list[n++] = i;
     size_t len = 0;
     buf[0] = 0;
