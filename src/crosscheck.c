@@ -584,6 +584,9 @@ bool gl_render_full(GlHarness *g, const char *shader, int w, int h, float *rgb,
 
 /* ---- the numeric cross-check of a scene ---------------------------------- */
 
+typedef struct PointSet { float *xyz; int n, cap; } PointSet;
+static void scene_points(const Scene *s, int min_points, PointSet *ps);
+
 /* A small deterministic generator (xorshift64*), so a run is reproducible. */
 typedef struct Rng { uint64_t s; } Rng;
 
@@ -594,8 +597,6 @@ static double rng_unit(Rng *r)
     r->s ^= r->s >> 27;
     return (double)((r->s * 2685821657736338717ull) >> 11) * (1.0 / 9007199254740992.0);
 }
-
-typedef struct PointSet { float *xyz; int n, cap; } PointSet;
 
 static void push_point(PointSet *ps, float x, float y, float z)
 {
@@ -723,6 +724,14 @@ static int surface_points(const Scene *s, int want, Rng *rng, PointSet *ps)
     mem_free(hits);
     tape_scratch_free(scratch);
     return nhits;
+}
+
+int crosscheck_points(const Scene *s, int min_points, float **xyz)
+{
+    PointSet ps = { 0 };
+    scene_points(s, min_points > 0 ? min_points : CROSSCHECK_MIN_POINTS, &ps);
+    *xyz = ps.xyz;
+    return ps.n;
 }
 
 static void scene_points(const Scene *s, int min_points, PointSet *ps)

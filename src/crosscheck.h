@@ -50,6 +50,14 @@ bool crosscheck_scene(const Scene *s, int min_points, double tolerance,
 #define CROSSCHECK_TOLERANCE 1e-4
 #define CROSSCHECK_MIN_POINTS 4096
 
+/* The points crosscheck_scene uses (at least min_points; <= 0: the
+ * default), xyz interleaved in *xyz (mem_alloc; the caller frees): a
+ * k×k×k grid over the scene's bounds padded by 10% (an unbounded scene: cut
+ * to a cube around the camera's target as wide as the camera is far), and
+ * camera-ray hits jittered by ±one pixel footprint per axis.  The same
+ * scene gives the same points. */
+int crosscheck_points(const Scene *s, int min_points, float **xyz);
+
 /* Fills r from the two evaluations of n points (xyz interleaved): max and
  * 99th percentile of |gl - cpu|, the max scaled difference and where it is;
  * pass when it is within tolerance (<= 0: CROSSCHECK_TOLERANCE).  Two NaNs

@@ -10,7 +10,11 @@
 
 #include "crosscheck.h"
 
+#include "diag.h"
 #include "mem.h"
+#include "scene.h"
+#include "sema.h"
+#include "tape.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -163,6 +167,80 @@ static void test_compare(void **state)
     assert_true(isinf(r.max_scaled));
 }
 
+/* The scene's points against the CPU tape and a hand-written snippet of
+ * the same field: points near the surface are there, the grid covers the
+ * bounds, and the comparison passes for the right radius only. */
+static void test_scene_points(void **state)
+{
+    (void)state;
+    static const char src[] =
+        "camera { from: [0, 1, 5]; at: [0, 0, 0]; fov: 45; }\n"
+        "render { size: [320, 240]; }\n"
+        "scene sphere(0.75).translate([0.25, 0, 0]);\n";
+    Arena *arena = arena_new();
+    DiagCtx *diag = diag_new();
+    bool io = false;
+    Program *prog = sema_load(arena, diag, "points.sdf", src, &io);
+    assert_non_null(prog);
+    Scene *s = diag_error_count(diag) ? NULL : scene_build(prog, diag, true);
+    if (!s) {
+        diag_print(diag, stdout);
+        fail_msg("the test scene does not build");
+    }
+    float *xyz = NULL;
+    int n = crosscheck_points(s, 4096, &xyz);
+    assert_true(n >= 4096);
+    float *x = mem_alloc((size_t)n * 3 * sizeof(float)), *y = x + n, *z = y + n;
+    for (int i = 0; i < n; i++) {
+        x[i] = xyz[3 * i];
+        y[i] = xyz[3 * i + 1];
+        z[i] = xyz[3 * i + 2];
+    }
+    float *cpu = mem_alloc((size_t)n * sizeof(float));
+    TapeScratch *scratch = tape_scratch_new(s->dist);
+    float *outs[] = { cpu };
+    tape_eval(s->dist, scratch, x, y, z, n, outs);
+    tape_scratch_free(scratch);
+    /* a pixel at 5 units with fov 45 and 240 rows is about 0.017 */
+    int near = 0, outside_box = 0, lo_corner = 0;
+    for (int i = 0; i < n; i++) {
+        near += fabsf(cpu[i]) < 0.05f;
+        const float p[3] = { x[i], y[i], z[i] };
+        for (int a = 0; a < 3; a++) {
+            float pad = 0.1f * (s->bounds_hi[a] - s->bounds_lo[a]) + 1e-3f;
+            outside_box += p[a] < s->bounds_lo[a] - pad - 0.02f || p[a] > s->bounds_hi[a] + pad + 0.02f;
+        }
+        lo_corner += x[i] < s->bounds_lo[0] && y[i] < s->bounds_lo[1] && z[i] < s->bounds_lo[2];
+    }
+    assert_true(near >= n / 3);                   /* the surface points */
+    assert_true(near < n);                        /* and the grid is not on the surface */
+    assert_int_equal(outside_box, 0);             /* bounds + 10% (+ a pixel) */
+    assert_true(lo_corner > 0);                   /* the padding is sampled */
+
+    GlHarness *g = open_or_fail();
+    float *gl = mem_alloc((size_t)n * sizeof(float));
+    char err[2048] = "";
+    assert_true(gl_eval_points(g, sphere_snippet, "sdf", xyz, n, gl, err, sizeof err));
+    CrossCheckReport r;
+    crosscheck_compare(xyz, gl, cpu, n, 0.0, &r);
+    if (!r.pass)
+        fail_msg("right field: max_scaled %g at %g,%g,%g", r.max_scaled, (double)r.worst[0],
+                 (double)r.worst[1], (double)r.worst[2]);
+    assert_true(r.max_abs < 1e-5);
+    const char *wrong = "float sdf(vec3 p) { return length(p - vec3(0.25, 0.0, 0.0)) - 0.7502; }\n";
+    assert_true(gl_eval_points(g, wrong, "sdf", xyz, n, gl, err, sizeof err));
+    crosscheck_compare(xyz, gl, cpu, n, 0.0, &r);
+    assert_false(r.pass);
+    assert_true(fabs(r.max_abs - 2e-4) < 2e-5);
+    gl_close(g);
+    mem_free(gl);
+    mem_free(cpu);
+    mem_free(x);
+    mem_free(xyz);
+    diag_free(diag);
+    arena_free(arena);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -171,6 +249,7 @@ int main(void)
         cmocka_unit_test(test_eval_compile_error),
         cmocka_unit_test(test_render_full),
         cmocka_unit_test(test_compare),
+        cmocka_unit_test(test_scene_points),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -1,0 +1,214 @@
+// demo.test.mjs: the paste-box page (docs/demo) in headless Chromium.
+//
+//   node tests/browser/demo.test.mjs SDFC_BINARY [OUT_DIR]
+//
+// Serves docs/demo from a small HTTP server on 127.0.0.1 and, for every
+// example (BROWSER_EXAMPLES="a.sdf b.sdf" to pick), in a WebGL 2 and in a
+// WebGL 1 page:
+//   - pastes the snippet of `sdfc --emit-glsl X.sdf` into the text area and
+//     presses Render: no compile error, an empty #log;
+//   - sets the example's camera, takes the canvas pixels and compares them
+//     with the CPU render of the same camera and size (256×256): at least
+//     99.5% of the pixels within 8/255 per channel (tests/imgdiff.py).  The
+//     page draws what a paste box can know (the distance, sdfColor, one
+//     light, the background; no shadows, AO, fog or reflections), so the
+//     CPU side renders the example with its camera, its first light's
+//     direction and its background and without those effects.
+// And a paste that does not compile shows its log in #log, in both modes.
+// Images of every run (page PNG, CPU PNG, diff on failure, a screenshot of
+// the whole page) go to OUT_DIR.  Prints `N passed, M failed`.
+import { createRequire } from 'node:module';
+import { execFileSync } from 'node:child_process';
+import fs from 'node:fs';
+import os from 'node:os';
+import path from 'node:path';
+import { fileURLToPath } from 'node:url';
+import { serve } from './serve.mjs';
+
+const ROOT = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..');
+const DEMO = path.join(ROOT, 'docs/demo');
+const SDFC = process.argv[2] || process.env.SDFC;
+const OUT = path.resolve(process.argv[3] || path.join(ROOT, 'build/test-logs/browser'));
+const SIZE = 256;
+const CHROMIUM = process.env.CHROMIUM || '/usr/bin/chromium';
+const CHROMIUM_ARGS = ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic',
+  '--no-first-run', '--disable-background-networking', '--disable-component-update',
+  '--disable-sync', '--use-angle=swiftshader', '--enable-unsafe-swiftshader'];
+
+if (!SDFC) {
+  console.log('usage: node tests/browser/demo.test.mjs SDFC_BINARY [OUT_DIR]');
+  process.exit(2);
+}
+const { chromium } = createRequire(path.join(DEMO, 'package.json'))('playwright-core');
+
+let passed = 0;
+let failed = 0;
+function check(cond, what, detail = '') {
+  if (cond) passed++;
+  else failed++;
+  console.log(`${cond ? 'ok  ' : 'FAIL'} ${what}${detail ? ': ' + detail : ''}`);
+  return cond;
+}
+
+// ---- the examples and their "demo view" -----------------------------------
+
+function vec(text) {
+  const m = text && text.match(/^\s*\[([^\]]*)\]\s*$/);
+  if (!m) return null;
+  const v = m[1].split(',').map(Number);
+  return v.every(Number.isFinite) ? v : null;
+}
+
+// The value of `key:` in the first `kind { ... }` block of the source.
+function blockField(src, kind, key) {
+  const block = src.match(new RegExp(`\\b${kind}\\s*\\{([^{}]*)\\}`));
+  if (!block) return null;
+  const f = block[1].match(new RegExp(`\\b${key}\\s*:\\s*([^;]*);`));
+  return f ? f[1].trim() : null;
+}
+
+// What the page can show of a scene: its camera, its first light's
+// direction and its background (sdfc's defaults where absent).
+function demoView(src) {
+  const noComments = src.replace(/\/\*[\s\S]*?\*\//g, '').replace(/\/\/.*$/gm, '');
+  const get = (kind, key, def) => {
+    const t = blockField(noComments, kind, key);
+    if (t === null) return def;
+    const v = key === 'fov' ? (Number.isFinite(Number(t)) ? Number(t) : null) : vec(t);
+    if (v === null) throw new Error(`${kind} ${key}: '${t}' is not a literal the test can read`);
+    return v;
+  };
+  return {
+    from: get('camera', 'from', [0, 1, 5]),
+    at: get('camera', 'at', [0, 0, 0]),
+    fov: get('camera', 'fov', 45),
+    light: get('light', 'dir', [-1, -2, -1]),
+    background: get('render', 'background', [0.7, 0.8, 1.0]),
+    body: noComments.replace(/\b(camera|light|render)\s*\{[^{}]*\}/g, ''),
+  };
+}
+
+// The example as the page draws it, for the CPU: same shapes, the view
+// above, no effects.
+function demoScene(v) {
+  const l = (a) => `[${a.join(', ')}]`;
+  return `${v.body}
+camera { from: ${l(v.from)}; at: ${l(v.at)}; fov: ${v.fov}; }
+light  { dir: ${l(v.light)}; color: [1, 1, 1]; }
+render { size: [${SIZE}, ${SIZE}]; background: ${l(v.background)}; }
+`;
+}
+
+function run(args) {
+  return execFileSync(SDFC, args, { encoding: 'utf8', stdio: ['ignore', 'pipe', 'pipe'] });
+}
+
+function imgdiff(a, b, diff) {
+  try {
+    const out = execFileSync('python3', [path.join(ROOT, 'tests/imgdiff.py'), a, b,
+      '--tol', '8', '--min-frac', '0.995', '--diff', diff], { encoding: 'utf8' });
+    return { ok: true, text: out.trim() };
+  } catch (e) {
+    return { ok: false, text: String(e.stdout || e.message).trim() };
+  }
+}
+
+// ---- the browser ----------------------------------------------------------
+
+async function openPage(context, base, mode) {
+  const page = await context.newPage();
+  const errors = [];
+  page.on('pageerror', (e) => errors.push(e.message));
+  const q = `?size=${SIZE}x${SIZE}${mode === 'webgl1' ? '&webgl=1' : ''}`;
+  await page.goto(`${base}/index.html${q}`);
+  await page.waitForFunction(() => window.sdfcDemo !== undefined, null, { timeout: 30000 });
+  return { page, errors };
+}
+
+// Pastes text into the box and presses Render; the page's status and log.
+async function paste(page, text) {
+  await page.fill('#code', text);
+  await page.click('#render');
+  return page.evaluate(() => ({
+    status: document.getElementById('status').textContent,
+    log: document.getElementById('log').textContent,
+  }));
+}
+
+async function canvasPng(page, file) {
+  const url = await page.evaluate(() => window.sdfcDemo.canvas().toDataURL('image/png'));
+  fs.writeFileSync(file, Buffer.from(url.split(',')[1], 'base64'));
+}
+
+async function main() {
+  fs.mkdirSync(OUT, { recursive: true });
+  const tmp = fs.mkdtempSync(path.join(os.tmpdir(), 'sdfc-browser-'));
+  const server = await serve({ '/': DEMO });
+  const context = await chromium.launchPersistentContext(path.join(tmp, 'profile'), {
+    executablePath: CHROMIUM, headless: true, args: CHROMIUM_ARGS,
+    viewport: { width: 900, height: 700 },
+  });
+  try {
+    let scenes = process.env.BROWSER_EXAMPLES
+      ? process.env.BROWSER_EXAMPLES.split(/\s+/).filter(Boolean)
+      : fs.readdirSync(path.join(ROOT, 'examples')).filter((f) => f.endsWith('.sdf')).sort()
+        .map((f) => path.join('examples', f));
+    if (process.env.SDFC_FAST === '1') scenes = scenes.slice(0, 3);
+    for (const mode of ['webgl2', 'webgl1']) {
+      const { page, errors } = await openPage(context, server.url, mode);
+      check(await page.evaluate(() => window.sdfcDemo.mode) === mode, `${mode}: the page runs in ${mode}`);
+      for (const scene of scenes) {
+        const name = path.basename(scene, '.sdf');
+        const file = path.resolve(ROOT, scene);
+        let snippet, view, cpu;
+        try {
+          snippet = run(['--emit-glsl', file]);
+          view = demoView(fs.readFileSync(file, 'utf8'));
+          // (examples import stdlib modules only, so the copy may live elsewhere)
+          const variant = path.join(tmp, `${name}.sdf`);
+          cpu = path.join(OUT, `${name}.cpu.png`);
+          fs.writeFileSync(variant, demoScene(view));
+          run([variant, '--size', `${SIZE}x${SIZE}`, '--quiet', '-o', cpu]);
+        } catch (e) {
+          check(false, `${mode} ${name}: sdfc`, String(e.stderr || e.message).trim().split('\n')[0]);
+          continue;
+        }
+        const r = await paste(page, snippet);
+        if (!check(r.log === '' && r.status.startsWith('compiled'), `${mode} ${name}: the snippet compiles`,
+          r.log.split('\n').slice(0, 3).join(' | '))) continue;
+        await page.evaluate((v) => {
+          window.sdfcDemo.setView({ background: v.background, light: v.light });
+          window.sdfcDemo.setCamera(v.from, v.at, v.fov);
+        }, view);
+        const shot = path.join(OUT, `${name}.${mode}.png`);
+        await canvasPng(page, shot);
+        const cmp = imgdiff(cpu, shot, path.join(OUT, `${name}.${mode}.diff.png`));
+        check(cmp.ok, `${mode} ${name}: the picture matches the CPU render`, cmp.text.split('\n')[0]);
+        if (scene === scenes[0]) await page.screenshot({ path: path.join(OUT, `page.${mode}.png`) });
+      }
+
+      // A paste that does not compile: its log is in the page.
+      const bad = 'float sdf(vec3 p) {\n    return length(p) - undefined_radius;\n}\n';
+      const r = await paste(page, bad);
+      check(r.status.startsWith('compile error') && r.log.includes('undefined_radius'),
+        `${mode}: a bad paste shows its compile log`, r.log.split('\n')[0]);
+      await page.screenshot({ path: path.join(OUT, `page.${mode}.bad-paste.png`) });
+      const good = await paste(page, 'float sdf(vec3 p) { return length(p) - 1.0; }\n');
+      check(good.log === '' && good.status.startsWith('compiled'), `${mode}: a good paste clears the log`);
+      check(errors.length === 0, `${mode}: no uncaught errors in the page`, errors.join(' | '));
+      await page.close();
+    }
+  } finally {
+    await context.close();
+    await server.close();
+    fs.rmSync(tmp, { recursive: true, force: true });
+  }
+  console.log(`${passed} passed, ${failed} failed`);
+  process.exit(failed ? 1 : 0);
+}
+
+main().catch((e) => {
+  console.log(`FAIL: ${e.stack || e}`);
+  console.log(`${passed} passed, ${failed + 1} failed`);
+  process.exit(1);
+});

@@ -1,0 +1,94 @@
+#!/bin/bash
+# t_crosscheck.sh BUILD_DIR: the GLSL backend against the CPU backend, on
+# Mesa's llvmpipe (no GPU), for every example (effect scenes included).
+#
+#   numeric  `sdfc --cross-check X.sdf`: at least 4,096 points (grid over the
+#            bounds + points within a pixel of the surface), PASS, i.e.
+#            |d_gl - d_cpu| <= 1e-4 max(1, |d_cpu|); the max over all
+#            examples is printed.
+#   image    the full shader rendered on llvmpipe (`sdfc --gl-render X.sdf
+#            --size 256x256 -o gl.png`) against the CPU render of the same
+#            camera and size: at least 99.5% of the pixels within 8/255 per
+#            channel, compared sRGB-encoded 8-bit (tests/imgdiff.py); on
+#            failure the diff image goes beside the test log
+#            (BUILD/test-logs/crosscheck-NAME.diff.png, red = off).
+# CROSSCHECK_EXAMPLES="a.sdf b.sdf" picks the scenes (default: every
+# example; SDFC_FAST=1: the first three).
+set -u
+cd "$(dirname "$0")/.."
+. tests/lib.sh
+SDFC=$(sdfc_bin "${1:-build}")
+BUILD_ABS=${SDFC_BUILD:-$(cd "${1:-build}" && pwd)}
+need python3
+if [ ! -x "$SDFC" ]; then
+    echo "FAIL: no binary $SDFC"
+    exit 1
+fi
+
+shopt -s nullglob
+if [ -n "${CROSSCHECK_EXAMPLES:-}" ]; then
+    read -r -a scenes <<<"$CROSSCHECK_EXAMPLES"
+else
+    scenes=(examples/*.sdf)
+    [ "${SDFC_FAST:-0}" = 1 ] && scenes=("${scenes[@]:0:3}")
+fi
+[ ${#scenes[@]} -gt 0 ] || skip "no examples/*.sdf yet"
+
+LOGS="$BUILD_ABS/test-logs"
+mkdir -p "$LOGS"
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+
+passed=0 failed=0
+worst_rel=0 worst_scene=-
+ok() { passed=$((passed + 1)); echo "ok   $*"; }
+bad() { failed=$((failed + 1)); echo "FAIL $*"; }
+
+# field NAME FILE: the value of the `NAME: value` line.
+field() { sed -n "s/^$1: //p" "$2" | head -n 1; }
+
+for s in "${scenes[@]}"; do
+    name=$(basename "$s" .sdf)
+
+    # -- numeric
+    out="$tmp/$name.cc"
+    "$SDFC" --cross-check "$s" >"$out" 2>&1
+    st=$?
+    points=$(field points "$out")
+    rel=$(field max_rel "$out")
+    if [ $st -eq 0 ] && grep -qx PASS "$out" && [ -n "$points" ] && [ "$points" -ge 4096 ] &&
+        [ -n "$rel" ]; then
+        ok "$name numeric: points $points max_abs $(field max_abs "$out") p99_abs $(field p99_abs "$out") max_rel $rel"
+        if awk "BEGIN { exit !($rel > $worst_rel) }"; then
+            worst_rel=$rel worst_scene=$name
+        fi
+    else
+        bad "$name numeric (exit $st, points '${points:-?}'):"
+        sed 's/^/     | /' "$out" | head -n 20
+    fi
+
+    # -- image
+    cpu="$tmp/$name.cpu.png" gl="$tmp/$name.gl.png" diff="$LOGS/crosscheck-$name.diff.png"
+    rm -f "$diff"
+    if ! "$SDFC" "$s" --size 256x256 --quiet -o "$cpu" >"$tmp/cpu.log" 2>&1; then
+        bad "$name image: the CPU render failed:"
+        sed 's/^/     | /' "$tmp/cpu.log" | head -n 20
+        continue
+    fi
+    if ! "$SDFC" --gl-render "$s" --size 256x256 -o "$gl" >"$tmp/gl.log" 2>&1; then
+        bad "$name image: the llvmpipe render (--gl-render) failed:"
+        sed 's/^/     | /' "$tmp/gl.log" | head -n 20
+        continue
+    fi
+    if cmp=$(python3 tests/imgdiff.py "$cpu" "$gl" --tol 8 --min-frac 0.995 --diff "$diff"); then
+        ok "$name image: $cmp"
+    else
+        cp "$cpu" "$LOGS/crosscheck-$name.cpu.png" 2>/dev/null
+        cp "$gl" "$LOGS/crosscheck-$name.gl.png" 2>/dev/null
+        bad "$name image: $cmp (CPU, GL and diff images in $LOGS/crosscheck-$name.*.png)"
+    fi
+done
+
+echo "numeric max_rel over ${#scenes[@]} scenes: $worst_rel ($worst_scene)"
+echo "$passed passed, $failed failed"
+[ $failed -eq 0 ]
