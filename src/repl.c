@@ -46,9 +46,6 @@
 #define PROMPT "sdf> "
 #define PROMPT_MORE "...> "
 
-/* Step of the central differences of grad() and normal(). */
-#define GRAD_STEP 1e-3f
-
 typedef enum { INPUT_DONE, INPUT_MORE, INPUT_QUIT } InputStatus;
 
 typedef struct Session {
@@ -203,6 +200,11 @@ static void print_value(Session *s, const Value *v)
 
 /* ---- parsing and evaluating ------------------------------------------------ */
 
+static bool blank(const char *t)
+{
+    return t[strspn(t, " \t\r\n")] == '\0';
+}
+
 /* Parses text as one input: 1 parsed, 0 error (reported), -1 unfinished. */
 static int parse_input(Session *s, const char *text, ReplInput *ri)
 {
@@ -214,6 +216,10 @@ static int parse_input(Session *s, const char *text, ReplInput *ri)
     if (incomplete) {
         diag_clear(s->diag);
         return -1;
+    }
+    if (!ok && diag_error_count(s->diag) == 0) {
+        print_all(s, s->diag);      /* nothing but comments */
+        return 0;
     }
     return failed(s, ok) ? 0 : 1;
 }
@@ -307,13 +313,15 @@ static void run_distance(Session *s, const Expr *call)
     fputc('\n', s->out);
 }
 
+/* grad(p): the derivative of the scene's distance tape at p, exact for
+ * the float code (dual numbers, tape_eval_grad), and its length; normal(p):
+ * the same vector made unit. */
 static void run_gradient(Session *s, const Expr *call, bool unit)
 {
     float p[3], g[3];
     if (!eval_point(s, call, p) || !have_scene(s))
         return;
-    NormalMethod nm = unit ? s->scene->render.normals : NORMALS_CENTRAL;
-    field_gradient(s->scene->dist, s->scratch, p, nm, GRAD_STEP, g);
+    tape_eval_grad(s->scene->dist, s->scratch, &p[0], &p[1], &p[2], 1, NULL, &g[0], &g[1], &g[2]);
     float len = length3(g);
     if (!unit) {
         print_vec(s->out, g, 3);
@@ -596,6 +604,10 @@ static Expr *argument_expr(Session *s, char *text, size_t cmd, size_t arg, Input
 {
     ReplInput ri;
     *st = INPUT_DONE;
+    if (blank(text + arg)) {
+        repl_error(s, (SrcLoc){0}, "usage: :%.*s EXPR", (int)(arg - cmd - 1), text + cmd + 1);
+        return NULL;
+    }
     int r = parse_argument(s, text, cmd, arg, &ri);
     if (r < 0)
         *st = INPUT_MORE;
@@ -713,11 +725,6 @@ static InputStatus cmd_trace(Session *s, char *text, size_t cmd, size_t arg)
         s->probe = probe_new(s->scene);
     probe_trace(s->probe, o, dir, s->out);
     return INPUT_DONE;
-}
-
-static bool blank(const char *t)
-{
-    return t[strspn(t, " \t\r\n")] == '\0';
 }
 
 static InputStatus cmd_audit(Session *s, char *text, size_t cmd, size_t arg)

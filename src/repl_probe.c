@@ -197,7 +197,7 @@ static void audit_box(Probe *p, Tape *t, float lo[3], float hi[3])
 }
 
 /* The largest |grad| of the node's field found at AUDIT_POINTS points of
- * its box, by central differences (one batch of 6 evaluations a point). */
+ * its box (the derivative of its tape, tape_eval_grad). */
 static float audit_node(Probe *p, const Shape *sh)
 {
     Tape *t = node_tape(p, sh);
@@ -205,43 +205,43 @@ static float audit_node(Probe *p, const Shape *sh)
         return NAN;
     float lo[3], hi[3];
     audit_box(p, t, lo, hi);
-    enum { N = AUDIT_POINTS * 6 };
+    enum { N = AUDIT_POINTS };
     float *x = mem_alloc(N * sizeof *x), *y = mem_alloc(N * sizeof *y);
-    float *z = mem_alloc(N * sizeof *z), *d = mem_alloc(N * sizeof *d);
-    const float h = 1e-3f;
+    float *z = mem_alloc(N * sizeof *z);
+    float *gx = mem_alloc(N * sizeof *gx), *gy = mem_alloc(N * sizeof *gy);
+    float *gz = mem_alloc(N * sizeof *gz);
     unsigned seed = 2654435761u ^ (unsigned)sh->id;
-    for (int i = 0; i < AUDIT_POINTS; i++) {
-        float q[3];
+    float *axes[3] = {x, y, z};
+    for (int i = 0; i < N; i++)
         for (int c = 0; c < 3; c++) {
             seed = seed * 1664525u + 1013904223u;
-            q[c] = lo[c] + (hi[c] - lo[c]) * (float)(seed >> 8) / 16777216.0f;
+            axes[c][i] = lo[c] + (hi[c] - lo[c]) * (float)(seed >> 8) / 16777216.0f;
         }
-        for (int k = 0; k < 6; k++) {
-            float e[3] = {q[0], q[1], q[2]};
-            e[k / 2] += k % 2 ? -h : h;
-            x[6 * i + k] = e[0];
-            y[6 * i + k] = e[1];
-            z[6 * i + k] = e[2];
-        }
-    }
-    float *outs[1] = {d};
-    tape_eval(t, p->scratch[sh->id], x, y, z, N, outs);
+    tape_eval_grad(t, p->scratch[sh->id], x, y, z, N, NULL, gx, gy, gz);
     float worst = 0;
-    for (int i = 0; i < AUDIT_POINTS; i++) {
-        float g2 = 0;
-        for (int c = 0; c < 3; c++) {
-            float g = (d[6 * i + 2 * c] - d[6 * i + 2 * c + 1]) / (2 * h);
-            g2 += g * g;
-        }
-        float g = sqrtf(g2);
+    for (int i = 0; i < N; i++) {
+        float g = sqrtf(gx[i] * gx[i] + gy[i] * gy[i] + gz[i] * gz[i]);
         if (isfinite(g) && g > worst)
             worst = g;
     }
     mem_free(x);
     mem_free(y);
     mem_free(z);
-    mem_free(d);
+    mem_free(gx);
+    mem_free(gy);
+    mem_free(gz);
     return worst;
+}
+
+/* Marks the nodes reachable from sh (the scene's tree, not the shapes the
+ * session made on the side). */
+static void mark_tree(const Shape *sh, int n, bool *seen)
+{
+    if (sh->id < 0 || sh->id >= n || seen[sh->id])
+        return;
+    seen[sh->id] = true;
+    for (int k = 0; k < sh->nkids; k++)
+        mark_tree(sh->kids[k], n, seen);
 }
 
 /* x rounded up to two significant digits: the bound to suggest. */
@@ -259,9 +259,13 @@ int probe_audit(Probe *p, FILE *out)
     /* A node wrapped by lipschitz()/exact()/bound() is declared by the
      * wrapper; a color()/material() node has its kid's field. */
     bool *covered = mem_alloc((size_t)(p->n + 1) * sizeof *covered);
+    bool *in_tree = mem_alloc((size_t)(p->n + 1) * sizeof *in_tree);
+    bool *over = mem_alloc((size_t)(p->n + 1) * sizeof *over);
+    if (s->root)
+        mark_tree(s->root, p->n, in_tree);
     for (int i = 0; i < p->n; i++) {
         const Shape *sh = s->shapes[i];
-        if (sh->kind == SHAPE_ALIAS)
+        if (in_tree[i] && sh->kind == SHAPE_ALIAS)
             for (int k = 0; k < sh->nkids; k++)
                 if (sh->kids[k]->id >= 0 && sh->kids[k]->id < p->n)
                     covered[sh->kids[k]->id] = true;
@@ -270,7 +274,9 @@ int probe_audit(Probe *p, FILE *out)
     int exceeded = 0, audited = 0;
     for (int i = 0; i < p->n; i++) {
         const Shape *sh = s->shapes[i];
-        if (covered[i] || sh->kind == SHAPE_MATERIAL)
+        if (in_tree[i] && sh->kind == SHAPE_MATERIAL && sh->nkids == 1)
+            over[i] = over[sh->kids[0]->id];   /* the kid's field, reported there */
+        if (!in_tree[i] || covered[i] || sh->kind == SHAPE_MATERIAL)
             continue;
         float worst = audit_node(p, sh);
         if (isnan(worst))
@@ -279,16 +285,29 @@ int probe_audit(Probe *p, FILE *out)
         fprintf(out, "%-28s  %-9s  %12.9g  %12.9g", probe_node_label(sh),
                 field_kind_name(sh->field), (double)sh->lipschitz, (double)worst);
         if (worst > sh->lipschitz * 1.05f) {
-            fprintf(out, "  exceeded: declare .lipschitz(%g)", round_up_2(worst * 1.1));
-            exceeded++;
+            /* Kids come before their parents in Scene.shapes: a parent
+             * that only passes on a kid's excess is not a cause itself. */
+            bool inherited = false;
+            for (int k = 0; k < sh->nkids; k++)
+                inherited |= sh->kids[k]->id >= 0 && sh->kids[k]->id < p->n &&
+                             over[sh->kids[k]->id];
+            over[i] = true;
+            if (inherited) {
+                fputs("  exceeded, as a part of it does", out);
+            } else {
+                fprintf(out, "  exceeded: declare .lipschitz(%g)", round_up_2(worst * 1.1));
+                exceeded++;
+            }
         }
         fputc('\n', out);
     }
     fprintf(out, "%d node%s, %d points each: ", audited, audited == 1 ? "" : "s", AUDIT_POINTS);
     if (exceeded)
-        fprintf(out, "%d above the declared bound\n", exceeded);
+        fprintf(out, "%d field%s above the declared bound\n", exceeded, exceeded == 1 ? "" : "s");
     else
         fputs("every gradient within its declared bound\n", out);
     mem_free(covered);
+    mem_free(in_tree);
+    mem_free(over);
     return exceeded;
 }
