@@ -150,12 +150,12 @@ typedef struct Instance {
 } Instance;
 
 enum {                                  /* the small helpers of material variants */
-    H_SURFACE, H_PLAIN, H_MIN, H_MAX, H_MIX, H_NEG, H_ADD, H_SUB, H_RSUB, H_MUL,
+    H_SURFACE, H_PLAIN, H_MIN, H_MAX, H_MIX, H_NEG, H_ABS, H_ADD, H_SUB, H_RSUB, H_MUL,
     H_DIV, H_RDIV, H_COUNT
 };
 static const char *const helper_names[H_COUNT] = {
     "sdfc_Surface", "sdfc_plain", "sdfc_surf_min", "sdfc_surf_max", "sdfc_surf_mix",
-    "sdfc_surf_neg", "sdfc_surf_add", "sdfc_surf_sub", "sdfc_surf_rsub",
+    "sdfc_surf_neg", "sdfc_surf_abs", "sdfc_surf_add", "sdfc_surf_sub", "sdfc_surf_rsub",
     "sdfc_surf_mul", "sdfc_surf_div", "sdfc_surf_rdiv",
 };
 
@@ -184,6 +184,7 @@ typedef struct Fx {                     /* one function being written */
     Gen *g;
     const Binding *binds;
     int nbinds;
+    bool *declared;                     /* per binding: written as a const local */
     Binding *consts;                    /* immutable locals with a known value */
     int nconsts, capconsts;
     const Symbol **matvars;             /* locals of type sdfc_Surface */
@@ -405,16 +406,17 @@ static void write_helpers(const Gen *g, GlslBuf *b)
                     c[MAT_SHININESS], c[MAT_REFLECT], c[MAT_EMIT_R], c[MAT_EMIT_G], c[MAT_EMIT_B]);
     if (g->helper[H_MIN])
         gbuf_puts(b, "sdfc_Surface sdfc_surf_min(sdfc_Surface a, sdfc_Surface b) {\n"
-                     "    if (b.d < a.d) return b;\n    return a;\n}\n");
+                     "    if (a.d < b.d) return a;\n    return b;\n}\n");
     if (g->helper[H_MAX])
         gbuf_puts(b, "sdfc_Surface sdfc_surf_max(sdfc_Surface a, sdfc_Surface b) {\n"
-                     "    if (b.d > a.d) return b;\n    return a;\n}\n");
+                     "    if (a.d > b.d) return a;\n    return b;\n}\n");
     if (g->helper[H_MIX])
         gbuf_puts(b, "sdfc_Surface sdfc_surf_mix(sdfc_Surface a, sdfc_Surface b, float t) {\n"
                      "    return sdfc_Surface(mix(a.d, b.d, t), mix(a.color, b.color, t),\n"
                      "                        mix(a.brdf, b.brdf, t), mix(a.emission, b.emission, t));\n}\n");
     static const struct { int h; const char *text; } ops[] = {
         {H_NEG, "sdfc_Surface sdfc_surf_neg(sdfc_Surface a) { a.d = -a.d; return a; }\n"},
+        {H_ABS, "sdfc_Surface sdfc_surf_abs(sdfc_Surface a) { a.d = abs(a.d); return a; }\n"},
         {H_ADD, "sdfc_Surface sdfc_surf_add(sdfc_Surface a, float c) { a.d = a.d + c; return a; }\n"},
         {H_SUB, "sdfc_Surface sdfc_surf_sub(sdfc_Surface a, float c) { a.d = a.d - c; return a; }\n"},
         {H_RSUB, "sdfc_Surface sdfc_surf_rsub(float c, sdfc_Surface a) { a.d = c - a.d; return a; }\n"},
@@ -1118,6 +1120,8 @@ static bool expr_carries(Fx *fx, const Expr *e)
             }
             return false;
         }
+        if (fn->kind == SYM_BUILTIN && (fn->builtin == B_ABS || fn->builtin == B_FLOAT))
+            return e->u.call.nargs == 1 && expr_carries(fx, e->u.call.args[0]);
         if (fn->kind == SYM_BUILTIN)
             return is_minmax_mix(e) &&
                    (expr_carries(fx, e->u.call.args[0]) || expr_carries(fx, e->u.call.args[1]));
@@ -1173,6 +1177,8 @@ static Out emit_name(Fx *fx, const Expr *e, bool mat)
             fail(g, e->loc, "a shape can only be applied to a point here");
             return out_mk(g, P_POST, false, "0.0");
         }
+        if (fx->declared && fx->declared[bd - fx->binds])
+            return out_mk(g, P_POST, false, local_name(g, sym->name));
         return val_lit(g, &bd->val);
     }
     if (!sym) {
@@ -1317,6 +1323,13 @@ static Out emit_builtin(Fx *fx, const Expr *e, bool mat)
     if (!name) {
         fail(g, e->loc, "'%s' inside a field body cannot be lowered to GLSL", builtin_name(b));
         return out_mk(g, P_POST, false, "0.0");
+    }
+    if (mat && (b == B_ABS || b == B_FLOAT)) {     /* keep the material */
+        Out a = emit_expr(fx, args[0], true);
+        if (b == B_FLOAT)
+            return a;
+        need_helper(g, H_ABS);
+        return out_mk(g, P_POST, true, arena_printf(g->tmp, "sdfc_surf_abs(%s)", a.s));
     }
     if (mat) {                          /* min, max or mix with a material side */
         Out a = emit_expr(fx, args[0], true), c = emit_expr(fx, args[1], true);
@@ -1654,6 +1667,41 @@ static void emit_stmt(Fx *fx, const Stmt *s)
 
 /* ---- writing instances ------------------------------------------------------------- */
 
+/* Whether body declares a local, var or loop counter called name. */
+static bool body_declares(const Stmt *s, const char *name)
+{
+    if (!s)
+        return false;
+    switch (s->kind) {
+    case S_BLOCK:
+        for (int i = 0; i < s->u.block.n; i++)
+            if (body_declares(s->u.block.items[i], name))
+                return true;
+        return false;
+    case S_LET:
+    case S_VAR: return strcmp(s->u.let.name, name) == 0;
+    case S_IF: return body_declares(s->u.if_.then, name) || body_declares(s->u.if_.els, name);
+    case S_FOR: return strcmp(s->u.for_.var, name) == 0 || body_declares(s->u.for_.body, name);
+    default: return false;
+    }
+}
+
+/* The captured numbers as `const` locals at the top of the body, where no
+ * local of the body takes the same name (else they stay literals). */
+static void declare_bindings(Gen *g, Fx *fx, const Stmt *body, const char *point)
+{
+    fx->declared = arena_alloc(g->tmp, sizeof(bool) * (size_t)(fx->nbinds + 1));
+    for (int i = 0; i < fx->nbinds; i++) {
+        const Binding *bd = &fx->binds[i];
+        if (bd->shape || !bd->sym || body_declares(body, bd->sym->name) ||
+            (point && strcmp(point, bd->sym->name) == 0))
+            continue;
+        fx->declared[i] = true;
+        gbuf_printf(&fx->body, "    const %s %s = %s;\n", glsl_type(bd->val.type),
+                    local_name(g, bd->sym->name), val_lit(g, &bd->val).s);
+    }
+}
+
 static void write_comment_loc(GlslBuf *b, const char *what, SrcLoc loc)
 {
     gbuf_printf(b, "// %s", what);
@@ -1761,6 +1809,7 @@ static void write_instance(Gen *g, Instance *in)
                                    local_name(g, in->fn->params[i].name));
         }
     }
+    declare_bindings(g, &fx, body, in->kind == INST_LIT ? in->lit->u.sdf.param : NULL);
     write_body(g, &fx, body);
     if (fx.carries)
         need_helper(g, H_SURFACE);
@@ -1818,6 +1867,8 @@ static void write_header(GlslBuf *b, const char *scene_name)
 
 static bool valid_entry(const char *e)
 {
+    if (e && strcmp(e, "sdf") == 0)
+        return true;
     if (!e || !*e || (e[0] >= '0' && e[0] <= '9') || is_reserved(e) || strncmp(e, "gl_", 3) == 0 ||
         strstr(e, "__") || strncmp(e, "sdfc_", 5) == 0)
         return false;
@@ -1875,9 +1926,11 @@ char *glsl_emit(const Scene *s, const GlslOptions *opt, DiagCtx *diag, Arena *ar
         } else {
             /* the #version line must come first: the comment follows it */
             GlslBuf full = {0};
-            gbuf_puts(&full, "#version 300 es\n");
+            if (target == GLSL_FULL)
+                gbuf_puts(&full, "#version 300 es\n");
             gbuf_puts(&full, out.s);
-            gbuf_puts(&full, "precision highp float;\nprecision highp int;\n");
+            if (target == GLSL_FULL)
+                gbuf_puts(&full, "precision highp float;\nprecision highp int;\n");
             gbuf_puts(&full, text.s);
             if (surf)
                 gbuf_printf(&full, "sdfc_Surface sdfc_surface(vec3 p) {\n    return %s;\n}\n", surf);
