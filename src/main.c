@@ -447,6 +447,7 @@ static int cmd_at(const Options *o, Loaded *l)
 static void audit_bounds(Loaded *l)
 {
     Scene *s = l->scene;
+    scene_compute_bounds(s);
     enum { N = 2048 };
     float lo[3], hi[3];
     for (int i = 0; i < 3; i++) {
@@ -467,23 +468,21 @@ static void audit_bounds(Loaded *l)
         TapeScratch *scr = tape_scratch_new(t);
         unsigned seed = 12345u + (unsigned)si;
         float worst = 0;
-        const float h = 1e-3f;
+        /* exact local gradients (dual numbers), so that a field with a
+         * jump is judged by its slopes, not by the jump */
+        static float x[N], y[N], z[N], v[N], gx[N], gy[N], gz[N];
         for (int i = 0; i < N; i++) {
-            float p[3];
+            float *p[3] = {&x[i], &y[i], &z[i]};
             for (int c = 0; c < 3; c++) {
                 seed = seed * 1664525u + 1013904223u;
-                p[c] = lo[c] + (hi[c] - lo[c]) * (float)(seed >> 8) / 16777216.0f;
+                *p[c] = lo[c] + (hi[c] - lo[c]) * (float)(seed >> 8) / 16777216.0f;
             }
-            float g2 = 0;
-            for (int c = 0; c < 3; c++) {
-                float a[3] = {p[0], p[1], p[2]}, b[3] = {p[0], p[1], p[2]};
-                a[c] += h;
-                b[c] -= h;
-                float d = (tape_eval1(t, scr, a[0], a[1], a[2]) - tape_eval1(t, scr, b[0], b[1], b[2])) / (2 * h);
-                g2 += d * d;
-            }
-            if (sqrtf(g2) > worst)
-                worst = sqrtf(g2);
+        }
+        tape_eval_grad(t, scr, x, y, z, N, v, gx, gy, gz);
+        for (int i = 0; i < N; i++) {
+            float g = sqrtf(gx[i] * gx[i] + gy[i] * gy[i] + gz[i] * gz[i]);
+            if (isfinite(g) && g > worst)
+                worst = g;
         }
         tape_scratch_free(scr);
         if (isfinite(worst) && worst > sh->lipschitz * 1.05f)
@@ -506,6 +505,7 @@ static int cmd_crosscheck(const Options *o, Loaded *l)
     CrossCheckReport r = {0};
     char err[2048];
     (void)o;
+    scene_compute_bounds(l->scene);
     if (!crosscheck_scene(l->scene, 4096, 1e-4, &r, err, sizeof err)) {
         fprintf(stderr, "sdfc: cross-check failed to run: %s\n", err);
         return EXIT_IO;

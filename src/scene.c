@@ -632,11 +632,96 @@ static Value annotate(Eval *ev, const Expr *call, Builtin b, Value s, float L)
 
 static const Tape *shape_tape(Eval *ev, Shape *sh);
 
+/* Bounds of {d <= 0}: for each of the six directions, a branch-and-bound
+ * search over an octree of the box, children visited nearest the wanted
+ * side first, pruning every cell that cannot push the bound further and
+ * every cell whose interval of d is above 0.  A cell that may hold inside
+ * points at full depth counts, so the result is conservative. */
+typedef struct BoundSearch {
+    const Tape *t;
+    Interval *out;
+    int axis;
+    bool upper;
+    float best;
+    bool found;
+    long budget;
+} BoundSearch;
+
+static void bound_cell(BoundSearch *b, const float lo[3], const float hi[3], int depth)
+{
+    if (b->found && (b->upper ? hi[b->axis] <= b->best : lo[b->axis] >= b->best))
+        return;
+    if (--b->budget < 0) {
+        /* out of time: take the cell as it is */
+        b->best = b->found ? (b->upper ? fmaxf(b->best, hi[b->axis]) : fminf(b->best, lo[b->axis]))
+                           : (b->upper ? hi[b->axis] : lo[b->axis]);
+        b->found = true;
+        return;
+    }
+    Interval x = {lo[0], hi[0]}, y = {lo[1], hi[1]}, z = {lo[2], hi[2]};
+    tape_eval_interval(b->t, x, y, z, b->out);
+    if (b->out[0].lo > 0)
+        return;
+    if (depth == 0 || b->out[0].hi <= 0) {
+        b->best = b->upper ? hi[b->axis] : lo[b->axis];
+        b->found = true;
+        return;
+    }
+    float mid[3];
+    for (int i = 0; i < 3; i++)
+        mid[i] = 0.5f * (lo[i] + hi[i]);
+    for (int side = 0; side < 2; side++) {
+        /* the half nearest the wanted side first */
+        bool up = b->upper ? side == 0 : side == 1;
+        for (int k = 0; k < 4; k++) {
+            float clo[3], chi[3];
+            int other = 0;
+            for (int i = 0; i < 3; i++) {
+                bool u = i == b->axis ? up : ((k >> other++) & 1);
+                clo[i] = u ? mid[i] : lo[i];
+                chi[i] = u ? hi[i] : mid[i];
+            }
+            bound_cell(b, clo, chi, depth - 1);
+        }
+    }
+}
+
+static bool field_bounds_in(const Tape *t, const float lo[3], const float hi[3], int depth,
+                            float out_lo[3], float out_hi[3])
+{
+    Interval out[1 + MAT_CHANNELS];
+    Interval *scratch = t->noutputs <= 1 + MAT_CHANNELS ? out : mem_alloc(sizeof(Interval) * (size_t)t->noutputs);
+    bool any = true;
+    for (int axis = 0; axis < 3 && any; axis++)
+        for (int upper = 0; upper < 2 && any; upper++) {
+            BoundSearch b = {t, scratch, axis, upper, 0, false, 20000};
+            bound_cell(&b, lo, hi, depth);
+            any = b.found;
+            (upper ? out_hi : out_lo)[axis] = b.best;
+        }
+    if (scratch != out)
+        mem_free(scratch);
+    return any;
+}
+
+static bool field_bounds(const Tape *t, float out_lo[3], float out_hi[3])
+{
+    float lo[3] = {-1e3f, -1e3f, -1e3f}, hi[3] = {1e3f, 1e3f, 1e3f};
+    if (!field_bounds_in(t, lo, hi, 10, out_lo, out_hi))
+        return false;
+    for (int i = 0; i < 3; i++) {
+        float cell = (hi[i] - lo[i]) / 1024.0f;
+        lo[i] = fmaxf(out_lo[i] - cell, -1e3f);
+        hi[i] = fminf(out_hi[i] + cell, 1e3f);
+    }
+    return field_bounds_in(t, lo, hi, 8, out_lo, out_hi);
+}
+
 static Value shape_bounds(Eval *ev, Shape *sh, bool hi)
 {
     const Tape *t = shape_tape(ev, sh);
-    float lo3[3] = {-1e3f, -1e3f, -1e3f}, hi3[3] = {1e3f, 1e3f, 1e3f}, out_lo[3], out_hi[3];
-    if (!t || !tape_bounds(t, lo3, hi3, 10, out_lo, out_hi))
+    float out_lo[3], out_hi[3];
+    if (!t || !field_bounds(t, out_lo, out_hi))
         for (int i = 0; i < 3; i++)
             out_lo[i] = out_hi[i] = 0;
     TNode c[3];
@@ -840,9 +925,11 @@ static Value eval_builtin(Eval *ev, const Expr *e, Builtin b, Value *a, int n)
         float c;
         if (!is_const(ev, a[0].c[0], &c)) {
             eval_error(ev, e->loc, "require() needs a compile-time condition");
-        } else if (c == 0) {
+        } else if (c == 0 && !ev->failed) {
+            /* at the user's call that led here, not at the check itself */
             const char *msg = n > 1 && a[1].str ? a[1].str : "requirement failed";
-            eval_error(ev, e->loc, "%s", msg);
+            diag_error(ev->diag, ev->user_loc.file ? ev->user_loc : e->loc, "%s", msg);
+            ev->failed = true;
         }
         Value v = {0};
         v.type = T_VOID;
@@ -963,6 +1050,8 @@ static Value eval_call(Eval *ev, const Expr *e)
         else
             eval_error(ev, e->loc, "only a shape can be applied to a point");
     } else if (fn->kind == SYM_BUILTIN) {
+        if (fn->builtin == B_REQUIRE)
+            ev->user_loc = saved_user;
         r = eval_builtin(ev, e, fn->builtin, args, n);
     } else if (fn->kind == SYM_FN) {
         const FnDecl *decl = fn->fn;
@@ -1474,8 +1563,17 @@ static bool lower_root(Eval *ev)
     s->dist = tape_compile(s->tb, outs, 1, s->arena);
     s->mat = tape_compile(s->tb, outs, 1 + MAT_CHANNELS, s->arena);
     s->lipschitz = s->root->lipschitz;
-    float lo[3] = {-1e3f, -1e3f, -1e3f}, hi[3] = {1e3f, 1e3f, 1e3f};
-    if (tape_bounds(s->dist, lo, hi, 10, s->bounds_lo, s->bounds_hi)) {
+    for (int i = 0; i < 3; i++)
+        s->bounds_lo[i] = -1e3f, s->bounds_hi[i] = 1e3f;
+    return true;
+}
+
+void scene_compute_bounds(Scene *s)
+{
+    if (s->bounds_ready || !s->dist)
+        return;
+    s->bounds_ready = true;
+    if (field_bounds(s->dist, s->bounds_lo, s->bounds_hi)) {
         s->bounded = true;
         for (int i = 0; i < 3; i++)
             if (s->bounds_lo[i] <= -1e3f || s->bounds_hi[i] >= 1e3f)
@@ -1485,7 +1583,6 @@ static bool lower_root(Eval *ev)
             s->bounds_lo[i] = -1, s->bounds_hi[i] = 1;
         s->bounded = true;
     }
-    return true;
 }
 
 Scene *scene_build(Program *prog, DiagCtx *diag, bool scene_required)

@@ -146,14 +146,19 @@ struct Scene {
     float lipschitz;                     /* the root's L: the marcher steps by d / L */
     Tape *dist;                          /* output 0: distance */
     Tape *mat;                           /* outputs: distance, then MAT_CHANNELS */
-    float bounds_lo[3], bounds_hi[3];    /* of the root (clamped to a ±1e3 search box) */
-    bool bounded;                        /* false when the root reaches the search box */
+    float bounds_lo[3], bounds_hi[3];    /* of the root, in a ±1e3 search box: valid only */
+    bool bounded;                        /* after scene_compute_bounds (false when the root */
+    bool bounds_ready;                   /* reaches the search box) */
     struct SceneState *state;            /* the evaluator's globals (REPL) */
 };
 
 /* Builds the scene.  scene_required: false for the REPL without a scene
  * statement (root then NULL).  Returns NULL on error (diagnostics in diag). */
 Scene *scene_build(Program *prog, DiagCtx *diag, bool scene_required);
+
+/* Fills bounds_lo/hi and bounded (interval search: costs up to a few
+ * hundred ms on big scenes, so only commands that need it call it). */
+void scene_compute_bounds(Scene *s);
 
 /* The distance tape of any node (REPL, audit); tagged by shape id. */
 Tape *scene_shape_tape(Scene *s, Shape *sh);

@@ -1,0 +1,224 @@
+/* test_scene.c: the compile-time evaluator and its lowering to tapes.
+ *
+ * Each test builds a scene from source text (with the real prelude) and
+ * checks the distance tape, the material tape, the shape tree and the
+ * bounds against values worked out by hand. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <cmocka.h>
+
+#include "scene.h"
+
+#include <math.h>
+#include <string.h>
+
+typedef struct Built {
+    Arena *arena;
+    DiagCtx *diag;
+    Scene *scene;
+} Built;
+
+static Built build(const char *src)
+{
+    Built b = {arena_new(), diag_new(), NULL};
+    bool io = false;
+    Program *p = sema_load(b.arena, b.diag, "test.sdf", src, &io);
+    if (p && diag_error_count(b.diag) == 0)
+        b.scene = scene_build(p, b.diag, true);
+    if (!b.scene)
+        diag_print(b.diag, stderr);
+    return b;
+}
+
+static void done(Built *b)
+{
+    diag_free(b->diag);
+    arena_free(b->arena);
+}
+
+static float at(Scene *s, float x, float y, float z)
+{
+    TapeScratch *scr = tape_scratch_new(s->dist);
+    float d = tape_eval1(s->dist, scr, x, y, z);
+    tape_scratch_free(scr);
+    return d;
+}
+
+/* The first error message, or "" */
+static const char *first_error(Built *b)
+{
+    for (int i = 0; i < diag_count(b->diag); i++)
+        if (diag_get(b->diag, i)->level == DIAG_ERROR)
+            return diag_get(b->diag, i)->msg;
+    return "";
+}
+
+static void test_sphere_distance(void **state)
+{
+    (void)state;
+    Built b = build("scene sphere(1.5);");
+    assert_non_null(b.scene);
+    assert_float_equal(at(b.scene, 3, 0, 0), 1.5f, 1e-6);
+    assert_float_equal(at(b.scene, 0, 0, 0), -1.5f, 1e-6);
+    assert_float_equal(at(b.scene, 1, 2, 2), 1.5f, 1e-6);
+    assert_int_equal(b.scene->root->field, FIELD_EXACT);
+    assert_float_equal(b.scene->lipschitz, 1.0f, 0);
+    done(&b);
+}
+
+static void test_constants_fold(void **state)
+{
+    (void)state;
+    /* everything but the point folds: the tape is small */
+    Built b = build("let r = 0.25 * 4.0 + sin(0.0);\n"
+                    "fn radius(k: float) -> float { var a = 0.0; for i in 0..4 { a = a + k; } return a; }\n"
+                    "scene sphere(r * radius(0.5));");
+    assert_non_null(b.scene);
+    assert_float_equal(at(b.scene, 5, 0, 0), 3.0f, 1e-6);
+    assert_true(b.scene->dist->ncode < 12);
+    done(&b);
+}
+
+static void test_point_dependent_if_and_break(void **state)
+{
+    (void)state;
+    /* f = the number of i in 0..8 with i < 3 + x, stopped by break */
+    Built b = build("fn count(p: vec3) -> float {\n"
+                    "    var n = 0.0;\n"
+                    "    for i in 0..8 {\n"
+                    "        if float(i) >= 3.0 + p.x { break; }\n"
+                    "        n = n + 1.0;\n"
+                    "    }\n"
+                    "    return n;\n"
+                    "}\n"
+                    "scene sdf(p) { if p.y > 0.0 { return count(p); } else { return -count(p); } };");
+    assert_non_null(b.scene);
+    assert_float_equal(at(b.scene, 0, 1, 0), 3.0f, 0);
+    assert_float_equal(at(b.scene, 2, 1, 0), 5.0f, 0);
+    assert_float_equal(at(b.scene, 1.5f, -1, 0), -5.0f, 0);
+    assert_float_equal(at(b.scene, 100, 1, 0), 8.0f, 0);
+    done(&b);
+}
+
+static void test_union_and_bounds(void **state)
+{
+    (void)state;
+    Built b = build("scene sphere(1).translate([2, 0, 0]) | sphere(0.5).translate([-2, 0, 0]);");
+    assert_non_null(b.scene);
+    assert_float_equal(at(b.scene, 0, 0, 0), 1.0f, 1e-6);
+    assert_float_equal(at(b.scene, -2, 0, 0), -0.5f, 1e-6);
+    /* bounds enclose both spheres, and not much more */
+    scene_compute_bounds(b.scene);
+    assert_true(b.scene->bounds_lo[0] <= -2.5f && b.scene->bounds_lo[0] > -3.5f);
+    assert_true(b.scene->bounds_hi[0] >= 3.0f && b.scene->bounds_hi[0] < 4.0f);
+    assert_true(b.scene->bounds_hi[1] >= 1.0f && b.scene->bounds_hi[1] < 2.0f);
+    assert_true(b.scene->bounded);
+    done(&b);
+}
+
+static void test_lipschitz_annotations(void **state)
+{
+    (void)state;
+    Built b = build("let w = sdf(p) { return p.y - 0.5 * sin(3.0 * p.x); }.lipschitz(2.5);\n"
+                    "scene w | sphere(1);");
+    assert_non_null(b.scene);
+    assert_float_equal(b.scene->lipschitz, 2.5f, 0);
+    assert_int_equal(b.scene->root->field, FIELD_LIPSCHITZ);
+    done(&b);
+}
+
+static void test_material_follows_min(void **state)
+{
+    (void)state;
+    Built b = build("scene sphere(1).translate([2, 0, 0]).color([1, 0, 0]) | "
+                    "sphere(1).translate([-2, 0, 0]).color([0, 0, 1]);");
+    assert_non_null(b.scene);
+    assert_true(b.scene->has_material);
+    TapeScratch *scr = tape_scratch_new(b.scene->mat);
+    float x[2] = {2, -2}, y[2] = {0, 0}, z[2] = {0, 0};
+    float o[1 + MAT_CHANNELS][2];
+    float *outs[1 + MAT_CHANNELS];
+    for (int i = 0; i < 1 + MAT_CHANNELS; i++)
+        outs[i] = o[i];
+    tape_eval(b.scene->mat, scr, x, y, z, 2, outs);
+    tape_scratch_free(scr);
+    assert_float_equal(o[1 + MAT_R][0], 1, 0);
+    assert_float_equal(o[1 + MAT_B][0], 0, 0);
+    assert_float_equal(o[1 + MAT_R][1], 0, 0);
+    assert_float_equal(o[1 + MAT_B][1], 1, 0);
+    done(&b);
+}
+
+static void test_blocks(void **state)
+{
+    (void)state;
+    Built b = build("camera { from: [1, 2, 3]; at: [0, 1, 0]; fov: 60; }\n"
+                    "light { dir: [0, -1, 0]; shadow: soft(8); }\n"
+                    "light { pos: [0, 5, 0]; color: [1, 0.5, 0.25]; intensity: 2; }\n"
+                    "render { size: [320, 200]; ao: 4; fog: 0.1; background: [0, 0, 0]; }\n"
+                    "scene sphere(1);");
+    assert_non_null(b.scene);
+    assert_float_equal(b.scene->camera.fov, 60, 0);
+    assert_float_equal(b.scene->camera.from[2], 3, 0);
+    assert_int_equal(b.scene->nlights, 2);
+    assert_int_equal(b.scene->lights[0].shadow, SHADOW_SOFT);
+    assert_float_equal(b.scene->lights[0].shadow_k, 8, 0);
+    assert_float_equal(b.scene->lights[0].dir[1], -1, 0);
+    assert_int_equal(b.scene->lights[1].kind, LIGHT_POINT);
+    assert_int_equal(b.scene->render.width, 320);
+    assert_int_equal(b.scene->render.height, 200);
+    assert_int_equal(b.scene->render.ao, 4);
+    done(&b);
+}
+
+static void test_out_of_range(void **state)
+{
+    (void)state;
+    Built b = build("render { size: [0, 10]; }\nscene sphere(1);");
+    assert_null(b.scene);
+    assert_non_null(strstr(first_error(&b), "size"));
+    done(&b);
+    Built c = build("fn ball(r: float) -> shape { require(r >= 0.0, \"radius must not be negative\");"
+                    " return sphere(r); }\nscene ball(-1);");
+    assert_null(c.scene);
+    assert_string_equal(first_error(&c), "radius must not be negative");
+    /* reported at the user's call, line 2 */
+    assert_int_equal(diag_get(c.diag, 0)->loc.line, 2);
+    done(&c);
+}
+
+static void test_repl_eval(void **state)
+{
+    (void)state;
+    Built b = build("let s = sphere(1);\nscene s;");
+    assert_non_null(b.scene);
+    Arena *a = b.arena;
+    ReplInput in = {0};
+    bool incomplete = false;
+    assert_true(parse_repl_input(a, b.diag, "<repl>", "s([3, 0, 0])", &in, &incomplete));
+    assert_non_null(in.expr);
+    assert_true(sema_check_expr(b.scene->prog, b.diag, in.expr));
+    Value v;
+    assert_true(scene_eval_expr(b.scene, b.diag, in.expr, &v));
+    float c[4];
+    assert_true(value_const(b.scene, &v, c));
+    assert_float_equal(c[0], 2.0f, 1e-6);
+    done(&b);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_sphere_distance),
+        cmocka_unit_test(test_constants_fold),
+        cmocka_unit_test(test_point_dependent_if_and_break),
+        cmocka_unit_test(test_union_and_bounds),
+        cmocka_unit_test(test_lipschitz_annotations),
+        cmocka_unit_test(test_material_follows_min),
+        cmocka_unit_test(test_blocks),
+        cmocka_unit_test(test_out_of_range),
+        cmocka_unit_test(test_repl_eval),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
