@@ -2015,6 +2015,18 @@ static const StdlibFile *std_find(const char *name)
     return NULL;
 }
 
+/* The stdlib module nearest to a misspelt name, or NULL. */
+static const char *nearest_module(const char *name)
+{
+    const StdlibFile *files = test_nstdlib >= 0 ? test_stdlib : stdlib_files;
+    int n = test_nstdlib >= 0 ? test_nstdlib : stdlib_nfiles;
+    const char *cands[64];
+    int k = 0;
+    for (int i = 0; i < n && k < 64; i++)
+        cands[k++] = files[i].name;
+    return nearest(name, cands, k);
+}
+
 /* Reads a whole stream into the arena; NULL with errno set on failure. */
 static char *read_stream(Arena *a, FILE *f)
 {
@@ -2101,7 +2113,12 @@ static Module *resolve_import(Checker *C, Module *m, Item *it)
         display = file[0] == '/' ? file : arena_printf(C->arena, "%s/%s", dir, file);
         char *real = m->is_stdlib ? NULL : realpath(display, NULL);
         if (!real) {
-            if (plain)
+            const char *near = plain ? nearest_module(s) : NULL;
+            if (near)
+                diag_error(C->diag, loc,
+                           "cannot find module '%s' (looked in the stdlib and %s); did you mean '%s'?",
+                           s, display, near);
+            else if (plain)
                 diag_error(C->diag, loc, "cannot find module '%s' (looked in the stdlib and %s)", s,
                            display);
             else
