@@ -1,0 +1,1019 @@
+/* render.c: the CPU renderer (see render.h).
+ *
+ * A render is a grid of 16x16 tiles taken by worker threads from a shared
+ * counter.  A tile is shaded one sub-pixel sample at a time: its rays form
+ * one packet, marched together (every step evaluates the distance tape once
+ * for all still-active rays through tape_eval), then normals, materials,
+ * shadow rays, AO samples and reflection rays are evaluated in batches for
+ * the packet's hits.  Only what the scene declares is done.  Each pixel is
+ * a function of its own rays only, and the counters are integers, so the
+ * image and the stats are the same for every thread count.
+ *
+ * Numerics (BRIEF §7):
+ *   - sphere tracing by relax * |d| / L, with the safe fallback of
+ *     over-relaxed sphere tracing: when the ball at the new point and the
+ *     ball at the previous point do not overlap (or the sign flipped), go
+ *     back to the last safe point, take the plain step and stop relaxing;
+ *   - hit when d < max(eps * footprint * t, eps_floor), footprint the pixel
+ *     size at unit distance, 2 tan(fov/2) / H: RenderSettings.eps counts
+ *     pixel footprints (the scene default 0.5 is half a pixel);
+ *   - rays are clipped to the scene's bounding box (padded by the hit
+ *     threshold at max_dist) when the scene is bounded: a ray that misses
+ *     the box costs no evaluation;
+ *   - a NaN distance ends the ray as a miss; normalize(0) falls back to
+ *     facing the ray; every pixel is checked finite.
+ * Normals: central differences (6 evaluations), tetrahedron (4), or dual
+ * numbers (tape_eval_grad: the exact derivative of the float code, one
+ * evaluation), the step h = max(footprint(t) / 2, 4e-5 * max(1, |p|)).
+ */
+#include "render.h"
+
+#include <math.h>
+#include <pthread.h>
+#include <stdio.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+enum { TILE = 16 };
+
+enum { EV_PRIMARY, EV_NORMAL, EV_SHADOW, EV_AO, EV_REFLECT, EV_MATERIAL, EV_COUNT };
+
+/* ---- small vector helpers ------------------------------------------------- */
+
+static float dot3(const float a[3], const float b[3]) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+
+static void cross3(const double a[3], const double b[3], double out[3])
+{
+    out[0] = a[1] * b[2] - a[2] * b[1];
+    out[1] = a[2] * b[0] - a[0] * b[2];
+    out[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+static bool normalize3d(double v[3])
+{
+    double l = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+    if (!(l > 0) || !isfinite(l))
+        return false;
+    for (int i = 0; i < 3; i++)
+        v[i] /= l;
+    return true;
+}
+
+/* Normalises v; when v is zero or not finite, uses fallback instead. */
+static void normalize_or(float v[3], const float fallback[3])
+{
+    float l = sqrtf(dot3(v, v));
+    if (!(l > 0) || !isfinite(l)) {
+        memcpy(v, fallback, 3 * sizeof(float));
+        return;
+    }
+    for (int i = 0; i < 3; i++)
+        v[i] /= l;
+}
+
+static float clampf(float v, float lo, float hi) { return v < lo ? lo : v > hi ? hi : v; }
+
+/* ---- camera --------------------------------------------------------------- */
+
+/* forward, right, up of a camera; degenerate set-ups get sane substitutes
+ * (from == at looks down -z; up parallel to the view picks another up). */
+static void camera_basis(const Camera *cam, double fw[3], double rt[3], double up[3])
+{
+    for (int i = 0; i < 3; i++)
+        fw[i] = (double)cam->at[i] - (double)cam->from[i];
+    if (!normalize3d(fw))
+        fw[0] = 0, fw[1] = 0, fw[2] = -1;
+    double wup[3] = { cam->up[0], cam->up[1], cam->up[2] };
+    if (!normalize3d(wup))
+        wup[0] = 0, wup[1] = 1, wup[2] = 0;
+    cross3(fw, wup, rt);
+    if (!normalize3d(rt)) {
+        double alt[3] = { 0, 0, fabs(fw[2]) < 0.9 ? -1 : 0 };
+        if (alt[2] == 0)
+            alt[0] = 1;
+        cross3(fw, alt, rt);
+        normalize3d(rt);
+    }
+    cross3(rt, fw, up);
+}
+
+void camera_ray(const Camera *cam, int width, int height, float px, float py,
+                float origin[3], float dir[3])
+{
+    double fw[3], rt[3], up[3];
+    camera_basis(cam, fw, rt, up);
+    double fov = cam->fov > 0 && cam->fov < 180 ? cam->fov : 45.0;
+    double tf = tan(fov * 3.14159265358979323846 / 360.0);
+    double w = width > 0 ? width : 1, h = height > 0 ? height : 1;
+    double x = (2.0 * px / w - 1.0) * (w / h) * tf;
+    double y = (1.0 - 2.0 * py / h) * tf;
+    double d[3];
+    for (int i = 0; i < 3; i++)
+        d[i] = fw[i] + x * rt[i] + y * up[i];
+    normalize3d(d);
+    for (int i = 0; i < 3; i++) {
+        origin[i] = cam->from[i];
+        dir[i] = (float)d[i];
+    }
+}
+
+/* Size of a pixel at unit distance along the view. */
+static float pixel_footprint(const Camera *cam, int height)
+{
+    double fov = cam->fov > 0 && cam->fov < 180 ? cam->fov : 45.0;
+    return (float)(2.0 * tan(fov * 3.14159265358979323846 / 360.0) / (height > 0 ? height : 1));
+}
+
+MarchParams march_params(const Scene *s, const RenderSettings *rs)
+{
+    MarchParams mp;
+    mp.eps = (rs->eps > 0 ? rs->eps : 0.5f) * pixel_footprint(&s->camera, rs->height);
+    mp.eps_floor = rs->eps_floor > 0 ? rs->eps_floor : 1e-5f;
+    mp.relax = rs->relax >= 1 && rs->relax < 2 ? rs->relax : 1.0f;
+    mp.max_dist = rs->max_dist > 0 ? rs->max_dist : 100.0f;
+    mp.lipschitz = s->lipschitz >= 1 ? s->lipschitz : 1.0f;
+    mp.max_steps = rs->max_steps > 0 ? rs->max_steps : 256;
+    return mp;
+}
+
+/* ---- per-thread context ------------------------------------------------------ */
+
+typedef struct Counters {
+    uint64_t evals[EV_COUNT];
+    uint64_t rays, steps, stuck;
+    uint64_t *hist;                      /* primary rays by step count, max_steps + 1 bins */
+} Counters;
+
+typedef struct Ctx {
+    const Scene *scene;
+    const RenderSettings *rs;
+    const Tape *dist;
+    MarchParams mp;
+    float footprint;
+    bool clip;                           /* rays clipped to the box */
+    float box_lo[3], box_hi[3];
+    TapeScratch *ds, *ms;
+    Counters c;
+    float *x, *y, *z, *v;                /* point batch */
+    int cap;
+    double *xd, *yd, *zd, *vd;
+    int capd;
+} Ctx;
+
+static void ensure_points(Ctx *c, int n)
+{
+    if (n <= c->cap)
+        return;
+    int cap = c->cap ? c->cap : 256;
+    while (cap < n)
+        cap *= 2;
+    c->x = mem_realloc(c->x, (size_t)cap * sizeof(float));
+    c->y = mem_realloc(c->y, (size_t)cap * sizeof(float));
+    c->z = mem_realloc(c->z, (size_t)cap * sizeof(float));
+    c->v = mem_realloc(c->v, (size_t)cap * sizeof(float));
+    c->cap = cap;
+}
+
+static void ensure_points_d(Ctx *c, int n)
+{
+    if (n <= c->capd)
+        return;
+    int cap = c->capd ? c->capd : 256;
+    while (cap < n)
+        cap *= 2;
+    c->xd = mem_realloc(c->xd, (size_t)cap * sizeof(double));
+    c->yd = mem_realloc(c->yd, (size_t)cap * sizeof(double));
+    c->zd = mem_realloc(c->zd, (size_t)cap * sizeof(double));
+    c->vd = mem_realloc(c->vd, (size_t)cap * sizeof(double));
+    c->capd = cap;
+}
+
+/* The distance at c->x/y/z[0..n) into c->v, counted under purpose. */
+static void eval_points(Ctx *c, int n, int purpose)
+{
+    float *out[1] = { c->v };
+    tape_eval(c->dist, c->ds, c->x, c->y, c->z, n, out);
+    c->c.evals[purpose] += (uint64_t)n;
+}
+
+static void ctx_init(Ctx *c, const Scene *s, const Tape *dist, const RenderSettings *rs,
+                     const MarchParams *mp)
+{
+    memset(c, 0, sizeof *c);
+    c->scene = s;
+    c->rs = rs;
+    c->dist = dist;
+    c->mp = *mp;
+    c->footprint = s ? pixel_footprint(&s->camera, rs ? rs->height : 1) : mp->eps;
+    c->ds = tape_scratch_new(dist);
+    if (s && s->has_material && s->mat)
+        c->ms = tape_scratch_new(s->mat);
+    if (s && s->bounded) {
+        float pad = fmaxf(mp->eps * mp->max_dist, mp->eps_floor) * 2.0f + 1e-4f;
+        c->clip = true;
+        for (int i = 0; i < 3; i++) {
+            float ext = fmaxf(fabsf(s->bounds_lo[i]), fabsf(s->bounds_hi[i]));
+            c->box_lo[i] = s->bounds_lo[i] - pad - ext * 1e-5f;
+            c->box_hi[i] = s->bounds_hi[i] + pad + ext * 1e-5f;
+        }
+    }
+}
+
+static void ctx_free(Ctx *c)
+{
+    tape_scratch_free(c->ds);
+    tape_scratch_free(c->ms);
+    mem_free(c->x);
+    mem_free(c->y);
+    mem_free(c->z);
+    mem_free(c->v);
+    mem_free(c->xd);
+    mem_free(c->yd);
+    mem_free(c->zd);
+    mem_free(c->vd);
+    mem_free(c->c.hist);
+}
+
+/* [t0, t1] of the ray inside the clip box; false when it misses. */
+static bool clip_ray(const Ctx *c, const float o[3], const float d[3], double *t0, double *t1)
+{
+    double lo = 0, hi = *t1;
+    if (!c->clip) {
+        *t0 = 0;
+        return true;
+    }
+    for (int i = 0; i < 3; i++) {
+        if (d[i] == 0) {
+            if (o[i] < c->box_lo[i] || o[i] > c->box_hi[i])
+                return false;
+            continue;
+        }
+        double a = ((double)c->box_lo[i] - o[i]) / d[i];
+        double b = ((double)c->box_hi[i] - o[i]) / d[i];
+        if (a > b) {
+            double tmp = a;
+            a = b;
+            b = tmp;
+        }
+        lo = a > lo ? a : lo;
+        hi = b < hi ? b : hi;
+    }
+    if (!(lo <= hi))
+        return false;
+    *t0 = lo;
+    *t1 = hi;
+    return true;
+}
+
+/* ---- the packet marcher -------------------------------------------------------- */
+
+typedef struct MarchOut {
+    MarchOutcome outcome;
+    float t;
+    int steps;
+} MarchOut;
+
+typedef struct RayState {
+    double t, t_prev, r_prev, step, omega, tmax;
+    int steps;
+} RayState;
+
+/* One step of the over-relaxed sphere tracer for a ray whose distance at
+ * st->t is d; returns true when the ray is finished (outcome in out). */
+static bool march_update(const MarchParams *mp, RayState *st, double d, MarchOut *out)
+{
+    st->steps++;
+    if (d != d) {                        /* NaN: nothing sensible to follow */
+        out->outcome = MARCH_MISS_FAR;
+        out->t = (float)st->t;
+        return true;
+    }
+    double r = fabs(d) / mp->lipschitz;
+    bool relaxed = st->omega > 1 && st->step > 0;
+    if (relaxed && (r + st->r_prev < st->step || d < 0)) {
+        /* the balls do not overlap: back to the last safe point, plain step */
+        st->omega = 1;
+        st->step = st->r_prev;
+        st->t = st->t_prev + st->r_prev;
+    } else {
+        double thr = fmax(fmax((double)mp->eps * st->t, (double)mp->eps_floor), 1e-30);
+        if (d < thr) {
+            out->outcome = MARCH_HIT;
+            out->t = (float)st->t;
+            return true;
+        }
+        st->t_prev = st->t;
+        st->r_prev = r;
+        st->step = st->omega * r;
+        st->t += st->step;
+        if (st->t > st->tmax) {
+            if (st->omega > 1 && st->t_prev + r < st->tmax) {
+                st->omega = 1;           /* do not leap over the end unchecked */
+                st->step = r;
+                st->t = st->t_prev + r;
+            } else {
+                out->outcome = MARCH_MISS_FAR;
+                out->t = (float)st->tmax;
+                return true;
+            }
+        }
+    }
+    if (st->steps >= mp->max_steps) {
+        out->outcome = MARCH_MISS_STEPS;
+        out->t = (float)st->t;
+        return true;
+    }
+    return false;
+}
+
+/* Marches n rays (o, d: 3n floats; tmax per ray or NULL for max_dist) as
+ * one packet.  trace (single rays) records up to max_trace steps. */
+static void march_packet(Ctx *c, const MarchParams *mp, int n, const float *o, const float *d,
+                         const float *tmax, int purpose, bool in_double, MarchOut *out,
+                         MarchStep *trace, int max_trace)
+{
+    RayState *st = mem_alloc((size_t)n * sizeof *st);
+    int *act = mem_alloc((size_t)n * sizeof *act);
+    int nact = 0;
+    for (int i = 0; i < n; i++) {
+        double t0 = 0, t1 = tmax ? tmax[i] : mp->max_dist;
+        out[i].steps = 0;
+        if (!clip_ray(c, o + 3 * i, d + 3 * i, &t0, &t1)) {
+            out[i].outcome = MARCH_MISS_FAR;
+            out[i].t = tmax ? tmax[i] : mp->max_dist;
+            continue;
+        }
+        st[i].t = st[i].t_prev = t0;
+        st[i].r_prev = st[i].step = 0;
+        st[i].omega = mp->relax;
+        st[i].tmax = t1;
+        st[i].steps = 0;
+        act[nact++] = i;
+    }
+    while (nact > 0) {
+        if (in_double) {
+            ensure_points_d(c, nact);
+            for (int k = 0; k < nact; k++) {
+                int i = act[k];
+                c->xd[k] = o[3 * i] + st[i].t * d[3 * i];
+                c->yd[k] = o[3 * i + 1] + st[i].t * d[3 * i + 1];
+                c->zd[k] = o[3 * i + 2] + st[i].t * d[3 * i + 2];
+            }
+            double *outs[1] = { c->vd };
+            tape_eval_double(c->dist, c->xd, c->yd, c->zd, nact, outs);
+            c->c.evals[purpose] += (uint64_t)nact;
+        } else {
+            ensure_points(c, nact);
+            for (int k = 0; k < nact; k++) {
+                int i = act[k];
+                c->x[k] = (float)(o[3 * i] + st[i].t * d[3 * i]);
+                c->y[k] = (float)(o[3 * i + 1] + st[i].t * d[3 * i + 1]);
+                c->z[k] = (float)(o[3 * i + 2] + st[i].t * d[3 * i + 2]);
+            }
+            eval_points(c, nact, purpose);
+        }
+        int keep = 0;
+        for (int k = 0; k < nact; k++) {
+            int i = act[k];
+            double dv = in_double ? c->vd[k] : (double)c->v[k];
+            if (trace && st[i].steps < max_trace) {
+                trace[st[i].steps].t = (float)st[i].t;
+                trace[st[i].steps].d = (float)dv;
+            }
+            if (march_update(mp, &st[i], dv, &out[i]))
+                out[i].steps = st[i].steps;
+            else
+                act[keep++] = i;
+        }
+        nact = keep;
+    }
+    mem_free(st);
+    mem_free(act);
+}
+
+/* ---- normals ----------------------------------------------------------------------- */
+
+static const float tetra_k[4][3] = { { 1, -1, -1 }, { -1, -1, 1 }, { -1, 1, -1 }, { 1, 1, 1 } };
+
+/* Gradients at n points p (3n) with steps h (n), into g (3n). */
+static void gradients(Ctx *c, int n, const float *p, const float *h, NormalMethod nm,
+                      int purpose, float *g)
+{
+    if (n == 0)
+        return;
+    if (nm == NORMALS_DUAL) {
+        ensure_points(c, 4 * n);
+        for (int i = 0; i < n; i++) {
+            c->x[i] = p[3 * i];
+            c->y[i] = p[3 * i + 1];
+            c->z[i] = p[3 * i + 2];
+        }
+        float *gx = c->v + n, *gy = c->v + 2 * n, *gz = c->v + 3 * n;
+        tape_eval_grad(c->dist, c->ds, c->x, c->y, c->z, n, NULL, gx, gy, gz);
+        c->c.evals[purpose] += (uint64_t)n;
+        for (int i = 0; i < n; i++) {
+            g[3 * i] = gx[i];
+            g[3 * i + 1] = gy[i];
+            g[3 * i + 2] = gz[i];
+        }
+        return;
+    }
+    int per = nm == NORMALS_TETRA ? 4 : 6;
+    ensure_points(c, per * n);
+    for (int i = 0; i < n; i++) {
+        for (int k = 0; k < per; k++) {
+            float off[3];
+            if (per == 4) {
+                for (int a = 0; a < 3; a++)
+                    off[a] = tetra_k[k][a] * h[i];
+            } else {
+                for (int a = 0; a < 3; a++)
+                    off[a] = a == k / 2 ? (k % 2 ? -h[i] : h[i]) : 0.0f;
+            }
+            c->x[per * i + k] = p[3 * i] + off[0];
+            c->y[per * i + k] = p[3 * i + 1] + off[1];
+            c->z[per * i + k] = p[3 * i + 2] + off[2];
+        }
+    }
+    eval_points(c, per * n, purpose);
+    for (int i = 0; i < n; i++) {
+        const float *v = c->v + per * i;
+        if (per == 4) {
+            for (int a = 0; a < 3; a++)
+                g[3 * i + a] = (tetra_k[0][a] * v[0] + tetra_k[1][a] * v[1] +
+                                tetra_k[2][a] * v[2] + tetra_k[3][a] * v[3]) / (4 * h[i]);
+        } else {
+            for (int a = 0; a < 3; a++)
+                g[3 * i + a] = (v[2 * a] - v[2 * a + 1]) / (2 * h[i]);
+        }
+    }
+}
+
+void field_gradient(const Tape *dist, TapeScratch *scratch, const float p[3],
+                    NormalMethod nm, float h, float grad[3])
+{
+    MarchParams mp = { 0 };
+    Ctx c;
+    memset(&c, 0, sizeof c);
+    c.dist = dist;
+    c.ds = scratch;
+    c.mp = mp;
+    float hh = h > 0 ? h : 1e-4f;
+    gradients(&c, 1, p, &hh, nm, EV_NORMAL, grad);
+    mem_free(c.x);
+    mem_free(c.y);
+    mem_free(c.z);
+    mem_free(c.v);
+}
+
+static float normal_step(const Ctx *c, float t, const float p[3])
+{
+    float ext = fmaxf(fmaxf(fabsf(p[0]), fabsf(p[1])), fmaxf(fabsf(p[2]), 1.0f));
+    return fmaxf(0.5f * c->footprint * t, 4e-5f * ext);
+}
+
+MarchResult march_ray(const Tape *dist, TapeScratch *scratch, const MarchParams *mp,
+                      const float o[3], const float dir[3], NormalMethod nm,
+                      MarchStep *trace, int max_trace)
+{
+    Ctx c;
+    memset(&c, 0, sizeof c);
+    c.dist = dist;
+    c.ds = scratch;
+    c.mp = *mp;
+    c.footprint = mp->eps;
+    float d[3] = { dir[0], dir[1], dir[2] };
+    const float fz[3] = { 0, 0, 1 };
+    normalize_or(d, fz);
+    MarchOut mo;
+    march_packet(&c, mp, 1, o, d, NULL, EV_PRIMARY, false, &mo, trace, max_trace);
+    MarchResult r;
+    memset(&r, 0, sizeof r);
+    r.outcome = mo.outcome;
+    r.t = mo.t;
+    r.steps = mo.steps;
+    for (int i = 0; i < 3; i++)
+        r.p[i] = (float)(o[i] + (double)mo.t * d[i]);
+    if (mo.outcome == MARCH_HIT) {
+        float h = normal_step(&c, mo.t, r.p), g[3];
+        gradients(&c, 1, r.p, &h, nm, EV_NORMAL, g);
+        float back[3] = { -d[0], -d[1], -d[2] };
+        normalize_or(g, back);
+        memcpy(r.n, g, sizeof g);
+    }
+    mem_free(c.x);
+    mem_free(c.y);
+    mem_free(c.z);
+    mem_free(c.v);
+    mem_free(c.xd);
+    mem_free(c.yd);
+    mem_free(c.zd);
+    mem_free(c.vd);
+    return r;
+}
+
+/* ---- shading -------------------------------------------------------------------------- */
+
+/* Visibility of a light from n points (origins o, directions l towards the
+ * light, tmax the distance to it): 0 or 1 for hard shadows, the penumbra
+ * min(k d / t) for soft ones.  bias: the start offset per point. */
+static void shadow_packet(Ctx *c, const Light *light, int n, const float *o, const float *l,
+                          const float *tmax, const float *bias, float *vis)
+{
+    RayState *st = mem_alloc((size_t)n * sizeof *st);
+    int *act = mem_alloc((size_t)n * sizeof *act);
+    int nact = 0;
+    const MarchParams *mp = &c->mp;
+    for (int i = 0; i < n; i++) {
+        double t0 = 0, t1 = tmax[i];
+        vis[i] = 1.0f;
+        if (!clip_ray(c, o + 3 * i, l + 3 * i, &t0, &t1))
+            continue;
+        st[i].t = t0 > bias[i] ? t0 : bias[i];
+        st[i].tmax = t1;
+        st[i].steps = 0;
+        if (st[i].t < st[i].tmax)
+            act[nact++] = i;
+    }
+    bool soft = light->shadow == SHADOW_SOFT;
+    float k = light->shadow_k > 0 ? light->shadow_k : 16.0f;
+    while (nact > 0) {
+        ensure_points(c, nact);
+        for (int j = 0; j < nact; j++) {
+            int i = act[j];
+            c->x[j] = (float)(o[3 * i] + st[i].t * l[3 * i]);
+            c->y[j] = (float)(o[3 * i + 1] + st[i].t * l[3 * i + 1]);
+            c->z[j] = (float)(o[3 * i + 2] + st[i].t * l[3 * i + 2]);
+        }
+        eval_points(c, nact, EV_SHADOW);
+        int keep = 0;
+        for (int j = 0; j < nact; j++) {
+            int i = act[j];
+            float d = c->v[j] / mp->lipschitz;
+            st[i].steps++;
+            if (d != d)
+                continue;                /* NaN: leave the point lit */
+            if (d < 0.5f * bias[i]) {
+                vis[i] = 0.0f;
+                continue;
+            }
+            if (soft)
+                vis[i] = fminf(vis[i], clampf(k * d / (float)st[i].t, 0.0f, 1.0f));
+            st[i].t += d;
+            if (st[i].t < st[i].tmax && st[i].steps < mp->max_steps)
+                act[keep++] = i;
+        }
+        nact = keep;
+    }
+    mem_free(st);
+    mem_free(act);
+}
+
+typedef struct Hit {
+    int ray;                             /* index in the batch */
+    float t, p[3], n[3], view[3];        /* view: towards the eye (-dir) */
+    float bias;                          /* offset for secondary rays */
+    Material m;
+} Hit;
+
+static void shade_batch(Ctx *c, int n, const float *o, const float *d, int depth, float *rgb);
+
+/* Ambient occlusion of the hits, N samples along the normal. */
+static void ambient_occlusion(Ctx *c, Hit *hits, int nh, float *ao)
+{
+    int ns = c->rs->ao;
+    float radius = c->rs->ao_radius > 0 ? c->rs->ao_radius : 0.5f;
+    ensure_points(c, nh);
+    float wsum = 0;
+    for (int i = 0; i < nh; i++)
+        ao[i] = 0;
+    for (int s = 1; s <= ns; s++) {
+        float hs = radius * (float)s / (float)ns, w = 1.0f / (float)s;
+        wsum += w;
+        for (int i = 0; i < nh; i++) {
+            c->x[i] = hits[i].p[0] + hits[i].n[0] * hs;
+            c->y[i] = hits[i].p[1] + hits[i].n[1] * hs;
+            c->z[i] = hits[i].p[2] + hits[i].n[2] * hs;
+        }
+        eval_points(c, nh, EV_AO);
+        for (int i = 0; i < nh; i++) {
+            float dd = c->v[i] / c->mp.lipschitz;
+            float occ = dd == dd ? clampf((hs - dd) / hs, 0.0f, 1.0f) : 0.0f;
+            ao[i] += w * occ;
+        }
+    }
+    for (int i = 0; i < nh; i++)
+        ao[i] = clampf(1.0f - ao[i] / wsum, 0.0f, 1.0f);
+}
+
+static void light_hits(Ctx *c, const Light *light, Hit *hits, int nh, float *rgb)
+{
+    float *L = mem_alloc((size_t)nh * 3 * sizeof(float));
+    float *atten = mem_alloc((size_t)nh * sizeof(float));
+    float *tmax = mem_alloc((size_t)nh * sizeof(float));
+    int *lit = mem_alloc((size_t)nh * sizeof(int));
+    int nlit = 0;
+    for (int i = 0; i < nh; i++) {
+        float *l = L + 3 * i;
+        if (light->kind == LIGHT_POINT) {
+            for (int a = 0; a < 3; a++)
+                l[a] = light->pos[a] - hits[i].p[a];
+            float dist2 = dot3(l, l), dist = sqrtf(dist2);
+            const float up[3] = { 0, 1, 0 };
+            normalize_or(l, up);
+            atten[i] = dist2 > 0 ? light->intensity / dist2 : 0.0f;
+            tmax[i] = dist;
+        } else {
+            for (int a = 0; a < 3; a++)
+                l[a] = -light->dir[a];
+            const float up[3] = { 0, 1, 0 };
+            normalize_or(l, up);
+            atten[i] = light->intensity;
+            tmax[i] = c->mp.max_dist;
+        }
+        if (dot3(hits[i].n, l) > 0 && atten[i] > 0)
+            lit[nlit++] = i;
+    }
+    float *vis = mem_alloc(((size_t)nlit + 1) * sizeof(float));
+    if (light->shadow != SHADOW_NONE && nlit > 0) {
+        float *so = mem_alloc((size_t)nlit * 3 * sizeof(float));
+        float *sl = mem_alloc((size_t)nlit * 3 * sizeof(float));
+        float *stm = mem_alloc((size_t)nlit * sizeof(float));
+        float *sb = mem_alloc((size_t)nlit * sizeof(float));
+        for (int j = 0; j < nlit; j++) {
+            int i = lit[j];
+            for (int a = 0; a < 3; a++) {
+                so[3 * j + a] = hits[i].p[a] + hits[i].n[a] * hits[i].bias;
+                sl[3 * j + a] = L[3 * i + a];
+            }
+            stm[j] = tmax[i];
+            sb[j] = hits[i].bias;
+        }
+        shadow_packet(c, light, nlit, so, sl, stm, sb, vis);
+        mem_free(so);
+        mem_free(sl);
+        mem_free(stm);
+        mem_free(sb);
+    } else {
+        for (int j = 0; j < nlit; j++)
+            vis[j] = 1.0f;
+    }
+    for (int j = 0; j < nlit; j++) {
+        int i = lit[j];
+        const Hit *h = &hits[i];
+        const float *l = L + 3 * i;
+        float ndl = dot3(h->n, l);
+        float scale = atten[i] * vis[j];
+        if (!(scale > 0))
+            continue;
+        float spec = 0;
+        if (h->m.v[MAT_SPECULAR] > 0) {
+            float hv[3] = { l[0] + h->view[0], l[1] + h->view[1], l[2] + h->view[2] };
+            normalize_or(hv, h->n);
+            float ndh = fmaxf(dot3(h->n, hv), 0.0f);
+            float shin = fmaxf(h->m.v[MAT_SHININESS], 0.0f);
+            spec = h->m.v[MAT_SPECULAR] * powf(ndh, shin);
+        }
+        float diff = h->m.v[MAT_DIFFUSE] * ndl;
+        for (int a = 0; a < 3; a++)
+            rgb[3 * h->ray + a] += (h->m.v[MAT_R + a] * diff + spec) * light->color[a] * scale;
+    }
+    mem_free(vis);
+    mem_free(L);
+    mem_free(atten);
+    mem_free(tmax);
+    mem_free(lit);
+}
+
+static void materials(Ctx *c, Hit *hits, int nh)
+{
+    const Scene *s = c->scene;
+    if (!c->ms) {
+        for (int i = 0; i < nh; i++)
+            hits[i].m = material_default;
+        return;
+    }
+    ensure_points(c, nh);
+    float *ch = mem_alloc((size_t)nh * (1 + MAT_CHANNELS) * sizeof(float));
+    float *outs[1 + MAT_CHANNELS];
+    for (int k = 0; k <= MAT_CHANNELS; k++)
+        outs[k] = k < s->mat->noutputs ? ch + (size_t)k * nh : NULL;
+    for (int i = 0; i < nh; i++) {
+        c->x[i] = hits[i].p[0];
+        c->y[i] = hits[i].p[1];
+        c->z[i] = hits[i].p[2];
+    }
+    tape_eval(s->mat, c->ms, c->x, c->y, c->z, nh, outs);
+    c->c.evals[EV_MATERIAL] += (uint64_t)nh;
+    for (int i = 0; i < nh; i++)
+        for (int k = 0; k < MAT_CHANNELS; k++) {
+            float v = 1 + k < s->mat->noutputs ? ch[(size_t)(1 + k) * nh + i]
+                                               : material_default.v[k];
+            hits[i].m.v[k] = isfinite(v) ? v : material_default.v[k];
+        }
+    mem_free(ch);
+}
+
+/* Colours of n rays (o, d: 3n), depth 0 for primary rays. */
+static void shade_batch(Ctx *c, int n, const float *o, const float *d, int depth, float *rgb)
+{
+    const RenderSettings *rs = c->rs;
+    const Scene *s = c->scene;
+    bool primary = depth == 0;
+    MarchOut *mo = mem_alloc((size_t)n * sizeof *mo);
+    march_packet(c, &c->mp, n, o, d, NULL, primary ? EV_PRIMARY : EV_REFLECT,
+                 rs->double_precision, mo, NULL, 0);
+    Hit *hits = mem_alloc((size_t)n * sizeof *hits);
+    int nh = 0;
+    for (int i = 0; i < n; i++) {
+        if (primary) {
+            c->c.rays++;
+            c->c.steps += (uint64_t)mo[i].steps;
+            int bin = mo[i].steps < c->mp.max_steps ? mo[i].steps : c->mp.max_steps;
+            c->c.hist[bin]++;
+            if (mo[i].outcome == MARCH_MISS_STEPS)
+                c->c.stuck++;
+        }
+        if (mo[i].outcome != MARCH_HIT) {
+            const float *bg = rs->fog > 0 ? rs->fog_color : rs->background;
+            for (int a = 0; a < 3; a++)
+                rgb[3 * i + a] = bg[a];
+            continue;
+        }
+        Hit *h = &hits[nh++];
+        memset(h, 0, sizeof *h);
+        h->ray = i;
+        h->t = mo[i].t;
+        for (int a = 0; a < 3; a++) {
+            h->p[a] = (float)(o[3 * i + a] + (double)mo[i].t * d[3 * i + a]);
+            h->view[a] = -d[3 * i + a];
+        }
+        float thr = fmaxf(c->mp.eps * h->t, c->mp.eps_floor);
+        float ext = fmaxf(fmaxf(fabsf(h->p[0]), fabsf(h->p[1])), fmaxf(fabsf(h->p[2]), 1.0f));
+        h->bias = fmaxf(2.0f * thr, 1e-4f * ext);
+    }
+    mem_free(mo);
+    if (nh > 0) {
+        float *p = mem_alloc((size_t)nh * 3 * sizeof(float));
+        float *hstep = mem_alloc((size_t)nh * sizeof(float));
+        float *g = mem_alloc((size_t)nh * 3 * sizeof(float));
+        for (int i = 0; i < nh; i++) {
+            memcpy(p + 3 * i, hits[i].p, 3 * sizeof(float));
+            hstep[i] = normal_step(c, hits[i].t, hits[i].p);
+        }
+        gradients(c, nh, p, hstep, rs->normals, primary ? EV_NORMAL : EV_REFLECT, g);
+        for (int i = 0; i < nh; i++) {
+            Hit *h = &hits[i];
+            memcpy(h->n, g + 3 * i, 3 * sizeof(float));
+            normalize_or(h->n, h->view);
+            if (dot3(h->n, h->view) < 0) {
+                /* seen from behind (a ray that started inside, a thin
+                 * sliver): shade the side that faces the ray */
+                for (int a = 0; a < 3; a++)
+                    h->n[a] = -h->n[a];
+            }
+        }
+        mem_free(p);
+        mem_free(hstep);
+        mem_free(g);
+        materials(c, hits, nh);
+
+        float *ao = NULL;
+        if (rs->ao > 0) {
+            ao = mem_alloc((size_t)nh * sizeof(float));
+            ambient_occlusion(c, hits, nh, ao);
+        }
+        for (int i = 0; i < nh; i++) {
+            const Hit *h = &hits[i];
+            float occ = ao ? ao[i] : 1.0f;
+            for (int a = 0; a < 3; a++)
+                rgb[3 * h->ray + a] = rs->ambient[a] * h->m.v[MAT_R + a] * occ +
+                                      h->m.v[MAT_EMIT_R + a];
+        }
+        mem_free(ao);
+        for (int l = 0; l < s->nlights; l++)
+            light_hits(c, &s->lights[l], hits, nh, rgb);
+
+        if (s->has_reflect && depth < rs->bounces) {
+            int nr = 0;
+            for (int i = 0; i < nh; i++)
+                nr += hits[i].m.v[MAT_REFLECT] > 0;
+            if (nr > 0) {
+                float *ro = mem_alloc((size_t)nr * 3 * sizeof(float));
+                float *rd = mem_alloc((size_t)nr * 3 * sizeof(float));
+                float *rc = mem_alloc((size_t)nr * 3 * sizeof(float));
+                int k = 0;
+                for (int i = 0; i < nh; i++) {
+                    const Hit *h = &hits[i];
+                    if (!(h->m.v[MAT_REFLECT] > 0))
+                        continue;
+                    float dn = -dot3(h->view, h->n);      /* dir . n */
+                    for (int a = 0; a < 3; a++) {
+                        ro[3 * k + a] = h->p[a] + h->n[a] * h->bias;
+                        rd[3 * k + a] = -h->view[a] - 2.0f * dn * h->n[a];
+                    }
+                    normalize_or(rd + 3 * k, h->n);
+                    k++;
+                }
+                shade_batch(c, nr, ro, rd, depth + 1, rc);
+                k = 0;
+                for (int i = 0; i < nh; i++) {
+                    const Hit *h = &hits[i];
+                    float r = h->m.v[MAT_REFLECT];
+                    if (!(r > 0))
+                        continue;
+                    r = clampf(r, 0.0f, 1.0f);
+                    for (int a = 0; a < 3; a++)
+                        rgb[3 * h->ray + a] = rgb[3 * h->ray + a] * (1 - r) + rc[3 * k + a] * r;
+                    k++;
+                }
+                mem_free(ro);
+                mem_free(rd);
+                mem_free(rc);
+            }
+        }
+        if (rs->fog > 0) {
+            for (int i = 0; i < nh; i++) {
+                const Hit *h = &hits[i];
+                float f = expf(-rs->fog * h->t);
+                for (int a = 0; a < 3; a++)
+                    rgb[3 * h->ray + a] = rgb[3 * h->ray + a] * f + rs->fog_color[a] * (1 - f);
+            }
+        }
+    }
+    mem_free(hits);
+}
+
+/* ---- tiles and threads ----------------------------------------------------------------- */
+
+typedef struct Job {
+    const Scene *scene;
+    const RenderSettings *rs;
+    MarchParams mp;
+    float *rgb;
+    int tiles_x, tiles_y, total;
+    int next, done;
+    pthread_mutex_t lock;
+    RenderProgress progress;
+    void *user;
+} Job;
+
+static void render_tile(Ctx *c, const Job *job, int tile)
+{
+    const RenderSettings *rs = job->rs;
+    int W = rs->width, H = rs->height, aa = rs->aa > 0 ? rs->aa : 1;
+    int x0 = (tile % job->tiles_x) * TILE, y0 = (tile / job->tiles_x) * TILE;
+    int x1 = x0 + TILE < W ? x0 + TILE : W, y1 = y0 + TILE < H ? y0 + TILE : H;
+    int n = (x1 - x0) * (y1 - y0);
+    float o[TILE * TILE * 3], d[TILE * TILE * 3], col[TILE * TILE * 3];
+    double sum[TILE * TILE * 3];         /* exact for equal samples: a missed pixel stays the background */
+    memset(sum, 0, sizeof sum);
+    for (int sy = 0; sy < aa; sy++)
+        for (int sx = 0; sx < aa; sx++) {
+            int k = 0;
+            for (int j = y0; j < y1; j++)
+                for (int i = x0; i < x1; i++, k++)
+                    camera_ray(&job->scene->camera, W, H, (float)i + ((float)sx + 0.5f) / (float)aa,
+                               (float)j + ((float)sy + 0.5f) / (float)aa, o + 3 * k, d + 3 * k);
+            shade_batch(c, n, o, d, 0, col);
+            for (int q = 0; q < 3 * n; q++)
+                sum[q] += col[q];
+        }
+    double nsamples = (double)(aa * aa);
+    int k = 0;
+    for (int j = y0; j < y1; j++)
+        for (int i = x0; i < x1; i++, k++)
+            for (int a = 0; a < 3; a++) {
+                float v = (float)(sum[3 * k + a] / nsamples);
+                job->rgb[3 * ((size_t)j * W + i) + a] = isfinite(v) ? v : 0.0f;
+            }
+}
+
+typedef struct Worker {
+    Job *job;
+    Ctx ctx;
+    pthread_t thread;
+} Worker;
+
+static void *worker_main(void *arg)
+{
+    Worker *w = arg;
+    Job *job = w->job;
+    for (;;) {
+        pthread_mutex_lock(&job->lock);
+        int tile = job->next < job->total ? job->next++ : -1;
+        pthread_mutex_unlock(&job->lock);
+        if (tile < 0)
+            break;
+        render_tile(&w->ctx, job, tile);
+        pthread_mutex_lock(&job->lock);
+        job->done++;
+        if (job->progress)
+            job->progress(job->user, job->done, job->total);
+        pthread_mutex_unlock(&job->lock);
+    }
+    return NULL;
+}
+
+static double now_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec * 1e3 + (double)ts.tv_nsec / 1e6;
+}
+
+void render_image(const Scene *scene, const RenderSettings *rs, int threads,
+                  float *rgb, RenderStats *stats, RenderProgress progress, void *user)
+{
+    double start = now_ms();
+    Job job;
+    memset(&job, 0, sizeof job);
+    job.scene = scene;
+    job.rs = rs;
+    job.mp = march_params(scene, rs);
+    job.rgb = rgb;
+    job.tiles_x = (rs->width + TILE - 1) / TILE;
+    job.tiles_y = (rs->height + TILE - 1) / TILE;
+    job.total = job.tiles_x * job.tiles_y;
+    job.progress = progress;
+    job.user = user;
+    pthread_mutex_init(&job.lock, NULL);
+    if (threads <= 0) {
+        long np = sysconf(_SC_NPROCESSORS_ONLN);
+        threads = np > 0 ? (int)np : 1;
+    }
+    if (threads > job.total)
+        threads = job.total > 0 ? job.total : 1;
+    if (threads > 256)
+        threads = 256;
+    Worker *ws = mem_alloc((size_t)threads * sizeof *ws);
+    for (int k = 0; k < threads; k++) {
+        ws[k].job = &job;
+        ctx_init(&ws[k].ctx, scene, scene->dist, rs, &job.mp);
+        ws[k].ctx.c.hist = mem_alloc(((size_t)job.mp.max_steps + 1) * sizeof(uint64_t));
+    }
+    int started = 0;
+    for (int k = 1; k < threads; k++)
+        if (pthread_create(&ws[k].thread, NULL, worker_main, &ws[k]) == 0)
+            started = k;
+        else
+            break;
+    worker_main(&ws[0]);
+    for (int k = 1; k <= started; k++)
+        pthread_join(ws[k].thread, NULL);
+    pthread_mutex_destroy(&job.lock);
+
+    RenderStats st;
+    memset(&st, 0, sizeof st);
+    uint64_t *hist = mem_alloc(((size_t)job.mp.max_steps + 1) * sizeof(uint64_t));
+    uint64_t steps = 0;
+    for (int k = 0; k < threads; k++) {
+        const Counters *c = &ws[k].ctx.c;
+        st.rays += c->rays;
+        st.rays_stuck += c->stuck;
+        steps += c->steps;
+        st.evals_primary += c->evals[EV_PRIMARY];
+        st.evals_normal += c->evals[EV_NORMAL];
+        st.evals_shadow += c->evals[EV_SHADOW];
+        st.evals_ao += c->evals[EV_AO];
+        st.evals_reflect += c->evals[EV_REFLECT];
+        st.evals_material += c->evals[EV_MATERIAL];
+        for (int b = 0; b <= job.mp.max_steps; b++)
+            hist[b] += c->hist[b];
+        ctx_free(&ws[k].ctx);
+    }
+    mem_free(ws);
+    st.evals_total = st.evals_primary + st.evals_normal + st.evals_shadow + st.evals_ao +
+                     st.evals_reflect + st.evals_material;
+    st.steps_mean = st.rays ? (double)steps / (double)st.rays : 0.0;
+    /* the 99th percentile: the smallest count with at least 99% of rays at or below it */
+    uint64_t need = (st.rays * 99 + 99) / 100, acc = 0;
+    for (int b = 0; b <= job.mp.max_steps && st.rays; b++) {
+        acc += hist[b];
+        if (acc >= need) {
+            st.steps_p99 = (uint64_t)b;
+            break;
+        }
+    }
+    mem_free(hist);
+    st.time_ms = now_ms() - start;
+    if (stats)
+        *stats = st;
+}
+
+void render_stats_print(const RenderStats *st, FILE *out)
+{
+    fprintf(out, "rays: %llu\n", (unsigned long long)st->rays);
+    fprintf(out, "steps.mean: %.3f\n", st->steps_mean);
+    fprintf(out, "steps.p99: %llu\n", (unsigned long long)st->steps_p99);
+    fprintf(out, "rays.stuck: %llu\n", (unsigned long long)st->rays_stuck);
+    fprintf(out, "evals.primary: %llu\n", (unsigned long long)st->evals_primary);
+    fprintf(out, "evals.normal: %llu\n", (unsigned long long)st->evals_normal);
+    fprintf(out, "evals.shadow: %llu\n", (unsigned long long)st->evals_shadow);
+    fprintf(out, "evals.ao: %llu\n", (unsigned long long)st->evals_ao);
+    fprintf(out, "evals.reflect: %llu\n", (unsigned long long)st->evals_reflect);
+    fprintf(out, "evals.total: %llu\n", (unsigned long long)st->evals_total);
+    fprintf(out, "time.ms: %.1f\n", st->time_ms);
+    fprintf(out, "evals.material: %llu\n", (unsigned long long)st->evals_material);
+}
