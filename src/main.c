@@ -368,6 +368,7 @@ static double now_ms(void)
 
 static int cmd_render(const Options *o, Loaded *l)
 {
+    scene_compute_bounds(l->scene);     /* lets the renderer skip rays that miss the box */
     RenderSettings rs = settings_with_overrides(l->scene, o);
     size_t n = (size_t)rs.width * (size_t)rs.height * 3;
     float *rgb = mem_alloc(n * sizeof(float));
