@@ -205,6 +205,28 @@ static bool blank(const char *t)
     return t[strspn(t, " \t\r\n")] == '\0';
 }
 
+/* The end of text without its trailing white space and complete comments
+ * (an unterminated comment counts as text); the start when nothing else. */
+static const char *code_end(const char *t)
+{
+    const char *end = t;
+    while (*t) {
+        if (t[0] == '/' && t[1] == '/') {
+            t += strcspn(t, "\n");
+        } else if (t[0] == '/' && t[1] == '*' && strstr(t + 2, "*/")) {
+            t = strstr(t + 2, "*/") + 2;
+        } else if (strchr(" \t\r\n", *t)) {
+            t++;
+        } else {
+            end = ++t;
+        }
+    }
+    return end;
+}
+
+/* Only white space and comments: nothing to evaluate. */
+static bool no_code(const char *t) { return code_end(t) == t; }
+
 /* Parses text as one input: 1 parsed, 0 error (reported), -1 unfinished. */
 static int parse_input(Session *s, const char *text, ReplInput *ri)
 {
@@ -558,10 +580,13 @@ static bool session_load(Session *s, const char *path, const char *verb)
     if (prog && diag_error_count(diag) == 0)
         scene = scene_build(prog, diag, false);
     bool ok = scene && diag_error_count(diag) == 0;
+    bool said = diag_error_count(diag) > 0;
     print_all(s, diag);
     if (!ok) {
-        if (!prog && diag_error_count(diag) == 0)
+        if (!said)
             fprintf(s->out, "error: cannot load %s\n", path ? path : "the prelude");
+        if (verb && s->prog)
+            fprintf(s->out, "not %s: the session goes on with the scene it had\n", verb);
         diag_free(diag);
         arena_free(arena);
         return false;
@@ -698,7 +723,8 @@ static int open_brackets(const char *t)
 
 static InputStatus cmd_trace(Session *s, char *text, size_t cmd, size_t arg)
 {
-    if (open_brackets(text + arg) > 0)
+    const char *end = code_end(text + arg);
+    if (open_brackets(text + arg) > 0 || (end > text + arg && end[-1] == ','))
         return INPUT_MORE;
     /* ":trace o, dir" is parsed as "t(    o, dir\n)": a call whose
      * arguments keep their columns. */
@@ -1027,6 +1053,8 @@ int repl_run(const char *scene_path, FILE *in, FILE *out, bool interactive)
         if (!session_load(&s, NULL, NULL))
             return 1;
         s.path = scene_path ? mem_strdup(scene_path) : NULL;
+        if (scene_path)
+            fprintf(out, "not loaded: %s; the prelude only until :reload\n", scene_path);
     }
     char *history = interactive ? history_path() : NULL;
     if (interactive) {
@@ -1050,7 +1078,7 @@ int repl_run(const char *scene_path, FILE *in, FILE *out, bool interactive)
         append(&input, &len, line);
         mem_free(line);
         lines++;
-        if (blank(input)) {
+        if (no_code(input)) {
             len = 0;
             lines = 0;
             continue;

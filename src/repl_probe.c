@@ -119,6 +119,10 @@ static void print_stop(FILE *out, const MarchParams *mp, const MarchResult *r, c
         break;
     }
     case MARCH_MISS_FAR:
+        if (last && isnan(last->d)) {
+            fputs("stopped: miss, the distance is NaN here\n", out);
+            break;
+        }
         fprintf(out, "stopped: miss, t = %.9g passed max_dist = %.9g\n", (double)r->t,
                 (double)mp->max_dist);
         break;
@@ -151,7 +155,10 @@ void probe_trace(Probe *p, const float o[3], const float dir[3], FILE *out)
         const Shape *leaf = probe_leaf_at(p, x);
         fprintf(out, "%4d  %15.9g  %15.9g  %s", i, (double)st->t, (double)st->d,
                 leaf ? probe_node_label(leaf) : "?");
-        if (last && ((last->d > 0 && st->d < 0) || (last->d < 0 && st->d > 0)))
+        /* Past the surface by more than the hit threshold: a step was
+         * longer than the distance (a bound too small, or relaxation). */
+        float thr = fmaxf(mp.eps * st->t, mp.eps_floor);
+        if (last && last->d > 0 && st->d < -thr)
             fputs("  <- overshoot: d changed sign", out);
         fputc('\n', out);
         last = st;

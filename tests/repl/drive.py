@@ -30,7 +30,7 @@ MARK_OUT = "7777777.5"   # %.9g of 7777777.5 as a float
 
 
 def main():
-    sdfc, case = sys.argv[1], sys.argv[2]
+    sdfc, case = os.path.abspath(sys.argv[1]), sys.argv[2]
     update = "--update" in sys.argv[3:]
     here = os.path.dirname(os.path.abspath(case))
     with open(case) as f:

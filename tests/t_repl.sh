@@ -1,0 +1,86 @@
+#!/bin/bash
+# t_repl.sh BUILD_DIR: the REPL, scripted (stdin not a terminal).
+#
+#   1. golden sessions: every tests/repl/*.in through tests/repl/drive.py
+#      against its .out (REPL_UPDATE=1 writes the .out files instead: then
+#      read them, they are the specification);
+#   2. d(p) in the REPL prints exactly what `sdfc --at` prints, for several
+#      scenes and points, in both spellings d(x, y, z) and d([x, y, z]);
+#   3. the prompt-less mode: one line of output per input line.
+# Prints `N passed, M failed`; exit status 1 when something failed.
+set -u
+cd "$(dirname "$0")/.."
+. tests/lib.sh
+SDFC=$(sdfc_bin "${1:-build}")
+need python3
+if [ ! -x "$SDFC" ]; then
+    echo "FAIL: no binary $SDFC"
+    exit 1
+fi
+
+passed=0 failed=0
+ok() { passed=$((passed + 1)); }
+bad() { echo "FAIL: $*"; failed=$((failed + 1)); }
+
+# 1. golden sessions
+for case in tests/repl/*.in; do
+    [ -e "$case" ] || continue
+    if [ "${REPL_UPDATE:-0}" = 1 ]; then
+        python3 tests/repl/drive.py "$SDFC" "$case" --update && echo "updated ${case%.in}.out"
+        continue
+    fi
+    if python3 tests/repl/drive.py "$SDFC" "$case"; then ok; else bad "golden $case"; fi
+done
+
+# 2. d(p) == sdfc --at, string for string
+points=("0,0,0" "1.5,0.25,-0.75" "0.1,-0.37,2.5" "-3,4,0.001" "100,-20,7.25" "0.70710678,0.70710678,0")
+for scene in examples/sphere.sdf examples/cube.sdf examples/torus.sdf examples/twist.sdf \
+             examples/smooth.sdf tests/repl/basic.sdf; do
+    [ -f "$scene" ] || continue
+    args=() input=""
+    for p in "${points[@]}"; do
+        args+=(--at "$p")
+        IFS=, read -r x y z <<<"$p"
+        input+="d($x, $y, $z)"$'\n'"d([$x, $y, $z])"$'\n'
+    done
+    want=$("$SDFC" "${args[@]}" "$scene" 2>&1)
+    st=$?
+    if [ $st -ne 0 ]; then
+        bad "sdfc --at on $scene exited $st: $want"
+        continue
+    fi
+    got=$(printf '%s' "$input" | "$SDFC" --repl "$scene" 2>&1)
+    # each --at line appears twice in the REPL's output (two spellings)
+    doubled=$(printf '%s\n' "$want" | sed 'p')
+    if [ "$got" = "$doubled" ]; then
+        ok
+    else
+        bad "d(p) differs from --at on $scene"
+        diff <(printf '%s\n' "$doubled") <(printf '%s\n' "$got") | head -20
+    fi
+done
+
+# 3. one result per input line, no prompt, no banner
+got=$(printf '1 + 2\nlet r = 0.5;\n[1, 2, 3] * r\nnosuchname\n:type r\n' | "$SDFC" --repl 2>&1)
+n=$(printf '%s\n' "$got" | wc -l)
+if [ "$n" -eq 5 ] && [ "$(printf '%s\n' "$got" | head -n 1)" = 3 ]; then
+    ok
+else
+    bad "plain mode: expected 5 lines starting with 3, got:"
+    printf '%s\n' "$got"
+fi
+case "$got" in
+    *"sdf>"*) bad "plain mode printed a prompt" ;;
+    *) ok ;;
+esac
+
+# end of input without :quit exits 0, and so does :quit with input after it
+if printf 'd(1, 0, 0)\n' | "$SDFC" --repl tests/repl/basic.sdf >/dev/null 2>&1 &&
+   [ "$(printf ':quit\n1 + 1\n' | "$SDFC" --repl 2>&1)" = "" ]; then
+    ok
+else
+    bad ":quit or end of input"
+fi
+
+echo "$passed passed, $failed failed"
+[ "$failed" -eq 0 ]
