@@ -1844,7 +1844,10 @@ static void gen_init(Gen *g, const Scene *s, DiagCtx *diag)
     static const char *const ours[] = {"sdfc_expr", "sdfc_scene", "sdfc_surface", "sdfc_march",
         "sdfc_normal", "sdfc_shadow", "sdfc_ao", "sdfc_fog", "sdfc_shade", "sdfc_camera",
         "sdfc_render", "sdfc_color", "sdfc_srgb", "sdfc_trace", "sdfc_light", "sdfc_reflect",
-        "sdfc_pixel", "sdfc_sky", "sdfc_hit"};
+        "sdfc_pixel", "sdfc_sky", "sdfc_hit", "sdfc_slab", "sdfc_clip", "sdfc_footprint",
+        "sdfc_CAM_FROM", "sdfc_CAM_FORWARD", "sdfc_CAM_RIGHT", "sdfc_CAM_UP", "sdfc_TAN_HALF_FOV",
+        "sdfc_LIPSCHITZ", "sdfc_EPS", "sdfc_EPS_FLOOR", "sdfc_MAX_STEPS", "sdfc_MAX_DIST",
+        "sdfc_RELAX", "sdfc_BACKGROUND", "sdfc_AMBIENT", "sdfc_BOX_LO", "sdfc_BOX_HI"};
     for (size_t i = 0; i < sizeof ours / sizeof ours[0]; i++)
         name_reserve(g, ours[i]);
 }

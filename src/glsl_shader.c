@@ -1,16 +1,26 @@
 /* glsl_shader.c: the whole-shader part of the GLSL backend.
  *
  * After the scene functions (src/glsl.c) a FULL or SHADERTOY shader needs
- * the camera of BRIEF §3, the marcher, normals and the shading pipeline of
- * the CPU renderer (src/render.h), with the scene's values written in as
- * constants.  Only what the scene declares is written: no sdfc_shadow
- * without a light's shadow, no sdfc_ao without ao, no fog without fog, no
- * reflection loop without a reflective material, no sample loop without
- * aa > 1, no uTime (nothing here animates).
+ * the camera of BRIEF §3 and the renderer of src/render.c, step for step:
+ * the ray clipped to the scene's bounding box, the over-relaxed sphere
+ * tracer with its fallback (d / L, hit below max(eps * footprint * t,
+ * floor)), normals by the same differences and step, the same secondary
+ * ray offsets, the same lighting sums, AO weights, shadow penumbra, fog and
+ * reflection blend.  GLSL has no recursion, so reflections are the loop
+ * col = sum over depths of (product of the reflectivities and fog factors
+ * above) * (local colour), which is the CPU's recursion unrolled.
+ *
+ * Only what the scene declares is written: no sdfc_shadow without a light's
+ * shadow, no sdfc_ao without ao, no fog without fog, no reflection loop
+ * without a reflective material, no sample loop without aa > 1, no uTime
+ * (nothing here animates).  The pixel footprint comes from the resolution
+ * at run time, so a shader rendered at another size marches like a CPU
+ * render at that size.
  *
  * FULL writes linear light into fragColor (a float framebuffer in the
- * cross-check harness; the caller encodes); SHADERTOY encodes sRGB itself,
- * as Shadertoy shows fragColor as is.
+ * cross-check harness); SHADERTOY encodes sRGB itself, as Shadertoy shows
+ * fragColor as is.  Normals `dual` (exact derivatives of the tape) have no
+ * GLSL counterpart: central differences are written instead.
  */
 #include "glsl_priv.h"
 
@@ -39,210 +49,378 @@ static bool any_shadow(const Scene *s)
     return false;
 }
 
-static void write_constants(GlslBuf *b, const Scene *s, const RenderSettings *rs)
+/* The marching parameters as render.c's march_params derives them. */
+typedef struct Params {
+    float tan_half, eps, eps_floor, relax, max_dist, lipschitz;
+    int max_steps;
+} Params;
+
+static Params params(const Scene *s, const RenderSettings *rs)
 {
-    const Camera *c = &s->camera;
-    gbuf_puts(b, "\n// ---- camera, marcher and shading (the CPU renderer's model) ----\n");
-    gbuf_puts(b, "const vec3 sdfc_CAM_FROM = "); vec3_lit(b, c->from); gbuf_puts(b, ";\n");
-    gbuf_puts(b, "const vec3 sdfc_CAM_AT = "); vec3_lit(b, c->at); gbuf_puts(b, ";\n");
-    float up[3] = {c->up[0], c->up[1], c->up[2]};
-    if (up[0] == 0 && up[1] == 0 && up[2] == 0)
-        up[1] = 1;
-    gbuf_puts(b, "const vec3 sdfc_CAM_UP = "); vec3_lit(b, up); gbuf_puts(b, ";\n");
-    gbuf_printf(b, "const float sdfc_TAN_HALF_FOV = %s;\n",
-                f1((float)tan(c->fov * M_PI / 360.0)).s);
-    gbuf_printf(b, "const float sdfc_LIPSCHITZ = %s;\n", f1(s->lipschitz >= 1 ? s->lipschitz : 1).s);
-    gbuf_printf(b, "const float sdfc_EPS = %s;        // hit: d < eps * t * pixel footprint\n", f1(rs->eps).s);
-    gbuf_printf(b, "const float sdfc_EPS_FLOOR = %s;  // ... or d < this\n", f1(rs->eps_floor).s);
-    gbuf_printf(b, "const int sdfc_MAX_STEPS = %d;\n", rs->max_steps > 0 ? rs->max_steps : 1);
-    gbuf_printf(b, "const float sdfc_MAX_DIST = %s;\n", f1(rs->max_dist).s);
-    if (rs->relax > 1)
-        gbuf_printf(b, "const float sdfc_RELAX = %s;\n", f1(rs->relax).s);
-    gbuf_puts(b, "const vec3 sdfc_BACKGROUND = "); vec3_lit(b, rs->background); gbuf_puts(b, ";\n");
-    gbuf_puts(b, "const vec3 sdfc_AMBIENT = "); vec3_lit(b, rs->ambient); gbuf_puts(b, ";\n");
+    Params p;
+    double fov = s->camera.fov > 0 && s->camera.fov < 180 ? s->camera.fov : 45.0;
+    p.tan_half = (float)tan(fov * 3.14159265358979323846 / 360.0);
+    p.eps = rs->eps > 0 ? rs->eps : 0.5f;
+    p.eps_floor = rs->eps_floor > 0 ? rs->eps_floor : 1e-5f;
+    p.relax = rs->relax >= 1 && rs->relax < 2 ? rs->relax : 1.0f;
+    p.max_dist = rs->max_dist > 0 ? rs->max_dist : 100.0f;
+    p.lipschitz = s->lipschitz >= 1 ? s->lipschitz : 1.0f;
+    p.max_steps = rs->max_steps > 0 ? rs->max_steps : 256;
+    return p;
 }
 
-/* t along the ray, or -1.0 for a miss; the field is stepped by d / L. */
-static void write_march(GlslBuf *b, const RenderSettings *rs, const char *dist)
+/* render.c's camera_basis, done here in double. */
+static void camera_basis(const Camera *cam, float fw[3], float rt[3], float up[3])
 {
-    gbuf_puts(b, "// sphere tracing: t_{n+1} = t_n + f(r(t_n)) / L until f is below the pixel cone\n"
-                 "float sdfc_march(vec3 ro, vec3 rd, float pixel) {\n"
-                 "    float t = 0.0;\n");
-    if (rs->relax > 1)
+    double f[3], u[3] = {cam->up[0], cam->up[1], cam->up[2]}, r[3], v[3];
+    for (int i = 0; i < 3; i++)
+        f[i] = (double)cam->at[i] - (double)cam->from[i];
+    double l = sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]);
+    if (l > 0 && isfinite(l)) {
+        for (int i = 0; i < 3; i++)
+            f[i] /= l;
+    } else {
+        f[0] = 0, f[1] = 0, f[2] = -1;
+    }
+    l = sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+    if (l > 0 && isfinite(l)) {
+        for (int i = 0; i < 3; i++)
+            u[i] /= l;
+    } else {
+        u[0] = 0, u[1] = 1, u[2] = 0;
+    }
+    r[0] = f[1] * u[2] - f[2] * u[1];
+    r[1] = f[2] * u[0] - f[0] * u[2];
+    r[2] = f[0] * u[1] - f[1] * u[0];
+    l = sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
+    if (!(l > 0) || !isfinite(l)) {
+        double alt[3] = {0, 0, fabs(f[2]) < 0.9 ? -1 : 0};
+        if (alt[2] == 0)
+            alt[0] = 1;
+        r[0] = f[1] * alt[2] - f[2] * alt[1];
+        r[1] = f[2] * alt[0] - f[0] * alt[2];
+        r[2] = f[0] * alt[1] - f[1] * alt[0];
+        l = sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
+    }
+    for (int i = 0; i < 3; i++)
+        r[i] = l > 0 ? r[i] / l : r[i];
+    v[0] = r[1] * f[2] - r[2] * f[1];
+    v[1] = r[2] * f[0] - r[0] * f[2];
+    v[2] = r[0] * f[1] - r[1] * f[0];
+    for (int i = 0; i < 3; i++) {
+        fw[i] = (float)f[i];
+        rt[i] = (float)r[i];
+        up[i] = (float)v[i];
+    }
+}
+
+static void write_constants(GlslBuf *b, const Scene *s, const RenderSettings *rs, const Params *p)
+{
+    float fw[3], rt[3], up[3];
+    camera_basis(&s->camera, fw, rt, up);
+    gbuf_puts(b, "\n// ---- camera, marcher and shading: src/render.c's model ----\n");
+    gbuf_puts(b, "const vec3 sdfc_CAM_FROM = "); vec3_lit(b, s->camera.from); gbuf_puts(b, ";\n");
+    gbuf_puts(b, "const vec3 sdfc_CAM_FORWARD = "); vec3_lit(b, fw); gbuf_puts(b, ";\n");
+    gbuf_puts(b, "const vec3 sdfc_CAM_RIGHT = "); vec3_lit(b, rt); gbuf_puts(b, ";\n");
+    gbuf_puts(b, "const vec3 sdfc_CAM_UP = "); vec3_lit(b, up); gbuf_puts(b, ";\n");
+    gbuf_printf(b, "const float sdfc_TAN_HALF_FOV = %s;\n", f1(p->tan_half).s);
+    gbuf_printf(b, "const float sdfc_LIPSCHITZ = %s;   // the marcher steps by d / L\n", f1(p->lipschitz).s);
+    gbuf_printf(b, "const float sdfc_EPS = %s;         // hit: d < eps * footprint * t (in pixels) ...\n", f1(p->eps).s);
+    gbuf_printf(b, "const float sdfc_EPS_FLOOR = %s;   // ... or d < this\n", f1(p->eps_floor).s);
+    gbuf_printf(b, "const int sdfc_MAX_STEPS = %d;\n", p->max_steps);
+    gbuf_printf(b, "const float sdfc_MAX_DIST = %s;\n", f1(p->max_dist).s);
+    if (p->relax > 1)
+        gbuf_printf(b, "const float sdfc_RELAX = %s;       // over-relaxation\n", f1(p->relax).s);
+    const float *bg = rs->fog > 0 ? rs->fog_color : rs->background;
+    gbuf_puts(b, "const vec3 sdfc_BACKGROUND = "); vec3_lit(b, bg); gbuf_puts(b, ";\n");
+    gbuf_puts(b, "const vec3 sdfc_AMBIENT = "); vec3_lit(b, rs->ambient); gbuf_puts(b, ";\n");
+    if (s->bounded) {
+        float lo[3], hi[3];
+        for (int i = 0; i < 3; i++) {
+            float ext = fmaxf(fabsf(s->bounds_lo[i]), fabsf(s->bounds_hi[i]));
+            lo[i] = s->bounds_lo[i] - ext * 1e-5f;
+            hi[i] = s->bounds_hi[i] + ext * 1e-5f;
+        }
+        gbuf_puts(b, "const vec3 sdfc_BOX_LO = "); vec3_lit(b, lo); gbuf_puts(b, ";   // the scene's bounds\n");
+        gbuf_puts(b, "const vec3 sdfc_BOX_HI = "); vec3_lit(b, hi); gbuf_puts(b, ";\n");
+    }
+    gbuf_puts(b, "float sdfc_footprint;   // a pixel's size at unit distance, 2 tan(fov/2) / height\n");
+}
+
+static void write_clip(GlslBuf *b)
+{
+    gbuf_puts(b, "// the part [t0, t1] of a ray inside the scene's box, padded by the hit threshold\n"
+                 "bool sdfc_slab(float o, float d, float lo, float hi, inout float t0, inout float t1) {\n"
+                 "    if (d == 0.0) return o >= lo && o <= hi;\n"
+                 "    float a = (lo - o) / d;\n"
+                 "    float c = (hi - o) / d;\n"
+                 "    t0 = max(t0, min(a, c));\n"
+                 "    t1 = min(t1, max(a, c));\n"
+                 "    return true;\n"
+                 "}\n"
+                 "bool sdfc_clip(vec3 o, vec3 d, out float t0, inout float t1) {\n"
+                 "    float pad = max(sdfc_EPS * sdfc_footprint * sdfc_MAX_DIST, sdfc_EPS_FLOOR) * 2.0 + 1.0e-4;\n"
+                 "    vec3 lo = sdfc_BOX_LO - pad;\n"
+                 "    vec3 hi = sdfc_BOX_HI + pad;\n"
+                 "    t0 = 0.0;\n"
+                 "    if (!sdfc_slab(o.x, d.x, lo.x, hi.x, t0, t1)) return false;\n"
+                 "    if (!sdfc_slab(o.y, d.y, lo.y, hi.y, t0, t1)) return false;\n"
+                 "    if (!sdfc_slab(o.z, d.z, lo.z, hi.z, t0, t1)) return false;\n"
+                 "    return t0 <= t1;\n"
+                 "}\n");
+}
+
+/* t along the ray, or -1.0 for a miss. */
+static void write_march(GlslBuf *b, const Scene *s, const Params *p, const char *dist)
+{
+    bool relax = p->relax > 1;
+    gbuf_puts(b, "// sphere tracing: t_{n+1} = t_n + |f(r(t_n))| / L until f is below the pixel cone\n"
+                 "float sdfc_march(vec3 ro, vec3 rd) {\n"
+                 "    float tmax = sdfc_MAX_DIST;\n");
+    if (s->bounded)
+        gbuf_puts(b, "    float t = 0.0;\n"
+                     "    if (!sdfc_clip(ro, rd, t, tmax)) return -1.0;\n");
+    else
+        gbuf_puts(b, "    float t = 0.0;\n");
+    if (relax)
         gbuf_puts(b, "    float omega = sdfc_RELAX;\n"
-                     "    float prev = 0.0;\n"
+                     "    float t_prev = t;\n"
+                     "    float r_prev = 0.0;\n"
                      "    float step = 0.0;\n");
     gbuf_puts(b, "    for (int i = 0; i < sdfc_MAX_STEPS; i++) {\n");
-    gbuf_printf(b, "        float d = %s(ro + rd * t) / sdfc_LIPSCHITZ;\n", dist);
-    gbuf_puts(b, "        if (d < max(sdfc_EPS * t * pixel, sdfc_EPS_FLOOR)) return t;\n");
-    if (rs->relax > 1)
-        gbuf_puts(b, "        // over-relaxation; when the spheres stop overlapping, step back to plain tracing\n"
-                     "        if (omega > 1.0 && d + prev < step) {\n"
-                     "            t -= step - step / omega;\n"
-                     "            step = step / omega;\n"
+    gbuf_printf(b, "        float d = %s(ro + rd * t);\n", dist);
+    gbuf_puts(b, "        if (isnan(d)) return -1.0;\n"
+                 "        float r = abs(d) / sdfc_LIPSCHITZ;\n");
+    if (relax) {
+        gbuf_puts(b, "        if (omega > 1.0 && step > 0.0 && (r + r_prev < step || d < 0.0)) {\n"
+                     "            // the balls do not overlap: back to the last safe point, plain steps\n"
                      "            omega = 1.0;\n"
+                     "            step = r_prev;\n"
+                     "            t = t_prev + r_prev;\n"
                      "        } else {\n"
-                     "            step = d * omega;\n"
+                     "            if (d < max(max(sdfc_EPS * sdfc_footprint * t, sdfc_EPS_FLOOR), 1.0e-30)) return t;\n"
+                     "            t_prev = t;\n"
+                     "            r_prev = r;\n"
+                     "            step = omega * r;\n"
                      "            t += step;\n"
-                     "        }\n"
-                     "        prev = d;\n");
-    else
-        gbuf_puts(b, "        t += d;\n");
-    gbuf_puts(b, "        if (t > sdfc_MAX_DIST) return -1.0;\n"
-                 "    }\n"
+                     "            if (t > tmax) {\n"
+                     "                if (omega > 1.0 && t_prev + r < tmax) {\n"
+                     "                    omega = 1.0;\n"
+                     "                    step = r;\n"
+                     "                    t = t_prev + r;\n"
+                     "                } else {\n"
+                     "                    return -1.0;\n"
+                     "                }\n"
+                     "            }\n"
+                     "        }\n");
+    } else {
+        gbuf_puts(b, "        if (d < max(max(sdfc_EPS * sdfc_footprint * t, sdfc_EPS_FLOOR), 1.0e-30)) return t;\n"
+                     "        t += r;\n"
+                     "        if (t > tmax) return -1.0;\n");
+    }
+    gbuf_puts(b, "    }\n"
                  "    return -1.0;\n"
                  "}\n");
 }
 
 static void write_normal(GlslBuf *b, const RenderSettings *rs, const char *dist)
 {
-    gbuf_puts(b, "// the normal: the gradient of the field, by differences of step h\n"
-                 "vec3 sdfc_normal(vec3 p, float h) {\n");
+    gbuf_puts(b, "// the normal: the gradient of the field by differences of step h, facing the viewer\n"
+                 "vec3 sdfc_normal(vec3 p, float h, vec3 view) {\n");
     if (rs->normals == NORMALS_TETRA) {
-        gbuf_printf(b, "    vec2 k = vec2(1.0, -1.0);\n"
-                       "    vec3 g = k.xyy * %s(p + k.xyy * h) + k.yyx * %s(p + k.yyx * h)\n"
-                       "           + k.yxy * %s(p + k.yxy * h) + k.xxx * %s(p + k.xxx * h);\n",
+        gbuf_printf(b, "    vec3 k0 = vec3(1.0, -1.0, -1.0);\n"
+                       "    vec3 k1 = vec3(-1.0, -1.0, 1.0);\n"
+                       "    vec3 k2 = vec3(-1.0, 1.0, -1.0);\n"
+                       "    vec3 k3 = vec3(1.0, 1.0, 1.0);\n"
+                       "    vec3 g = (k0 * %s(p + k0 * h) + k1 * %s(p + k1 * h) + k2 * %s(p + k2 * h)\n"
+                       "              + k3 * %s(p + k3 * h)) / (4.0 * h);\n",
                     dist, dist, dist, dist);
     } else {
+        if (rs->normals == NORMALS_DUAL)
+            gbuf_puts(b, "    // (the CPU's exact derivatives have no GLSL form: central differences)\n");
         gbuf_printf(b, "    vec3 g = vec3(%s(p + vec3(h, 0.0, 0.0)) - %s(p - vec3(h, 0.0, 0.0)),\n"
                        "                  %s(p + vec3(0.0, h, 0.0)) - %s(p - vec3(0.0, h, 0.0)),\n"
-                       "                  %s(p + vec3(0.0, 0.0, h)) - %s(p - vec3(0.0, 0.0, h)));\n",
+                       "                  %s(p + vec3(0.0, 0.0, h)) - %s(p - vec3(0.0, 0.0, h))) / (2.0 * h);\n",
                     dist, dist, dist, dist, dist, dist);
     }
     gbuf_puts(b, "    float l = length(g);\n"
-                 "    return l > 0.0 ? g / l : vec3(0.0, 1.0, 0.0);\n"
+                 "    vec3 n = l > 0.0 && !isinf(l) ? g / l : view;\n"
+                 "    return dot(n, view) < 0.0 ? -n : n;\n"
                  "}\n");
 }
 
-static void write_shadow(GlslBuf *b, const char *dist)
+static void write_shadow(GlslBuf *b, const Scene *s, const char *dist)
 {
-    gbuf_puts(b, "// light reaching p along l: 0 or 1 (hard), a penumbra k * d / t (soft)\n"
-                 "float sdfc_shadow(vec3 p, vec3 l, float tmax, float k, bool soft) {\n"
-                 "    float res = 1.0;\n"
-                 "    float t = 0.0;\n"
+    gbuf_puts(b, "// how much of a light reaches o along l (0 or 1 hard, min(k d / t) soft)\n"
+                 "float sdfc_shadow(vec3 o, vec3 l, float tmax, float bias, float k, bool soft) {\n"
+                 "    float vis = 1.0;\n");
+    if (s->bounded)
+        gbuf_puts(b, "    float t0;\n"
+                     "    if (!sdfc_clip(o, l, t0, tmax)) return 1.0;\n"
+                     "    float t = max(t0, bias);\n");
+    else
+        gbuf_puts(b, "    float t = bias;\n");
+    gbuf_puts(b, "    if (!(t < tmax)) return 1.0;\n"
                  "    for (int i = 0; i < sdfc_MAX_STEPS; i++) {\n");
-    gbuf_printf(b, "        float d = %s(p + l * t) / sdfc_LIPSCHITZ;\n", dist);
-    gbuf_puts(b, "        if (d < sdfc_EPS_FLOOR) return 0.0;\n"
-                 "        if (soft && t > 0.0) res = min(res, k * d / t);\n"
+    gbuf_printf(b, "        float d = %s(o + l * t) / sdfc_LIPSCHITZ;\n", dist);
+    gbuf_puts(b, "        if (isnan(d)) return vis;\n"
+                 "        if (d < 0.5 * bias) return 0.0;\n"
+                 "        if (soft) vis = min(vis, clamp(k * d / t, 0.0, 1.0));\n"
                  "        t += d;\n"
-                 "        if (t > tmax) break;\n"
+                 "        if (!(t < tmax)) break;\n"
                  "    }\n"
-                 "    return clamp(res, 0.0, 1.0);\n"
+                 "    return vis;\n"
                  "}\n");
 }
 
 static void write_ao(GlslBuf *b, const RenderSettings *rs, const char *dist)
 {
-    gbuf_printf(b, "// ambient occlusion: how much the field at n * h falls short of h\n"
+    float radius = rs->ao_radius > 0 ? rs->ao_radius : 0.5f;
+    gbuf_printf(b, "// ambient occlusion: how far the field at p + n h falls short of h, weights 1/s\n"
                    "float sdfc_ao(vec3 p, vec3 n) {\n"
                    "    float occ = 0.0;\n"
-                   "    float w = 1.0;\n"
-                   "    for (int i = 1; i <= %d; i++) {\n"
-                   "        float h = %s * float(i) / %s;\n"
-                   "        occ += w * max(h - %s(p + n * h), 0.0);\n"
-                   "        w *= 0.5;\n"
+                   "    float wsum = 0.0;\n"
+                   "    for (int s = 1; s <= %d; s++) {\n"
+                   "        float h = %s * float(s) / %s;\n"
+                   "        float w = 1.0 / float(s);\n"
+                   "        wsum += w;\n"
+                   "        float d = %s(p + n * h) / sdfc_LIPSCHITZ;\n"
+                   "        if (!isnan(d)) occ += w * clamp((h - d) / h, 0.0, 1.0);\n"
                    "    }\n"
-                   "    return clamp(1.0 - occ / %s, 0.0, 1.0);\n"
+                   "    return clamp(1.0 - occ / wsum, 0.0, 1.0);\n"
                    "}\n",
-                rs->ao, f1(rs->ao_radius).s, f1((float)rs->ao).s, dist, f1(rs->ao_radius).s);
+                rs->ao, f1(radius).s, f1((float)rs->ao).s, dist);
 }
 
+static void write_default_surface(GlslBuf *b)
+{
+    const Material *m = &material_default;
+    gbuf_printf(b, "sdfc_Surface(0.0, vec3(%s, %s, %s), vec4(%s, %s, %s, %s), vec3(%s, %s, %s))",
+                f1(m->v[MAT_R]).s, f1(m->v[MAT_G]).s, f1(m->v[MAT_B]).s, f1(m->v[MAT_DIFFUSE]).s,
+                f1(m->v[MAT_SPECULAR]).s, f1(m->v[MAT_SHININESS]).s, f1(m->v[MAT_REFLECT]).s,
+                f1(m->v[MAT_EMIT_R]).s, f1(m->v[MAT_EMIT_G]).s, f1(m->v[MAT_EMIT_B]).s);
+}
+
+/* The local colour of a hit (ambient, emission, lights), before
+ * reflection and fog; also gives its material. */
 static void write_shade(GlslBuf *b, const Scene *s, const RenderSettings *rs, const GlslSceneFns *fns)
 {
-    gbuf_puts(b, "// the colour of the surface point p seen along rd, linear light\n"
-                 "vec3 sdfc_shade(vec3 p, vec3 rd, float t, float pixel, out float reflectivity) {\n"
-                 "    vec3 n = sdfc_normal(p, max(sdfc_EPS_FLOOR, sdfc_EPS * t * pixel));\n");
-    if (fns->surface) {
-        gbuf_printf(b, "    sdfc_Surface m = %s(p);\n", fns->surface);
-    } else {
-        const Material *m = &material_default;
-        gbuf_printf(b, "    sdfc_Surface m = sdfc_Surface(0.0, vec3(%s, %s, %s), vec4(%s, %s, %s, %s), vec3(%s, %s, %s));\n",
-                    f1(m->v[MAT_R]).s, f1(m->v[MAT_G]).s, f1(m->v[MAT_B]).s, f1(m->v[MAT_DIFFUSE]).s,
-                    f1(m->v[MAT_SPECULAR]).s, f1(m->v[MAT_SHININESS]).s, f1(m->v[MAT_REFLECT]).s,
-                    f1(m->v[MAT_EMIT_R]).s, f1(m->v[MAT_EMIT_G]).s, f1(m->v[MAT_EMIT_B]).s);
-    }
-    gbuf_puts(b, "    reflectivity = m.brdf.w;\n"
-                 "    vec3 lift = p + n * max(2.0 * sdfc_EPS_FLOOR, 2.0 * sdfc_EPS * t * pixel);\n");
+    gbuf_puts(b, "// the light leaving the hit p towards the viewer (view = -ray direction)\n"
+                 "vec3 sdfc_shade(vec3 p, vec3 n, vec3 view, float bias, sdfc_Surface m) {\n");
     if (rs->ao > 0)
-        gbuf_puts(b, "    float occlusion = sdfc_ao(p, n);\n");
+        gbuf_puts(b, "    vec3 col = sdfc_AMBIENT * m.color * sdfc_ao(p, n) + m.emission;\n");
     else
-        gbuf_puts(b, "    float occlusion = 1.0;\n");
-    gbuf_puts(b, "    vec3 col = m.color * m.brdf.x * sdfc_AMBIENT * occlusion;\n"
-                 "    vec3 l;\n"
-                 "    vec3 radiance;\n"
-                 "    float tmax;\n"
-                 "    float lit;\n");
+        gbuf_puts(b, "    vec3 col = sdfc_AMBIENT * m.color + m.emission;\n");
+    if (s->nlights > 0)
+        gbuf_puts(b, "    vec3 l;\n"
+                     "    float atten;\n"
+                     "    float tmax;\n"
+                     "    float vis;\n");
     for (int i = 0; i < s->nlights; i++) {
         const Light *L = &s->lights[i];
-        float c[3] = {L->color[0] * L->intensity, L->color[1] * L->intensity, L->color[2] * L->intensity};
-        gbuf_printf(b, "    // light %d\n", i + 1);
+        gbuf_printf(b, "    // light %d: %s\n", i + 1, L->kind == LIGHT_POINT ? "point" : "directional");
         if (L->kind == LIGHT_POINT) {
             gbuf_puts(b, "    l = "); vec3_lit(b, L->pos); gbuf_puts(b, " - p;\n");
-            gbuf_puts(b, "    tmax = length(l);\n"
-                         "    l = l / max(tmax, 1e-20);\n"
-                         "    radiance = ");
-            vec3_lit(b, c);
-            gbuf_puts(b, " / max(tmax * tmax, 1e-20);\n");
+            gbuf_printf(b, "    tmax = length(l);\n"
+                           "    atten = tmax > 0.0 ? %s / dot(l, l) : 0.0;\n"
+                           "    l = tmax > 0.0 ? l / tmax : vec3(0.0, 1.0, 0.0);\n",
+                        f1(L->intensity).s);
         } else {
             float d[3] = {-L->dir[0], -L->dir[1], -L->dir[2]};
-            gbuf_puts(b, "    l = normalize("); vec3_lit(b, d); gbuf_puts(b, ");\n");
-            gbuf_puts(b, "    tmax = sdfc_MAX_DIST;\n    radiance = "); vec3_lit(b, c); gbuf_puts(b, ";\n");
+            float len = sqrtf(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+            float l[3] = {0, 1, 0};
+            if (len > 0 && isfinite(len))
+                for (int a = 0; a < 3; a++)
+                    l[a] = d[a] / len;
+            gbuf_puts(b, "    l = "); vec3_lit(b, l); gbuf_puts(b, ";\n");
+            gbuf_printf(b, "    tmax = sdfc_MAX_DIST;\n    atten = %s;\n", f1(L->intensity).s);
         }
-        gbuf_puts(b, "    lit = max(dot(n, l), 0.0);\n");
+        gbuf_puts(b, "    if (dot(n, l) > 0.0 && atten > 0.0) {\n");
         if (L->shadow != SHADOW_NONE)
-            gbuf_printf(b, "    if (lit > 0.0) lit *= sdfc_shadow(lift, l, tmax, %s, %s);\n",
-                        f1(L->shadow_k).s, L->shadow == SHADOW_SOFT ? "true" : "false");
-        gbuf_puts(b, "    col += radiance * lit * m.color * m.brdf.x;\n"
-                     "    if (m.brdf.y > 0.0 && lit > 0.0)\n"
-                     "        col += radiance * lit * m.brdf.y * pow(max(dot(n, normalize(l - rd)), 0.0), m.brdf.z);\n");
-    }
-    gbuf_puts(b, "    col += m.emission;\n");
-    if (rs->fog > 0) {
-        gbuf_printf(b, "    col = mix("); vec3_lit(b, rs->fog_color);
-        gbuf_printf(b, ", col, exp(-%s * t));\n", f1(rs->fog).s);
+            gbuf_printf(b, "        vis = sdfc_shadow(p + n * bias, l, tmax, bias, %s, %s);\n",
+                        f1(L->shadow_k > 0 ? L->shadow_k : 16.0f).s,
+                        L->shadow == SHADOW_SOFT ? "true" : "false");
+        else
+            gbuf_puts(b, "        vis = 1.0;\n");
+        gbuf_puts(b, "        float scale = atten * vis;\n"
+                     "        if (scale > 0.0) {\n"
+                     "            float spec = 0.0;\n"
+                     "            if (m.brdf.y > 0.0) {\n"
+                     "                vec3 hv = l + view;\n"
+                     "                float hl = length(hv);\n"
+                     "                hv = hl > 0.0 ? hv / hl : n;\n"
+                     "                spec = m.brdf.y * pow(max(dot(n, hv), 0.0), max(m.brdf.z, 0.0));\n"
+                     "            }\n"
+                     "            float diff = m.brdf.x * dot(n, l);\n");
+        gbuf_puts(b, "            col += (m.color * diff + spec) * "); vec3_lit(b, L->color);
+        gbuf_puts(b, " * scale;\n"
+                     "        }\n"
+                     "    }\n");
     }
     gbuf_puts(b, "    return col;\n}\n");
+    (void)fns;
 }
 
-static void write_pixel(GlslBuf *b, const Scene *s, const RenderSettings *rs)
+static void write_pixel(GlslBuf *b, const Scene *s, const RenderSettings *rs, const GlslSceneFns *fns)
 {
     bool reflect = s->has_reflect && rs->bounces > 0;
-    gbuf_puts(b, "// the ray of BRIEF §3 through (px, py), pixels from the top left corner\n"
+    bool fog = rs->fog > 0;
+    gbuf_puts(b, "// the colour seen through (px, py), in pixels from the top left corner (BRIEF §3)\n"
                  "vec3 sdfc_pixel(vec2 res, float px, float py) {\n"
-                 "    vec3 fw = normalize(sdfc_CAM_AT - sdfc_CAM_FROM);\n"
-                 "    vec3 right = normalize(cross(fw, sdfc_CAM_UP));\n"
-                 "    vec3 up = cross(right, fw);\n"
                  "    float x = (2.0 * px / res.x - 1.0) * (res.x / res.y) * sdfc_TAN_HALF_FOV;\n"
                  "    float y = (1.0 - 2.0 * py / res.y) * sdfc_TAN_HALF_FOV;\n"
                  "    vec3 ro = sdfc_CAM_FROM;\n"
-                 "    vec3 rd = normalize(fw + x * right + y * up);\n"
-                 "    float pixel = 2.0 * sdfc_TAN_HALF_FOV / res.y;   // footprint of a pixel at t = 1\n"
-                 "    float t = sdfc_march(ro, rd, pixel);\n"
-                 "    if (t < 0.0) return sdfc_BACKGROUND;\n"
-                 "    float reflectivity;\n"
-                 "    vec3 col = sdfc_shade(ro + rd * t, rd, t, pixel, reflectivity);\n");
-    if (reflect) {
-        gbuf_printf(b, "    float weight = 1.0;\n"
-                       "    for (int bounce = 0; bounce < %d; bounce++) {\n"
-                       "        if (reflectivity <= 0.0) break;\n"
-                       "        weight *= reflectivity;\n"
-                       "        vec3 p = ro + rd * t;\n"
-                       "        vec3 n = sdfc_normal(p, max(sdfc_EPS_FLOOR, sdfc_EPS * t * pixel));\n"
-                       "        ro = p + n * max(2.0 * sdfc_EPS_FLOOR, 2.0 * sdfc_EPS * t * pixel);\n"
-                       "        rd = reflect(rd, n);\n"
-                       "        float tr = sdfc_march(ro, rd, pixel);\n"
-                       "        vec3 rc = sdfc_BACKGROUND;\n"
-                       "        if (tr >= 0.0) {\n"
-                       "            t = tr;\n"
-                       "            rc = sdfc_shade(ro + rd * t, rd, t, pixel, reflectivity);\n"
-                       "        } else {\n"
-                       "            reflectivity = 0.0;\n"
-                       "        }\n"
-                       "        col = mix(col, rc, weight);\n"
-                       "    }\n",
-                    rs->bounces);
+                 "    vec3 rd = normalize(sdfc_CAM_FORWARD + x * sdfc_CAM_RIGHT + y * sdfc_CAM_UP);\n");
+    if (reflect)
+        gbuf_printf(b, "    vec3 col = vec3(0.0);\n"
+                       "    float weight = 1.0;   // the product of the reflectivities (and fog) above\n"
+                       "    for (int depth = 0; depth <= %d; depth++) {\n", rs->bounces);
+    const char *in = reflect ? "        " : "    ";
+    gbuf_printf(b, "%sfloat t = sdfc_march(ro, rd);\n", in);
+    if (reflect)
+        gbuf_printf(b, "%sif (t < 0.0) {\n%s    col += weight * sdfc_BACKGROUND;\n%s    break;\n%s}\n", in, in, in, in);
+    else
+        gbuf_printf(b, "%sif (t < 0.0) return sdfc_BACKGROUND;\n", in);
+    gbuf_printf(b, "%svec3 p = ro + rd * t;\n"
+                   "%svec3 view = -rd;\n"
+                   "%sfloat ext = max(max(abs(p.x), abs(p.y)), max(abs(p.z), 1.0));\n"
+                   "%sfloat bias = max(2.0 * max(sdfc_EPS * sdfc_footprint * t, sdfc_EPS_FLOOR), 1.0e-4 * ext);\n"
+                   "%svec3 n = sdfc_normal(p, max(0.5 * sdfc_footprint * t, 4.0e-5 * ext), view);\n",
+                in, in, in, in, in);
+    if (fns->surface) {
+        gbuf_printf(b, "%ssdfc_Surface m = %s(p);\n", in, fns->surface);
+    } else {
+        gbuf_printf(b, "%ssdfc_Surface m = ", in);
+        write_default_surface(b);
+        gbuf_puts(b, ";\n");
     }
-    gbuf_puts(b, "    return col;\n}\n");
+    gbuf_printf(b, "%svec3 local = sdfc_shade(p, n, view, bias, m);\n", in);
+    if (fog)
+        gbuf_printf(b, "%sfloat f = exp(-%s * t);\n", in, f1(rs->fog).s);
+    if (!reflect) {
+        if (fog)
+            gbuf_puts(b, "    return local * f + sdfc_BACKGROUND * (1.0 - f);\n");
+        else
+            gbuf_puts(b, "    return local;\n");
+        gbuf_puts(b, "}\n");
+        return;
+    }
+    gbuf_printf(b, "        float r = depth < %d && m.brdf.w > 0.0 ? clamp(m.brdf.w, 0.0, 1.0) : 0.0;\n",
+                rs->bounces);
+    if (fog)
+        gbuf_puts(b, "        col += weight * ((local * (1.0 - r)) * f + sdfc_BACKGROUND * (1.0 - f));\n"
+                     "        weight *= r * f;\n");
+    else
+        gbuf_puts(b, "        col += weight * (local * (1.0 - r));\n"
+                     "        weight *= r;\n");
+    gbuf_puts(b, "        if (!(r > 0.0)) break;\n"
+                 "        ro = p + n * bias;\n"
+                 "        rd = reflect(rd, n);\n"
+                 "        float rl = length(rd);\n"
+                 "        rd = rl > 0.0 ? rd / rl : n;\n"
+                 "    }\n"
+                 "    return col;\n"
+                 "}\n");
 }
 
 static void write_main(GlslBuf *b, const RenderSettings *rs, GlslTarget target)
@@ -252,15 +430,17 @@ static void write_main(GlslBuf *b, const RenderSettings *rs, GlslTarget target)
     const char *res = toy ? "iResolution.xy" : "uResolution";
     const char *fc = toy ? "fragCoord" : "gl_FragCoord.xy";
     if (toy)
-        gbuf_puts(b, "vec3 sdfc_srgb(vec3 c) {\n"
+        gbuf_puts(b, "// linear light to the sRGB that Shadertoy shows\n"
+                     "vec3 sdfc_srgb(vec3 c) {\n"
                      "    c = clamp(c, 0.0, 1.0);\n"
                      "    return mix(c * 12.92, 1.055 * pow(c, vec3(1.0 / 2.4)) - 0.055, step(0.0031308, c));\n"
                      "}\n"
                      "void mainImage(out vec4 fragColor, in vec2 fragCoord) {\n");
     else
         gbuf_puts(b, "void main() {\n");
-    /* gl_FragCoord is the pixel centre, y up: column i = x - 1/2, row j from the top = H - y - 1/2 */
+    /* the pixel centre is (i + 1/2, H - j - 1/2) with j counted from the top */
     gbuf_printf(b, "    vec2 res = %s;\n"
+                   "    sdfc_footprint = 2.0 * sdfc_TAN_HALF_FOV / res.y;\n"
                    "    float i = %s.x - 0.5;\n"
                    "    float j = res.y - %s.y - 0.5;\n", res, fc, fc);
     if (aa > 1) {
@@ -275,24 +455,28 @@ static void write_main(GlslBuf *b, const RenderSettings *rs, GlslTarget target)
     } else {
         gbuf_puts(b, "    vec3 col = sdfc_pixel(res, i + 0.5, j + 0.5);\n");
     }
+    gbuf_puts(b, "    if (any(isnan(col)) || any(isinf(col))) col = vec3(0.0);\n");
     gbuf_printf(b, "    fragColor = vec4(%s, 1.0);\n}\n", toy ? "sdfc_srgb(col)" : "col");
 }
 
 void glsl_write_shader(GlslBuf *out, const Scene *s, const RenderSettings *rs,
                        GlslTarget target, const GlslSceneFns *fns)
 {
+    Params p = params(s, rs);
     if (target == GLSL_FULL)
         gbuf_puts(out, "\nuniform vec2 uResolution;\nout vec4 fragColor;\n");
     if (!fns->surface)
         gbuf_puts(out, "struct sdfc_Surface { float d; vec3 color; vec4 brdf; vec3 emission; };\n");
-    write_constants(out, s, rs);
-    write_march(out, rs, fns->dist);
+    write_constants(out, s, rs, &p);
+    if (s->bounded)
+        write_clip(out);
+    write_march(out, s, &p, fns->dist);
     write_normal(out, rs, fns->dist);
     if (any_shadow(s))
-        write_shadow(out, fns->dist);
+        write_shadow(out, s, fns->dist);
     if (rs->ao > 0)
         write_ao(out, rs, fns->dist);
     write_shade(out, s, rs, fns);
-    write_pixel(out, s, rs);
+    write_pixel(out, s, rs, fns);
     write_main(out, rs, target);
 }
