@@ -524,7 +524,7 @@ static bool fold_natural(Fx *fx, const Expr *e, Val *out)
         if (!fold(fx, e->u.unary.a, &a))
             return false;
         for (int i = 0; i < 4; i++)
-            out->v[i] = e->u.unary.op == '!' ? (a.v[i] == 0.0f) : -a.v[i];
+            out->v[i] = e->u.unary.op == OP_NOT ? (a.v[i] == 0.0f) : -a.v[i];
         return true;
     case E_BINARY: {
         if (!fold(fx, e->u.binary.a, &a) || !fold(fx, e->u.binary.b, &b))
@@ -1095,7 +1095,7 @@ static bool expr_carries(Fx *fx, const Expr *e)
     case E_NAME:
         return is_matvar(fx, e->u.name.sym);
     case E_UNARY:
-        return e->u.unary.op == '-' && expr_carries(fx, e->u.unary.a);
+        return e->u.unary.op != OP_NOT && expr_carries(fx, e->u.unary.a);
     case E_BINARY: {
         int op = e->u.binary.op;
         if (op != OP_ADD && op != OP_SUB && op != OP_MUL && op != OP_DIV)
@@ -1485,7 +1485,7 @@ static Out emit_raw(Fx *fx, const Expr *e, bool mat)
     }
     case E_UNARY: {
         Out a = emit_expr(fx, e->u.unary.a, mat);
-        if (e->u.unary.op == '!')
+        if (e->u.unary.op == OP_NOT)
             return out_mk(g, P_UNARY, false, arena_printf(g->tmp, "!%s", paren(g, a, P_UNARY)));
         if (mat) {
             need_helper(g, H_NEG);
