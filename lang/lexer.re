@@ -81,6 +81,8 @@ static int pop_opener(Lexer *lx, char ch, int kind)
         return kind;
     }
     lx->unmatched = true;
+    if (lx->quiet_unmatched)
+        return TK_YYerror;
     return lex_error(lx, lx->tok, "unmatched '%c'", ch);
 }
 

@@ -39,14 +39,20 @@ struct Parser {
     int nitems, capitems;
     ReplInput *repl_out;
     int syntax_errors;
+    bool recovering;            /* from an error until 3 tokens are shifted */
 };
 
+/* A nonterminal starts where its first symbol does.  Run at every
+ * reduction, it also tells the lexer whether the parser is still
+ * recovering from an error (bison's YYRECOVERING, 3 tokens after it):
+ * meanwhile a closer with no opener is a consequence, not news. */
 #define YYLLOC_DEFAULT(Cur, Rhs, N)                                          \
     do {                                                                     \
         if (N)                                                               \
             (Cur) = YYRHSLOC(Rhs, 1);                                        \
         else                                                                 \
             (Cur) = YYRHSLOC(Rhs, 0);                                        \
+        p->recovering = YYRECOVERING();                                      \
     } while (0)
 
 static int yylex(YYSTYPE *lval, YYLTYPE *lloc, Parser *p);
@@ -131,6 +137,7 @@ program
     : %empty
     | program item                  { push_item(p, $2); }
     | program error ";"
+    | program error block
     | program error
     ;
 
@@ -574,7 +581,10 @@ static int yylex(YYSTYPE *lval, YYLTYPE *lloc, Parser *p)
         return k;
     }
     Token t;
+    p->lx.quiet_unmatched = p->recovering;
     int k = lexer_next(&p->lx, &t);
+    if (k == TK_YYerror)
+        p->recovering = true;
     if (k == 0 && p->repl && !p->semi_sent && p->last_kind != TK_SEMI) {
         /* REPL: `let x = 1` and `1 + 2` need no final ';' */
         p->semi_sent = true;
@@ -749,6 +759,7 @@ static int yyreport_syntax_error(const yypcontext_t *ctx, Parser *p)
     char found[128], a[64], b[64];
     found_text(p, look, found, sizeof found);
     p->syntax_errors++;
+    p->recovering = true;
 
     const Lexer *lx = &p->lx;
     if (lx->has_before) {

@@ -46,6 +46,8 @@ typedef struct Lexer {
     bool has_before;        /* ... if there was one */
     bool unterminated;      /* input ended inside a string or block comment */
     bool unmatched;         /* saw a closer with no opener */
+    bool quiet_unmatched;   /* set by the parser while it recovers from an error:
+                             * a closer with no opener is a consequence, not news */
     int errors;             /* errors reported by the lexer */
     SrcLoc end;             /* just after the last lexeme (where EOF is reported) */
     /* doc comment: a run of own-line // comments */
