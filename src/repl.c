@@ -987,6 +987,7 @@ static void terminal_begin(Session *s, FILE *in, const char *history)
     rl_instream = in;
     rl_outstream = s->out;
     rl_attempted_completion_function = complete;
+    rl_completion_append_character = '\0';    /* `sphere` then `(`, not `sphere (` */
     rl_basic_word_break_characters = " \t\n\"\\'`@$><=;|&{([,+-*/%!?.)]}";
     using_history();
     stifle_history(1000);
