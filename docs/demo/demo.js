@@ -11,7 +11,8 @@
 //
 // window.sdfcDemo is the page's API (the browser test drives it):
 //   setCode(text), render() -> {ok, log}, setCamera(from, at, fov),
-//   setView({background, light, lipschitz}), log(), mode ('webgl2'|'webgl1'),
+//   setView({background, light, lightColor, ambient, lipschitz}), log(),
+//   mode ('webgl2'|'webgl1'),
 //   canvas().
 import * as THREE from 'three';
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
@@ -46,6 +47,8 @@ const view = {
   fov: numParam('fov', 45),
   background: vecParam('bg', [0.7, 0.8, 1.0]),
   light: vecParam('light', [-1, -2, -1]),
+  lightColor: vecParam('lightcolor', [1, 1, 1]),
+  ambient: vecParam('ambient', [0.08, 0.09, 0.11]),
   lipschitz: Math.max(1, numParam('lipschitz', 1)),
 };
 const mode = params.get('webgl') === '1' ? 'webgl1' : 'webgl2';
@@ -61,6 +64,8 @@ uniform vec3 uAt;
 uniform float uTanHalfFov;
 uniform vec3 uBackground;
 uniform vec3 uLightDir;
+uniform vec3 uLightColor;
+uniform vec3 uAmbient;
 uniform float uInvLipschitz;
 
 #define PI 3.14159265358979
@@ -80,17 +85,24 @@ vec3 albedo(vec3 p) {
 #endif
 }
 
-vec3 mapNormal(vec3 p, float h) {
-    vec2 e = vec2(h, 0.0);
-    return normalize(vec3(map(p + e.xyy) - map(p - e.xyy),
-                          map(p + e.yxy) - map(p - e.yxy),
-                          map(p + e.yyx) - map(p - e.yyx)));
-}
-
-const int MARCH_STEPS = 512;
+// sdfc's marcher (src/render.c): step by d / L, hit when d itself is below
+// half a pixel's footprint at t (or an absolute floor), give up beyond
+// MARCH_FAR or after MARCH_STEPS.
+const int MARCH_STEPS = 256;
 const float MARCH_FAR = 100.0;
-const float MARCH_EPS = 1e-3;
+const float MARCH_EPS = 0.5;          // in pixel footprints
 const float MARCH_FLOOR = 1e-5;
+
+// The gradient by central differences, facing the viewer.
+vec3 mapNormal(vec3 p, float h, vec3 rd) {
+    vec2 e = vec2(h, 0.0);
+    vec3 g = vec3(map(p + e.xyy) - map(p - e.xyy),
+                  map(p + e.yxy) - map(p - e.yxy),
+                  map(p + e.yyx) - map(p - e.yyx));
+    float l = length(g);
+    vec3 n = l > 0.0 ? g / l : -rd;
+    return dot(n, rd) > 0.0 ? -n : n;
+}
 
 float linearToSrgb(float c) {
     c = clamp(c, 0.0, 1.0);
@@ -98,6 +110,7 @@ float linearToSrgb(float c) {
 }
 
 void main() {
+    // BRIEF section 3: gl_FragCoord is the pixel centre with y up
     vec2 fc = gl_FragCoord.xy;
     float x = (2.0 * fc.x / uResolution.x - 1.0) * (uResolution.x / uResolution.y) * uTanHalfFov;
     float y = (2.0 * fc.y / uResolution.y - 1.0) * uTanHalfFov;
@@ -105,22 +118,25 @@ void main() {
     vec3 right = normalize(cross(fw, vec3(0.0, 1.0, 0.0)));
     vec3 up = cross(right, fw);
     vec3 rd = normalize(fw + x * right + y * up);
+    float pixel = 2.0 * uTanHalfFov / uResolution.y;
 
     float t = 0.0;
     bool hit = false;
     for (int i = 0; i < MARCH_STEPS; i++) {
         float d = map(uFrom + t * rd);
-        if (abs(d) < max(MARCH_EPS * t, MARCH_FLOOR)) { hit = true; break; }
+        if (d < max(MARCH_EPS * pixel * t, MARCH_FLOOR)) { hit = true; break; }
         t += d * uInvLipschitz;
         if (t > MARCH_FAR) break;
     }
     vec3 col = uBackground;
     if (hit) {
         vec3 p = uFrom + t * rd;
-        vec3 n = mapNormal(p, max(MARCH_EPS * t, 1e-4));
+        vec3 a = abs(p);
+        float h = max(0.5 * pixel * t, 4e-5 * max(max(a.x, a.y), max(a.z, 1.0)));
+        vec3 n = mapNormal(p, h, rd);
         vec3 l = -normalize(uLightDir);
-        float diffuse = max(dot(n, l), 0.0);
-        col = albedo(p) * (0.1 + diffuse);
+        vec3 c = albedo(p);
+        col = uAmbient * c + uLightColor * max(dot(n, l), 0.0) * c;
     }
     gl_FragColor = vec4(linearToSrgb(col.r), linearToSrgb(col.g), linearToSrgb(col.b), 1.0);
 }
@@ -175,6 +191,8 @@ function uniformValues() {
     uTanHalfFov: Math.tan(view.fov * Math.PI / 360),
     uBackground: view.background,
     uLightDir: view.light,
+    uLightColor: view.lightColor,
+    uAmbient: view.ambient,
     uInvLipschitz: 1 / view.lipschitz,
   };
 }
@@ -337,6 +355,8 @@ window.sdfcDemo = {
   setView(opts) {
     if (opts.background) view.background = opts.background.slice();
     if (opts.light) view.light = opts.light.slice();
+    if (opts.lightColor) view.lightColor = opts.lightColor.slice();
+    if (opts.ambient) view.ambient = opts.ambient.slice();
     if (opts.lipschitz) view.lipschitz = Math.max(1, opts.lipschitz);
     backend.draw();
   },

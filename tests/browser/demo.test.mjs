@@ -83,6 +83,7 @@ function demoView(src) {
     at: get('camera', 'at', [0, 0, 0]),
     fov: get('camera', 'fov', 45),
     light: get('light', 'dir', [-1, -2, -1]),
+    lightColor: get('light', 'color', [1, 1, 1]),
     background: get('render', 'background', [0.7, 0.8, 1.0]),
     body: noComments.replace(/\b(camera|light|render)\s*\{[^{}]*\}/g, ''),
   };
@@ -94,7 +95,7 @@ function demoScene(v) {
   const l = (a) => `[${a.join(', ')}]`;
   return `${v.body}
 camera { from: ${l(v.from)}; at: ${l(v.at)}; fov: ${v.fov}; }
-light  { dir: ${l(v.light)}; color: [1, 1, 1]; }
+light  { dir: ${l(v.light)}; color: ${l(v.lightColor)}; }
 render { size: [${SIZE}, ${SIZE}]; background: ${l(v.background)}; }
 `;
 }
@@ -169,6 +170,11 @@ async function main() {
           cpu = path.join(OUT, `${name}.cpu.png`);
           fs.writeFileSync(variant, demoScene(view));
           run([variant, '--size', `${SIZE}x${SIZE}`, '--quiet', '-o', cpu]);
+          // the field's Lipschitz bound, which a paste does not carry: the
+          // full shader states it
+          const full = run(['--emit-glsl=full', variant]);
+          const lip = full.match(/const float sdfc_LIPSCHITZ = ([-+0-9.eE]+);/);
+          view.lipschitz = lip ? Number(lip[1]) : 1;
         } catch (e) {
           check(false, `${mode} ${name}: sdfc`, String(e.stderr || e.message).trim().split('\n')[0]);
           continue;
@@ -177,7 +183,8 @@ async function main() {
         if (!check(r.log === '' && r.status.startsWith('compiled'), `${mode} ${name}: the snippet compiles`,
           r.log.split('\n').slice(0, 3).join(' | '))) continue;
         await page.evaluate((v) => {
-          window.sdfcDemo.setView({ background: v.background, light: v.light });
+          window.sdfcDemo.setView({ background: v.background, light: v.light,
+            lightColor: v.lightColor, lipschitz: v.lipschitz });
           window.sdfcDemo.setCamera(v.from, v.at, v.fov);
         }, view);
         const shot = path.join(OUT, `${name}.${mode}.png`);
