@@ -47,13 +47,19 @@ compare() {
     fi
 }
 
+# The plain files in the repository root and beside FILE (where an output
+# file would land; folders are left out: others may be building).
+files_here() {
+    find . "$(dirname "$1")" -maxdepth 1 -type f | sort
+}
+
 for f in "${files[@]}"; do
     n=$((n + 1))
     err=${f%.sdf}.err
-    before=$(ls -A . "$(dirname "$f")")
+    before=$(files_here "$f")
     timeout -k 5 $limit "$SDFC" --check "$f" >"$tmp/stdout" 2>"$tmp/stderr" </dev/null
     st=$?
-    after=$(ls -A . "$(dirname "$f")")
+    after=$(files_here "$f")
     if [ "${GOLDEN_UPDATE:-0}" = 1 ]; then
         cp "$tmp/stderr" "$err"; echo "wrote $err (exit $st)"
     else

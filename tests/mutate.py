@@ -35,6 +35,11 @@ TOKEN = re.compile(r"""
   | \S                                        # anything else, one character
 """, re.X | re.S)
 
+NUMBER = re.compile(r"(?:\d+\.\d*|\.\d+|\d+)(?:[eE][+-]?\d+)?")
+NAME = re.compile(r"[A-Za-z_]\w*")
+# Numbers that make degenerate shapes, huge or tiny values, loop bounds.
+EDGE_NUMBERS = ["0", "0.0", "1e-30", "1e30", "1e38", "3.5e38", "1e-45", "100000",
+                "0.000001", "360", "720", "2147483647", "4294967296", "64"]
 DIAG = re.compile(r"^(.+?):(\d+):(\d+): error: ", re.M)
 CRASH = re.compile(r"AddressSanitizer|LeakSanitizer|UndefinedBehaviorSanitizer"
                    r"|runtime error:|Assertion .* failed|internal error|Segmentation fault"
@@ -57,6 +62,8 @@ def tokenize(text):
 
 def mutate(rng, toks, pool):
     """Applies 1 to 3 token-level mutations to a copy of toks."""
+    pool_numbers = [t for t in pool if NUMBER.fullmatch(t)] or ["1"]
+    pool_names = [t for t in pool if NAME.fullmatch(t)] or ["x"]
     toks = list(toks[:-1])
     for _ in range(rng.randint(1, 3)):
         if not toks:
@@ -64,7 +71,7 @@ def mutate(rng, toks, pool):
             continue
         i = rng.randrange(len(toks))
         k = rng.choice([1, 1, 1, 2, 3, 5])
-        op = rng.randrange(7)
+        op = rng.choice([0, 1, 2, 3, 4, 5, 6, 7, 7, 7])
         if op == 0:                                   # cut a run of tokens
             del toks[i:i + k]
         elif op == 1:                                 # duplicate a run
@@ -74,6 +81,12 @@ def mutate(rng, toks, pool):
             toks[i], toks[j] = (toks[i][0], toks[j][1]), (toks[j][0], toks[i][1])
         elif op == 3:                                 # replace by a token seen elsewhere
             toks[i] = (toks[i][0], rng.choice(pool))
+        elif op == 7:                                 # same kind: name by name, number by number
+            t = toks[i][1]
+            if NUMBER.fullmatch(t):
+                toks[i] = (toks[i][0], rng.choice(pool_numbers + EDGE_NUMBERS))
+            elif NAME.fullmatch(t):
+                toks[i] = (toks[i][0], rng.choice(pool_names))
         elif op == 4:                                 # insert a token seen elsewhere
             toks.insert(i, (" ", rng.choice(pool)))
         elif op == 5:                                 # move a run elsewhere
