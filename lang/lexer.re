@@ -24,6 +24,8 @@ void lexer_init(Lexer *lx, Arena *arena, DiagCtx *diag, const char *path, const 
     lx->path = path;
     lx->cur = lx->line_start = (const unsigned char *)text;
     lx->lim = lx->cur + strlen(text);
+    if (strncmp(text, "\xEF\xBB\xBF", 3) == 0)     /* a UTF-8 byte order mark */
+        lx->cur += 3;
     lx->line = 1;
     lx->end = (SrcLoc){path, 1, 1};
 }
@@ -157,7 +159,10 @@ static int block_comment(Lexer *lx)
 static int string_literal(Lexer *lx, Token *t)
 {
     const unsigned char *p = lx->cur, *bad = NULL;
-    char *out = arena_alloc(lx->arena, (size_t)(lx->lim - p) + 1);
+    const unsigned char *end = p;                   /* the closing quote, or where it is missing */
+    while (end < lx->lim && *end != '"' && *end != '\n')
+        end += *end == '\\' && end + 1 < lx->lim && end[1] != '\n' ? 2 : 1;
+    char *out = arena_alloc(lx->arena, (size_t)(end - p) + 1);   /* escapes only shrink it */
     size_t n = 0;
     for (;;) {
         if (p >= lx->lim || *p == '\n') {

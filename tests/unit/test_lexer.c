@@ -168,6 +168,13 @@ static void test_strings_and_comments(void **state)
     assert_int_equal(t.loc.col, 13);
     assert_int_equal(lexer_next(&f->lx, &t), 0);
     assert_int_equal(diag_error_count(f->diag), 0);
+    /* an escaped quote does not end the string; a byte order mark is skipped */
+    start(f, "\xEF\xBB\xBF\"a\\\"b\\\\\" x");
+    assert_int_equal(lexer_next(&f->lx, &t), TK_STRING);
+    assert_string_equal(t.text, "a\"b\\");
+    assert_int_equal(t.loc.col, 4);
+    assert_int_equal(lexer_next(&f->lx, &t), TK_IDENT);
+    assert_int_equal(diag_error_count(f->diag), 0);
 }
 
 static void test_locations(void **state)
