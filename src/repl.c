@@ -34,6 +34,7 @@
 #include <editline/readline.h>
 
 #include <math.h>
+#include <signal.h>
 #include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
@@ -892,6 +893,26 @@ static InputStatus run_input(Session *s, const char *text)
 
 /* ---- terminal: line editing, history, completion ------------------------- */
 
+static volatile sig_atomic_t interrupted;   /* Ctrl-C while reading a line */
+
+static void on_interrupt(int sig)
+{
+    (void)sig;
+    interrupted = 1;
+}
+
+/* On a terminal, Ctrl-C abandons the input being typed (the read is
+ * interrupted: readline returns NULL with the flag set) instead of
+ * ending the program. */
+static void catch_interrupt(bool on)
+{
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on ? on_interrupt : SIG_DFL;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, NULL);
+}
+
 static Session *completing;     /* the session tab completion looks names up in */
 static char **matches;          /* candidates for the word being completed (mem) */
 static int nmatches;
@@ -991,6 +1012,7 @@ static void terminal_begin(Session *s, FILE *in, const char *history)
     rl_basic_word_break_characters = " \t\n\"\\'`@$><=;|&{([,+-*/%!?.)]}";
     using_history();
     stifle_history(1000);
+    catch_interrupt(true);
     if (history)
         read_history(history);
 }
@@ -999,6 +1021,7 @@ static void terminal_end(const char *history)
 {
     if (history)
         write_history(history);
+    catch_interrupt(false);
     free_matches();
     completing = NULL;
 }
@@ -1006,10 +1029,17 @@ static void terminal_end(const char *history)
 /* ---- reading ------------------------------------------------------------- */
 
 /* The next line without its newline (mem), NULL at end of input. */
-static char *read_line(Session *s, FILE *in, const char *prompt)
+static char *read_line(Session *s, FILE *in, const char *prompt, bool *cancelled)
 {
+    *cancelled = false;
     if (s->interactive) {
+        interrupted = 0;
         char *line = readline(prompt);   /* malloc'd: mem_free is free */
+        if (!line && interrupted) {
+            *cancelled = true;
+            fputc('\n', s->out);
+            return NULL;
+        }
         if (line && !blank(line))
             add_history(line);
         return line;
@@ -1070,7 +1100,13 @@ int repl_run(const char *scene_path, FILE *in, FILE *out, bool interactive)
     bool quit = false;
     for (;;) {
         fflush(out);
-        char *line = read_line(&s, in, len ? PROMPT_MORE : PROMPT);
+        bool cancelled;
+        char *line = read_line(&s, in, len ? PROMPT_MORE : PROMPT, &cancelled);
+        if (cancelled) {
+            len = 0;
+            lines = 0;
+            continue;
+        }
         if (!line) {
             if (len > 0)
                 fprintf(out, "error: unfinished input at the end: an open bracket, brace or comment\n");

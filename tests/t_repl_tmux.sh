@@ -4,9 +4,10 @@
 # Starts `sdfc --repl basic.sdf` in a detached tmux session on a private
 # socket, types with send-keys and reads the screen with capture-pane:
 # the banner and prompt, a result, Up recalls the last line, Tab completes
-# a name and a command, an unfinished line gets the `...> ` prompt, an
-# error gets a caret under its column, :quit leaves, and the history is
-# in $HOME/.sdfc_history (HOME is a temporary folder) for the next session.
+# a name and a command, an unfinished line gets the `...> ` prompt, Ctrl-C
+# abandons it, an error gets a caret under its column, :quit leaves, and
+# the history is in $HOME/.sdfc_history (HOME is a temporary folder) for
+# the next session.
 # Waiting polls the screen (up to 30 s per step); times are never asserted.
 # Prints `N passed, M failed`; exit status 1 when something failed.
 set -u
@@ -107,6 +108,14 @@ T send-keys -t repl '[1,' Enter
 if wait_last '...>'; then ok; else bad "continuation prompt"; fi
 T send-keys -t repl '2]' Enter
 if wait_for '^\[1, 2\]$'; then ok; else bad "the two lines give [1, 2]"; fi
+
+# Ctrl-C abandons an unfinished input and the session goes on
+T send-keys -t repl '[7,' Enter
+wait_last '...>' >/dev/null
+T send-keys -t repl C-c
+if wait_last 'sdf>'; then ok; else bad "Ctrl-C abandons the input"; fi
+T send-keys -t repl '6 * 7' Enter
+if wait_for '^42$' && [ "$(T list-panes -t repl -F '#{pane_dead}')" = 0 ]; then ok; else bad "the session goes on after Ctrl-C"; fi
 
 # an error: caret under the column, after the prompt's width
 T send-keys -t repl 'sphere(1) + foo' Enter
