@@ -793,8 +793,8 @@ static int yyreport_syntax_error(const yypcontext_t *ctx, Parser *p)
         diag_error(p->diag, loc, "expected ';' after %s, found %s", semicolon_context(ctx), found);
     } else if (expects(exp, n, YYSYMBOL_LET) && expects(exp, n, YYSYMBOL_FN)) {
         diag_error(p->diag, loc,
-                   "expected an item (import, let, fn, camera, light, render or scene), found %s",
-                   found);
+                   "expected an item (import, let, fn, camera, light, render or scene)%s, found %s",
+                   p->repl ? " or an expression" : "", found);
     } else if (expects(exp, n, YYSYMBOL_NUMBER)) {
         diag_error(p->diag, loc, "expected expression, found %s", found);
     } else if (expects(exp, n, YYSYMBOL_IDENT) && n == 1) {
@@ -855,16 +855,21 @@ Module *parse_module(Arena *arena, DiagCtx *diag, const char *path, const char *
     return mod;
 }
 
-/* Unfinished input: the text ends inside an open bracket, a comment or a
- * string, and no closer went unmatched.  Read without reporting. */
-static bool input_unfinished(Arena *arena, const char *text)
+/* The REPL's pre-scan, without reporting: unfinished input ends inside an
+ * open bracket, a comment or a string, with no closer unmatched. */
+typedef enum { INPUT_NORMAL, INPUT_UNFINISHED, INPUT_EMPTY } InputShape;
+
+static InputShape input_shape(Arena *arena, const char *text)
 {
     Lexer lx;
     lexer_init(&lx, arena, NULL, "", text);
     Token t;
+    int tokens = 0;
     while (lexer_next(&lx, &t) != 0)
-        ;
-    return (lx.nopen > 0 || lx.unterminated) && !lx.unmatched;
+        tokens++;
+    if ((lx.nopen > 0 || lx.unterminated) && !lx.unmatched)
+        return INPUT_UNFINISHED;
+    return tokens == 0 && lx.errors == 0 ? INPUT_EMPTY : INPUT_NORMAL;
 }
 
 bool parse_repl_input(Arena *arena, DiagCtx *diag, const char *path, const char *text,
@@ -872,10 +877,11 @@ bool parse_repl_input(Arena *arena, DiagCtx *diag, const char *path, const char 
 {
     memset(out, 0, sizeof *out);
     *incomplete = false;
-    if (input_unfinished(arena, text)) {
+    InputShape shape = input_shape(arena, text);
+    if (shape == INPUT_UNFINISHED)
         *incomplete = true;
-        return false;
-    }
+    if (shape != INPUT_NORMAL)
+        return false;               /* nothing to say: more lines, or only comments */
     diag_add_source(diag, path, text);
     int before = diag_error_count(diag);
     Parser p;

@@ -440,6 +440,15 @@ static void test_repl(void **state)
     assert_true(parse_repl_input(f->arena, f->diag, "<repl>", "scene sphere(1)", &in, &incomplete));
     assert_int_equal(in.item->kind, I_SCENE);
     assert_int_equal(diag_count(f->diag), 0);
+    /* nothing but blanks and comments: no value, no error, no more lines */
+    assert_false(parse_repl_input(f->arena, f->diag, "<repl>", "  // note", &in, &incomplete));
+    assert_false(incomplete);
+    assert_false(parse_repl_input(f->arena, f->diag, "<repl>", "", &in, &incomplete));
+    assert_int_equal(diag_count(f->diag), 0);
+    assert_false(parse_repl_input(f->arena, f->diag, "<repl>", "else", &in, &incomplete));
+    assert_string_equal(diag_get(f->diag, 0)->msg,
+                        "expected an item (import, let, fn, camera, light, render or scene) "
+                        "or an expression, found 'else'");
     diag_clear(f->diag);
     assert_false(parse_repl_input(f->arena, f->diag, "<repl>", "1 +", &in, &incomplete));
     assert_string_equal(diag_get(f->diag, 0)->msg, "expected expression, found end of input");
