@@ -264,8 +264,8 @@ static bool eval_const(Session *s, Expr *e, int width, const char *what, float o
     bool ok_type = width == 1 ? (v.type == T_FLOAT || v.type == T_INT)
                               : v.type == type_vec(width);
     if (!ok_type) {
-        repl_error(s, e->loc, "%s must be a %s, not %s", what, width == 1 ? "number" : type_name(type_vec(width)),
-                   type_name(v.type));
+        const char *want = width == 1 ? "number" : type_name(type_vec(width));
+        repl_error(s, e->loc, "%s must be a %s, not %s", what, want, type_name(v.type));
         return false;
     }
     if (!value_const(s->scene, &v, out)) {
@@ -1109,7 +1109,8 @@ int repl_run(const char *scene_path, FILE *in, FILE *out, bool interactive)
         }
         if (!line) {
             if (len > 0)
-                fprintf(out, "error: unfinished input at the end: an open bracket, brace or comment\n");
+                fputs("error: unfinished input at the end: an open bracket, brace or comment\n",
+                      out);
             break;
         }
         append(&input, &len, line);

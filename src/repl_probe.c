@@ -109,7 +109,8 @@ static void print_vec3(FILE *out, const float v[3])
 }
 
 /* Why the march stopped, in words, with the numbers that decided it. */
-static void print_stop(FILE *out, const MarchParams *mp, const MarchResult *r, const MarchStep *last)
+static void print_stop(FILE *out, const MarchParams *mp, const MarchResult *r,
+                       const MarchStep *last)
 {
     switch (r->outcome) {
     case MARCH_HIT: {
@@ -143,8 +144,8 @@ void probe_trace(Probe *p, const float o[3], const float dir[3], FILE *out)
         trace[i] = (MarchStep){NAN, NAN};
     if (!p->dist_scratch)
         p->dist_scratch = tape_scratch_new(s->dist);
-    MarchResult r = march_ray(s->dist, p->dist_scratch, &mp, o, dir, s->render.normals, trace,
-                              max_trace);
+    MarchResult r = march_ray(s->dist, p->dist_scratch, &mp, o, dir, s->render.normals,
+                              trace, max_trace);
     fprintf(out, "%4s  %15s  %15s  %s\n", "step", "t", "d", "nearest node");
     const MarchStep *last = NULL;
     for (int i = 0; i < max_trace && !isnan(trace[i].t); i++) {
