@@ -213,7 +213,7 @@ static void fail(Gen *g, SrcLoc loc, const char *fmt, ...)
     va_start(ap, fmt);
     vsnprintf(msg, sizeof msg, fmt, ap);
     va_end(ap);
-    diag_error(g->diag, loc, "GLSL: %s", msg);
+    diag_error(g->diag, loc, "cannot emit GLSL: %s", msg);
     g->failed = true;
 }
 
@@ -1283,6 +1283,7 @@ static const char *builtin_glsl(Builtin b)
     case B_FLOOR: return "floor";
     case B_CEIL: return "ceil";
     case B_FRACT: return "fract";
+    case B_ROUND: return "floor";    /* floor(x + 0.5): ES 1.00 has no round */
     case B_MOD: return "mod";
     case B_MIN: return "min";
     case B_MAX: return "max";
@@ -1578,11 +1579,20 @@ static void emit_for(Fx *fx, const Stmt *s)
     Gen *g = fx->g;
     Val lo, hi;
     if (!fold(fx, s->u.for_.lo, &lo) || !fold(fx, s->u.for_.hi, &hi)) {
-        fail(g, s->loc, "GLSL ES 1.00 needs the bounds of this loop known at compile time");
+        fail(g, s->loc, "the bounds of this loop are not known at compile time here, and "
+                        "GLSL ES 1.00 needs constant bounds");
         return;
     }
     const char *i = local_name(g, s->u.for_.var);
-    gbuf_printf(&fx->body, "for (int %s = %d; %s < %d; %s++) ", i, (int)lo.v[0], i, (int)hi.v[0], i);
+    const char *los = arena_printf(g->tmp, "%d", (int)lo.v[0]);
+    const char *his = arena_printf(g->tmp, "%d", (int)hi.v[0]);
+    const Expr *he = s->u.for_.hi;          /* a bound named by a const local stays named */
+    if (he->kind == E_NAME && natural_type(he) == T_INT) {
+        const Binding *bd = fx_bound(fx, he->u.name.sym);
+        if (bd && fx->declared && fx->declared[bd - fx->binds])
+            his = local_name(g, he->u.name.sym->name);
+    }
+    gbuf_printf(&fx->body, "for (int %s = %s; %s < %s; %s++) ", i, los, i, his, i);
     emit_block(fx, s->u.for_.body);
 }
 
