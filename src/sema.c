@@ -981,7 +981,7 @@ static Sym *pick_overload(Checker *C, Binding *b, int lv0, int nargs, bool *fold
         }
     if (b->builtin) {
         const BuiltinDef *d = builtin_def(b->builtin->s.builtin);
-        for (int i = d->min; i <= d->max; i++)
+        for (int i = d->min; i <= d->max && i < 32; i++)
             ar->mask |= 1u << i;
     }
     for (int lv = lv0; lv < LV_COUNT; lv++) {
@@ -1272,11 +1272,19 @@ static Dep check_call(Checker *C, Frame *F, Expr *e)
                 }
                 return check_apply(C, F, e, dc);
             }
-            check_call_args(C, F, e, deps, false);
-            diag_error(C->diag, callee->loc, "'%s' is %s %s, not a function or a shape", name,
-                       callee->type == T_INT ? "an" : "a", type_name(callee->type));
-            set_type(e, T_ERROR);
-            return dc;
+            /* a local or let that is not a shape hides no function of
+             * the same name: length(p) still calls length */
+            bool has_fn = b0 && (b0->fns[LV_STD] || (lv0 == LV_USER && b0->fns[LV_USER]) ||
+                                 (b0->builtin && builtin_def(b0->builtin->s.builtin)->max >= 0));
+            if (!has_fn) {
+                check_call_args(C, F, e, deps, false);
+                diag_error(C->diag, callee->loc, "'%s' is %s %s, not a function or a shape", name,
+                           callee->type == T_INT ? "an" : "a", type_name(callee->type));
+                set_type(e, T_ERROR);
+                return dc;
+            }
+            callee->u.name.sym = NULL;
+            set_type(callee, T_VOID);
         }
     }
     Binding *b = binding(C, name, false);
@@ -1290,6 +1298,10 @@ static Dep check_call(Checker *C, Frame *F, Expr *e)
     bool fold;
     Arities ar;
     Sym *f = pick_overload(C, b, frame_level(F), n, &fold, &ar);
+    if (!f && ar.mask == 0 && !ar.fold) {
+        diag_error(C->diag, callee->loc, "'%s' is not a function", name);
+        return all;
+    }
     if (!f) {
         char list[96];
         arities_text(ar, list, sizeof list);
@@ -2398,6 +2410,8 @@ bool sema_add_item(Program *prog, DiagCtx *diag, Item *item)
         if (diag_error_count(diag) > before) {
             *b = saved;
             relink(b);
+            if (f && prog->nglobals > 0 && prog->globals[prog->nglobals - 1] == &f->s)
+                prog->nglobals--;
         }
         break;
     }

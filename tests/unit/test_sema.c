@@ -206,6 +206,19 @@ static void test_unknown_names_suggest(void **state)
     expect_error(f, "scene sphere;\n", "'sphere' is a function");
 }
 
+static void test_value_does_not_hide_function(void **state)
+{
+    Fixture *f = *state;
+    expect_clean(f, "fn g(q: vec3) -> float { let length = 2.0; return length(q) * length; }\n"
+                    "let box = 1.5;\n"
+                    "scene box([box, 1, 1]);\n");
+    Expr *scene = item(f, 2)->u.scene;
+    assert_int_equal(scene->u.call.fn->kind, SYM_FN);
+    assert_int_equal(scene->u.call.args[0]->u.vec.items[0]->u.name.sym->kind, SYM_GLOBAL);
+    expect_error(f, "let r = 2.0;\nscene sphere(r(1));\n", "'r' is a float, not a function or a shape");
+    expect_error(f, "light { shadow: hard(2); }\nscene sphere(1);\n", "'hard' is not a function");
+}
+
 static void test_arity(void **state)
 {
     Fixture *f = *state;
@@ -791,6 +804,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_let_types_and_conversions, setup, teardown),
         cmocka_unit_test_setup_teardown(test_calls_resolve, setup, teardown),
         cmocka_unit_test_setup_teardown(test_unknown_names_suggest, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_value_does_not_hide_function, setup, teardown),
         cmocka_unit_test_setup_teardown(test_arity, setup, teardown),
         cmocka_unit_test_setup_teardown(test_overload_with_builtin, setup, teardown),
         cmocka_unit_test_setup_teardown(test_fold_left, setup, teardown),
