@@ -10,6 +10,13 @@
  * several errors.  Lexical errors are reported by the lexer, which then
  * returns YYerror: the parser recovers without a message of its own.
  */
+%code top {
+/* bison's own stacks (when they outgrow their first size) come from mem.h too */
+#include "mem.h"
+#define YYMALLOC mem_alloc
+#define YYFREE mem_free
+}
+
 %code requires {
 #include "ast.h"
 #include "lexer.h"
@@ -598,10 +605,14 @@ static int yylex(YYSTYPE *lval, YYLTYPE *lloc, Parser *p)
     return k;
 }
 
+/* Only bison's own failures come here: its stack is full (YYMAXDEPTH). */
 static void yyerror(YYLTYPE *loc, Parser *p, const char *msg)
 {
     p->syntax_errors++;
-    diag_error(p->diag, *loc, "%s", msg);
+    if (strcmp(msg, "memory exhausted") == 0)
+        diag_error(p->diag, *loc, "nested too deeply for the parser (stopped here)");
+    else
+        diag_error(p->diag, *loc, "%s", msg);
 }
 
 static bool expects(const yysymbol_kind_t *exp, int n, yysymbol_kind_t k)
