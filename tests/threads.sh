@@ -6,7 +6,7 @@
 # time.ms.  Also checks that --stats prints every counter of BRIEF §2 and
 # that rays = width * height for a scene without aa.
 # THREADS_EXAMPLES="a.sdf b.sdf" picks the scenes (default: every example;
-# SDFC_FAST=1: the first).
+# SDFC_SANITIZE=1: every third; SDFC_FAST=1: the first).
 set -u
 cd "$(dirname "$0")/.."
 . tests/lib.sh
@@ -22,7 +22,14 @@ if [ -n "${THREADS_EXAMPLES:-}" ]; then
     read -r -a scenes <<<"$THREADS_EXAMPLES"
 else
     scenes=(examples/*.sdf)
-    [ "${SDFC_FAST:-0}" = 1 ] && scenes=("${scenes[@]:0:1}")
+    if [ "${SDFC_FAST:-0}" = 1 ]; then
+        scenes=("${scenes[@]:0:1}")
+    elif [ "${SDFC_SANITIZE:-0}" = 1 ]; then
+        # every third example: the sanitizer build is slow
+        sub=()
+        for ((k = 0; k < ${#scenes[@]}; k += 3)); do sub+=("${scenes[k]}"); done
+        scenes=("${sub[@]}")
+    fi
 fi
 [ ${#scenes[@]} -gt 0 ] || skip "no examples/*.sdf yet"
 
