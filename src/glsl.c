@@ -176,6 +176,7 @@ typedef struct Gen {
     NeedConst *needs;
     int nneeds, capneeds;
     signed char *carry_memo;            /* per shape id: -1 unknown, 0, 1, 2 computing */
+    int nmemo;
     bool helper[H_COUNT];
     bool failed;
 } Gen;
@@ -1005,7 +1006,8 @@ static bool shape_carries(Gen *g, const Shape *sh)
         sh = sh->kids[0];
     if (sh->kind == SHAPE_MATERIAL)
         return true;
-    signed char *memo = &g->carry_memo[sh->id];
+    signed char spare = -1;             /* a node made after the generator started (REPL) */
+    signed char *memo = sh->id >= 0 && sh->id < g->nmemo ? &g->carry_memo[sh->id] : &spare;
     if (*memo == 0 || *memo == 1)
         return *memo;
     if (*memo == 2)
@@ -1849,6 +1851,7 @@ static void gen_init(Gen *g, const Scene *s, DiagCtx *diag)
     g->tmp = arena_new();
     g->carry_memo = arena_alloc(g->tmp, (size_t)(s->nshapes + 1));
     memset(g->carry_memo, -1, (size_t)(s->nshapes + 1));
+    g->nmemo = s->nshapes;
     for (int i = 0; i < H_COUNT; i++)
         name_reserve(g, helper_names[i]);
     static const char *const ours[] = {"sdfc_expr", "sdfc_scene", "sdfc_surface", "sdfc_march",
