@@ -915,7 +915,7 @@ static Dep check_sdf(Checker *C, Frame *F, Expr *e)
     f.point = e->u.sdf.param;
     f.base = C->nlocals;
     f.ret = T_FLOAT;
-    f.let_order = INT_MAX;
+    f.let_order = F->let_order;     /* a top-level literal sees the lets above */
     f.uses = F->uses;
     int saved_depth = C->block_depth++;
     SrcLoc ploc = e->u.sdf.param_loc.line > 0 ? e->u.sdf.param_loc : e->loc;
@@ -1905,12 +1905,20 @@ static const Field *find_field(const Item *it, const char *name)
     return NULL;
 }
 
-static void check_block_item(Checker *C, Module *m, Item *it)
+/* A camera, light or render block; let_order: it sees the lets above it
+ * (the evaluator runs them in order). */
+static void check_block_item(Checker *C, Module *m, Item *it, int let_order)
 {
     Frame f;
     top_frame(&f, m);
+    f.let_order = let_order;
     const char *what = it->kind == I_CAMERA ? "camera" : it->kind == I_LIGHT ? "light" : "render";
     Item **first = it->kind == I_CAMERA ? &C->camera_item : it->kind == I_RENDER ? &C->render_item : NULL;
+    if (!C->repl_mode && m != C->prog->main) {
+        diag_warning(C->diag, it->loc,
+                     "this %s block is ignored: only the main file's blocks are used", what);
+        first = NULL;
+    }
     if (first) {
         if (*first && !C->repl_mode) {
             diag_error(C->diag, it->loc, "a second %s block: only one is allowed", what);
@@ -2222,14 +2230,19 @@ static void check_modules(Checker *C, int from)
                 register_item(C, m, it, false);
         }
     }
+    /* lets of earlier batches (REPL imports) are all visible */
+    int next_order = first_global < P->nglobals ? ((Sym *)P->globals[first_global])->order : C->order;
     for (int i = from; i < P->nmodules; i++) {
         Module *m = P->modules[i];
         for (int j = 0; j < m->nitems; j++) {
             Item *it = m->items[j];
             switch (it->kind) {
             case I_LET:
-                if (it->u.let.sym)
-                    ensure_let(C, (Sym *)it->u.let.sym);
+                if (it->u.let.sym) {
+                    Sym *g = (Sym *)it->u.let.sym;
+                    ensure_let(C, g);
+                    next_order = g->order + 1;
+                }
                 break;
             case I_FN:
                 for (int k = 0; k < P->nglobals; k++) {
@@ -2243,7 +2256,7 @@ static void check_modules(Checker *C, int from)
             case I_CAMERA:
             case I_LIGHT:
             case I_RENDER:
-                check_block_item(C, m, it);
+                check_block_item(C, m, it, next_order);
                 break;
             case I_SCENE:
                 check_scene_item(C, m, it);
@@ -2425,7 +2438,7 @@ bool sema_add_item(Program *prog, DiagCtx *diag, Item *item)
     case I_CAMERA:
     case I_LIGHT:
     case I_RENDER:
-        check_block_item(C, m, item);
+        check_block_item(C, m, item, INT_MAX);
         break;
     case I_SCENE:
         check_scene_item(C, m, item);

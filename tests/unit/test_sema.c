@@ -502,6 +502,8 @@ static void test_let_order(void **state)
     expect_error(f, "let a = b;\nlet b = 1;\nscene sphere(1);\n", "'b' is used before its definition");
     expect_error(f, "let a = g();\nlet k = 2.0;\nfn g() -> float { return k; }\nscene sphere(1);\n",
                  "'a' calls 'g', which uses 'k' before its definition");
+    expect_error(f, "let s = sdf(p) { return length(p) - r; };\nlet r = 1.0;\nscene s;\n",
+                 "'r' is used before its definition");
     expect_error(f, "let a = g();\nfn g() -> float { return a; }\nscene sphere(1);\n",
                  "'a' uses itself through a call of 'g'");
     /* functions may come after their use, and use lets above the caller */
