@@ -13,7 +13,8 @@
 //     page draws what a paste box can know (the distance, sdfColor, one
 //     light, the background; no shadows, AO, fog or reflections), so the
 //     CPU side renders the example with its camera, its first light's
-//     direction and its background and without those effects.
+//     direction and colour and its background, without those effects and
+//     with materials reduced to their colour.
 // And a paste that does not compile shows its log in #log, in both modes.
 // Images of every run (page PNG, CPU PNG, diff on failure, a screenshot of
 // the whole page) go to OUT_DIR.  Prints `N passed, M failed`.
@@ -89,14 +90,19 @@ function demoView(src) {
   };
 }
 
-// The example as the page draws it, for the CPU: same shapes, the view
-// above, no effects.
+// The example as the page draws it, for the CPU: same shapes and colours,
+// the view above, no effects, and materials reduced to what sdfColor
+// carries (no specular highlight, reflection or emission).
 function demoScene(v) {
   const l = (a) => `[${a.join(', ')}]`;
-  return `${v.body}
+  const body = v.body
+    .replace(/\bspecular\s*:[^;]*;/g, 'specular: 0;')
+    .replace(/\breflect\s*:[^;]*;/g, 'reflect: 0;')
+    .replace(/\bemission\s*:[^;]*;/g, 'emission: [0, 0, 0];');
+  return `${body}
 camera { from: ${l(v.from)}; at: ${l(v.at)}; fov: ${v.fov}; }
 light  { dir: ${l(v.light)}; color: ${l(v.lightColor)}; }
-render { size: [${SIZE}, ${SIZE}]; background: ${l(v.background)}; }
+render { size: [${SIZE}, ${SIZE}]; background: ${l(v.background)}; bounces: 0; }
 `;
 }
 
