@@ -785,7 +785,15 @@ static int yyreport_syntax_error(const yypcontext_t *ctx, Parser *p)
                 return 0;
             }
             char close = op.ch == '(' ? ')' : op.ch == '[' ? ']' : '}';
-            diag_error(p->diag, loc, "expected '%c' to close '%c' at %d:%d, found %s",
+            if (look == YYSYMBOL_ELSE && op.ch == '{') {
+                diag_error(p->diag, loc, "'else' without an 'if' before it");
+                return 0;
+            }
+            bool operand = look == YYSYMBOL_IDENT || look == YYSYMBOL_NUMBER ||
+                           look == YYSYMBOL_STRING || look == YYSYMBOL_TRUE ||
+                           look == YYSYMBOL_FALSE || look == YYSYMBOL_SDF;
+            diag_error(p->diag, loc, "expected %s'%c' to close '%c' at %d:%d, found %s",
+                       operand && expects(exp, n, YYSYMBOL_COMMA) ? "',' or " : "",
                        close, op.ch, op.loc.line, op.loc.col, found);
             return 0;
         }

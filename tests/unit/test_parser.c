@@ -336,6 +336,8 @@ static void test_error_messages(void **state)
     CHECK_ERRORS(f, "camera { 1: 2; }", "1:10: expected field name or '}', found number '1'");
     CHECK_ERRORS(f, "scene a", "1:8: expected ';' after scene expression, found end of file");
     CHECK_ERRORS(f, "import noise;", "1:8: expected string, found identifier 'noise'");
+    CHECK_ERRORS(f, "let a = f(1 2);", "1:13: expected ',' or ')' to close '(' at 1:10, found number '2'");
+    CHECK_ERRORS(f, "fn f() {\n  else { }\n}", "2:3: 'else' without an 'if' before it");
 }
 
 static void test_lexer_errors_once(void **state)
