@@ -144,6 +144,7 @@ typedef struct Instance {
     const Symbol **params;              /* INST_LIT generic: the captured parameters */
     int nparams;
     bool mat;                           /* the material variant */
+    unsigned matparams;                 /* INST_FN mat: bit i, parameter i is an sdfc_Surface */
     bool carries;                       /* mat: returns sdfc_Surface */
     const char *name;
     int state;                          /* 0 not written, 1 being written, 2 written */
@@ -822,13 +823,13 @@ static bool binds_equal(const Binding *a, int na, const Binding *b, int nb)
 }
 
 static Instance *find_instance(Gen *g, InstKind kind, const void *key, bool mat,
-                               const Binding *binds, int nbinds, bool generic)
+                               const Binding *binds, int nbinds, bool generic, unsigned matparams)
 {
     for (int i = 0; i < g->ninsts; i++) {
         Instance *in = g->insts[i];
         const void *k = kind == INST_LIT ? (const void *)in->lit
                       : kind == INST_FN ? (const void *)in->fn : (const void *)in->shape;
-        if (in->kind == kind && k == key && in->mat == mat &&
+        if (in->kind == kind && k == key && in->mat == mat && in->matparams == matparams &&
             (in->params != NULL) == generic && binds_equal(in->binds, in->nbinds, binds, nbinds))
             return in;
     }
@@ -957,7 +958,7 @@ static Instance *lit_instance(Gen *g, const Shape *sh, bool mat, const char ***a
         *nargs = 0;
         *args = NULL;
     }
-    Instance *in = find_instance(g, INST_LIT, sh->lit, mat, binds, nbinds, generic);
+    Instance *in = find_instance(g, INST_LIT, sh->lit, mat, binds, nbinds, generic, 0);
     if (!in) {
         in = new_instance(g, INST_LIT);
         in->lit = sh->lit;
@@ -1020,7 +1021,7 @@ static bool shape_carries(Gen *g, const Shape *sh)
 
 static Instance *matnode_instance(Gen *g, const Shape *sh)
 {
-    Instance *in = find_instance(g, INST_MATNODE, sh, true, NULL, 0, false);
+    Instance *in = find_instance(g, INST_MATNODE, sh, true, NULL, 0, false, 0);
     if (!in) {
         in = new_instance(g, INST_MATNODE);
         in->shape = sh;
@@ -1363,6 +1364,14 @@ static Out emit_builtin(Fx *fx, const Expr *e, bool mat)
     return out_mk(g, P_POST, false, s);
 }
 
+/* The parameters of a material variant that hold an sdfc_Surface. */
+static void add_matparams(Fx *fx, const Instance *in)
+{
+    for (int i = 0; in->kind == INST_FN && i < in->fn->nparams && i < 32; i++)
+        if (in->matparams & (1u << i))
+            ARRAY_PUSH(fx->g->tmp, fx->matvars, fx->nmatvars, fx->capmatvars, in->fn->params[i].sym);
+}
+
 /* The instance of the user function a call names: shape parameters and
  * parameters that bound loops take the call's compile-time values. */
 static Instance *fn_instance(Fx *fx, const Expr *call, bool mat, const char ***args, int *nargs)
@@ -1376,6 +1385,10 @@ static Instance *fn_instance(Fx *fx, const Expr *call, bool mat, const char ***a
     int nbinds = 0;
     const char **a = arena_alloc(g->tmp, sizeof *a * (size_t)(n + 1));
     int na = 0;
+    unsigned matparams = 0;             /* the evaluator inlines calls: materials flow in */
+    for (int i = 0; i < n && i < 32; i++)
+        if (mat && fn->params[i].type == T_FLOAT && !need[i] && expr_carries(fx, call->u.call.args[i]))
+            matparams |= 1u << i;
     for (int i = 0; i < n; i++) {
         const Expr *arg = call->u.call.args[i];
         const Param *prm = &fn->params[i];
@@ -1396,14 +1409,14 @@ static Instance *fn_instance(Fx *fx, const Expr *call, bool mat, const char ***a
             binds[nbinds].shape = NULL;
             binds[nbinds++].val = v;
         } else if (args) {
-            a[na++] = emit_expr(fx, arg, false).s;
+            a[na++] = emit_expr(fx, arg, i < 32 && (matparams & (1u << i))).s;
         }
     }
     if (args) {
         *args = a;
         *nargs = na;
     }
-    Instance *in = find_instance(g, INST_FN, fn, mat, binds, nbinds, false);
+    Instance *in = find_instance(g, INST_FN, fn, mat, binds, nbinds, false, matparams);
     if (in)
         return in;
     in = new_instance(g, INST_FN);
@@ -1412,9 +1425,11 @@ static Instance *fn_instance(Fx *fx, const Expr *call, bool mat, const char ***a
     in->binds = binds;
     in->nbinds = nbinds;
     in->mat = mat;
+    in->matparams = matparams;
     if (mat) {
         Fx sub;
         fx_init(&sub, g, binds, nbinds, true);
+        add_matparams(&sub, in);
         in->carries = analyse_mat(&sub, fn->body);
     }
     int count = 0;
@@ -1796,6 +1811,7 @@ static void write_instance(Gen *g, Instance *in)
     const char *sig;
     const char *ret;
     if (in->mat) {
+        add_matparams(&fx, in);
         in->carries = analyse_mat(&fx, in->kind == INST_LIT ? in->lit->u.sdf.body : in->fn->body);
         fx.carries = in->carries;
     }
@@ -1815,9 +1831,10 @@ static void write_instance(Gen *g, Instance *in)
             bool bound = false;
             for (int j = 0; j < in->nbinds; j++)
                 bound = bound || in->binds[j].sym == in->fn->params[i].sym;
+            bool surf = i < 32 && (in->matparams & (1u << i));
             if (!bound)
                 sig = arena_printf(g->tmp, "%s%s%s %s", sig, *sig ? ", " : "",
-                                   glsl_type(in->fn->params[i].type),
+                                   surf ? "sdfc_Surface" : glsl_type(in->fn->params[i].type),
                                    local_name(g, in->fn->params[i].name));
         }
     }
