@@ -33,6 +33,7 @@ static const char mini_core[] =
     "fn repeat(s: shape, c: float) -> shape { return sdf(p) { return s(mod(p + 0.5 * c, c) - 0.5 * c); }.bound(); }\n"
     "fn repeat(s: shape, c: float, n: int) -> shape { return sdf(p) { return s(p - c * clamp(round(p / c), -float(n), float(n))); }.bound(); }\n"
     "fn round(s: shape, r: float) -> shape { return sdf(p) { return s(p) - r; }.bound(); }\n"
+    "fn ball2(k: float) -> shape { return sphere(2.0 * k); }\n"
     "let pi = 3.14159265;\n";
 
 static const char mini_noise[] =
@@ -536,6 +537,9 @@ static void test_duplicates_and_shadowing(void **state)
     Expr *left = scene->u.binary.a->u.binary.a;
     assert_false(left->u.call.fn->fn->module->is_stdlib);
     assert_int_equal(item(f, 2)->u.let.sym->type, T_INT);
+    FnDecl *ball2 = sema_lookup(f->prog, "ball2")->fn;
+    Expr *inner = ball2->body->u.block.items[0]->u.ret;
+    assert_true(inner->u.call.fn->fn->module->is_stdlib);
     Symbol *sym = sema_lookup(f->prog, "sphere");
     assert_int_equal(sym->kind, SYM_FN);
     assert_false(sym->fn->module->is_stdlib);
