@@ -271,6 +271,10 @@ static const char *const reserved_words[] = {
     "image2D", "image3D", "imageCube", "iimage2D", "uimage2D", "coherent", "restrict",
     "readonly", "writeonly", "buffer", "shared", "atomic_uint", "noperspective", "precise",
     "row_major", "main", "sdf", "sdfColor",
+    /* macros a page may have defined: the preprocessor, Three.js's prefix and <common> */
+    "GL_ES", "GL_FRAGMENT_PRECISION_HIGH", "HIGH_PRECISION", "SHADER_NAME", "SHADER_TYPE",
+    "PI", "PI2", "PI_HALF", "RECIPROCAL_PI", "RECIPROCAL_PI2", "EPSILON", "LOG2", "saturate",
+    "whiteComplement", "pc_fragColor", "texture2DLodEXT", "textureCubeLodEXT",
     /* built-in functions (a local of that name would hide them) */
     "radians", "degrees", "sin", "cos", "tan", "asin", "acos", "atan", "sinh", "cosh",
     "tanh", "asinh", "acosh", "atanh", "pow", "exp", "log", "exp2", "log2", "sqrt",
