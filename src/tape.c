@@ -905,36 +905,31 @@ void tape_eval_interval(const Tape *t, Interval x, Interval y, Interval z, Inter
 
 /* ---- bounds by subdivision ----------------------------------------------- */
 
+/* The hull of the cells an exhaustive octree walk would keep (a cell is
+ * dropped when output 0 is surely > 0 on it, kept whole when it is surely
+ * <= 0 or at the depth limit) is found one extreme at a time, by branch and
+ * bound: the lowest x, say, visits the lower half of every cell first and
+ * skips any cell that cannot beat the best found so far.  An unbounded set
+ * (a plane) then costs a few paths down the tree, not every cell along it. */
 typedef struct BoundsWalk {
     const Tape *t;
     Interval *out;                       /* noutputs scratch */
+    int axis;
+    bool upper;                          /* looking for the highest coordinate */
     bool found;
-    float lo[3], hi[3];
+    float best;
 } BoundsWalk;
 
-static bool box_inside(const BoundsWalk *w, const float lo[3], const float hi[3])
+static void bounds_extreme(BoundsWalk *w, const float lo[3], const float hi[3], int depth)
 {
-    if (!w->found)
-        return false;
-    for (int i = 0; i < 3; i++)
-        if (lo[i] < w->lo[i] || hi[i] > w->hi[i])
-            return false;
-    return true;
-}
-
-static void bounds_cell(BoundsWalk *w, const float lo[3], const float hi[3], int depth)
-{
-    if (box_inside(w, lo, hi))
-        return;                          /* cannot grow the hull */
+    if (w->found && (w->upper ? hi[w->axis] <= w->best : lo[w->axis] >= w->best))
+        return;                          /* cannot improve the extreme */
     tape_eval_interval(w->t, iv(lo[0], hi[0]), iv(lo[1], hi[1]), iv(lo[2], hi[2]), w->out);
     Interval d = w->out[0];
     if (d.lo > 0)
         return;                          /* no point of the cell is inside */
     if (depth <= 0 || d.hi <= 0) {
-        for (int i = 0; i < 3; i++) {
-            w->lo[i] = w->found ? fmin2(w->lo[i], lo[i]) : lo[i];
-            w->hi[i] = w->found ? fmax2(w->hi[i], hi[i]) : hi[i];
-        }
+        w->best = w->upper ? hi[w->axis] : lo[w->axis];
         w->found = true;
         return;
     }
@@ -944,11 +939,13 @@ static void bounds_cell(BoundsWalk *w, const float lo[3], const float hi[3], int
     for (int k = 0; k < 8; k++) {
         float clo[3], chi[3];
         for (int i = 0; i < 3; i++) {
-            bool upper = (k >> i) & 1;
-            clo[i] = upper ? mid[i] : lo[i];
-            chi[i] = upper ? hi[i] : mid[i];
+            bool up = (k >> i) & 1;
+            if (i == w->axis && w->upper)
+                up = !up;                /* the promising half first */
+            clo[i] = up ? mid[i] : lo[i];
+            chi[i] = up ? hi[i] : mid[i];
         }
-        bounds_cell(w, clo, chi, depth - 1);
+        bounds_extreme(w, clo, chi, depth - 1);
     }
 }
 
@@ -957,13 +954,21 @@ bool tape_bounds(const Tape *t, const float lo[3], const float hi[3], int depth,
 {
     if (t->noutputs < 1)
         return false;
-    BoundsWalk w = { .t = t, .found = false };
+    BoundsWalk w = { .t = t };
     w.out = mem_alloc((size_t)t->noutputs * sizeof *w.out);
-    bounds_cell(&w, lo, hi, depth);
+    bool found = true;
+    for (int side = 0; side < 2 && found; side++)
+        for (int axis = 0; axis < 3 && found; axis++) {
+            w.axis = axis;
+            w.upper = side == 1;
+            w.found = false;
+            bounds_extreme(&w, lo, hi, depth);
+            found = w.found;
+            (side ? out_hi : out_lo)[axis] = w.best;
+        }
     mem_free(w.out);
-    for (int i = 0; i < 3; i++) {
-        out_lo[i] = w.found ? w.lo[i] : 0.0f;
-        out_hi[i] = w.found ? w.hi[i] : 0.0f;
-    }
-    return w.found;
+    if (!found)
+        for (int i = 0; i < 3; i++)
+            out_lo[i] = out_hi[i] = 0.0f;
+    return found;
 }

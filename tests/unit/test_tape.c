@@ -417,6 +417,85 @@ static void test_gradient_dual(void **state)
     arena_free(arena);
 }
 
+/* The exhaustive walk tape_bounds must agree with: keep a cell whole when
+ * output 0 is surely <= 0 on it or at the depth limit, drop it when surely
+ * > 0, else split in 8. */
+static void naive_walk(const Tape *t, const float lo[3], const float hi[3], int depth,
+                       bool *found, float blo[3], float bhi[3])
+{
+    Interval d;
+    tape_eval_interval(t, (Interval){ lo[0], hi[0] }, (Interval){ lo[1], hi[1] },
+                       (Interval){ lo[2], hi[2] }, &d);
+    if (d.lo > 0)
+        return;
+    if (depth == 0 || d.hi <= 0) {
+        for (int i = 0; i < 3; i++) {
+            blo[i] = *found ? fminf(blo[i], lo[i]) : lo[i];
+            bhi[i] = *found ? fmaxf(bhi[i], hi[i]) : hi[i];
+        }
+        *found = true;
+        return;
+    }
+    for (int k = 0; k < 8; k++) {
+        float clo[3], chi[3];
+        for (int i = 0; i < 3; i++) {
+            float mid = lo[i] + (hi[i] - lo[i]) * 0.5f;
+            clo[i] = (k >> i) & 1 ? mid : lo[i];
+            chi[i] = (k >> i) & 1 ? hi[i] : mid;
+        }
+        naive_walk(t, clo, chi, depth - 1, found, blo, bhi);
+    }
+}
+
+static void test_bounds_match_exhaustive_walk(void **state)
+{
+    (void)state;
+    Arena *arena = arena_new();
+    for (int k = 0; k < 6; k++) {
+        TapeBuilder *b = tb_new(arena);
+        TNode x = tb_input(b, 0), y = tb_input(b, 1), z = tb_input(b, 2), d;
+        float c[3] = { rng_uniform(-2, 2), rng_uniform(-2, 2), rng_uniform(-2, 2) };
+        TNode q[3];
+        for (int a = 0; a < 3; a++)
+            q[a] = tb_op2(b, TOP_SUB, tb_input(b, a), tb_const(b, c[a]));
+        if (k % 3 == 0) {                 /* sphere */
+            d = tb_op2(b, TOP_SUB, tb_op1(b, TOP_SQRT, tb_op2(b, TOP_ADD, tb_op2(b, TOP_ADD,
+                    tb_op1(b, TOP_SQUARE, q[0]), tb_op1(b, TOP_SQUARE, q[1])),
+                    tb_op1(b, TOP_SQUARE, q[2]))), tb_const(b, rng_uniform(0.2f, 1.5f)));
+        } else if (k % 3 == 1) {          /* box union a slab */
+            TNode bx = tb_op2(b, TOP_MAX, tb_op2(b, TOP_MAX, tb_op1(b, TOP_ABS, q[0]),
+                                                 tb_op1(b, TOP_ABS, q[1])), tb_op1(b, TOP_ABS, q[2]));
+            d = tb_op2(b, TOP_MIN, tb_op2(b, TOP_SUB, bx, tb_const(b, 0.7f)),
+                       tb_op2(b, TOP_SUB, tb_op1(b, TOP_ABS, tb_op2(b, TOP_ADD, y, tb_const(b, 3))),
+                              tb_const(b, 0.1f)));
+        } else {                          /* a wavy, non-convex field */
+            d = tb_op2(b, TOP_ADD, tb_op2(b, TOP_SUB, tb_op2(b, TOP_ADD, tb_op1(b, TOP_SQUARE, x),
+                       tb_op1(b, TOP_SQUARE, z)), tb_const(b, 2)),
+                       tb_op2(b, TOP_MUL, tb_op1(b, TOP_SIN, tb_op2(b, TOP_MUL, y, tb_const(b, 3))),
+                              tb_const(b, 1.5f)));
+        }
+        Tape *t = tape_compile(b, &d, 1, arena);
+        float lo[3] = { -4, -4, -4 }, hi[3] = { 4, 4, 4 }, alo[3], ahi[3], nlo[3], nhi[3];
+        bool nf = false;
+        naive_walk(t, lo, hi, 5, &nf, nlo, nhi);
+        bool af = tape_bounds(t, lo, hi, 5, alo, ahi);
+        assert_int_equal(af, nf);
+        for (int i = 0; i < 3 && af; i++) {
+            assert_true(alo[i] == nlo[i]);
+            assert_true(ahi[i] == nhi[i]);
+        }
+    }
+    /* a plane through a big box at depth 10 is found quickly and reaches the box */
+    TapeBuilder *b = tb_new(arena);
+    TNode d = tb_input(b, 1);
+    Tape *plane = tape_compile(b, &d, 1, arena);
+    float lo[3] = { -1e3f, -1e3f, -1e3f }, hi[3] = { 1e3f, 1e3f, 1e3f }, blo[3], bhi[3];
+    assert_true(tape_bounds(plane, lo, hi, 10, blo, bhi));
+    assert_true(blo[0] == -1e3f && bhi[0] == 1e3f && blo[2] == -1e3f && bhi[2] == 1e3f);
+    assert_true(blo[1] == -1e3f && bhi[1] > 0 && bhi[1] < 3.0f);
+    arena_free(arena);
+}
+
 static void test_register_reuse(void **state)
 {
     (void)state;
@@ -505,6 +584,7 @@ int main(void)
         cmocka_unit_test(test_interval_enclosure),
         cmocka_unit_test(test_interval_tight_cases),
         cmocka_unit_test(test_bounds_sphere),
+        cmocka_unit_test(test_bounds_match_exhaustive_walk),
         cmocka_unit_test(test_gradient_dual),
         cmocka_unit_test(test_register_reuse),
         cmocka_unit_test(test_builder_sharing_and_dce),
