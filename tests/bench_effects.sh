@@ -33,13 +33,13 @@ variant() {  # name, shadow, render extras, floor extras
 }
 variant plain       ""                 ""                    ""
 variant hard_shadow "shadow: hard;"    ""                    ""
-variant soft_shadow "shadow: soft(16);" ""                   ""
+variant soft_shadow "shadow: soft(4);"  ""                    ""
 variant ao          ""                 "ao: 5;"              ""
-variant fog         ""                 "fog: 0.08;"          ""
+variant fog         ""                 "fog: 0.05;"          ""
 variant reflect     ""                 "bounces: 1;"         "reflect: 0.4;"
 variant aa2         ""                 "aa: 2;"              ""
 variant aa3         ""                 "aa: 3;"              ""
-variant all         "shadow: soft(16);" "ao: 5; fog: 0.08; aa: 2; bounces: 1;" "reflect: 0.4;"
+variant all         "shadow: soft(4);"  "ao: 5; fog: 0.05; aa: 2; bounces: 1;" "reflect: 0.4;"
 
 stat() { grep "^$1:" "$2" | sed 's/^[^:]*: //'; }
 
