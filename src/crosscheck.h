@@ -55,7 +55,8 @@ bool crosscheck_scene(const Scene *s, int min_points, double tolerance,
  * k×k×k grid over the scene's bounds padded by 10% (an unbounded scene: cut
  * to a cube around the camera's target as wide as the camera is far), and
  * camera-ray hits jittered by ±one pixel footprint per axis.  The same
- * scene gives the same points. */
+ * scene gives the same points.  The bounds are used when the caller has
+ * run scene_compute_bounds (crosscheck_scene too). */
 int crosscheck_points(const Scene *s, int min_points, float **xyz);
 
 /* Fills r from the two evaluations of n points (xyz interleaved): max and

@@ -187,6 +187,8 @@ static void test_scene_points(void **state)
         diag_print(diag, stdout);
         fail_msg("the test scene does not build");
     }
+    scene_compute_bounds(s);
+    assert_true(s->bounded);
     float *xyz = NULL;
     int n = crosscheck_points(s, 4096, &xyz);
     assert_true(n >= 4096);
