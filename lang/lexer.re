@@ -243,6 +243,8 @@ static int scan(Lexer *lx, Token *t)
 {
     for (;;) {
         lx->tok = lx->cur;
+        lx->tok_line = lx->line;
+        lx->tok_line_start = lx->line_start;
         /*!re2c
             re2c:eof = 0;
             re2c:yyfill:enable = 0;
@@ -354,7 +356,8 @@ int lexer_next(Lexer *lx, Token *t)
         return 0;
     }
     t->kind = kind;
-    t->loc = loc_at(lx, lx->tok);
+    /* where the token began, even if it went on over several lines */
+    t->loc = (SrcLoc){lx->path, lx->tok_line, (int)(lx->tok - lx->tok_line_start) + 1};
     t->start = (const char *)lx->tok;
     t->len = (int)(lx->cur - lx->tok);
     if (kind == TK_FN && lx->doc_open && lx->doc_last_line == lx->line - 1)

@@ -40,6 +40,8 @@ typedef struct Lexer {
     const char *path;
     const unsigned char *cur, *mar, *lim, *tok, *line_start;
     int line;
+    const unsigned char *tok_line_start;    /* line and line start where tok began */
+    int tok_line;
     Opener *open;           /* brackets still open, innermost last */
     int nopen, capopen;
     Opener before;          /* innermost opener before the last token ... */

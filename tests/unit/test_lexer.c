@@ -241,6 +241,12 @@ static void test_brackets(void **state)
     while (lexer_next(&f->lx, &t) != 0)
         ;
     assert_true(f->lx.unterminated);
+    /* a token that spans lines is located where it began */
+    start(f, "x\n  /* a\n b");
+    lexer_next(&f->lx, &t);
+    assert_int_equal(lexer_next(&f->lx, &t), TK_YYerror);
+    assert_int_equal(t.loc.line, 2);
+    assert_int_equal(t.loc.col, 3);
 }
 
 int main(void)
