@@ -390,9 +390,8 @@ static const char *nearest(const char *name, const char *const *cands, int n)
 
 /* ---- locals ------------------------------------------------------------ */
 
-static void push_local(Checker *C, Frame *F, Sym *s)
+static void push_local(Checker *C, Sym *s)
 {
-    (void)F;
     Local l = {s->s.name, s, C->block_depth};
     ARRAY_PUSH(C->arena, C->locals, C->nlocals, C->caplocals, l);
 }
@@ -425,7 +424,7 @@ static Sym *declare_local(Checker *C, Frame *F, SymKind kind, const char *name, 
     Sym *s = new_sym(C, kind, name, loc, type);
     s->dep = dep;
     s->s.index = F->slots++;
-    push_local(C, F, s);
+    push_local(C, s);
     return s;
 }
 
@@ -737,14 +736,15 @@ static int swizzle_component(char ch, int *set)
 }
 
 /* The type of obj.name as a swizzle of type t, or T_ERROR (reported). */
-static Type swizzle_type(Checker *C, Frame *F, Type t, const char *name, SrcLoc loc, bool assign)
+static Type swizzle_type(Checker *C, Type t, const char *name, SrcLoc loc, bool assign)
 {
-    (void)F;
     if (t == T_ERROR)
         return T_ERROR;
     if (!is_vec(t)) {
         Binding *b = binding(C, name, false);
-        if (b && (b->fns[LV_USER] || b->fns[LV_STD] || (b->builtin && builtin_def(b->builtin->s.builtin)->max >= 0)))
+        bool is_fn = b && (b->fns[LV_USER] || b->fns[LV_STD] ||
+                           (b->builtin && builtin_def(b->builtin->s.builtin)->max >= 0));
+        if (is_fn)
             diag_error(C->diag, loc, "cannot take '.%s' of %s; did you mean '.%s()'?", name,
                        type_name(t), name);
         else
@@ -784,7 +784,7 @@ static Dep check_member(Checker *C, Frame *F, Expr *e)
 {
     Dep dep = check_expr(C, F, e->u.member.obj);
     SrcLoc loc = e->u.member.name_loc.line > 0 ? e->u.member.name_loc : e->loc;
-    set_type(e, swizzle_type(C, F, e->u.member.obj->type, e->u.member.name, loc, false));
+    set_type(e, swizzle_type(C, e->u.member.obj->type, e->u.member.name, loc, false));
     return dep;
 }
 
@@ -1500,8 +1500,7 @@ static void check_assign(Checker *C, Frame *F, Stmt *s)
     int idx;
     Sym *v = find_local(C, F, name, &idx);
     if (!v) {
-        Dep d = check_expr(C, F, base);
-        (void)d;
+        check_expr(C, F, base);
         if (base->type != T_ERROR && base->u.name.sym)
             diag_error(C->diag, base->loc, "cannot assign to '%s': %s", name,
                        assign_what(base->u.name.sym->kind));
@@ -1521,7 +1520,7 @@ static void check_assign(Checker *C, Frame *F, Stmt *s)
     Type tt = v->s.type;
     if (target->kind == E_MEMBER) {
         SrcLoc loc = target->u.member.name_loc.line > 0 ? target->u.member.name_loc : target->loc;
-        tt = swizzle_type(C, F, v->s.type, target->u.member.name, loc, true);
+        tt = swizzle_type(C, v->s.type, target->u.member.name, loc, true);
         set_type(target, tt);
     }
     if (tt == T_ERROR || value->type == T_ERROR)
@@ -1636,7 +1635,7 @@ static void check_stmt(Checker *C, Frame *F, Stmt *s)
             diag_error(C->diag, s->loc, "'return' needs a value");
             break;
         }
-        Dep d = check_expr(C, F, r);
+        check_expr(C, F, r);
         value_ok(C, r, "the returned expression");
         if (F->ret != T_VOID && !coerce(r, F->ret)) {
             if (F->is_sdf)
@@ -1649,13 +1648,10 @@ static void check_stmt(Checker *C, Frame *F, Stmt *s)
         ARRAY_PUSH(C->arena, F->rets, F->nrets, F->caprets, r);
         if (r->type == T_SHAPE)
             shape_made(C, F, F->control, r->loc);
-        (void)d;
         break;
     }
     case S_EXPR:
         check_expr(C, F, s->u.expr);
-        if (s->u.expr->kind == E_RECORD)
-            break;
         break;
     }
 }
