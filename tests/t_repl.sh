@@ -5,7 +5,8 @@
 #      against its .out (REPL_UPDATE=1 writes the .out files instead: then
 #      read them, they are the specification);
 #   2. d(p) in the REPL prints exactly what `sdfc --at` prints, for several
-#      scenes and points, in both spellings d(x, y, z) and d([x, y, z]);
+#      scenes and points, in both spellings d(x, y, z) and d([x, y, z]),
+#      and at 300 pseudo-random points;
 #   3. the prompt-less mode: one line of output per input line.
 # Prints `N passed, M failed`; exit status 1 when something failed.
 set -u
@@ -57,6 +58,28 @@ for scene in examples/sphere.sdf examples/cube.sdf examples/torus.sdf examples/t
     else
         bad "d(p) differs from --at on $scene"
         diff <(printf '%s\n' "$doubled") <(printf '%s\n' "$got") | head -20
+    fi
+done
+
+# ... and at 300 pseudo-random points written with 7 to 9 digits (a
+# literal folded by the REPL must round to the float strtof gives --at)
+pts=$(awk 'BEGIN { srand(7); for (i = 0; i < 300; i++)
+    printf "%.9g,%.8g,%.7g\n", (rand() - 0.5) * 6, (rand() - 0.5) * 4, (rand() - 0.5) * 3 }')
+for scene in examples/torus.sdf examples/twist.sdf examples/user_field.sdf; do
+    [ -f "$scene" ] || continue
+    args=() input=""
+    for p in $pts; do
+        args+=(--at "$p")
+        IFS=, read -r x y z <<<"$p"
+        input+="d($x, $y, $z)"$'\n'
+    done
+    want=$("$SDFC" "${args[@]}" "$scene" 2>&1)
+    got=$(printf '%s' "$input" | "$SDFC" --repl "$scene" 2>&1)
+    if [ -n "$want" ] && [ "$got" = "$want" ]; then
+        ok
+    else
+        bad "d(p) differs from --at on $scene at random points"
+        diff <(printf '%s\n' "$want") <(printf '%s\n' "$got") | head -10
     fi
 done
 

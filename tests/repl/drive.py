@@ -23,10 +23,13 @@ import os
 import shutil
 import subprocess
 import sys
+import queue
 import tempfile
+import threading
 
 MARK_IN = "7777777.5"
 MARK_OUT = "7777777.5"   # %.9g of 7777777.5 as a float
+SYNC_WAIT_S = 60
 
 
 def main():
@@ -48,15 +51,30 @@ def main():
         proc = subprocess.Popen([sdfc, "--repl"] + scene, cwd=work, env=env,
                                 stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                                 stderr=subprocess.STDOUT, text=True, bufsize=1)
+        # A thread reads sdfc's output lines into a queue, so that waiting
+        # for the sync mark can give up (an answer that never comes).
+        lines_out = queue.Queue()
+
+        def reader():
+            for got in proc.stdout:
+                lines_out.put(got)
+            lines_out.put(None)
+        threading.Thread(target=reader, daemon=True).start()
         out = []
         for line in lines:
             if line.startswith("!"):
                 proc.stdin.write(MARK_IN + "\n")
                 proc.stdin.flush()
                 while True:
-                    got = proc.stdout.readline()
-                    if got == "":
-                        sys.exit("FAIL %s: sdfc ended before the sync mark" % case)
+                    try:
+                        got = lines_out.get(timeout=SYNC_WAIT_S)
+                    except queue.Empty:
+                        proc.kill()
+                        print("FAIL %s: no answer to the sync mark in %d s" % (case, SYNC_WAIT_S))
+                        return 1
+                    if got is None:
+                        print("FAIL %s: sdfc ended before the sync mark" % case)
+                        return 1
                     if got.rstrip("\n") == MARK_OUT:
                         break
                     out.append(got)
@@ -65,8 +83,12 @@ def main():
                 proc.stdin.write(line + "\n")
                 proc.stdin.flush()
         proc.stdin.close()
-        out.append(proc.stdout.read())
-        status = proc.wait(timeout=120)
+        status = proc.wait(timeout=SYNC_WAIT_S * 2)
+        while True:
+            got = lines_out.get(timeout=SYNC_WAIT_S)
+            if got is None:
+                break
+            out.append(got)
     finally:
         shutil.rmtree(work, ignore_errors=True)
     text = "".join(out)
