@@ -151,7 +151,11 @@ static Value vnum(Type t, const TNode *c)
     return v;
 }
 
-static Value vscalar(Type t, TNode c) { return vnum(t, &c); }
+static Value vscalar(Type t, TNode c)
+{
+    TNode all[4] = {c, c, c, c};
+    return vnum(t, all);
+}
 
 static TNode k(Eval *ev, float f) { return tb_const(ev->tb, f); }
 static TNode op1(Eval *ev, TapeOp op, TNode a) { return tb_op1(ev->tb, op, a); }
