@@ -938,6 +938,15 @@ void render_image(const Scene *scene, const RenderSettings *rs, int threads,
                   float *rgb, RenderStats *stats, RenderProgress progress, void *user)
 {
     double start = now_ms();
+    if (!scene->dist) {                  /* no geometry: the background */
+        for (size_t k = 0; k < (size_t)rs->width * (size_t)rs->height; k++)
+            memcpy(rgb + 3 * k, rs->background, 3 * sizeof(float));
+        if (stats) {
+            memset(stats, 0, sizeof *stats);
+            stats->time_ms = now_ms() - start;
+        }
+        return;
+    }
     Job job;
     memset(&job, 0, sizeof job);
     job.scene = scene;
