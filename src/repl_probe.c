@@ -263,6 +263,8 @@ static double round_up_2(double x)
 
 int probe_audit(Probe *p, FILE *out)
 {
+    if (!p->scene->bounds_ready)
+        scene_compute_bounds(p->scene);     /* the box of nodes without their own */
     const Scene *s = p->scene;
     /* A node wrapped by lipschitz()/exact()/bound() is declared by the
      * wrapper; a color()/material() node has its kid's field. */
