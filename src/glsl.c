@@ -274,7 +274,7 @@ static const char *const reserved_words[] = {
     /* macros a page may have defined: the preprocessor, Three.js's prefix and <common> */
     "GL_ES", "GL_FRAGMENT_PRECISION_HIGH", "HIGH_PRECISION", "SHADER_NAME", "SHADER_TYPE",
     "PI", "PI2", "PI_HALF", "RECIPROCAL_PI", "RECIPROCAL_PI2", "EPSILON", "LOG2", "saturate",
-    "whiteComplement", "pc_fragColor", "texture2DLodEXT", "textureCubeLodEXT",
+    "whiteComplement", "pc_fragColor", "texture2DLodEXT", "textureCubeLodEXT", "PAGE_HAS_COLOR",
     /* built-in functions (a local of that name would hide them) */
     "radians", "degrees", "sin", "cos", "tan", "asin", "acos", "atan", "sinh", "cosh",
     "tanh", "asinh", "acosh", "atanh", "pow", "exp", "log", "exp2", "log2", "sqrt",
