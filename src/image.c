@@ -6,7 +6,8 @@
  * order: $SDFC_IMAGE_PLUGIN; beside the executable
  * (dirname(/proc/self/exe)/sdfc-image.so); the installed layout
  * (dirname(/proc/self/exe)/../lib/sdfc/sdfc-image.so).  Errors come back as
- * a message in the caller's buffer; nothing is printed.
+ * a message in the caller's buffer (the reason only: the caller names the
+ * file); nothing is printed.
  */
 #include "image.h"
 
@@ -124,12 +125,11 @@ bool image_write(const char *path, const float *rgb, int width, int height,
                  char *err, size_t errlen)
 {
     if (!image_format_supported(path)) {
-        set_error(err, errlen, "cannot write '%s': unknown image format (use .png, .exr, .jpg or .tif)",
-                  path);
+        set_error(err, errlen, "unknown image format (use .png, .exr, .jpg or .tif)");
         return false;
     }
     if (width <= 0 || height <= 0) {
-        set_error(err, errlen, "cannot write '%s': empty image", path);
+        set_error(err, errlen, "empty image");
         return false;
     }
     if (!load_plugin(err, errlen))

@@ -12,6 +12,8 @@
 // Reading: any format OpenImageIO knows; 8- and 16-bit data is decoded from
 // sRGB to linear, float data is taken as linear.  The buffer is malloc()ed
 // here (the plugin cannot reach sdfc's allocator); image.c copies it.
+//
+// Error messages give the reason only; the caller names the file.
 
 #include "image.h"
 
@@ -142,8 +144,7 @@ extern "C" int sdfc_image_plugin_write(const char *path, const float *rgb, int w
     }
     if (!ok) {
         std::remove(tmp.data());
-        set_error(err, errlen, "cannot write '%s': %s", path,
-                  why.empty() ? "unknown OpenImageIO error" : why.c_str());
+        set_error(err, errlen, "%s", why.empty() ? "unknown OpenImageIO error" : why.c_str());
     }
     return ok ? 1 : 0;
 }
@@ -154,26 +155,26 @@ extern "C" int sdfc_image_plugin_read(const char *path, float **rgb, int *w, int
     *rgb = nullptr;
     auto in = ImageInput::open(path);
     if (!in) {
-        set_error(err, errlen, "cannot read '%s': %s", path, OIIO::geterror().c_str());
+        set_error(err, errlen, "%s", OIIO::geterror().c_str());
         return 0;
     }
     const ImageSpec &spec = in->spec();
     int nch = spec.nchannels;
     if (spec.width <= 0 || spec.height <= 0 || nch <= 0) {
-        set_error(err, errlen, "cannot read '%s': empty image", path);
+        set_error(err, errlen, "empty image");
         return 0;
     }
     size_t npix = (size_t)spec.width * (size_t)spec.height;
     std::vector<float> data(npix * (size_t)nch);
     if (!in->read_image(0, 0, 0, nch, TypeDesc::FLOAT, data.data())) {
-        set_error(err, errlen, "cannot read '%s': %s", path, in->geterror().c_str());
+        set_error(err, errlen, "%s", in->geterror().c_str());
         return 0;
     }
     bool encoded = spec.format.basetype == TypeDesc::UINT8 ||
                    spec.format.basetype == TypeDesc::UINT16;
     float *outp = (float *)std::malloc(npix * 3 * sizeof(float));
     if (!outp) {
-        set_error(err, errlen, "cannot read '%s': out of memory", path);
+        set_error(err, errlen, "out of memory");
         return 0;
     }
     for (size_t i = 0; i < npix; i++)
