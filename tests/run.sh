@@ -58,15 +58,26 @@ mkdir -p "$LOGS"
 passed=0 failed=0 skipped=0
 failed_names=()
 
+# cpu_now: sets cpu to the CPU seconds (user + system) of finished children.
+cpu_now() {
+    times >"$LOGS/.times"      # in this shell: in $(...) it would count a subshell's
+    cpu=$(awk 'NR == 2 {
+        n = split($0, f, " "); s = 0
+        for (i = 1; i <= n; i++) { split(f[i], ms, "m"); s += ms[1] * 60 + ms[2] }
+        print s }' "$LOGS/.times")
+}
+
 # group NAME TIMEOUT_S CMD...: runs one group and prints its line.
 group() {
-    local name=$1 limit=$(( $2 * scale )) log t0 t1 st status last
+    local name=$1 limit=$(( $2 * scale )) log t0 t1 c0 c1 st status last
     shift 2
     log="$LOGS/${name//\//_}.log"
     t0=$(date +%s.%N)
+    cpu_now; c0=$cpu
     timeout -k 10 "$limit" "$@" >"$log" 2>&1 </dev/null
     st=$?
     t1=$(date +%s.%N)
+    cpu_now; c1=$cpu
     last=$(grep -v '^[[:space:]]*$' "$log" | tail -n 1 | cut -c1-100)
     if [ $st -eq 0 ]; then
         status=PASS; passed=$((passed + 1))
@@ -77,7 +88,8 @@ group() {
         if [ $st -eq 124 ] || [ $st -eq 137 ]; then last="timed out after ${limit} s"; fi
         if [ $st -eq 77 ]; then last="skipped, which CI counts as a failure: $last"; fi
     fi
-    printf '%-4s %-24s %6.1fs  %s\n' "$status" "$name" "$(awk "BEGIN { print $t1 - $t0 }")" "$last"
+    printf '%-4s %-22s %6.1fs %6.1fs cpu  %s\n' "$status" "$name" \
+        "$(awk "BEGIN { print $t1 - $t0 }")" "$(awk "BEGIN { print $c1 - $c0 }")" "$last"
     if [ $status = FAIL ]; then
         echo "     --- last lines of $log:"
         tail -n 25 "$log" | sed 's/^/     | /'
