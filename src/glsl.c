@@ -219,9 +219,8 @@ static void fail(Gen *g, SrcLoc loc, const char *fmt, ...)
     g->failed = true;
 }
 
-static Out out_mk(Gen *g, int prec, bool mat, const char *s)
+static Out out_mk(int prec, bool mat, const char *s)
 {
-    (void)g;
     Out o = {s, prec, mat};
     return o;
 }
@@ -354,9 +353,9 @@ static Out val_lit(Gen *g, const Val *v)
 {
     switch (v->type) {
     case T_BOOL:
-        return out_mk(g, P_POST, false, v->v[0] != 0.0f ? "true" : "false");
+        return out_mk(P_POST, false, v->v[0] != 0.0f ? "true" : "false");
     case T_INT:
-        return out_mk(g, v->v[0] < 0 ? P_UNARY : P_POST, false,
+        return out_mk(v->v[0] < 0 ? P_UNARY : P_POST, false,
                       arena_printf(g->tmp, "%d", (int)v->v[0]));
     case T_VEC2:
     case T_VEC3:
@@ -368,11 +367,11 @@ static Out val_lit(Gen *g, const Val *v)
         const char *s = arena_printf(g->tmp, "%s(%s", glsl_type(v->type), float_lit(g, v->v[0]));
         for (int i = 1; i < w && !same; i++)
             s = arena_printf(g->tmp, "%s, %s", s, float_lit(g, v->v[i]));
-        return out_mk(g, P_POST, false, arena_printf(g->tmp, "%s)", s));
+        return out_mk(P_POST, false, arena_printf(g->tmp, "%s)", s));
     }
     default: {
         const char *s = float_lit(g, v->v[0]);
-        return out_mk(g, s[0] == '-' ? P_UNARY : P_POST, false, s);
+        return out_mk(s[0] == '-' ? P_UNARY : P_POST, false, s);
     }
     }
 }
@@ -1072,13 +1071,13 @@ static Out emit_shape_call(Fx *fx, const Shape *sh, const char *arg, bool mat)
     if (mat && sh->kind == SHAPE_MATERIAL) {
         Instance *in = matnode_instance(g, sh);
         write_instance(g, in);
-        return out_mk(g, P_POST, true, call_text(g, in->name, arg, NULL, 0));
+        return out_mk(P_POST, true, call_text(g, in->name, arg, NULL, 0));
     }
     const char **args;
     int nargs;
     Instance *in = lit_instance(g, sh, mat, &args, &nargs);
     write_instance(g, in);
-    return out_mk(g, P_POST, mat && in->carries, call_text(g, in->name, arg, args, nargs));
+    return out_mk(P_POST, mat && in->carries, call_text(g, in->name, arg, args, nargs));
 }
 
 /* ---- materials along expressions --------------------------------------------- */
@@ -1159,7 +1158,7 @@ static Out convert(Fx *fx, Out o, Type from, Type to)
 {
     if (from == to || to == T_ERROR || from == T_ERROR || o.mat)
         return o;
-    return out_mk(fx->g, P_POST, false, arena_printf(fx->g->tmp, "%s(%s)", glsl_type(to), o.s));
+    return out_mk(P_POST, false, arena_printf(fx->g->tmp, "%s(%s)", glsl_type(to), o.s));
 }
 
 static Out emit_number(Fx *fx, const Expr *e)
@@ -1182,34 +1181,34 @@ static Out emit_name(Fx *fx, const Expr *e, bool mat)
     if (bd) {
         if (bd->shape) {
             fail(g, e->loc, "a shape can only be applied to a point here");
-            return out_mk(g, P_POST, false, "0.0");
+            return out_mk(P_POST, false, "0.0");
         }
         if (fx->declared && fx->declared[bd - fx->binds])
-            return out_mk(g, P_POST, false, local_name(g, sym->name));
+            return out_mk(P_POST, false, local_name(g, sym->name));
         return val_lit(g, &bd->val);
     }
     if (!sym) {
         fail(g, e->loc, "unresolved name '%s'", e->u.name.id);
-        return out_mk(g, P_POST, false, "0.0");
+        return out_mk(P_POST, false, "0.0");
     }
     if (sym->kind == SYM_GLOBAL) {
         Value v;
         Val val;
         if (!global_value(g, e, &v) || !value_to_val(g, &v, &val)) {
             fail(g, e->loc, "the global '%s' has no compile-time value GLSL can use", sym->name);
-            return out_mk(g, P_POST, false, "0.0");
+            return out_mk(P_POST, false, "0.0");
         }
         return val_lit(g, &val);
     }
     if (sym->kind == SYM_FN || sym->kind == SYM_BUILTIN) {
         fail(g, e->loc, "a function is not a value in GLSL");
-        return out_mk(g, P_POST, false, "0.0");
+        return out_mk(P_POST, false, "0.0");
     }
     const char *name = local_name(g, sym->name);
     if (is_matvar(fx, sym))
-        return mat ? out_mk(g, P_POST, true, name)
-                   : out_mk(g, P_POST, false, arena_printf(g->tmp, "%s.d", name));
-    return out_mk(g, P_POST, false, name);
+        return mat ? out_mk(P_POST, true, name)
+                   : out_mk(P_POST, false, arena_printf(g->tmp, "%s.d", name));
+    return out_mk(P_POST, false, name);
 }
 
 static const char *binop_text(int op, int *prec)
@@ -1239,7 +1238,7 @@ static Out emit_binary(Fx *fx, const Expr *e, bool mat)
     if (!text || e->type == T_SHAPE) {
         fail(g, e->loc, "a shape operator inside a field body cannot be lowered to GLSL; "
                         "combine the shapes outside the sdf literal");
-        return out_mk(g, P_POST, false, "0.0");
+        return out_mk(P_POST, false, "0.0");
     }
     if (mat) {
         bool ma = expr_carries(fx, e->u.binary.a);
@@ -1258,14 +1257,14 @@ static Out emit_binary(Fx *fx, const Expr *e, bool mat)
             s = arena_printf(g->tmp, "%s(%s, %s)", helper_names[h], a.s, b.s); break;
         }
         need_helper(g, h);
-        return out_mk(g, P_POST, true, s);
+        return out_mk(P_POST, true, s);
     }
     Out a = emit_expr(fx, e->u.binary.a, false);
     Out b = emit_expr(fx, e->u.binary.b, false);
     /* left-associative: the right operand needs a tighter binding; the
      * comparisons do not chain in GLSL */
     int left_need = (prec == P_REL || prec == P_EQ) ? prec + 1 : prec;
-    return out_mk(g, prec, false, arena_printf(g->tmp, "%s %s %s", paren(g, a, left_need), text,
+    return out_mk(prec, false, arena_printf(g->tmp, "%s %s %s", paren(g, a, left_need), text,
                                                paren(g, b, prec + 1)));
 }
 
@@ -1330,14 +1329,14 @@ static Out emit_builtin(Fx *fx, const Expr *e, bool mat)
     const char *name = builtin_glsl(b);
     if (!name) {
         fail(g, e->loc, "'%s' inside a field body cannot be lowered to GLSL", builtin_name(b));
-        return out_mk(g, P_POST, false, "0.0");
+        return out_mk(P_POST, false, "0.0");
     }
     if (mat && (b == B_ABS || b == B_FLOAT)) {     /* keep the material */
         Out a = emit_expr(fx, args[0], true);
         if (b == B_FLOAT)
             return a;
         need_helper(g, H_ABS);
-        return out_mk(g, P_POST, true, arena_printf(g->tmp, "sdfc_surf_abs(%s)", a.s));
+        return out_mk(P_POST, true, arena_printf(g->tmp, "sdfc_surf_abs(%s)", a.s));
     }
     if (mat) {                          /* min, max or mix with a material side */
         Out a = emit_expr(fx, args[0], true), c = emit_expr(fx, args[1], true);
@@ -1345,10 +1344,10 @@ static Out emit_builtin(Fx *fx, const Expr *e, bool mat)
         need_helper(g, h);
         if (b == B_MIX) {
             Out t = emit_expr(fx, args[2], false);
-            return out_mk(g, P_POST, true, arena_printf(g->tmp, "sdfc_surf_mix(%s, %s, %s)",
+            return out_mk(P_POST, true, arena_printf(g->tmp, "sdfc_surf_mix(%s, %s, %s)",
                                                         lift(fx, a), lift(fx, c), t.s));
         }
-        return out_mk(g, P_POST, true, arena_printf(g->tmp, "%s(%s, %s)", helper_names[h],
+        return out_mk(P_POST, true, arena_printf(g->tmp, "%s(%s, %s)", helper_names[h],
                                                     lift(fx, a), lift(fx, c)));
     }
     /* ES 1.00 has abs/sign/min/max/clamp on floats only */
@@ -1365,7 +1364,7 @@ static Out emit_builtin(Fx *fx, const Expr *e, bool mat)
     s = arena_printf(g->tmp, "%s(%s)", b == B_ROUND ? "floor" : name, s ? s : "");
     if (int_math)
         s = arena_printf(g->tmp, "int(%s)", s);
-    return out_mk(g, P_POST, false, s);
+    return out_mk(P_POST, false, s);
 }
 
 /* The parameters of a material variant that hold an sdfc_Surface. */
@@ -1451,7 +1450,7 @@ static Out emit_call(Fx *fx, const Expr *e, bool mat)
     if (!fn) {
         const Shape *sh = resolve_shape(fx, e->u.call.callee);
         if (!sh || e->u.call.nargs != 1)
-            return out_mk(g, P_POST, false, "0.0");
+            return out_mk(P_POST, false, "0.0");
         Out p = emit_expr(fx, e->u.call.args[0], false);
         return emit_shape_call(fx, sh, p.s, mat);
     }
@@ -1460,18 +1459,18 @@ static Out emit_call(Fx *fx, const Expr *e, bool mat)
     if (fn->kind != SYM_FN || !fn->fn || fn->type == T_SHAPE) {
         fail(g, e->loc, "a function that makes a shape cannot be called inside a field body in "
                         "GLSL; make the shape outside the sdf literal");
-        return out_mk(g, P_POST, false, "0.0");
+        return out_mk(P_POST, false, "0.0");
     }
     const char **args;
     int nargs;
     Instance *in = fn_instance(fx, e, mat, &args, &nargs);
     if (!in)
-        return out_mk(g, P_POST, false, "0.0");
+        return out_mk(P_POST, false, "0.0");
     write_instance(g, in);
     const char *s = arena_printf(g->tmp, "%s(", in->name);
     for (int i = 0; i < nargs; i++)
         s = arena_printf(g->tmp, "%s%s%s", s, i ? ", " : "", args[i]);
-    return out_mk(g, P_POST, mat && in->carries, arena_printf(g->tmp, "%s)", s));
+    return out_mk(P_POST, mat && in->carries, arena_printf(g->tmp, "%s)", s));
 }
 
 static Out emit_member(Fx *fx, const Expr *e)
@@ -1482,9 +1481,9 @@ static Out emit_member(Fx *fx, const Expr *e)
     if (type_width(e->u.member.obj->type) == 1) {      /* GLSL ES cannot swizzle a scalar */
         if (strlen(name) == 1)
             return o;
-        return out_mk(g, P_POST, false, arena_printf(g->tmp, "vec%d(%s)", (int)strlen(name), o.s));
+        return out_mk(P_POST, false, arena_printf(g->tmp, "vec%d(%s)", (int)strlen(name), o.s));
     }
-    return out_mk(g, P_POST, false, arena_printf(g->tmp, "%s.%s", paren(g, o, P_POST), name));
+    return out_mk(P_POST, false, arena_printf(g->tmp, "%s.%s", paren(g, o, P_POST), name));
 }
 
 static Out emit_raw(Fx *fx, const Expr *e, bool mat)
@@ -1494,7 +1493,7 @@ static Out emit_raw(Fx *fx, const Expr *e, bool mat)
     case E_NUMBER:
         return emit_number(fx, e);
     case E_BOOL:
-        return out_mk(g, P_POST, false, e->u.boolean ? "true" : "false");
+        return out_mk(P_POST, false, e->u.boolean ? "true" : "false");
     case E_NAME:
         return emit_name(fx, e, mat);
     case E_VECTOR: {
@@ -1503,20 +1502,20 @@ static Out emit_raw(Fx *fx, const Expr *e, bool mat)
             Out it = emit_expr(fx, e->u.vec.items[i], false);
             s = s ? arena_printf(g->tmp, "%s, %s", s, it.s) : it.s;
         }
-        return out_mk(g, P_POST, false, arena_printf(g->tmp, "%s(%s)", glsl_type(natural_type(e)), s ? s : ""));
+        return out_mk(P_POST, false, arena_printf(g->tmp, "%s(%s)", glsl_type(natural_type(e)), s ? s : ""));
     }
     case E_UNARY: {
         Out a = emit_expr(fx, e->u.unary.a, mat);
         if (e->u.unary.op == OP_NOT)
-            return out_mk(g, P_UNARY, false, arena_printf(g->tmp, "!%s", paren(g, a, P_UNARY)));
+            return out_mk(P_UNARY, false, arena_printf(g->tmp, "!%s", paren(g, a, P_UNARY)));
         if (mat) {
             need_helper(g, H_NEG);
-            return out_mk(g, P_POST, true, arena_printf(g->tmp, "sdfc_surf_neg(%s)", a.s));
+            return out_mk(P_POST, true, arena_printf(g->tmp, "sdfc_surf_neg(%s)", a.s));
         }
         const char *s = paren(g, a, P_UNARY);
         if (s[0] == '-')
             s = arena_printf(g->tmp, "(%s)", s);
-        return out_mk(g, P_UNARY, false, arena_printf(g->tmp, "-%s", s));
+        return out_mk(P_UNARY, false, arena_printf(g->tmp, "-%s", s));
     }
     case E_BINARY:
         return emit_binary(fx, e, mat);
@@ -1526,7 +1525,7 @@ static Out emit_raw(Fx *fx, const Expr *e, bool mat)
         Out b = emit_expr(fx, e->u.ternary.b, mat);
         const char *sa = mat ? lift(fx, a) : paren(g, a, P_TERN + 1);
         const char *sb = mat ? lift(fx, b) : paren(g, b, P_TERN);
-        return out_mk(g, P_TERN, mat, arena_printf(g->tmp, "%s ? %s : %s", paren(g, c, P_OR), sa, sb));
+        return out_mk(P_TERN, mat, arena_printf(g->tmp, "%s ? %s : %s", paren(g, c, P_OR), sa, sb));
     }
     case E_CALL:
         return emit_call(fx, e, mat);
@@ -1541,11 +1540,11 @@ static Out emit_raw(Fx *fx, const Expr *e, bool mat)
         }
         if (type_width(e->u.index.obj->type) == 1)
             return o;
-        return out_mk(g, P_POST, false, arena_printf(g->tmp, "%s[%d]", paren(g, o, P_POST), (int)v.v[0]));
+        return out_mk(P_POST, false, arena_printf(g->tmp, "%s[%d]", paren(g, o, P_POST), (int)v.v[0]));
     }
     default:
         fail(g, e->loc, "this expression cannot be lowered to GLSL inside a field body");
-        return out_mk(g, P_POST, false, "0.0");
+        return out_mk(P_POST, false, "0.0");
     }
 }
 
@@ -1747,14 +1746,13 @@ static void write_comment_loc(GlslBuf *b, const char *what, SrcLoc loc)
     gbuf_puts(b, "\n");
 }
 
-static void write_body(Gen *g, Fx *fx, const Stmt *body)
+static void write_body(Fx *fx, const Stmt *body)
 {
     if (body->kind == S_BLOCK)
         for (int i = 0; i < body->u.block.n; i++)
             emit_stmt(fx, body->u.block.items[i]);
     else
         emit_stmt(fx, body);
-    (void)g;
 }
 
 static void write_matnode(Gen *g, Instance *in)
@@ -1843,7 +1841,7 @@ static void write_instance(Gen *g, Instance *in)
         }
     }
     declare_bindings(g, &fx, body, in->kind == INST_LIT ? in->lit->u.sdf.param : NULL);
-    write_body(g, &fx, body);
+    write_body(&fx, body);
     if (fx.carries)
         need_helper(g, H_SURFACE);
     if (in->kind == INST_LIT) {
