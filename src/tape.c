@@ -415,6 +415,18 @@ TapeScratch *tape_scratch_new(const Tape *t)
     return s;
 }
 
+/* A scratch made for a smaller tape grows to fit this one. */
+static void scratch_fit(const Tape *t, TapeScratch *s)
+{
+    if (t->nregs <= s->nregs)
+        return;
+    mem_free(s->regs);
+    mem_free(s->dual);
+    s->dual = NULL;
+    s->nregs = t->nregs;
+    s->regs = mem_alloc((size_t)t->nregs * TAPE_BATCH * sizeof *s->regs);
+}
+
 void tape_scratch_free(TapeScratch *s)
 {
     if (!s)
@@ -427,6 +439,7 @@ void tape_scratch_free(TapeScratch *s)
 void tape_eval(const Tape *t, TapeScratch *s, const float *x, const float *y,
                const float *z, int n, float *const *out)
 {
+    scratch_fit(t, s);
     for (int base = 0; base < n; base += TAPE_BATCH) {
         int m = n - base < TAPE_BATCH ? n - base : TAPE_BATCH;
         opf_run(t, s->regs, x + base, y + base, z + base, m);
@@ -439,6 +452,7 @@ void tape_eval(const Tape *t, TapeScratch *s, const float *x, const float *y,
 
 float tape_eval1(const Tape *t, TapeScratch *s, float x, float y, float z)
 {
+    scratch_fit(t, s);
     opf_run(t, s->regs, &x, &y, &z, 1);
     return t->noutputs > 0 ? s->regs[(size_t)t->outputs[0] * TAPE_BATCH] : 0.0f;
 }
@@ -514,6 +528,7 @@ static float dual_partials(TapeOp op, float a, float b, float c, float d[3])
 void tape_eval_grad(const Tape *t, TapeScratch *s, const float *x, const float *y,
                     const float *z, int n, float *value, float *gx, float *gy, float *gz)
 {
+    scratch_fit(t, s);
     if (!s->dual)
         s->dual = mem_alloc((size_t)s->nregs * 4 * TAPE_BATCH * sizeof *s->dual);
 #define DROW(r, k) (s->dual + ((size_t)(r) * 4 + (k)) * TAPE_BATCH)

@@ -520,6 +520,12 @@ static void test_register_reuse(void **state)
     }
     assert_true(same_bits(tape_eval1(t, s, vx, vy, 0), want));
     tape_scratch_free(s);
+    /* a scratch made for a smaller tape grows to fit */
+    TapeBuilder *b1 = tb_new(arena);
+    TNode one = tb_input(b1, 0);
+    TapeScratch *small = tape_scratch_new(tape_compile(b1, &one, 1, arena));
+    assert_true(same_bits(tape_eval1(t, small, vx, vy, 0), want));
+    tape_scratch_free(small);
     arena_free(arena);
 }
 
