@@ -165,11 +165,19 @@ typedef struct NeedConst {              /* which parameters of a function bound 
     bool *need;
 } NeedConst;
 
+typedef struct GlobalConst {            /* a top-level let the code reads: a const */
+    const Symbol *sym;
+    const char *name;
+} GlobalConst;
+
 typedef struct Gen {
     const Scene *scene;
     DiagCtx *diag;
     Arena *tmp;                         /* every intermediate string and table */
     GlslBuf fns;                        /* the functions, callee before caller */
+    GlslBuf consts;                     /* const declarations of the globals read */
+    GlobalConst *globals;
+    int nglobals, capglobals;
     const char **names;
     int nnames, capnames;
     Instance **insts;
@@ -1194,11 +1202,17 @@ static Out emit_name(Fx *fx, const Expr *e, bool mat)
     if (sym->kind == SYM_GLOBAL) {
         Value v;
         Val val;
+        for (int i = 0; i < g->nglobals; i++)
+            if (g->globals[i].sym == sym)
+                return out_mk(P_POST, false, g->globals[i].name);
         if (!global_value(g, e, &v) || !value_to_val(g, &v, &val)) {
             fail(g, e->loc, "the global '%s' has no compile-time value GLSL can use", sym->name);
             return out_mk(P_POST, false, "0.0");
         }
-        return val_lit(g, &val);
+        GlobalConst gc = {sym, unique_name(g, sym->name)};
+        ARRAY_PUSH(g->tmp, g->globals, g->nglobals, g->capglobals, gc);
+        gbuf_printf(&g->consts, "const %s %s = %s;\n", glsl_type(val.type), gc.name, val_lit(g, &val).s);
+        return out_mk(P_POST, false, gc.name);
     }
     if (sym->kind == SYM_FN || sym->kind == SYM_BUILTIN) {
         fail(g, e->loc, "a function is not a value in GLSL");
@@ -1886,6 +1900,7 @@ static void gen_init(Gen *g, const Scene *s, DiagCtx *diag)
 
 static void gen_free(Gen *g)
 {
+    gbuf_free(&g->consts);
     gbuf_free(&g->fns);
     arena_free(g->tmp);
 }
@@ -1949,6 +1964,7 @@ char *glsl_emit(const Scene *s, const GlslOptions *opt, DiagCtx *diag, Arena *ar
     write_header(&out, opt ? opt->scene_name : NULL);
     GlslBuf text = {0};
     write_helpers(&g, &text);
+    gbuf_puts(&text, g.consts.s ? g.consts.s : "");
     gbuf_puts(&text, g.fns.s ? g.fns.s : "");
     gbuf_printf(&text, "// the scene distance\nfloat %s(vec3 p) {\n    return %s;\n}\n", entry, d.s);
     if (surf)
@@ -1996,6 +2012,7 @@ char *glsl_emit_expr(const Scene *s, const Expr *e, DiagCtx *diag, Arena *arena)
         if (scene_eval_expr((Scene *)s, diag, e, &v) && v.shape) {
             Out d = emit_shape_call(&fx, v.shape, "p", false);
             write_helpers(&g, &text);
+            gbuf_puts(&text, g.consts.s ? g.consts.s : "");
             gbuf_puts(&text, g.fns.s ? g.fns.s : "");
             gbuf_printf(&text, "float sdfc_expr(vec3 p) {\n    return %s;\n}\n", d.s);
         } else {
@@ -2004,6 +2021,7 @@ char *glsl_emit_expr(const Scene *s, const Expr *e, DiagCtx *diag, Arena *arena)
     } else {
         Out o = emit_expr(&fx, e, false);
         write_helpers(&g, &text);
+        gbuf_puts(&text, g.consts.s ? g.consts.s : "");
         gbuf_puts(&text, g.fns.s ? g.fns.s : "");
         gbuf_printf(&text, "%s\n", o.s);
     }
