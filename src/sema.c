@@ -147,6 +147,8 @@ typedef struct Frame {
     Dep control;                /* what the enclosing if conditions depend on */
     int let_order;              /* top-level let being checked; INT_MAX elsewhere */
     Uses *uses;
+    const char **unknown;       /* root frame: unknown names reported (once each) */
+    int nunknown, capunknown;
 } Frame;
 
 /* ---- small helpers ----------------------------------------------------- */
@@ -1733,6 +1735,11 @@ static void ensure_let(Checker *C, Sym *g)
 
 static void unknown_name(Checker *C, Frame *F, const char *name, SrcLoc loc)
 {
+    Frame *root = root_frame(F);
+    for (int i = 0; i < root->nunknown; i++)
+        if (strcmp(root->unknown[i], name) == 0)
+            return;
+    ARRAY_PUSH(C->arena, root->unknown, root->nunknown, root->capunknown, name);
     int cap = C->count + C->nlocals + 1;
     const char **cands = arena_alloc(C->arena, sizeof(char *) * (size_t)cap);
     int n = 0;

@@ -205,6 +205,11 @@ static void test_unknown_names_suggest(void **state)
                  "unknown name 'radiu'; did you mean 'radius'?");
     expect_error(f, "scene sphere(zzzzzzzz);\n", "unknown name 'zzzzzzzz'");
     expect_error(f, "scene sphere;\n", "'sphere' is a function");
+    /* once per function (or item) */
+    expect_error(f, "fn g(x: float) -> float { return kk * x + kk; }\n"
+                    "fn h(x: float) -> float { return kk; }\nscene sphere(g(1) + h(2));\n",
+                 "unknown name 'kk'");
+    assert_int_equal(count_errors_with(f, "unknown name 'kk'"), 2);
 }
 
 static void test_value_does_not_hide_function(void **state)
