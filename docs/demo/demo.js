@@ -11,7 +11,7 @@
 //
 // window.sdfcDemo is the page's API (the browser test drives it):
 //   setCode(text), render() -> {ok, log}, setCamera(from, at, fov),
-//   setView({background, light, lightColor, ambient, lipschitz}), log(),
+//   setView({background, light, lightColor, ambient, lipschitz, box}), log(),
 //   mode ('webgl2'|'webgl1'),
 //   canvas().
 import * as THREE from 'three';
@@ -35,6 +35,12 @@ function vecParam(name, fallback) {
   return parts.length === fallback.length && parts.every(Number.isFinite) ? parts : fallback.slice();
 }
 
+// box=x0,y0,z0,x1,y1,z1: the scene's bounds (rays start where they enter)
+function boxParam(v) {
+  const n = v.split(',').map(Number);
+  return n.length === 6 && n.every(Number.isFinite) ? [n.slice(0, 3), n.slice(3)] : null;
+}
+
 function numParam(name, fallback) {
   const v = Number(params.get(name));
   return params.has(name) && Number.isFinite(v) ? v : fallback;
@@ -50,6 +56,7 @@ const view = {
   lightColor: vecParam('lightcolor', [1, 1, 1]),
   ambient: vecParam('ambient', [0.08, 0.09, 0.11]),
   lipschitz: Math.max(1, numParam('lipschitz', 1)),
+  box: params.has('box') ? boxParam(params.get('box')) : null,
 };
 const mode = params.get('webgl') === '1' ? 'webgl1' : 'webgl2';
 const fixedSize = (params.get('size') || '').match(/^(\d+)x(\d+)$/);
@@ -67,6 +74,9 @@ uniform vec3 uLightDir;
 uniform vec3 uLightColor;
 uniform vec3 uAmbient;
 uniform float uInvLipschitz;
+uniform float uClip;
+uniform vec3 uBoxLo;
+uniform vec3 uBoxHi;
 
 #define PI 3.14159265358979
 float sdSphere(vec3 p, float r) { return length(p) - r; }
@@ -120,13 +130,35 @@ void main() {
     vec3 rd = normalize(fw + x * right + y * up);
     float pixel = 2.0 * uTanHalfFov / uResolution.y;
 
+    // a bounded scene's rays start where they enter its box (as sdfc's do)
     float t = 0.0;
+    float tmax = MARCH_FAR;
     bool hit = false;
+    bool inBox = true;
+    if (uClip > 0.5) {
+        vec3 pad = vec3(max(MARCH_EPS * pixel * MARCH_FAR, MARCH_FLOOR) * 2.0 + 1e-4);
+        vec3 lo = uBoxLo - pad, hi = uBoxHi + pad;
+        for (int k = 0; k < 3; k++) {
+            float o = k == 0 ? uFrom.x : (k == 1 ? uFrom.y : uFrom.z);
+            float dk = k == 0 ? rd.x : (k == 1 ? rd.y : rd.z);
+            float l = k == 0 ? lo.x : (k == 1 ? lo.y : lo.z);
+            float h = k == 0 ? hi.x : (k == 1 ? hi.y : hi.z);
+            if (dk == 0.0) {
+                if (o < l || o > h) inBox = false;
+            } else {
+                float a = (l - o) / dk, b = (h - o) / dk;
+                t = max(t, min(a, b));
+                tmax = min(tmax, max(a, b));
+            }
+        }
+        if (!(t <= tmax)) inBox = false;
+    }
     for (int i = 0; i < MARCH_STEPS; i++) {
+        if (!inBox) break;
         float d = map(uFrom + t * rd);
         if (d < max(MARCH_EPS * pixel * t, MARCH_FLOOR)) { hit = true; break; }
-        t += d * uInvLipschitz;
-        if (t > MARCH_FAR) break;
+        t += abs(d) * uInvLipschitz;
+        if (t > tmax) break;
     }
     vec3 col = uBackground;
     if (hit) {
@@ -194,6 +226,9 @@ function uniformValues() {
     uLightColor: view.lightColor,
     uAmbient: view.ambient,
     uInvLipschitz: 1 / view.lipschitz,
+    uClip: view.box ? 1 : 0,
+    uBoxLo: view.box ? view.box[0] : [0, 0, 0],
+    uBoxHi: view.box ? view.box[1] : [0, 0, 0],
   };
 }
 
@@ -358,6 +393,7 @@ window.sdfcDemo = {
     if (opts.lightColor) view.lightColor = opts.lightColor.slice();
     if (opts.ambient) view.ambient = opts.ambient.slice();
     if (opts.lipschitz) view.lipschitz = Math.max(1, opts.lipschitz);
+    if (opts.box !== undefined) view.box = opts.box ? [opts.box[0].slice(), opts.box[1].slice()] : null;
     backend.draw();
   },
   log() { return lastLog; },

@@ -177,10 +177,16 @@ async function main() {
           fs.writeFileSync(variant, demoScene(view));
           run([variant, '--size', `${SIZE}x${SIZE}`, '--quiet', '-o', cpu]);
           // the field's Lipschitz bound, which a paste does not carry: the
-          // full shader states it
+          // full shader of the same scene states it
           const full = run(['--emit-glsl=full', variant]);
           const lip = full.match(/const float sdfc_LIPSCHITZ = ([-+0-9.eE]+);/);
           view.lipschitz = lip ? Number(lip[1]) : 1;
+          // and, when it clips rays to the scene's box as the CPU does, the box
+          const box = ['LO', 'HI'].map((k) => {
+            const m = full.match(new RegExp(`const vec3 sdfc_(?:BOX|BOUNDS)_${k} = vec3\\(([^)]*)\\);`));
+            return m ? m[1].split(',').map(Number) : null;
+          });
+          view.box = box[0] && box[1] ? box : null;
         } catch (e) {
           check(false, `${mode} ${name}: sdfc`, String(e.stderr || e.message).trim().split('\n')[0]);
           continue;
@@ -190,7 +196,7 @@ async function main() {
           r.log.split('\n').slice(0, 3).join(' | '))) continue;
         await page.evaluate((v) => {
           window.sdfcDemo.setView({ background: v.background, light: v.light,
-            lightColor: v.lightColor, lipschitz: v.lipschitz });
+            lightColor: v.lightColor, lipschitz: v.lipschitz, box: v.box || null });
           window.sdfcDemo.setCamera(v.from, v.at, v.fov);
         }, view);
         const shot = path.join(OUT, `${name}.${mode}.png`);
