@@ -12,7 +12,9 @@
 #   contract   the snippet has no #version/precision/main/uniform/#extension,
 #              every name it defines at top level is sdf, sdfColor or sdfc_*,
 #              every float literal has a decimal point
-# and --glsl-entry renames the entry.  Prints `N passed, M failed`.
+# and --glsl-entry renames the entry; and every tests/glsl_errors/X.sdf (a
+# scene the CPU accepts but GLSL cannot express) fails --emit-glsl with
+# exactly the diagnostics of X.err and no output.  Prints `N passed, M failed`.
 set -u
 cd "$(dirname "$0")/.."
 . tests/lib.sh
@@ -86,6 +88,29 @@ for s in "${scenes[@]}"; do
 done
 for s in examples/sphere.sdf examples/materials.sdf; do
     [ -f "$s" ] && emit "$(basename "$s" .sdf)@map" "$s" --glsl-entry map
+done
+
+# What GLSL cannot express: tests/glsl_errors/X.sdf is a good scene for the
+# CPU (--check passes) whose --emit-glsl fails with exit status 1, no output,
+# no file for -o, and exactly the diagnostics of X.err.
+for s in tests/glsl_errors/*.sdf; do
+    name=glsl_errors/$(basename "$s" .sdf)
+    if ! "$SDFC" --check "$s" >/dev/null 2>&1; then
+        bad "$name: --check fails, so this is not a GLSL-only limit"
+        continue
+    fi
+    "$SDFC" --emit-glsl "$s" >"$tmp/err.out" 2>"$tmp/err.txt"
+    st=$?
+    if [ $st -ne 1 ] || [ -s "$tmp/err.out" ]; then
+        bad "$name: --emit-glsl exit $st (want 1) with $(wc -c <"$tmp/err.out") bytes of output"
+    elif ! cmp -s "$tmp/err.txt" "${s%.sdf}.err"; then
+        bad "$name: diagnostics differ:"
+        diff "${s%.sdf}.err" "$tmp/err.txt" | head -n 10
+    else
+        ok
+    fi
+    "$SDFC" --emit-glsl "$s" -o "$tmp/err.glsl" 2>/dev/null
+    if [ -e "$tmp/err.glsl" ]; then bad "$name: -o left a file"; else ok; fi
 done
 
 # The contract checks, the wrapped files and one glslangValidator run per
