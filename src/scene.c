@@ -990,7 +990,12 @@ static Value call_shape_op(Eval *ev, const Expr *e, const char *name, Value a, V
         return a;
     }
     Value args[2] = {a, b};
-    return call_fn(ev, sym->fn, args, e->loc);
+    SrcLoc saved_user = ev->user_loc;
+    if (in_user_code(e->loc))
+        ev->user_loc = e->loc;      /* the shape made by `a | b` is at the operator */
+    Value r = call_fn(ev, sym->fn, args, e->loc);
+    ev->user_loc = saved_user;
+    return r;
 }
 
 static Value eval_binary(Eval *ev, const Expr *e)
