@@ -12,7 +12,7 @@
 // window.sdfcDemo is the page's API (the browser test drives it):
 //   setCode(text), render() -> {ok, log}, setCamera(from, at, fov),
 //   setView({background, light, lightColor, ambient, lipschitz, box}), log(),
-//   mode ('webgl2'|'webgl1'),
+//   camera(), mode ('webgl2'|'webgl1'),
 //   canvas().
 import * as THREE from 'three';
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
@@ -396,6 +396,7 @@ window.sdfcDemo = {
     if (opts.box !== undefined) view.box = opts.box ? [opts.box[0].slice(), opts.box[1].slice()] : null;
     backend.draw();
   },
+  camera() { return { from: view.from.slice(), at: view.at.slice(), fov: view.fov }; },
   log() { return lastLog; },
   canvas() { return backend.canvas; },
 };

@@ -163,7 +163,13 @@ async function main() {
     if (process.env.SDFC_FAST === '1') scenes = scenes.slice(0, 3);
     for (const mode of ['webgl2', 'webgl1']) {
       const { page, errors } = await openPage(context, server.url, mode);
-      check(await page.evaluate(() => window.sdfcDemo.mode) === mode, `${mode}: the page runs in ${mode}`);
+      // (a canvas hands out only the kind of context it already has)
+      const kind = await page.evaluate(() => {
+        const c = window.sdfcDemo.canvas();
+        return c.getContext('webgl2') ? 'webgl2' : c.getContext('webgl') ? 'webgl1' : 'none';
+      });
+      check(await page.evaluate(() => window.sdfcDemo.mode) === mode && kind === mode,
+        `${mode}: the page runs on a ${mode} context`, kind);
       for (const scene of scenes) {
         const name = path.basename(scene, '.sdf');
         const file = path.resolve(ROOT, scene);
@@ -205,6 +211,25 @@ async function main() {
         check(cmp.ok, `${mode} ${name}: the picture matches the CPU render`, cmp.text.split('\n')[0]);
         if (scene === scenes[0]) await page.screenshot({ path: path.join(OUT, `page.${mode}.png`) });
       }
+
+      // Orbit controls: a drag across the canvas turns the camera about its
+      // target and the picture follows.
+      await paste(page, 'float sdf(vec3 p) { return length(p - vec3(0.6, 0.0, 0.0)) - 0.5; }\n');
+      await page.evaluate(() => window.sdfcDemo.setCamera([0, 1, 5], [0, 0, 0], 45));
+      const before = await page.evaluate(() => window.sdfcDemo.canvas().toDataURL('image/png'));
+      const rect = await page.evaluate(() => {
+        const r = window.sdfcDemo.canvas().getBoundingClientRect();
+        return { x: r.x, y: r.y, w: r.width, h: r.height };
+      });
+      await page.mouse.move(rect.x + rect.w / 2, rect.y + rect.h / 2);
+      await page.mouse.down();
+      for (let k = 1; k <= 10; k++) await page.mouse.move(rect.x + rect.w / 2 + 8 * k, rect.y + rect.h / 2);
+      await page.mouse.up();
+      const cam = await page.evaluate(() => window.sdfcDemo.camera());
+      const after = await page.evaluate(() => window.sdfcDemo.canvas().toDataURL('image/png'));
+      const r0 = Math.hypot(...cam.from.map((c, i) => c - cam.at[i]));
+      check(Math.abs(cam.from[0]) > 0.5 && Math.abs(r0 - Math.hypot(1, 5)) < 1e-3 && after !== before,
+        `${mode}: dragging orbits the camera about its target`, `from ${cam.from.map((c) => c.toFixed(3))}`);
 
       // A paste that does not compile: its log is in the page.
       const bad = 'float sdf(vec3 p) {\n    return length(p) - undefined_radius;\n}\n';
