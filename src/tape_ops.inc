@@ -139,6 +139,15 @@ LANES3(select) LANES3(clamp) LANES3(mix) LANES3(fma)
 #undef LANES1
 #undef LANES2
 #undef LANES3
+static inline void FN(lanes_fill)(T *restrict o, T v, int m)
+{
+    for (int j = 0; j < m; j += 8)       /* m is a multiple of 8 */
+        for (int l = 0; l < 8; l++) o[j + l] = v;
+}
+static inline void FN(lanes_copy)(T *restrict o, const T *restrict a, int m)
+{
+    for (int i = 0; i < m; i++) o[i] = a[i];
+}
 
 /* The dispatch loop: one switch per instruction, a tight loop over the
  * lanes of the batch inside each case.  regs holds nregs rows of
@@ -154,10 +163,10 @@ static void FN(run)(const Tape *t, T *regs, const T *x, const T *y, const T *z, 
         const TapeInstr *in = &t->code[k];
         T *o = R(in->out);
         switch ((TapeOp)in->op) {
-        case TOP_CONST: { T v = (T)in->imm; for (int i = 0; i < mm; i++) o[i] = v; } break;
-        case TOP_X: for (int i = 0; i < m; i++) o[i] = x[i]; break;
-        case TOP_Y: for (int i = 0; i < m; i++) o[i] = y[i]; break;
-        case TOP_Z: for (int i = 0; i < m; i++) o[i] = z[i]; break;
+        case TOP_CONST: FN(lanes_fill)(o, (T)in->imm, mm); break;
+        case TOP_X: FN(lanes_copy)(o, x, m); break;
+        case TOP_Y: FN(lanes_copy)(o, y, m); break;
+        case TOP_Z: FN(lanes_copy)(o, z, m); break;
         CASE1(TOP_NEG, neg) CASE1(TOP_ABS, abs) CASE1(TOP_SQRT, sqrt)
         CASE1(TOP_INVSQRT, invsqrt) CASE1(TOP_SQUARE, square) CASE1(TOP_SIN, sin)
         CASE1(TOP_COS, cos) CASE1(TOP_TAN, tan) CASE1(TOP_ASIN, asin)
