@@ -327,15 +327,19 @@ GlHarness *gl_open(char *err, size_t errlen)
     GlHarness *g = mem_alloc(sizeof *g);
     g->dpy = EGL_NO_DISPLAY;
     g->ctx = EGL_NO_CONTEXT;
-    g->libegl = dlopen("libEGL.so.1", RTLD_NOW | RTLD_LOCAL);
+    /* SDFC_LIBEGL / SDFC_LIBGLES name other files (the tests use them to
+     * see the message of a machine without the libraries). */
+    const char *egl_name = getenv("SDFC_LIBEGL") ? getenv("SDFC_LIBEGL") : "libEGL.so.1";
+    const char *gles_name = getenv("SDFC_LIBGLES") ? getenv("SDFC_LIBGLES") : "libGLESv2.so.2";
+    g->libegl = dlopen(egl_name, RTLD_NOW | RTLD_LOCAL);
     if (!g->libegl) {
-        set_err(err, errlen, "cannot load libEGL.so.1: " GL_INSTALL_HINT);
+        set_err(err, errlen, "cannot load %s: " GL_INSTALL_HINT, egl_name);
         gl_close(g);
         return NULL;
     }
-    g->libgles = dlopen("libGLESv2.so.2", RTLD_NOW | RTLD_LOCAL);
+    g->libgles = dlopen(gles_name, RTLD_NOW | RTLD_LOCAL);
     if (!g->libgles) {
-        set_err(err, errlen, "cannot load libGLESv2.so.2: " GL_INSTALL_HINT);
+        set_err(err, errlen, "cannot load %s: " GL_INSTALL_HINT, gles_name);
         gl_close(g);
         return NULL;
     }

@@ -18,6 +18,7 @@
 
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 static const char sphere_snippet[] =
@@ -243,6 +244,26 @@ static void test_scene_points(void **state)
     arena_free(arena);
 }
 
+/* Without the libraries: a message that says what to install. */
+static void test_missing_libraries(void **state)
+{
+    (void)state;
+    char err[512] = "";
+    setenv("SDFC_LIBEGL", "libEGL-not-here.so.1", 1);
+    GlHarness *g = gl_open(err, sizeof err);
+    unsetenv("SDFC_LIBEGL");
+    assert_null(g);
+    assert_non_null(strstr(err, "cannot load libEGL-not-here.so.1"));
+    assert_non_null(strstr(err, "install libegl1 libegl-mesa0 libgles2 libgl1-mesa-dri"));
+    setenv("SDFC_LIBGLES", "libGLES-not-here.so.2", 1);
+    g = gl_open(err, sizeof err);
+    unsetenv("SDFC_LIBGLES");
+    assert_null(g);
+    assert_non_null(strstr(err, "cannot load libGLES-not-here.so.2"));
+    /* and the real ones still open afterwards */
+    gl_close(open_or_fail());
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -252,6 +273,7 @@ int main(void)
         cmocka_unit_test(test_render_full),
         cmocka_unit_test(test_compare),
         cmocka_unit_test(test_scene_points),
+        cmocka_unit_test(test_missing_libraries),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
