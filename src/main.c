@@ -518,6 +518,26 @@ static int cmd_crosscheck(const Options *o, Loaded *l)
     return r.pass ? 0 : EXIT_SCENE;
 }
 
+/* --gl-render (for the image cross-check): the full shader rendered on
+ * llvmpipe, written like a CPU render. */
+static int cmd_gl_render(const Options *o, Loaded *l)
+{
+    scene_compute_bounds(l->scene);
+    RenderSettings rs = settings_with_overrides(l->scene, o);
+    float *rgb = mem_alloc((size_t)rs.width * (size_t)rs.height * 3 * sizeof(float));
+    char err[4096];
+    int rc = 0;
+    if (!crosscheck_render_gl(l->scene, &rs, rgb, err, sizeof err)) {
+        fprintf(stderr, "sdfc: --gl-render: %s\n", err);
+        rc = EXIT_IO;
+    } else if (!image_write(o->out, rgb, rs.width, rs.height, err, sizeof err)) {
+        fprintf(stderr, "sdfc: cannot write '%s': %s\n", o->out, err);
+        rc = EXIT_IO;
+    }
+    mem_free(rgb);
+    return rc;
+}
+
 int main(int argc, char **argv)
 {
     Options o = parse_args(argc, argv);
@@ -535,7 +555,7 @@ int main(int argc, char **argv)
         case CMD_AT: rc = cmd_at(&o, &l); break;
         case CMD_CHECK: rc = cmd_check(&l); break;
         case CMD_CROSSCHECK: rc = cmd_crosscheck(&o, &l); break;
-        case CMD_GL_RENDER: rc = EXIT_USAGE; fprintf(stderr, "sdfc: --gl-render is not available\n"); break;
+        case CMD_GL_RENDER: rc = cmd_gl_render(&o, &l); break;
         case CMD_REPL: break;
         }
     }
