@@ -235,6 +235,38 @@ def rhombus(a, b, h): return prism([(a, 0), (0, b), (-a, 0), (0, -b)], h)
 def capsule(a, b, r): return lambda p: seg_dist(p, a, b) - r
 
 
+def cylinder_between(a, b, r):
+    """The cylinder from a to b in its own frame: (radius, height) about the axis."""
+    m = mul(add(a, b), 0.5)
+    u = mul(sub(b, a), 1 / norm(sub(b, a)))
+    h = norm(sub(b, a)) / 2
+
+    def d(p):
+        q = sub(p, m)
+        y = dot(q, u)
+        return cylinder(r, h)((norm(sub(q, mul(u, y))), y, 0.0))
+    return d
+
+
+def triangle(a, b, c):
+    """Unsigned distance to a triangle: one face of a polytope, both sides."""
+    face = [a, b, c]
+    n = cross(sub(b, a), sub(c, a))
+    n = mul(n, 1 / norm(n))
+    # a flat polytope is not closed, so measure to the face directly
+    def d(p):
+        h = dot(n, sub(p, a))
+        q = sub(p, mul(n, h))
+        centre = mul(add(add(a, b), c), 1 / 3)
+        inside = all(dot(cross(sub(face[(i + 1) % 3], face[i]), sub(q, face[i])), n) *
+                     dot(cross(sub(face[(i + 1) % 3], face[i]), sub(centre, face[i])), n) >= 0
+                     for i in range(3))
+        if inside:
+            return abs(h)
+        return min(seg_dist(p, face[i], face[(i + 1) % 3]) for i in range(3))
+    return d
+
+
 def plane(n, h): return lambda p: dot(p, mul(n, 1 / norm(n))) + h
 
 
@@ -395,6 +427,10 @@ CASES = [
      capsule((-0.5, -0.3, 0.2), (0.7, 0.4, -0.1), 0.3)),
     ("capsule a=b", "capsule([0.2, 0, 0], [0.2, 0, 0], 0.5)", capsule((0.2, 0, 0), (0.2, 0, 0), 0.5)),
     ("cylinder", "cylinder(0.6, 0.9)", cylinder(0.6, 0.9)),
+    ("cylinder a-b", "cylinder([-0.4, -0.6, 0.3], [0.5, 0.8, -0.2], 0.35)",
+     cylinder_between((-0.4, -0.6, 0.3), (0.5, 0.8, -0.2), 0.35)),
+    ("triangle", "triangle([-0.8, -0.2, 0.1], [0.9, 0.1, -0.4], [0.1, 1.0, 0.6])",
+     triangle((-0.8, -0.2, 0.1), (0.9, 0.1, -0.4), (0.1, 1.0, 0.6))),
     ("rounded_cylinder", "rounded_cylinder(0.6, 0.9, 0.2)", lambda p: cylinder(0.4, 0.7)(p) - 0.2),
     ("cone", "cone(0.7, 1.5)", cone(0.7, 1.5)),
     ("capped_cone", "capped_cone(0.8, 0.3, 0.7)", capped_cone(0.8, 0.3, 0.7)),
