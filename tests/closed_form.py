@@ -302,6 +302,33 @@ def solid_angle(deg, r):
     return revolve(sec)
 
 
+def cut_sphere(r, h):
+    """The boundary of the section, minimised numerically: the arc from the
+    rim angle up to the top (sampled, then refined by golden sections) and
+    the flat cap; the sign from the region's definition."""
+    a0 = math.asin(h / r)
+    rim = (math.sqrt(r * r - h * h), h)
+
+    def arc(q, phi): return math.hypot(q[0] - r * math.cos(phi), q[1] - r * math.sin(phi))
+
+    def sec(q):
+        n = 400
+        ks = [a0 + (math.pi / 2 - a0) * i / n for i in range(n + 1)]
+        best = min(range(n + 1), key=lambda i: arc(q, ks[i]))
+        lo, hi = ks[max(best - 1, 0)], ks[min(best + 1, n)]
+        g = (math.sqrt(5) - 1) / 2
+        for _ in range(100):
+            m1, m2 = hi - g * (hi - lo), lo + g * (hi - lo)
+            if arc(q, m1) < arc(q, m2):
+                hi = m2
+            else:
+                lo = m1
+        d = min(arc(q, (lo + hi) / 2), arc(q, ks[best]), seg_dist(q, (0.0, h), rim))
+        inside = math.hypot(*q) < r and q[1] > h
+        return -d if inside else d
+    return revolve(sec)
+
+
 def arc_dist(p, R, th):
     """Distance from p to the arc of radius R in the xy-plane, |angle from +y| <= th."""
     ang = math.atan2(p[0], p[1])
@@ -438,6 +465,9 @@ CASES = [
     ("round_cone", "round_cone(0.5, 0.2, 1.2)", round_cone(0.5, 0.2, 1.2)),
     ("round_cone widening", "round_cone(0.2, 0.6, 1.0)", round_cone(0.2, 0.6, 1.0)),
     ("plane", "plane([1, 2, -0.5], 0.3)", plane((1, 2, -0.5), 0.3)),
+    ("cut_sphere dome", "cut_sphere(1, 0)", cut_sphere(1, 0)),
+    ("cut_sphere high", "cut_sphere(1.2, 0.6)", cut_sphere(1.2, 0.6)),
+    ("cut_sphere low", "cut_sphere(0.9, -0.5)", cut_sphere(0.9, -0.5)),
     ("octahedron", "octahedron(1.1)", octahedron(1.1)),
     ("pyramid", "pyramid(0.6, 1.3)", pyramid(0.6, 1.3)),
     ("hex_prism", "hex_prism(0.7, 0.5)", hex_prism(0.7, 0.5)),
