@@ -2295,8 +2295,8 @@ static Checker *new_checker(Arena *arena, DiagCtx *diag)
     return C;
 }
 
-Program *sema_load(Arena *arena, DiagCtx *diag, const char *path, const char *text,
-                   bool *io_error)
+static Program *load_main(Arena *arena, DiagCtx *diag, const char *path, const char *text,
+                          bool *io_error, bool scene_required)
 {
     if (io_error)
         *io_error = false;
@@ -2329,11 +2329,23 @@ Program *sema_load(Arena *arena, DiagCtx *diag, const char *path, const char *te
      * imports are appended before it */
     P->main = load_text(C, display, key, text, false);
     check_modules(C, 0);
-    if (!C->parse_failed && !C->scene_item) {
+    if (scene_required && !C->parse_failed && !C->scene_item) {
         SrcLoc top = {display, 1, 1};
         diag_error(diag, top, "no scene: add 'scene <shape>;' at end of file");
     }
     return P;
+}
+
+Program *sema_load(Arena *arena, DiagCtx *diag, const char *path, const char *text,
+                   bool *io_error)
+{
+    return load_main(arena, diag, path, text, io_error, true);
+}
+
+Program *sema_load_library(Arena *arena, DiagCtx *diag, const char *path, const char *text,
+                           bool *io_error)
+{
+    return load_main(arena, diag, path, text, io_error, false);
 }
 
 Program *sema_prelude(Arena *arena, DiagCtx *diag)

@@ -90,6 +90,11 @@ typedef struct Program {
 Program *sema_load(Arena *arena, DiagCtx *diag, const char *path, const char *text,
                    bool *io_error);
 
+/* As sema_load, but a main file without `scene` is no error (the REPL
+ * loading a file of functions; scene_build(..., false) then has no root). */
+Program *sema_load_library(Arena *arena, DiagCtx *diag, const char *path, const char *text,
+                           bool *io_error);
+
 /* An empty program with only the stdlib prelude (REPL without a scene). */
 Program *sema_prelude(Arena *arena, DiagCtx *diag);
 

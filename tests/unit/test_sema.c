@@ -619,6 +619,10 @@ static void test_scene_count(void **state)
     assert_int_equal(d->loc.line, 1);
     assert_int_equal(d->loc.col, 1);
     expect_error(f, "scene sphere(1);\nscene sphere(2);\n", "a second scene");
+    diag_clear(f->diag);
+    bool io = false;
+    assert_non_null(sema_load_library(f->arena, f->diag, "lib.sdf", "let a = 1;\n", &io));
+    assert_int_equal(diag_error_count(f->diag), 0);
 }
 
 /* ---- imports ----------------------------------------------------------- */
