@@ -14,7 +14,8 @@
 # A group passes with exit 0, is skipped with exit 77 (a missing tool
 # outside CI; under CI=true a skip counts as a failure) and fails otherwise.
 # Its output goes to BUILD/test-logs/NAME.log; the last line is shown as its
-# summary and the tail of the log when it fails.  Environment of the groups:
+# summary and the tail of the log when it fails.  SDFC_JOBS groups (default
+# 2) run at once; their lines are printed in the order above.  Environment of the groups:
 # see tests/lib.sh.
 #
 # SDFC_SANITIZE=1 (make test-asan): the same groups, fewer mutations, longer
@@ -58,42 +59,76 @@ mkdir -p "$LOGS"
 passed=0 failed=0 skipped=0
 failed_names=()
 
-# cpu_now: sets cpu to the CPU seconds (user + system) of finished children.
+# cpu_now: sets cpu to the CPU seconds (user + system) of finished children
+# of this shell.
 cpu_now() {
-    times >"$LOGS/.times"      # in this shell: in $(...) it would count a subshell's
+    times >"$1"      # in this shell: in $(...) it would count a subshell's
     cpu=$(awk 'NR == 2 {
         n = split($0, f, " "); s = 0
         for (i = 1; i <= n; i++) { split(f[i], ms, "m"); s += ms[1] * 60 + ms[2] }
-        print s }' "$LOGS/.times")
+        print s }' "$1")
 }
 
-# group NAME TIMEOUT_S CMD...: runs one group and prints its line.
-group() {
-    local name=$1 limit=$(( $2 * scale )) log t0 t1 c0 c1 st status last
-    shift 2
+# run_one ID NAME TIMEOUT_S CMD...: runs one group (in a subshell) and leaves
+# its status in .ID.st and its lines in .ID.out, then .ID.done.
+run_one() {
+    local id=$1 name=$2 limit=$(( $3 * scale )) log t0 t1 c0 c1 st status last
+    shift 3
     log="$LOGS/${name//\//_}.log"
     t0=$(date +%s.%N)
-    cpu_now; c0=$cpu
+    cpu_now "$LOGS/.$id.times"; c0=$cpu
     timeout -k 10 "$limit" "$@" >"$log" 2>&1 </dev/null
     st=$?
     t1=$(date +%s.%N)
-    cpu_now; c1=$cpu
+    cpu_now "$LOGS/.$id.times"; c1=$cpu
     last=$(grep -v '^[[:space:]]*$' "$log" | tail -n 1 | cut -c1-100)
     if [ $st -eq 0 ]; then
-        status=PASS; passed=$((passed + 1))
+        status=PASS
     elif [ $st -eq 77 ] && [ "${CI:-}" != true ]; then
-        status=SKIP; skipped=$((skipped + 1))
+        status=SKIP
     else
-        status=FAIL; failed=$((failed + 1)); failed_names+=("$name")
+        status=FAIL
         if [ $st -eq 124 ] || [ $st -eq 137 ]; then last="timed out after ${limit} s"; fi
         if [ $st -eq 77 ]; then last="skipped, which CI counts as a failure: $last"; fi
     fi
-    printf '%-4s %-22s %6.1fs %6.1fs cpu  %s\n' "$status" "$name" \
-        "$(awk "BEGIN { print $t1 - $t0 }")" "$(awk "BEGIN { print $c1 - $c0 }")" "$last"
-    if [ $status = FAIL ]; then
-        echo "     --- last lines of $log:"
-        tail -n 25 "$log" | sed 's/^/     | /'
-    fi
+    {
+        printf '%-4s %-22s %6.1fs %6.1fs cpu  %s\n' "$status" "$name" \
+            "$(awk "BEGIN { print $t1 - $t0 }")" "$(awk "BEGIN { print $c1 - $c0 }")" "$last"
+        if [ $status = FAIL ]; then
+            echo "     --- last lines of $log:"
+            tail -n 25 "$log" | sed 's/^/     | /'
+        fi
+    } >"$LOGS/.$id.out"
+    echo "$status $name" >"$LOGS/.$id.st"
+    : >"$LOGS/.$id.done"
+}
+
+# flush: prints the finished groups' lines in the order they were started.
+flush() {
+    local status name
+    while [ -f "$LOGS/.$shown.done" ]; do
+        cat "$LOGS/.$shown.out"
+        read -r status name <"$LOGS/.$shown.st"
+        case $status in
+        PASS) passed=$((passed + 1)) ;;
+        SKIP) skipped=$((skipped + 1)) ;;
+        *) failed=$((failed + 1)); failed_names+=("$name") ;;
+        esac
+        shown=$((shown + 1))
+    done
+}
+
+# group NAME TIMEOUT_S CMD...: starts a group once fewer than SDFC_JOBS run.
+jobs_max=${SDFC_JOBS:-2}
+started=0 shown=0
+group() {
+    while [ "$(jobs -rp | wc -l)" -ge "$jobs_max" ]; do
+        wait -n
+        flush
+    done
+    run_one $started "$@" &
+    started=$((started + 1))
+    flush
 }
 
 mode=
@@ -133,6 +168,9 @@ for t in tests/t_*.sh tests/*.test.sh; do
     name=$(basename "$t"); name=${name%.sh}; name=${name%.test}
     group "$name" 600 bash "$t" "$BUILD_ABS"
 done
+
+wait
+flush
 
 if [ $failed -gt 0 ]; then
     echo "failed: ${failed_names[*]} (logs in $LOGS)"
