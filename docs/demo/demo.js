@@ -68,6 +68,9 @@ const PAGE_HEAD = `
 uniform vec2 uResolution;
 uniform vec3 uFrom;
 uniform vec3 uAt;
+uniform vec3 uForward;   // the camera's basis, computed in double as sdfc does
+uniform vec3 uRight;
+uniform vec3 uUp;
 uniform float uTanHalfFov;
 uniform vec3 uBackground;
 uniform vec3 uLightDir;
@@ -124,10 +127,7 @@ void main() {
     vec2 fc = gl_FragCoord.xy;
     float x = (2.0 * fc.x / uResolution.x - 1.0) * (uResolution.x / uResolution.y) * uTanHalfFov;
     float y = (2.0 * fc.y / uResolution.y - 1.0) * uTanHalfFov;
-    vec3 fw = normalize(uAt - uFrom);
-    vec3 right = normalize(cross(fw, vec3(0.0, 1.0, 0.0)));
-    vec3 up = cross(right, fw);
-    vec3 rd = normalize(fw + x * right + y * up);
+    vec3 rd = normalize(uForward + x * uRight + y * uUp);
     float pixel = 2.0 * uTanHalfFov / uResolution.y;
 
     // a bounded scene's rays start where they enter its box (as sdfc's do)
@@ -214,9 +214,28 @@ function syncEye() {
   }
 }
 
+// The camera's basis: forward to the target, right = forward × world up,
+// up = right × forward (BRIEF §3), in double precision like sdfc's.
+function cameraBasis(from, at) {
+  const norm = (v) => { const l = Math.hypot(...v); return l > 0 ? v.map((c) => c / l) : v; };
+  const cross = (a, b) => [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
+  let fw = norm(at.map((c, i) => c - from[i]));
+  if (Math.hypot(...fw) === 0) fw = [0, 0, -1];
+  let right = cross(fw, [0, 1, 0]);
+  if (Math.hypot(...right) === 0) {            // looking straight up or down
+    right = cross(fw, Math.abs(fw[2]) < 0.9 ? [0, 0, -1] : [1, 0, 0]);
+  }
+  right = norm(right);
+  return { fw, right, up: cross(right, fw) };
+}
+
 function uniformValues() {
   const [w, h, ratio] = canvasSize();
+  const basis = cameraBasis(view.from, view.at);
   return {
+    uForward: basis.fw,
+    uRight: basis.right,
+    uUp: basis.up,
     uResolution: [Math.round(w * ratio), Math.round(h * ratio)],
     uFrom: view.from,
     uAt: view.at,
@@ -362,7 +381,28 @@ syncEye();
 
 let lastLog = '';
 
+// Hints a snippet may carry in its comments (sdfc writes them when it
+// knows): `// lipschitz: L` (the marcher steps by d / L) and
+// `// bounds: [x, y, z] .. [x, y, z]` (rays start where they enter the box).
+// URL parameters and setView() win over them.
+function snippetHints(text) {
+  const hints = {};
+  const lip = text.match(/^\s*\/\/\s*lipschitz:\s*([-+0-9.eE]+)/m);
+  if (lip && Number(lip[1]) >= 1) hints.lipschitz = Number(lip[1]);
+  const b = text.match(/^\s*\/\/\s*bounds:\s*\[([^\]]*)\]\s*\.\.\s*\[([^\]]*)\]/m);
+  if (b) {
+    const lo = b[1].split(',').map(Number), hi = b[2].split(',').map(Number);
+    if (lo.length === 3 && hi.length === 3 && lo.concat(hi).every(Number.isFinite)) hints.box = [lo, hi];
+  }
+  return hints;
+}
+
+const pinned = { lipschitz: params.has('lipschitz'), box: params.has('box') };
+
 function render() {
+  const hints = snippetHints(codeBox.value);
+  if (!pinned.lipschitz) view.lipschitz = hints.lipschitz || 1;
+  if (!pinned.box) view.box = hints.box || null;
   const result = backend.build(codeBox.value);
   lastLog = result.log;
   logBox.textContent = result.ok ? '' : result.log;
@@ -392,8 +432,14 @@ window.sdfcDemo = {
     if (opts.light) view.light = opts.light.slice();
     if (opts.lightColor) view.lightColor = opts.lightColor.slice();
     if (opts.ambient) view.ambient = opts.ambient.slice();
-    if (opts.lipschitz) view.lipschitz = Math.max(1, opts.lipschitz);
-    if (opts.box !== undefined) view.box = opts.box ? [opts.box[0].slice(), opts.box[1].slice()] : null;
+    if (opts.lipschitz) {
+      view.lipschitz = Math.max(1, opts.lipschitz);
+      pinned.lipschitz = true;
+    }
+    if (opts.box !== undefined) {
+      view.box = opts.box ? [opts.box[0].slice(), opts.box[1].slice()] : null;
+      pinned.box = true;
+    }
     backend.draw();
   },
   camera() { return { from: view.from.slice(), at: view.at.slice(), fov: view.fov }; },
