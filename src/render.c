@@ -21,8 +21,8 @@
  *     threshold at max_dist) when the scene is bounded: a ray that misses
  *     the box costs no evaluation;
  *   - a ray out of steps (rays.stuck) is shaded as a hit where it stopped
- *     when its last d is within 64 hit thresholds (grazing rays creeping
- *     along a floor), else as a miss;
+ *     when its last d is within 64 hit thresholds and not growing (grazing
+ *     rays creeping along a floor), else as a miss;
  *   - a NaN distance ends the ray as a miss; normalize(0) falls back to
  *     facing the ray; every pixel is checked finite.
  * Normals: central differences (6 evaluations), tetrahedron (4), or dual
@@ -276,6 +276,7 @@ typedef struct MarchOut {
     float t;
     int steps;
     float d;                             /* the last distance */
+    float d_prev;                        /* the one before it */
 } MarchOut;
 
 typedef struct RayState {
@@ -288,6 +289,7 @@ typedef struct RayState {
 static bool march_update(const MarchParams *mp, RayState *st, double d, MarchOut *out)
 {
     st->steps++;
+    out->d_prev = out->d;
     out->d = (float)d;
     if (d != d) {                        /* NaN: nothing sensible to follow */
         out->outcome = MARCH_MISS_FAR;
@@ -344,7 +346,7 @@ static void march_packet(Ctx *c, const MarchParams *mp, int n, const float *o, c
     for (int i = 0; i < n; i++) {
         double t0 = 0, t1 = tmax ? tmax[i] : mp->max_dist;
         out[i].steps = 0;
-        out[i].d = INFINITY;
+        out[i].d = out[i].d_prev = INFINITY;
         if (!clip_ray(c, o + 3 * i, d + 3 * i, &t0, &t1)) {
             out[i].outcome = MARCH_MISS_FAR;
             out[i].t = tmax ? tmax[i] : mp->max_dist;
@@ -743,8 +745,9 @@ static void shade_batch(Ctx *c, int n, const float *o, const float *d, int depth
         }
         /* A ray out of steps close to a surface (a grazing ray creeping
          * along a floor towards the horizon) is shaded as a hit there; it
-         * still counts as stuck. */
-        bool near = mo[i].outcome == MARCH_MISS_STEPS &&
+         * still counts as stuck.  One whose distance grows is leaving the
+         * surface (a ray just above the horizon): a miss. */
+        bool near = mo[i].outcome == MARCH_MISS_STEPS && mo[i].d <= mo[i].d_prev &&
                     mo[i].d < 64.0f * fmaxf(c->mp.eps * mo[i].t, c->mp.eps_floor);
         if (mo[i].outcome != MARCH_HIT && !near) {
             const float *bg = rs->fog > 0 ? rs->fog_color : rs->background;

@@ -393,6 +393,36 @@ static void test_no_nan_hard_cases(void **state)
     }
 }
 
+/* A camera just above a floor, looking along it: the rays that climb away
+ * from the floor slowly run out of steps close to it, but they are leaving
+ * it, so they are sky (exactly the background), not a floor seen from
+ * below; the rays below the horizon still hit the floor. */
+static void test_stuck_rays_leaving_a_floor_are_sky(void **state)
+{
+    (void)state;
+    TestScene *ts = scene_new(false, false);
+    Scene *s = &ts->s;
+    TNode d = tb_input(s->tb, 1);                     /* the floor y = 0 */
+    s->dist = tape_compile(s->tb, &d, 1, ts->arena);
+    s->camera.from[1] = 1e-4f;
+    s->camera.at[1] = 1e-4f;
+    RenderSettings *r = &s->render;
+    r->width = 8;
+    r->height = 240;
+    RenderStats st;
+    float *img = render(ts, 2, &st);
+    assert_true(st.rays_stuck > 0);                   /* the case is exercised */
+    for (int j = 0; j < r->height; j++) {
+        const float *px = img + 3 * ((size_t)j * r->width + r->width / 2);
+        if (j < r->height / 2)
+            assert_true(is_background(px, r));
+        else
+            assert_false(is_background(px, r));
+    }
+    free(img);
+    scene_free(ts);
+}
+
 static int progress_calls, progress_last, progress_total;
 
 static void on_progress(void *user, int done, int total)
@@ -487,6 +517,7 @@ int main(void)
         cmocka_unit_test(test_effects_cost_only_when_declared),
         cmocka_unit_test(test_fog_and_aa),
         cmocka_unit_test(test_no_nan_hard_cases),
+        cmocka_unit_test(test_stuck_rays_leaving_a_floor_are_sky),
         cmocka_unit_test(test_progress_and_stats_print),
         cmocka_unit_test(test_reflection),
     };
