@@ -36,8 +36,11 @@ python3 - "$tmp/gen" stdlib/*.sdf <<'EOF'
 import os, re, sys
 out = sys.argv[1]
 os.makedirs(out, exist_ok=True)
-value = {"float": "1.5", "int": "3", "vec2": "[0.5, 0.4]", "vec3": "[0.6, 0.5, 0.4]",
-         "bool": "true", "vec4": "[0.5, 0.4, 0.3, 0.2]"}
+# distinct values per parameter of a type, so that no two points coincide
+values = {"float": ["1.5", "0.9", "1.2", "0.7"], "int": ["3", "2"],
+          "vec2": ["[0.5, 0.4]", "[0.3, 0.6]"],
+          "vec3": ["[0.6, 0.5, 0.4]", "[0.3, 0.8, 0.2]", "[0.1, 0.2, 0.7]", "[0.4, 0.3, 0.5]"],
+          "bool": ["true"], "vec4": ["[0.5, 0.4, 0.3, 0.2]"]}
 for path in sys.argv[2:]:
     module = os.path.basename(path)[:-4]
     imp = "" if module == "core" else 'import "%s";\n' % module
@@ -49,13 +52,15 @@ for path in sys.argv[2:]:
             if coloured:
                 shapes = ["sphere(1.0).color([0.9, 0.2, 0.1])",
                           "box([0.5, 0.5, 0.5]).translate([0.5, 0, 0]).color([0.1, 0.3, 0.9])"]
-            args, k = [], 0
+            args, k, seen = [], 0, {}
             for p in params:
                 t = p.split(":")[1].strip()
                 if t == "shape":
                     args.append(shapes[k % 2]); k += 1
                 else:
-                    args.append(value.get(t, "1.5"))
+                    vs = values.get(t, ["1.5"])
+                    args.append(vs[seen.get(t, 0) % len(vs)])
+                    seen[t] = seen.get(t, 0) + 1
             if coloured and k == 0:
                 continue
             scene = "%s(%s)" % (name, ", ".join(args))
