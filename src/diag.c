@@ -151,10 +151,12 @@ static int edit_distance(const char *a, const char *b)
     size_t la = strlen(a), lb = strlen(b);
     if (la > 63 || lb > 63)
         return 99;
-    int row[64];
-    for (size_t j = 0; j <= lb; j++)
-        row[j] = (int)j;
+    int row[64], prev[64], prev2[64];
+    for (size_t j = 0; j < 64; j++)
+        row[j] = prev[j] = prev2[j] = (int)j;
     for (size_t i = 1; i <= la; i++) {
+        memcpy(prev2, prev, sizeof prev);
+        memcpy(prev, row, sizeof row);
         int diag = row[0];
         row[0] = (int)i;
         for (size_t j = 1; j <= lb; j++) {
@@ -164,6 +166,9 @@ static int edit_distance(const char *a, const char *b)
                 best = row[j - 1] + 1;
             if (up + 1 < best)
                 best = up + 1;
+            /* a swap of two neighbours is one edit */
+            if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1] && prev2[j - 2] + 1 < best)
+                best = prev2[j - 2] + 1;
             row[j] = best;
             diag = up;
         }

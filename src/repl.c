@@ -575,7 +575,7 @@ static bool session_load(Session *s, const char *path, const char *verb)
     Arena *arena = arena_new();
     DiagCtx *diag = diag_new();
     bool io_error = false;
-    Program *prog = path ? sema_load(arena, diag, path, NULL, &io_error)
+    Program *prog = path ? sema_load_library(arena, diag, path, NULL, &io_error)
                          : sema_prelude(arena, diag);
     Scene *scene = NULL;
     if (prog && diag_error_count(diag) == 0)

@@ -953,6 +953,12 @@ static Value eval_arith(Eval *ev, int op, Value a, Value b)
 {
     TapeOp top = op == OP_ADD ? TOP_ADD : op == OP_SUB ? TOP_SUB : op == OP_MUL ? TOP_MUL : TOP_DIV;
     Value r = map2(ev, top, a, b);
+    if (op == OP_DIV && a.type == T_INT && b.type == T_INT) {
+        /* int / int truncates toward zero, as in GLSL */
+        TNode q = r.c[0];
+        r.c[0] = op2(ev, TOP_MUL, op1(ev, TOP_SIGN, q), op1(ev, TOP_FLOOR, op1(ev, TOP_ABS, q)));
+        return r;
+    }
     if (type_width(r.type) == 1) {
         bool ma = has_material_value(&a), mb = has_material_value(&b);
         if (ma != mb)

@@ -207,6 +207,26 @@ static void test_repl_eval(void **state)
     done(&b);
 }
 
+static void test_int_division_truncates(void **state)
+{
+    (void)state;
+    /* as GLSL: 7 / 2 == 3 and -7 / 2 == -3, even when not folded */
+    Built b = build("fn f(p: vec3) -> float { let n = int(p.x); return float(n / 2); }\n"
+                    "scene sdf(p) { return f(p); };");
+    assert_non_null(b.scene);
+    assert_float_equal(at(b.scene, 7, 0, 0), 3, 0);
+    assert_float_equal(at(b.scene, -7, 0, 0), -3, 0);
+    done(&b);
+}
+
+static void test_nearest_name_counts_a_swap_once(void **state)
+{
+    (void)state;
+    const char *names[] = {"fov", "from", "at", "up"};
+    assert_string_equal(diag_nearest("fvo", names, 4), "fov");
+    assert_null(diag_nearest("zzz", names, 4));
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -219,6 +239,8 @@ int main(void)
         cmocka_unit_test(test_blocks),
         cmocka_unit_test(test_out_of_range),
         cmocka_unit_test(test_repl_eval),
+        cmocka_unit_test(test_int_division_truncates),
+        cmocka_unit_test(test_nearest_name_counts_a_swap_once),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
