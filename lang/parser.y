@@ -74,6 +74,8 @@ static Stmt *assign_stmt(Parser *p, Expr *target, int op, SrcLoc loc, Expr *valu
 static Stmt *block_stmt(Parser *p, SrcLoc open, StmtList list, SrcLoc close);
 static Item *field_item(Parser *p, ItemKind kind, SrcLoc loc, FieldList f);
 static void push_item(Parser *p, Item *it);
+static bool depth_ok(Parser *p, const Item *it);
+static bool repl_expr_too_deep(Parser *p, const Expr *e);
 
 #define A (p->arena)
 }
@@ -150,8 +152,8 @@ program
 
 /* REPL: one item or one expression; the final ';' may be left out */
 repl_input
-    : item opt_semi                 { p->repl_out->item = $1; }
-    | expr opt_semi                 { p->repl_out->expr = $1; }
+    : item opt_semi                 { if ($1 && depth_ok(p, $1)) p->repl_out->item = $1; }
+    | expr opt_semi                 { if (!repl_expr_too_deep(p, $1)) p->repl_out->expr = $1; }
     ;
 
 opt_semi
@@ -570,9 +572,169 @@ static Item *field_item(Parser *p, ItemKind kind, SrcLoc loc, FieldList f)
     return it;
 }
 
+/* ---- a bound on the depth of the tree ----
+ * The later passes (sema, scene evaluation, GLSL) recurse over the tree.
+ * Bison's stack bounds the nesting of brackets and right operands, but a
+ * left-associative chain (1 + 1 + 1 ...) grows the tree without growing
+ * that stack, and 12000 terms overflowed the C stack later on.  Every item
+ * is checked after it is parsed: past MAX_TREE_DEPTH levels of
+ * expressions and statements it is reported and dropped. */
+enum { MAX_TREE_DEPTH = 1000 };
+
+static const Expr *too_deep_expr(const Expr *e, int depth);
+
+static const Expr *too_deep_stmt(const Stmt *s, int depth)
+{
+    if (!s)
+        return NULL;
+    if (depth > MAX_TREE_DEPTH)
+        return NULL;            /* reported by the expression check below */
+    const Expr *r = NULL;
+    switch (s->kind) {
+    case S_BLOCK:
+        for (int i = 0; i < s->u.block.n && !r; i++)
+            r = too_deep_stmt(s->u.block.items[i], depth + 1);
+        break;
+    case S_LET:
+    case S_VAR:
+        r = too_deep_expr(s->u.let.init, depth + 1);
+        break;
+    case S_ASSIGN:
+        r = too_deep_expr(s->u.assign.target, depth + 1);
+        if (!r)
+            r = too_deep_expr(s->u.assign.value, depth + 1);
+        break;
+    case S_IF:
+        r = too_deep_expr(s->u.if_.cond, depth + 1);
+        if (!r)
+            r = too_deep_stmt(s->u.if_.then, depth + 1);
+        if (!r)
+            r = too_deep_stmt(s->u.if_.els, depth + 1);
+        break;
+    case S_FOR:
+        r = too_deep_expr(s->u.for_.lo, depth + 1);
+        if (!r)
+            r = too_deep_expr(s->u.for_.hi, depth + 1);
+        if (!r)
+            r = too_deep_stmt(s->u.for_.body, depth + 1);
+        break;
+    case S_RETURN:
+        r = too_deep_expr(s->u.ret, depth + 1);
+        break;
+    case S_EXPR:
+        r = too_deep_expr(s->u.expr, depth + 1);
+        break;
+    case S_BREAK:
+    case S_CONTINUE:
+        break;
+    }
+    return r;
+}
+
+/* The first expression found deeper than MAX_TREE_DEPTH below e, or NULL. */
+static const Expr *too_deep_expr(const Expr *e, int depth)
+{
+    if (!e)
+        return NULL;
+    if (depth > MAX_TREE_DEPTH)
+        return e;
+    const Expr *r = NULL;
+    switch (e->kind) {
+    case E_VECTOR:
+        for (int i = 0; i < e->u.vec.n && !r; i++)
+            r = too_deep_expr(e->u.vec.items[i], depth + 1);
+        break;
+    case E_UNARY:
+        r = too_deep_expr(e->u.unary.a, depth + 1);
+        break;
+    case E_BINARY:
+        r = too_deep_expr(e->u.binary.a, depth + 1);
+        if (!r)
+            r = too_deep_expr(e->u.binary.b, depth + 1);
+        break;
+    case E_TERNARY:
+        r = too_deep_expr(e->u.ternary.cond, depth + 1);
+        if (!r)
+            r = too_deep_expr(e->u.ternary.a, depth + 1);
+        if (!r)
+            r = too_deep_expr(e->u.ternary.b, depth + 1);
+        break;
+    case E_CALL:
+        r = too_deep_expr(e->u.call.callee, depth + 1);
+        for (int i = 0; i < e->u.call.nargs && !r; i++)
+            r = too_deep_expr(e->u.call.args[i], depth + 1);
+        break;
+    case E_MEMBER:
+        r = too_deep_expr(e->u.member.obj, depth + 1);
+        break;
+    case E_INDEX:
+        r = too_deep_expr(e->u.index.obj, depth + 1);
+        if (!r)
+            r = too_deep_expr(e->u.index.index, depth + 1);
+        break;
+    case E_SDF:
+        r = too_deep_stmt(e->u.sdf.body, depth + 1);
+        if (!r && depth + 1 > MAX_TREE_DEPTH)
+            r = e;
+        break;
+    case E_RECORD:
+        for (int i = 0; i < e->u.record.n && !r; i++)
+            r = too_deep_expr(e->u.record.fields[i].value, depth + 1);
+        break;
+    case E_NUMBER:
+    case E_BOOL:
+    case E_STRING:
+    case E_NAME:
+        break;
+    }
+    return r;
+}
+
+/* false (reported) when the item's tree is deeper than MAX_TREE_DEPTH. */
+static bool depth_ok(Parser *p, const Item *it)
+{
+    const Expr *deep = NULL;
+    switch (it->kind) {
+    case I_LET:
+        deep = too_deep_expr(it->u.let.init, 1);
+        break;
+    case I_FN:
+        deep = too_deep_stmt(it->u.fn->body, 1);
+        break;
+    case I_CAMERA:
+    case I_LIGHT:
+    case I_RENDER:
+        for (int i = 0; i < it->u.block.n && !deep; i++)
+            deep = too_deep_expr(it->u.block.fields[i].value, 1);
+        break;
+    case I_SCENE:
+        deep = too_deep_expr(it->u.scene, 1);
+        break;
+    case I_IMPORT:
+        break;
+    }
+    if (!deep)
+        return true;
+    p->syntax_errors++;
+    diag_error(p->diag, deep->loc, "nested more than %d levels deep (split it with let or functions)",
+               MAX_TREE_DEPTH);
+    return false;
+}
+
+static bool repl_expr_too_deep(Parser *p, const Expr *e)
+{
+    const Expr *deep = too_deep_expr(e, 1);
+    if (!deep)
+        return false;
+    p->syntax_errors++;
+    diag_error(p->diag, deep->loc, "nested more than %d levels deep (split it with let or functions)",
+               MAX_TREE_DEPTH);
+    return true;
+}
+
 static void push_item(Parser *p, Item *it)
 {
-    if (it)
+    if (it && depth_ok(p, it))
         ARRAY_PUSH(A, p->items, p->nitems, p->capitems, it);
 }
 
