@@ -15,8 +15,8 @@
 # outside CI; under CI=true a skip counts as a failure) and fails otherwise.
 # Its output goes to BUILD/test-logs/NAME.log; the last line is shown as its
 # summary and the tail of the log when it fails.  SDFC_JOBS groups (default
-# 2) run at once; their lines are printed in the order above.  Environment of the groups:
-# see tests/lib.sh.
+# 2) run at once; their lines are printed in the order above.  The
+# environment of the groups: see tests/lib.sh.
 #
 # SDFC_SANITIZE=1 (make test-asan): the same groups, fewer mutations, longer
 # time limits.  SDFC_FAST=1 (make test-fast): fewer mutations and the
@@ -27,14 +27,14 @@ if [ $# -lt 1 ]; then
     echo "usage: tests/run.sh BUILD_DIR" >&2
     exit 2
 fi
-cd "$(dirname "$0")/.."
-ROOT=$(pwd)
 if [ ! -d "$1" ]; then
     echo "run.sh: no build folder $1 (run make first)" >&2
     exit 2
 fi
 BUILD_ABS=$(cd "$1" && pwd)
 BUILD=$1
+cd "$(dirname "$0")/.."
+ROOT=$(pwd)
 
 export SDFC="$BUILD_ABS/sdfc" SDFC_BUILD="$BUILD_ABS" SDFC_ROOT="$ROOT"
 export SDFC_SANITIZE="${SDFC_SANITIZE:-0}" SDFC_FAST="${SDFC_FAST:-0}"
