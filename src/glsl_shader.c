@@ -23,6 +23,7 @@
  * GLSL counterpart: central differences are written instead.
  */
 #include "glsl_priv.h"
+#include "render.h"
 
 #include <math.h>
 #include <string.h>
@@ -120,6 +121,8 @@ static void write_constants(GlslBuf *b, const Scene *s, const RenderSettings *rs
     camera_basis(&s->camera, fw, rt, up);
     gbuf_puts(b, "\n// ---- camera, marcher and shading: src/render.c's model ----\n");
     gbuf_puts(b, "const vec3 sdfc_CAM_FROM = "); vec3_lit(b, s->camera.from); gbuf_puts(b, ";\n");
+    gbuf_printf(b, "const bool sdfc_CAM_INSIDE = %s;   // the camera starts inside a solid\n",
+                camera_inside(s) ? "true" : "false");
     gbuf_puts(b, "const vec3 sdfc_CAM_FORWARD = "); vec3_lit(b, fw); gbuf_puts(b, ";\n");
     gbuf_puts(b, "const vec3 sdfc_CAM_RIGHT = "); vec3_lit(b, rt); gbuf_puts(b, ";\n");
     gbuf_puts(b, "const vec3 sdfc_CAM_UP = "); vec3_lit(b, up); gbuf_puts(b, ";\n");
@@ -226,7 +229,7 @@ static void write_march(GlslBuf *b, const Scene *s, const Params *p, const char 
 static void write_normal(GlslBuf *b, const RenderSettings *rs, const char *dist)
 {
     gbuf_puts(b, "// the normal: the gradient of the field by differences of step h, facing the viewer\n"
-                 "vec3 sdfc_normal(vec3 p, float h, vec3 view) {\n");
+                 "vec3 sdfc_normal(vec3 p, float h, vec3 view, bool inside) {\n");
     if (rs->normals == NORMALS_TETRA) {
         gbuf_printf(b, "    vec3 k0 = vec3(1.0, -1.0, -1.0);\n"
                        "    vec3 k1 = vec3(-1.0, -1.0, 1.0);\n"
@@ -245,7 +248,7 @@ static void write_normal(GlslBuf *b, const RenderSettings *rs, const char *dist)
     }
     gbuf_puts(b, "    float l = length(g);\n"
                  "    vec3 n = l > 0.0 && !isinf(l) ? g / l : view;\n"
-                 "    return dot(n, view) < 0.0 ? -n : n;\n"
+                 "    return inside && dot(n, view) < 0.0 ? -n : n;\n"
                  "}\n");
 }
 
@@ -385,8 +388,8 @@ static void write_pixel(GlslBuf *b, const Scene *s, const RenderSettings *rs, co
                    "%svec3 view = -rd;\n"
                    "%sfloat ext = max(max(abs(p.x), abs(p.y)), max(abs(p.z), 1.0));\n"
                    "%sfloat bias = max(2.0 * max(sdfc_EPS * sdfc_footprint * t, sdfc_EPS_FLOOR), 1.0e-4 * ext);\n"
-                   "%svec3 n = sdfc_normal(p, max(0.5 * sdfc_footprint * t, 4.0e-5 * ext), view);\n",
-                in, in, in, in, in);
+                   "%svec3 n = sdfc_normal(p, max(0.5 * sdfc_footprint * t, 4.0e-5 * ext), view, %s);\n",
+                in, in, in, in, in, reflect ? "depth == 0 && sdfc_CAM_INSIDE" : "sdfc_CAM_INSIDE");
     if (fns->surface) {
         gbuf_printf(b, "%ssdfc_Surface m = %s(p);\n", in, fns->surface);
     } else {

@@ -137,7 +137,18 @@ MarchParams march_params(const Scene *s, const RenderSettings *rs)
     mp.max_dist = rs->max_dist > 0 ? rs->max_dist : 100.0f;
     mp.lipschitz = s->lipschitz >= 1 ? s->lipschitz : 1.0f;
     mp.max_steps = rs->max_steps > 0 ? rs->max_steps : 256;
+    mp.camera_inside = false;
     return mp;
+}
+
+bool camera_inside(const Scene *s)
+{
+    if (!s->dist)
+        return false;
+    TapeScratch *scr = tape_scratch_new(s->dist);
+    float d = tape_eval1(s->dist, scr, s->camera.from[0], s->camera.from[1], s->camera.from[2]);
+    tape_scratch_free(scr);
+    return d < 0;
 }
 
 /* ---- per-thread context ------------------------------------------------------ */
@@ -781,9 +792,10 @@ static void shade_batch(Ctx *c, int n, const float *o, const float *d, int depth
             Hit *h = &hits[i];
             memcpy(h->n, g + 3 * i, 3 * sizeof(float));
             normalize_or(h->n, h->view);
-            if (dot3(h->n, h->view) < 0) {
-                /* seen from behind (a ray that started inside, a thin
-                 * sliver): shade the side that faces the ray */
+            if (primary && c->mp.camera_inside && dot3(h->n, h->view) < 0) {
+                /* seen from behind by a camera inside a solid: shade the
+                 * side that faces the ray.  (From outside, a grazing hit
+                 * can have n.view slightly below 0: it keeps its normal.) */
                 for (int a = 0; a < 3; a++)
                     h->n[a] = -h->n[a];
             }
@@ -955,6 +967,7 @@ void render_image(const Scene *scene, const RenderSettings *rs, int threads,
     job.scene = scene;
     job.rs = rs;
     job.mp = march_params(scene, rs);
+    job.mp.camera_inside = camera_inside(scene);   /* one evaluation, counted below */
     job.rgb = rgb;
     job.tiles_x = (rs->width + TILE - 1) / TILE;
     job.tiles_y = (rs->height + TILE - 1) / TILE;
@@ -996,7 +1009,7 @@ void render_image(const Scene *scene, const RenderSettings *rs, int threads,
         st.rays += c->rays;
         st.rays_stuck += c->stuck;
         steps += c->steps;
-        st.evals_primary += c->evals[EV_PRIMARY];
+        st.evals_primary += c->evals[EV_PRIMARY] + (k == 0);
         st.evals_normal += c->evals[EV_NORMAL];
         st.evals_shadow += c->evals[EV_SHADOW];
         st.evals_ao += c->evals[EV_AO];

@@ -54,7 +54,12 @@ typedef enum { MARCH_HIT, MARCH_MISS_FAR, MARCH_MISS_STEPS } MarchOutcome;
 typedef struct MarchParams {
     float eps, eps_floor, relax, max_dist, lipschitz;
     int max_steps;
+    bool camera_inside;     /* the camera is inside the scene's solid: primary hits seen
+                               from behind are shaded on the side facing the ray */
 } MarchParams;
+
+/* Whether the camera of s starts inside a solid (one evaluation). */
+bool camera_inside(const Scene *s);
 
 MarchParams march_params(const Scene *s, const RenderSettings *rs);
 

@@ -8,6 +8,7 @@
 #include <stddef.h>
 #include <cmocka.h>
 
+#include "render.h"
 #include "scene.h"
 
 #include <math.h>
@@ -227,6 +228,20 @@ static void test_nearest_name_counts_a_swap_once(void **state)
     assert_null(diag_nearest("zzz", names, 4));
 }
 
+static void test_camera_inside(void **state)
+{
+    (void)state;
+    /* only a camera inside a solid flips back-facing normals */
+    Built in = build("camera { from: [0, 0, 0]; at: [0, 0, -1]; }\nscene sphere(5);");
+    Built out = build("camera { from: [0, 0, 9]; at: [0, 0, 0]; }\nscene sphere(5);");
+    assert_non_null(in.scene);
+    assert_non_null(out.scene);
+    assert_true(camera_inside(in.scene));
+    assert_false(camera_inside(out.scene));
+    done(&in);
+    done(&out);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -241,6 +256,7 @@ int main(void)
         cmocka_unit_test(test_repl_eval),
         cmocka_unit_test(test_int_division_truncates),
         cmocka_unit_test(test_nearest_name_counts_a_swap_once),
+        cmocka_unit_test(test_camera_inside),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
