@@ -11,9 +11,10 @@
 #    status never depends on timings.
 # BENCH_SIZE=WxH changes the size of part 1.
 set -u
+BUILD_ARG=$(cd "${1:-build}" 2>/dev/null && pwd || echo "${1:-build}")
 cd "$(dirname "$0")/.."
 . tests/lib.sh
-SDFC=$(sdfc_bin "${1:-build}")
+SDFC=$(sdfc_bin "$BUILD_ARG")
 if [ ! -x "$SDFC" ]; then
     echo "bench: no binary $SDFC (run make)" >&2
     exit 1

@@ -12,9 +12,10 @@
 # GOLDEN_UPDATE=1 writes the .err files from what sdfc prints instead (then
 # read them: they are the specification).
 set -u
+BUILD_ARG=$(cd "${1:-build}" 2>/dev/null && pwd || echo "${1:-build}")
 cd "$(dirname "$0")/.."
 . tests/lib.sh
-SDFC=$(sdfc_bin "${1:-build}")
+SDFC=$(sdfc_bin "$BUILD_ARG")
 
 shopt -s nullglob
 files=(tests/errors/*.sdf)

@@ -8,9 +8,10 @@
 # THREADS_EXAMPLES="a.sdf b.sdf" picks the scenes (default: every example;
 # SDFC_SANITIZE=1: every third; SDFC_FAST=1: the first).
 set -u
+BUILD_ARG=$(cd "${1:-build}" 2>/dev/null && pwd || echo "${1:-build}")
 cd "$(dirname "$0")/.."
 . tests/lib.sh
-SDFC=$(sdfc_bin "${1:-build}")
+SDFC=$(sdfc_bin "$BUILD_ARG")
 need cmp
 if [ ! -x "$SDFC" ]; then
     echo "FAIL: no binary $SDFC"
