@@ -1964,6 +1964,20 @@ char *glsl_emit(const Scene *s, const GlslOptions *opt, DiagCtx *diag, Arena *ar
     }
     GlslBuf out = {0};
     write_header(&out, opt ? opt->scene_name : NULL);
+    /* Hints a paste-box page may use (docs/demo reads them): the bound L
+     * the marcher must step by, and a box that holds the whole surface
+     * (padded a little), where rays may start. */
+    if (s->lipschitz > 1)
+        gbuf_printf(&out, "// lipschitz: %.9g\n", s->lipschitz);
+    if (s->bounds_ready && s->bounded) {
+        float d2 = 0;
+        for (int i = 0; i < 3; i++)
+            d2 += (s->bounds_hi[i] - s->bounds_lo[i]) * (s->bounds_hi[i] - s->bounds_lo[i]);
+        float pad = 0.02f * sqrtf(d2) + 0.05f;
+        gbuf_printf(&out, "// bounds: [%.6g, %.6g, %.6g] .. [%.6g, %.6g, %.6g]\n",
+                    s->bounds_lo[0] - pad, s->bounds_lo[1] - pad, s->bounds_lo[2] - pad,
+                    s->bounds_hi[0] + pad, s->bounds_hi[1] + pad, s->bounds_hi[2] + pad);
+    }
     GlslBuf text = {0};
     write_helpers(&g, &text);
     gbuf_puts(&text, g.consts.s ? g.consts.s : "");

@@ -423,6 +423,7 @@ static int write_text(const char *path, const char *text)
 
 static int cmd_glsl(const Options *o, Loaded *l)
 {
+    scene_compute_bounds(l->scene);     /* the snippet's `// bounds:` hint */
     RenderSettings rs = settings_with_overrides(l->scene, o);
     GlslOptions go = {o->glsl_target, o->glsl_entry, o->scene ? o->scene : "<default>", &rs};
     char *text = glsl_emit(l->scene, &go, l->diag, l->arena);
