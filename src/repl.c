@@ -67,7 +67,15 @@ typedef struct Session {
 
 /* ---- printing ------------------------------------------------------------ */
 
-static void print_float(FILE *out, float v) { fprintf(out, "%.9g", (double)v); }
+/* %.9g; a NaN prints as "nan" whatever its sign bit (glibc writes "-nan"
+ * for 0/0, and the sign of a NaN means nothing). */
+static void print_float(FILE *out, float v)
+{
+    if (v != v)
+        fputs("nan", out);
+    else
+        fprintf(out, "%.9g", (double)v);
+}
 
 static void print_vec(FILE *out, const float *v, int n)
 {
