@@ -193,7 +193,6 @@ async function main() {
             return m ? m[1].split(',').map(Number) : null;
           });
           view.box = box[0] && box[1] ? box : null;
-          view.hinted = /^\s*\/\/\s*(lipschitz|bounds):/m.test(snippet);
         } catch (e) {
           check(false, `${mode} ${name}: sdfc`, String(e.stderr || e.message).trim().split('\n')[0]);
           continue;
@@ -202,9 +201,11 @@ async function main() {
         if (!check(r.log === '' && r.status.startsWith('compiled'), `${mode} ${name}: the snippet compiles`,
           r.log.split('\n').slice(0, 3).join(' | '))) continue;
         await page.evaluate((v) => {
-          // L and the box only when the snippet's own hints do not give them
+          // L and the box of the CPU render (its clip box depends on the
+          // camera and the image size, so it is the full shader's, not the
+          // snippet's camera-free `// bounds:` hint, that matches it)
           window.sdfcDemo.setView({ background: v.background, light: v.light,
-            lightColor: v.lightColor, ...(v.hinted ? {} : { lipschitz: v.lipschitz, box: v.box || null }) });
+            lightColor: v.lightColor, lipschitz: v.lipschitz, box: v.box || null });
           window.sdfcDemo.setCamera(v.from, v.at, v.fov);
         }, view);
         const shot = path.join(OUT, `${name}.${mode}.png`);
