@@ -187,6 +187,7 @@ typedef struct Gen {
     signed char *carry_memo;            /* per shape id: -1 unknown, 0, 1, 2 computing */
     int nmemo;
     bool helper[H_COUNT];
+    bool normalize[5];                  /* sdfc_safe_normalize needed, by width */
     bool failed;
 } Gen;
 
@@ -403,6 +404,12 @@ static void need_helper(Gen *g, int h)
 
 static void write_helpers(const Gen *g, GlslBuf *b)
 {
+    /* normalize(0) is 0 on the CPU (never NaN): the same here */
+    static const char *const vt[5] = {NULL, "float", "vec2", "vec3", "vec4"};
+    for (int w = 1; w <= 4; w++)
+        if (g->normalize[w])
+            gbuf_printf(b, "%s sdfc_safe_normalize(%s v) { return v / max(length(v), 1.0e-30); }\n",
+                        vt[w], vt[w]);
     if (!g->helper[H_SURFACE])
         return;
     const Material *m = &material_default;
@@ -1375,6 +1382,12 @@ static Out emit_builtin(Fx *fx, const Expr *e, bool mat)
             t = arena_printf(g->tmp, "%s + 0.5", t);
         s = s ? arena_printf(g->tmp, "%s, %s", s, t) : t;
     }
+    if (b == B_NORMALIZE && n == 1) {
+        int w = type_width(args[0]->type);
+        if (w >= 1 && w <= 4)
+            g->normalize[w] = true;
+        name = "sdfc_safe_normalize";
+    }
     s = arena_printf(g->tmp, "%s(%s)", b == B_ROUND ? "floor" : name, s ? s : "");
     if (int_math)
         s = arena_printf(g->tmp, "int(%s)", s);
@@ -1893,7 +1906,8 @@ static void gen_init(Gen *g, const Scene *s, DiagCtx *diag)
         "sdfc_pixel", "sdfc_sky", "sdfc_hit", "sdfc_slab", "sdfc_clip", "sdfc_footprint",
         "sdfc_CAM_FROM", "sdfc_CAM_FORWARD", "sdfc_CAM_RIGHT", "sdfc_CAM_UP", "sdfc_TAN_HALF_FOV",
         "sdfc_LIPSCHITZ", "sdfc_EPS", "sdfc_EPS_FLOOR", "sdfc_MAX_STEPS", "sdfc_MAX_DIST",
-        "sdfc_RELAX", "sdfc_BACKGROUND", "sdfc_AMBIENT", "sdfc_BOX_LO", "sdfc_BOX_HI"};
+        "sdfc_RELAX", "sdfc_BACKGROUND", "sdfc_AMBIENT", "sdfc_BOX_LO", "sdfc_BOX_HI",
+        "sdfc_safe_normalize", "sdfc_CAM_INSIDE"};
     for (size_t i = 0; i < sizeof ours / sizeof ours[0]; i++)
         name_reserve(g, ours[i]);
 }
@@ -1929,6 +1943,8 @@ static bool valid_entry(const char *e)
             return false;
     return true;
 }
+
+bool glsl_valid_entry(const char *name) { return valid_entry(name); }
 
 char *glsl_emit(const Scene *s, const GlslOptions *opt, DiagCtx *diag, Arena *arena)
 {

@@ -33,6 +33,11 @@ typedef struct GlslOptions {
 
 /* The text, allocated in arena; NULL when the scene uses something the
  * target cannot express (a diagnostic at the source line says what). */
+/* Whether name can be the distance function's name (--glsl-entry): a GLSL
+ * identifier that is no keyword or built-in, not main, gl_*, sdfc_* or
+ * containing "__". */
+bool glsl_valid_entry(const char *name);
+
 char *glsl_emit(const Scene *s, const GlslOptions *opt, DiagCtx *diag, Arena *arena);
 
 /* The GLSL of one checked expression of the REPL (:glsl): for a shape, the

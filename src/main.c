@@ -21,6 +21,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #ifndef SDFC_VERSION
@@ -180,13 +181,9 @@ static Options parse_args(int argc, char **argv)
             else usage_error("--emit-glsl target must be paste, full or shadertoy, found '%s'", t);
         } else if (is_option(a, "--glsl-entry")) {
             o.glsl_entry = option_value(argc, argv, &i, "--glsl-entry");
-            const char *s = o.glsl_entry;
-            bool ok = (*s == '_' || (*s >= 'a' && *s <= 'z') || (*s >= 'A' && *s <= 'Z'));
-            for (; *s; s++)
-                ok &= (*s == '_' || (*s >= 'a' && *s <= 'z') || (*s >= 'A' && *s <= 'Z') ||
-                       (*s >= '0' && *s <= '9'));
-            if (!ok || strncmp(o.glsl_entry, "gl_", 3) == 0)
-                usage_error("--glsl-entry needs a GLSL identifier, found '%s'", o.glsl_entry);
+            if (!glsl_valid_entry(o.glsl_entry))
+                usage_error("--glsl-entry needs a GLSL identifier that is no keyword, built-in, "
+                            "main, gl_* or sdfc_* name, found '%s'", o.glsl_entry);
         } else if (is_option(a, "--at")) {
             set_command(&o, CMD_AT, &cmd_set);
             const char *v = option_value(argc, argv, &i, "--at");
@@ -262,35 +259,17 @@ static Options parse_args(int argc, char **argv)
 
 /* ---- loading ---------------------------------------------------------------- */
 
-static char *read_stream(FILE *f)
-{
-    size_t n = 0, cap = 4096;
-    char *buf = mem_alloc(cap);
-    size_t got;
-    while ((got = fread(buf + n, 1, cap - n - 1, f)) > 0) {
-        n += got;
-        if (cap - n - 1 == 0) {
-            cap *= 2;
-            buf = mem_realloc(buf, cap);
-        }
-    }
-    buf[n] = 0;
-    return buf;
-}
-
 typedef struct Loaded {
     Arena *arena;
     DiagCtx *diag;
     Program *prog;
     Scene *scene;
-    char *stdin_text;
 } Loaded;
 
 static void loaded_free(Loaded *l)
 {
     diag_free(l->diag);
     arena_free(l->arena);
-    mem_free(l->stdin_text);
 }
 
 /* Loads and builds the scene; on failure prints and returns the exit code. */
@@ -303,11 +282,7 @@ static int load_scene(const Options *o, Loaded *l, bool scene_required)
     if (!path) {
         path = "<default>";
         text = scene_default_source;
-    } else if (!strcmp(path, "-")) {
-        l->stdin_text = read_stream(stdin);
-        path = "<stdin>";
-        text = l->stdin_text;
-    }
+    }   /* "-": sema reads stdin and shows it as <stdin> */
     bool io_error = false;
     l->prog = sema_load(l->arena, l->diag, path, text, &io_error);
     if (!l->prog || diag_error_count(l->diag) > 0) {
@@ -408,6 +383,10 @@ static int write_text(const char *path, const char *text)
         mem_free(tmp);
         return EXIT_IO;
     }
+    /* mkstemp makes the file 0600: give it the mode a new file gets */
+    mode_t mask = umask(0);
+    umask(mask);
+    fchmod(fd, 0666 & ~mask);
     FILE *f = fdopen(fd, "w");
     bool ok = f && fputs(text, f) >= 0;
     ok = f && fclose(f) == 0 && ok;
@@ -437,8 +416,13 @@ static int cmd_glsl(const Options *o, Loaded *l)
 static int cmd_at(const Options *o, Loaded *l)
 {
     TapeScratch *s = tape_scratch_new(l->scene->dist);
-    for (int i = 0; i < o->nat; i++)
-        printf("%.9g\n", tape_eval1(l->scene->dist, s, o->at[i][0], o->at[i][1], o->at[i][2]));
+    for (int i = 0; i < o->nat; i++) {
+        float d = tape_eval1(l->scene->dist, s, o->at[i][0], o->at[i][1], o->at[i][2]);
+        if (isnan(d))
+            printf("nan\n");       /* not glibc's "-nan": the same as the REPL */
+        else
+            printf("%.9g\n", d);
+    }
     tape_scratch_free(s);
     return fflush(stdout) == 0 ? 0 : EXIT_IO;
 }

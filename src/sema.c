@@ -2050,6 +2050,9 @@ static const char *nearest_module(const char *name)
     return nearest(name, cands, k);
 }
 
+/* Where the last read_stream found a NUL byte (-1: none). */
+static long read_nul_at = -1;
+
 /* Reads a whole stream into the arena; NULL with errno set on failure. */
 static char *read_stream(Arena *a, FILE *f)
 {
@@ -2073,7 +2076,27 @@ static char *read_stream(Arena *a, FILE *f)
     }
     char *text = arena_strndup(a, buf, len);
     mem_free(buf);
+    read_nul_at = memchr(text, 0, len) ? (long)strlen(text) : -1;
     return text;
+}
+
+/* A NUL byte inside a file would silently end it (the lexer stops at the
+ * first NUL): report it where it stands. */
+static void check_nul(DiagCtx *diag, const char *display, const char *text)
+{
+    if (read_nul_at < 0)
+        return;
+    SrcLoc at = {display, 1, 1};
+    for (long i = 0; i < read_nul_at; i++) {
+        if (text[i] == '\n') {
+            at.line++;
+            at.col = 1;
+        } else {
+            at.col++;
+        }
+    }
+    diag_error(diag, at, "unexpected character '\\x00' (a NUL byte: is this a text file?)");
+    read_nul_at = -1;
 }
 
 static char *read_file(Arena *a, const char *path)
@@ -2175,6 +2198,7 @@ static Module *resolve_import(Checker *C, Module *m, Item *it)
             diag_error(C->diag, loc, "cannot read '%s': %s", display, strerror(errno));
             return NULL;
         }
+        check_nul(C->diag, display, text);
     }
     return load_text(C, display, key, text, is_std);
 }
@@ -2313,6 +2337,7 @@ static Program *load_main(Arena *arena, DiagCtx *diag, const char *path, const c
                 *io_error = true;
             return NULL;
         }
+        check_nul(diag, display, text);
     }
     Checker *C = new_checker(arena, diag);
     Program *P = C->prog;

@@ -29,7 +29,8 @@ shopt -s nullglob
 if [ -n "${CROSSCHECK_EXAMPLES:-}" ]; then
     read -r -a scenes <<<"$CROSSCHECK_EXAMPLES"
 else
-    scenes=(examples/*.sdf)
+    # the examples, then one scene per effect and the hard numerical cases
+    scenes=(examples/*.sdf tests/scenes/*.sdf)
     [ "${SDFC_FAST:-0}" = 1 ] && scenes=("${scenes[@]:0:3}")
 fi
 [ ${#scenes[@]} -gt 0 ] || skip "no examples/*.sdf yet"
