@@ -17,6 +17,7 @@
 
 #include <errno.h>
 #include <math.h>
+#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -523,28 +524,59 @@ static int cmd_gl_render(const Options *o, Loaded *l)
     return rc;
 }
 
-int main(int argc, char **argv)
+static int run_command(Options *o)
 {
-    Options o = parse_args(argc, argv);
-    if (o.cmd == CMD_REPL) {
-        int rc = repl_run(o.scene, stdin, stdout, isatty(0) && isatty(1));
-        mem_free(o.at);
-        return rc;
-    }
+    if (o->cmd == CMD_REPL)
+        return repl_run(o->scene, stdin, stdout, isatty(0) && isatty(1));
     Loaded l = {0};
-    int rc = load_scene(&o, &l, true);
+    int rc = load_scene(o, &l, true);
     if (rc == 0) {
-        switch (o.cmd) {
-        case CMD_RENDER: rc = cmd_render(&o, &l); break;
-        case CMD_GLSL: rc = cmd_glsl(&o, &l); break;
-        case CMD_AT: rc = cmd_at(&o, &l); break;
+        switch (o->cmd) {
+        case CMD_RENDER: rc = cmd_render(o, &l); break;
+        case CMD_GLSL: rc = cmd_glsl(o, &l); break;
+        case CMD_AT: rc = cmd_at(o, &l); break;
         case CMD_CHECK: rc = cmd_check(&l); break;
-        case CMD_CROSSCHECK: rc = cmd_crosscheck(&o, &l); break;
-        case CMD_GL_RENDER: rc = cmd_gl_render(&o, &l); break;
+        case CMD_CROSSCHECK: rc = cmd_crosscheck(o, &l); break;
+        case CMD_GL_RENDER: rc = cmd_gl_render(o, &l); break;
         case CMD_REPL: break;
         }
     }
     loaded_free(&l);
-    mem_free(o.at);
     return rc;
+}
+
+typedef struct Job {
+    Options *o;
+    int rc;
+} Job;
+
+static void *command_thread(void *arg)
+{
+    Job *j = arg;
+    j->rc = run_command(j->o);
+    return NULL;
+}
+
+/* The front end, the evaluator and the GLSL backend recurse as deep as the
+ * scene nests (a union of thousands of shapes is a chain that deep), so
+ * the command runs on a thread with a large stack; only the pages it
+ * touches are ever committed. */
+enum { COMMAND_STACK = 512u << 20 };
+
+int main(int argc, char **argv)
+{
+    Options o = parse_args(argc, argv);
+    Job job = {&o, 0};
+    pthread_attr_t attr;
+    pthread_t t;
+    bool threaded = pthread_attr_init(&attr) == 0 &&
+                    pthread_attr_setstacksize(&attr, COMMAND_STACK) == 0 &&
+                    pthread_create(&t, &attr, command_thread, &job) == 0;
+    if (threaded)
+        pthread_join(t, NULL);
+    else
+        command_thread(&job);   /* no thread to be had: the main stack */
+    pthread_attr_destroy(&attr);
+    mem_free(o.at);
+    return job.rc;
 }

@@ -38,7 +38,7 @@ const char scene_default_source[] =
 
 enum {
     MAX_NODES = 4 * 1000 * 1000,    /* builder nodes for one scene */
-    MAX_DEPTH = 200,                /* nested calls while inlining */
+    MAX_DEPTH = 20000,              /* nested calls while inlining (main gives a big stack) */
     MAX_ITERATIONS = 1000 * 1000    /* unrolled loop iterations, all loops */
 };
 
@@ -448,7 +448,7 @@ static Value apply_shape(Eval *ev, const Shape *sh, const TNode q[3], SrcLoc at)
         return v;
     }
     if (++ev->depth > MAX_DEPTH) {
-        eval_error(ev, at, "shapes nested deeper than %d", MAX_DEPTH);
+        eval_error(ev, in_user_code(at) ? at : sh->loc, "shapes nested deeper than %d", MAX_DEPTH);
         ev->depth--;
         return vscalar(T_FLOAT, ev->zero);
     }
