@@ -430,6 +430,32 @@ static Value make_literal(Eval *ev, const Expr *e)
     return v;
 }
 
+/* Runs a function's or a literal's body in frame f and gives what it
+ * returned (T_VOID if nothing).  The body's masks start fresh: a return
+ * inside it ends the body, not the caller; the caller's state comes back. */
+static Value run_body(Eval *ev, Frame *f, const Stmt *body)
+{
+    Frame *saved_frame = ev->frame;
+    TNode saved_live = ev->live, saved_ret = ev->returned, saved_brk = ev->broken,
+          saved_cont = ev->continued;
+    Value saved_result = ev->result;
+    bool saved_has = ev->has_result;
+    ev->frame = f;
+    ev->live = ev->one;
+    ev->returned = ev->broken = ev->continued = ev->zero;
+    ev->has_result = false;
+    exec_stmt(ev, body);
+    Value r = ev->has_result ? ev->result : (Value){.type = T_VOID};
+    ev->frame = saved_frame;
+    ev->live = saved_live;
+    ev->returned = saved_ret;
+    ev->broken = saved_brk;
+    ev->continued = saved_cont;
+    ev->result = saved_result;
+    ev->has_result = saved_has;
+    return r;
+}
+
 /* The value of a shape applied at q: runs the literal's body with the
  * point bound to q, in a fresh frame. */
 static Value apply_shape(Eval *ev, const Shape *sh, const TNode q[3], SrcLoc at)
@@ -456,24 +482,9 @@ static Value apply_shape(Eval *ev, const Shape *sh, const TNode q[3], SrcLoc at)
     f.shape = sh;
     f.fn = sh->fn;
     memcpy(f.point, q, sizeof f.point);
-    Frame *saved_frame = ev->frame;
-    TNode saved_live = ev->live, saved_ret = ev->returned, saved_brk = ev->broken,
-          saved_cont = ev->continued;
-    Value saved_result = ev->result;
-    bool saved_has = ev->has_result;
-    ev->frame = &f;
-    ev->live = ev->one;
-    ev->returned = ev->broken = ev->continued = ev->zero;
-    ev->has_result = false;
-    exec_stmt(ev, sh->lit->u.sdf.body);
-    Value r = ev->has_result ? ev->result : vscalar(T_FLOAT, ev->zero);
-    ev->frame = saved_frame;
-    ev->live = saved_live;
-    ev->returned = saved_ret;
-    ev->broken = saved_brk;
-    ev->continued = saved_cont;
-    ev->result = saved_result;
-    ev->has_result = saved_has;
+    Value r = run_body(ev, &f, sh->lit->u.sdf.body);
+    if (r.type == T_VOID)
+        r = vscalar(T_FLOAT, ev->zero);
     ev->depth--;
     return r;
 }
@@ -491,26 +502,7 @@ static Value call_fn(Eval *ev, const FnDecl *fn, Value *args, SrcLoc at)
     f.fn = fn;
     for (int i = 0; i < fn->nparams; i++)
         bind(ev, &f, fn->params[i].sym, convert(args[i], fn->params[i].type));
-    Frame *saved_frame = ev->frame;
-    TNode saved_live = ev->live, saved_ret = ev->returned, saved_brk = ev->broken,
-          saved_cont = ev->continued;
-    Value saved_result = ev->result;
-    bool saved_has = ev->has_result;
-    /* A function runs wherever it is called from: under the caller's mask
-     * for its effects, but its own returns start fresh. */
-    ev->frame = &f;
-    ev->live = ev->one;
-    ev->returned = ev->broken = ev->continued = ev->zero;
-    ev->has_result = false;
-    exec_stmt(ev, fn->body);
-    Value r = ev->has_result ? ev->result : (Value){.type = T_VOID};
-    ev->frame = saved_frame;
-    ev->live = saved_live;
-    ev->returned = saved_ret;
-    ev->broken = saved_brk;
-    ev->continued = saved_cont;
-    ev->result = saved_result;
-    ev->has_result = saved_has;
+    Value r = run_body(ev, &f, fn->body);
     ev->depth--;
     return r;
 }
