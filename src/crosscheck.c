@@ -122,18 +122,6 @@ struct GlHarness {
     GLuint point_tex, out_tex, fbo;     /* POINT_TEX_W × POINT_TEX_ROWS */
 };
 
-static void set_err(char *err, size_t errlen, const char *fmt, ...)
-    __attribute__((format(printf, 3, 4)));
-
-static void set_err(char *err, size_t errlen, const char *fmt, ...)
-{
-    if (!err || errlen == 0)
-        return;
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(err, errlen, fmt, ap);
-    va_end(ap);
-}
 
 /* A function pointer from a data pointer, without the pedantic cast. */
 static void *lookup(GlHarness *g, void *lib, const char *name)
@@ -150,7 +138,7 @@ static bool load_functions(GlHarness *g, char *err, size_t errlen)
 {
     void *p = dlsym(g->libegl, "eglGetProcAddress");
     if (!p) {
-        set_err(err, errlen, "libEGL.so.1 has no eglGetProcAddress: " GL_INSTALL_HINT);
+        errbuf_printf(err, errlen, "libEGL.so.1 has no eglGetProcAddress: " GL_INSTALL_HINT);
         return false;
     }
     memcpy(&g->eglGetProcAddress, &p, sizeof p);
@@ -158,7 +146,7 @@ static bool load_functions(GlHarness *g, char *err, size_t errlen)
     do {                                                                      \
         void *f_ = lookup(g, g->lib, #name);                                  \
         if (!f_) {                                                            \
-            set_err(err, errlen, "cannot find %s in the GL libraries: "       \
+            errbuf_printf(err, errlen, "cannot find %s in the GL libraries: "       \
                     GL_INSTALL_HINT, #name);                                  \
             return false;                                                     \
         }                                                                     \
@@ -218,7 +206,7 @@ static GLuint compile_shader(GlHarness *g, GLenum kind, const char *const *parts
         return sh;
     char log[4096] = "";
     g->glGetShaderInfoLog(sh, (GLsizei)sizeof log, NULL, log);
-    set_err(err, errlen, "%s shader does not compile:\n%s",
+    errbuf_printf(err, errlen, "%s shader does not compile:\n%s",
             kind == GL_VERTEX_SHADER ? "vertex" : "fragment", log);
     g->glDeleteShader(sh);
     return 0;
@@ -241,7 +229,7 @@ static GLuint link_program(GlHarness *g, const char *const *fs_parts, int nparts
         return prog;
     char log[4096] = "";
     g->glGetProgramInfoLog(prog, (GLsizei)sizeof log, NULL, log);
-    set_err(err, errlen, "shader program does not link:\n%s", log);
+    errbuf_printf(err, errlen, "shader program does not link:\n%s", log);
     g->glDeleteProgram(prog);
     return 0;
 }
@@ -253,7 +241,7 @@ static bool open_context(GlHarness *g, char *err, size_t errlen)
     const char *client = g->eglQueryString(EGL_NO_DISPLAY, EGL_EXTENSIONS);
     if (!has_word(client, "EGL_MESA_platform_surfaceless") ||
         !has_word(client, "EGL_EXT_platform_base")) {
-        set_err(err, errlen, "libEGL has no EGL_MESA_platform_surfaceless (Mesa's EGL "
+        errbuf_printf(err, errlen, "libEGL has no EGL_MESA_platform_surfaceless (Mesa's EGL "
                 "is needed): " GL_INSTALL_HINT);
         return false;
     }
@@ -261,24 +249,24 @@ static bool open_context(GlHarness *g, char *err, size_t errlen)
     void *p = lookup(g, g->libegl, "eglGetPlatformDisplayEXT");
     memcpy(&get_display, &p, sizeof p);
     if (!get_display) {
-        set_err(err, errlen, "cannot find eglGetPlatformDisplayEXT: " GL_INSTALL_HINT);
+        errbuf_printf(err, errlen, "cannot find eglGetPlatformDisplayEXT: " GL_INSTALL_HINT);
         return false;
     }
     g->dpy = get_display(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, NULL);
     EGLint major = 0, minor = 0;
     if (g->dpy == EGL_NO_DISPLAY || !g->eglInitialize(g->dpy, &major, &minor)) {
-        set_err(err, errlen, "cannot open a surfaceless EGL display (EGL error 0x%x): "
+        errbuf_printf(err, errlen, "cannot open a surfaceless EGL display (EGL error 0x%x): "
                 GL_INSTALL_HINT, (unsigned)g->eglGetError());
         g->dpy = EGL_NO_DISPLAY;
         return false;
     }
     const char *ext = g->eglQueryString(g->dpy, EGL_EXTENSIONS);
     if (!has_word(ext, "EGL_KHR_surfaceless_context")) {
-        set_err(err, errlen, "the EGL display has no EGL_KHR_surfaceless_context");
+        errbuf_printf(err, errlen, "the EGL display has no EGL_KHR_surfaceless_context");
         return false;
     }
     if (!g->eglBindAPI(EGL_OPENGL_ES_API)) {
-        set_err(err, errlen, "EGL cannot bind the OpenGL ES API: " GL_INSTALL_HINT);
+        errbuf_printf(err, errlen, "EGL cannot bind the OpenGL ES API: " GL_INSTALL_HINT);
         return false;
     }
     static const EGLint config_attribs[] = {
@@ -288,7 +276,7 @@ static bool open_context(GlHarness *g, char *err, size_t errlen)
     EGLint nconfig = 0;
     if (!g->eglChooseConfig(g->dpy, config_attribs, &config, 1, &nconfig) || nconfig < 1) {
         if (!has_word(ext, "EGL_KHR_no_config_context")) {
-            set_err(err, errlen, "EGL has no configuration for OpenGL ES 3");
+            errbuf_printf(err, errlen, "EGL has no configuration for OpenGL ES 3");
             return false;
         }
         config = EGL_NO_CONFIG_KHR;
@@ -298,17 +286,17 @@ static bool open_context(GlHarness *g, char *err, size_t errlen)
     };
     g->ctx = g->eglCreateContext(g->dpy, config, EGL_NO_CONTEXT, context_attribs);
     if (g->ctx == EGL_NO_CONTEXT) {
-        set_err(err, errlen, "cannot create an OpenGL ES 3 context (EGL error 0x%x)",
+        errbuf_printf(err, errlen, "cannot create an OpenGL ES 3 context (EGL error 0x%x)",
                 (unsigned)g->eglGetError());
         return false;
     }
     if (!g->eglMakeCurrent(g->dpy, EGL_NO_SURFACE, EGL_NO_SURFACE, g->ctx)) {
-        set_err(err, errlen, "cannot make the GL context current (EGL error 0x%x)",
+        errbuf_printf(err, errlen, "cannot make the GL context current (EGL error 0x%x)",
                 (unsigned)g->eglGetError());
         return false;
     }
     if (!gl_has_extension(g, "GL_EXT_color_buffer_float")) {
-        set_err(err, errlen, "the GL driver (%s) has no EXT_color_buffer_float",
+        errbuf_printf(err, errlen, "the GL driver (%s) has no EXT_color_buffer_float",
                 (const char *)g->glGetString(GL_RENDERER));
         return false;
     }
@@ -333,13 +321,13 @@ GlHarness *gl_open(char *err, size_t errlen)
     const char *gles_name = getenv("SDFC_LIBGLES") ? getenv("SDFC_LIBGLES") : "libGLESv2.so.2";
     g->libegl = dlopen(egl_name, RTLD_NOW | RTLD_LOCAL);
     if (!g->libegl) {
-        set_err(err, errlen, "cannot load %s: " GL_INSTALL_HINT, egl_name);
+        errbuf_printf(err, errlen, "cannot load %s: " GL_INSTALL_HINT, egl_name);
         gl_close(g);
         return NULL;
     }
     g->libgles = dlopen(gles_name, RTLD_NOW | RTLD_LOCAL);
     if (!g->libgles) {
-        set_err(err, errlen, "cannot load %s: " GL_INSTALL_HINT, gles_name);
+        errbuf_printf(err, errlen, "cannot load %s: " GL_INSTALL_HINT, gles_name);
         gl_close(g);
         return NULL;
     }
@@ -413,7 +401,7 @@ static bool attach_target(GlHarness *g, GLuint fbo, GLuint tex, char *err, size_
     g->glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, tex, 0);
     GLenum st = g->glCheckFramebufferStatus(GL_FRAMEBUFFER);
     if (st != GL_FRAMEBUFFER_COMPLETE) {
-        set_err(err, errlen, "the RGBA32F framebuffer is incomplete (status 0x%x)",
+        errbuf_printf(err, errlen, "the RGBA32F framebuffer is incomplete (status 0x%x)",
                 (unsigned)st);
         return false;
     }
@@ -425,7 +413,7 @@ static bool check_gl_error(GlHarness *g, const char *what, char *err, size_t err
     GLenum e = g->glGetError();
     if (e == GL_NO_ERROR)
         return true;
-    set_err(err, errlen, "GL error 0x%x while %s", (unsigned)e, what);
+    errbuf_printf(err, errlen, "GL error 0x%x while %s", (unsigned)e, what);
     return false;
 }
 
@@ -484,7 +472,7 @@ bool gl_eval_points(GlHarness *g, const char *snippet, const char *entry,
     if (!entry)
         entry = "sdf";
     if (!is_identifier(entry)) {
-        set_err(err, errlen, "'%s' is not a GLSL function name", entry);
+        errbuf_printf(err, errlen, "'%s' is not a GLSL function name", entry);
         return false;
     }
     if (!eval_program(g, snippet, entry, err, errlen))
@@ -536,13 +524,13 @@ bool gl_render_full(GlHarness *g, const char *shader, int w, int h, float *rgb,
                     char *err, size_t errlen)
 {
     if (w <= 0 || h <= 0) {
-        set_err(err, errlen, "bad image size %dx%d", w, h);
+        errbuf_printf(err, errlen, "bad image size %dx%d", w, h);
         return false;
     }
     GLint max_size = 0;
     g->glGetIntegerv(GL_MAX_TEXTURE_SIZE, &max_size);
     if (w > max_size || h > max_size) {
-        set_err(err, errlen, "image size %dx%d is above the GL limit %d", w, h,
+        errbuf_printf(err, errlen, "image size %dx%d is above the GL limit %d", w, h,
                 (int)max_size);
         return false;
     }
@@ -785,10 +773,10 @@ static void first_diagnostic(const DiagCtx *d, const char *what, char *err, size
 {
     const Diag *m = diag_count(d) > 0 ? diag_get(d, 0) : NULL;
     if (m && m->loc.file)
-        set_err(err, errlen, "%s: %s:%d:%d: %s", what, m->loc.file, m->loc.line,
+        errbuf_printf(err, errlen, "%s: %s:%d:%d: %s", what, m->loc.file, m->loc.line,
                 m->loc.col, m->msg);
     else
-        set_err(err, errlen, "%s: %s", what, m ? m->msg : "no GLSL was emitted");
+        errbuf_printf(err, errlen, "%s: %s", what, m ? m->msg : "no GLSL was emitted");
 }
 
 static char *emit(const Scene *s, GlslTarget target, const RenderSettings *rs,
@@ -840,7 +828,7 @@ bool crosscheck_scene(const Scene *s, int min_points, double tolerance,
     if (min_points < 1)
         min_points = CROSSCHECK_MIN_POINTS;
     if (!s->root || !s->dist) {
-        set_err(err, errlen, "the scene has no shape to check");
+        errbuf_printf(err, errlen, "the scene has no shape to check");
         return false;
     }
     Arena *arena = arena_new();

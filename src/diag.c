@@ -146,6 +146,16 @@ void diag_print(const DiagCtx *d, FILE *out)
                 d->errors, d->limit);
 }
 
+void errbuf_printf(char *err, size_t errlen, const char *fmt, ...)
+{
+    if (!err || errlen == 0)
+        return;
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(err, errlen, fmt, ap);
+    va_end(ap);
+}
+
 static int edit_distance(const char *a, const char *b)
 {
     size_t la = strlen(a), lb = strlen(b);

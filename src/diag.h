@@ -57,6 +57,11 @@ void diag_print(const DiagCtx *d, FILE *out);
 /* One message; with_source false prints only the first line. */
 void diag_print_one(const DiagCtx *d, const Diag *m, FILE *out, bool with_source);
 
+/* Formats a message into a caller's error buffer (the `char *err, size_t
+ * errlen` convention of the image and GL modules); NULL/0 is fine. */
+void errbuf_printf(char *err, size_t errlen, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+
 /* The nearest of candidates to name by edit distance, or NULL when none is
  * close enough to be a likely typo. */
 const char *diag_nearest(const char *name, const char *const *candidates, int n);

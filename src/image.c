@@ -10,6 +10,7 @@
  * file); nothing is printed.
  */
 #include "image.h"
+#include "diag.h"
 
 #include "mem.h"
 
@@ -40,18 +41,6 @@ bool image_format_supported(const char *path)
            ext_is(e, "tif") || ext_is(e, "tiff");
 }
 
-static void set_error(char *err, size_t errlen, const char *fmt, ...)
-    __attribute__((format(printf, 3, 4)));
-
-static void set_error(char *err, size_t errlen, const char *fmt, ...)
-{
-    if (!err || errlen == 0)
-        return;
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(err, errlen, fmt, ap);
-    va_end(ap);
-}
 
 /* ---- the plugin ------------------------------------------------------------ */
 
@@ -116,7 +105,7 @@ static bool load_plugin(char *err, size_t errlen)
     }
     bool ok = plugin_handle != NULL;
     if (!ok)
-        set_error(err, errlen, "cannot load the image plugin sdfc-image.so: %s", plugin_error);
+        errbuf_printf(err, errlen, "cannot load the image plugin sdfc-image.so: %s", plugin_error);
     pthread_mutex_unlock(&plugin_lock);
     return ok;
 }
@@ -125,11 +114,11 @@ bool image_write(const char *path, const float *rgb, int width, int height,
                  char *err, size_t errlen)
 {
     if (!image_format_supported(path)) {
-        set_error(err, errlen, "unknown image format (use .png, .exr, .jpg or .tif)");
+        errbuf_printf(err, errlen, "unknown image format (use .png, .exr, .jpg or .tif)");
         return false;
     }
     if (width <= 0 || height <= 0) {
-        set_error(err, errlen, "empty image");
+        errbuf_printf(err, errlen, "empty image");
         return false;
     }
     if (!load_plugin(err, errlen))
