@@ -15,7 +15,8 @@
 # outside CI; under CI=true a skip counts as a failure) and fails otherwise.
 # Its output goes to BUILD/test-logs/NAME.log; the last line is shown as its
 # summary and the tail of the log when it fails.  SDFC_JOBS groups (default
-# 2) run at once; their lines are printed in the order above.  The
+# 2) run at once, the long ones first; their lines are printed in the order
+# above.  The
 # environment of the groups: see tests/lib.sh.
 #
 # SDFC_SANITIZE=1 (make test-asan): the same groups, fewer mutations, longer
@@ -103,7 +104,7 @@ run_one() {
     : >"$LOGS/.$id.done"
 }
 
-# flush: prints the finished groups' lines in the order they were started.
+# flush: prints the finished groups' lines in the order they were listed.
 flush() {
     local status name
     while [ -f "$LOGS/.$shown.done" ]; do
@@ -118,18 +119,35 @@ flush() {
     done
 }
 
-# group NAME TIMEOUT_S CMD...: starts a group once fewer than SDFC_JOBS run.
-jobs_max=${SDFC_JOBS:-2}
-started=0 shown=0
+# group NAME TIMEOUT_S CMD...: lists a group (run later by run_groups).
+specs=() names=()
 group() {
-    while [ "$(jobs -rp | wc -l)" -ge "$jobs_max" ]; do
-        wait -n
+    names+=("$1")
+    specs+=("$(printf '%q ' "$@")")
+}
+
+# run_groups: runs the listed groups, SDFC_JOBS at a time, the long ones
+# first (so that they do not end up alone at the end) and the rest in order.
+run_groups() {
+    local jobs_max=${SDFC_JOBS:-2} order=() i h long="t_browser t_crosscheck mutate threads t_glsl_validate"
+    for h in $long; do
+        for i in "${!names[@]}"; do [ "${names[i]}" = "$h" ] && order+=("$i"); done
+    done
+    for i in "${!names[@]}"; do
+        case " $long " in *" ${names[i]} "*) ;; *) order+=("$i") ;; esac
+    done
+    for i in "${order[@]}"; do
+        while [ "$(jobs -rp | wc -l)" -ge "$jobs_max" ]; do
+            wait -n
+            flush
+        done
+        eval "run_one $i ${specs[i]}" &
         flush
     done
-    run_one $started "$@" &
-    started=$((started + 1))
+    wait
     flush
 }
+shown=0
 
 mode=
 [ "$SDFC_SANITIZE" = 1 ] && mode=" (ASan+UBSan)"
@@ -169,8 +187,7 @@ for t in tests/t_*.sh tests/*.test.sh; do
     group "$name" 600 bash "$t" "$BUILD_ABS"
 done
 
-wait
-flush
+run_groups
 
 if [ $failed -gt 0 ]; then
     echo "failed: ${failed_names[*]} (logs in $LOGS)"
