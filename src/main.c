@@ -567,6 +567,13 @@ int main(int argc, char **argv)
 {
     Options o = parse_args(argc, argv);
     Job job = {&o, 0};
+    if (o.cmd == CMD_REPL) {
+        /* on the main thread, where the terminal's signals (Ctrl-C
+         * abandons the line) reach libedit's read */
+        command_thread(&job);
+        mem_free(o.at);
+        return job.rc;
+    }
     pthread_attr_t attr;
     pthread_t t;
     bool threaded = pthread_attr_init(&attr) == 0 &&
