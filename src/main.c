@@ -431,9 +431,20 @@ static int cmd_at(const Options *o, Loaded *l)
 /* --check's lint: every field written in the user's own source (and the
  * root) is sampled over the scene's bounds; a gradient above the declared
  * bound is reported with the bound to declare. */
+static bool user_field(const Shape *sh)
+{
+    return sh->kind == SHAPE_FIELD && sh->lit && sh->lit->loc.file &&
+           strncmp(sh->lit->loc.file, "<stdlib>", 8) != 0;
+}
+
 static void audit_bounds(Loaded *l)
 {
     Scene *s = l->scene;
+    bool any = false;
+    for (int si = 0; si < s->nshapes && !any; si++)
+        any = user_field(s->shapes[si]);
+    if (!any)
+        return;                         /* the stdlib's bounds are derived, not guessed */
     scene_compute_bounds(s);
     enum { N = 2048 };
     float lo[3], hi[3];
@@ -446,8 +457,7 @@ static void audit_bounds(Loaded *l)
     }
     for (int si = 0; si < s->nshapes; si++) {
         Shape *sh = s->shapes[si];
-        if (sh->kind != SHAPE_FIELD || !sh->lit || !sh->lit->loc.file ||
-            !strncmp(sh->lit->loc.file, "<stdlib>", 8))
+        if (!user_field(sh))
             continue;
         Tape *t = scene_shape_tape(s, sh);
         if (!t)
