@@ -83,3 +83,7 @@ for cmd in "--at 0,0,0 examples/sphere.sdf" "--check examples/sphere.sdf"; do
         printf "%-36s %9.1f %6s %9.1f %6s\n", c, ms, (ms <= 30 ? "PASS" : "FAIL"), mb, (mb <= 20 ? "PASS" : "FAIL") }'
 done
 echo "(times by $how; the build's CFLAGS apply: bench the default -O2 build)"
+
+echo
+echo "== effects (issue 5: what each declared effect costs; docs/effects.md)"
+bash tests/bench_effects.sh "$BUILD" 640 480
