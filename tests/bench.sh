@@ -86,4 +86,4 @@ echo "(times by $how; the build's CFLAGS apply: bench the default -O2 build)"
 
 echo
 echo "== effects (issue 5: what each declared effect costs; docs/effects.md)"
-bash tests/bench_effects.sh "$BUILD" 640 480
+bash tests/bench_effects.sh "$BUILD_ARG" 640 480
