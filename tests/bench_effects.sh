@@ -3,7 +3,7 @@
 # scene.  Renders the same scene plain and with one effect declared at a
 # time (then all of them), and prints, per variant, the field evaluations
 # per pixel (exact, from --stats) and the render time relative to the plain
-# one (time.ms of --stats, best of 3 runs).  With IMAGES_DIR, also keeps
+# one (time.ms of --stats, best of 5 runs, after one warm-up render).  With IMAGES_DIR, also keeps
 # each variant's picture there as effect_NAME.png (docs/effects.md).
 set -eu
 BUILD=${1:-build}
@@ -43,12 +43,13 @@ variant all         "shadow: soft(4);"  "ao: 5; fog: 0.05; aa: 2; bounces: 1;" "
 
 stat() { grep "^$1:" "$2" | sed 's/^[^:]*: //'; }
 
-printf 'effect costs: %dx%d, one scene (tests/bench_effects.sh), best of 3\n' "$W" "$H"
+printf 'effect costs: %dx%d, one scene (tests/bench_effects.sh), best of 5\n' "$W" "$H"
 printf '%-12s %12s %10s %10s %10s %10s %10s %10s\n' variant evals/pixel shadow ao reflect time.ms relative rays
 base=""
+"$SDFC" "$TMP/plain.sdf" -o "$TMP/warm.png" --quiet      # warm-up: caches, clocks
 for v in plain hard_shadow soft_shadow ao fog reflect aa2 aa3 all; do
     best=""
-    for run in 1 2 3; do
+    for run in 1 2 3 4 5; do
         "$SDFC" "$TMP/$v.sdf" -o "$TMP/$v.png" --stats --quiet 2> "$TMP/$v.stats"
         t=$(stat time.ms "$TMP/$v.stats")
         if [ -z "$best" ] || awk "BEGIN{exit !($t < $best)}"; then best=$t; fi
