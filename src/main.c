@@ -60,6 +60,7 @@ static const char usage_text[] =
     "       sdfc --check SCENE.sdf           parse, type-check, audit Lipschitz bounds\n"
     "       sdfc --repl [SCENE.sdf]          explore distances interactively\n"
     "       sdfc --cross-check SCENE.sdf     compare the GLSL backend with the CPU one\n"
+    "       sdfc --gl-render SCENE.sdf -o OUT.png   render the full GLSL shader on llvmpipe\n"
     "       sdfc --help | --version\n"
     "\n"
     "A SCENE.sdf of '-' reads the scene from stdin.\n"
