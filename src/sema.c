@@ -1370,16 +1370,22 @@ static Dep check_call(Checker *C, Frame *F, Expr *e)
     return all;
 }
 
-/* { name: value; ... } checked against a table of fields. */
-static Dep check_record(Checker *C, Frame *F, Expr *e, const FieldDef *defs, const char *what)
+/* Fields `name: value;` checked against a table: unknown names (with the
+ * nearest known one), a name given twice, the value's type.  A block
+ * (camera, light, render) names itself in the "twice" message, skips the
+ * type of a repeated field and wants a value; a record keeps checking. */
+static bool value_ok(Checker *C, Expr *e, const char *what);
+
+static Dep check_field_list(Checker *C, Frame *F, Field *fields, int n, const FieldDef *defs,
+                            const char *what, bool block)
 {
     Dep dep = 0;
     const char *names[32];
     int nn = 0;
     for (int k = 0; defs[k].name; k++)
         names[nn++] = defs[k].name;
-    for (int i = 0; i < e->u.record.n; i++) {
-        Field *fl = &e->u.record.fields[i];
+    for (int i = 0; i < n; i++) {
+        Field *fl = &fields[i];
         dep |= check_expr(C, F, fl->value);
         int k = 0;
         while (defs[k].name && strcmp(defs[k].name, fl->name) != 0)
@@ -1393,16 +1399,29 @@ static Dep check_record(Checker *C, Frame *F, Expr *e, const FieldDef *defs, con
                 diag_error(C->diag, fl->loc, "unknown field '%s' in %s", fl->name, what);
             continue;
         }
-        for (int j = 0; j < i; j++)
-            if (strcmp(e->u.record.fields[j].name, fl->name) == 0) {
-                diag_error(C->diag, fl->loc, "field '%s' is given twice", fl->name);
-                diag_note(C->diag, e->u.record.fields[j].loc, "the first '%s' is here", fl->name);
-                break;
+        bool twice = false;
+        for (int j = 0; j < i && !twice; j++)
+            if (strcmp(fields[j].name, fl->name) == 0) {
+                if (block)
+                    diag_error(C->diag, fl->loc, "field '%s' is given twice in %s", fl->name, what);
+                else
+                    diag_error(C->diag, fl->loc, "field '%s' is given twice", fl->name);
+                diag_note(C->diag, fields[j].loc, "the first '%s' is here", fl->name);
+                twice = true;
             }
+        if (block && (twice || !value_ok(C, fl->value, "the value")))
+            continue;
         if (!coerce(fl->value, defs[k].type))
             diag_error(C->diag, fl->value->loc, "field '%s' of %s must be %s, found %s", fl->name,
                        what, type_name(defs[k].type), type_name(fl->value->type));
     }
+    return dep;
+}
+
+/* { name: value; ... } checked against a table of fields. */
+static Dep check_record(Checker *C, Frame *F, Expr *e, const FieldDef *defs, const char *what)
+{
+    Dep dep = check_field_list(C, F, e->u.record.fields, e->u.record.n, defs, what, false);
     set_type(e, T_RECORD);
     return dep;
 }
@@ -1866,38 +1885,7 @@ static void top_frame(Frame *f, Module *m)
 
 static void check_fields(Checker *C, Frame *F, Item *it, const FieldDef *defs, const char *what)
 {
-    const char *names[32];
-    int nn = 0;
-    for (int k = 0; defs[k].name; k++)
-        names[nn++] = defs[k].name;
-    for (int i = 0; i < it->u.block.n; i++) {
-        Field *fl = &it->u.block.fields[i];
-        check_expr(C, F, fl->value);
-        int k = 0;
-        while (defs[k].name && strcmp(defs[k].name, fl->name) != 0)
-            k++;
-        if (!defs[k].name) {
-            const char *near = nearest(fl->name, names, nn);
-            if (near)
-                diag_error(C->diag, fl->loc, "unknown field '%s' in %s; did you mean '%s'?",
-                           fl->name, what, near);
-            else
-                diag_error(C->diag, fl->loc, "unknown field '%s' in %s", fl->name, what);
-            continue;
-        }
-        bool twice = false;
-        for (int j = 0; j < i && !twice; j++)
-            if (strcmp(it->u.block.fields[j].name, fl->name) == 0) {
-                diag_error(C->diag, fl->loc, "field '%s' is given twice in %s", fl->name, what);
-                diag_note(C->diag, it->u.block.fields[j].loc, "the first '%s' is here", fl->name);
-                twice = true;
-            }
-        if (twice)
-            continue;
-        if (value_ok(C, fl->value, "the value") && !coerce(fl->value, defs[k].type))
-            diag_error(C->diag, fl->value->loc, "field '%s' of %s must be %s, found %s", fl->name,
-                       what, type_name(defs[k].type), type_name(fl->value->type));
-    }
+    check_field_list(C, F, it->u.block.fields, it->u.block.n, defs, what, true);
 }
 
 static const Field *find_field(const Item *it, const char *name)
