@@ -197,19 +197,17 @@ static MatVal *mat_const(Eval *ev, const Material *m)
 
 static MatVal *mat_or_default(Eval *ev, const Value *v)
 {
-    return v->record ? (MatVal *)v->record : mat_const(ev, &material_default);
+    return v->mat ? v->mat : mat_const(ev, &material_default);
 }
 
-/* The material of a float rides in Value.record (a float has no record). */
-#define MAT(v) ((MatVal *)(v).record)
 
 static MatVal *mat_select(Eval *ev, TNode cond, const Value *a, const Value *b)
 {
-    if (!MAT(*a) && !MAT(*b))
+    if (!a->mat && !b->mat)
         return NULL;
     float c;
     if (is_const(ev, cond, &c))
-        return c != 0 ? MAT(*a) : MAT(*b);
+        return c != 0 ? a->mat : b->mat;
     MatVal *ma = mat_or_default(ev, a), *mb = mat_or_default(ev, b);
     MatVal *r = arena_alloc(ev->arena, sizeof *r);
     for (int i = 0; i < MAT_CHANNELS; i++)
@@ -219,7 +217,7 @@ static MatVal *mat_select(Eval *ev, TNode cond, const Value *a, const Value *b)
 
 static MatVal *mat_mix(Eval *ev, const Value *a, const Value *b, TNode t)
 {
-    if (!MAT(*a) && !MAT(*b))
+    if (!a->mat && !b->mat)
         return NULL;
     MatVal *ma = mat_or_default(ev, a), *mb = mat_or_default(ev, b);
     MatVal *r = arena_alloc(ev->arena, sizeof *r);
@@ -241,7 +239,7 @@ static Value convert(Value v, Type to)
         for (int i = 1; i < 4; i++)
             r.c[i] = i < wt ? v.c[0] : -1;
         if (wt > 1)
-            r.record = NULL;
+            r.mat = NULL;
         return r;
     }
     v.type = to;
@@ -260,7 +258,7 @@ static Value select_value(Eval *ev, TNode cond, Value a, Value b)
     int w = type_width(a.type);
     for (int i = 0; i < w; i++)
         r.c[i] = a.c[i] == b.c[i] ? a.c[i] : op3(ev, TOP_SELECT, cond, a.c[i], b.c[i]);
-    r.record = w == 1 ? (Record *)mat_select(ev, cond, &a, &b) : NULL;
+    r.mat = w == 1 ? mat_select(ev, cond, &a, &b) : NULL;
     return r;
 }
 
@@ -470,7 +468,7 @@ static Value apply_shape(Eval *ev, const Shape *sh, const TNode q[3], SrcLoc at)
         MatVal *m = arena_alloc(ev->arena, sizeof *m);
         for (int i = 0; i < MAT_CHANNELS; i++)
             m->ch[i] = sh->mat_set & (1u << i) ? k(ev, sh->mat.v[i]) : base->ch[i];
-        v.record = (Record *)m;
+        v.mat = m;
         return v;
     }
     if (++ev->depth > MAX_DEPTH) {
@@ -515,7 +513,7 @@ static Value map1(Eval *ev, TapeOp op, Value a)
     int w = type_width(a.type);
     for (int i = 0; i < w; i++)
         r.c[i] = op1(ev, op, a.c[i]);
-    r.record = NULL;
+    r.mat = NULL;
     return r;
 }
 
@@ -527,7 +525,7 @@ static Value map2(Eval *ev, TapeOp op, Value a, Value b)
     int w = wa > wb ? wa : wb;
     for (int i = 0; i < w; i++)
         r.c[i] = op2(ev, op, a.c[wa == 1 ? 0 : i], b.c[wb == 1 ? 0 : i]);
-    r.record = NULL;
+    r.mat = NULL;
     return r;
 }
 
@@ -789,7 +787,7 @@ static Value eval_builtin(Eval *ev, const Expr *e, Builtin b, Value *a, int n)
     case B_LOG2: return map1(ev, TOP_LOG2, a[0]);
     case B_SQRT: return map1(ev, TOP_SQRT, a[0]);
     case B_INVERSESQRT: return map1(ev, TOP_INVSQRT, a[0]);
-    case B_ABS: r = map1(ev, TOP_ABS, a[0]); r.record = a[0].record; return r;
+    case B_ABS: r = map1(ev, TOP_ABS, a[0]); r.mat = a[0].mat; return r;
     case B_SIGN: return map1(ev, TOP_SIGN, a[0]);
     case B_FLOOR: return map1(ev, TOP_FLOOR, a[0]);
     case B_CEIL: return map1(ev, TOP_CEIL, a[0]);
@@ -799,9 +797,9 @@ static Value eval_builtin(Eval *ev, const Expr *e, Builtin b, Value *a, int n)
     case B_MIN:
     case B_MAX: {
         r = map2(ev, b == B_MIN ? TOP_MIN : TOP_MAX, a[0], a[1]);
-        if (type_width(r.type) == 1 && (MAT(a[0]) || MAT(a[1]))) {
+        if (type_width(r.type) == 1 && (a[0].mat || a[1].mat)) {
             TNode cond = op2(ev, b == B_MIN ? TOP_LT : TOP_GT, a[0].c[0], a[1].c[0]);
-            r.record = (Record *)mat_select(ev, cond, &a[0], &a[1]);
+            r.mat = mat_select(ev, cond, &a[0], &a[1]);
         }
         return r;
     }
@@ -809,7 +807,7 @@ static Value eval_builtin(Eval *ev, const Expr *e, Builtin b, Value *a, int n)
     case B_MIX:
         r = map3(ev, TOP_MIX, a[0], a[1], a[2]);
         if (type_width(r.type) == 1)
-            r.record = (Record *)mat_mix(ev, &a[0], &a[1], a[2].c[0]);
+            r.mat = mat_mix(ev, &a[0], &a[1], a[2].c[0]);
         return r;
     case B_STEP: return map2(ev, TOP_STEP, a[0], a[1]);
     case B_SMOOTHSTEP: {
@@ -844,7 +842,7 @@ static Value eval_builtin(Eval *ev, const Expr *e, Builtin b, Value *a, int n)
     }
     case B_RADIANS: return map2(ev, TOP_MUL, a[0], vscalar(T_FLOAT, k(ev, (float)(M_PI / 180.0))));
     case B_DEGREES: return map2(ev, TOP_MUL, a[0], vscalar(T_FLOAT, k(ev, (float)(180.0 / M_PI))));
-    case B_FLOAT: r.type = T_FLOAT; r.c[0] = a[0].c[0]; r.record = a[0].record; return r;
+    case B_FLOAT: r.type = T_FLOAT; r.c[0] = a[0].c[0]; r.mat = a[0].mat; return r;
     case B_INT: {
         TNode x = a[0].c[0];
         TNode t = op2(ev, TOP_MUL, op1(ev, TOP_SIGN, x), op1(ev, TOP_FLOOR, op1(ev, TOP_ABS, x)));
@@ -939,7 +937,7 @@ static Value eval_builtin(Eval *ev, const Expr *e, Builtin b, Value *a, int n)
 
 /* ---- expressions ----------------------------------------------------------- */
 
-static bool has_material_value(const Value *v) { return type_width(v->type) == 1 && MAT(*v); }
+static bool has_material_value(const Value *v) { return type_width(v->type) == 1 && v->mat; }
 
 static Value eval_arith(Eval *ev, int op, Value a, Value b)
 {
@@ -954,7 +952,7 @@ static Value eval_arith(Eval *ev, int op, Value a, Value b)
     if (type_width(r.type) == 1) {
         bool ma = has_material_value(&a), mb = has_material_value(&b);
         if (ma != mb)
-            r.record = ma ? a.record : b.record;
+            r.mat = ma ? a.mat : b.mat;
     }
     return r;
 }
@@ -1130,7 +1128,7 @@ static Value eval_expr_raw(Eval *ev, const Expr *e)
         if (e->u.unary.op == OP_NOT || e->u.unary.op == '!')
             return vscalar(T_BOOL, op1(ev, TOP_NOT, a.c[0]));
         Value n = map1(ev, TOP_NEG, a);
-        n.record = type_width(a.type) == 1 ? a.record : NULL;
+        n.mat = type_width(a.type) == 1 ? a.mat : NULL;
         return n;
     }
     case E_BINARY:

@@ -80,6 +80,8 @@ struct Value {
     TNode c[4];                          /* bool/int/float/vecN: builder nodes (constants at top level) */
     Shape *shape;                        /* T_SHAPE */
     Record *record;                      /* T_RECORD */
+    struct MatVal *mat;                  /* a float from a shape: the material it carries
+                                            (the evaluator's, docs/internals.md) */
     int shadow;                          /* T_SHADOW: SHADOW_HARD / SHADOW_SOFT */
     float shadow_k;
     const char *str;                     /* T_STRING */
