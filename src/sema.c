@@ -368,28 +368,6 @@ static void unknown_name(Checker *C, Frame *F, const char *name, SrcLoc loc);
 static void ensure_fn(Checker *C, FnInfo *fi);
 static void ensure_let(Checker *C, Sym *g);
 
-/* diag_nearest, and besides a name with two neighbouring letters swapped
- * ('fvo' for 'fov'), which edit distance counts as two changes. */
-static const char *nearest(const char *name, const char *const *cands, int n)
-{
-    const char *best = diag_nearest(name, cands, n);
-    if (best)
-        return best;
-    size_t len = strlen(name);
-    for (int i = 0; i < n; i++) {
-        const char *c = cands[i];
-        if (strlen(c) != len)
-            continue;
-        size_t k = 0;
-        while (k < len && c[k] == name[k])
-            k++;
-        if (k + 1 < len && c[k] == name[k + 1] && c[k + 1] == name[k] &&
-            strcmp(c + k + 2, name + k + 2) == 0)
-            return c;
-    }
-    return NULL;
-}
-
 /* ---- locals ------------------------------------------------------------ */
 
 static void push_local(Checker *C, Sym *s)
@@ -1391,7 +1369,7 @@ static Dep check_field_list(Checker *C, Frame *F, Field *fields, int n, const Fi
         while (defs[k].name && strcmp(defs[k].name, fl->name) != 0)
             k++;
         if (!defs[k].name) {
-            const char *near = nearest(fl->name, names, nn);
+            const char *near = diag_nearest(fl->name, names, nn);
             if (near)
                 diag_error(C->diag, fl->loc, "unknown field '%s' in %s; did you mean '%s'?",
                            fl->name, what, near);
@@ -1776,7 +1754,7 @@ static void unknown_name(Checker *C, Frame *F, const char *name, SrcLoc loc)
         if (vis)
             cands[n++] = b->name;
     }
-    const char *near = nearest(name, cands, n);
+    const char *near = diag_nearest(name, cands, n);
     if (near)
         diag_error(C->diag, loc, "unknown name '%s'; did you mean '%s'?", name, near);
     else
@@ -2035,7 +2013,7 @@ static const char *nearest_module(const char *name)
     int k = 0;
     for (int i = 0; i < n && k < 64; i++)
         cands[k++] = files[i].name;
-    return nearest(name, cands, k);
+    return diag_nearest(name, cands, k);
 }
 
 /* Where the last read_stream found a NUL byte (-1: none). */
