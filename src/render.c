@@ -967,7 +967,7 @@ void render_image(const Scene *scene, const RenderSettings *rs, int threads,
     job.scene = scene;
     job.rs = rs;
     job.mp = march_params(scene, rs);
-    job.mp.camera_inside = camera_inside(scene);   /* one evaluation, counted below */
+    job.mp.camera_inside = camera_inside(scene);   /* one evaluation, counted in the stats */
     job.rgb = rgb;
     job.tiles_x = (rs->width + TILE - 1) / TILE;
     job.tiles_y = (rs->height + TILE - 1) / TILE;
@@ -1002,6 +1002,7 @@ void render_image(const Scene *scene, const RenderSettings *rs, int threads,
 
     RenderStats st;
     memset(&st, 0, sizeof st);
+    st.evals_primary = 1;                /* camera_inside's evaluation */
     uint64_t *hist = mem_alloc(((size_t)job.mp.max_steps + 1) * sizeof(uint64_t));
     uint64_t steps = 0;
     for (int k = 0; k < threads; k++) {
@@ -1009,7 +1010,7 @@ void render_image(const Scene *scene, const RenderSettings *rs, int threads,
         st.rays += c->rays;
         st.rays_stuck += c->stuck;
         steps += c->steps;
-        st.evals_primary += c->evals[EV_PRIMARY] + (k == 0);
+        st.evals_primary += c->evals[EV_PRIMARY];
         st.evals_normal += c->evals[EV_NORMAL];
         st.evals_shadow += c->evals[EV_SHADOW];
         st.evals_ao += c->evals[EV_AO];
