@@ -713,14 +713,18 @@ static bool field_bounds(const Tape *t, float out_lo[3], float out_hi[3])
 
 static Value shape_bounds(Eval *ev, Shape *sh, bool hi)
 {
-    const Tape *t = shape_tape(ev, sh);
-    float out_lo[3], out_hi[3];
-    if (!t || !field_bounds(t, out_lo, out_hi))
-        for (int i = 0; i < 3; i++)
-            out_lo[i] = out_hi[i] = 0;
+    if (!sh->box_known) {           /* bounds_lo(s) and bounds_hi(s) come in pairs */
+        const Tape *t = shape_tape(ev, sh);
+        if (ev->failed)
+            return vscalar(T_VEC3, ev->zero);
+        if (!t || !field_bounds(t, sh->box_lo, sh->box_hi))
+            for (int i = 0; i < 3; i++)
+                sh->box_lo[i] = sh->box_hi[i] = 0;
+        sh->box_known = true;
+    }
     TNode c[3];
     for (int i = 0; i < 3; i++)
-        c[i] = k(ev, hi ? out_hi[i] : out_lo[i]);
+        c[i] = k(ev, hi ? sh->box_hi[i] : sh->box_lo[i]);
     return vnum(T_VEC3, c);
 }
 

@@ -67,6 +67,8 @@ struct Shape {
     float lipschitz;                     /* L >= 1 for all but FIELD_EXACT/BOUND at 1 */
     Material mat;                        /* SHAPE_MATERIAL: the values */
     unsigned mat_set;                    /* SHAPE_MATERIAL: bit MAT_x set when given */
+    bool box_known;                      /* bounds_lo/bounds_hi(s) found, once per node: */
+    float box_lo[3], box_hi[3];          /* its {d <= 0} (all 0 when empty) */
 };
 
 typedef struct Record {
