@@ -1106,9 +1106,8 @@ static Value eval_expr_raw(Eval *ev, const Expr *e)
         if (!sym)
             break;
         if (sym->kind == SYM_POINT) {
-            for (Frame *f = ev->frame; f; f = NULL)
-                if (f->shape)
-                    return vnum(T_VEC3, f->point);
+            if (ev->frame->shape)       /* the point of the literal being applied */
+                return vnum(T_VEC3, ev->frame->point);
             eval_error(ev, e->loc, "'%s' is only defined inside its sdf literal", sym->name);
             return r;
         }
