@@ -20,6 +20,7 @@
  */
 #include "scene.h"
 
+#include <assert.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -281,6 +282,22 @@ static Shape *new_shape(Eval *ev, ShapeKind kind, SrcLoc loc)
     return sh;
 }
 
+/* What every finished shape node satisfies (docs/internals.md, Shapes and
+ * bounds): its kids are there, L >= 1 and finite, exact and bound fields
+ * are 1-Lipschitz and a lipschitz field is not. */
+static void check_shape(const Shape *sh)
+{
+    assert(sh && sh->nkids >= 0 && (sh->nkids == 0 || sh->kids));
+    for (int i = 0; i < sh->nkids; i++)
+        assert(sh->kids[i] && sh->kids[i]->id < sh->id);
+    assert(sh->kind != SHAPE_FIELD || (sh->lit && sh->lit->kind == E_SDF));
+    assert(sh->kind == SHAPE_FIELD || sh->nkids == 1);
+    assert(sh->lipschitz >= 1 && isfinite(sh->lipschitz));
+    assert(sh->field != FIELD_LIPSCHITZ || sh->lipschitz > 1);
+    assert((sh->field != FIELD_EXACT && sh->field != FIELD_BOUND) || sh->lipschitz == 1);
+    (void)sh;
+}
+
 static float kids_lipschitz(const Shape *sh)
 {
     float L = 1;
@@ -422,6 +439,7 @@ static Value make_literal(Eval *ev, const Expr *e)
     }
     sh->field = FIELD_UNKNOWN;
     sh->lipschitz = kids_lipschitz(sh);
+    check_shape(sh);
     Value v = {0};
     v.type = T_SHAPE;
     v.shape = sh;
@@ -460,6 +478,7 @@ static Value apply_shape(Eval *ev, const Shape *sh, const TNode q[3], SrcLoc at)
 {
     if (ev->failed)
         return vscalar(T_FLOAT, ev->zero);
+    assert(sh && (sh->kind == SHAPE_FIELD || (sh->nkids == 1 && sh->kids[0])));
     if (sh->kind == SHAPE_ALIAS)
         return apply_shape(ev, sh->kids[0], q, at);
     if (sh->kind == SHAPE_MATERIAL) {
@@ -476,6 +495,7 @@ static Value apply_shape(Eval *ev, const Shape *sh, const TNode q[3], SrcLoc at)
         ev->depth--;
         return vscalar(T_FLOAT, ev->zero);
     }
+    assert(sh->lit && sh->lit->kind == E_SDF);
     Frame f = {0};
     f.shape = sh;
     f.fn = sh->fn;
@@ -621,10 +641,11 @@ static Value annotate(Eval *ev, const Expr *call, Builtin b, Value s, float L)
     default:
         break;
     }
+    check_shape(sh);
     return shape_value(sh);
 }
 
-static const Tape *shape_tape(Eval *ev, Shape *sh);
+static const Tape *shape_tape(Eval *ev, Shape *sh, SrcLoc at);
 
 /* Bounds of {d <= 0}: for each of the six directions, a branch-and-bound
  * search over an octree of the box, children visited nearest the wanted
@@ -683,6 +704,7 @@ static void bound_cell(BoundSearch *b, const float lo[3], const float hi[3], int
 static bool field_bounds_in(const Tape *t, const float lo[3], const float hi[3], int depth,
                             float out_lo[3], float out_hi[3])
 {
+    assert(t && depth >= 0);
     Interval out[1 + MAT_CHANNELS];
     Interval *scratch = t->noutputs <= 1 + MAT_CHANNELS ? out : mem_alloc(sizeof(Interval) * (size_t)t->noutputs);
     bool any = true;
@@ -695,29 +717,170 @@ static bool field_bounds_in(const Tape *t, const float lo[3], const float hi[3],
         }
     if (scratch != out)
         mem_free(scratch);
+    for (int i = 0; i < 3 && any; i++)
+        assert(lo[i] <= out_lo[i] && out_lo[i] <= out_hi[i] && out_hi[i] <= hi[i]);
     return any;
 }
 
-static bool field_bounds(const Tape *t, float out_lo[3], float out_hi[3])
+/* Is {d <= 0} empty on the cell?  Exhaustive subdivision, halving the
+ * longest side: true only when every piece is proven > 0; false when a
+ * piece may hold an inside point at full depth, or when the budget runs
+ * out (then nothing is known). */
+typedef struct EmptySearch {
+    const Tape *t;
+    Interval *out;
+    long budget;
+} EmptySearch;
+
+static bool cell_empty(EmptySearch *w, const float lo[3], const float hi[3], int depth)
 {
-    float lo[3] = {-1e3f, -1e3f, -1e3f}, hi[3] = {1e3f, 1e3f, 1e3f};
-    if (!field_bounds_in(t, lo, hi, 10, out_lo, out_hi))
+    if (--w->budget < 0)
         return false;
-    for (int i = 0; i < 3; i++) {
-        float cell = (hi[i] - lo[i]) / 1024.0f;
-        lo[i] = fmaxf(out_lo[i] - cell, -1e3f);
-        hi[i] = fminf(out_hi[i] + cell, 1e3f);
-    }
-    return field_bounds_in(t, lo, hi, 8, out_lo, out_hi);
+    Interval x = {lo[0], hi[0]}, y = {lo[1], hi[1]}, z = {lo[2], hi[2]};
+    tape_eval_interval(w->t, x, y, z, w->out);
+    if (w->out[0].lo > 0)
+        return true;
+    if (depth <= 0 || w->out[0].hi <= 0)
+        return false;                    /* inside points, or maybe */
+    int axis = 0;
+    for (int i = 1; i < 3; i++)
+        if (hi[i] - lo[i] > hi[axis] - lo[axis])
+            axis = i;
+    float mid = 0.5f * (lo[axis] + hi[axis]);
+    if (!(lo[axis] < mid && mid < hi[axis]))
+        return false;                    /* below float resolution */
+    float chi[3] = {hi[0], hi[1], hi[2]}, clo[3] = {lo[0], lo[1], lo[2]};
+    chi[axis] = mid;
+    clo[axis] = mid;
+    return cell_empty(w, lo, chi, depth - 1) && cell_empty(w, clo, hi, depth - 1);
 }
 
-static Value shape_bounds(Eval *ev, Shape *sh, bool hi)
+/* The search boxes, centred on the origin: ±1e3 first, where scenes live,
+ * then ten times wider while the one before holds nothing (or a set that
+ * crosses its faces), to ±1e7; a set found with more beyond it (or not
+ * shown to be alone) goes straight to ±1e7.  Floats near 1e7 are 1 apart, so a
+ * shape of unit size farther out is no longer resolved by the float tape
+ * (nor found by a float march); the search stops there. */
+static const float bounds_radii[] = {1e3f, 1e4f, 1e5f, 1e6f, 1e7f};
+enum { NRADII = sizeof bounds_radii / sizeof bounds_radii[0] };
+#define BOUNDS_FAR 1e7f
+
+typedef enum BoxFit {
+    BOX_EMPTY,          /* nothing in ±BOUNDS_FAR */
+    BOX_INSIDE,         /* out_lo/hi enclose all of {d <= 0} in ±BOUNDS_FAR */
+    BOX_REACHES         /* out_lo/hi reach the search box: not bounded (a plane) */
+} BoxFit;
+
+/* True when {d <= 0} has no point in ±BOUNDS_FAR outside the box found in
+ * ±R: the box is padded (within ±R, where the search was conservative, so
+ * the padding holds no inside point) and the rest of ±BOUNDS_FAR, six
+ * slabs, is shown empty.  A scene built of bounded shapes shows it in a few
+ * evaluations (a slab's interval is already above 0), the stdlib's
+ * primitives in at most about 1,500; an unproven case costs the search of
+ * ±BOUNDS_FAR, never a clipped shape. */
+static bool nothing_beyond(const Tape *t, float R, const float blo[3], const float bhi[3])
 {
+    EmptySearch w = {.t = t, .budget = 10000};
+    Interval out[1 + MAT_CHANNELS];
+    w.out = t->noutputs <= 1 + MAT_CHANNELS ? out : mem_alloc(sizeof(Interval) * (size_t)t->noutputs);
+    float ext = 1, ilo[3], ihi[3];
+    for (int i = 0; i < 3; i++)
+        ext = fmaxf(ext, bhi[i] - blo[i]);
+    float pad = ext;
+    for (int i = 0; i < 3; i++) {
+        ilo[i] = fmaxf(blo[i] - fminf(ext, blo[i] + R), -R);
+        ihi[i] = fminf(bhi[i] + fminf(ext, R - bhi[i]), R);
+        pad = fminf(pad, fminf(blo[i] - ilo[i], ihi[i] - bhi[i]));
+    }
+    /* deep enough for cells of a quarter of the padding along each axis */
+    int depth = 0;
+    for (float c = 2 * BOUNDS_FAR; c > pad * 0.25f && depth < 150; c *= 0.5f)
+        depth += 3;
+    /* point p outside the padded box: the first axis a where it is outside
+     * puts it in slab (a, side), whose earlier axes span the box only */
+    bool empty = pad > 0;
+    for (int axis = 0; axis < 3 && empty; axis++)
+        for (int side = 0; side < 2 && empty; side++) {
+            float lo[3], hi[3];
+            for (int i = 0; i < 3; i++) {
+                lo[i] = i < axis ? ilo[i] : -BOUNDS_FAR;
+                hi[i] = i < axis ? ihi[i] : BOUNDS_FAR;
+            }
+            if (side == 0)
+                hi[axis] = ilo[axis];
+            else
+                lo[axis] = ihi[axis];
+            if (lo[axis] < hi[axis])
+                empty = cell_empty(&w, lo, hi, depth);
+        }
+    if (w.out != out)
+        mem_free(w.out);
+    return empty;
+}
+
+/* The bounds of {d <= 0} (conservative: the whole set within ±BOUNDS_FAR
+ * is inside out_lo/hi unless BOX_REACHES).  In ±1e3 it is the search it
+ * always was, two passes (depth 10, then the found box padded by a cell at
+ * depth 8); a set found in a wider box gets more refining passes, while
+ * they shrink the box, since its first cells are large (2e4 at ±1e7). */
+static BoxFit field_bounds(const Tape *t, float out_lo[3], float out_hi[3])
+{
+    for (int ri = 0; ri < NRADII; ri++) {
+        float R = bounds_radii[ri];
+        bool last = ri == NRADII - 1;
+        float lo[3] = {-R, -R, -R}, hi[3] = {R, R, R};
+        bool found = field_bounds_in(t, lo, hi, 10, out_lo, out_hi);
+        float cell[3];
+        for (int i = 0; i < 3; i++)
+            cell[i] = (hi[i] - lo[i]) / 1024.0f;
+        int passes = ri == 0 ? 1 : 8;
+        for (int pass = 0; pass < passes && found; pass++) {
+            float before[3];
+            for (int i = 0; i < 3; i++)
+                before[i] = out_hi[i] - out_lo[i];
+            /* the box found, padded by a cell of the search before */
+            float box_lo[3], box_hi[3];
+            for (int i = 0; i < 3; i++) {
+                box_lo[i] = fmaxf(out_lo[i] - cell[i], -R);
+                box_hi[i] = fminf(out_hi[i] + cell[i], R);
+            }
+            found = field_bounds_in(t, box_lo, box_hi, 8, out_lo, out_hi);
+            bool shrinking = false;
+            for (int i = 0; i < 3; i++) {
+                cell[i] = (box_hi[i] - box_lo[i]) / 256.0f;
+                shrinking |= out_hi[i] - out_lo[i] < 0.5f * before[i];
+            }
+            if (!shrinking)
+                break;                   /* no side halves any more */
+        }
+        if (!found) {
+            if (last)
+                return BOX_EMPTY;
+            continue;
+        }
+        bool reaches = false;
+        for (int i = 0; i < 3; i++)
+            reaches |= out_lo[i] <= -R || out_hi[i] >= R;
+        if (reaches) {
+            if (ri == 0 || last)
+                return BOX_REACHES;      /* a plane, a long row: unbounded, as ever */
+            continue;                    /* a far set across this box's face */
+        }
+        if (last || nothing_beyond(t, R, out_lo, out_hi))
+            return BOX_INSIDE;
+        ri = NRADII - 2;                 /* more beyond, or not shown: straight to ±1e7 */
+    }
+    return BOX_EMPTY;                    /* not reached: the last radius returns */
+}
+
+static Value shape_bounds(Eval *ev, SrcLoc at, Shape *sh, bool hi)
+{
+    assert(sh);
     if (!sh->box_known) {           /* bounds_lo(s) and bounds_hi(s) come in pairs */
-        const Tape *t = shape_tape(ev, sh);
+        const Tape *t = shape_tape(ev, sh, at);
         if (ev->failed)
             return vscalar(T_VEC3, ev->zero);
-        if (!t || !field_bounds(t, sh->box_lo, sh->box_hi))
+        if (!t || field_bounds(t, sh->box_lo, sh->box_hi) == BOX_EMPTY)
             for (int i = 0; i < 3; i++)
                 sh->box_lo[i] = sh->box_hi[i] = 0;
         sh->box_known = true;
@@ -771,6 +934,7 @@ static Value eval_material_record(Eval *ev, const Expr *call, Value s, Value rec
     for (int c = MAT_EMIT_R; c <= MAT_EMIT_B; c++)
         if ((sh->mat_set & (1u << c)) && sh->mat.v[c] > 0)
             ev->s->has_emission = true;
+    check_shape(sh);
     return shape_value(sh);
 }
 
@@ -901,8 +1065,8 @@ static Value eval_builtin(Eval *ev, const Expr *e, Builtin b, Value *a, int n)
     case B_BOUND:
     case B_PRESERVE: return annotate(ev, e, b, a[0], 1);
     case B_LIP: return vscalar(T_FLOAT, k(ev, a[0].shape ? a[0].shape->lipschitz : 1));
-    case B_BOUNDS_LO: return shape_bounds(ev, a[0].shape, false);
-    case B_BOUNDS_HI: return shape_bounds(ev, a[0].shape, true);
+    case B_BOUNDS_LO: return shape_bounds(ev, e->loc, a[0].shape, false);
+    case B_BOUNDS_HI: return shape_bounds(ev, e->loc, a[0].shape, true);
     case B_HARD: {
         Value v = {0};
         v.type = T_SHADOW;
@@ -1349,15 +1513,30 @@ static void exec_stmt(Eval *ev, const Stmt *st)
 
 /* ---- tapes ------------------------------------------------------------------ */
 
-static const Tape *shape_tape(Eval *ev, Shape *sh)
+/* A compiled field, or an error at `at` when it needs too many registers. */
+static Tape *compile_field(Eval *ev, SrcLoc at, const TNode *outs, int nouts)
 {
+    for (int i = 0; i < nouts; i++)
+        assert(outs[i] >= 0 && outs[i] < tb_node_count(ev->tb));
+    TapeCompileError err;
+    Tape *t = tape_compile_checked(ev->tb, outs, nouts, ev->arena, &err);
+    if (!t)
+        eval_error(ev, at, "%s", err.msg);
+    return t;
+}
+
+/* The distance tape of one shape node; at is where it is asked for. */
+static const Tape *shape_tape(Eval *ev, Shape *sh, SrcLoc at)
+{
+    assert(sh && sh->id >= 0 && sh->id < ev->s->nshapes && ev->s->shapes[sh->id] == sh);
     TNode q[3] = {tb_input(ev->tb, 0), tb_input(ev->tb, 1), tb_input(ev->tb, 2)};
     tb_set_tag(ev->tb, sh->id);
     Value d = apply_shape(ev, sh, q, sh->loc);
     tb_set_tag(ev->tb, -1);
     if (ev->failed)
         return NULL;
-    return tape_compile(ev->tb, &d.c[0], 1, ev->arena);
+    assert(type_width(d.type) == 1);
+    return compile_field(ev, at, &d.c[0], 1);
 }
 
 static void eval_init(Eval *ev, Scene *s, DiagCtx *diag)
@@ -1557,20 +1736,30 @@ static void eval_global_let(Eval *ev, Item *it)
         bind(ev, &ev->globals, it->u.let.sym, v);
 }
 
-static bool lower_root(Eval *ev)
+/* The root's two tapes; a field too big to compile is an error at the
+ * scene statement (at). */
+static bool lower_root(Eval *ev, SrcLoc at)
 {
     Scene *s = ev->s;
+    assert(s->root);
     TNode q[3] = {tb_input(s->tb, 0), tb_input(s->tb, 1), tb_input(s->tb, 2)};
     Value d = apply_shape(ev, s->root, q, s->root->loc);
     if (ev->failed)
         return false;
+    assert(type_width(d.type) == 1);
     MatVal *m = mat_or_default(ev, &d);
     TNode outs[1 + MAT_CHANNELS];
     outs[0] = d.c[0];
     memcpy(outs + 1, m->ch, sizeof m->ch);
-    s->dist = tape_compile(s->tb, outs, 1, s->arena);
-    s->mat = tape_compile(s->tb, outs, 1 + MAT_CHANNELS, s->arena);
+    s->dist = compile_field(ev, at, outs, 1);
+    s->mat = s->dist ? compile_field(ev, at, outs, 1 + MAT_CHANNELS) : NULL;
+    if (!s->dist || !s->mat) {
+        s->dist = s->mat = NULL;
+        return false;
+    }
+    assert(s->dist->noutputs == 1 && s->mat->noutputs == 1 + MAT_CHANNELS);
     s->lipschitz = s->root->lipschitz;
+    assert(s->lipschitz >= 1);
     for (int i = 0; i < 3; i++)
         s->bounds_lo[i] = -1e3f, s->bounds_hi[i] = 1e3f;
     return true;
@@ -1581,16 +1770,22 @@ void scene_compute_bounds(Scene *s)
     if (s->bounds_ready || !s->dist)
         return;
     s->bounds_ready = true;
-    if (field_bounds(s->dist, s->bounds_lo, s->bounds_hi)) {
+    switch (field_bounds(s->dist, s->bounds_lo, s->bounds_hi)) {
+    case BOX_INSIDE:
         s->bounded = true;
+        break;
+    case BOX_REACHES:
+        s->bounded = false;
+        break;
+    case BOX_EMPTY:
+        /* nothing found: not a reason to clip anything away */
         for (int i = 0; i < 3; i++)
-            if (s->bounds_lo[i] <= -1e3f || s->bounds_hi[i] >= 1e3f)
-                s->bounded = false;
-    } else {
-        for (int i = 0; i < 3; i++)
-            s->bounds_lo[i] = -1, s->bounds_hi[i] = 1;
-        s->bounded = true;
+            s->bounds_lo[i] = -BOUNDS_FAR, s->bounds_hi[i] = BOUNDS_FAR;
+        s->bounded = false;
+        break;
     }
+    for (int i = 0; i < 3; i++)
+        assert(s->bounds_lo[i] <= s->bounds_hi[i]);
 }
 
 Scene *scene_build(Program *prog, DiagCtx *diag, bool scene_required)
@@ -1634,7 +1829,7 @@ Scene *scene_build(Program *prog, DiagCtx *diag, bool scene_required)
         eval_error(&ev, at, "no scene: add 'scene <shape>;'");
     }
     if (!ev.failed && s->root)
-        lower_root(&ev);
+        lower_root(&ev, scene_item->loc);
     if (ev.failed || diag_error_count(diag) > 0)
         return NULL;
     SceneState *st = arena_alloc(s->arena, sizeof *st);
@@ -1649,7 +1844,7 @@ Tape *scene_shape_tape(Scene *s, Shape *sh)
     Eval ev;
     eval_init(&ev, s, diag);
     ev.globals = s->state->globals;
-    const Tape *t = shape_tape(&ev, sh);
+    const Tape *t = shape_tape(&ev, sh, sh->loc);   /* NULL when too big: no tape to probe */
     diag_free(diag);
     return (Tape *)t;
 }

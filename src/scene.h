@@ -126,6 +126,9 @@ typedef struct RenderSettings {
     int bounces;                         /* reflection depth (used only with reflective materials) */
     float eps;                           /* hit when d < eps * t (pixel-footprint cone) ... */
     float eps_floor;                     /* ... or d < eps_floor */
+    float refine;                        /* silhouette threshold in pixels, < eps: a ray that
+                                            comes within eps is refined to it (0: default
+                                            0.01; < 0: off, hit at eps) */
     int max_steps;
     float relax;                         /* over-relaxation factor, 1 = plain sphere tracing */
     float max_dist;                      /* far clip along the ray */
@@ -150,9 +153,9 @@ struct Scene {
     float lipschitz;                     /* the root's L: the marcher steps by d / L */
     Tape *dist;                          /* output 0: distance */
     Tape *mat;                           /* outputs: distance, then MAT_CHANNELS */
-    float bounds_lo[3], bounds_hi[3];    /* of the root, in a ±1e3 search box: valid only */
-    bool bounded;                        /* after scene_compute_bounds (false when the root */
-    bool bounds_ready;                   /* reaches the search box) */
+    float bounds_lo[3], bounds_hi[3];    /* of the root's {d <= 0}, searched in ±1e3, then up */
+    bool bounded;                        /* to ±1e7 (valid after scene_compute_bounds); false */
+    bool bounds_ready;                   /* when it reaches the search box or none is found */
     struct SceneState *state;            /* the evaluator's globals (REPL) */
 };
 
@@ -161,10 +164,13 @@ struct Scene {
 Scene *scene_build(Program *prog, DiagCtx *diag, bool scene_required);
 
 /* Fills bounds_lo/hi and bounded (interval search: costs up to a few
- * hundred ms on big scenes, so only commands that need it call it). */
+ * hundred ms on big scenes, so only commands that need it call it).  When
+ * bounded, the box holds every inside point within ±1e7, so clipping rays to
+ * it loses nothing; when nothing is found the scene is not bounded. */
 void scene_compute_bounds(Scene *s);
 
-/* The distance tape of any node (REPL, audit); tagged by shape id. */
+/* The distance tape of any node (REPL, audit); tagged by shape id.  NULL
+ * when the node's field cannot be compiled (over TAPE_MAX_REGS registers). */
 Tape *scene_shape_tape(Scene *s, Shape *sh);
 
 /* The default scene rendered by `sdfc -o out.png` with no scene file. */

@@ -17,6 +17,7 @@
  */
 #include "tape.h"
 
+#include <assert.h>
 #include <float.h>
 #include <stdio.h>
 #include <string.h>
@@ -140,6 +141,12 @@ static TNode intern(TapeBuilder *b, TapeOp op, TNode a, TNode b2, TNode c, float
             float_bits(nd->imm) == float_bits(imm))
             return b->table[j];
     }
+    /* operands are earlier nodes (tb_op checked them), unused ones -1 */
+    int arity = tape_op_arity(op);
+    assert((unsigned)op < TOP_COUNT);
+    assert(arity < 1 ? a == -1 : a >= 0 && a < b->n);
+    assert(arity < 2 ? b2 == -1 : b2 >= 0 && b2 < b->n);
+    assert(arity < 3 ? c == -1 : c >= 0 && c < b->n);
     BNode nd = { op, a, b2, c, imm, b->tag };
     ARRAY_PUSH(b->arena, b->nodes, b->n, b->cap, nd);
     b->table[j] = b->n - 1;
@@ -281,9 +288,13 @@ TNode tb_op3(TapeBuilder *b, TapeOp op, TNode a, TNode b2, TNode c) { return tb_
  * their operands, so index order is a topological order), then register
  * allocation by linear scan: an operand's register is freed at its last
  * use, after the result's register is taken, so a result never shares a
- * register with its operands (the lane loops use restrict pointers). */
-Tape *tape_compile(const TapeBuilder *b, const TNode *outputs, int noutputs, Arena *arena)
+ * register with its operands (the lane loops use restrict pointers).
+ * Registers are counted before anything is emitted, so a tape over
+ * TAPE_MAX_REGS costs the arena nothing. */
+Tape *tape_compile_checked(const TapeBuilder *b, const TNode *outputs, int noutputs,
+                           Arena *arena, TapeCompileError *err)
 {
+    assert(b && noutputs >= 0 && (outputs || noutputs == 0));
     int n = b->n;
     char *live = mem_alloc((size_t)n + 1);
     int *last = mem_alloc(((size_t)n + 1) * sizeof *last);
@@ -298,19 +309,16 @@ Tape *tape_compile(const TapeBuilder *b, const TNode *outputs, int noutputs, Are
         ncode++;
         const BNode *nd = &b->nodes[k];
         TNode ops[3] = { nd->a, nd->b, nd->c };
-        for (int j = 0; j < tape_op_arity(nd->op); j++)
+        assert((unsigned)nd->op < TOP_COUNT);
+        for (int j = 0; j < tape_op_arity(nd->op); j++) {
+            assert(ops[j] >= 0 && ops[j] < k);   /* built before the node itself */
             live[ops[j]] = 1;
+        }
     }
     bool need_zero = false;              /* an invalid output gets constant 0 */
     for (int k = 0; k < noutputs; k++)
         if (outputs[k] < 0 || outputs[k] >= n)
             need_zero = true;
-
-    Tape *t = arena_alloc(arena, sizeof *t);
-    t->code = arena_alloc(arena, ((size_t)ncode + 1) * sizeof *t->code);
-    t->tags = arena_alloc(arena, ((size_t)ncode + 1) * sizeof *t->tags);
-    t->noutputs = noutputs;
-    t->outputs = arena_alloc(arena, ((size_t)noutputs + 1) * sizeof *t->outputs);
 
     /* last use, as an instruction index; outputs live to the end */
     int idx = 0;
@@ -328,8 +336,56 @@ Tape *tape_compile(const TapeBuilder *b, const TNode *outputs, int noutputs, Are
         if (outputs[k] >= 0 && outputs[k] < n)
             last[outputs[k]] = ncode + 1;
 
+    /* registers, by linear scan in instruction order */
     int *free_regs = mem_alloc(((size_t)ncode + 2) * sizeof *free_regs);
     int nfree = 0, nregs = 0;
+    idx = 0;
+    for (int k = 0; k < n; k++) {
+        if (!live[k])
+            continue;
+        const BNode *nd = &b->nodes[k];
+        TNode ops[3] = { nd->a, nd->b, nd->c };
+        int ar = tape_op_arity(nd->op);
+        /* the result's register first: it never aliases an operand's */
+        reg[k] = nfree > 0 ? free_regs[--nfree] : nregs++;
+        for (int j = 0; j < ar; j++) {
+            bool dup = false;            /* free a register once even if used twice */
+            for (int i = 0; i < j; i++)
+                dup |= ops[i] == ops[j];
+            if (!dup && last[ops[j]] == idx)
+                free_regs[nfree++] = reg[ops[j]];
+        }
+        idx++;
+    }
+    assert(idx == ncode && nfree <= nregs);
+    if (need_zero)
+        reg[n] = nregs++;
+    mem_free(free_regs);
+    if (nregs > TAPE_MAX_REGS) {
+        if (err) {
+            err->regs_needed = nregs;
+            err->regs_limit = TAPE_MAX_REGS;
+            snprintf(err->msg, sizeof err->msg,
+                     "the field needs %d live registers at once; the limit is %d", nregs,
+                     (int)TAPE_MAX_REGS);
+        }
+        mem_free(live);
+        mem_free(last);
+        mem_free(reg);
+        return NULL;
+    }
+
+    Tape *t = arena_alloc(arena, sizeof *t);
+    t->code = arena_alloc(arena, ((size_t)ncode + 1) * sizeof *t->code);
+    t->tags = arena_alloc(arena, ((size_t)ncode + 1) * sizeof *t->tags);
+    t->noutputs = noutputs;
+    t->outputs = arena_alloc(arena, ((size_t)noutputs + 1) * sizeof *t->outputs);
+    /* owner[r]: the node whose value register r holds, to check the
+     * allocation: every operand is read from the register its node was
+     * written to, not overwritten since */
+    int *owner = mem_alloc(((size_t)nregs + 1) * sizeof *owner);
+    for (int r = 0; r <= nregs; r++)
+        owner[r] = -1;
     idx = 0;
     for (int k = 0; k < n; k++) {
         if (!live[k])
@@ -340,19 +396,15 @@ Tape *tape_compile(const TapeBuilder *b, const TNode *outputs, int noutputs, Are
         TapeInstr *in = &t->code[idx];
         in->op = (uint8_t)nd->op;
         in->imm = nd->op == TOP_CONST ? nd->imm : 0.0f;
-        uint16_t *slots[3] = { &in->a, &in->b, &in->c };
-        for (int j = 0; j < ar; j++)
-            *slots[j] = (uint16_t)reg[ops[j]];
-        /* the result's register first: it never aliases an operand's */
-        reg[k] = nfree > 0 ? free_regs[--nfree] : nregs++;
+        TapeReg *slots[3] = { &in->a, &in->b, &in->c };
         for (int j = 0; j < ar; j++) {
-            bool dup = false;            /* free a register once even if used twice */
-            for (int i = 0; i < j; i++)
-                dup |= ops[i] == ops[j];
-            if (!dup && last[ops[j]] == idx)
-                free_regs[nfree++] = reg[ops[j]];
+            assert(reg[ops[j]] >= 0 && reg[ops[j]] < nregs && owner[reg[ops[j]]] == ops[j]);
+            assert(reg[ops[j]] != reg[k]);
+            *slots[j] = (TapeReg)reg[ops[j]];
         }
-        in->out = (uint16_t)reg[k];
+        assert(reg[k] >= 0 && reg[k] < nregs);
+        in->out = (TapeReg)reg[k];
+        owner[reg[k]] = k;
         t->tags[idx] = nd->tag;
         idx++;
     }
@@ -360,20 +412,28 @@ Tape *tape_compile(const TapeBuilder *b, const TNode *outputs, int noutputs, Are
         TapeInstr *in = &t->code[idx];
         memset(in, 0, sizeof *in);
         in->op = TOP_CONST;
-        in->out = (uint16_t)nregs;
+        in->out = (TapeReg)reg[n];
+        owner[reg[n]] = n;
         t->tags[idx] = -1;
-        reg[n] = nregs++;
         idx++;
     }
     t->ncode = idx;
     t->nregs = nregs > 0 ? nregs : 1;
-    for (int k = 0; k < noutputs; k++)
-        t->outputs[k] = (uint16_t)(outputs[k] >= 0 && outputs[k] < n ? reg[outputs[k]] : reg[n]);
-    mem_free(free_regs);
+    for (int k = 0; k < noutputs; k++) {
+        int node = outputs[k] >= 0 && outputs[k] < n ? outputs[k] : n;
+        assert(reg[node] >= 0 && reg[node] < t->nregs && owner[reg[node]] == node);
+        t->outputs[k] = (TapeReg)reg[node];
+    }
+    mem_free(owner);
     mem_free(live);
     mem_free(last);
     mem_free(reg);
     return t;
+}
+
+Tape *tape_compile(const TapeBuilder *b, const TNode *outputs, int noutputs, Arena *arena)
+{
+    return tape_compile_checked(b, outputs, noutputs, arena, NULL);
 }
 
 char *tape_disassemble(const Tape *t, Arena *arena)
@@ -383,17 +443,17 @@ char *tape_disassemble(const Tape *t, Arena *arena)
     for (int k = 0; k < t->ncode; k++) {
         const TapeInstr *in = &t->code[k];
         int ar = tape_op_arity((TapeOp)in->op);
-        len += (size_t)snprintf(buf + len, cap - len, "r%u = %s", in->out,
+        len += (size_t)snprintf(buf + len, cap - len, "r%u = %s", (unsigned)in->out,
                                 tape_op_name((TapeOp)in->op));
         if (in->op == TOP_CONST)
             len += (size_t)snprintf(buf + len, cap - len, " %.9g", (double)in->imm);
-        uint16_t ops[3] = { in->a, in->b, in->c };
+        TapeReg ops[3] = { in->a, in->b, in->c };
         for (int j = 0; j < ar; j++)
-            len += (size_t)snprintf(buf + len, cap - len, " r%u", ops[j]);
+            len += (size_t)snprintf(buf + len, cap - len, " r%u", (unsigned)ops[j]);
         len += (size_t)snprintf(buf + len, cap - len, "\n");
     }
     for (int k = 0; k < t->noutputs; k++)
-        len += (size_t)snprintf(buf + len, cap - len, "out%d = r%u\n", k, t->outputs[k]);
+        len += (size_t)snprintf(buf + len, cap - len, "out%d = r%u\n", k, (unsigned)t->outputs[k]);
     char *s = arena_strdup(arena, buf);
     mem_free(buf);
     return s;
@@ -418,6 +478,7 @@ TapeScratch *tape_scratch_new(const Tape *t)
 /* A scratch made for a smaller tape grows to fit this one. */
 static void scratch_fit(const Tape *t, TapeScratch *s)
 {
+    assert(t->nregs >= 1 && t->nregs <= TAPE_MAX_REGS && t->ncode >= 0);
     if (t->nregs <= s->nregs)
         return;
     mem_free(s->regs);
@@ -444,9 +505,11 @@ void tape_eval(const Tape *t, TapeScratch *s, const float *x, const float *y,
         int m = n - base < TAPE_BATCH ? n - base : TAPE_BATCH;
         opf_run(t, s->regs, x + base, y + base, z + base, m);
         for (int k = 0; k < t->noutputs; k++)
-            if (out && out[k])
+            if (out && out[k]) {
+                assert(t->outputs[k] < (TapeReg)t->nregs);
                 memcpy(out[k] + base, s->regs + (size_t)t->outputs[k] * TAPE_BATCH,
                        (size_t)m * sizeof(float));
+            }
     }
 }
 
@@ -460,6 +523,7 @@ float tape_eval1(const Tape *t, TapeScratch *s, float x, float y, float z)
 void tape_eval_double(const Tape *t, const double *x, const double *y,
                       const double *z, int n, double *const *out)
 {
+    assert(t->nregs >= 1 && t->nregs <= TAPE_MAX_REGS);
     double *regs = mem_alloc((size_t)t->nregs * TAPE_BATCH * sizeof *regs);
     for (int base = 0; base < n; base += TAPE_BATCH) {
         int m = n - base < TAPE_BATCH ? n - base : TAPE_BATCH;
@@ -537,6 +601,7 @@ void tape_eval_grad(const Tape *t, TapeScratch *s, const float *x, const float *
         for (int k = 0; k < t->ncode; k++) {
             const TapeInstr *in = &t->code[k];
             TapeOp op = (TapeOp)in->op;
+            assert(op < TOP_COUNT && in->out < (TapeReg)t->nregs);
             float *o[4] = { DROW(in->out, 0), DROW(in->out, 1), DROW(in->out, 2), DROW(in->out, 3) };
             if (op <= TOP_Z) {
                 const float *src = op == TOP_X ? x + base : op == TOP_Y ? y + base : z + base;
@@ -548,7 +613,9 @@ void tape_eval_grad(const Tape *t, TapeScratch *s, const float *x, const float *
                 continue;
             }
             int ar = tape_op_arity(op);
-            uint16_t regs[3] = { in->a, in->b, in->c };
+            TapeReg regs[3] = { in->a, in->b, in->c };
+            for (int j = 0; j < ar; j++)
+                assert(regs[j] < (TapeReg)t->nregs && regs[j] != in->out);
             for (int i = 0; i < m; i++) {
                 float v[3] = { 0, 0, 0 }, d[3];
                 for (int j = 0; j < ar; j++)
@@ -765,6 +832,30 @@ static Interval iv_mod(Interval a, Interval b)
     return r.lo <= r.hi ? r : lim;
 }
 
+/* mix(a, b, t) = a + (b - a) t.  For t in [t0, t1] within [0, 1] the exact
+ * value a (1 - t) + b t grows with a and with b, and is linear in t, so its
+ * range over the boxes is spanned by (a.lo, b.lo) and (a.hi, b.hi) at t0
+ * and t1 (worked out in double).  The float value is within 7.02 M u of the
+ * exact one (M the largest |a|, |b|, u = 2^-24: the rounding of b - a, of
+ * the product and of the sum), so the range is widened by M 2^-21 and two
+ * ulps.  This keeps a smooth union or subtraction far from its shapes as
+ * tight as a min or a max; the composition alone is as wide as the box. */
+static Interval iv_mix(Interval a, Interval b, Interval t)
+{
+    Interval r = iv_add(a, iv_mul(iv_sub(b, a), t));
+    if (!(t.lo >= 0 && t.hi <= 1))
+        return r;
+    float m = fmax2(fmax2(fabs(a.lo), fabs(a.hi)), fmax2(fabs(b.lo), fabs(b.hi)));
+    if (!(m < 1e37f))
+        return r;                        /* b - a may overflow (or NaN/inf ends) */
+    double t0 = t.lo, t1 = t.hi, pad = (double)m * 0x1p-21;
+    double l0 = a.lo * (1 - t0) + (double)b.lo * t0, l1 = a.lo * (1 - t1) + (double)b.lo * t1;
+    double h0 = a.hi * (1 - t0) + (double)b.hi * t0, h1 = a.hi * (1 - t1) + (double)b.hi * t1;
+    Interval e = widen(iv((float)(fmin(l0, l1) - pad), (float)(fmax(h0, h1) + pad)));
+    Interval c = iv(fmax2(r.lo, e.lo), fmin2(r.hi, e.hi));
+    return c.lo <= c.hi ? c : e;
+}
+
 /* Truth of an interval: 1 surely non-zero, 0 surely zero, -1 unknown. */
 static int truth(Interval a)
 {
@@ -878,7 +969,7 @@ static Interval iv_apply(TapeOp op, Interval a, Interval b, Interval c)
         return tc == 1 ? b : tc == 0 ? c : hull(b, c);
     }
     case TOP_CLAMP: return iv_min(iv_max(a, b), c);
-    case TOP_MIX: return iv_add(a, iv_mul(iv_sub(b, a), c));
+    case TOP_MIX: return iv_mix(a, b, c);
     case TOP_FMA_UNUSED: return iv_add(iv_mul(a, b), c);
     }
     return IV_ALL;
@@ -887,9 +978,11 @@ static Interval iv_apply(TapeOp op, Interval a, Interval b, Interval c)
 void tape_eval_interval(const Tape *t, Interval x, Interval y, Interval z, Interval *out)
 {
     Interval regs_small[64];
+    assert(t->nregs >= 1 && t->nregs <= TAPE_MAX_REGS);
     Interval *regs = t->nregs <= 64 ? regs_small : mem_alloc((size_t)t->nregs * sizeof *regs);
     for (int k = 0; k < t->ncode; k++) {
         const TapeInstr *in = &t->code[k];
+        assert(in->op < TOP_COUNT && in->out < (TapeReg)t->nregs);
         Interval r;
         switch ((TapeOp)in->op) {
         case TOP_CONST: r = iv(in->imm, in->imm); break;
@@ -898,6 +991,8 @@ void tape_eval_interval(const Tape *t, Interval x, Interval y, Interval z, Inter
         case TOP_Z: r = z; break;
         default: {
             int ar = tape_op_arity((TapeOp)in->op);
+            assert(in->a < (TapeReg)t->nregs && (ar < 2 || in->b < (TapeReg)t->nregs) &&
+                   (ar < 3 || in->c < (TapeReg)t->nregs));
             Interval a = regs[in->a];
             Interval b = ar >= 2 ? regs[in->b] : IV_ALL;
             Interval c = ar >= 3 ? regs[in->c] : IV_ALL;
@@ -912,8 +1007,10 @@ void tape_eval_interval(const Tape *t, Interval x, Interval y, Interval z, Inter
             r = IV_ALL;
         regs[in->out] = r;
     }
-    for (int k = 0; k < t->noutputs; k++)
+    for (int k = 0; k < t->noutputs; k++) {
+        assert(t->outputs[k] < (TapeReg)t->nregs);
         out[k] = regs[t->outputs[k]];
+    }
     if (regs != regs_small)
         mem_free(regs);
 }

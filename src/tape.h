@@ -7,7 +7,9 @@
  * constant expression folds to the bit pattern the tape would compute.
  * tape_compile keeps the nodes the requested outputs need, orders them and
  * assigns registers (reusing dead ones), giving a Tape: a flat array of
- * instructions over a small register file.
+ * instructions over a small register file.  Registers are 32-bit numbers;
+ * a tape that would need more than TAPE_MAX_REGS of them at once is refused
+ * (tape_compile_checked says why), never truncated.
  *
  * A Tape is evaluated
  *   - over batches of points, structure of arrays (x[], y[], z[] in, one
@@ -70,22 +72,47 @@ void tb_set_tag(TapeBuilder *b, int tag);
 
 /* ---- compiled tape ------------------------------------------------------ */
 
+typedef uint32_t TapeReg;                /* a register number, < Tape.nregs */
+
 typedef struct TapeInstr {
     uint8_t op;                          /* TapeOp */
-    uint16_t out, a, b, c;               /* registers */
+    TapeReg out, a, b, c;                /* registers (operands past the arity: 0) */
     float imm;                           /* TOP_CONST value */
 } TapeInstr;
 
 typedef struct Tape {
     TapeInstr *code;
     int ncode;
-    int nregs;
+    int nregs;                           /* 1..TAPE_MAX_REGS */
     int noutputs;
-    uint16_t *outputs;                   /* register of each output after the run */
+    TapeReg *outputs;                    /* register of each output after the run */
     int32_t *tags;                       /* per instruction: the shape tag (tb_set_tag) */
 } Tape;
 
-/* Keeps what outputs[0..n-1] need; constant outputs become TOP_CONST. */
+/* The most registers a tape may use.  Every register is a row of TAPE_BATCH
+ * floats in each thread's TapeScratch, so the limit is what bounds the
+ * scratch: 2^17 registers are 128 MiB of floats per thread, twice that for
+ * the double-precision reference, four times for the dual-number gradient
+ * (tape_eval_grad).  A register holds one value that is still to be used, so
+ * reaching the limit takes a field keeping 131,072 distinct point-dependent
+ * values alive at once (ordinary scenes use tens; register reuse makes long
+ * chains cost a handful). */
+enum { TAPE_MAX_REGS = 1 << 17 };
+
+/* Why tape_compile_checked refused a tape. */
+typedef struct TapeCompileError {
+    long regs_needed;                    /* registers the outputs would need at once */
+    int regs_limit;                      /* TAPE_MAX_REGS */
+    char msg[160];                       /* "the field needs N live registers; ..." */
+} TapeCompileError;
+
+/* Keeps what outputs[0..n-1] need; constant outputs become TOP_CONST (an
+ * output that is not a node of b gives constant 0).  NULL when the code
+ * would need more than TAPE_MAX_REGS registers; then *err (when not NULL)
+ * tells how many. */
+Tape *tape_compile_checked(const TapeBuilder *b, const TNode *outputs, int noutputs,
+                           Arena *arena, TapeCompileError *err);
+/* The same without the reason. */
 Tape *tape_compile(const TapeBuilder *b, const TNode *outputs, int noutputs, Arena *arena);
 
 /* Human-readable listing, one instruction per line ("r3 = add r1 r2"). */

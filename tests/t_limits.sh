@@ -1,8 +1,10 @@
 #!/bin/sh
 # t_limits.sh BUILD: big scenes stay within the resource limits and give
 # results, not crashes: a union of thousands of shapes (a chain that deep
-# for the evaluator), a long `|` chain, and loop unrolling past its budget
-# (a diagnostic, exit 1).
+# for the evaluator), a long `|` chain, loop unrolling past its budget (a
+# diagnostic, exit 1), a field with more live values than 16-bit registers
+# could number (the right sum) and one past the register limit (a
+# diagnostic), and the bounds of a scene far from the origin.
 set -u
 BUILD=${1:-build}
 SDFC="$BUILD/sdfc"
@@ -37,6 +39,57 @@ if [ $st -eq 1 ] && grep -q "error: loops unroll to more than" "$TMP/loop.out"; 
     pass=$((pass + 1))
 else
     fail=$((fail + 1)); echo "FAIL loop budget: exit $st"; cat "$TMP/loop.out"
+fi
+# Registers are 32-bit: n distinct terms, computed by one loop and summed
+# again backwards by another, are all live at once.  66,000 of them need
+# more registers than 16 bits number (they once aliased and gave a wrong
+# sum); the expected value is the same float32 arithmetic in Python.
+gen_terms() {  # n
+    cat <<SDF
+// $1 distinct terms, all live between the two loops
+fn f(p: vec3) -> float {
+    var a = 0.0;
+    for i in 0..$1 { a = a + sqrt(p.x + float(i)); }
+    var b = 0.0;
+    for i in 0..$1 { b = b + sqrt(p.x + float($(($1 - 1)) - i)); }
+    return a + b;
+}
+scene sdf(p) { return f(p); };
+SDF
+}
+gen_terms 66000 > "$TMP/terms.sdf"
+want=$(python3 - <<'PY'
+import math, struct
+f = lambda v: struct.unpack('f', struct.pack('f', v))[0]   # round to float32
+n, x = 66000, f(0.5)
+a = b = 0.0
+for i in range(n):
+    a = f(a + f(math.sqrt(f(x + i))))
+for i in range(n):
+    b = f(b + f(math.sqrt(f(x + (n - 1 - i)))))
+print('%.9g' % f(a + b))
+PY
+)
+expect "66,000 live terms (more registers than 16 bits)" "$want" "$SDFC" --at 0.5,0,0 "$TMP/terms.sdf"
+# Past TAPE_MAX_REGS (131,072) registers: a diagnostic at the scene
+# statement (line 9 of gen_terms), exit 1, never a wrong distance.
+gen_terms 132000 > "$TMP/regs.sdf"
+"$SDFC" --at 0.5,0,0 "$TMP/regs.sdf" > "$TMP/regs.out" 2>&1
+st=$?
+if [ $st -eq 1 ] && grep -Eq "^$TMP/regs.sdf:9:1: error: the field needs 1320[0-9][0-9] live registers at once; the limit is 131072\$" "$TMP/regs.out" &&
+    [ "$(grep -c 'error:' "$TMP/regs.out")" -eq 1 ]; then
+    pass=$((pass + 1))
+else
+    fail=$((fail + 1)); echo "FAIL register limit: exit $st"; cat "$TMP/regs.out"
+fi
+# A scene far from the origin gets bounds around it (they were [-1, 1]^3,
+# which clipped the sphere away): the GLSL snippet's bounds hint.
+printf 'camera { from: [2000, 0, 6]; at: [2000, 0, 0]; }\nscene sphere(1).translate([2000, 0, 0]);\n' > "$TMP/far.sdf"
+hint=$("$SDFC" --emit-glsl "$TMP/far.sdf" | grep '^// bounds:')
+if echo "$hint" | awk '{ gsub(/[][,]/, " "); if ($3 < 1999 && $3 > 1998 && $7 > 2001 && $7 < 2002) ok = 1 } END { exit !ok }'; then
+    pass=$((pass + 1))
+else
+    fail=$((fail + 1)); echo "FAIL far scene bounds: '$hint'"
 fi
 echo "limits: $pass passed, $fail failed"
 [ "$fail" -eq 0 ]

@@ -12,6 +12,7 @@
 #include "scene.h"
 
 #include <math.h>
+#include <stdio.h>
 #include <string.h>
 
 typedef struct Built {
@@ -242,6 +243,80 @@ static void test_camera_inside(void **state)
     done(&out);
 }
 
+/* A unit sphere far from the origin, on each axis and side: the bounds
+ * hold it, tightly (floats at 1e6 are 1/16 apart). */
+static void test_far_bounds(void **state)
+{
+    (void)state;
+    static const float offsets[] = {2000, 1e5f, 1e6f};
+    for (int k = 0; k < 3; k++)
+        for (int axis = 0; axis < 3; axis++)
+            for (int sign = -1; sign <= 1; sign += 2) {
+                float c[3] = {0, 0, 0};
+                c[axis] = sign * offsets[k];
+                char src[200];
+                snprintf(src, sizeof src, "scene sphere(1).translate([%.9g, %.9g, %.9g]);",
+                         (double)c[0], (double)c[1], (double)c[2]);
+                Built b = build(src);
+                assert_non_null(b.scene);
+                scene_compute_bounds(b.scene);
+                const float *lo = b.scene->bounds_lo, *hi = b.scene->bounds_hi;
+                if (!b.scene->bounded)
+                    fail_msg("%s: not bounded", src);
+                for (int i = 0; i < 3; i++)
+                    if (!(lo[i] <= c[i] - 1 && hi[i] >= c[i] + 1 && lo[i] > c[i] - 1.2f &&
+                          hi[i] < c[i] + 1.2f))
+                        fail_msg("%s: axis %d bounds [%.9g, %.9g]", src, i, (double)lo[i],
+                                 (double)hi[i]);
+                done(&b);
+            }
+}
+
+/* The bounds never clip a shape away: a far one beside a near one is in
+ * them; nothing found (an empty field, a sphere beyond ±1e7) or a far plane
+ * is unbounded, not a small box. */
+static void test_bounds_never_clip(void **state)
+{
+    (void)state;
+    Built two = build("scene sphere(1) | sphere(1).translate([5000, 0, 0]);");
+    assert_non_null(two.scene);
+    scene_compute_bounds(two.scene);
+    assert_true(two.scene->bounded);
+    assert_true(two.scene->bounds_lo[0] <= -1 && two.scene->bounds_hi[0] >= 5001);
+    assert_true(two.scene->bounds_lo[1] <= -1 && two.scene->bounds_hi[1] >= 1);
+    done(&two);
+    static const char *const unbounded[] = {
+        "scene sdf(p) { return 1.0; };",
+        "scene sphere(1).translate([3e7, 0, 0]);",
+        "scene sphere(1) | plane([0, 1, 0], 5000);",
+        "scene plane([0, 1, 0], 0);",
+    };
+    for (size_t i = 0; i < sizeof unbounded / sizeof unbounded[0]; i++) {
+        Built b = build(unbounded[i]);
+        assert_non_null(b.scene);
+        scene_compute_bounds(b.scene);
+        if (b.scene->bounded)
+            fail_msg("%s: bounded [%g %g %g]..[%g %g %g]", unbounded[i],
+                     (double)b.scene->bounds_lo[0], (double)b.scene->bounds_lo[1],
+                     (double)b.scene->bounds_lo[2], (double)b.scene->bounds_hi[0],
+                     (double)b.scene->bounds_hi[1], (double)b.scene->bounds_hi[2]);
+        done(&b);
+    }
+    /* bounds_lo/bounds_hi in the language find a far shape too, so twist
+     * about the y axis states the bound of a shape 1e5 away from it */
+    Built h = build("let s = sphere(1).translate([0, 1e5, 0]);\n"
+                    "let l = bounds_lo(s);\nlet u = bounds_hi(s);\n"
+                    "scene sdf(p) { return l.y + u.y + 0.0 * p.x; };");
+    assert_non_null(h.scene);
+    float sum = at(h.scene, 0, 0, 0);
+    assert_true(sum > 2e5f - 0.2f && sum < 2e5f + 0.2f);
+    done(&h);
+    Built tw = build("scene twist(sphere(1).translate([1e5, 0, 0]), 1.0);");
+    assert_non_null(tw.scene);
+    assert_true(tw.scene->lipschitz >= 1e5f);
+    done(&tw);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -257,6 +332,8 @@ int main(void)
         cmocka_unit_test(test_int_division_truncates),
         cmocka_unit_test(test_nearest_name_counts_a_swap_once),
         cmocka_unit_test(test_camera_inside),
+        cmocka_unit_test(test_far_bounds),
+        cmocka_unit_test(test_bounds_never_clip),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

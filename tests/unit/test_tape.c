@@ -3,7 +3,8 @@
  * Every op is checked on floats against a reference written here from libm
  * and the GLSL definitions; constant folding against evaluation bit for
  * bit; every interval op for enclosure on random boxes; bounds of a sphere;
- * register reuse on a long chain.
+ * register reuse on a long chain; tapes with more live values than 16 bits
+ * can number, and the register limit.
  */
 #include <stdarg.h>
 #include <stddef.h>
@@ -13,6 +14,7 @@
 
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "tape.h"
@@ -226,6 +228,15 @@ static Interval rng_box(TapeOp op, int arg)
     }
     if ((op == TOP_MOD) && arg == 1 && rng_next() % 2 == 0)
         w = 0.0f;                                 /* a constant period */
+    if (op == TOP_MIX && arg == 2 && rng_next() % 2 == 0) {
+        /* a weight within [0, 1] (the tight case of iv_mix), ends included */
+        float t0 = rng_next() % 4 == 0 ? 0.0f : rng_uniform(0.0f, 1.0f);
+        float t1 = rng_next() % 4 == 0 ? 1.0f : rng_uniform(t0, 1.0f);
+        Interval r = { t0, t1 < t0 ? t0 : t1 };
+        if (rng_next() % 5 == 0)
+            r.lo = r.hi;                          /* a point, 1 or inside */
+        return r;
+    }
     Interval r = { c - w, c + w };
     if (rng_next() % 4 == 0)
         r.lo = c;                                 /* one end exactly on a value */
@@ -312,6 +323,16 @@ static void test_interval_tight_cases(void **state)
     assert_true(out.lo == 0.0f && out.hi == 2.0f);
     tape_eval_interval(op_tape(arena, TOP_SQUARE), wide, a, a, &out);
     assert_true(out.lo == 0.0f && out.hi == 1.0f);
+    /* mix with a weight in [0, 1] stays between its ends (as tight as the
+     * exact range, up to the rounding slack), however wide the boxes */
+    Interval ma = { 10.0f, 11.0f }, mb = { 20.0f, 22.0f };
+    tape_eval_interval(op_tape(arena, TOP_MIX), ma, mb, (Interval){ 1, 1 }, &out);
+    assert_true(out.lo > 19.999f && out.lo <= 20.0f && out.hi >= 22.0f && out.hi < 22.001f);
+    tape_eval_interval(op_tape(arena, TOP_MIX), ma, mb, (Interval){ 0.25f, 0.5f }, &out);
+    assert_true(out.lo > 12.499f && out.lo <= 12.5f && out.hi >= 16.5f && out.hi < 16.501f);
+    Interval far_a = { 1000.0f, 3000.0f }, far_b = { 1500.0f, 5000.0f };
+    tape_eval_interval(op_tape(arena, TOP_MIX), far_a, far_b, (Interval){ 0, 1 }, &out);
+    assert_true(out.lo > 999.0f && out.lo <= 1000.0f);   /* the composition alone: -1000 */
     arena_free(arena);
 }
 
@@ -529,6 +550,96 @@ static void test_register_reuse(void **state)
     arena_free(arena);
 }
 
+/* n distinct terms sqrt(x + i), summed forwards and then again backwards:
+ * after the forward sum every term is still needed, so the tape keeps n
+ * values live at once. */
+static TNode many_terms(TapeBuilder *b, int n)
+{
+    TNode x = tb_input(b, 0);
+    TNode *term = malloc((size_t)n * sizeof *term);
+    TNode fwd = tb_const(b, 0.0f), bwd = tb_const(b, 0.0f);
+    for (int i = 0; i < n; i++) {
+        term[i] = tb_op1(b, TOP_SQRT, tb_op2(b, TOP_ADD, x, tb_const(b, (float)i)));
+        fwd = tb_op2(b, TOP_ADD, fwd, term[i]);
+    }
+    for (int i = n - 1; i >= 0; i--)
+        bwd = tb_op2(b, TOP_ADD, bwd, term[i]);
+    free(term);
+    return tb_op2(b, TOP_ADD, fwd, bwd);
+}
+
+static float many_terms_direct(int n, float x)
+{
+    float fwd = 0.0f, bwd = 0.0f;
+    for (int i = 0; i < n; i++)
+        fwd = fwd + sqrtf(x + (float)i);
+    for (int i = n - 1; i >= 0; i--)
+        bwd = bwd + sqrtf(x + (float)i);
+    return fwd + bwd;
+}
+
+/* More registers than 16 bits can number: every one keeps its own value. */
+static void test_many_live_registers(void **state)
+{
+    (void)state;
+    enum { N = 70000 };
+    Arena *arena = arena_new();
+    TapeBuilder *b = tb_new(arena);
+    TNode out = many_terms(b, N);
+    TapeCompileError err = { 0 };
+    Tape *t = tape_compile_checked(b, &out, 1, arena, &err);
+    assert_non_null(t);
+    assert_true(t->nregs > 65535 && t->nregs <= N + 8);
+    for (int k = 0; k < t->ncode; k++)
+        assert_true(t->code[k].out < (TapeReg)t->nregs);
+    TapeScratch *s = tape_scratch_new(t);
+    enum { P = 300 };                    /* over a batch boundary */
+    float px[P], py[P], pz[P], v[P];
+    for (int i = 0; i < P; i++) {
+        px[i] = 0.25f * (float)i;
+        py[i] = pz[i] = 0;
+    }
+    float *outs[1] = { v };
+    tape_eval(t, s, px, py, pz, P, outs);
+    for (int i = 0; i < P; i += 37)
+        if (!same_bits(v[i], many_terms_direct(N, px[i])))
+            fail_msg("x = %g: tape %.9g, direct %.9g", (double)px[i], (double)v[i],
+                     (double)many_terms_direct(N, px[i]));
+    assert_true(same_bits(tape_eval1(t, s, 0.5f, 0, 0), many_terms_direct(N, 0.5f)));
+    Interval iv;
+    tape_eval_interval(t, (Interval){ 0.5f, 0.5f }, (Interval){ 0, 0 }, (Interval){ 0, 0 }, &iv);
+    float want = many_terms_direct(N, 0.5f);
+    assert_true(iv.lo <= want && want <= iv.hi);
+    tape_scratch_free(s);
+    arena_free(arena);
+}
+
+/* Over TAPE_MAX_REGS: no tape, and the reason, never a wrong one. */
+static void test_register_limit(void **state)
+{
+    (void)state;
+    Arena *arena = arena_new();
+    TapeBuilder *b = tb_new(arena);
+    TNode out = many_terms(b, TAPE_MAX_REGS + 10);
+    assert_null(tape_compile(b, &out, 1, arena));
+    TapeCompileError err = { 0 };
+    assert_null(tape_compile_checked(b, &out, 1, arena, &err));
+    assert_true(err.regs_needed > TAPE_MAX_REGS && err.regs_needed <= TAPE_MAX_REGS + 20);
+    assert_int_equal(err.regs_limit, TAPE_MAX_REGS);
+    char want[64];
+    snprintf(want, sizeof want, "needs %ld live registers", err.regs_needed);
+    assert_non_null(strstr(err.msg, want));
+    snprintf(want, sizeof want, "the limit is %d", TAPE_MAX_REGS);
+    assert_non_null(strstr(err.msg, want));
+    /* just under the limit still compiles */
+    TapeBuilder *b2 = tb_new(arena);
+    TNode out2 = many_terms(b2, TAPE_MAX_REGS - 10);
+    Tape *t = tape_compile_checked(b2, &out2, 1, arena, &err);
+    assert_non_null(t);
+    assert_true(t->nregs <= TAPE_MAX_REGS && t->nregs > TAPE_MAX_REGS - 20);
+    arena_free(arena);
+}
+
 static void test_builder_sharing_and_dce(void **state)
 {
     (void)state;
@@ -593,6 +704,8 @@ int main(void)
         cmocka_unit_test(test_bounds_match_exhaustive_walk),
         cmocka_unit_test(test_gradient_dual),
         cmocka_unit_test(test_register_reuse),
+        cmocka_unit_test(test_many_live_registers),
+        cmocka_unit_test(test_register_limit),
         cmocka_unit_test(test_builder_sharing_and_dce),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
