@@ -1,10 +1,11 @@
 /* glsl_shader.c: the whole-shader part of the GLSL backend.
  *
  * After the scene functions (src/glsl.c) a FULL or SHADERTOY shader needs
- * the camera of BRIEF §3 and the renderer of src/render.c, step for step:
- * the ray clipped to the scene's bounding box, the over-relaxed sphere
- * tracer with its fallback (d / L, hit below max(eps * footprint * t,
- * floor)), normals by the same differences and step, the same secondary
+ * the camera of docs/rendering.md and the renderer of src/render.c, step for
+ * step: the ray clipped to the scene's bounding box, the over-relaxed sphere
+ * tracer with its fallback (d / L, to the cone max(eps * footprint * t,
+ * floor)), the silhouette refinement (probes along the secant, plain steps,
+ * the sign change bisected), normals by the same differences and step, the same secondary
  * ray offsets, the same lighting sums, AO weights, shadow penumbra, fog and
  * reflection blend.  GLSL has no recursion, so reflections are the loop
  * col = sum over depths of (product of the reflectivities and fog factors
@@ -53,6 +54,7 @@ static bool any_shadow(const Scene *s)
 /* The marching parameters as render.c's march_params derives them. */
 typedef struct Params {
     float tan_half, eps, eps_floor, relax, max_dist, lipschitz;
+    float refine;                        /* silhouette threshold in pixels; 0: off */
     int max_steps;
 } Params;
 
@@ -67,6 +69,8 @@ static Params params(const Scene *s, const RenderSettings *rs)
     p.max_dist = rs->max_dist > 0 ? rs->max_dist : 100.0f;
     p.lipschitz = s->lipschitz >= 1 ? s->lipschitz : 1.0f;
     p.max_steps = rs->max_steps > 0 ? rs->max_steps : 256;
+    MarchParams mp = march_params(s, rs);
+    p.refine = mp.eps_refine > 0 ? mp.eps_refine / mp.footprint : 0.0f;
     return p;
 }
 
@@ -134,6 +138,9 @@ static void write_constants(GlslBuf *b, const Scene *s, const RenderSettings *rs
     gbuf_printf(b, "const float sdfc_MAX_DIST = %s;\n", f1(p->max_dist).s);
     if (p->relax > 1)
         gbuf_printf(b, "const float sdfc_RELAX = %s;       // over-relaxation\n", f1(p->relax).s);
+    if (p->refine > 0)
+        gbuf_printf(b, "const float sdfc_REFINE = %s;   // silhouettes: refined to d < this * footprint * t\n",
+                    f1(p->refine).s);
     const float *bg = rs->fog > 0 ? rs->fog_color : rs->background;
     gbuf_puts(b, "const vec3 sdfc_BACKGROUND = "); vec3_lit(b, bg); gbuf_puts(b, ";\n");
     gbuf_puts(b, "const vec3 sdfc_AMBIENT = "); vec3_lit(b, rs->ambient); gbuf_puts(b, ";\n");
@@ -173,8 +180,8 @@ static void write_clip(GlslBuf *b)
                  "}\n");
 }
 
-/* t along the ray, or -1.0 for a miss. */
-static void write_march(GlslBuf *b, const Scene *s, const Params *p, const char *dist)
+/* t along the ray, or -1.0 for a miss: the plain marcher (refinement off). */
+static void write_march_plain(GlslBuf *b, const Scene *s, const Params *p, const char *dist)
 {
     bool relax = p->relax > 1;
     gbuf_puts(b, "// sphere tracing: t_{n+1} = t_n + |f(r(t_n))| / L until f is below the pixel cone\n"
@@ -226,10 +233,145 @@ static void write_march(GlslBuf *b, const Scene *s, const Params *p, const char 
                  "}\n");
 }
 
+/* The marcher of src/render.c with its silhouette refinement, phase for
+ * phase (docs/rendering.md, "Marching"); t along the ray, or -1.0 for a
+ * miss.  The CPU's packet of rays is one ray here. */
+static void write_march(GlslBuf *b, const Scene *s, const Params *p, const char *dist)
+{
+    if (!(p->refine > 0)) {
+        write_march_plain(b, s, p, dist);
+        return;
+    }
+    gbuf_puts(b, "// looks ahead of t (distance d > 0) along the secant of the last two samples\n"
+                 "void sdfc_probe(float d, inout float t, inout float t_prev, inout float d_prev, float tmax) {\n"
+                 "    float r = d / sdfc_LIPSCHITZ;\n"
+                 "    float ahead = 2.0 * r;\n"
+                 "    if (d_prev > d && t > t_prev) ahead = max(ahead, d * (t - t_prev) / (d_prev - d) * 1.05);\n"
+                 "    ahead = min(ahead, 256.0 * r);\n"
+                 "    t_prev = t;\n"
+                 "    d_prev = d;\n"
+                 "    t += ahead;\n"
+                 "    if (t > tmax && t_prev < tmax) t = tmax;\n"
+                 "}\n");
+    gbuf_puts(b, "// sphere tracing by |d| / L to the pixel cone, then the silhouette refined:\n"
+                 "// phase 0 march, 1 refine (plain steps), 2 probe ahead, 3 bisect the sign change\n"
+                 "float sdfc_march(vec3 ro, vec3 rd) {\n"
+                 "    float tmax = sdfc_MAX_DIST;\n"
+                 "    float t = 0.0;\n");
+    if (s->bounded)
+        gbuf_puts(b, "    if (!sdfc_clip(ro, rd, t, tmax)) return -1.0;\n");
+    gbuf_printf(b, "    float omega = %s;\n", p->relax > 1 ? "sdfc_RELAX" : "1.0");
+    gbuf_puts(b, "    float t_prev = t, d_prev = 1.0e30, r_prev = 0.0, step = 0.0, sgn = 1.0;\n"
+                 "    float lo = 0.0, hi = 0.0, dlo = 0.0, dhi = 0.0;\n"
+                 "    int phase = 0, mode = 0, extra = 0, refined = 0, side = 0, steps = 0;\n"
+                 "    bool boost = true;\n"
+                 "    for (int i = 0; i < sdfc_MAX_STEPS + 320; i++) {\n");
+    gbuf_printf(b, "        float d = %s(ro + rd * t);\n", dist);
+    gbuf_puts(b, "        steps++;\n"
+                 "        if (isnan(d)) return -1.0;\n"
+                 "        if (steps == 1 && d < 0.0) sgn = -1.0;   // starts inside a solid: march out\n"
+                 "        d *= sgn;\n"
+                 "        float thr = max(max(sdfc_EPS * sdfc_footprint * t, sdfc_EPS_FLOOR), 1.0e-30);\n"
+                 "        float thr_r = max(max(sdfc_REFINE * sdfc_footprint * t, sdfc_EPS_FLOOR), 1.0e-30);\n"
+                 "        float done = max(thr_r * 1.0e-3, sdfc_EPS_FLOOR * 0.1);   // close enough to stop\n"
+                 "        if (phase == 3) {\n"
+                 "            extra++;\n"
+                 "            if (abs(d) < done) return t;\n"
+                 "            if (d < 0.0) { hi = t; dhi = d; if (side == -1) dlo *= 0.5; side = -1; }\n"
+                 "            else { lo = t; dlo = d; if (side == 1) dhi *= 0.5; side = 1; }\n"
+                 "            float w = hi - lo;\n"
+                 "            if (w < 1.0e-3 * sdfc_footprint * t || w <= 0.0 || extra >= 24) return lo;\n"
+                 "            float f = dlo / (dlo - dhi);\n"
+                 "            t = lo + w * (isnan(f) ? 0.5 : clamp(f, 0.001, 0.999));\n"
+                 "            continue;\n"
+                 "        }\n"
+                 "        if (phase == 2) {\n"
+                 "            extra++;\n"
+                 "            if (d < 0.0 && -d < done) return t;\n"
+                 "            if (d < 0.0) {\n"
+                 "                phase = 3; lo = t_prev; dlo = d_prev; hi = t; dhi = d; side = 0; extra = 0;\n"
+                 "                float f = dlo / (dlo - dhi);\n"
+                 "                t = lo + (hi - lo) * (isnan(f) ? 0.5 : clamp(f, 0.01, 0.99));\n"
+                 "                continue;\n"
+                 "            }\n"
+                 "            // a probe counts only when the balls free of surface cover it\n"
+                 "            bool covered = (d_prev + d) / sdfc_LIPSCHITZ >= (t - t_prev) * (1.0 - 1.0e-6);\n"
+                 "            bool closer = d < d_prev && t <= tmax && (covered || mode == 2);\n"
+                 "            if (closer && t >= tmax) return -1.0;\n"
+                 "            if (!closer || (extra >= 6 && !(d < thr_r))) {\n"
+                 "                if (mode == 1) return closer ? t : t_prev;\n"
+                 "                if (mode == 2) return -1.0;\n"
+                 "                if (closer) { t_prev = t; d_prev = d; }   // back to plain steps\n"
+                 "                phase = 1; omega = 1.0;\n"
+                 "                r_prev = d_prev / sdfc_LIPSCHITZ; step = r_prev;\n"
+                 "                t = t_prev + r_prev;\n"
+                 "                continue;\n"
+                 "            }\n"
+                 "            if (d < thr_r) mode = 1;\n"
+                 "            if (d < done || extra >= 6) return t;\n"
+                 "            sdfc_probe(d, t, t_prev, d_prev, tmax);\n"
+                 "            continue;\n"
+                 "        }\n"
+                 "        float r = abs(d) / sdfc_LIPSCHITZ;\n"
+                 "        if (step > r_prev * 1.000001 && (r + r_prev < step || d < 0.0)) {\n"
+                 "            // the balls do not overlap: back to the last safe point, plain steps\n"
+                 "            omega = 1.0; boost = false;\n"
+                 "            step = r_prev;\n"
+                 "            t = t_prev + r_prev;\n"
+                 "            continue;\n"
+                 "        }\n"
+                 "        if (d < 0.0 && -d < done) return t;   // on the surface, to rounding\n"
+                 "        if (d < 0.0) {   // a plain step landed inside: bisect\n"
+                 "            phase = 3; lo = t_prev; dlo = d_prev; hi = t; dhi = d; side = 0; extra = 0;\n"
+                 "            float f = dlo / (dlo - dhi);\n"
+                 "            t = lo + (hi - lo) * (isnan(f) ? 0.5 : clamp(f, 0.01, 0.99));\n"
+                 "            continue;\n"
+                 "        }\n"
+                 "        if (d < thr_r || (phase == 0 && d < thr)) {\n"
+                 "            mode = d < thr_r ? 1 : 0;\n"
+                 "            if (d < done) return t;\n"
+                 "            phase = 2; extra = 0;\n"
+                 "            sdfc_probe(d, t, t_prev, d_prev, tmax);\n"
+                 "            continue;\n"
+                 "        }\n"
+                 "        if (phase == 1 && d > thr) { phase = 0; refined = 0; }   // passed the silhouette\n"
+                 "        if (phase == 1) {\n"
+                 "            refined++;\n"
+                 "            if ((refined > 64 && d < d_prev) || (refined % 8 == 0 && d < d_prev)) {\n"
+                 "                mode = refined > 64 ? 2 : 0;   // look ahead again (the last time past 64)\n"
+                 "                phase = 2; extra = 0;\n"
+                 "                sdfc_probe(d, t, t_prev, d_prev, tmax);\n"
+                 "                continue;\n"
+                 "            }\n"
+                 "        }\n"
+                 "        if (steps >= sdfc_MAX_STEPS + (phase == 1 ? 64 : 0)) {\n"
+                 "            if (d < d_prev && d < 64.0 * thr) {   // out of steps: one last look ahead\n"
+                 "                mode = 2; phase = 2; extra = 0;\n"
+                 "                sdfc_probe(d, t, t_prev, d_prev, tmax);\n"
+                 "                continue;\n"
+                 "            }\n"
+                 "            return -1.0;\n"
+                 "        }\n"
+                 "        // a ray whose distance grows is leaving the geometry: longer, checked steps\n"
+                 "        float w = boost && d > d_prev ? max(omega, 1.8) : omega;\n"
+                 "        t_prev = t;\n"
+                 "        d_prev = d;\n"
+                 "        r_prev = r;\n"
+                 "        step = w * r;\n"
+                 "        t += step;\n"
+                 "        if (t > tmax) {\n"
+                 "            if (w > 1.0 && t_prev + r < tmax) { omega = 1.0; step = r; t = t_prev + r; }\n"
+                 "            else return -1.0;\n"
+                 "        }\n"
+                 "    }\n"
+                 "    return -1.0;\n"
+                 "}\n");
+}
+
 static void write_normal(GlslBuf *b, const RenderSettings *rs, const char *dist)
 {
     gbuf_puts(b, "// the normal: the gradient of the field by differences of step h, facing the viewer\n"
-                 "vec3 sdfc_normal(vec3 p, float h, vec3 view, bool inside) {\n");
+                 "vec3 sdfc_normal(vec3 p, float h, vec3 view, bool inside, out float glen) {\n");
     if (rs->normals == NORMALS_TETRA) {
         gbuf_printf(b, "    vec3 k0 = vec3(1.0, -1.0, -1.0);\n"
                        "    vec3 k1 = vec3(-1.0, -1.0, 1.0);\n"
@@ -241,12 +383,33 @@ static void write_normal(GlslBuf *b, const RenderSettings *rs, const char *dist)
     } else {
         if (rs->normals == NORMALS_DUAL)
             gbuf_puts(b, "    // (the CPU's exact derivatives have no GLSL form: central differences)\n");
-        gbuf_printf(b, "    vec3 g = vec3(%s(p + vec3(h, 0.0, 0.0)) - %s(p - vec3(h, 0.0, 0.0)),\n"
-                       "                  %s(p + vec3(0.0, h, 0.0)) - %s(p - vec3(0.0, h, 0.0)),\n"
-                       "                  %s(p + vec3(0.0, 0.0, h)) - %s(p - vec3(0.0, 0.0, h))) / (2.0 * h);\n",
-                    dist, dist, dist, dist, dist, dist);
+
+        /* render.c's gradients: where the field is far from linear across
+         * the step, smaller steps; then the smaller one-sided difference
+         * per axis (the CPU's double path; its float path takes dual
+         * numbers, which GLSL has not) */
+        gbuf_printf(b, "    vec3 fp, fm, g;\n"
+                       "    float bend = 0.0;\n"
+                       "    float hmin = 4.0e-5 * max(max(abs(p.x), abs(p.y)), max(abs(p.z), 1.0));\n"
+                       "    for (int k = 0; k < 4; k++) {\n"
+                       "        fp = vec3(%s(p + vec3(h, 0.0, 0.0)), %s(p + vec3(0.0, h, 0.0)), %s(p + vec3(0.0, 0.0, h)));\n"
+                       "        fm = vec3(%s(p - vec3(h, 0.0, 0.0)), %s(p - vec3(0.0, h, 0.0)), %s(p - vec3(0.0, 0.0, h)));\n"
+                       "        g = (fp - fm) / (2.0 * h);\n"
+                       "        vec3 b3 = abs(fp + fm) / (2.0 * h);   // 0 where f is linear across the step\n"
+                       "        bend = max(b3.x, max(b3.y, b3.z));\n"
+                       "        if (!(length(g) < 0.25 || bend > 0.02) || k == 3 || h / 8.0 < hmin) break;\n"
+                       "        h /= 8.0;\n"
+                       "    }\n"
+                       "    if (bend > 0.02) {   // a kink or a jump: the side the point is on\n"
+                       "        float f0 = %s(p);\n"
+                       "        vec3 gf = (fp - f0) / h;\n"
+                       "        vec3 gb = (f0 - fm) / h;\n"
+                       "        g = mix(gb, gf, step(abs(gf), abs(gb)));\n"
+                       "    }\n",
+                    dist, dist, dist, dist, dist, dist, dist);
     }
     gbuf_puts(b, "    float l = length(g);\n"
+                 "    glen = l > 0.0 && !isinf(l) ? l : 1.0;\n"
                  "    vec3 n = l > 0.0 && !isinf(l) ? g / l : view;\n"
                  "    return inside && dot(n, view) < 0.0 ? -n : n;\n"
                  "}\n");
@@ -255,7 +418,7 @@ static void write_normal(GlslBuf *b, const RenderSettings *rs, const char *dist)
 static void write_shadow(GlslBuf *b, const Scene *s, const char *dist)
 {
     gbuf_puts(b, "// how much of a light reaches o along l (0 or 1 hard, min(k d / t) soft)\n"
-                 "float sdfc_shadow(vec3 o, vec3 l, float tmax, float bias, float k, bool soft) {\n"
+                 "float sdfc_shadow(vec3 o, vec3 l, float tmax, float bias, float hit, float k, bool soft) {\n"
                  "    float vis = 1.0;\n");
     if (s->bounded)
         gbuf_puts(b, "    float t0;\n"
@@ -265,9 +428,10 @@ static void write_shadow(GlslBuf *b, const Scene *s, const char *dist)
         gbuf_puts(b, "    float t = bias;\n");
     gbuf_puts(b, "    if (!(t < tmax)) return 1.0;\n"
                  "    for (int i = 0; i < sdfc_MAX_STEPS; i++) {\n");
-    gbuf_printf(b, "        float d = %s(o + l * t) / sdfc_LIPSCHITZ;\n", dist);
-    gbuf_puts(b, "        if (isnan(d)) return vis;\n"
-                 "        if (d < 0.5 * bias) return 0.0;\n"
+    gbuf_printf(b, "        float f = %s(o + l * t);\n", dist);
+    gbuf_puts(b, "        float d = f / sdfc_LIPSCHITZ;\n"
+                 "        if (isnan(d)) return vis;\n"
+                 "        if (f < hit) return 0.0;   // blocked: half of what f rises over the offset\n"
                  "        if (soft) vis = min(vis, clamp(k * d / t, 0.0, 1.0));\n"
                  "        t += d;\n"
                  "        if (!(t < tmax)) break;\n"
@@ -309,7 +473,7 @@ static void write_default_surface(GlslBuf *b)
 static void write_shade(GlslBuf *b, const Scene *s, const RenderSettings *rs, const GlslSceneFns *fns)
 {
     gbuf_puts(b, "// the light leaving the hit p towards the viewer (view = -ray direction)\n"
-                 "vec3 sdfc_shade(vec3 p, vec3 n, vec3 view, float bias, sdfc_Surface m) {\n");
+                 "vec3 sdfc_shade(vec3 p, vec3 n, vec3 view, float bias, float glen, sdfc_Surface m) {\n");
     if (rs->ao > 0)
         gbuf_puts(b, "    vec3 col = sdfc_AMBIENT * m.color * sdfc_ao(p, n) + m.emission;\n");
     else
@@ -340,7 +504,7 @@ static void write_shade(GlslBuf *b, const Scene *s, const RenderSettings *rs, co
         }
         gbuf_puts(b, "    if (dot(n, l) > 0.0 && atten > 0.0) {\n");
         if (L->shadow != SHADOW_NONE)
-            gbuf_printf(b, "        vis = sdfc_shadow(p + n * bias, l, tmax, bias, %s, %s);\n",
+            gbuf_printf(b, "        vis = sdfc_shadow(p + n * bias, l, tmax, bias, 0.5 * bias * min(glen, 1.0), %s, %s);\n",
                         f1(L->shadow_k > 0 ? L->shadow_k : 16.0f).s,
                         L->shadow == SHADOW_SOFT ? "true" : "false");
         else
@@ -388,8 +552,9 @@ static void write_pixel(GlslBuf *b, const Scene *s, const RenderSettings *rs, co
                    "%svec3 view = -rd;\n"
                    "%sfloat ext = max(max(abs(p.x), abs(p.y)), max(abs(p.z), 1.0));\n"
                    "%sfloat bias = max(2.0 * max(sdfc_EPS * sdfc_footprint * t, sdfc_EPS_FLOOR), 1.0e-4 * ext);\n"
-                   "%svec3 n = sdfc_normal(p, max(0.5 * sdfc_footprint * t, 4.0e-5 * ext), view, %s);\n",
-                in, in, in, in, in, reflect ? "depth == 0 && sdfc_CAM_INSIDE" : "sdfc_CAM_INSIDE");
+                   "%sfloat glen;\n"
+                   "%svec3 n = sdfc_normal(p, max(0.5 * sdfc_footprint * t, 4.0e-5 * ext), view, %s, glen);\n",
+                in, in, in, in, in, in, reflect ? "depth == 0 && sdfc_CAM_INSIDE" : "sdfc_CAM_INSIDE");
     if (fns->surface) {
         gbuf_printf(b, "%ssdfc_Surface m = %s(p);\n", in, fns->surface);
     } else {
@@ -397,7 +562,7 @@ static void write_pixel(GlslBuf *b, const Scene *s, const RenderSettings *rs, co
         write_default_surface(b);
         gbuf_puts(b, ";\n");
     }
-    gbuf_printf(b, "%svec3 local = sdfc_shade(p, n, view, bias, m);\n", in);
+    gbuf_printf(b, "%svec3 local = sdfc_shade(p, n, view, bias, glen, m);\n", in);
     if (fog)
         gbuf_printf(b, "%sfloat f = exp(-%s * t);\n", in, f1(rs->fog).s);
     if (!reflect) {

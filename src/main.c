@@ -12,6 +12,7 @@
 #include "image.h"
 #include "render.h"
 #include "repl.h"
+#include "repl_probe.h"
 #include "scene.h"
 #include "sema.h"
 
@@ -47,6 +48,7 @@ typedef struct Options {
     int threads;
     bool stats, quiet;
     float eps, relax, max_dist;
+    float refine;               /* 0: the scene's; < 0: off */
     int max_steps;
     int normals;                /* -1: the scene's */
     bool double_precision;
@@ -74,12 +76,16 @@ static const char usage_text[] =
     "      --stats              print ray and evaluation counters to stderr\n"
     "      --quiet              no progress bar\n"
     "accuracy knobs:\n"
-    "      --eps E              hit when d < E x pixel footprint at t (default 0.5)\n"
-    "      --max-steps N        march step limit per ray (default 256)\n"
+    "      --eps E              near a surface when d < E x pixel footprint at t (default 0.5)\n"
+    "      --refine PX|off      silhouettes: a ray that comes within eps is refined until it\n"
+    "                           meets the surface to within PX pixels (default 0.01);\n"
+    "                           off: within eps is a hit\n"
+    "      --max-steps N        march step limit per ray (default 256, 64 more while refining)\n"
     "      --relax R            over-relaxation factor in [1, 2) (default 1)\n"
     "      --max-dist D         far limit along a ray (default 100)\n"
     "      --normals M          central | tetra | dual (default central)\n"
-    "      --double             march and evaluate in double precision (reference)\n"
+    "      --double             march and evaluate in double precision (automatic for a\n"
+    "                           scene so far from the origin that float runs out)\n"
     "\n"
     "exit status: 0 success, 1 scene errors, 2 bad command line, 3 input/output failure\n";
 
@@ -222,6 +228,9 @@ static Options parse_args(int argc, char **argv)
             o.quiet = true;
         } else if (is_option(a, "--eps")) {
             o.eps = parse_float("--eps", option_value(argc, argv, &i, "--eps"), 1e-6f, 1e3f);
+        } else if (is_option(a, "--refine")) {
+            const char *v = option_value(argc, argv, &i, "--refine");
+            o.refine = !strcmp(v, "off") ? -1.0f : parse_float("--refine", v, 1e-6f, 1e3f);
         } else if (is_option(a, "--max-steps")) {
             o.max_steps = parse_int("--max-steps", option_value(argc, argv, &i, "--max-steps"), 1, 1000000);
         } else if (is_option(a, "--relax")) {
@@ -309,6 +318,7 @@ static RenderSettings settings_with_overrides(const Scene *s, const Options *o)
     if (o->height) rs.height = o->height;
     if (o->eps > 0) rs.eps = o->eps;
     if (o->max_steps > 0) rs.max_steps = o->max_steps;
+    if (o->refine != 0) rs.refine = o->refine;
     if (o->relax > 0) rs.relax = o->relax;
     if (o->max_dist > 0) rs.max_dist = o->max_dist;
     if (o->normals >= 0) rs.normals = (NormalMethod)o->normals;
@@ -343,6 +353,32 @@ static double now_ms(void)
     return ts.tv_sec * 1e3 + ts.tv_nsec / 1e6;
 }
 
+/* A render whose plain step crossed the surface by more than the hit cone
+ * saw its field break the declared Lipschitz bound: one warning, at the
+ * source of the node that gives the distance where it first happened (the
+ * leaf :trace names), pointing to --check (docs/rendering.md). */
+static void warn_overshoot(Loaded *l, const RenderStats *st)
+{
+    if (st->overshoot == 0)
+        return;
+    Probe *pr = probe_new(l->scene);
+    float p[3] = { (float)st->overshoot_p[0], (float)st->overshoot_p[1], (float)st->overshoot_p[2] };
+    const Shape *leaf = probe_leaf_at(pr, p);
+    SrcLoc at = leaf ? (leaf->lit && leaf->lit->loc.file &&
+                        strncmp(leaf->lit->loc.file, "<stdlib>", 8) != 0 ? leaf->lit->loc : leaf->loc)
+                     : (SrcLoc){0};
+    diag_clear(l->diag);
+    diag_warning(l->diag, at,
+                 "the field broke its Lipschitz bound during the render: on %llu ray%s a step "
+                 "of d / %.3g crossed the surface by more than the hit threshold, first at "
+                 "[%.6g, %.6g, %.6g]; parts of the picture may be missing "
+                 "(sdfc --check suggests a .lipschitz() for it)",
+                 (unsigned long long)st->overshoot, st->overshoot == 1 ? "" : "s",
+                 l->scene->lipschitz >= 1 ? l->scene->lipschitz : 1.0, p[0], p[1], p[2]);
+    diag_print(l->diag, stderr);
+    probe_free(pr);
+}
+
 static int cmd_render(const Options *o, Loaded *l)
 {
     scene_compute_bounds(l->scene);     /* lets the renderer skip rays that miss the box */
@@ -364,6 +400,7 @@ static int cmd_render(const Options *o, Loaded *l)
         fprintf(stderr, "sdfc: cannot write '%s': %s\n", o->out, err);
         return EXIT_IO;
     }
+    warn_overshoot(l, &st);
     if (o->stats)
         render_stats_print(&st, stderr);
     return 0;

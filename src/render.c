@@ -9,25 +9,34 @@
  * a function of its own rays only, and the counters are integers, so the
  * image and the stats are the same for every thread count.
  *
- * Numerics (BRIEF §7):
+ * Numerics (docs/rendering.md, "Marching", where the guarantees are):
  *   - sphere tracing by relax * |d| / L, with the safe fallback of
  *     over-relaxed sphere tracing: when the ball at the new point and the
  *     ball at the previous point do not overlap (or the sign flipped), go
  *     back to the last safe point, take the plain step and stop relaxing;
- *   - hit when d < max(eps * footprint * t, eps_floor), footprint the pixel
- *     size at unit distance, 2 tan(fov/2) / H: RenderSettings.eps counts
- *     pixel footprints (the scene default 0.5 is half a pixel);
- *   - rays are clipped to the scene's bounding box (padded by the hit
- *     threshold at max_dist) when the scene is bounded: a ray that misses
- *     the box costs no evaluation;
- *   - a ray out of steps (rays.stuck) is shaded as a hit where it stopped
- *     when its last d is within 64 hit thresholds and not growing (grazing
- *     rays creeping along a floor), else as a miss;
+ *     a ray whose distance grows is relaxed by 1.8 under the same check;
+ *   - within the cone max(eps * footprint * t, eps_floor) of a surface
+ *     (footprint the pixel size at unit distance, 2 tan(fov/2) / H) a ray
+ *     is near it, not on it: probes along the secant, plain steps and the
+ *     sign change bisected decide, to the silhouette threshold
+ *     refine * footprint * t, whether the centre ray meets the surface
+ *     (the phases MARCH, REFINE, POLISH, BISECT below);
+ *   - rays are clipped to the scene's bounding box (padded by the cone at
+ *     max_dist) when the scene is bounded: a ray that misses the box costs
+ *     no evaluation;
+ *   - a ray out of steps looks ahead once more; if that fails it is stuck
+ *     (rays.stuck) and shaded as a hit where it stopped when its last d is
+ *     within 64 cones and not growing, else as a miss;
+ *   - a ray that starts inside a solid marches out of it, on -d;
  *   - a NaN distance ends the ray as a miss; normalize(0) falls back to
- *     facing the ray; every pixel is checked finite.
+ *     facing the ray; every pixel is checked finite;
+ *   - a scene whose coordinates outgrow float (needs_double) is marched
+ *     and shaded in double: every stage fills double point batches
+ *     (Ctx.xd..), evaluated by the float or the double tape.
  * Normals: central differences (6 evaluations), tetrahedron (4), or dual
  * numbers (tape_eval_grad: the exact derivative of the float code, one
- * evaluation), the step h = max(footprint(t) / 2, 4e-5 * max(1, |p|)).
+ * evaluation), the step h = max(footprint(t) / 2, 4e-5 * max(1, |p|));
+ * where the field is far from linear across h, dual numbers again.
  */
 #include "render.h"
 
@@ -128,10 +137,17 @@ static float pixel_footprint(const Camera *cam, int height)
     return (float)(2.0 * tan(fov * 3.14159265358979323846 / 360.0) / (height > 0 ? height : 1));
 }
 
+float render_footprint(const Camera *cam, int height) { return pixel_footprint(cam, height); }
+
 MarchParams march_params(const Scene *s, const RenderSettings *rs)
 {
     MarchParams mp;
-    mp.eps = (rs->eps > 0 ? rs->eps : 0.5f) * pixel_footprint(&s->camera, rs->height);
+    mp.footprint = pixel_footprint(&s->camera, rs->height);
+    float eps_px = rs->eps > 0 ? rs->eps : 0.5f;
+    mp.eps = eps_px * mp.footprint;
+    /* refine < 0: off (hit at the cone threshold); 0: the default 0.05 px */
+    float refine_px = rs->refine < 0 ? eps_px : rs->refine > 0 ? rs->refine : 0.01f;
+    mp.eps_refine = refine_px < eps_px ? refine_px * mp.footprint : 0.0f;
     mp.eps_floor = rs->eps_floor > 0 ? rs->eps_floor : 1e-5f;
     mp.relax = rs->relax >= 1 && rs->relax < 2 ? rs->relax : 1.0f;
     mp.max_dist = rs->max_dist > 0 ? rs->max_dist : 100.0f;
@@ -145,10 +161,31 @@ bool camera_inside(const Scene *s)
 {
     if (!s->dist)
         return false;
-    TapeScratch *scr = tape_scratch_new(s->dist);
-    float d = tape_eval1(s->dist, scr, s->camera.from[0], s->camera.from[1], s->camera.from[2]);
-    tape_scratch_free(scr);
+    double x = s->camera.from[0], y = s->camera.from[1], z = s->camera.from[2], d;
+    double *out[1] = { &d };
+    tape_eval_double(s->dist, &x, &y, &z, 1, out);
     return d < 0;
+}
+
+/* Whether float runs out for this scene: its coordinates are so large
+ * that one float ulp of them is more than 1/100 of a pixel at the nearest
+ * surface (the camera's distance to the scene).  Such a scene is marched
+ * and shaded in double (docs/rendering.md, "Far from the origin"). */
+static bool needs_double(const Scene *s, float footprint)
+{
+    double m = 1;
+    for (int i = 0; i < 3; i++) {
+        m = fmax(m, fabs((double)s->camera.from[i]));
+        if (s->bounded)
+            m = fmax(m, fmax(fabs((double)s->bounds_lo[i]), fabs((double)s->bounds_hi[i])));
+    }
+    double x = s->camera.from[0], y = s->camera.from[1], z = s->camera.from[2], d;
+    double *out[1] = { &d };
+    tape_eval_double(s->dist, &x, &y, &z, 1, out);
+    double near = fabs(d) / (s->lipschitz >= 1 ? s->lipschitz : 1.0);
+    if (!(near > 1e-3))
+        near = 1e-3;
+    return m * 0x1p-24 > 0.01 * footprint * near;
 }
 
 /* ---- per-thread context ------------------------------------------------------ */
@@ -156,8 +193,16 @@ bool camera_inside(const Scene *s)
 typedef struct Counters {
     uint64_t evals[EV_COUNT];
     uint64_t rays, steps, stuck;
+    uint64_t overshoot;                  /* plain steps that crossed the surface by > a pixel */
+    double overshoot_p[3];               /* the first such point */
     uint64_t *hist;                      /* primary rays by step count, max_steps + 1 bins */
 } Counters;
+
+/* Per ray of the primary packet of a tile, for the AOVs. */
+typedef struct PrimaryRec {
+    float depth[TILE * TILE], normal[TILE * TILE * 3], steps[TILE * TILE];
+    unsigned char stuck[TILE * TILE];
+} PrimaryRec;
 
 typedef struct Ctx {
     const Scene *scene;
@@ -165,13 +210,15 @@ typedef struct Ctx {
     const Tape *dist;
     MarchParams mp;
     float footprint;
+    bool dbl;                            /* evaluate in double (rs->double_precision or far scene) */
     bool clip;                           /* rays clipped to the box */
-    float box_lo[3], box_hi[3];
+    double box_lo[3], box_hi[3];
     TapeScratch *ds, *ms;
     Counters c;
-    float *x, *y, *z, *v;                /* point batch */
+    PrimaryRec *rec;                     /* NULL: no AOVs wanted */
+    float *x, *y, *z, *v;                /* float point batch */
     int cap;
-    double *xd, *yd, *zd, *vd;
+    double *xd, *yd, *zd, *vd;           /* the batch in double: every stage fills these */
     int capd;
 } Ctx;
 
@@ -203,12 +250,35 @@ static void ensure_points_d(Ctx *c, int n)
     c->capd = cap;
 }
 
-/* The distance at c->x/y/z[0..n) into c->v, counted under purpose. */
+/* The distance at c->xd/yd/zd[0..n) into c->vd, counted under purpose: in
+ * double when c->dbl, else on the float tape (points rounded to float). */
 static void eval_points(Ctx *c, int n, int purpose)
 {
-    float *out[1] = { c->v };
-    tape_eval(c->dist, c->ds, c->x, c->y, c->z, n, out);
+    if (n <= 0)
+        return;
+    if (c->dbl) {
+        double *outs[1] = { c->vd };
+        tape_eval_double(c->dist, c->xd, c->yd, c->zd, n, outs);
+    } else {
+        ensure_points(c, n);
+        for (int i = 0; i < n; i++) {
+            c->x[i] = (float)c->xd[i];
+            c->y[i] = (float)c->yd[i];
+            c->z[i] = (float)c->zd[i];
+        }
+        float *out[1] = { c->v };
+        tape_eval(c->dist, c->ds, c->x, c->y, c->z, n, out);
+        for (int i = 0; i < n; i++)
+            c->vd[i] = c->v[i];
+    }
     c->c.evals[purpose] += (uint64_t)n;
+}
+
+static void set_point(Ctx *c, int k, const double o[3], const float d[3], double t)
+{
+    c->xd[k] = o[0] + t * d[0];
+    c->yd[k] = o[1] + t * d[1];
+    c->zd[k] = o[2] + t * d[2];
 }
 
 static void ctx_init(Ctx *c, const Scene *s, const Tape *dist, const RenderSettings *rs,
@@ -219,17 +289,17 @@ static void ctx_init(Ctx *c, const Scene *s, const Tape *dist, const RenderSetti
     c->rs = rs;
     c->dist = dist;
     c->mp = *mp;
-    c->footprint = s ? pixel_footprint(&s->camera, rs ? rs->height : 1) : mp->eps;
+    c->footprint = mp->footprint > 0 ? mp->footprint : mp->eps;
     c->ds = tape_scratch_new(dist);
     if (s && s->has_material && s->mat)
         c->ms = tape_scratch_new(s->mat);
     if (s && s->bounded) {
-        float pad = fmaxf(mp->eps * mp->max_dist, mp->eps_floor) * 2.0f + 1e-4f;
+        double pad = fmax((double)mp->eps * mp->max_dist, mp->eps_floor) * 2.0 + 1e-4;
         c->clip = true;
         for (int i = 0; i < 3; i++) {
-            float ext = fmaxf(fabsf(s->bounds_lo[i]), fabsf(s->bounds_hi[i]));
-            c->box_lo[i] = s->bounds_lo[i] - pad - ext * 1e-5f;
-            c->box_hi[i] = s->bounds_hi[i] + pad + ext * 1e-5f;
+            double ext = fmax(fabs((double)s->bounds_lo[i]), fabs((double)s->bounds_hi[i]));
+            c->box_lo[i] = s->bounds_lo[i] - pad - ext * 1e-5;
+            c->box_hi[i] = s->bounds_hi[i] + pad + ext * 1e-5;
         }
     }
 }
@@ -247,10 +317,11 @@ static void ctx_free(Ctx *c)
     mem_free(c->zd);
     mem_free(c->vd);
     mem_free(c->c.hist);
+    mem_free(c->rec);
 }
 
 /* [t0, t1] of the ray inside the clip box; false when it misses. */
-static bool clip_ray(const Ctx *c, const float o[3], const float d[3], double *t0, double *t1)
+static bool clip_ray(const Ctx *c, const double o[3], const float d[3], double *t0, double *t1)
 {
     double lo = 0, hi = *t1;
     if (!c->clip) {
@@ -263,8 +334,8 @@ static bool clip_ray(const Ctx *c, const float o[3], const float d[3], double *t
                 return false;
             continue;
         }
-        double a = ((double)c->box_lo[i] - o[i]) / d[i];
-        double b = ((double)c->box_hi[i] - o[i]) / d[i];
+        double a = (c->box_lo[i] - o[i]) / d[i];
+        double b = (c->box_hi[i] - o[i]) / d[i];
         if (a > b) {
             double tmp = a;
             a = b;
@@ -284,71 +355,292 @@ static bool clip_ray(const Ctx *c, const float o[3], const float d[3], double *t
 
 typedef struct MarchOut {
     MarchOutcome outcome;
-    float t;
+    double t;
     int steps;
     float d;                             /* the last distance */
     float d_prev;                        /* the one before it */
+    bool overshoot;                      /* a plain step crossed the surface by > eps */
 } MarchOut;
+
+/* The phases of a ray (docs/rendering.md, "Marching"):
+ *   MARCH   sphere tracing, relaxed by omega, until d < the cone threshold;
+ *   REFINE  plain steps until d < the silhouette threshold (a hit) or d
+ *           grows past the cone again (the ray passed the silhouette: MARCH);
+ *   POLISH  from a hit at d > 0, secant probes ahead for the crossing;
+ *   BISECT  a bracket lo (d > 0), hi (d < 0) narrowed by regula falsi. */
+typedef enum { PH_MARCH, PH_REFINE, PH_POLISH, PH_BISECT } Phase;
+
+enum { POLISH_EVALS = 6, BISECT_EVALS = 24, REFINE_STEPS = 64 };
+
+/* The over-relaxation of a ray whose distance grows. */
+static const double BOOST = 1.8, GLIDE = 1.9;
+
+/* What a POLISH started from: a ray within the cone but not yet the
+ * silhouette threshold; a hit (depth only); the rescue at the step limit. */
+enum { POL_CONE, POL_HIT, POL_RESCUE };
 
 typedef struct RayState {
     double t, t_prev, r_prev, step, omega, tmax;
-    int steps;
+    double d_prev;                       /* distance at t_prev (MARCH/REFINE/POLISH) */
+    double lo, hi, d_lo, d_hi;           /* BISECT bracket */
+    int side;                            /* Illinois: which end moved last */
+    int steps, extra;                    /* evaluations; those of POLISH/BISECT */
+    int mode;                            /* POLISH: POL_CONE, POL_HIT or POL_RESCUE */
+    double sign;                         /* -1 when the ray started inside a solid */
+    int refine_steps;                    /* plain steps in REFINE */
+    bool no_boost;                       /* a relaxed step failed: plain steps from now on */
+    bool glide_failed;                   /* REFINE: the last glide failed, a plain step now */
+    Phase phase;
 } RayState;
 
-/* One step of the over-relaxed sphere tracer for a ray whose distance at
- * st->t is d; returns true when the ray is finished (outcome in out). */
+static double cone_thr(const MarchParams *mp, double t)
+{
+    return fmax(fmax((double)mp->eps * t, (double)mp->eps_floor), 1e-30);
+}
+
+static double refine_thr(const MarchParams *mp, double t)
+{
+    return fmax(fmax((double)mp->eps_refine * t, (double)mp->eps_floor), 1e-30);
+}
+
+/* Close enough to stop refining: a thousandth of the silhouette
+ * threshold, or a tenth of the absolute floor (float rounding). */
+static double done_thr(const MarchParams *mp, double t)
+{
+    return fmax(refine_thr(mp, t) * 1e-3, (double)mp->eps_floor * 0.1);
+}
+
+static bool finish(RayState *st, MarchOut *out, MarchOutcome oc, double t)
+{
+    out->outcome = oc;
+    out->t = t;
+    (void)st;
+    return true;
+}
+
+/* Starts the bracket [lo, hi] (d_lo > 0 > d_hi); the next point to look at
+ * is the regula-falsi estimate of the crossing. */
+static void start_bisect(RayState *st, double lo, double d_lo, double hi, double d_hi)
+{
+    st->phase = PH_BISECT;
+    st->lo = lo, st->d_lo = d_lo, st->hi = hi, st->d_hi = d_hi;
+    st->side = 0;
+    double f = d_lo / (d_lo - d_hi);
+    st->t = lo + (hi - lo) * (f == f ? fmin(fmax(f, 0.01), 0.99) : 0.5);
+}
+
+/* Looks ahead from st->t (distance d > 0) for the crossing, along the
+ * secant of the last two samples (exact for a plane, so a grazing ray does
+ * not creep): the next point to evaluate.  At least two safe steps, at
+ * most 256. */
+static void probe_ahead(const MarchParams *mp, RayState *st, double d)
+{
+    double r = d / mp->lipschitz, ahead = 2 * r;
+    if (st->d_prev > d && st->t > st->t_prev) {
+        double s = d * (st->t - st->t_prev) / (st->d_prev - d) * 1.05;
+        if (s > ahead)
+            ahead = s;
+    }
+    if (ahead > 256 * r)
+        ahead = 256 * r;
+    st->t_prev = st->t;
+    st->d_prev = d;
+    st->t += ahead;
+    if (st->t > st->tmax && st->t_prev < st->tmax)
+        st->t = st->tmax;                /* look at the end of the ray, not past it */
+}
+
+/* Starts POLISH in the given mode from st->t, where the distance is d. */
+static bool start_polish(const MarchParams *mp, RayState *st, double d, int mode, MarchOut *out)
+{
+    if (d < done_thr(mp, st->t))
+        return finish(st, out, MARCH_HIT, st->t);
+    st->phase = PH_POLISH;
+    st->mode = mode;
+    st->extra = 0;
+    probe_ahead(mp, st, d);
+    return false;
+}
+
+/* Back to plain steps from (t_prev, d_prev): a probe found nothing closer. */
+static bool resume_refine(const MarchParams *mp, RayState *st, double t, double d)
+{
+    st->phase = PH_REFINE;
+    st->omega = 1;
+    st->t_prev = t;
+    st->d_prev = d;
+    st->r_prev = d / mp->lipschitz;
+    st->step = st->r_prev;
+    st->t = t + st->r_prev;
+    return false;
+}
+
+static bool polish_update(const MarchParams *mp, RayState *st, double d, MarchOut *out)
+{
+    st->extra++;
+    if (d < 0 && -d < done_thr(mp, st->t))
+        return finish(st, out, MARCH_HIT, st->t);      /* on the surface, to rounding */
+    if (d < 0) {                         /* crossed: bracket it */
+        start_bisect(st, st->t_prev, st->d_prev, st->t, d);
+        return false;
+    }
+    /* The probe may have leapt over a feature thinner than its step: it
+     * counts only when the balls free of surface around the two points
+     * cover the step (as for over-relaxation).  The rescue at the step
+     * limit is a best guess either way. */
+    bool covered = (st->d_prev + d) / mp->lipschitz >= (st->t - st->t_prev) * (1 - 1e-6);
+    bool closer = d < st->d_prev && st->t <= st->tmax && (covered || st->mode == POL_RESCUE);
+    if (closer && st->t >= st->tmax)
+        /* the probe reached the end of the ray still outside and closing
+         * in: the crossing lies beyond max_dist */
+        return finish(st, out, MARCH_MISS_FAR, st->tmax);
+    if (!closer) {
+        /* nothing ahead: a hit stays where it was; a cone candidate creeps
+         * on by plain steps; the rescue at the step limit gives up */
+        if (st->mode == POL_CONE)
+            return resume_refine(mp, st, st->t_prev, st->d_prev);
+        return finish(st, out, st->mode == POL_HIT ? MARCH_HIT : MARCH_MISS_STEPS, st->t_prev);
+    }
+    if (d < refine_thr(mp, st->t))
+        st->mode = POL_HIT;              /* within the silhouette threshold: a hit */
+    if (d < done_thr(mp, st->t))
+        return finish(st, out, MARCH_HIT, st->t);
+    if (st->extra >= POLISH_EVALS) {
+        if (st->mode == POL_CONE)
+            return resume_refine(mp, st, st->t, d);
+        return finish(st, out, st->mode == POL_HIT ? MARCH_HIT : MARCH_MISS_STEPS, st->t);
+    }
+    probe_ahead(mp, st, d);
+    return false;
+}
+
+static bool bisect_update(const MarchParams *mp, RayState *st, double d, MarchOut *out)
+{
+    st->extra++;
+    if (fabs(d) < done_thr(mp, st->t))
+        return finish(st, out, MARCH_HIT, st->t);
+    if (d < 0) {
+        st->hi = st->t, st->d_hi = d;
+        if (st->side == -1)
+            st->d_lo *= 0.5;             /* Illinois: keep the estimate moving */
+        st->side = -1;
+    } else {
+        st->lo = st->t, st->d_lo = d;
+        if (st->side == 1)
+            st->d_hi *= 0.5;
+        st->side = 1;
+    }
+    double width = st->hi - st->lo;
+    if (width < 1e-3 * (double)mp->footprint * st->t || width <= 0 || st->extra >= BISECT_EVALS)
+        return finish(st, out, MARCH_HIT, st->lo);
+    double f = st->d_lo / (st->d_lo - st->d_hi);
+    st->t = st->lo + width * (f == f ? fmin(fmax(f, 0.001), 0.999) : 0.5);
+    return false;
+}
+
+/* One evaluation's update of a ray whose distance at st->t is d; returns
+ * true when the ray is finished (outcome in out). */
 static bool march_update(const MarchParams *mp, RayState *st, double d, MarchOut *out)
 {
     st->steps++;
+    if (d != d)                          /* NaN: nothing sensible to follow */
+        return finish(st, out, MARCH_MISS_FAR, st->t);
+    if (st->steps == 1 && d < 0)
+        st->sign = -1;                   /* the ray starts inside a solid: march out of it */
+    d *= st->sign;
     out->d_prev = out->d;
     out->d = (float)d;
-    if (d != d) {                        /* NaN: nothing sensible to follow */
-        out->outcome = MARCH_MISS_FAR;
-        out->t = (float)st->t;
-        return true;
-    }
+    if (st->phase == PH_POLISH)
+        return polish_update(mp, st, d, out);
+    if (st->phase == PH_BISECT)
+        return bisect_update(mp, st, d, out);
     double r = fabs(d) / mp->lipschitz;
-    bool relaxed = st->omega > 1 && st->step > 0;
+    bool relaxed = st->step > st->r_prev * (1 + 1e-12);
     if (relaxed && (r + st->r_prev < st->step || d < 0)) {
-        /* the balls do not overlap: back to the last safe point, plain step */
-        st->omega = 1;
+        /* the balls do not overlap: back to the last safe point, plain step
+         * (while refining, for this step only) */
+        if (st->phase == PH_REFINE) {
+            st->glide_failed = true;
+        } else {
+            st->omega = 1;
+            st->no_boost = true;
+        }
         st->step = st->r_prev;
         st->t = st->t_prev + st->r_prev;
+    } else if (d < 0 && -d < done_thr(mp, st->t)) {
+        return finish(st, out, MARCH_HIT, st->t);      /* on the surface, to rounding */
+    } else if (d < 0) {
+        /* a plain step from t_prev (d > 0) landed inside: the crossing is
+         * in between.  Deeper than the cone means the field broke its bound. */
+        if (-d > cone_thr(mp, st->t) * mp->lipschitz)
+            out->overshoot = true;
+        start_bisect(st, st->t_prev, st->d_prev, st->t, d);
+        return false;
     } else {
-        double thr = fmax(fmax((double)mp->eps * st->t, (double)mp->eps_floor), 1e-30);
-        if (d < thr) {
-            out->outcome = MARCH_HIT;
-            out->t = (float)st->t;
-            return true;
+        double thr = cone_thr(mp, st->t);
+        if (d < thr && mp->eps_refine <= 0)
+            return finish(st, out, MARCH_HIT, st->t);
+        if (d < refine_thr(mp, st->t))
+            return start_polish(mp, st, d, POL_HIT, out);
+        if (st->phase == PH_MARCH && d < thr)
+            return start_polish(mp, st, d, POL_CONE, out);
+        if (st->phase == PH_REFINE && d > thr) {
+            st->phase = PH_MARCH;        /* passed the silhouette: march on */
+            st->refine_steps = 0;
         }
+        if (st->phase == PH_REFINE) {
+            if (++st->refine_steps % 8 == 0 && d < st->d_prev)
+                /* creeping along a surface at a grazing angle: look ahead
+                 * along the secant again */
+                return start_polish(mp, st, d, POL_CONE, out);
+        }
+        if (st->steps >= mp->max_steps + (st->phase == PH_REFINE ? REFINE_STEPS : 0)) {
+            /* Out of steps (a grazing ray creeping along a floor): one
+             * last look ahead along the secant of the last two samples when
+             * the ray is closing in on a surface; a crossing found there is
+             * a hit, else the ray is stuck. */
+            if (mp->eps_refine > 0 && d < st->d_prev && d < 64.0 * thr)
+                return start_polish(mp, st, d, POL_RESCUE, out);
+            return finish(st, out, MARCH_MISS_STEPS, st->t);
+        }
+        /* a ray whose distance grows is leaving the geometry (a ray above
+         * the horizon, parallel to a floor): longer steps, checked as
+         * over-relaxed ones are, until a check fails */
+        double omega = st->omega;
+        if (!st->no_boost && d > st->d_prev && omega < BOOST)
+            omega = BOOST;
+        /* refining beside a silhouette, where d hardly changes from step to
+         * step (a ray passing a surface closely): glide, relaxed by 1.9
+         * under the same check, a failed check costing one plain step */
+        if (st->phase == PH_REFINE && !st->glide_failed && d >= 0.8 * st->d_prev)
+            omega = fmax(omega, GLIDE);
+        st->glide_failed = false;
         st->t_prev = st->t;
+        st->d_prev = d;
         st->r_prev = r;
-        st->step = st->omega * r;
+        st->step = omega * r;
         st->t += st->step;
         if (st->t > st->tmax) {
-            if (st->omega > 1 && st->t_prev + r < st->tmax) {
+            if (omega > 1 && st->t_prev + r < st->tmax) {
                 st->omega = 1;           /* do not leap over the end unchecked */
                 st->step = r;
                 st->t = st->t_prev + r;
             } else {
-                out->outcome = MARCH_MISS_FAR;
-                out->t = (float)st->tmax;
-                return true;
+                return finish(st, out, MARCH_MISS_FAR, st->tmax);
             }
         }
+        return false;
     }
-    if (st->steps >= mp->max_steps) {
-        out->outcome = MARCH_MISS_STEPS;
-        out->t = (float)st->t;
-        return true;
-    }
+    if (st->steps >= mp->max_steps)
+        return finish(st, out, MARCH_MISS_STEPS, st->t);
     return false;
 }
 
-/* Marches n rays (o, d: 3n floats; tmax per ray or NULL for max_dist) as
- * one packet.  trace (single rays) records up to max_trace steps. */
-static void march_packet(Ctx *c, const MarchParams *mp, int n, const float *o, const float *d,
-                         const float *tmax, int purpose, bool in_double, MarchOut *out,
+/* Marches n rays (o: 3n doubles, d: 3n floats; tmax per ray or NULL for
+ * max_dist) as one packet.  trace (single rays) records up to max_trace
+ * steps. */
+static void march_packet(Ctx *c, const MarchParams *mp, int n, const double *o, const float *d,
+                         const float *tmax, int purpose, MarchOut *out,
                          MarchStep *trace, int max_trace)
 {
     RayState *st = mem_alloc((size_t)n * sizeof *st);
@@ -356,54 +648,40 @@ static void march_packet(Ctx *c, const MarchParams *mp, int n, const float *o, c
     int nact = 0;
     for (int i = 0; i < n; i++) {
         double t0 = 0, t1 = tmax ? tmax[i] : mp->max_dist;
-        out[i].steps = 0;
+        memset(&out[i], 0, sizeof out[i]);
         out[i].d = out[i].d_prev = INFINITY;
         if (!clip_ray(c, o + 3 * i, d + 3 * i, &t0, &t1)) {
             out[i].outcome = MARCH_MISS_FAR;
             out[i].t = tmax ? tmax[i] : mp->max_dist;
             continue;
         }
+        memset(&st[i], 0, sizeof st[i]);
         st[i].t = st[i].t_prev = t0;
-        st[i].r_prev = st[i].step = 0;
+        st[i].d_prev = INFINITY;
         st[i].omega = mp->relax;
         st[i].tmax = t1;
-        st[i].steps = 0;
+        st[i].phase = PH_MARCH;
+        st[i].sign = 1;
         act[nact++] = i;
     }
     while (nact > 0) {
-        if (in_double) {
-            ensure_points_d(c, nact);
-            for (int k = 0; k < nact; k++) {
-                int i = act[k];
-                c->xd[k] = o[3 * i] + st[i].t * d[3 * i];
-                c->yd[k] = o[3 * i + 1] + st[i].t * d[3 * i + 1];
-                c->zd[k] = o[3 * i + 2] + st[i].t * d[3 * i + 2];
-            }
-            double *outs[1] = { c->vd };
-            tape_eval_double(c->dist, c->xd, c->yd, c->zd, nact, outs);
-            c->c.evals[purpose] += (uint64_t)nact;
-        } else {
-            ensure_points(c, nact);
-            for (int k = 0; k < nact; k++) {
-                int i = act[k];
-                c->x[k] = (float)(o[3 * i] + st[i].t * d[3 * i]);
-                c->y[k] = (float)(o[3 * i + 1] + st[i].t * d[3 * i + 1]);
-                c->z[k] = (float)(o[3 * i + 2] + st[i].t * d[3 * i + 2]);
-            }
-            eval_points(c, nact, purpose);
-        }
+        ensure_points_d(c, nact);
+        for (int k = 0; k < nact; k++)
+            set_point(c, k, o + 3 * act[k], d + 3 * act[k], st[act[k]].t);
+        eval_points(c, nact, purpose);
         int keep = 0;
         for (int k = 0; k < nact; k++) {
             int i = act[k];
-            double dv = in_double ? c->vd[k] : (double)c->v[k];
+            double dv = c->vd[k];
             if (trace && st[i].steps < max_trace) {
                 trace[st[i].steps].t = (float)st[i].t;
                 trace[st[i].steps].d = (float)dv;
             }
-            if (march_update(mp, &st[i], dv, &out[i]))
+            if (march_update(mp, &st[i], dv, &out[i])) {
                 out[i].steps = st[i].steps;
-            else
+            } else {
                 act[keep++] = i;
+            }
         }
         nact = keep;
     }
@@ -415,18 +693,28 @@ static void march_packet(Ctx *c, const MarchParams *mp, int n, const float *o, c
 
 static const float tetra_k[4][3] = { { 1, -1, -1 }, { -1, -1, 1 }, { -1, 1, -1 }, { 1, 1, 1 } };
 
-/* Gradients at n points p (3n) with steps h (n), into g (3n). */
-static void gradients(Ctx *c, int n, const float *p, const float *h, NormalMethod nm,
-                      int purpose, float *g)
+/* The smallest difference step that rounding allows at p. */
+static double step_floor(const Ctx *c, const double p[3])
+{
+    double ext = fmax(fmax(fabs(p[0]), fabs(p[1])), fmax(fabs(p[2]), 1.0));
+    return (c->dbl ? 0x1p-44 : 4e-5) * ext;
+}
+
+/* Gradients at n points p (3n) with steps h (n), into g (3n).  nl (n, or
+ * NULL): how far the field is from linear across the step, |f(p + h e) +
+ * f(p - h e)| / 2h at its largest (f(p) ~ 0 on a hit): near 0 on a smooth
+ * surface, near 1 where the step straddles a plate or a crease. */
+static void gradients_once(Ctx *c, int n, const double *p, const double *h, NormalMethod nm,
+                           int purpose, float *g, float *nl)
 {
     if (n == 0)
         return;
-    if (nm == NORMALS_DUAL) {
+    if (nm == NORMALS_DUAL && !c->dbl) {
         ensure_points(c, 4 * n);
         for (int i = 0; i < n; i++) {
-            c->x[i] = p[3 * i];
-            c->y[i] = p[3 * i + 1];
-            c->z[i] = p[3 * i + 2];
+            c->x[i] = (float)p[3 * i];
+            c->y[i] = (float)p[3 * i + 1];
+            c->z[i] = (float)p[3 * i + 2];
         }
         float *gx = c->v + n, *gy = c->v + 2 * n, *gz = c->v + 3 * n;
         tape_eval_grad(c->dist, c->ds, c->x, c->y, c->z, n, NULL, gx, gy, gz);
@@ -435,38 +723,141 @@ static void gradients(Ctx *c, int n, const float *p, const float *h, NormalMetho
             g[3 * i] = gx[i];
             g[3 * i + 1] = gy[i];
             g[3 * i + 2] = gz[i];
+            if (nl)
+                nl[i] = 0;
         }
         return;
     }
+    /* dual numbers have no double evaluator: central differences there */
     int per = nm == NORMALS_TETRA ? 4 : 6;
-    ensure_points(c, per * n);
+    ensure_points_d(c, per * n);
     for (int i = 0; i < n; i++) {
         for (int k = 0; k < per; k++) {
-            float off[3];
+            double off[3];
             if (per == 4) {
                 for (int a = 0; a < 3; a++)
                     off[a] = tetra_k[k][a] * h[i];
             } else {
                 for (int a = 0; a < 3; a++)
-                    off[a] = a == k / 2 ? (k % 2 ? -h[i] : h[i]) : 0.0f;
+                    off[a] = a == k / 2 ? (k % 2 ? -h[i] : h[i]) : 0.0;
             }
-            c->x[per * i + k] = p[3 * i] + off[0];
-            c->y[per * i + k] = p[3 * i + 1] + off[1];
-            c->z[per * i + k] = p[3 * i + 2] + off[2];
+            c->xd[per * i + k] = p[3 * i] + off[0];
+            c->yd[per * i + k] = p[3 * i + 1] + off[1];
+            c->zd[per * i + k] = p[3 * i + 2] + off[2];
         }
     }
     eval_points(c, per * n, purpose);
     for (int i = 0; i < n; i++) {
-        const float *v = c->v + per * i;
+        const double *v = c->vd + per * i;
+        double bend = 0;
         if (per == 4) {
             for (int a = 0; a < 3; a++)
-                g[3 * i + a] = (tetra_k[0][a] * v[0] + tetra_k[1][a] * v[1] +
-                                tetra_k[2][a] * v[2] + tetra_k[3][a] * v[3]) / (4 * h[i]);
+                g[3 * i + a] = (float)((tetra_k[0][a] * v[0] + tetra_k[1][a] * v[1] +
+                                        tetra_k[2][a] * v[2] + tetra_k[3][a] * v[3]) / (4 * h[i]));
+            bend = fabs(v[0] + v[1] + v[2] + v[3]) / (4 * h[i]);
         } else {
-            for (int a = 0; a < 3; a++)
-                g[3 * i + a] = (v[2 * a] - v[2 * a + 1]) / (2 * h[i]);
+            for (int a = 0; a < 3; a++) {
+                g[3 * i + a] = (float)((v[2 * a] - v[2 * a + 1]) / (2 * h[i]));
+                bend = fmax(bend, fabs(v[2 * a] + v[2 * a + 1]) / (2 * h[i]));
+            }
+        }
+        if (nl)
+            nl[i] = (float)bend;
+    }
+}
+
+/* Where a kink or a jump stays under the step however small: per axis the
+ * smaller of the two one-sided differences, the slope on the side the
+ * point is on (what dual numbers give, without them). */
+static void gradients_one_sided(Ctx *c, int n, const double *p, const double *h, int purpose,
+                                float *g)
+{
+    if (n == 0)
+        return;
+    ensure_points_d(c, 7 * n);
+    for (int i = 0; i < n; i++)
+        for (int k = 0; k < 7; k++) {
+            double off[3] = { 0, 0, 0 };
+            if (k > 0)
+                off[(k - 1) / 2] = (k - 1) % 2 ? -h[i] : h[i];
+            c->xd[7 * i + k] = p[3 * i] + off[0];
+            c->yd[7 * i + k] = p[3 * i + 1] + off[1];
+            c->zd[7 * i + k] = p[3 * i + 2] + off[2];
+        }
+    eval_points(c, 7 * n, purpose);
+    for (int i = 0; i < n; i++) {
+        const double *v = c->vd + 7 * i;
+        for (int a = 0; a < 3; a++) {
+            double fwd = (v[1 + 2 * a] - v[0]) / h[i], bwd = (v[0] - v[2 + 2 * a]) / h[i];
+            g[3 * i + a] = (float)(fabs(fwd) <= fabs(bwd) ? fwd : bwd);
         }
     }
+}
+
+/* Gradients, and on thin features a second look: where the field is far
+ * from linear across the difference step (by more than 0.02: a surface
+ * curved within a few steps, a crease, a field with a kink at its surface,
+ * or a step that straddles a plate thinner than itself, so that both sides
+ * see the far face) or the gradient comes out far below 1, the gradient is
+ * taken again by dual numbers (the exact derivative of the branch the point
+ * is on; one evaluation).  In double, which has no dual evaluator, the
+ * step shrinks by 8 instead (down to the rounding floor), at most three
+ * times, and where the field is still far from linear (a kink or a jump)
+ * the one-sided differences decide (as the GLSL backend does). */
+static void gradients(Ctx *c, int n, const double *p, const double *h, NormalMethod nm,
+                      int purpose, float *g)
+{
+    if (n == 0)
+        return;
+    float *nl = mem_alloc((size_t)n * sizeof *nl);
+    gradients_once(c, n, p, h, nm, purpose, g, nl);
+    int *idx = mem_alloc((size_t)n * sizeof *idx);
+    double *rp = mem_alloc((size_t)n * 3 * sizeof *rp), *rh = mem_alloc((size_t)n * sizeof *rh);
+    double *hcur = mem_alloc((size_t)n * sizeof *hcur);
+    float *rg = mem_alloc((size_t)n * 3 * sizeof *rg), *rnl = mem_alloc((size_t)n * sizeof *rnl);
+    memcpy(hcur, h, (size_t)n * sizeof *hcur);
+    bool dual = nm == NORMALS_DUAL && !c->dbl;
+    for (int round = 0; round < (c->dbl ? 3 : 1) && !dual; round++) {
+        int m = 0;
+        for (int i = 0; i < n; i++) {
+            const float *gi = g + 3 * i;
+            float len = sqrtf(gi[0] * gi[0] + gi[1] * gi[1] + gi[2] * gi[2]);
+            double hn = hcur[i] / 8;
+            if ((len < 0.25f || nl[i] > 0.02f) && (!c->dbl || hn >= step_floor(c, p + 3 * i))) {
+                idx[m] = i;
+                memcpy(rp + 3 * m, p + 3 * i, 3 * sizeof(double));
+                rh[m] = hcur[i] = hn;
+                m++;
+            }
+        }
+        if (m == 0)
+            break;
+        gradients_once(c, m, rp, rh, c->dbl ? nm : NORMALS_DUAL, purpose, rg, rnl);
+        for (int k = 0; k < m; k++) {
+            memcpy(g + 3 * idx[k], rg + 3 * k, 3 * sizeof(float));
+            nl[idx[k]] = rnl[k];
+        }
+    }
+    if (c->dbl && !dual) {
+        int m = 0;
+        for (int i = 0; i < n; i++)
+            if (nl[i] > 0.02f) {
+                idx[m] = i;
+                memcpy(rp + 3 * m, p + 3 * i, 3 * sizeof(double));
+                rh[m] = hcur[i];
+                m++;
+            }
+        gradients_one_sided(c, m, rp, rh, purpose, rg);
+        for (int k = 0; k < m; k++)
+            memcpy(g + 3 * idx[k], rg + 3 * k, 3 * sizeof(float));
+    }
+    mem_free(nl);
+    mem_free(idx);
+    mem_free(rp);
+    mem_free(rh);
+    mem_free(hcur);
+    mem_free(rg);
+    mem_free(rnl);
 }
 
 void field_gradient(const Tape *dist, TapeScratch *scratch, const float p[3],
@@ -478,18 +869,21 @@ void field_gradient(const Tape *dist, TapeScratch *scratch, const float p[3],
     c.dist = dist;
     c.ds = scratch;
     c.mp = mp;
-    float hh = h > 0 ? h : 1e-4f;
-    gradients(&c, 1, p, &hh, nm, EV_NORMAL, grad);
+    double hh = h > 0 ? h : 1e-4, pd[3] = { p[0], p[1], p[2] };
+    gradients_once(&c, 1, pd, &hh, nm, EV_NORMAL, grad, NULL);
     mem_free(c.x);
     mem_free(c.y);
     mem_free(c.z);
     mem_free(c.v);
+    mem_free(c.xd);
+    mem_free(c.yd);
+    mem_free(c.zd);
+    mem_free(c.vd);
 }
 
-static float normal_step(const Ctx *c, float t, const float p[3])
+static double normal_step(const Ctx *c, double t, const double p[3])
 {
-    float ext = fmaxf(fmaxf(fabsf(p[0]), fabsf(p[1])), fmaxf(fabsf(p[2]), 1.0f));
-    return fmaxf(0.5f * c->footprint * t, 4e-5f * ext);
+    return fmax(0.5 * c->footprint * t, step_floor(c, p));
 }
 
 MarchResult march_ray(const Tape *dist, TapeScratch *scratch, const MarchParams *mp,
@@ -501,22 +895,27 @@ MarchResult march_ray(const Tape *dist, TapeScratch *scratch, const MarchParams 
     c.dist = dist;
     c.ds = scratch;
     c.mp = *mp;
-    c.footprint = mp->eps;
+    c.footprint = mp->footprint > 0 ? mp->footprint : mp->eps;
     float d[3] = { dir[0], dir[1], dir[2] };
     const float fz[3] = { 0, 0, 1 };
     normalize_or(d, fz);
+    double od[3] = { o[0], o[1], o[2] };
     MarchOut mo;
-    march_packet(&c, mp, 1, o, d, NULL, EV_PRIMARY, false, &mo, trace, max_trace);
+    march_packet(&c, mp, 1, od, d, NULL, EV_PRIMARY, &mo, trace, max_trace);
     MarchResult r;
     memset(&r, 0, sizeof r);
     r.outcome = mo.outcome;
-    r.t = mo.t;
+    r.t = (float)mo.t;
     r.steps = mo.steps;
-    for (int i = 0; i < 3; i++)
-        r.p[i] = (float)(o[i] + (double)mo.t * d[i]);
+    double pd[3];
+    for (int i = 0; i < 3; i++) {
+        pd[i] = od[i] + mo.t * d[i];
+        r.p[i] = (float)pd[i];
+    }
     if (mo.outcome == MARCH_HIT) {
-        float h = normal_step(&c, mo.t, r.p), g[3];
-        gradients(&c, 1, r.p, &h, nm, EV_NORMAL, g);
+        double h = normal_step(&c, mo.t, pd);
+        float g[3];
+        gradients(&c, 1, pd, &h, nm, EV_NORMAL, g);
         float back[3] = { -d[0], -d[1], -d[2] };
         normalize_or(g, back);
         memcpy(r.n, g, sizeof g);
@@ -536,9 +935,12 @@ MarchResult march_ray(const Tape *dist, TapeScratch *scratch, const MarchParams 
 
 /* Visibility of a light from n points (origins o, directions l towards the
  * light, tmax the distance to it): 0 or 1 for hard shadows, the penumbra
- * min(k d / t) for soft ones.  bias: the start offset per point. */
-static void shadow_packet(Ctx *c, const Light *light, int n, const float *o, const float *l,
-                          const float *tmax, const float *bias, float *vis)
+ * min(k d / t) for soft ones.  bias: the start offset per point; hit: the
+ * field value below which the ray is blocked, half of what the field
+ * rises over the offset (bias |grad f|, so that a field whose slope is
+ * below 1 does not shadow its own surface). */
+static void shadow_packet(Ctx *c, const Light *light, int n, const double *o, const float *l,
+                          const float *tmax, const float *bias, const float *hit, float *vis)
 {
     RayState *st = mem_alloc((size_t)n * sizeof *st);
     int *act = mem_alloc((size_t)n * sizeof *act);
@@ -558,22 +960,18 @@ static void shadow_packet(Ctx *c, const Light *light, int n, const float *o, con
     bool soft = light->shadow == SHADOW_SOFT;
     float k = light->shadow_k > 0 ? light->shadow_k : 16.0f;
     while (nact > 0) {
-        ensure_points(c, nact);
-        for (int j = 0; j < nact; j++) {
-            int i = act[j];
-            c->x[j] = (float)(o[3 * i] + st[i].t * l[3 * i]);
-            c->y[j] = (float)(o[3 * i + 1] + st[i].t * l[3 * i + 1]);
-            c->z[j] = (float)(o[3 * i + 2] + st[i].t * l[3 * i + 2]);
-        }
+        ensure_points_d(c, nact);
+        for (int j = 0; j < nact; j++)
+            set_point(c, j, o + 3 * act[j], l + 3 * act[j], st[act[j]].t);
         eval_points(c, nact, EV_SHADOW);
         int keep = 0;
         for (int j = 0; j < nact; j++) {
             int i = act[j];
-            float d = c->v[j] / mp->lipschitz;
+            float f = (float)c->vd[j], d = f / mp->lipschitz;
             st[i].steps++;
             if (d != d)
                 continue;                /* NaN: leave the point lit */
-            if (d < 0.5f * bias[i]) {
+            if (f < hit[i]) {
                 vis[i] = 0.0f;
                 continue;
             }
@@ -591,33 +989,32 @@ static void shadow_packet(Ctx *c, const Light *light, int n, const float *o, con
 
 typedef struct Hit {
     int ray;                             /* index in the batch */
-    float t, p[3], n[3], view[3];        /* view: towards the eye (-dir) */
+    double t, p[3];                      /* double: far scenes keep their precision */
+    float n[3], view[3];                 /* view: towards the eye (-dir) */
     float bias;                          /* offset for secondary rays */
+    float glen;                          /* |grad f| at the hit */
     Material m;
 } Hit;
 
-static void shade_batch(Ctx *c, int n, const float *o, const float *d, int depth, float *rgb);
+static void shade_batch(Ctx *c, int n, const double *o, const float *d, int depth, float *rgb);
 
 /* Ambient occlusion of the hits, N samples along the normal. */
 static void ambient_occlusion(Ctx *c, Hit *hits, int nh, float *ao)
 {
     int ns = c->rs->ao;
     float radius = c->rs->ao_radius > 0 ? c->rs->ao_radius : 0.5f;
-    ensure_points(c, nh);
+    ensure_points_d(c, nh);
     float wsum = 0;
     for (int i = 0; i < nh; i++)
         ao[i] = 0;
     for (int s = 1; s <= ns; s++) {
         float hs = radius * (float)s / (float)ns, w = 1.0f / (float)s;
         wsum += w;
-        for (int i = 0; i < nh; i++) {
-            c->x[i] = hits[i].p[0] + hits[i].n[0] * hs;
-            c->y[i] = hits[i].p[1] + hits[i].n[1] * hs;
-            c->z[i] = hits[i].p[2] + hits[i].n[2] * hs;
-        }
+        for (int i = 0; i < nh; i++)
+            set_point(c, i, hits[i].p, hits[i].n, hs);
         eval_points(c, nh, EV_AO);
         for (int i = 0; i < nh; i++) {
-            float dd = c->v[i] / c->mp.lipschitz;
+            float dd = (float)(c->vd[i] / c->mp.lipschitz);
             float occ = dd == dd ? clampf((hs - dd) / hs, 0.0f, 1.0f) : 0.0f;
             ao[i] += w * occ;
         }
@@ -637,7 +1034,7 @@ static void light_hits(Ctx *c, const Light *light, Hit *hits, int nh, float *rgb
         float *l = L + 3 * i;
         if (light->kind == LIGHT_POINT) {
             for (int a = 0; a < 3; a++)
-                l[a] = light->pos[a] - hits[i].p[a];
+                l[a] = (float)((double)light->pos[a] - hits[i].p[a]);
             float dist2 = dot3(l, l), dist = sqrtf(dist2);
             const float up[3] = { 0, 1, 0 };
             normalize_or(l, up);
@@ -656,20 +1053,23 @@ static void light_hits(Ctx *c, const Light *light, Hit *hits, int nh, float *rgb
     }
     float *vis = mem_alloc(((size_t)nlit + 1) * sizeof(float));
     if (light->shadow != SHADOW_NONE && nlit > 0) {
-        float *so = mem_alloc((size_t)nlit * 3 * sizeof(float));
+        double *so = mem_alloc((size_t)nlit * 3 * sizeof(double));
         float *sl = mem_alloc((size_t)nlit * 3 * sizeof(float));
         float *stm = mem_alloc((size_t)nlit * sizeof(float));
         float *sb = mem_alloc((size_t)nlit * sizeof(float));
+        float *shit = mem_alloc((size_t)nlit * sizeof(float));
         for (int j = 0; j < nlit; j++) {
             int i = lit[j];
             for (int a = 0; a < 3; a++) {
-                so[3 * j + a] = hits[i].p[a] + hits[i].n[a] * hits[i].bias;
+                so[3 * j + a] = hits[i].p[a] + (double)hits[i].n[a] * hits[i].bias;
                 sl[3 * j + a] = L[3 * i + a];
             }
             stm[j] = tmax[i];
             sb[j] = hits[i].bias;
+            shit[j] = 0.5f * hits[i].bias * fminf(hits[i].glen, 1.0f);
         }
-        shadow_packet(c, light, nlit, so, sl, stm, sb, vis);
+        shadow_packet(c, light, nlit, so, sl, stm, sb, shit, vis);
+        mem_free(shit);
         mem_free(so);
         mem_free(sl);
         mem_free(stm);
@@ -719,9 +1119,9 @@ static void materials(Ctx *c, Hit *hits, int nh)
     for (int k = 0; k <= MAT_CHANNELS; k++)
         outs[k] = k < s->mat->noutputs ? ch + (size_t)k * nh : NULL;
     for (int i = 0; i < nh; i++) {
-        c->x[i] = hits[i].p[0];
-        c->y[i] = hits[i].p[1];
-        c->z[i] = hits[i].p[2];
+        c->x[i] = (float)hits[i].p[0];
+        c->y[i] = (float)hits[i].p[1];
+        c->z[i] = (float)hits[i].p[2];
     }
     tape_eval(s->mat, c->ms, c->x, c->y, c->z, nh, outs);
     c->c.evals[EV_MATERIAL] += (uint64_t)nh;
@@ -734,15 +1134,16 @@ static void materials(Ctx *c, Hit *hits, int nh)
     mem_free(ch);
 }
 
-/* Colours of n rays (o, d: 3n), depth 0 for primary rays. */
-static void shade_batch(Ctx *c, int n, const float *o, const float *d, int depth, float *rgb)
+/* Colours of n rays (o: 3n doubles, d: 3n floats), depth 0 for primary
+ * rays (whose geometry goes to c->rec when AOVs are wanted). */
+static void shade_batch(Ctx *c, int n, const double *o, const float *d, int depth, float *rgb)
 {
     const RenderSettings *rs = c->rs;
     const Scene *s = c->scene;
     bool primary = depth == 0;
+    PrimaryRec *rec = primary ? c->rec : NULL;
     MarchOut *mo = mem_alloc((size_t)n * sizeof *mo);
-    march_packet(c, &c->mp, n, o, d, NULL, primary ? EV_PRIMARY : EV_REFLECT,
-                 rs->double_precision, mo, NULL, 0);
+    march_packet(c, &c->mp, n, o, d, NULL, primary ? EV_PRIMARY : EV_REFLECT, mo, NULL, 0);
     Hit *hits = mem_alloc((size_t)n * sizeof *hits);
     int nh = 0;
     for (int i = 0; i < n; i++) {
@@ -753,13 +1154,24 @@ static void shade_batch(Ctx *c, int n, const float *o, const float *d, int depth
             c->c.hist[bin]++;
             if (mo[i].outcome == MARCH_MISS_STEPS)
                 c->c.stuck++;
+            if (rec) {
+                rec->depth[i] = INFINITY;
+                rec->steps[i] = (float)mo[i].steps;
+                rec->stuck[i] = mo[i].outcome == MARCH_MISS_STEPS;
+                memset(rec->normal + 3 * i, 0, 3 * sizeof(float));
+            }
+        }
+        if (mo[i].overshoot) {
+            if (c->c.overshoot++ == 0)
+                for (int a = 0; a < 3; a++)
+                    c->c.overshoot_p[a] = o[3 * i + a] + mo[i].t * d[3 * i + a];
         }
         /* A ray out of steps close to a surface (a grazing ray creeping
          * along a floor towards the horizon) is shaded as a hit there; it
          * still counts as stuck.  One whose distance grows is leaving the
          * surface (a ray just above the horizon): a miss. */
         bool near = mo[i].outcome == MARCH_MISS_STEPS && mo[i].d <= mo[i].d_prev &&
-                    mo[i].d < 64.0f * fmaxf(c->mp.eps * mo[i].t, c->mp.eps_floor);
+                    mo[i].d < 64.0f * (float)cone_thr(&c->mp, mo[i].t);
         if (mo[i].outcome != MARCH_HIT && !near) {
             const float *bg = rs->fog > 0 ? rs->fog_color : rs->background;
             for (int a = 0; a < 3; a++)
@@ -771,26 +1183,31 @@ static void shade_batch(Ctx *c, int n, const float *o, const float *d, int depth
         h->ray = i;
         h->t = mo[i].t;
         for (int a = 0; a < 3; a++) {
-            h->p[a] = (float)(o[3 * i + a] + (double)mo[i].t * d[3 * i + a]);
+            h->p[a] = o[3 * i + a] + mo[i].t * d[3 * i + a];
             h->view[a] = -d[3 * i + a];
         }
-        float thr = fmaxf(c->mp.eps * h->t, c->mp.eps_floor);
-        float ext = fmaxf(fmaxf(fabsf(h->p[0]), fabsf(h->p[1])), fmaxf(fabsf(h->p[2]), 1.0f));
-        h->bias = fmaxf(2.0f * thr, 1e-4f * ext);
+        float thr = (float)cone_thr(&c->mp, h->t);
+        float ext = (float)fmax(fmax(fabs(h->p[0]), fabs(h->p[1])), fmax(fabs(h->p[2]), 1.0));
+        h->bias = fmaxf(2.0f * thr, (c->dbl ? 1e-9f : 1e-4f) * ext);
+        if (rec)
+            rec->depth[i] = (float)h->t;
     }
     mem_free(mo);
     if (nh > 0) {
-        float *p = mem_alloc((size_t)nh * 3 * sizeof(float));
-        float *hstep = mem_alloc((size_t)nh * sizeof(float));
+        double *p = mem_alloc((size_t)nh * 3 * sizeof(double));
+        double *hstep = mem_alloc((size_t)nh * sizeof(double));
         float *g = mem_alloc((size_t)nh * 3 * sizeof(float));
         for (int i = 0; i < nh; i++) {
-            memcpy(p + 3 * i, hits[i].p, 3 * sizeof(float));
+            memcpy(p + 3 * i, hits[i].p, 3 * sizeof(double));
             hstep[i] = normal_step(c, hits[i].t, hits[i].p);
         }
         gradients(c, nh, p, hstep, rs->normals, primary ? EV_NORMAL : EV_REFLECT, g);
         for (int i = 0; i < nh; i++) {
             Hit *h = &hits[i];
             memcpy(h->n, g + 3 * i, 3 * sizeof(float));
+            h->glen = sqrtf(dot3(h->n, h->n));
+            if (!(h->glen > 0) || !isfinite(h->glen))
+                h->glen = 1;
             normalize_or(h->n, h->view);
             if (primary && c->mp.camera_inside && dot3(h->n, h->view) < 0) {
                 /* seen from behind by a camera inside a solid: shade the
@@ -799,6 +1216,8 @@ static void shade_batch(Ctx *c, int n, const float *o, const float *d, int depth
                 for (int a = 0; a < 3; a++)
                     h->n[a] = -h->n[a];
             }
+            if (rec)
+                memcpy(rec->normal + 3 * h->ray, h->n, 3 * sizeof(float));
         }
         mem_free(p);
         mem_free(hstep);
@@ -826,7 +1245,7 @@ static void shade_batch(Ctx *c, int n, const float *o, const float *d, int depth
             for (int i = 0; i < nh; i++)
                 nr += hits[i].m.v[MAT_REFLECT] > 0;
             if (nr > 0) {
-                float *ro = mem_alloc((size_t)nr * 3 * sizeof(float));
+                double *ro = mem_alloc((size_t)nr * 3 * sizeof(double));
                 float *rd = mem_alloc((size_t)nr * 3 * sizeof(float));
                 float *rc = mem_alloc((size_t)nr * 3 * sizeof(float));
                 int k = 0;
@@ -836,7 +1255,7 @@ static void shade_batch(Ctx *c, int n, const float *o, const float *d, int depth
                         continue;
                     float dn = -dot3(h->view, h->n);      /* dir . n */
                     for (int a = 0; a < 3; a++) {
-                        ro[3 * k + a] = h->p[a] + h->n[a] * h->bias;
+                        ro[3 * k + a] = h->p[a] + (double)h->n[a] * h->bias;
                         rd[3 * k + a] = -h->view[a] - 2.0f * dn * h->n[a];
                     }
                     normalize_or(rd + 3 * k, h->n);
@@ -862,7 +1281,7 @@ static void shade_batch(Ctx *c, int n, const float *o, const float *d, int depth
         if (rs->fog > 0) {
             for (int i = 0; i < nh; i++) {
                 const Hit *h = &hits[i];
-                float f = expf(-rs->fog * h->t);
+                float f = expf(-rs->fog * (float)h->t);
                 for (int a = 0; a < 3; a++)
                     rgb[3 * h->ray + a] = rgb[3 * h->ray + a] * f + rs->fog_color[a] * (1 - f);
             }
@@ -877,7 +1296,9 @@ typedef struct Job {
     const Scene *scene;
     const RenderSettings *rs;
     MarchParams mp;
+    bool dbl;
     float *rgb;
+    RenderAov *aov;
     int tiles_x, tiles_y, total;
     int next, done;
     pthread_mutex_t lock;
@@ -892,17 +1313,44 @@ static void render_tile(Ctx *c, const Job *job, int tile)
     int x0 = (tile % job->tiles_x) * TILE, y0 = (tile / job->tiles_x) * TILE;
     int x1 = x0 + TILE < W ? x0 + TILE : W, y1 = y0 + TILE < H ? y0 + TILE : H;
     int n = (x1 - x0) * (y1 - y0);
-    float o[TILE * TILE * 3], d[TILE * TILE * 3], col[TILE * TILE * 3];
+    float of[3], d[TILE * TILE * 3], col[TILE * TILE * 3];
+    double o[TILE * TILE * 3];
     double sum[TILE * TILE * 3];         /* exact for equal samples: a missed pixel stays the background */
     memset(sum, 0, sizeof sum);
     for (int sy = 0; sy < aa; sy++)
         for (int sx = 0; sx < aa; sx++) {
             int k = 0;
             for (int j = y0; j < y1; j++)
-                for (int i = x0; i < x1; i++, k++)
+                for (int i = x0; i < x1; i++, k++) {
                     camera_ray(&job->scene->camera, W, H, (float)i + ((float)sx + 0.5f) / (float)aa,
-                               (float)j + ((float)sy + 0.5f) / (float)aa, o + 3 * k, d + 3 * k);
+                               (float)j + ((float)sy + 0.5f) / (float)aa, of, d + 3 * k);
+                    for (int a = 0; a < 3; a++)
+                        o[3 * k + a] = of[a];
+                }
+            bool record = job->aov && sx == aa / 2 && sy == aa / 2;
+            if (record && !c->rec)
+                c->rec = mem_alloc(sizeof *c->rec);
+            PrimaryRec *keep = c->rec;
+            if (!record)
+                c->rec = NULL;
             shade_batch(c, n, o, d, 0, col);
+            c->rec = keep;
+            if (record) {
+                const RenderAov *av = job->aov;
+                k = 0;
+                for (int j = y0; j < y1; j++)
+                    for (int i = x0; i < x1; i++, k++) {
+                        size_t px = (size_t)j * W + i;
+                        if (av->depth)
+                            av->depth[px] = c->rec->depth[k];
+                        if (av->normal)
+                            memcpy(av->normal + 3 * px, c->rec->normal + 3 * k, 3 * sizeof(float));
+                        if (av->steps)
+                            av->steps[px] = c->rec->steps[k];
+                        if (av->stuck)
+                            av->stuck[px] = c->rec->stuck[k];
+                    }
+            }
             for (int q = 0; q < 3 * n; q++)
                 sum[q] += col[q];
         }
@@ -952,10 +1400,23 @@ static double now_ms(void)
 void render_image(const Scene *scene, const RenderSettings *rs, int threads,
                   float *rgb, RenderStats *stats, RenderProgress progress, void *user)
 {
+    render_image_aov(scene, rs, threads, rgb, stats, progress, user, NULL);
+}
+
+void render_image_aov(const Scene *scene, const RenderSettings *rs, int threads,
+                      float *rgb, RenderStats *stats, RenderProgress progress, void *user,
+                      RenderAov *aov)
+{
     double start = now_ms();
     if (!scene->dist) {                  /* no geometry: the background */
-        for (size_t k = 0; k < (size_t)rs->width * (size_t)rs->height; k++)
+        size_t npx = (size_t)rs->width * (size_t)rs->height;
+        for (size_t k = 0; k < npx; k++) {
             memcpy(rgb + 3 * k, rs->background, 3 * sizeof(float));
+            if (aov && aov->depth) aov->depth[k] = INFINITY;
+            if (aov && aov->normal) memset(aov->normal + 3 * k, 0, 3 * sizeof(float));
+            if (aov && aov->steps) aov->steps[k] = 0;
+            if (aov && aov->stuck) aov->stuck[k] = 0;
+        }
         if (stats) {
             memset(stats, 0, sizeof *stats);
             stats->time_ms = now_ms() - start;
@@ -968,7 +1429,9 @@ void render_image(const Scene *scene, const RenderSettings *rs, int threads,
     job.rs = rs;
     job.mp = march_params(scene, rs);
     job.mp.camera_inside = camera_inside(scene);   /* one evaluation, counted in the stats */
+    job.dbl = rs->double_precision || needs_double(scene, job.mp.footprint);  /* one more */
     job.rgb = rgb;
+    job.aov = aov;
     job.tiles_x = (rs->width + TILE - 1) / TILE;
     job.tiles_y = (rs->height + TILE - 1) / TILE;
     job.total = job.tiles_x * job.tiles_y;
@@ -987,6 +1450,7 @@ void render_image(const Scene *scene, const RenderSettings *rs, int threads,
     for (int k = 0; k < threads; k++) {
         ws[k].job = &job;
         ctx_init(&ws[k].ctx, scene, scene->dist, rs, &job.mp);
+        ws[k].ctx.dbl = job.dbl;
         ws[k].ctx.c.hist = mem_alloc(((size_t)job.mp.max_steps + 1) * sizeof(uint64_t));
     }
     int started = 0;
@@ -1002,7 +1466,8 @@ void render_image(const Scene *scene, const RenderSettings *rs, int threads,
 
     RenderStats st;
     memset(&st, 0, sizeof st);
-    st.evals_primary = 1;                /* camera_inside's evaluation */
+    st.evals_primary = 2;                /* camera_inside's and needs_double's evaluations */
+    st.double_precision = job.dbl;
     uint64_t *hist = mem_alloc(((size_t)job.mp.max_steps + 1) * sizeof(uint64_t));
     uint64_t steps = 0;
     for (int k = 0; k < threads; k++) {
@@ -1016,6 +1481,9 @@ void render_image(const Scene *scene, const RenderSettings *rs, int threads,
         st.evals_ao += c->evals[EV_AO];
         st.evals_reflect += c->evals[EV_REFLECT];
         st.evals_material += c->evals[EV_MATERIAL];
+        if (c->overshoot && st.overshoot == 0)
+            memcpy(st.overshoot_p, c->overshoot_p, sizeof st.overshoot_p);
+        st.overshoot += c->overshoot;
         for (int b = 0; b <= job.mp.max_steps; b++)
             hist[b] += c->hist[b];
         ctx_free(&ws[k].ctx);

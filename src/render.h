@@ -31,9 +31,13 @@ typedef struct RenderStats {
     uint64_t evals_material;  /* material tape evaluations */
     uint64_t evals_total;
     double time_ms;
+    bool double_precision;    /* marched in double (asked for, or a scene far from the origin) */
+    uint64_t overshoot;       /* rays whose plain step crossed the surface by more than the
+                                 cone: the field broke its Lipschitz bound there */
+    double overshoot_p[3];    /* the first such point (for the warning) */
 } RenderStats;
 
-/* Prints the counters as `name: value` lines, the names of BRIEF §2. */
+/* Prints the counters as `name: value` lines, the names of docs/cli.md. */
 void render_stats_print(const RenderStats *st, FILE *out);
 
 typedef void (*RenderProgress)(void *user, int done, int total);
@@ -42,8 +46,36 @@ typedef void (*RenderProgress)(void *user, int done, int total);
 void render_image(const Scene *scene, const RenderSettings *rs, int threads,
                   float *rgb, RenderStats *stats, RenderProgress progress, void *user);
 
+/* Per-pixel geometry of a render (arbitrary output variables), W*H each,
+ * row 0 at the top; any pointer may be NULL.  They describe one primary
+ * sample per pixel: the centre ray without aa, else sub-sample
+ * (aa/2, aa/2) (the centre for odd aa). */
+typedef struct RenderAov {
+    float *depth;        /* t along the unit ray direction; INFINITY for a miss */
+    float *normal;       /* 3 per pixel: the unit shading normal; 0, 0, 0 for a miss */
+    float *steps;        /* field evaluations of the primary march */
+    unsigned char *stuck;/* 1 when the ray ran out of steps */
+} RenderAov;
+
+/* render_image that also fills aov (NULL: none). */
+void render_image_aov(const Scene *scene, const RenderSettings *rs, int threads,
+                      float *rgb, RenderStats *stats, RenderProgress progress, void *user,
+                      RenderAov *aov);
+
+/* The accuracy reference (docs/rendering.md): the centre ray of every pixel
+ * marched in double precision by plain steps d / L with a tight threshold
+ * and many steps, the sign change bisected, normals by double-precision
+ * central differences.  Code of its own, not the float marcher with other
+ * knobs.  Fills depth, normal, steps and stuck of aov (shading is not
+ * computed).  rs gives the size and max_dist; its other knobs are ignored. */
+void render_reference(const Scene *scene, const RenderSettings *rs, int threads, RenderAov *aov);
+
+/* Pixel footprint at unit distance, 2 tan(fov/2) / H: depth errors are
+ * counted in footprint * t. */
+float render_footprint(const Camera *cam, int height);
+
 /* The ray through pixel (i, j)'s sample (sx, sy) in [0,1)^2 (0.5, 0.5 is the
- * centre), by the camera model of BRIEF §3. */
+ * centre), by the camera model of docs/rendering.md. */
 void camera_ray(const Camera *cam, int width, int height, float px, float py,
                 float origin[3], float dir[3]);
 
@@ -53,6 +85,8 @@ typedef enum { MARCH_HIT, MARCH_MISS_FAR, MARCH_MISS_STEPS } MarchOutcome;
 
 typedef struct MarchParams {
     float eps, eps_floor, relax, max_dist, lipschitz;
+    float eps_refine;       /* silhouette test per unit t (refine px x footprint); 0: none */
+    float footprint;        /* pixel size at unit distance */
     int max_steps;
     bool camera_inside;     /* the camera is inside the scene's solid: primary hits seen
                                from behind are shaded on the side facing the ray */

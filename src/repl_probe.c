@@ -114,9 +114,13 @@ static void print_stop(FILE *out, const MarchParams *mp, const MarchResult *r,
 {
     switch (r->outcome) {
     case MARCH_HIT: {
-        float thr = mp->eps * r->t > mp->eps_floor ? mp->eps * r->t : mp->eps_floor;
-        fprintf(out, "stopped: hit, d = %.9g below max(eps*t, eps_floor) = %.9g\n",
-                last ? (double)last->d : (double)NAN, (double)thr);
+        /* with refinement the hit is where d fell below the silhouette
+         * threshold or its sign change was bisected (docs/rendering.md) */
+        float e = mp->eps_refine > 0 ? mp->eps_refine : mp->eps;
+        float thr = e * r->t > mp->eps_floor ? e * r->t : mp->eps_floor;
+        fprintf(out, "stopped: hit, d = %.9g, at the surface to within max(%s*t, eps_floor) = %.9g\n",
+                last ? (double)last->d : (double)NAN, mp->eps_refine > 0 ? "refine" : "eps",
+                (double)thr);
         break;
     }
     case MARCH_MISS_FAR:

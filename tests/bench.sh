@@ -9,6 +9,12 @@
 #    installed) and peak memory (max RSS of the child, by getrusage), against
 #    the targets <= 30 ms and <= 20 MB.  PASS/FAIL is printed; the exit
 #    status never depends on timings.
+# 3. What the accuracy defaults cost (docs/rendering.md, "Marching"): every
+#    example and hard case (tests/hard) at 640x480 on one thread, with the
+#    silhouette refinement (the default, --refine 0.01) and without
+#    (--refine off, the cone's answer), as evaluations per pixel, frame
+#    time and their ratios; best of three frames.
+# 4. The effects (tests/bench_effects.sh).
 # BENCH_SIZE=WxH changes the size of part 1.
 set -u
 BUILD_ARG=$(cd "${1:-build}" 2>/dev/null && pwd || echo "${1:-build}")
@@ -85,5 +91,28 @@ done
 echo "(times by $how; the build's CFLAGS apply: bench the default -O2 build)"
 
 echo
-echo "== effects (issue 5: what each declared effect costs; docs/effects.md)"
+echo "== accuracy defaults: silhouette refinement on (default) vs --refine off, 640x480, 1 thread"
+printf '%-22s %9s %9s %7s %9s %9s %7s %7s %7s\n' scene evals/px off/px ratio ms off_ms ratio stuck off_stuck
+best_of3() {  # scene, extra args...: "evals_per_px time_ms stuck" (time: best of 3)
+    local s=$1 best="" e="" st="" i
+    shift
+    for i in 1 2 3; do
+        "$SDFC" "$s" -o "$tmp/acc.png" --size 640x480 --threads 1 --stats "$@" >/dev/null 2>"$tmp/acc" </dev/null || return 1
+        local ms
+        ms=$(stat_of time.ms "$tmp/acc")
+        e=$(stat_of evals.total "$tmp/acc")
+        st=$(stat_of rays.stuck "$tmp/acc")
+        best=$(awk -v a="$ms" -v b="$best" 'BEGIN { print (b == "" || a < b) ? a : b }')
+    done
+    awk -v e="$e" -v ms="$best" -v st="$st" 'BEGIN { printf "%.2f %.1f %d\n", e / (640 * 480), ms, st }'
+}
+for s in examples/*.sdf tests/hard/*.sdf; do
+    on=$(best_of3 "$s") && off=$(best_of3 "$s" --refine off) || { echo "$s: failed"; continue; }
+    awk -v n="$(basename "$s" .sdf)" -v a="$on" -v b="$off" 'BEGIN { split(a, x, " "); split(b, y, " ");
+        printf "%-22s %9.2f %9.2f %7.3f %9.1f %9.1f %7.3f %7d %7d\n", n, x[1], y[1], x[1] / y[1],
+               x[2], y[2], x[2] / y[2], x[3], y[3] }'
+done
+
+echo
+echo "== effects (what each declared effect costs; docs/effects.md)"
 bash tests/bench_effects.sh "$BUILD_ARG" 640 480

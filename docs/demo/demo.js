@@ -98,12 +98,15 @@ vec3 albedo(vec3 p) {
 #endif
 }
 
-// sdfc's marcher (src/render.c): step by d / L, hit when d itself is below
-// half a pixel's footprint at t (or an absolute floor), give up beyond
-// MARCH_FAR or after MARCH_STEPS.
+// sdfc's marcher (src/render.c, docs/rendering.md), simplified: step by
+// d / L; within half a pixel's footprint of a surface (the cone), plain
+// steps on until d is below a hundredth of a pixel (a hit: the silhouette
+// at the pixel centre) or grows past the cone again (the ray passes by);
+// give up beyond MARCH_FAR or after MARCH_STEPS (64 more while refining).
 const int MARCH_STEPS = 256;
 const float MARCH_FAR = 100.0;
 const float MARCH_EPS = 0.5;          // in pixel footprints
+const float MARCH_REFINE = 0.01;      // in pixel footprints
 const float MARCH_FLOOR = 1e-5;
 
 // The gradient by central differences, facing the viewer.
@@ -153,10 +156,13 @@ void main() {
         }
         if (!(t <= tmax)) inBox = false;
     }
-    for (int i = 0; i < MARCH_STEPS; i++) {
+    bool refining = false;
+    for (int i = 0; i < MARCH_STEPS + 64; i++) {
         if (!inBox) break;
         float d = map(uFrom + t * rd);
-        if (d < max(MARCH_EPS * pixel * t, MARCH_FLOOR)) { hit = true; break; }
+        if (d < max(MARCH_REFINE * pixel * t, MARCH_FLOOR)) { hit = true; break; }
+        refining = d < max(MARCH_EPS * pixel * t, MARCH_FLOOR);
+        if (i >= MARCH_STEPS && !refining) break;
         t += abs(d) * uInvLipschitz;
         if (t > tmax) break;
     }

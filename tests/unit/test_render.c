@@ -289,8 +289,24 @@ static void test_effects_cost_only_when_declared(void **state)
     assert_true(st.evals_shadow == 0 && st.evals_ao == 0 && st.evals_reflect == 0);
     assert_true(st.evals_material == 0);   /* no material nodes: defaults, no tape */
     assert_true(st.evals_normal > 0 && st.evals_primary > 0);
-    /* central differences: 6 evaluations per hit */
-    assert_true(st.evals_normal % 6 == 0);
+    /* central differences: 6 evaluations per hit, and one more (dual
+     * numbers) for each hit where the field is far from linear across the
+     * step (docs/rendering.md, "Normals"): at 33x25 pixels the sphere is
+     * curved within a few steps, so about a quarter of the hits */
+    size_t npx = (size_t)r->width * (size_t)r->height;
+    float *depth = malloc(npx * sizeof *depth), *rgb2 = malloc(3 * npx * sizeof *rgb2);
+    RenderAov aov = { depth, NULL, NULL, NULL };
+    RenderStats sn;
+    render_image_aov(&ts->s, r, 2, rgb2, &sn, NULL, NULL, &aov);
+    uint64_t nhits = 0;
+    for (size_t k = 0; k < npx; k++)
+        nhits += depth[k] != INFINITY;
+    assert_true(nhits > 0);
+    assert_true(sn.evals_normal >= 6 * nhits && sn.evals_normal <= 7 * nhits &&
+                sn.evals_normal > 6 * nhits);
+    assert_true(sn.evals_normal == st.evals_normal);
+    free(depth);
+    free(rgb2);
     free(img);
 
     ts->lights[0].shadow = SHADOW_HARD;
@@ -315,18 +331,18 @@ static void test_effects_cost_only_when_declared(void **state)
     float *ao = render(ts, 1, &sa);
     assert_true(sa.evals_ao > 0 && sa.evals_shadow == 0);
     /* one sample batch per AO step per hit */
-    assert_true(sa.evals_ao == 4 * (sa.evals_normal / 6));
+    assert_true(sa.evals_ao == 4 * nhits);
     free(ao);
     r->ao = 0;
 
     r->normals = NORMALS_TETRA;
     RenderStats stt;
     free(render(ts, 1, &stt));
-    assert_true(stt.evals_normal == 4 * (st.evals_normal / 6));
+    assert_true(stt.evals_normal > 4 * nhits && stt.evals_normal <= 5 * nhits);
     r->normals = NORMALS_DUAL;
     RenderStats sd;
     free(render(ts, 1, &sd));
-    assert_true(sd.evals_normal == st.evals_normal / 6);
+    assert_true(sd.evals_normal == nhits);
     scene_free(ts);
 }
 
