@@ -214,6 +214,9 @@ typedef struct Ctx {
     bool clip;                           /* rays clipped to the box */
     double box_lo[3], box_hi[3];
     TapeScratch *ds, *ms;
+    const Tape *mtape;                   /* what rays march by: Scene.step, else dist */
+    TapeScratch *mscr;
+    MarchParams mpm;                     /* mp with the L of mtape */
     Counters c;
     PrimaryRec *rec;                     /* NULL: no AOVs wanted */
     float *x, *y, *z, *v;                /* float point batch */
@@ -250,15 +253,16 @@ static void ensure_points_d(Ctx *c, int n)
     c->capd = cap;
 }
 
-/* The distance at c->xd/yd/zd[0..n) into c->vd, counted under purpose: in
- * double when c->dbl, else on the float tape (points rounded to float). */
-static void eval_points(Ctx *c, int n, int purpose)
+/* Field t (scratch scr) at c->xd/yd/zd[0..n) into c->vd, counted under
+ * purpose: in double when c->dbl, else on the float tape (points rounded
+ * to float). */
+static void eval_field(Ctx *c, const Tape *t, TapeScratch *scr, int n, int purpose)
 {
     if (n <= 0)
         return;
     if (c->dbl) {
         double *outs[1] = { c->vd };
-        tape_eval_double(c->dist, c->xd, c->yd, c->zd, n, outs);
+        tape_eval_double(t, c->xd, c->yd, c->zd, n, outs);
     } else {
         ensure_points(c, n);
         for (int i = 0; i < n; i++) {
@@ -267,12 +271,15 @@ static void eval_points(Ctx *c, int n, int purpose)
             c->z[i] = (float)c->zd[i];
         }
         float *out[1] = { c->v };
-        tape_eval(c->dist, c->ds, c->x, c->y, c->z, n, out);
+        tape_eval(t, scr, c->x, c->y, c->z, n, out);
         for (int i = 0; i < n; i++)
             c->vd[i] = c->v[i];
     }
     c->c.evals[purpose] += (uint64_t)n;
 }
+
+/* The scene's distance (normals, shadows, AO). */
+static void eval_points(Ctx *c, int n, int purpose) { eval_field(c, c->dist, c->ds, n, purpose); }
 
 static void set_point(Ctx *c, int k, const double o[3], const float d[3], double t)
 {
@@ -291,6 +298,14 @@ static void ctx_init(Ctx *c, const Scene *s, const Tape *dist, const RenderSetti
     c->mp = *mp;
     c->footprint = mp->footprint > 0 ? mp->footprint : mp->eps;
     c->ds = tape_scratch_new(dist);
+    c->mtape = dist;
+    c->mscr = c->ds;
+    c->mpm = *mp;
+    if (s && s->step) {                  /* march by the step field, 1-Lipschitz */
+        c->mtape = s->step;
+        c->mscr = tape_scratch_new(s->step);
+        c->mpm.lipschitz = 1;
+    }
     if (s && s->has_material && s->mat)
         c->ms = tape_scratch_new(s->mat);
     if (s && s->bounded) {
@@ -306,6 +321,8 @@ static void ctx_init(Ctx *c, const Scene *s, const Tape *dist, const RenderSetti
 
 static void ctx_free(Ctx *c)
 {
+    if (c->mscr != c->ds)
+        tape_scratch_free(c->mscr);
     tape_scratch_free(c->ds);
     tape_scratch_free(c->ms);
     mem_free(c->x);
@@ -668,7 +685,7 @@ static void march_packet(Ctx *c, const MarchParams *mp, int n, const double *o, 
         ensure_points_d(c, nact);
         for (int k = 0; k < nact; k++)
             set_point(c, k, o + 3 * act[k], d + 3 * act[k], st[act[k]].t);
-        eval_points(c, nact, purpose);
+        eval_field(c, c->mtape, c->mscr, nact, purpose);
         int keep = 0;
         for (int k = 0; k < nact; k++) {
             int i = act[k];
@@ -894,7 +911,9 @@ MarchResult march_ray(const Tape *dist, TapeScratch *scratch, const MarchParams 
     memset(&c, 0, sizeof c);
     c.dist = dist;
     c.ds = scratch;
-    c.mp = *mp;
+    c.mtape = dist;
+    c.mscr = scratch;
+    c.mp = c.mpm = *mp;
     c.footprint = mp->footprint > 0 ? mp->footprint : mp->eps;
     float d[3] = { dir[0], dir[1], dir[2] };
     const float fz[3] = { 0, 0, 1 };
@@ -1143,7 +1162,7 @@ static void shade_batch(Ctx *c, int n, const double *o, const float *d, int dept
     bool primary = depth == 0;
     PrimaryRec *rec = primary ? c->rec : NULL;
     MarchOut *mo = mem_alloc((size_t)n * sizeof *mo);
-    march_packet(c, &c->mp, n, o, d, NULL, primary ? EV_PRIMARY : EV_REFLECT, mo, NULL, 0);
+    march_packet(c, &c->mpm, n, o, d, NULL, primary ? EV_PRIMARY : EV_REFLECT, mo, NULL, 0);
     Hit *hits = mem_alloc((size_t)n * sizeof *hits);
     int nh = 0;
     for (int i = 0; i < n; i++) {

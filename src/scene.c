@@ -1738,6 +1738,89 @@ static void eval_global_let(Eval *ev, Item *it)
 
 /* The root's two tapes; a field too big to compile is an error at the
  * scene statement (at). */
+/* ---- the step field (docs/rendering.md, "Local bounds") -------------------- */
+
+static bool stdlib_node(const Shape *sh, const char *name)
+{
+    return sh->kind == SHAPE_FIELD && sh->name && strcmp(sh->name, name) == 0 && sh->lit &&
+           sh->lit->loc.file && strncmp(sh->lit->loc.file, "<stdlib>", 8) == 0 && sh->nkids == 2;
+}
+
+/* length(max(|q - c| - h, 0)): the distance from q to the box c +- h
+ * (0 inside), a lower bound of the distance to anything inside it. */
+static TNode box_distance_node(Eval *ev, const TNode q[3], const float lo[3], const float hi[3])
+{
+    TapeBuilder *b = ev->tb;
+    TNode sum = -1;
+    for (int i = 0; i < 3; i++) {
+        TNode c = k(ev, 0.5f * (lo[i] + hi[i])), h = k(ev, 0.5f * (hi[i] - lo[i]));
+        TNode e = tb_op2(b, TOP_MAX, tb_op2(b, TOP_SUB, tb_op1(b, TOP_ABS, tb_op2(b, TOP_SUB, q[i], c)), h),
+                         ev->zero);
+        TNode sq = tb_op2(b, TOP_MUL, e, e);
+        sum = sum < 0 ? sq : tb_op2(b, TOP_ADD, sum, sq);
+    }
+    return tb_op1(b, TOP_SQRT, sum);
+}
+
+/* A lower bound of the distance to sh's surface, 1-Lipschitz where sh's
+ * own bound holds, with the same sign and zero set as sh's field: unions
+ * (min) and material wrappers are followed into their kids; a kid whose
+ * field is not 1-Lipschitz is stepped by f / L over its own bounding box
+ * (padded) and, outside it, by the distance to the box.  *local is set
+ * when some kid's L was made local. */
+static TNode step_node(Eval *ev, Shape *sh, const TNode q[3], bool *local)
+{
+    if (ev->failed)
+        return ev->zero;
+    if (sh->kind == SHAPE_MATERIAL && sh->nkids == 1)
+        return step_node(ev, sh->kids[0], q, local);
+    if (stdlib_node(sh, "union") && sh->lipschitz > 1) {
+        TNode a = step_node(ev, sh->kids[0], q, local), c = step_node(ev, sh->kids[1], q, local);
+        return tb_op2(ev->tb, TOP_MIN, a, c);
+    }
+    Value d = apply_shape(ev, sh, q, sh->loc);
+    if (ev->failed)
+        return ev->zero;
+    assert(type_width(d.type) == 1);
+    if (!(sh->lipschitz > 1))
+        return d.c[0];
+    *local = true;
+    /* the bound holds over the node's box; a margin of 5% of the box (and
+     * 5% on L for the margin's points) before the box distance takes over.
+     * Without a box the intervals can prove (a twist's), f / L throughout,
+     * as for the whole scene. */
+    const Tape *t = shape_tape(ev, sh, sh->loc);
+    if (ev->failed)
+        return ev->zero;
+    float lo[3], hi[3], ext = 0;
+    bool boxed = t && field_bounds(t, lo, hi) == BOX_INSIDE;
+    for (int i = 0; i < 3 && boxed; i++)
+        ext = fmaxf(ext, hi[i] - lo[i]);
+    boxed = boxed && ext > 0 && isfinite(ext);
+    float L = boxed ? sh->lipschitz * 1.05f : sh->lipschitz;
+    TNode g = tb_op2(ev->tb, TOP_MUL, d.c[0], k(ev, 1.0f / L));
+    if (!boxed)
+        return g;
+    TNode bd = box_distance_node(ev, q, lo, hi);
+    TNode near = tb_op2(ev->tb, TOP_LT, bd, k(ev, 0.05f * ext));
+    return tb_op3(ev->tb, TOP_SELECT, near, g, bd);
+}
+
+/* Scene.step, when some part of a union has L > 1: the root's union
+ * stepped part by part, so that a plane beside a twist is not marched at
+ * the twist's d / L. */
+static void lower_step(Eval *ev, SrcLoc at, const TNode q[3])
+{
+    Scene *s = ev->s;
+    if (!(s->root->lipschitz > 1) || !stdlib_node(s->root, "union"))
+        return;
+    bool local = false;
+    TNode g = step_node(ev, s->root, q, &local);
+    if (ev->failed || !local)
+        return;
+    s->step = compile_field(ev, at, &g, 1);
+}
+
 static bool lower_root(Eval *ev, SrcLoc at)
 {
     Scene *s = ev->s;
@@ -1760,6 +1843,9 @@ static bool lower_root(Eval *ev, SrcLoc at)
     assert(s->dist->noutputs == 1 && s->mat->noutputs == 1 + MAT_CHANNELS);
     s->lipschitz = s->root->lipschitz;
     assert(s->lipschitz >= 1);
+    lower_step(ev, at, q);
+    if (ev->failed)
+        return false;
     for (int i = 0; i < 3; i++)
         s->bounds_lo[i] = -1e3f, s->bounds_hi[i] = 1e3f;
     return true;

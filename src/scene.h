@@ -153,6 +153,10 @@ struct Scene {
     float lipschitz;                     /* the root's L: the marcher steps by d / L */
     Tape *dist;                          /* output 0: distance */
     Tape *mat;                           /* outputs: distance, then MAT_CHANNELS */
+    Tape *step;                          /* NULL, or the field the marcher steps by with
+                                            L = 1: a root union whose parts with L > 1 are
+                                            stepped by their own L over their own boxes
+                                            (docs/rendering.md, "Local bounds") */
     float bounds_lo[3], bounds_hi[3];    /* of the root's {d <= 0}, searched in ±1e3, then up */
     bool bounded;                        /* to ±1e7 (valid after scene_compute_bounds); false */
     bool bounds_ready;                   /* when it reaches the search box or none is found */

@@ -98,23 +98,170 @@ vec3 albedo(vec3 p) {
 #endif
 }
 
-// sdfc's marcher (src/render.c, docs/rendering.md), simplified: step by
-// d / L; within half a pixel's footprint of a surface (the cone), plain
-// steps on until d is below a hundredth of a pixel (a hit: the silhouette
-// at the pixel centre) or grows past the cone again (the ray passes by);
-// give up beyond MARCH_FAR or after MARCH_STEPS (64 more while refining).
+// sdfc's marcher (src/render.c, docs/rendering.md "Marching"), as its full
+// shader writes it, in GLSL ES 1.00: sphere tracing by d / L to the cone of
+// half a pixel's footprint; there, probes along the secant of the last two
+// samples, plain steps and the sign change narrowed by regula falsi decide
+// whether the ray meets the surface, to a hundredth of a pixel (the
+// silhouette at the pixel centre).  Gives t, or -1.0 for a miss.
 const int MARCH_STEPS = 256;
 const float MARCH_FAR = 100.0;
-const float MARCH_EPS = 0.5;          // in pixel footprints
-const float MARCH_REFINE = 0.01;      // in pixel footprints
+const float MARCH_EPS = 0.5;          // the cone, in pixel footprints
+const float MARCH_REFINE = 0.01;      // the silhouette, in pixel footprints
 const float MARCH_FLOOR = 1e-5;
 
-// The gradient by central differences, facing the viewer.
+void probeAhead(float d, inout float t, inout float tPrev, inout float dPrev, float tmax) {
+    float r = d * uInvLipschitz;
+    float ahead = 2.0 * r;
+    if (dPrev > d && t > tPrev) ahead = max(ahead, d * (t - tPrev) / (dPrev - d) * 1.05);
+    ahead = min(ahead, 256.0 * r);
+    tPrev = t;
+    dPrev = d;
+    t += ahead;
+    if (t > tmax && tPrev < tmax) t = tmax;
+}
+
+float marchRay(vec3 ro, vec3 rd, float t, float tmax, float pixel) {
+    float tPrev = t, dPrev = 1e30, rPrev = 0.0, stepLen = 0.0, sgn = 1.0;
+    float lo = 0.0, hi = 0.0, dlo = 0.0, dhi = 0.0;
+    int phase = 0;   // 0 march, 1 refine, 2 probe, 3 bisect
+    int mode = 0;    // of a probe: 0 from the cone, 1 a hit, 2 the last look
+    int extra = 0, refined = 0, side = 0, steps = 0;
+    bool boost = true, glideFailed = false;
+    for (int i = 0; i < MARCH_STEPS + 320; i++) {
+        float d = map(ro + rd * t);
+        steps++;
+        if (d != d) return -1.0;
+        if (steps == 1 && d < 0.0) sgn = -1.0;
+        d *= sgn;
+        float thr = max(MARCH_EPS * pixel * t, MARCH_FLOOR);
+        float thrR = max(MARCH_REFINE * pixel * t, MARCH_FLOOR);
+        float done = max(thrR * 1e-3, MARCH_FLOOR * 0.1);
+        if (phase == 3) {
+            extra++;
+            if (abs(d) < done) return t;
+            if (d < 0.0) { hi = t; dhi = d; if (side == -1) dlo *= 0.5; side = -1; }
+            else { lo = t; dlo = d; if (side == 1) dhi *= 0.5; side = 1; }
+            float w = hi - lo;
+            if (w < 1e-3 * pixel * t || w <= 0.0 || extra >= 24) return lo;
+            float f = dlo / (dlo - dhi);
+            t = lo + w * (f != f ? 0.5 : clamp(f, 0.001, 0.999));
+            continue;
+        }
+        if (phase == 2) {
+            extra++;
+            if (d < 0.0 && -d < done) return t;
+            if (d < 0.0) {
+                phase = 3; lo = tPrev; dlo = dPrev; hi = t; dhi = d; side = 0; extra = 0;
+                float f = dlo / (dlo - dhi);
+                t = lo + (hi - lo) * (f != f ? 0.5 : clamp(f, 0.01, 0.99));
+                continue;
+            }
+            bool covered = (dPrev + d) * uInvLipschitz >= (t - tPrev) * (1.0 - 1e-6);
+            bool closer = d < dPrev && t <= tmax && (covered || mode == 2);
+            if (closer && t >= tmax) return -1.0;
+            if (!closer || (extra >= 6 && !(d < thrR))) {
+                if (mode == 1) return closer ? t : tPrev;
+                if (mode == 2) return -1.0;
+                if (closer) { tPrev = t; dPrev = d; }
+                phase = 1;
+                rPrev = dPrev * uInvLipschitz; stepLen = rPrev;
+                t = tPrev + rPrev;
+                continue;
+            }
+            if (d < thrR) mode = 1;
+            if (d < done || extra >= 6) return t;
+            probeAhead(d, t, tPrev, dPrev, tmax);
+            continue;
+        }
+        float r = abs(d) * uInvLipschitz;
+        if (stepLen > rPrev * 1.000001 && (r + rPrev < stepLen || d < 0.0)) {
+            if (phase != 1) boost = false;   // the balls do not overlap: back, plain
+            glideFailed = phase == 1;
+            stepLen = rPrev;
+            t = tPrev + rPrev;
+            continue;
+        }
+        if (d < 0.0 && -d < done) return t;
+        if (d < 0.0) {
+            phase = 3; lo = tPrev; dlo = dPrev; hi = t; dhi = d; side = 0; extra = 0;
+            float f = dlo / (dlo - dhi);
+            t = lo + (hi - lo) * (f != f ? 0.5 : clamp(f, 0.01, 0.99));
+            continue;
+        }
+        if (d < thrR || (phase == 0 && d < thr)) {
+            mode = d < thrR ? 1 : 0;
+            if (d < done) return t;
+            phase = 2; extra = 0;
+            probeAhead(d, t, tPrev, dPrev, tmax);
+            continue;
+        }
+        if (phase == 1 && d > thr) { phase = 0; refined = 0; }
+        if (phase == 1) {
+            refined++;
+            if (mod(float(refined), 8.0) == 0.0 && d < dPrev) {
+                mode = 0; phase = 2; extra = 0;
+                probeAhead(d, t, tPrev, dPrev, tmax);
+                continue;
+            }
+        }
+        if (steps >= MARCH_STEPS + (phase == 1 ? 64 : 0)) {
+            if (d < dPrev && d < 64.0 * thr) {
+                mode = 2; phase = 2; extra = 0;
+                probeAhead(d, t, tPrev, dPrev, tmax);
+                continue;
+            }
+            return -1.0;
+        }
+        float w = 1.0;
+        if (boost && d > dPrev) w = 1.8;
+        if (phase == 1 && !glideFailed && d >= 0.8 * dPrev) w = max(w, 1.9);
+        glideFailed = false;
+        tPrev = t;
+        dPrev = d;
+        rPrev = r;
+        stepLen = w * r;
+        t += stepLen;
+        if (t > tmax) {
+            if (w > 1.0 && tPrev + r < tmax) { stepLen = r; t = tPrev + r; }
+            else return -1.0;
+        }
+    }
+    return -1.0;
+}
+
+// The gradient by central differences, facing the viewer; where the field
+// is far from linear across the step, once more with a step 8 times
+// smaller (a tight curve), then, if still so (a crease, a kink), the
+// smaller one-sided difference per axis, the slope on the point's side:
+// sdfc's own normals (docs/rendering.md, "Normals"), with one smaller step
+// where sdfc takes up to three (more would make the shader too big for a
+// software renderer to compile quickly).
+vec3 centralDiff(vec3 p, float h, out vec3 fp, out vec3 fm) {
+    fp = vec3(map(p + vec3(h, 0.0, 0.0)), map(p + vec3(0.0, h, 0.0)), map(p + vec3(0.0, 0.0, h)));
+    fm = vec3(map(p - vec3(h, 0.0, 0.0)), map(p - vec3(0.0, h, 0.0)), map(p - vec3(0.0, 0.0, h)));
+    return abs(fp + fm) / (2.0 * h);
+}
+
 vec3 mapNormal(vec3 p, float h, vec3 rd) {
-    vec2 e = vec2(h, 0.0);
-    vec3 g = vec3(map(p + e.xyy) - map(p - e.xyy),
-                  map(p + e.yxy) - map(p - e.yxy),
-                  map(p + e.yyx) - map(p - e.yyx));
+    vec3 a = abs(p);
+    float hmin = 4e-5 * max(max(a.x, a.y), max(a.z, 1.0));
+    vec3 fp, fm;
+    vec3 b3 = centralDiff(p, h, fp, fm);
+    float bend = max(b3.x, max(b3.y, b3.z));
+    vec3 g = (fp - fm) / (2.0 * h);
+    if ((length(g) < 0.25 || bend > 0.02) && h / 8.0 >= hmin) {
+        h /= 8.0;
+        b3 = centralDiff(p, h, fp, fm);
+        bend = max(b3.x, max(b3.y, b3.z));
+        g = (fp - fm) / (2.0 * h);
+    }
+    if (bend > 0.02) {
+        float f0 = map(p);
+        vec3 gf = (fp - f0) / h;
+        vec3 gb = (f0 - fm) / h;
+        g = mix(gb, gf, step(abs(gf), abs(gb)));
+    }
     float l = length(g);
     vec3 n = l > 0.0 ? g / l : -rd;
     return dot(n, rd) > 0.0 ? -n : n;
@@ -156,15 +303,10 @@ void main() {
         }
         if (!(t <= tmax)) inBox = false;
     }
-    bool refining = false;
-    for (int i = 0; i < MARCH_STEPS + 64; i++) {
-        if (!inBox) break;
-        float d = map(uFrom + t * rd);
-        if (d < max(MARCH_REFINE * pixel * t, MARCH_FLOOR)) { hit = true; break; }
-        refining = d < max(MARCH_EPS * pixel * t, MARCH_FLOOR);
-        if (i >= MARCH_STEPS && !refining) break;
-        t += abs(d) * uInvLipschitz;
-        if (t > tmax) break;
+    if (inBox) {
+        float th = marchRay(uFrom, rd, t, tmax, pixel);
+        hit = th >= 0.0;
+        t = th;
     }
     vec3 col = uBackground;
     if (hit) {

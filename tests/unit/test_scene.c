@@ -245,6 +245,65 @@ static void test_camera_inside(void **state)
 
 /* A unit sphere far from the origin, on each axis and side: the bounds
  * hold it, tightly (floats at 1e6 are 1/16 apart). */
+/* docs/rendering.md, "Local bounds": a union whose part has L > 1 gets a
+ * step field that keeps the other parts at their own L = 1 and steps the
+ * twist by its own L inside its box, by the box distance outside. */
+static float step_at(Scene *s, float x, float y, float z)
+{
+    TapeScratch *scr = tape_scratch_new(s->step);
+    float v = tape_eval1(s->step, scr, x, y, z);
+    tape_scratch_free(scr);
+    return v;
+}
+
+static void test_local_step_field(void **state)
+{
+    (void)state;
+    /* displace: L = 1 + 0.5 sqrt(3), box [-0.52, 0.52]^3 by intervals */
+    Built b = build("let t = displace(sphere(0.5), 0.1, 5);\n"
+                    "scene t | plane([0, 1, 0], 2);");
+    assert_non_null(b.scene);
+    Scene *s = b.scene;
+    float L = s->lipschitz;
+    assert_true(L > 1.8f && L < 1.9f);
+    assert_non_null(s->step);
+    /* far from it, on the plane's side: the plane's exact distance, not / L */
+    assert_float_equal(step_at(s, 20, -1.5f, 3), 0.5f, 1e-6f);
+    assert_float_equal(at(s, 20, -1.5f, 3), 0.5f, 1e-6f);
+    /* beside it, outside its box by more than the margin: the distance to
+     * the box (1.48), below the field's 1.5 and far above 1.5 / L */
+    float d = step_at(s, 2, 0, 0);
+    assert_true(d > 1.47f && d < 1.49f);
+    /* inside its box: its field over its own bound (with the margin's 5%) */
+    float f = at(s, 0.55f, 0.1f, 0), g = step_at(s, 0.55f, 0.1f, 0);
+    assert_true(f > 0 && g > 0);
+    assert_float_equal(g, f / (L * 1.05f), 1e-6f);
+    /* same sign and zero set: inside, negative */
+    assert_true(step_at(s, 0, 0, 0) < 0 && at(s, 0, 0, 0) < 0);
+    done(&b);
+
+    /* a twist, whose box intervals cannot prove: its f / L where it is,
+     * the plane still at L = 1 */
+    Built w = build("let t = twist(box([0.3, 1, 0.3]), 3);\n"
+                    "scene t | plane([0, 1, 0], 2);");
+    assert_non_null(w.scene);
+    assert_non_null(w.scene->step);
+    assert_float_equal(step_at(w.scene, 20, -1.5f, 3), 0.5f, 1e-6f);
+    float ft = at(w.scene, 0.4f, 0.2f, 0.1f);
+    assert_float_equal(step_at(w.scene, 0.4f, 0.2f, 0.1f), ft / w.scene->lipschitz, 1e-6f);
+    done(&w);
+
+    /* nothing with L > 1, or a root that is no union: no step field */
+    Built e = build("scene sphere(1) | plane([0, 1, 0], 2);");
+    assert_non_null(e.scene);
+    assert_null(e.scene->step);
+    done(&e);
+    Built t = build("scene twist(box([0.3, 1, 0.3]), 3);");
+    assert_non_null(t.scene);
+    assert_null(t.scene->step);
+    done(&t);
+}
+
 static void test_far_bounds(void **state)
 {
     (void)state;
@@ -332,6 +391,7 @@ int main(void)
         cmocka_unit_test(test_int_division_truncates),
         cmocka_unit_test(test_nearest_name_counts_a_swap_once),
         cmocka_unit_test(test_camera_inside),
+        cmocka_unit_test(test_local_step_field),
         cmocka_unit_test(test_far_bounds),
         cmocka_unit_test(test_bounds_never_clip),
     };
