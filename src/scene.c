@@ -1694,6 +1694,7 @@ static void eval_render(Eval *ev, const Item *it)
         else if (!strcmp(n, "max_steps")) field_int(ev, f, 1, 100000, &r->max_steps);
         else if (!strcmp(n, "relax")) { if (field_vec(ev, f, 1, &v) && !(v >= 1 && v < 2)) range_error(ev, f, "from 1 to below 2", v); else r->relax = v; }
         else if (!strcmp(n, "max_dist")) { if (field_vec(ev, f, 1, &v) && !(v > 0)) range_error(ev, f, "positive", v); else r->max_dist = v; }
+        else if (!strcmp(n, "refine")) { if (field_vec(ev, f, 1, &v) && !(v >= 0)) range_error(ev, f, "at least 0 (0: off)", v); else r->refine = v > 0 ? v : -1.0f; }
     }
     if (!fog_color)
         memcpy(r->fog_color, r->background, sizeof r->fog_color);

@@ -357,7 +357,8 @@ static const FieldDef render_fields[] = {
     {"size", T_VEC2}, {"width", T_INT}, {"height", T_INT}, {"background", T_VEC3},
     {"ambient", T_VEC3}, {"ao", T_INT}, {"ao_radius", T_FLOAT}, {"fog", T_FLOAT},
     {"fog_color", T_VEC3}, {"bounces", T_INT}, {"aa", T_INT}, {"eps", T_FLOAT},
-    {"max_steps", T_INT}, {"relax", T_FLOAT}, {"max_dist", T_FLOAT}, {NULL, T_VOID}};
+    {"max_steps", T_INT}, {"relax", T_FLOAT}, {"max_dist", T_FLOAT}, {"refine", T_FLOAT},
+    {NULL, T_VOID}};
 static const FieldDef material_fields[] = {
     {"color", T_VEC3}, {"diffuse", T_FLOAT}, {"specular", T_FLOAT}, {"shininess", T_FLOAT},
     {"reflect", T_FLOAT}, {"emission", T_VEC3}, {NULL, T_VOID}};
