@@ -26,12 +26,101 @@ bool image_write(const char *path, const float *rgb, int width, int height,
 bool image_read(const char *path, float **rgb, int *width, int *height,
                 char *err, size_t errlen);
 
-/* The C interface the plugin exports (dlsym names). */
+/* ---- AOVs: extra channels, heatmaps ---------------------------------------
+ *
+ * Both go through the plugin, to a temporary file renamed over the target,
+ * like image_write; errors come back in err (the reason only). */
+
+/* One channel of floats: pixel (i, j) (row j = 0 on top) is
+ * data[(j * width + i) * stride], so the 3 components of a W*H*3 normal
+ * array are three channels at normal + 0, 1, 2 with stride 3.  A stride of
+ * 0 counts as 1. */
+typedef struct ImageAovChannel {
+    const char *name;      /* the EXR channel name: "depth", "normal.X", ... */
+    const float *data;
+    int stride;            /* in floats */
+} ImageAovChannel;
+
+/* An EXR with R, G, B from rgb (W*H*3 linear floats, stored as half, a
+ * non-finite value as 0, as image_write does; rgb NULL: no R, G, B) and
+ * then the nch channels of ch, each as 32-bit float, bit for bit
+ * (infinities and NaN included), zip-compressed (lossless).  The names must
+ * be non-empty, distinct and, with rgb, not R, G or B.  OpenEXR itself keeps
+ * a file's channels sorted by name, so readers see them in their own order
+ * (OpenImageIO: R, G, B, then the others by layer and name), not
+ * necessarily in the order given.  A path without the .exr extension is an
+ * error. */
+bool image_write_exr_aov(const char *path, const float *rgb, int width, int height,
+                         const ImageAovChannel *ch, int nch, char *err, size_t errlen);
+
+/* A false-colour picture of one channel (pixel (i, j) at
+ * values[(j * width + i) * stride], stride 0 counting as 1) in an 8-bit file
+ * (.png, .jpg or .tif; anything else, .exr included, is an error).
+ *
+ * The output is width x (height + S): the top width x height rows are the
+ * picture, each finite value v drawn in image_heatmap_colour((v - min) /
+ * (max - min)) where min and max are the smallest and largest finite values
+ * (t = 0.5 everywhere when they are equal); non-finite values (INFINITY:
+ * the depth of a miss; NaN) are drawn in image_heatmap_colour(NAN) (black)
+ * and left out of the range.  Below it a dark strip of S rows holds the
+ * scale: a bar of the colour map from t = 0 on the left to t = 1 on the
+ * right, under it min (left) and max (right) as numbers ("%.Ng", as many
+ * digits as fit, N <= 6; "n/a" when no value is finite) and the channel
+ * name (NULL or "": none), in a built-in 3x5 pixel font scaled by
+ * k = clamp(width / 256, 1, 4).  S = (10 + 7 * lines) * k, where lines is 1
+ * when min, name and max fit on one line, else 2 (3 when even min and max
+ * do not fit side by side): 17 rows for a 64-pixel-wide image. */
+bool image_write_heatmap(const char *path, const float *values, int stride,
+                         int width, int height, const char *name,
+                         char *err, size_t errlen);
+
+/* The heatmap's colour map as 8-bit sRGB: t in [0, 1] (clamped) from dark
+ * blue through blue, cyan and yellow to red, piecewise linear; a NaN or
+ * infinite t gives the colour of non-finite values, black. */
+void image_heatmap_colour(double t, unsigned char rgb[3]);
+
+/* Every channel of an image as stored (tests): no sRGB decoding, 8-bit
+ * values as k / 255.  Free with image_channels_free. */
+typedef struct ImageChannels {
+    int width, height, nchannels;
+    char **names;          /* nchannels names, in the reader's order */
+    char **formats;        /* each channel's type in the file: "half", "float", "uint8", ... */
+    float *data;           /* width*height*nchannels floats, interleaved, row 0 on top */
+} ImageChannels;
+
+bool image_read_channels(const char *path, ImageChannels *out, char *err, size_t errlen);
+void image_channels_free(ImageChannels *c);   /* zeroes *c; a zeroed one is fine */
+
+/* ---- the C interface the plugin exports (dlsym names) -------------------- */
+
 typedef int (*ImagePluginWrite)(const char *path, const float *rgb, int w, int h,
                                 int srgb, char *err, size_t errlen);
 typedef int (*ImagePluginRead)(const char *path, float **rgb, int *w, int *h,
                                char *err, size_t errlen);
 #define IMAGE_PLUGIN_WRITE "sdfc_image_plugin_write"
 #define IMAGE_PLUGIN_READ "sdfc_image_plugin_read"
+
+/* A channel for sdfc_image_plugin_write_channels.  bits: 8 (round(255 v),
+ * v clamped to [0, 1], NaN as 0: the value is already display-encoded), 16
+ * (half; a non-finite value as 0) or 32 (float, as is).  A file's channels
+ * are all 8-bit or none; mixed half and float need a format with
+ * per-channel types (EXR). */
+typedef struct ImagePluginChannel {
+    const char *name;
+    const float *data;     /* pixel p = j * w + i at data[p * stride] */
+    int stride;            /* >= 1 */
+    int bits;
+} ImagePluginChannel;
+
+typedef int (*ImagePluginWriteChannels)(const char *path, int w, int h,
+                                        const ImagePluginChannel *ch, int nch,
+                                        char *err, size_t errlen);
+/* *names and *formats: nch NUL-terminated strings back to back; *data:
+ * w*h*nch floats; all three malloc()ed by the plugin. */
+typedef int (*ImagePluginReadChannels)(const char *path, int *w, int *h, int *nch,
+                                       char **names, char **formats, float **data,
+                                       char *err, size_t errlen);
+#define IMAGE_PLUGIN_WRITE_CHANNELS "sdfc_image_plugin_write_channels"
+#define IMAGE_PLUGIN_READ_CHANNELS "sdfc_image_plugin_read_channels"
 
 #endif

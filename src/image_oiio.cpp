@@ -1,13 +1,16 @@
 // image_oiio.cpp: the OpenImageIO plugin (built as sdfc-image.so), the only
-// C++ in sdfc.  It exports the two C functions of image.h and nothing else
-// that sdfc uses; image.c dlopen()s it when an image is written or read.
+// C++ in sdfc.  It exports the C functions of image.h (write, read,
+// write_channels, read_channels) and nothing else that sdfc uses; image.c
+// dlopen()s it when an image is written or read.
 //
 // Writing: PNG, JPEG and TIFF get 8-bit values encoded here with the sRGB
 // curve (round to nearest, clamped); EXR gets linear half floats.  The image
 // is written to a temporary `.name.XXXXXX.ext` beside the target (so the
 // format still follows the extension), then renamed over the target; on
 // any failure the temporary is removed, so no partial file is ever left and
-// an existing file is never harmed.
+// an existing file is never harmed.  write_channels (EXR AOVs, heatmaps)
+// takes named channels of 8 bits (values already display-encoded), half or
+// float, per channel where the format allows it (EXR).
 //
 // Reading: any format OpenImageIO knows; 8- and 16-bit data is decoded from
 // sRGB to linear, float data is taken as linear.  The buffer is malloc()ed
@@ -75,8 +78,9 @@ static std::string extension_of(const std::string &path)
     return path.substr(dot);
 }
 
-extern "C" int sdfc_image_plugin_write(const char *path, const float *rgb, int w, int h,
-                                       int srgb, char *err, size_t errlen)
+// Creates the temporary `.stem.XXXXXX.ext` beside path (permissions as an
+// ordinary new file would get); false with the reason in err.
+static bool make_temp(const char *path, std::string &tmp, char *err, size_t errlen)
 {
     std::string target(path);
     size_t slash = target.find_last_of('/');
@@ -85,23 +89,61 @@ extern "C" int sdfc_image_plugin_write(const char *path, const float *rgb, int w
     std::string ext = extension_of(base);
     std::string stem = base.substr(0, base.size() - ext.size());
     std::string tmpl = dir + "." + stem + ".XXXXXX" + ext;
-    std::vector<char> tmp(tmpl.begin(), tmpl.end());
-    tmp.push_back('\0');
-    int fd = mkstemps(tmp.data(), (int)ext.size());
+    std::vector<char> buf(tmpl.begin(), tmpl.end());
+    buf.push_back('\0');
+    int fd = mkstemps(buf.data(), (int)ext.size());
     if (fd < 0) {
         set_error(err, errlen, "cannot create a file in '%s': %s",
                   dir.empty() ? "." : dir.c_str(), std::strerror(errno));
-        return 0;
+        return false;
     }
     // mkstemps makes the file 0600; give the image the usual permissions.
     mode_t mask = umask(0);
     umask(mask);
     (void)fchmod(fd, 0666 & ~mask);
     close(fd);
+    tmp = buf.data();
+    return true;
+}
+
+// Renames a complete temporary over path, or removes it and reports why.
+static int finish(bool ok, const std::string &tmp, const char *path, std::string why,
+                  char *err, size_t errlen)
+{
+    if (ok && std::rename(tmp.c_str(), path) != 0) {
+        why = std::string("cannot rename the temporary file: ") + std::strerror(errno);
+        ok = false;
+    }
+    if (!ok) {
+        std::remove(tmp.c_str());
+        set_error(err, errlen, "%s", why.empty() ? "unknown OpenImageIO error" : why.c_str());
+    }
+    return ok ? 1 : 0;
+}
+
+// Writes the pixels (in `type`) to the open output, then closes it.
+static bool write_and_close(ImageOutput &out, TypeDesc type, const void *px, std::string &why)
+{
+    bool wrote = out.write_image(type, px);
+    if (!wrote)
+        why = out.geterror();
+    if (!out.close() && wrote) {
+        wrote = false;
+        why = out.geterror();
+    }
+    return wrote;
+}
+
+extern "C" int sdfc_image_plugin_write(const char *path, const float *rgb, int w, int h,
+                                       int srgb, char *err, size_t errlen)
+{
+    std::string tmp;
+    if (!make_temp(path, tmp, err, errlen))
+        return 0;
 
     bool ok = false;
     std::string why;
-    auto out = ImageOutput::create(tmp.data());
+    auto out = ImageOutput::create(tmp);
     if (!out) {
         why = OIIO::geterror();
     } else {
@@ -113,40 +155,105 @@ extern "C" int sdfc_image_plugin_write(const char *path, const float *rgb, int w
         } else {
             spec.attribute("oiio:ColorSpace", "Linear");
         }
-        if (!out->open(tmp.data(), spec)) {
+        if (!out->open(tmp, spec)) {
             why = out->geterror();
+        } else if (srgb) {
+            std::vector<unsigned char> px(n);
+            for (size_t i = 0; i < n; i++)
+                px[i] = (unsigned char)std::lround(srgb_encode(rgb[i]) * 255.0f);
+            ok = write_and_close(*out, TypeDesc::UINT8, px.data(), why);
         } else {
-            bool wrote;
-            if (srgb) {
-                std::vector<unsigned char> px(n);
-                for (size_t i = 0; i < n; i++)
-                    px[i] = (unsigned char)std::lround(srgb_encode(rgb[i]) * 255.0f);
-                wrote = out->write_image(TypeDesc::UINT8, px.data());
-            } else {
-                std::vector<float> px(rgb, rgb + n);
-                for (size_t i = 0; i < n; i++)     // half cannot hold NaN usefully
-                    if (!std::isfinite(px[i]))
-                        px[i] = 0.0f;
-                wrote = out->write_image(TypeDesc::FLOAT, px.data());
-            }
-            if (!wrote)
-                why = out->geterror();
-            if (!out->close() && wrote) {
-                wrote = false;
-                why = out->geterror();
-            }
-            ok = wrote;
+            std::vector<float> px(rgb, rgb + n);
+            for (size_t i = 0; i < n; i++)     // half cannot hold NaN usefully
+                if (!std::isfinite(px[i]))
+                    px[i] = 0.0f;
+            ok = write_and_close(*out, TypeDesc::FLOAT, px.data(), why);
         }
     }
-    if (ok && std::rename(tmp.data(), path) != 0) {
-        why = std::string("cannot rename the temporary file: ") + std::strerror(errno);
-        ok = false;
+    return finish(ok, tmp, path, why, err, errlen);
+}
+
+// Channels of any count and names, each 8-bit, half or float (image.h).
+extern "C" int sdfc_image_plugin_write_channels(const char *path, int w, int h,
+                                                const ImagePluginChannel *ch, int nch,
+                                                char *err, size_t errlen)
+{
+    if (w <= 0 || h <= 0 || nch <= 0 || !ch) {
+        set_error(err, errlen, "empty image");
+        return 0;
     }
-    if (!ok) {
-        std::remove(tmp.data());
-        set_error(err, errlen, "%s", why.empty() ? "unknown OpenImageIO error" : why.c_str());
+    int n8 = 0, n16 = 0;
+    for (int c = 0; c < nch; c++) {
+        if (!ch[c].name || !ch[c].name[0] || !ch[c].data || ch[c].stride < 1 ||
+            (ch[c].bits != 8 && ch[c].bits != 16 && ch[c].bits != 32)) {
+            set_error(err, errlen, "bad channel %d", c);
+            return 0;
+        }
+        n8 += ch[c].bits == 8;
+        n16 += ch[c].bits == 16;
     }
-    return ok ? 1 : 0;
+    if (n8 && n8 != nch) {
+        set_error(err, errlen, "8-bit and floating-point channels cannot share a file");
+        return 0;
+    }
+    bool bytes = n8 == nch;
+    bool mixed = !bytes && n16 && n16 != nch;
+
+    std::string tmp;
+    if (!make_temp(path, tmp, err, errlen))
+        return 0;
+    bool ok = false;
+    std::string why;
+    auto out = ImageOutput::create(tmp);
+    if (!out) {
+        why = OIIO::geterror();
+    } else if (mixed && !out->supports("channelformats")) {
+        why = "this file format cannot mix half and float channels (use .exr)";
+    } else if (nch > 4 && !out->supports("nchannels")) {
+        why = "this file format cannot hold more than 4 channels (use .exr)";
+    } else {
+        TypeDesc fmt = bytes ? TypeDesc::UINT8 : n16 == nch ? TypeDesc::HALF : TypeDesc::FLOAT;
+        ImageSpec spec(w, h, nch, fmt);
+        spec.channelnames.clear();
+        for (int c = 0; c < nch; c++) {
+            spec.channelnames.push_back(ch[c].name);
+            if (mixed)
+                spec.channelformats.push_back(ch[c].bits == 16 ? TypeDesc::HALF
+                                                               : TypeDesc::FLOAT);
+        }
+        spec.alpha_channel = -1;
+        if (bytes) {
+            spec.attribute("oiio:ColorSpace", "sRGB");
+            spec.attribute("CompressionQuality", 95);
+        } else {
+            spec.attribute("oiio:ColorSpace", "Linear");
+            spec.attribute("compression", "zip");      // lossless for float too
+        }
+        size_t npix = (size_t)w * (size_t)h;
+        if (!out->open(tmp, spec)) {
+            why = out->geterror();
+        } else if (bytes) {
+            std::vector<unsigned char> px(npix * (size_t)nch);
+            for (size_t p = 0; p < npix; p++)
+                for (int c = 0; c < nch; c++) {
+                    float v = ch[c].data[p * (size_t)ch[c].stride];
+                    v = v > 0.0f ? (v < 1.0f ? v : 1.0f) : 0.0f;    // NaN to 0
+                    px[p * (size_t)nch + (size_t)c] = (unsigned char)std::lround(v * 255.0f);
+                }
+            ok = write_and_close(*out, TypeDesc::UINT8, px.data(), why);
+        } else {
+            std::vector<float> px(npix * (size_t)nch);
+            for (size_t p = 0; p < npix; p++)
+                for (int c = 0; c < nch; c++) {
+                    float v = ch[c].data[p * (size_t)ch[c].stride];
+                    if (ch[c].bits == 16 && !std::isfinite(v))
+                        v = 0.0f;
+                    px[p * (size_t)nch + (size_t)c] = v;
+                }
+            ok = write_and_close(*out, TypeDesc::FLOAT, px.data(), why);
+        }
+    }
+    return finish(ok, tmp, path, why, err, errlen);
 }
 
 extern "C" int sdfc_image_plugin_read(const char *path, float **rgb, int *w, int *h,
@@ -186,5 +293,59 @@ extern "C" int sdfc_image_plugin_read(const char *path, float **rgb, int *w, int
     *rgb = outp;
     *w = spec.width;
     *h = spec.height;
+    return 1;
+}
+
+// Every channel as stored, as floats, with the names and per-channel types.
+extern "C" int sdfc_image_plugin_read_channels(const char *path, int *w, int *h, int *nch,
+                                               char **names, char **formats, float **data,
+                                               char *err, size_t errlen)
+{
+    *names = *formats = nullptr;
+    *data = nullptr;
+    auto in = ImageInput::open(path);
+    if (!in) {
+        set_error(err, errlen, "%s", OIIO::geterror().c_str());
+        return 0;
+    }
+    const ImageSpec &spec = in->spec();
+    int n = spec.nchannels;
+    if (spec.width <= 0 || spec.height <= 0 || n <= 0) {
+        set_error(err, errlen, "empty image");
+        return 0;
+    }
+    size_t count = (size_t)spec.width * (size_t)spec.height * (size_t)n;
+    std::vector<float> px(count);
+    if (!in->read_image(0, 0, 0, n, TypeDesc::FLOAT, px.data())) {
+        set_error(err, errlen, "%s", in->geterror().c_str());
+        return 0;
+    }
+    in->close();
+    std::string nm, fm;
+    for (int c = 0; c < n; c++) {
+        nm += c < (int)spec.channelnames.size() ? spec.channelnames[(size_t)c] : std::string();
+        nm.push_back('\0');
+        fm += spec.channelformat(c).c_str();
+        fm.push_back('\0');
+    }
+    char *pn = (char *)std::malloc(nm.size());
+    char *pf = (char *)std::malloc(fm.size());
+    float *pd = (float *)std::malloc(count * sizeof(float));
+    if (!pn || !pf || !pd) {
+        std::free(pn);
+        std::free(pf);
+        std::free(pd);
+        set_error(err, errlen, "out of memory");
+        return 0;
+    }
+    std::memcpy(pn, nm.data(), nm.size());
+    std::memcpy(pf, fm.data(), fm.size());
+    std::memcpy(pd, px.data(), count * sizeof(float));
+    *names = pn;
+    *formats = pf;
+    *data = pd;
+    *w = spec.width;
+    *h = spec.height;
+    *nch = n;
     return 1;
 }

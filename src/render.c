@@ -405,8 +405,8 @@ typedef struct RayState {
     int mode;                            /* POLISH: POL_CONE, POL_HIT or POL_RESCUE */
     double sign;                         /* -1 when the ray started inside a solid */
     int refine_steps;                    /* plain steps in REFINE */
-    bool no_boost;                       /* a relaxed step failed: plain steps from now on */
-    bool glide_failed;                   /* REFINE: the last glide failed, a plain step now */
+    bool boosted;                        /* the last step was boosted or glided */
+    bool glide_failed;                   /* the last boost or glide failed: a plain step now */
     Phase phase;
 } RayState;
 
@@ -575,13 +575,12 @@ static bool march_update(const MarchParams *mp, RayState *st, double d, MarchOut
     bool relaxed = st->step > st->r_prev * (1 + 1e-12);
     if (relaxed && (r + st->r_prev < st->step || d < 0)) {
         /* the balls do not overlap: back to the last safe point, plain step
-         * (while refining, for this step only) */
-        if (st->phase == PH_REFINE) {
+         * (after a boost or a glide, for this step only; after the user's
+         * over-relaxation, for the rest of the ray) */
+        if (st->boosted)
             st->glide_failed = true;
-        } else {
+        else
             st->omega = 1;
-            st->no_boost = true;
-        }
         st->step = st->r_prev;
         st->t = st->t_prev + st->r_prev;
     } else if (d < 0 && -d < done_thr(mp, st->t)) {
@@ -624,13 +623,14 @@ static bool march_update(const MarchParams *mp, RayState *st, double d, MarchOut
          * the horizon, parallel to a floor): longer steps, checked as
          * over-relaxed ones are, until a check fails */
         double omega = st->omega;
-        if (!st->no_boost && d > st->d_prev && omega < BOOST)
+        if (!st->glide_failed && d > st->d_prev && omega < BOOST)
             omega = BOOST;
         /* refining beside a silhouette, where d hardly changes from step to
          * step (a ray passing a surface closely): glide, relaxed by 1.9
-         * under the same check, a failed check costing one plain step */
+         * under the same check; a failed check costs one plain step */
         if (st->phase == PH_REFINE && !st->glide_failed && d >= 0.8 * st->d_prev)
             omega = fmax(omega, GLIDE);
+        st->boosted = omega > st->omega;
         st->glide_failed = false;
         st->t_prev = st->t;
         st->d_prev = d;

@@ -127,7 +127,7 @@ float marchRay(vec3 ro, vec3 rd, float t, float tmax, float pixel) {
     int phase = 0;   // 0 march, 1 refine, 2 probe, 3 bisect
     int mode = 0;    // of a probe: 0 from the cone, 1 a hit, 2 the last look
     int extra = 0, refined = 0, side = 0, steps = 0;
-    bool boost = true, glideFailed = false;
+    bool boosted = false, glideFailed = false;
     for (int i = 0; i < MARCH_STEPS + 320; i++) {
         float d = map(ro + rd * t);
         steps++;
@@ -176,8 +176,7 @@ float marchRay(vec3 ro, vec3 rd, float t, float tmax, float pixel) {
         }
         float r = abs(d) * uInvLipschitz;
         if (stepLen > rPrev * 1.000001 && (r + rPrev < stepLen || d < 0.0)) {
-            if (phase != 1) boost = false;   // the balls do not overlap: back, plain
-            glideFailed = phase == 1;
+            glideFailed = boosted;   // the balls do not overlap: back, a plain step
             stepLen = rPrev;
             t = tPrev + rPrev;
             continue;
@@ -214,8 +213,9 @@ float marchRay(vec3 ro, vec3 rd, float t, float tmax, float pixel) {
             return -1.0;
         }
         float w = 1.0;
-        if (boost && d > dPrev) w = 1.8;
+        if (!glideFailed && d > dPrev) w = 1.8;
         if (phase == 1 && !glideFailed && d >= 0.8 * dPrev) w = max(w, 1.9);
+        boosted = w > 1.0;
         glideFailed = false;
         tPrev = t;
         dPrev = d;
