@@ -1,5 +1,5 @@
 #!/bin/bash
-# deps.sh: installs the Debian packages sdfc needs (BRIEF §8) and the npm
+# deps.sh: installs the Debian packages sdfc needs (README.md) and the npm
 # modules of the demo page.  Idempotent: asks dpkg first, and runs
 # `apt-get update` and `apt-get install` only for what is missing.
 # Called by `make deps`; needs root (or sudo) only when something is missing.
@@ -19,6 +19,7 @@ packages=(
     python3                                # test runners
     imagemagick                            # image comparison in tests
     hyperfine                              # make bench
+    gnuplot-nox                            # sdfc --accuracy --plot, make accuracy
 )
 
 installed() {

@@ -384,6 +384,11 @@ static void write_normal(GlslBuf *b, const RenderSettings *rs, const char *dist)
                        "    vec3 g = (k0 * %s(p + k0 * h) + k1 * %s(p + k1 * h) + k2 * %s(p + k2 * h)\n"
                        "              + k3 * %s(p + k3 * h)) / (4.0 * h);\n",
                     dist, dist, dist, dist);
+    } else if (rs->normals == NORMALS_FORWARD) {
+        gbuf_printf(b, "    // forward differences, f(p) = 0 taken on a hit\n"
+                       "    vec3 g = vec3(%s(p + vec3(h, 0.0, 0.0)), %s(p + vec3(0.0, h, 0.0)),\n"
+                       "                  %s(p + vec3(0.0, 0.0, h))) / h;\n",
+                    dist, dist, dist);
     } else {
         if (rs->normals == NORMALS_DUAL)
             gbuf_puts(b, "    // (the CPU's exact derivatives have no GLSL form: central differences)\n");

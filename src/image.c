@@ -202,7 +202,7 @@ bool image_write_exr_aov(const char *path, const float *rgb, int width, int heig
             return false;
         }
         if (!ch[c].data || ch[c].stride < 0) {
-            errbuf_printf(err, errlen, "channel '%s' has no data", name);
+            errbuf_printf(err, errlen, "channel '%s' has no data or a negative stride", name);
             return false;
         }
         for (int k = 0; k < base; k++)
@@ -410,7 +410,7 @@ bool image_write_heatmap(const char *path, const float *values, int stride,
     }
     bool any = lo <= hi;
 
-    int k = width / 256;
+    int k = width / 256 < height / 128 ? width / 256 : height / 128;
     k = k < 1 ? 1 : k > 4 ? 4 : k;
     int margin = 2 * k;
     int avail = width - 2 * margin;
@@ -427,7 +427,7 @@ bool image_write_heatmap(const char *path, const float *values, int stride,
     /* the picture */
     for (size_t p = 0; p < npix; p++) {
         float v = values[p * st];
-        double t = !isfinite(v) ? NAN : hi > lo ? (hi - v) / (hi - lo) : 0.5;
+        double t = !isfinite(v) ? NAN : hi > lo ? (v - lo) / (hi - lo) : 0.5;
         image_heatmap_colour(t, cv.px + 3 * p);
     }
     /* the strip: background, bar, labels */

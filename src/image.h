@@ -7,6 +7,10 @@
  * 8-bit values, EXR linear half floats.  The image goes to a temporary file
  * in the same folder, renamed over the target only when complete, so a
  * failure never leaves a partial file nor harms an existing one.
+ *
+ * For AOVs (render.h RenderAov): image_write_exr_aov adds named 32-bit
+ * float channels to an EXR; image_write_heatmap draws one channel in false
+ * colour, with its scale, as an 8-bit picture.
  */
 #ifndef SDFC_IMAGE_H
 #define SDFC_IMAGE_H
@@ -67,7 +71,7 @@ bool image_write_exr_aov(const char *path, const float *rgb, int width, int heig
  * right, under it min (left) and max (right) as numbers ("%.Ng", as many
  * digits as fit, N <= 6; "n/a" when no value is finite) and the channel
  * name (NULL or "": none), in a built-in 3x5 pixel font scaled by
- * k = clamp(width / 256, 1, 4).  S = (10 + 7 * lines) * k, where lines is 1
+ * k = clamp(min(width / 256, height / 128), 1, 4).  S = (10 + 7 * lines) * k, where lines is 1
  * when min, name and max fit on one line, else 2 (3 when even min and max
  * do not fit side by side): 17 rows for a 64-pixel-wide image. */
 bool image_write_heatmap(const char *path, const float *values, int stride,

@@ -15,6 +15,7 @@
 #include "repl_probe.h"
 #include "scene.h"
 #include "sema.h"
+#include "sweep.h"
 
 #include <errno.h>
 #include <math.h>
@@ -33,7 +34,8 @@
 enum { EXIT_SCENE = 1, EXIT_USAGE = 2, EXIT_IO = 3 };
 
 typedef enum {
-    CMD_RENDER, CMD_GLSL, CMD_AT, CMD_CHECK, CMD_REPL, CMD_CROSSCHECK, CMD_GL_RENDER
+    CMD_RENDER, CMD_GLSL, CMD_AT, CMD_CHECK, CMD_REPL, CMD_CROSSCHECK, CMD_GL_RENDER,
+    CMD_ACCURACY
 } Command;
 
 typedef struct Options {
@@ -52,6 +54,10 @@ typedef struct Options {
     int max_steps;
     int normals;                /* -1: the scene's */
     bool double_precision;
+    SweepKnob *knobs;           /* --accuracy: --knob NAME=V1,... (none: the default sweep) */
+    int nknobs;
+    const char *format;         /* --accuracy: table, csv or json */
+    const char *plot_dir;       /* --accuracy: --plot DIR */
 } Options;
 
 static const char usage_text[] =
@@ -63,6 +69,10 @@ static const char usage_text[] =
     "       sdfc --repl [SCENE.sdf]          explore distances interactively\n"
     "       sdfc --cross-check SCENE.sdf     compare the GLSL backend with the CPU one\n"
     "       sdfc --gl-render SCENE.sdf -o OUT.png   render the full GLSL shader on llvmpipe\n"
+    "       sdfc --accuracy SCENE.sdf [--knob NAME=V1,V2,...]... [--format table|csv|json]\n"
+    "                        [--plot DIR]   what accuracy costs in time: each knob's values\n"
+    "                        against a reference (docs/accuracy.md); knobs: eps, refine,\n"
+    "                        max_steps, relax, normals, precision, shadow_k, ao, aa\n"
     "       sdfc --help | --version\n"
     "\n"
     "A SCENE.sdf of '-' reads the scene from stdin.\n"
@@ -83,7 +93,7 @@ static const char usage_text[] =
     "      --max-steps N        march step limit per ray (default 256, 64 more while refining)\n"
     "      --relax R            over-relaxation factor in [1, 2) (default 1)\n"
     "      --max-dist D         far limit along a ray (default 100)\n"
-    "      --normals M          central | tetra | dual (default central)\n"
+    "      --normals M          central | tetra | dual | forward (default central)\n"
     "      --double             march and evaluate in double precision (automatic for a\n"
     "                           scene so far from the origin that float runs out)\n"
     "\n"
@@ -208,6 +218,21 @@ static Options parse_args(int argc, char **argv)
             set_command(&o, CMD_CROSSCHECK, &cmd_set);
         } else if (!strcmp(a, "--gl-render")) {
             set_command(&o, CMD_GL_RENDER, &cmd_set);
+        } else if (!strcmp(a, "--accuracy")) {
+            set_command(&o, CMD_ACCURACY, &cmd_set);
+        } else if (is_option(a, "--knob")) {
+            const char *v = option_value(argc, argv, &i, "--knob");
+            o.knobs = mem_realloc(o.knobs, sizeof *o.knobs * (size_t)(o.nknobs + 1));
+            char why[256];
+            if (!sweep_parse_knob(v, &o.knobs[o.nknobs], why, sizeof why))
+                usage_error("%s", why);
+            o.nknobs++;
+        } else if (is_option(a, "--format")) {
+            o.format = option_value(argc, argv, &i, "--format");
+            if (strcmp(o.format, "table") && strcmp(o.format, "csv") && strcmp(o.format, "json"))
+                usage_error("--format must be table, csv or json, found '%s'", o.format);
+        } else if (is_option(a, "--plot")) {
+            o.plot_dir = option_value(argc, argv, &i, "--plot");
         } else if (!strcmp(a, "-W") || is_option(a, "--width")) {
             o.width = parse_int("--width", option_value(argc, argv, &i, a[1] == 'W' ? "-W" : "--width"), 1, 16384);
         } else if (!strcmp(a, "-H") || is_option(a, "--height")) {
@@ -242,7 +267,8 @@ static Options parse_args(int argc, char **argv)
             if (!strcmp(v, "central")) o.normals = NORMALS_CENTRAL;
             else if (!strcmp(v, "tetra")) o.normals = NORMALS_TETRA;
             else if (!strcmp(v, "dual")) o.normals = NORMALS_DUAL;
-            else usage_error("--normals must be central, tetra or dual, found '%s'", v);
+            else if (!strcmp(v, "forward")) o.normals = NORMALS_FORWARD;
+            else usage_error("--normals must be central, tetra, dual or forward, found '%s'", v);
         } else if (!strcmp(a, "--double")) {
             o.double_precision = true;
         } else if (a[0] == '-' && a[1] != 0) {
@@ -265,6 +291,8 @@ static Options parse_args(int argc, char **argv)
         usage_error("%s", "-o is only for rendering and --emit-glsl");
     if (o.glsl_entry && o.cmd != CMD_GLSL)
         usage_error("%s", "--glsl-entry is only for --emit-glsl");
+    if ((o.nknobs || o.format || o.plot_dir) && o.cmd != CMD_ACCURACY)
+        usage_error("%s", "--knob, --format and --plot are only for --accuracy");
     return o;
 }
 
@@ -572,6 +600,152 @@ static int cmd_gl_render(const Options *o, Loaded *l)
     return rc;
 }
 
+/* ---- --accuracy (docs/accuracy.md) --------------------------------------------- */
+
+static void show_sweep(void *user, int done, int total, const char *knob, const char *value)
+{
+    (void)user;
+    fprintf(stderr, "\r%-60s", "");
+    if (done < total)
+        fprintf(stderr, "\raccuracy: %d/%d %s%s%s", done + 1, total, knob, *value ? "=" : "", value);
+    else
+        fprintf(stderr, "\r");
+    fflush(stderr);
+}
+
+static void print_rows(FILE *out, const char *format, const SweepRow *rows, int n)
+{
+    if (!strcmp(format, "csv")) {
+        fprintf(out, "%s\n", sweep_csv_header);
+        char line[512];
+        for (int i = 0; i < n; i++) {
+            sweep_format_csv(&rows[i], line, sizeof line);
+            fprintf(out, "%s\n", line);
+        }
+    } else if (!strcmp(format, "json")) {
+        fputs("[\n", out);
+        for (int i = 0; i < n; i++) {
+            const SweepRow *r = &rows[i];
+            fprintf(out, "  {\"knob\": \"%s\", \"value\": \"%s\", \"time_ms\": %.1f, "
+                         "\"evals_per_px\": %.2f, \"stuck_pct\": %.3f, \"wrong_pct\": %.3f, "
+                         "\"depth_p99_px\": %.4g, \"normal_p99_deg\": %.4g, \"color_p99\": %g}%s\n",
+                    r->knob, r->value, r->time_ms, r->evals_per_px, r->stuck_pct, r->wrong_pct,
+                    r->depth_p99_px, r->normal_p99_deg, r->color_p99, i + 1 < n ? "," : "");
+        }
+        fputs("]\n", out);
+    } else {
+        fprintf(out, "%-10s %-8s %9s %9s %8s %8s %10s %10s %6s\n", "knob", "value", "time_ms",
+                "evals/px", "stuck%", "wrong%", "depth_p99", "normal_p99", "color");
+        for (int i = 0; i < n; i++) {
+            const SweepRow *r = &rows[i];
+            fprintf(out, "%-10s %-8s %9.1f %9.2f %8.3f %8.3f %10.4g %10.4g %6g\n", r->knob, r->value,
+                    r->time_ms, r->evals_per_px, r->stuck_pct, r->wrong_pct, r->depth_p99_px,
+                    r->normal_p99_deg, r->color_p99);
+        }
+    }
+}
+
+/* --plot DIR: per knob, DIR/KNOB.png by gnuplot: the 8-bit colour error's
+ * p99 against the frame time, each point labelled with its value, the
+ * Pareto front (no setting faster and at most as wrong) drawn through. */
+static int plot_rows(const char *dir, const char *scene_name, const SweepRow *rows, int n)
+{
+    if (mkdir(dir, 0777) != 0 && errno != EEXIST) {
+        fprintf(stderr, "sdfc: --plot: cannot make '%s': %s\n", dir, strerror(errno));
+        return EXIT_IO;
+    }
+    for (int i = 1; i < n; i++) {
+        if (i > 1 && !strcmp(rows[i].knob, rows[i - 1].knob))
+            continue;
+        int first = i, last = i;
+        while (last + 1 < n && !strcmp(rows[last + 1].knob, rows[i].knob))
+            last++;
+        /* the knob's rows and the default row */
+        int m = last - first + 2;
+        SweepRow *sel = mem_alloc((size_t)m * sizeof *sel);
+        bool *front = mem_alloc((size_t)m * sizeof *front);
+        memcpy(sel, rows + first, (size_t)(m - 1) * sizeof *sel);
+        sel[m - 1] = rows[0];
+        sweep_pareto(sel, m, front);
+        char data[1024], png[1024], tmp[1100];
+        snprintf(data, sizeof data, "%s/%s.dat", dir, rows[i].knob);
+        snprintf(png, sizeof png, "%s/%s.png", dir, rows[i].knob);
+        snprintf(tmp, sizeof tmp, "%s/.%s.png.tmp", dir, rows[i].knob);
+        FILE *f = fopen(data, "w");
+        if (!f) {
+            fprintf(stderr, "sdfc: --plot: cannot write '%s': %s\n", data, strerror(errno));
+            mem_free(sel);
+            mem_free(front);
+            return EXIT_IO;
+        }
+        fputs("# time_ms color_p99 label on_front\n", f);
+        for (int k = 0; k < m; k++)
+            fprintf(f, "%.3f %g \"%s\" %d\n", sel[k].time_ms, sel[k].color_p99,
+                    k == m - 1 ? "default" : sel[k].value, front[k]);
+        fclose(f);
+        char cmd[64];
+        snprintf(cmd, sizeof cmd, "gnuplot 2>&1");
+        FILE *g = popen(cmd, "w");
+        if (!g) {
+            fprintf(stderr, "sdfc: --plot: cannot run gnuplot\n");
+            mem_free(sel);
+            mem_free(front);
+            return EXIT_IO;
+        }
+        fprintf(g, "set terminal pngcairo size 720,480 noenhanced font 'sans,10'\n"
+                   "set output '%s'\n"
+                   "set title '%s: knob %s (8-bit colour error p99 against frame time)'\n"
+                   "set xlabel 'frame time (ms)'\nset ylabel 'colour error p99 (8-bit levels)'\n"
+                   "set grid\nset key top right\nset offsets graph 0.05, graph 0.1, 0, 0\n"
+                   "stats '%s' using 2 nooutput\n"
+                   "set yrange [0:(STATS_max > 0 ? STATS_max * 1.25 : 1)]\nset xrange [0:*]\n"
+                   "plot '%s' using 1:2 with points pt 7 ps 1.2 lc rgb '#3070b0' title 'settings', \\\n"
+                   "     '' using 1:2:3 with labels offset 0,1 notitle, \\\n"
+                   "     '< grep \" 1$\" %s | sort -g' using 1:2 with linespoints lw 2 pt 6 ps 2 "
+                   "lc rgb '#d04020' title 'Pareto front'\n",
+                tmp, scene_name, rows[i].knob, data, data, data);
+        int st = pclose(g);
+        mem_free(sel);
+        mem_free(front);
+        if (st != 0 || rename(tmp, png) != 0) {
+            remove(tmp);
+            fprintf(stderr, "sdfc: --plot: gnuplot failed for knob %s (is gnuplot installed? make deps)\n",
+                    rows[i].knob);
+            return EXIT_IO;
+        }
+    }
+    return 0;
+}
+
+static int cmd_accuracy(const Options *o, Loaded *l)
+{
+    scene_compute_bounds(l->scene);
+    RenderSettings rs = settings_with_overrides(l->scene, o);
+    SweepKnob defaults[16];
+    const SweepKnob *knobs = o->knobs;
+    int nknobs = o->nknobs;
+    if (nknobs == 0) {
+        nknobs = sweep_default_knobs(l->scene, defaults, 16);
+        knobs = defaults;
+    }
+    SweepRow *rows = NULL;
+    char why[512];
+    bool bar = !o->quiet && isatty(2);
+    int n = sweep_run(l->scene, &rs, o->threads, knobs, nknobs, &rows, bar ? show_sweep : NULL,
+                      NULL, why, sizeof why);
+    if (n < 0) {
+        fprintf(stderr, "sdfc: --accuracy: %s\n", why);
+        return EXIT_SCENE;
+    }
+    int rc = 0;
+    if (o->plot_dir)
+        rc = plot_rows(o->plot_dir, o->scene ? o->scene : "<default>", rows, n);
+    if (rc == 0)
+        print_rows(stdout, o->format ? o->format : "table", rows, n);
+    mem_free(rows);
+    return rc;
+}
+
 static int run_command(Options *o)
 {
     if (o->cmd == CMD_REPL)
@@ -586,6 +760,7 @@ static int run_command(Options *o)
         case CMD_CHECK: rc = cmd_check(&l); break;
         case CMD_CROSSCHECK: rc = cmd_crosscheck(o, &l); break;
         case CMD_GL_RENDER: rc = cmd_gl_render(o, &l); break;
+        case CMD_ACCURACY: rc = cmd_accuracy(o, &l); break;
         case CMD_REPL: break;
         }
     }

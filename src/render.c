@@ -746,6 +746,24 @@ static void gradients_once(Ctx *c, int n, const double *p, const double *h, Norm
         return;
     }
     /* dual numbers have no double evaluator: central differences there */
+    if (nm == NORMALS_FORWARD) {
+        /* the cheapest: 3 evaluations, f(p) = 0 taken on a hit */
+        ensure_points_d(c, 3 * n);
+        for (int i = 0; i < n; i++)
+            for (int a = 0; a < 3; a++) {
+                c->xd[3 * i + a] = p[3 * i] + (a == 0 ? h[i] : 0.0);
+                c->yd[3 * i + a] = p[3 * i + 1] + (a == 1 ? h[i] : 0.0);
+                c->zd[3 * i + a] = p[3 * i + 2] + (a == 2 ? h[i] : 0.0);
+            }
+        eval_points(c, 3 * n, purpose);
+        for (int i = 0; i < n; i++) {
+            for (int a = 0; a < 3; a++)
+                g[3 * i + a] = (float)(c->vd[3 * i + a] / h[i]);
+            if (nl)
+                nl[i] = 0;
+        }
+        return;
+    }
     int per = nm == NORMALS_TETRA ? 4 : 6;
     ensure_points_d(c, per * n);
     for (int i = 0; i < n; i++) {
@@ -833,7 +851,7 @@ static void gradients(Ctx *c, int n, const double *p, const double *h, NormalMet
     double *hcur = mem_alloc((size_t)n * sizeof *hcur);
     float *rg = mem_alloc((size_t)n * 3 * sizeof *rg), *rnl = mem_alloc((size_t)n * sizeof *rnl);
     memcpy(hcur, h, (size_t)n * sizeof *hcur);
-    bool dual = nm == NORMALS_DUAL && !c->dbl;
+    bool dual = (nm == NORMALS_DUAL && !c->dbl) || nm == NORMALS_FORWARD;   /* forward: no second look */
     for (int round = 0; round < (c->dbl ? 3 : 1) && !dual; round++) {
         int m = 0;
         for (int i = 0; i < n; i++) {

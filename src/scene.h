@@ -110,7 +110,9 @@ typedef struct Light {
     SrcLoc loc;
 } Light;
 
-typedef enum { NORMALS_CENTRAL, NORMALS_TETRA, NORMALS_DUAL } NormalMethod;
+/* central: 6 evaluations; tetra: 4; dual: 1 dual-number evaluation;
+ * forward: 3, (f(p + h e) - f(p)) / h with f(p) = 0 taken at a hit. */
+typedef enum { NORMALS_CENTRAL, NORMALS_TETRA, NORMALS_DUAL, NORMALS_FORWARD } NormalMethod;
 
 /* Everything a render needs besides geometry; command-line values override
  * the scene's after scene_build.  Defaults in docs/language.md. */
