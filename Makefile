@@ -7,6 +7,7 @@
 #   make test-fast the suite once, quickly (no deps, no sanitizers)
 #   make test-asan the suite on the ASan + UBSan build (build-asan/)
 #   make bench     timings (figures printed, never asserted)
+#   make accuracy  docs/accuracy.md: every knob's cost and errors, measured
 #   make install PREFIX=/usr/local DESTDIR=
 #   make clean
 #
@@ -41,7 +42,7 @@ UNIT_BIN := $(UNIT_SRC:tests/unit/%.c=$(BUILD)/tests/%)
 STDLIB   := $(sort $(wildcard stdlib/*.sdf))
 VERSION  := 0.1.0
 
-.PHONY: all deps run test test-fast test-asan bench install clean unit
+.PHONY: all deps run test test-fast test-asan bench accuracy install clean unit
 all: $(BUILD)/sdfc $(BUILD)/sdfc-image.so
 
 $(BUILD)/sdfc: $(OBJ)
@@ -108,6 +109,9 @@ test-asan:
 
 bench: all
 	@bash tests/bench.sh $(BUILD)
+
+accuracy: all
+	@bash tests/accuracy.sh $(BUILD)
 
 install: all
 	install -d $(DESTDIR)$(PREFIX)/bin $(DESTDIR)$(PREFIX)/lib/sdfc $(DESTDIR)$(PREFIX)/share/man/man1

@@ -58,7 +58,16 @@ typedef struct Options {
     int nknobs;
     const char *format;         /* --accuracy: table, csv or json */
     const char *plot_dir;       /* --accuracy: --plot DIR */
+    unsigned aov;               /* --aov: bits AOV_DEPTH... */
+    int naov;
 } Options;
+
+/* --aov's channels (docs/cli.md "AOVs"), in the order they are written */
+enum { AOV_DEPTH = 1, AOV_NORMAL = 2, AOV_STEPS = 4, AOV_STUCK = 8, AOV_ERROR = 16 };
+static const struct { const char *name; unsigned bit; } aov_names[] = {
+    {"depth", AOV_DEPTH}, {"normal", AOV_NORMAL}, {"steps", AOV_STEPS}, {"stuck", AOV_STUCK},
+    {"error", AOV_ERROR},
+};
 
 static const char usage_text[] =
     "usage: sdfc SCENE.sdf -o OUT.png        render on the CPU (png, exr, jpg, tif)\n"
@@ -85,6 +94,9 @@ static const char usage_text[] =
     "      --threads N          worker threads (default: all cores); output is the same for any N\n"
     "      --stats              print ray and evaluation counters to stderr\n"
     "      --quiet              no progress bar\n"
+    "      --aov LIST           also write depth, normal, steps, stuck, error (against the\n"
+    "                           reference): named channels of an .exr, or one AOV as a\n"
+    "                           heatmap (normal: a normal map) in an 8-bit image\n"
     "accuracy knobs:\n"
     "      --eps E              near a surface when d < E x pixel footprint at t (default 0.5)\n"
     "      --refine PX|off      silhouettes: a ray that comes within eps is refined until it\n"
@@ -231,6 +243,24 @@ static Options parse_args(int argc, char **argv)
             o.format = option_value(argc, argv, &i, "--format");
             if (strcmp(o.format, "table") && strcmp(o.format, "csv") && strcmp(o.format, "json"))
                 usage_error("--format must be table, csv or json, found '%s'", o.format);
+        } else if (is_option(a, "--aov")) {
+            const char *v = option_value(argc, argv, &i, "--aov");
+            for (const char *p = v; *p;) {
+                size_t len = strcspn(p, ",");
+                unsigned bit = 0;
+                for (size_t k = 0; k < sizeof aov_names / sizeof aov_names[0]; k++)
+                    if (strlen(aov_names[k].name) == len && !strncmp(p, aov_names[k].name, len))
+                        bit = aov_names[k].bit;
+                if (!bit)
+                    usage_error("--aov takes depth, normal, steps, stuck and error, comma-separated, "
+                                "found '%s'", v);
+                if (!(o.aov & bit))
+                    o.naov++;
+                o.aov |= bit;
+                p += len + (p[len] == ',');
+            }
+            if (!o.aov)
+                usage_error("--aov needs a list, found '%s'", v);
         } else if (is_option(a, "--plot")) {
             o.plot_dir = option_value(argc, argv, &i, "--plot");
         } else if (!strcmp(a, "-W") || is_option(a, "--width")) {
@@ -291,6 +321,14 @@ static Options parse_args(int argc, char **argv)
         usage_error("%s", "-o is only for rendering and --emit-glsl");
     if (o.glsl_entry && o.cmd != CMD_GLSL)
         usage_error("%s", "--glsl-entry is only for --emit-glsl");
+    if (o.aov && o.cmd != CMD_RENDER)
+        usage_error("%s", "--aov is only for rendering");
+    if (o.aov && o.out) {
+        const char *dot = strrchr(o.out, '.');
+        bool exr = dot && !strcasecmp(dot, ".exr");
+        if (!exr && o.naov > 1)
+            usage_error("%s", "an 8-bit image holds one AOV (as a heatmap); write several to an .exr");
+    }
     if ((o.nknobs || o.format || o.plot_dir) && o.cmd != CMD_ACCURACY)
         usage_error("%s", "--knob, --format and --plot are only for --accuracy");
     return o;
@@ -407,22 +445,116 @@ static void warn_overshoot(Loaded *l, const RenderStats *st)
     probe_free(pr);
 }
 
+/* The AOV buffers of a render, and the error channel: |t - t_ref| in
+ * pixel footprints where both hit, 0 where both miss, INFINITY where the
+ * hit/miss differs from render_reference's. */
+typedef struct Aovs {
+    RenderAov aov;
+    float *stuck, *error;                /* as floats, for the image writers */
+} Aovs;
+
+static void aovs_free(Aovs *a)
+{
+    mem_free(a->aov.depth);
+    mem_free(a->aov.normal);
+    mem_free(a->aov.steps);
+    mem_free(a->aov.stuck);
+    mem_free(a->stuck);
+    mem_free(a->error);
+}
+
+static void aov_error(const Scene *s, const RenderSettings *rs, int threads, Aovs *a)
+{
+    size_t n = (size_t)rs->width * (size_t)rs->height;
+    RenderAov ref = {mem_alloc(n * sizeof(float)), NULL, NULL, NULL};
+    render_reference(s, rs, threads, &ref);
+    float fp = render_footprint(&s->camera, rs->height);
+    a->error = mem_alloc(n * sizeof(float));
+    for (size_t k = 0; k < n; k++) {
+        bool h = a->aov.depth[k] != INFINITY, hr = ref.depth[k] != INFINITY;
+        a->error[k] = h != hr ? INFINITY : !h ? 0.0f
+                    : fabsf(a->aov.depth[k] - ref.depth[k]) / (fp * fmaxf(ref.depth[k], 1e-6f));
+    }
+    mem_free(ref.depth);
+}
+
+/* Writes the picture with its AOVs: named channels of an EXR, or the one
+ * AOV of an 8-bit image as a heatmap (normal: a normal map, n / 2 + 1/2). */
+static bool write_aovs(const Options *o, const RenderSettings *rs, const float *rgb, const Aovs *a,
+                       char *err, size_t errlen)
+{
+    const char *dot = strrchr(o->out, '.');
+    int w = rs->width, h = rs->height;
+    if (dot && !strcasecmp(dot, ".exr")) {
+        ImageAovChannel ch[8];
+        int k = 0;
+        if (o->aov & AOV_DEPTH) ch[k++] = (ImageAovChannel){"depth", a->aov.depth, 1};
+        if (o->aov & AOV_NORMAL) {
+            ch[k++] = (ImageAovChannel){"normal.X", a->aov.normal, 3};
+            ch[k++] = (ImageAovChannel){"normal.Y", a->aov.normal + 1, 3};
+            ch[k++] = (ImageAovChannel){"normal.Z", a->aov.normal + 2, 3};
+        }
+        if (o->aov & AOV_STEPS) ch[k++] = (ImageAovChannel){"steps", a->aov.steps, 1};
+        if (o->aov & AOV_STUCK) ch[k++] = (ImageAovChannel){"stuck", a->stuck, 1};
+        if (o->aov & AOV_ERROR) ch[k++] = (ImageAovChannel){"error", a->error, 1};
+        return image_write_exr_aov(o->out, rgb, w, h, ch, k, err, errlen);
+    }
+    if (o->aov & AOV_NORMAL) {
+        size_t n = (size_t)w * (size_t)h * 3;
+        float *map = mem_alloc(n * sizeof(float));
+        for (size_t i = 0; i < n; i++) {
+            /* linear values whose sRGB codes are n / 2 + 1/2: the usual
+             * picture of a normal map in a viewer */
+            double c = a->aov.normal[i] * 0.5 + 0.5;
+            map[i] = (float)(c <= 0.04045 ? c / 12.92 : pow((c + 0.055) / 1.055, 2.4));
+        }
+        bool ok = image_write(o->out, map, w, h, err, errlen);
+        mem_free(map);
+        return ok;
+    }
+    const float *v = o->aov & AOV_DEPTH ? a->aov.depth : o->aov & AOV_STEPS ? a->aov.steps
+                   : o->aov & AOV_STUCK ? a->stuck : a->error;
+    const char *name = o->aov & AOV_DEPTH ? "depth" : o->aov & AOV_STEPS ? "steps"
+                     : o->aov & AOV_STUCK ? "stuck" : "error (px)";
+    return image_write_heatmap(o->out, v, 1, w, h, name, err, errlen);
+}
+
 static int cmd_render(const Options *o, Loaded *l)
 {
     scene_compute_bounds(l->scene);     /* lets the renderer skip rays that miss the box */
     RenderSettings rs = settings_with_overrides(l->scene, o);
-    size_t n = (size_t)rs.width * (size_t)rs.height * 3;
+    size_t npx = (size_t)rs.width * (size_t)rs.height, n = npx * 3;
     float *rgb = mem_alloc(n * sizeof(float));
     RenderStats st = {0};
     Progress prog = {-1, false};
     bool bar = !o->quiet && isatty(2);
+    Aovs a;
+    memset(&a, 0, sizeof a);
+    if (o->aov) {
+        a.aov.depth = mem_alloc(npx * sizeof(float));
+        a.aov.normal = mem_alloc(3 * npx * sizeof(float));
+        a.aov.steps = mem_alloc(npx * sizeof(float));
+        a.aov.stuck = mem_alloc(npx);
+    }
     double t0 = now_ms();
-    render_image(l->scene, &rs, o->threads, rgb, &st, bar ? show_progress : NULL, &prog);
+    render_image_aov(l->scene, &rs, o->threads, rgb, &st, bar ? show_progress : NULL, &prog,
+                     o->aov ? &a.aov : NULL);
     st.time_ms = now_ms() - t0;
     if (prog.shown)
         fprintf(stderr, "\r%*s\r", 40, "");
     char err[512];
-    bool ok = image_write(o->out, rgb, rs.width, rs.height, err, sizeof err);
+    bool ok;
+    if (o->aov) {
+        a.stuck = mem_alloc(npx * sizeof(float));
+        for (size_t k = 0; k < npx; k++)
+            a.stuck[k] = a.aov.stuck[k];
+        if (o->aov & AOV_ERROR)
+            aov_error(l->scene, &rs, o->threads, &a);
+        ok = write_aovs(o, &rs, rgb, &a, err, sizeof err);
+        aovs_free(&a);
+    } else {
+        ok = image_write(o->out, rgb, rs.width, rs.height, err, sizeof err);
+    }
     mem_free(rgb);
     if (!ok) {
         fprintf(stderr, "sdfc: cannot write '%s': %s\n", o->out, err);
