@@ -377,6 +377,7 @@ typedef struct MarchOut {
     float d;                             /* the last distance */
     float d_prev;                        /* the one before it */
     bool overshoot;                      /* a plain step crossed the surface by > eps */
+    float sign;                          /* d and d_prev are the field times this */
 } MarchOut;
 
 /* The phases of a ray (docs/rendering.md, "Marching"):
@@ -565,6 +566,7 @@ static bool march_update(const MarchParams *mp, RayState *st, double d, MarchOut
     if (st->steps == 1 && d < 0)
         st->sign = -1;                   /* the ray starts inside a solid: march out of it */
     d *= st->sign;
+    out->sign = (float)st->sign;
     out->d_prev = out->d;
     out->d = (float)d;
     if (st->phase == PH_POLISH)
@@ -719,10 +721,11 @@ static double step_floor(const Ctx *c, const double p[3])
 
 /* Gradients at n points p (3n) with steps h (n), into g (3n).  nl (n, or
  * NULL): how far the field is from linear across the step, |f(p + h e) +
- * f(p - h e)| / 2h at its largest (f(p) ~ 0 on a hit): near 0 on a smooth
- * surface, near 1 where the step straddles a plate or a crease. */
+ * f(p - h e) - 2 f(p)| / 2h at its largest, f(p) from f0 (NULL: 0, as on a
+ * hit): near 0 on a smooth surface, near 1 where the step straddles a
+ * plate or a crease. */
 static void gradients_once(Ctx *c, int n, const double *p, const double *h, NormalMethod nm,
-                           int purpose, float *g, float *nl)
+                           int purpose, float *g, float *nl, const float *f0)
 {
     if (n == 0)
         return;
@@ -789,11 +792,11 @@ static void gradients_once(Ctx *c, int n, const double *p, const double *h, Norm
             for (int a = 0; a < 3; a++)
                 g[3 * i + a] = (float)((tetra_k[0][a] * v[0] + tetra_k[1][a] * v[1] +
                                         tetra_k[2][a] * v[2] + tetra_k[3][a] * v[3]) / (4 * h[i]));
-            bend = fabs(v[0] + v[1] + v[2] + v[3]) / (4 * h[i]);
+            bend = fabs(v[0] + v[1] + v[2] + v[3] - 4.0 * (f0 ? f0[i] : 0)) / (4 * h[i]);
         } else {
             for (int a = 0; a < 3; a++) {
                 g[3 * i + a] = (float)((v[2 * a] - v[2 * a + 1]) / (2 * h[i]));
-                bend = fmax(bend, fabs(v[2 * a] + v[2 * a + 1]) / (2 * h[i]));
+                bend = fmax(bend, fabs(v[2 * a] + v[2 * a + 1] - 2.0 * (f0 ? f0[i] : 0)) / (2 * h[i]));
             }
         }
         if (nl)
@@ -840,12 +843,13 @@ static void gradients_one_sided(Ctx *c, int n, const double *p, const double *h,
  * times, and where the field is still far from linear (a kink or a jump)
  * the one-sided differences decide (as the GLSL backend does). */
 static void gradients(Ctx *c, int n, const double *p, const double *h, NormalMethod nm,
-                      int purpose, float *g)
+                      int purpose, float *g, const float *f0)
 {
     if (n == 0)
         return;
     float *nl = mem_alloc((size_t)n * sizeof *nl);
-    gradients_once(c, n, p, h, nm, purpose, g, nl);
+    float *rf0 = mem_alloc((size_t)n * sizeof *rf0);
+    gradients_once(c, n, p, h, nm, purpose, g, nl, f0);
     int *idx = mem_alloc((size_t)n * sizeof *idx);
     double *rp = mem_alloc((size_t)n * 3 * sizeof *rp), *rh = mem_alloc((size_t)n * sizeof *rh);
     double *hcur = mem_alloc((size_t)n * sizeof *hcur);
@@ -862,12 +866,13 @@ static void gradients(Ctx *c, int n, const double *p, const double *h, NormalMet
                 idx[m] = i;
                 memcpy(rp + 3 * m, p + 3 * i, 3 * sizeof(double));
                 rh[m] = hcur[i] = hn;
+                rf0[m] = f0 ? f0[i] : 0.0f;
                 m++;
             }
         }
         if (m == 0)
             break;
-        gradients_once(c, m, rp, rh, c->dbl ? nm : NORMALS_DUAL, purpose, rg, rnl);
+        gradients_once(c, m, rp, rh, c->dbl ? nm : NORMALS_DUAL, purpose, rg, rnl, rf0);
         for (int k = 0; k < m; k++) {
             memcpy(g + 3 * idx[k], rg + 3 * k, 3 * sizeof(float));
             nl[idx[k]] = rnl[k];
@@ -887,6 +892,7 @@ static void gradients(Ctx *c, int n, const double *p, const double *h, NormalMet
             memcpy(g + 3 * idx[k], rg + 3 * k, 3 * sizeof(float));
     }
     mem_free(nl);
+    mem_free(rf0);
     mem_free(idx);
     mem_free(rp);
     mem_free(rh);
@@ -905,7 +911,7 @@ void field_gradient(const Tape *dist, TapeScratch *scratch, const float p[3],
     c.ds = scratch;
     c.mp = mp;
     double hh = h > 0 ? h : 1e-4, pd[3] = { p[0], p[1], p[2] };
-    gradients_once(&c, 1, pd, &hh, nm, EV_NORMAL, grad, NULL);
+    gradients_once(&c, 1, pd, &hh, nm, EV_NORMAL, grad, NULL, NULL);
     mem_free(c.x);
     mem_free(c.y);
     mem_free(c.z);
@@ -952,7 +958,8 @@ MarchResult march_ray(const Tape *dist, TapeScratch *scratch, const MarchParams 
     if (mo.outcome == MARCH_HIT) {
         double h = normal_step(&c, mo.t, pd);
         float g[3];
-        gradients(&c, 1, pd, &h, nm, EV_NORMAL, g);
+        float d0 = mo.outcome == MARCH_HIT && isfinite(mo.d) ? mo.d * mo.sign : 0.0f;
+        gradients(&c, 1, pd, &h, nm, EV_NORMAL, g, &d0);
         float back[3] = { -d[0], -d[1], -d[2] };
         normalize_or(g, back);
         memcpy(r.n, g, sizeof g);
@@ -1030,6 +1037,7 @@ typedef struct Hit {
     float n[3], view[3];                 /* view: towards the eye (-dir) */
     float bias;                          /* offset for secondary rays */
     float glen;                          /* |grad f| at the hit */
+    float d0;                            /* the field there, as the march last saw it */
     Material m;
 } Hit;
 
@@ -1219,6 +1227,9 @@ static void shade_batch(Ctx *c, int n, const double *o, const float *d, int dept
         memset(h, 0, sizeof *h);
         h->ray = i;
         h->t = mo[i].t;
+        /* the last distance the march saw; on a bisected hit that is an
+         * end of the bracket, at the surface to a thousandth of a pixel */
+        h->d0 = isfinite(mo[i].d) && mo[i].outcome == MARCH_HIT ? mo[i].d * mo[i].sign : 0.0f;
         for (int a = 0; a < 3; a++) {
             h->p[a] = o[3 * i + a] + mo[i].t * d[3 * i + a];
             h->view[a] = -d[3 * i + a];
@@ -1234,11 +1245,14 @@ static void shade_batch(Ctx *c, int n, const double *o, const float *d, int dept
         double *p = mem_alloc((size_t)nh * 3 * sizeof(double));
         double *hstep = mem_alloc((size_t)nh * sizeof(double));
         float *g = mem_alloc((size_t)nh * 3 * sizeof(float));
+        float *f0 = mem_alloc((size_t)nh * sizeof(float));
         for (int i = 0; i < nh; i++) {
             memcpy(p + 3 * i, hits[i].p, 3 * sizeof(double));
             hstep[i] = normal_step(c, hits[i].t, hits[i].p);
+            f0[i] = hits[i].d0;
         }
-        gradients(c, nh, p, hstep, rs->normals, primary ? EV_NORMAL : EV_REFLECT, g);
+        gradients(c, nh, p, hstep, rs->normals, primary ? EV_NORMAL : EV_REFLECT, g, f0);
+        mem_free(f0);
         for (int i = 0; i < nh; i++) {
             Hit *h = &hits[i];
             memcpy(h->n, g + 3 * i, 3 * sizeof(float));

@@ -112,6 +112,59 @@ for k in knobs:
             dv, knees.get(dv, 0), nscenes, top, knees.get(top, 0)))
     p("")
 
+def stat(k, v, field, how):
+    vals = []
+    for rows in scenes.values():
+        d = next(r for r in rows if r["knob"] == "default")
+        for r in rows:
+            if r["knob"] == k and r["value"] == v:
+                vals.append(r["time_ms"] / d["time_ms"] if field == "ratio" else r[field])
+    return (statistics.median(vals) if how == "median" else max(vals)) if vals else float("nan")
+
+
+def knee_count(k, v):
+    n = 0
+    for rows in scenes.values():
+        kr = [r for r in rows if r["knob"] == k]
+        kn = knee(kr) if kr else None
+        n += kn is not None and kn["value"] == v
+    return n
+
+
+p("## The defaults, decided")
+p("")
+p("What the tables above say about each default, and what was done (the numbers are this")
+p("page's):")
+p("")
+p("- `eps` 0.5 stays. With the silhouette refinement the cone only decides where refining")
+p("  starts, so a wider one is cheaper (eps 2: median time %.2f of the default, the knee on"
+  % stat("eps", "2", "ratio", "median"))
+p("  %d scenes), but the cone also sets the offset of shadow and reflection rays (twice the"
+  % knee_count("eps", "2"))
+p("  cone), and there eps 2 costs up to %g levels of colour error (0.5: %g)."
+  % (stat("eps", "2", "color_p99", "max"), stat("eps", "0.5", "color_p99", "max")))
+p("- `refine` 0.01 stays: the most common knee; `off` (the old hit at the cone) has up to")
+p("  %.2f%% wrong pixels and a median depth error of %.3g px." % (stat("refine", "off", "wrong_pct", "max"),
+                                                               stat("refine", "off", "depth_p99_px", "median")))
+p("- `max_steps` 256 stays: 128 is the knee on %d scenes but leaves up to %.2f%% of the rays"
+  % (knee_count("max_steps", "128"), stat("max_steps", "128", "stuck_pct", "max")))
+p("  stuck; 256 leaves at most %.3f%% at a median time ratio of %.2f."
+  % (stat("max_steps", "256", "stuck_pct", "max"), stat("max_steps", "256", "ratio", "median")))
+p("- `relax` 1 stays, though the data points to 1.2 (the knee on %d scenes, median time %.2f):"
+  % (knee_count("relax", "1.2"), stat("relax", "1.2", "ratio", "median")))
+p("  a relaxed step aimed straight at a surface overshoots and is taken again, so the REPL's")
+p("  `:trace`, which teaches the march step by step, would open every head-on ray with a")
+p("  failed step; a scene that wants it says `render { relax: 1.2; }`.")
+p("- `normals` central stays: `dual` has the smallest normal error (median %.3g° against %.3g°)"
+  % (stat("normals", "dual", "normal_p99_deg", "median"), stat("normals", "central", "normal_p99_deg", "median")))
+p("  but costs %.2f of the time; `forward` is the cheapest (%.2f) with up to %g levels of colour error."
+  % (stat("normals", "dual", "ratio", "median"), stat("normals", "forward", "ratio", "median"),
+     stat("normals", "forward", "color_p99", "max")))
+p("- `precision` float stays: double costs %.2f of the time for no error the tables can see;"
+  % stat("precision", "double", "ratio", "median"))
+p("  far from the origin the renderer switches to double by itself (rendering.md).")
+p("")
+
 p("## The default settings on the hard cases")
 p("")
 p("The `default` row of every hard case, against the gates of `tests/hard/README.md`")
