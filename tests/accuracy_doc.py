@@ -143,7 +143,13 @@ p("  %d scenes), but the cone also sets the offset of shadow and reflection rays
   % knee_count("eps", "2"))
 p("  cone), and there eps 2 costs up to %g levels of colour error (0.5: %g)."
   % (stat("eps", "2", "color_p99", "max"), stat("eps", "0.5", "color_p99", "max")))
-p("- `refine` 0.01 stays: the most common knee; `off` (the old hit at the cone) has up to")
+rk = {v: knee_count("refine", v) for v in ("off", "0.1", "0.05", "0.01", "0.002")}
+p("- `refine` 0.01 stays (the knee on %d scenes; %s) because it is what the tests prove (0.01"
+  % (rk["0.01"], ", ".join("%s on %d" % (v, n) for v, n in rk.items() if v != "0.01")))
+p("  pixel: `tests/t_silhouettes.sh`), and 0.002 leaves up to %.3f%% of the rays stuck (0.01: %.3f%%)"
+  % (stat("refine", "0.002", "stuck_pct", "max"), stat("refine", "0.01", "stuck_pct", "max")))
+p("  for a median time of %.2f. `off` (the old hit at the cone) is cheaper (%.2f) but has up to"
+  % (stat("refine", "0.002", "ratio", "median"), stat("refine", "off", "ratio", "median")))
 p("  %.2f%% wrong pixels and a median depth error of %.3g px." % (stat("refine", "off", "wrong_pct", "max"),
                                                                stat("refine", "off", "depth_p99_px", "median")))
 p("- `max_steps` 256 stays: 128 is the knee on %d scenes but leaves up to %.2f%% of the rays"
