@@ -927,6 +927,7 @@ int main(int argc, char **argv)
          * abandons the line) reach libedit's read */
         command_thread(&job);
         mem_free(o.at);
+        mem_free(o.knobs);
         return job.rc;
     }
     pthread_attr_t attr;
@@ -940,5 +941,6 @@ int main(int argc, char **argv)
         command_thread(&job);   /* no thread to be had: the main stack */
     pthread_attr_destroy(&attr);
     mem_free(o.at);
+    mem_free(o.knobs);
     return job.rc;
 }
