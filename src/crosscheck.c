@@ -642,7 +642,7 @@ static void grid_box(const Scene *s, float lo[3], float hi[3])
     }
 }
 
-/* The pixel's ray by the camera model of BRIEF §3 (pixel centre i+½, j+½). */
+/* The pixel's ray by the camera model of docs/rendering.md (pixel centre i+½, j+½). */
 static void pixel_ray(const Camera *cam, int w, int h, double px, double py,
                       float dir[3])
 {

@@ -1,4 +1,4 @@
-/* glsl.c: lowering the resolved shape tree to readable GLSL (BRIEF §5).
+/* glsl.c: lowering the resolved shape tree to readable GLSL (docs/glsl.md).
  *
  * Input: a Scene from scene_build, whose nodes keep the AST of the
  * `sdf(p) { }` literal that made them, the function that made it and the

@@ -4,7 +4,7 @@
  * and functions, the captured constant values) to GLSL text, independently
  * of the CPU tape, so the cross-check compares two lowerings.
  *
- * Targets (BRIEF §5):
+ * Targets (docs/glsl.md):
  *   GLSL_PASTE      the paste-box snippet: `float sdf(vec3 p)` (renamed by
  *                   entry) and `vec3 sdfColor(vec3 p)` when the scene has
  *                   colours; everything else prefixed sdfc_; no #version,

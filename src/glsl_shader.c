@@ -541,7 +541,7 @@ static void write_pixel(GlslBuf *b, const Scene *s, const RenderSettings *rs, co
 {
     bool reflect = s->has_reflect && rs->bounces > 0;
     bool fog = rs->fog > 0;
-    gbuf_puts(b, "// the colour seen through (px, py), in pixels from the top left corner (BRIEF §3)\n"
+    gbuf_puts(b, "// the colour seen through (px, py), in pixels from the top left corner (docs/rendering.md)\n"
                  "vec3 sdfc_pixel(vec2 res, float px, float py) {\n"
                  "    float x = (2.0 * px / res.x - 1.0) * (res.x / res.y) * sdfc_TAN_HALF_FOV;\n"
                  "    float y = (1.0 - 2.0 * py / res.y) * sdfc_TAN_HALF_FOV;\n"

@@ -1,4 +1,4 @@
-/* main.c: the sdfc command line (BRIEF §2, docs/cli.md).
+/* main.c: the sdfc command line (docs/cli.md).
  *
  * Parses the arguments, loads and builds the scene, and runs one command:
  * render to an image (default), --emit-glsl, --at, --check, --repl,

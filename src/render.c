@@ -157,21 +157,26 @@ MarchParams march_params(const Scene *s, const RenderSettings *rs)
     return mp;
 }
 
-bool camera_inside(const Scene *s)
+/* The field at the camera, in double. */
+static double camera_field(const Scene *s)
 {
-    if (!s->dist)
-        return false;
     double x = s->camera.from[0], y = s->camera.from[1], z = s->camera.from[2], d;
     double *out[1] = { &d };
     tape_eval_double(s->dist, &x, &y, &z, 1, out);
-    return d < 0;
+    return d;
+}
+
+bool camera_inside(const Scene *s)
+{
+    return s->dist && camera_field(s) < 0;
 }
 
 /* Whether float runs out for this scene: its coordinates are so large
  * that one float ulp of them is more than 1/100 of a pixel at the nearest
- * surface (the camera's distance to the scene).  Such a scene is marched
- * and shaded in double (docs/rendering.md, "Far from the origin"). */
-static bool needs_double(const Scene *s, float footprint)
+ * surface (the camera's distance to the scene, from d_camera, the field at
+ * the camera).  Such a scene is marched and shaded in double
+ * (docs/rendering.md, "Far from the origin"). */
+static bool needs_double(const Scene *s, float footprint, double d_camera)
 {
     double m = 1;
     for (int i = 0; i < 3; i++) {
@@ -179,10 +184,7 @@ static bool needs_double(const Scene *s, float footprint)
         if (s->bounded)
             m = fmax(m, fmax(fabs((double)s->bounds_lo[i]), fabs((double)s->bounds_hi[i])));
     }
-    double x = s->camera.from[0], y = s->camera.from[1], z = s->camera.from[2], d;
-    double *out[1] = { &d };
-    tape_eval_double(s->dist, &x, &y, &z, 1, out);
-    double near = fabs(d) / (s->lipschitz >= 1 ? s->lipschitz : 1.0);
+    double near = fabs(d_camera) / (s->lipschitz >= 1 ? s->lipschitz : 1.0);
     if (!(near > 1e-3))
         near = 1e-3;
     return m * 0x1p-24 > 0.01 * footprint * near;
@@ -428,11 +430,10 @@ static double done_thr(const MarchParams *mp, double t)
     return fmax(refine_thr(mp, t) * 1e-3, (double)mp->eps_floor * 0.1);
 }
 
-static bool finish(RayState *st, MarchOut *out, MarchOutcome oc, double t)
+static bool finish(MarchOut *out, MarchOutcome oc, double t)
 {
     out->outcome = oc;
     out->t = t;
-    (void)st;
     return true;
 }
 
@@ -472,7 +473,7 @@ static void probe_ahead(const MarchParams *mp, RayState *st, double d)
 static bool start_polish(const MarchParams *mp, RayState *st, double d, int mode, MarchOut *out)
 {
     if (d < done_thr(mp, st->t))
-        return finish(st, out, MARCH_HIT, st->t);
+        return finish(out, MARCH_HIT, st->t);
     st->phase = PH_POLISH;
     st->mode = mode;
     st->extra = 0;
@@ -497,7 +498,7 @@ static bool polish_update(const MarchParams *mp, RayState *st, double d, MarchOu
 {
     st->extra++;
     if (d < 0 && -d < done_thr(mp, st->t))
-        return finish(st, out, MARCH_HIT, st->t);      /* on the surface, to rounding */
+        return finish(out, MARCH_HIT, st->t);      /* on the surface, to rounding */
     if (d < 0) {                         /* crossed: bracket it */
         start_bisect(st, st->t_prev, st->d_prev, st->t, d);
         return false;
@@ -511,22 +512,22 @@ static bool polish_update(const MarchParams *mp, RayState *st, double d, MarchOu
     if (closer && st->t >= st->tmax)
         /* the probe reached the end of the ray still outside and closing
          * in: the crossing lies beyond max_dist */
-        return finish(st, out, MARCH_MISS_FAR, st->tmax);
+        return finish(out, MARCH_MISS_FAR, st->tmax);
     if (!closer) {
         /* nothing ahead: a hit stays where it was; a cone candidate creeps
          * on by plain steps; the rescue at the step limit gives up */
         if (st->mode == POL_CONE)
             return resume_refine(mp, st, st->t_prev, st->d_prev);
-        return finish(st, out, st->mode == POL_HIT ? MARCH_HIT : MARCH_MISS_STEPS, st->t_prev);
+        return finish(out, st->mode == POL_HIT ? MARCH_HIT : MARCH_MISS_STEPS, st->t_prev);
     }
     if (d < refine_thr(mp, st->t))
         st->mode = POL_HIT;              /* within the silhouette threshold: a hit */
     if (d < done_thr(mp, st->t))
-        return finish(st, out, MARCH_HIT, st->t);
+        return finish(out, MARCH_HIT, st->t);
     if (st->extra >= POLISH_EVALS) {
         if (st->mode == POL_CONE)
             return resume_refine(mp, st, st->t, d);
-        return finish(st, out, st->mode == POL_HIT ? MARCH_HIT : MARCH_MISS_STEPS, st->t);
+        return finish(out, st->mode == POL_HIT ? MARCH_HIT : MARCH_MISS_STEPS, st->t);
     }
     probe_ahead(mp, st, d);
     return false;
@@ -536,7 +537,7 @@ static bool bisect_update(const MarchParams *mp, RayState *st, double d, MarchOu
 {
     st->extra++;
     if (fabs(d) < done_thr(mp, st->t))
-        return finish(st, out, MARCH_HIT, st->t);
+        return finish(out, MARCH_HIT, st->t);
     if (d < 0) {
         st->hi = st->t, st->d_hi = d;
         if (st->side == -1)
@@ -550,7 +551,7 @@ static bool bisect_update(const MarchParams *mp, RayState *st, double d, MarchOu
     }
     double width = st->hi - st->lo;
     if (width < 1e-3 * (double)mp->footprint * st->t || width <= 0 || st->extra >= BISECT_EVALS)
-        return finish(st, out, MARCH_HIT, st->lo);
+        return finish(out, MARCH_HIT, st->lo);
     double f = st->d_lo / (st->d_lo - st->d_hi);
     st->t = st->lo + width * (f == f ? fmin(fmax(f, 0.001), 0.999) : 0.5);
     return false;
@@ -562,7 +563,7 @@ static bool march_update(const MarchParams *mp, RayState *st, double d, MarchOut
 {
     st->steps++;
     if (d != d)                          /* NaN: nothing sensible to follow */
-        return finish(st, out, MARCH_MISS_FAR, st->t);
+        return finish(out, MARCH_MISS_FAR, st->t);
     if (st->steps == 1 && d < 0)
         st->sign = -1;                   /* the ray starts inside a solid: march out of it */
     d *= st->sign;
@@ -586,7 +587,7 @@ static bool march_update(const MarchParams *mp, RayState *st, double d, MarchOut
         st->step = st->r_prev;
         st->t = st->t_prev + st->r_prev;
     } else if (d < 0 && -d < done_thr(mp, st->t)) {
-        return finish(st, out, MARCH_HIT, st->t);      /* on the surface, to rounding */
+        return finish(out, MARCH_HIT, st->t);      /* on the surface, to rounding */
     } else if (d < 0) {
         /* a plain step from t_prev (d > 0) landed inside: the crossing is
          * in between.  Deeper than the cone means the field broke its bound. */
@@ -597,7 +598,7 @@ static bool march_update(const MarchParams *mp, RayState *st, double d, MarchOut
     } else {
         double thr = cone_thr(mp, st->t);
         if (d < thr && mp->eps_refine <= 0)
-            return finish(st, out, MARCH_HIT, st->t);
+            return finish(out, MARCH_HIT, st->t);
         if (d < refine_thr(mp, st->t))
             return start_polish(mp, st, d, POL_HIT, out);
         if (st->phase == PH_MARCH && d < thr)
@@ -619,7 +620,7 @@ static bool march_update(const MarchParams *mp, RayState *st, double d, MarchOut
              * a hit, else the ray is stuck. */
             if (mp->eps_refine > 0 && d < st->d_prev && d < 64.0 * thr)
                 return start_polish(mp, st, d, POL_RESCUE, out);
-            return finish(st, out, MARCH_MISS_STEPS, st->t);
+            return finish(out, MARCH_MISS_STEPS, st->t);
         }
         /* a ray whose distance grows is leaving the geometry (a ray above
          * the horizon, parallel to a floor): longer steps, checked as
@@ -645,13 +646,13 @@ static bool march_update(const MarchParams *mp, RayState *st, double d, MarchOut
                 st->step = r;
                 st->t = st->t_prev + r;
             } else {
-                return finish(st, out, MARCH_MISS_FAR, st->tmax);
+                return finish(out, MARCH_MISS_FAR, st->tmax);
             }
         }
         return false;
     }
     if (st->steps >= mp->max_steps)
-        return finish(st, out, MARCH_MISS_STEPS, st->t);
+        return finish(out, MARCH_MISS_STEPS, st->t);
     return false;
 }
 
@@ -1479,8 +1480,9 @@ void render_image_aov(const Scene *scene, const RenderSettings *rs, int threads,
     job.scene = scene;
     job.rs = rs;
     job.mp = march_params(scene, rs);
-    job.mp.camera_inside = camera_inside(scene);   /* one evaluation, counted in the stats */
-    job.dbl = rs->double_precision || needs_double(scene, job.mp.footprint);  /* one more */
+    double d_camera = camera_field(scene);         /* one evaluation, counted in the stats */
+    job.mp.camera_inside = d_camera < 0;
+    job.dbl = rs->double_precision || needs_double(scene, job.mp.footprint, d_camera);
     job.rgb = rgb;
     job.aov = aov;
     job.tiles_x = (rs->width + TILE - 1) / TILE;
@@ -1517,7 +1519,7 @@ void render_image_aov(const Scene *scene, const RenderSettings *rs, int threads,
 
     RenderStats st;
     memset(&st, 0, sizeof st);
-    st.evals_primary = 2;                /* camera_inside's and needs_double's evaluations */
+    st.evals_primary = 1;                /* the field at the camera */
     st.double_precision = job.dbl;
     uint64_t *hist = mem_alloc(((size_t)job.mp.max_steps + 1) * sizeof(uint64_t));
     uint64_t steps = 0;

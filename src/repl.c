@@ -14,7 +14,7 @@
  * tape exactly as `sdfc --at` does.
  *
  * Everything it prints goes to out, one result per input, in the fixed
- * formats of BRIEF §6 (docs/repl.md); an error is `error: column C: ...`
+ * formats of docs/repl.md; an error is `error: column C: ...`
  * and the session goes on.  On a terminal, libedit gives line editing,
  * history in ~/.sdfc_history and completion of names; otherwise there is
  * no prompt and no banner, so a script can drive it.

@@ -1,4 +1,4 @@
-/* repl.h: `sdfc --repl [scene.sdf]` (BRIEF §6).
+/* repl.h: `sdfc --repl [scene.sdf]` (docs/repl.md).
  *
  * Reads lines from in; on a terminal with line editing, history (in
  * ~/.sdfc_history) and tab completion by libedit, else plain: no prompt,

@@ -6,7 +6,7 @@
  * tree (a DAG: one shape may be used twice) of Shape nodes, each made by one
  * `sdf(p) { ... }` literal with the values it captured, or by a builtin
  * wrapper (color, material, lipschitz).  Every node knows its exactness and
- * Lipschitz bound (BRIEF §7).
+ * Lipschitz bound (docs/language.md, docs/rendering.md).
  *
  * For the CPU backend the root is lowered, by inlining every shape and
  * point function with the point symbolic and everything else folded, into

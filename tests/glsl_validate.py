@@ -3,7 +3,7 @@
 
 OUT_DIR holds NAME.paste (the snippet; NAME@ENTRY when emitted with
 --glsl-entry ENTRY), NAME.full and NAME.shadertoy.  For each snippet: the
-paste-box contract (BRIEF §5) that a compiler cannot see, then the snippet
+paste-box contract (docs/glsl.md) that a compiler cannot see, then the snippet
 wrapped as GLSL ES 1.00 and as ES 3.00; the full shader as it is; the
 Shadertoy shader under a Shadertoy-like header.  glslangValidator runs once
 per target and 40 files.  Prints one line per check: `ok NAME CHECK` or

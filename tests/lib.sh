@@ -41,3 +41,15 @@ sdfc_bin() {
         echo "$(cd "${1:-build}" && pwd)/sdfc"
     fi
 }
+
+# ok MESSAGE / bad MESSAGE: count a check that passed / failed and say so;
+# summary NAME: the group's last line, "NAME: P passed, F failed", and its
+# status (a script ends with it).  Scripts with counters of their own
+# define their own ok and bad after sourcing this file.
+pass=0 fail=0
+ok() { pass=$((pass + 1)); echo "ok   $1"; }
+bad() { fail=$((fail + 1)); echo "FAIL $1"; }
+summary() {
+    echo "$1: $pass passed, $fail failed"
+    [ "$fail" -eq 0 ]
+}

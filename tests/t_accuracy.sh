@@ -22,9 +22,6 @@ SDFC=$(sdfc_bin "${1:-build}")
 need python3
 TMP=$(mktemp -d)
 trap 'rm -rf "$TMP"' EXIT
-pass=0 fail=0
-ok() { pass=$((pass + 1)); echo "ok   $1"; }
-bad() { fail=$((fail + 1)); echo "FAIL $1"; }
 
 cat > "$TMP/ball.sdf" <<'SDF'
 camera { from: [0.4, 0.3, 4]; at: [0, 0, 0]; fov: 40; }
@@ -130,5 +127,4 @@ if [ $st -eq 2 ] && grep -q "unknown knob 'epsilon'" "$TMP/err"; then ok "unknow
 st=$?
 if [ $st -eq 2 ] && grep -q "knob normals: 'sobel'" "$TMP/err"; then ok "bad knob value: exit 2"; else bad "bad knob value (exit $st)"; fi
 
-echo "accuracy: $pass passed, $fail failed"
-[ "$fail" -eq 0 ]
+summary accuracy

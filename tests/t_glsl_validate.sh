@@ -1,5 +1,5 @@
 #!/bin/bash
-# t_glsl_validate.sh BUILD_DIR: the emitted GLSL compiles (BRIEF §5).
+# t_glsl_validate.sh BUILD_DIR: the emitted GLSL compiles (docs/glsl.md).
 #
 # For every examples/*.sdf and one generated scene per stdlib function that
 # makes a shape (plain and with coloured operands, so both the distance and

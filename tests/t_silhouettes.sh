@@ -19,9 +19,6 @@ SDFC=$(sdfc_bin "${1:-build}")
 need python3
 TMP=$(mktemp -d)
 trap 'rm -rf "$TMP"' EXIT
-pass=0 fail=0
-ok() { pass=$((pass + 1)); echo "ok   $1"; }
-bad() { fail=$((fail + 1)); echo "FAIL $1"; }
 
 # 1. two spheres, camera off-axis
 cat > "$TMP/two.sdf" <<'SDF'
@@ -122,5 +119,4 @@ else
     bad "the same field with its true bound (exit $st): $(head -n 1 "$TMP/err")"
 fi
 
-echo "silhouettes: $pass passed, $fail failed"
-[ "$fail" -eq 0 ]
+summary silhouettes

@@ -3,7 +3,7 @@
 #
 # Renders examples with --threads 1, 2 and 3 (an odd split of the tiles)
 # and requires byte-identical PNGs and identical --stats lines except
-# time.ms.  Also checks that --stats prints every counter of BRIEF §2 and
+# time.ms.  Also checks that --stats prints every counter of docs/cli.md and
 # that rays = width * height for a scene without aa.
 # THREADS_EXAMPLES="a.sdf b.sdf" picks the scenes (default: every example;
 # SDFC_SANITIZE=1: every third; SDFC_FAST=1: the first).

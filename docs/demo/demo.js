@@ -1,12 +1,12 @@
 // demo.js: the paste-box page's ray marcher around a pasted `sdf`.
 //
-// The pasted snippet (BRIEF §5) goes between the page's own uniforms and
+// The pasted snippet (docs/glsl.md, the paste-box contract) goes between the page's own uniforms and
 // helpers and its marcher, in one fragment shader written so that it is
 // GLSL ES 1.00 and 3.00 at once: in WebGL 2 Three.js's ShaderMaterial
 // compiles it (as ES 3.00, with its own prefix); with ?webgl=1 the page
 // compiles the same text itself on a raw WebGL 1 context (Three.js no
 // longer drives WebGL 1).  The camera model and the shading are sdfc's
-// (BRIEF §3 and the full shader of `sdfc --emit-glsl=full`), so a paste
+// (docs/rendering.md and the full shader of `sdfc --emit-glsl=full`), so a paste
 // looks like `sdfc scene.sdf -o out.png` with the same camera.
 //
 // window.sdfcDemo is the page's API (the browser test drives it):
@@ -63,7 +63,7 @@ const fixedSize = (params.get('size') || '').match(/^(\d+)x(\d+)$/);
 
 // ---- the fragment shader ----------------------------------------------
 
-// The page's own names: a snippet must not clash with them (BRIEF §5).
+// The page's own names: a snippet must not clash with them (docs/glsl.md).
 const PAGE_HEAD = `
 uniform vec2 uResolution;
 uniform vec3 uFrom;
@@ -273,7 +273,7 @@ float linearToSrgb(float c) {
 }
 
 void main() {
-    // BRIEF section 3: gl_FragCoord is the pixel centre with y up
+    // docs/rendering.md, "Camera": gl_FragCoord is the pixel centre with y up
     vec2 fc = gl_FragCoord.xy;
     float x = (2.0 * fc.x / uResolution.x - 1.0) * (uResolution.x / uResolution.y) * uTanHalfFov;
     float y = (2.0 * fc.y / uResolution.y - 1.0) * uTanHalfFov;
@@ -363,7 +363,7 @@ function syncEye() {
 }
 
 // The camera's basis: forward to the target, right = forward × world up,
-// up = right × forward (BRIEF §3), in double precision like sdfc's.
+// up = right × forward (docs/rendering.md), in double precision like sdfc's.
 function cameraBasis(from, at) {
   const norm = (v) => { const l = Math.hypot(...v); return l > 0 ? v.map((c) => c / l) : v; };
   const cross = (a, b) => [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];

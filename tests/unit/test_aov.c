@@ -9,6 +9,7 @@
 #include <cmocka.h>
 
 #include "image.h"
+#include "test_plugin.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -132,19 +133,7 @@ static void test_png_heatmap_and_errors(void **state)
 static int setup(void **state)
 {
     (void)state;
-    /* the image plugin is in the build folder, above tests/ */
-    if (!getenv("SDFC_IMAGE_PLUGIN")) {
-        char exe[1024];
-        ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 64);
-        if (n > 0) {
-            exe[n] = '\0';
-            char *slash = strrchr(exe, '/');
-            if (slash) {
-                strcpy(slash, "/../sdfc-image.so");
-                setenv("SDFC_IMAGE_PLUGIN", exe, 1);
-            }
-        }
-    }
+    use_build_plugin();
     return mkdtemp(dir) ? 0 : -1;
 }
 

@@ -28,6 +28,7 @@
 #include "image.h"
 #include "render.h"
 #include "scene.h"
+#include "test_plugin.h"
 
 #include <dirent.h>
 #include <math.h>
@@ -288,21 +289,7 @@ static void configure(void)
     if (sz && *sz && !parse_size(sz, &size_w, &size_h))
         fprintf(stderr, "test_hard: ignoring SDFC_HARD_SIZE=%s (want WxH)\n", sz);
     /* --dump writes PNGs: the plugin is in the build folder, above tests/ */
-    if (!getenv("SDFC_IMAGE_PLUGIN")) {
-        char exe[1024];
-        ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 64);
-        if (n > 0) {
-            exe[n] = '\0';
-            char *slash = strrchr(exe, '/');
-            if (slash) {
-                *slash = '\0';
-                char plugin[1200];
-                snprintf(plugin, sizeof plugin, "%s/../sdfc-image.so", exe);
-                if (access(plugin, R_OK) == 0)
-                    setenv("SDFC_IMAGE_PLUGIN", plugin, 1);
-            }
-        }
-    }
+    use_build_plugin();
 }
 
 static int cmp_str(const void *a, const void *b)
