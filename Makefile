@@ -27,7 +27,7 @@ DESTDIR  ?=
 WARN     := -Wall -Wextra -Werror -Wshadow -Wstrict-prototypes -Wmissing-prototypes
 PROJ     := -std=c11 -D_GNU_SOURCE -ffp-contract=off -fno-math-errno -MMD -MP \
             -Isrc -I$(BUILD)
-LIBS     := -lm -lpthread -ldl -ledit
+LIBS     := -lm -lpthread -ldl -ledit $(shell pkg-config --libs libpng 2>/dev/null || echo -lpng16)
 
 OIIO_CFLAGS := $(shell pkg-config --cflags OpenImageIO 2>/dev/null)
 OIIO_LIBS   := $(shell pkg-config --libs OpenImageIO 2>/dev/null || echo -lOpenImageIO -lOpenImageIO_Util)

@@ -12,6 +12,7 @@ packages=(
     libopenimageio-dev                     # images (the dlopen()ed plugin)
     libcmocka-dev                          # unit tests
     libedit-dev                            # REPL line editing
+    libpng-dev                             # PNG, without the plugin
     glslang-tools                          # GLSL validation
     libegl-dev libgles-dev libegl-mesa0 libgl1-mesa-dri   # llvmpipe cross-check
     chromium                               # browser test of docs/demo

@@ -1,5 +1,6 @@
 /* accuracy.c: a render's AOVs against the accuracy reference's (accuracy.h). */
 #include "accuracy.h"
+#include "image.h"
 #include "mem.h"
 
 #include <math.h>
@@ -254,19 +255,7 @@ int accuracy_format(const AccuracyFigures *f, char *buf, size_t len)
                     f->ref_steps_mean);
 }
 
-unsigned char accuracy_srgb8(float v)
-{
-    float e;
-    if (!(v > 0.0f))                     /* negative and NaN */
-        e = 0.0f;
-    else if (v >= 1.0f)
-        e = 1.0f;
-    else if (v <= 0.0031308f)
-        e = 12.92f * v;
-    else
-        e = 1.055f * powf(v, 1.0f / 2.4f) - 0.055f;
-    return (unsigned char)lroundf(e * 255.0f);
-}
+unsigned char accuracy_srgb8(float v) { return image_srgb8(v); }
 
 double accuracy_rgb_match(const float *a, const float *b, int width, int height)
 {

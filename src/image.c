@@ -1,4 +1,11 @@
-/* image.c: image files through the OpenImageIO plugin, loaded on demand.
+/* image.c: image files: PNG through libpng (image_png.c), the rest through
+ * the OpenImageIO plugin, loaded on demand.
+ *
+ * PNG files (renders, heatmaps) are written here: encoded to 8-bit sRGB,
+ * written to a temporary `.stem.XXXXXX.png` beside the target and renamed
+ * over it when complete, as the plugin does for its formats, so a failure
+ * never leaves a partial file nor harms an existing one.  Reading a PNG
+ * needs no plugin either.
  *
  * Nothing here links OpenImageIO: the plugin sdfc-image.so (image_oiio.cpp)
  * is dlopen()ed the first time an image is written or read, so commands
@@ -17,7 +24,11 @@
 #include "image.h"
 #include "diag.h"
 
+#include "image_png.h"
 #include "mem.h"
+
+#include <errno.h>
+#include <sys/stat.h>
 
 #include <dlfcn.h>
 #include <limits.h>
@@ -41,11 +52,87 @@ static const char *extension(const char *path)
 
 static bool ext_is(const char *ext, const char *name) { return ext && !strcasecmp(ext, name); }
 
+unsigned char image_srgb8(float v)
+{
+    float e;
+    if (!(v > 0.0f))                     /* negative and NaN */
+        e = 0.0f;
+    else if (v >= 1.0f)
+        e = 1.0f;
+    else if (v <= 0.0031308f)
+        e = 12.92f * v;
+    else
+        e = 1.055f * powf(v, 1.0f / 2.4f) - 0.055f;
+    return (unsigned char)lroundf(e * 255.0f);
+}
+
+float image_srgb_decode(float e)
+{
+    if (!(e > 0.0f))
+        return 0.0f;
+    return e <= 0.04045f ? e / 12.92f : powf((e + 0.055f) / 1.055f, 2.4f);
+}
+
 bool image_format_supported(const char *path)
 {
     const char *e = extension(path);
     return ext_is(e, "png") || ext_is(e, "exr") || ext_is(e, "jpg") || ext_is(e, "jpeg") ||
            ext_is(e, "tif") || ext_is(e, "tiff");
+}
+
+
+/* ---- PNG, atomically --------------------------------------------------------- */
+
+/* Writes width*height 8-bit RGB pixels to path through a temporary file
+ * beside it (`.stem.XXXXXX.png`, the permissions of an ordinary new file),
+ * renamed over path when complete; on failure the temporary is removed. */
+static bool write_png_atomic(const char *path, const unsigned char *px, int width, int height,
+                             char *err, size_t errlen)
+{
+    const char *slash = strrchr(path, '/');
+    size_t dirlen = slash ? (size_t)(slash - path) + 1 : 0;
+    const char *base = path + dirlen;
+    const char *ext = extension(path);
+    size_t extlen = ext ? strlen(ext) + 1 : 0;          /* with the dot */
+    size_t stemlen = strlen(base) - extlen;
+    size_t n = dirlen + 1 + stemlen + 7 + extlen + 1;
+    char *tmp = mem_alloc(n);
+    snprintf(tmp, n, "%.*s.%.*s.XXXXXX%s%s", (int)dirlen, path, (int)stemlen, base,
+             ext ? "." : "", ext ? ext : "");
+    int fd = mkstemps(tmp, (int)extlen);
+    if (fd < 0) {
+        errbuf_printf(err, errlen, "cannot create a file in '%.*s': %s",
+                      dirlen ? (int)dirlen : 1, dirlen ? path : ".", strerror(errno));
+        mem_free(tmp);
+        return false;
+    }
+    mode_t mask = umask(0);              /* mkstemps makes 0600: give the usual mode */
+    umask(mask);
+    (void)fchmod(fd, 0666 & ~mask);
+    FILE *f = fdopen(fd, "wb");
+    bool ok = f != NULL;
+    if (!f) {
+        errbuf_printf(err, errlen, "%s", strerror(errno));
+        close(fd);
+    } else {
+        ok = png_write_rgb8(f, px, width, height, err, errlen);
+        if (fflush(f) != 0 && ok) {
+            errbuf_printf(err, errlen, "%s", strerror(errno));
+            ok = false;
+        }
+        if (fclose(f) != 0 && ok) {
+            errbuf_printf(err, errlen, "%s", strerror(errno));
+            ok = false;
+        }
+    }
+    if (ok && rename(tmp, path) != 0) {
+        errbuf_printf(err, errlen, "cannot rename the temporary file: %s", strerror(errno));
+        ok = false;
+    }
+    if (!ok)
+        remove(tmp);
+    mem_free(tmp);
+    return ok;
 }
 
 
@@ -132,6 +219,15 @@ bool image_write(const char *path, const float *rgb, int width, int height,
         errbuf_printf(err, errlen, "empty image");
         return false;
     }
+    if (ext_is(extension(path), "png")) {
+        size_t n = (size_t)width * (size_t)height * 3;
+        unsigned char *px = mem_alloc(n);
+        for (size_t i = 0; i < n; i++)
+            px[i] = image_srgb8(rgb[i]);
+        bool ok = write_png_atomic(path, px, width, height, err, errlen);
+        mem_free(px);
+        return ok;
+    }
     if (!load_plugin(err, errlen))
         return false;
     bool srgb = !ext_is(extension(path), "exr");
@@ -142,6 +238,8 @@ bool image_read(const char *path, float **rgb, int *width, int *height,
                 char *err, size_t errlen)
 {
     *rgb = NULL;
+    if (png_is_png(path))
+        return png_read_rgb(path, rgb, width, height, err, errlen);
     if (!load_plugin(err, errlen))
         return false;
     float *raw = NULL;
@@ -458,8 +556,10 @@ bool image_write_heatmap(const char *path, const float *values, int stride,
         }
     }
 
-    bool ok = load_channels(err, errlen);
-    if (ok) {
+    bool ok;
+    if (ext_is(extension(path), "png")) {
+        ok = write_png_atomic(path, cv.px, cv.w, cv.h, err, errlen);
+    } else if ((ok = load_channels(err, errlen))) {
         size_t n = (size_t)cv.w * (size_t)cv.h * 3;
         float *f = mem_alloc(n * sizeof(float));
         for (size_t i = 0; i < n; i++)

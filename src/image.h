@@ -1,8 +1,10 @@
 /* image.h: writing images, with OpenImageIO loaded on demand.
  *
- * OpenImageIO is C++ and costs ~0.5 s and ~130 MB of shared libraries to
- * load, so it lives in a plugin (image_oiio.cpp built as sdfc-image.so) that
- * is dlopen()ed only when an image is written.  The format follows the
+ * PNG, the format of nearly every render, is written and read here through
+ * libpng (image_png.c).  The other formats go through OpenImageIO, which is
+ * C++ and costs ~0.5 s and ~130 MB of shared libraries to load, so it lives
+ * in a plugin (image_oiio.cpp built as sdfc-image.so) that is dlopen()ed
+ * only when such an image is written or read.  The format follows the
  * extension (png, exr, jpg/jpeg, tif/tiff); PNG/JPEG/TIFF get sRGB-encoded
  * 8-bit values, EXR linear half floats.  The image goes to a temporary file
  * in the same folder, renamed over the target only when complete, so a
@@ -17,6 +19,12 @@
 
 #include <stdbool.h>
 #include <stddef.h>
+
+/* Linear to 8-bit sRGB (IEC 61966-2-1, rounded to nearest; NaN and
+ * negatives 0, 1 and above 255), and an encoded value in [0, 1] back to
+ * linear: the one definition every writer and reader uses. */
+unsigned char image_srgb8(float linear);
+float image_srgb_decode(float encoded);
 
 /* true when the extension of path is one we can write. */
 bool image_format_supported(const char *path);

@@ -132,3 +132,72 @@ void *arena_grow(Arena *a, void *items, int n, int *cap, size_t elem)
     *cap = ncap;
     return d;
 }
+
+/* ---- scratch stack ---------------------------------------------------------
+ *
+ * Chunks of doubling size, each at a fixed offset of one virtual address
+ * space (chunk k covers [base_k, base_k + size_k)); the top is an offset in
+ * it, so a mark is a number and releasing is an assignment.  An allocation
+ * that does not fit in the rest of its chunk starts at the next chunk. */
+
+enum { STACK_CHUNKS = 40, STACK_FIRST = 64 * 1024, STACK_ALIGN = 64 };
+
+struct Stack {
+    unsigned char *chunk[STACK_CHUNKS];
+    size_t base[STACK_CHUNKS], size[STACK_CHUNKS];
+    int nchunks;
+    size_t top;
+};
+
+Stack *stack_new(void) { return mem_alloc(sizeof(Stack)); }
+
+void stack_free(Stack *s)
+{
+    if (!s)
+        return;
+    for (int k = 0; k < s->nchunks; k++)
+        free(s->chunk[k]);
+    mem_free(s);
+}
+
+size_t stack_mark(const Stack *s) { return s->top; }
+
+void stack_release(Stack *s, size_t mark)
+{
+    if (mark < s->top)
+        s->top = mark;
+}
+
+void *stack_alloc(Stack *s, size_t size)
+{
+    size = (size + STACK_ALIGN - 1) & ~(size_t)(STACK_ALIGN - 1);
+    if (!size)
+        size = STACK_ALIGN;
+    for (int k = 0;; k++) {
+        if (k == s->nchunks) {
+            if (k == STACK_CHUNKS)
+                out_of_memory(size);
+            size_t last = k ? s->size[k - 1] : STACK_FIRST / 2;
+            size_t cap = last * 2 > size ? last * 2 : size;
+            /* aligned_alloc wants a multiple of the alignment: cap is one */
+            s->chunk[k] = aligned_alloc(STACK_ALIGN, cap);
+            if (!s->chunk[k])
+                out_of_memory(cap);
+            s->base[k] = k ? s->base[k - 1] + s->size[k - 1] : 0;
+            s->size[k] = cap;
+            s->nchunks++;
+        }
+        size_t end = s->base[k] + s->size[k];
+        if (s->top >= end)
+            continue;
+        size_t at = s->top > s->base[k] ? s->top : s->base[k];
+        if (end - at < size) {
+            s->top = end;                    /* the rest of this chunk is lost until release */
+            continue;
+        }
+        s->top = at + size;
+        void *p = s->chunk[k] + (at - s->base[k]);
+        memset(p, 0, size);
+        return p;
+    }
+}

@@ -28,6 +28,20 @@ char *arena_printf(Arena *a, const char *fmt, ...)
     __attribute__((format(printf, 2, 3)));
 size_t arena_bytes(const Arena *a);         /* total bytes handed out */
 
+/* A scratch stack: fast temporary memory for code that allocates and frees
+ * in nested order (the renderer's per-packet buffers).  stack_alloc bumps a
+ * pointer; stack_release(s, mark) gives back everything allocated since
+ * stack_mark(s) returned mark.  The memory stays with the stack for the next
+ * allocation until stack_free, so a loop that allocates the same sizes again
+ * and again touches the allocator (and fresh pages) only the first time.
+ * Not thread-safe: one stack per thread. */
+typedef struct Stack Stack;
+Stack *stack_new(void);
+void stack_free(Stack *s);                  /* NULL is fine */
+void *stack_alloc(Stack *s, size_t size);   /* zeroed, 64-byte aligned */
+size_t stack_mark(const Stack *s);
+void stack_release(Stack *s, size_t mark);
+
 /* A growable array in an arena: ARRAY_PUSH(arena, items, n, cap, value). */
 void *arena_grow(Arena *a, void *items, int n, int *cap, size_t elem);
 #define ARRAY_PUSH(arena, items, n, cap, value)                               \

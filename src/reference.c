@@ -40,7 +40,7 @@ static double field_at(const Tape *t, const double o[3], const double d[3], doub
 {
     double x = o[0] + s * d[0], y = o[1] + s * d[1], z = o[2] + s * d[2], v;
     double *out[1] = { &v };
-    tape_eval_double(t, &x, &y, &z, 1, out);
+    tape_eval_double(t, NULL, &x, &y, &z, 1, out);
     return v;
 }
 
@@ -150,7 +150,7 @@ static void ref_march_row(const RefJob *job, RefRay *rays, int n)
             z[k] = r->o[2] + r->t * r->d[2];
         }
         double *out[1] = { v };
-        tape_eval_double(job->s->dist, x, y, z, nact, out);
+        tape_eval_double(job->s->dist, NULL, x, y, z, nact, out);
         int keep = 0;
         for (int k = 0; k < nact; k++) {
             RefRay *r = &rays[act[k]];

@@ -110,24 +110,36 @@ static void camera_basis(const Camera *cam, double fw[3], double rt[3], double u
     cross3(rt, fw, up);
 }
 
+void camera_view(const Camera *cam, int width, int height, CameraView *v)
+{
+    camera_basis(cam, v->fw, v->rt, v->up);
+    double fov = cam->fov > 0 && cam->fov < 180 ? cam->fov : 45.0;
+    v->tf = tan(fov * 3.14159265358979323846 / 360.0);
+    v->w = width > 0 ? width : 1;
+    v->h = height > 0 ? height : 1;
+    memcpy(v->from, cam->from, sizeof v->from);
+}
+
+void camera_view_ray(const CameraView *v, float px, float py, float origin[3], float dir[3])
+{
+    double x = (2.0 * px / v->w - 1.0) * (v->w / v->h) * v->tf;
+    double y = (1.0 - 2.0 * py / v->h) * v->tf;
+    double d[3];
+    for (int i = 0; i < 3; i++)
+        d[i] = v->fw[i] + x * v->rt[i] + y * v->up[i];
+    normalize3d(d);
+    for (int i = 0; i < 3; i++) {
+        origin[i] = v->from[i];
+        dir[i] = (float)d[i];
+    }
+}
+
 void camera_ray(const Camera *cam, int width, int height, float px, float py,
                 float origin[3], float dir[3])
 {
-    double fw[3], rt[3], up[3];
-    camera_basis(cam, fw, rt, up);
-    double fov = cam->fov > 0 && cam->fov < 180 ? cam->fov : 45.0;
-    double tf = tan(fov * 3.14159265358979323846 / 360.0);
-    double w = width > 0 ? width : 1, h = height > 0 ? height : 1;
-    double x = (2.0 * px / w - 1.0) * (w / h) * tf;
-    double y = (1.0 - 2.0 * py / h) * tf;
-    double d[3];
-    for (int i = 0; i < 3; i++)
-        d[i] = fw[i] + x * rt[i] + y * up[i];
-    normalize3d(d);
-    for (int i = 0; i < 3; i++) {
-        origin[i] = cam->from[i];
-        dir[i] = (float)d[i];
-    }
+    CameraView v;
+    camera_view(cam, width, height, &v);
+    camera_view_ray(&v, px, py, origin, dir);
 }
 
 /* Size of a pixel at unit distance along the view. */
@@ -162,7 +174,7 @@ static double camera_field(const Scene *s)
 {
     double x = s->camera.from[0], y = s->camera.from[1], z = s->camera.from[2], d;
     double *out[1] = { &d };
-    tape_eval_double(s->dist, &x, &y, &z, 1, out);
+    tape_eval_double(s->dist, NULL, &x, &y, &z, 1, out);
     return d;
 }
 
@@ -225,7 +237,25 @@ typedef struct Ctx {
     int cap;
     double *xd, *yd, *zd, *vd;           /* the batch in double: every stage fills these */
     int capd;
+    Stack *stk;                          /* per-packet buffers, reused from packet to packet */
 } Ctx;
+
+/* n zeroed bytes from the thread's stack (released by the caller's mark). */
+static void *salloc(Ctx *c, size_t n) { return stack_alloc(c->stk, n); }
+
+/* The buffers of a Ctx (the point batches and the stack). */
+static void ctx_buffers_free(Ctx *c)
+{
+    mem_free(c->x);
+    mem_free(c->y);
+    mem_free(c->z);
+    mem_free(c->v);
+    mem_free(c->xd);
+    mem_free(c->yd);
+    mem_free(c->zd);
+    mem_free(c->vd);
+    stack_free(c->stk);
+}
 
 static void ensure_points(Ctx *c, int n)
 {
@@ -264,7 +294,7 @@ static void eval_field(Ctx *c, const Tape *t, TapeScratch *scr, int n, int purpo
         return;
     if (c->dbl) {
         double *outs[1] = { c->vd };
-        tape_eval_double(t, c->xd, c->yd, c->zd, n, outs);
+        tape_eval_double(t, scr, c->xd, c->yd, c->zd, n, outs);
     } else {
         ensure_points(c, n);
         for (int i = 0; i < n; i++) {
@@ -300,6 +330,7 @@ static void ctx_init(Ctx *c, const Scene *s, const Tape *dist, const RenderSetti
     c->mp = *mp;
     c->footprint = mp->footprint > 0 ? mp->footprint : mp->eps;
     c->ds = tape_scratch_new(dist);
+    c->stk = stack_new();
     c->mtape = dist;
     c->mscr = c->ds;
     c->mpm = *mp;
@@ -327,14 +358,7 @@ static void ctx_free(Ctx *c)
         tape_scratch_free(c->mscr);
     tape_scratch_free(c->ds);
     tape_scratch_free(c->ms);
-    mem_free(c->x);
-    mem_free(c->y);
-    mem_free(c->z);
-    mem_free(c->v);
-    mem_free(c->xd);
-    mem_free(c->yd);
-    mem_free(c->zd);
-    mem_free(c->vd);
+    ctx_buffers_free(c);
     mem_free(c->c.hist);
     mem_free(c->rec);
 }
@@ -663,8 +687,9 @@ static void march_packet(Ctx *c, const MarchParams *mp, int n, const double *o, 
                          const float *tmax, int purpose, MarchOut *out,
                          MarchStep *trace, int max_trace)
 {
-    RayState *st = mem_alloc((size_t)n * sizeof *st);
-    int *act = mem_alloc((size_t)n * sizeof *act);
+    size_t mark = stack_mark(c->stk);
+    RayState *st = salloc(c, (size_t)n * sizeof *st);
+    int *act = salloc(c, (size_t)n * sizeof *act);
     int nact = 0;
     for (int i = 0; i < n; i++) {
         double t0 = 0, t1 = tmax ? tmax[i] : mp->max_dist;
@@ -705,8 +730,7 @@ static void march_packet(Ctx *c, const MarchParams *mp, int n, const double *o, 
         }
         nact = keep;
     }
-    mem_free(st);
-    mem_free(act);
+    stack_release(c->stk, mark);
 }
 
 /* ---- normals ----------------------------------------------------------------------- */
@@ -846,15 +870,16 @@ static void gradients_one_sided(Ctx *c, int n, const double *p, const double *h,
 static void gradients(Ctx *c, int n, const double *p, const double *h, NormalMethod nm,
                       int purpose, float *g, const float *f0)
 {
+    size_t mark = stack_mark(c->stk);
     if (n == 0)
         return;
-    float *nl = mem_alloc((size_t)n * sizeof *nl);
-    float *rf0 = mem_alloc((size_t)n * sizeof *rf0);
+    float *nl = salloc(c, (size_t)n * sizeof *nl);
+    float *rf0 = salloc(c, (size_t)n * sizeof *rf0);
     gradients_once(c, n, p, h, nm, purpose, g, nl, f0);
-    int *idx = mem_alloc((size_t)n * sizeof *idx);
-    double *rp = mem_alloc((size_t)n * 3 * sizeof *rp), *rh = mem_alloc((size_t)n * sizeof *rh);
-    double *hcur = mem_alloc((size_t)n * sizeof *hcur);
-    float *rg = mem_alloc((size_t)n * 3 * sizeof *rg), *rnl = mem_alloc((size_t)n * sizeof *rnl);
+    int *idx = salloc(c, (size_t)n * sizeof *idx);
+    double *rp = salloc(c, (size_t)n * 3 * sizeof *rp), *rh = salloc(c, (size_t)n * sizeof *rh);
+    double *hcur = salloc(c, (size_t)n * sizeof *hcur);
+    float *rg = salloc(c, (size_t)n * 3 * sizeof *rg), *rnl = salloc(c, (size_t)n * sizeof *rnl);
     memcpy(hcur, h, (size_t)n * sizeof *hcur);
     bool dual = (nm == NORMALS_DUAL && !c->dbl) || nm == NORMALS_FORWARD;   /* forward: no second look */
     for (int round = 0; round < (c->dbl ? 3 : 1) && !dual; round++) {
@@ -892,14 +917,7 @@ static void gradients(Ctx *c, int n, const double *p, const double *h, NormalMet
         for (int k = 0; k < m; k++)
             memcpy(g + 3 * idx[k], rg + 3 * k, 3 * sizeof(float));
     }
-    mem_free(nl);
-    mem_free(rf0);
-    mem_free(idx);
-    mem_free(rp);
-    mem_free(rh);
-    mem_free(hcur);
-    mem_free(rg);
-    mem_free(rnl);
+    stack_release(c->stk, mark);
 }
 
 void field_gradient(const Tape *dist, TapeScratch *scratch, const float p[3],
@@ -910,17 +928,11 @@ void field_gradient(const Tape *dist, TapeScratch *scratch, const float p[3],
     memset(&c, 0, sizeof c);
     c.dist = dist;
     c.ds = scratch;
+    c.stk = stack_new();
     c.mp = mp;
     double hh = h > 0 ? h : 1e-4, pd[3] = { p[0], p[1], p[2] };
     gradients_once(&c, 1, pd, &hh, nm, EV_NORMAL, grad, NULL, NULL);
-    mem_free(c.x);
-    mem_free(c.y);
-    mem_free(c.z);
-    mem_free(c.v);
-    mem_free(c.xd);
-    mem_free(c.yd);
-    mem_free(c.zd);
-    mem_free(c.vd);
+    ctx_buffers_free(&c);
 }
 
 static double normal_step(const Ctx *c, double t, const double p[3])
@@ -936,6 +948,7 @@ MarchResult march_ray(const Tape *dist, TapeScratch *scratch, const MarchParams 
     memset(&c, 0, sizeof c);
     c.dist = dist;
     c.ds = scratch;
+    c.stk = stack_new();
     c.mtape = dist;
     c.mscr = scratch;
     c.mp = c.mpm = *mp;
@@ -965,14 +978,7 @@ MarchResult march_ray(const Tape *dist, TapeScratch *scratch, const MarchParams 
         normalize_or(g, back);
         memcpy(r.n, g, sizeof g);
     }
-    mem_free(c.x);
-    mem_free(c.y);
-    mem_free(c.z);
-    mem_free(c.v);
-    mem_free(c.xd);
-    mem_free(c.yd);
-    mem_free(c.zd);
-    mem_free(c.vd);
+    ctx_buffers_free(&c);
     return r;
 }
 
@@ -987,8 +993,9 @@ MarchResult march_ray(const Tape *dist, TapeScratch *scratch, const MarchParams 
 static void shadow_packet(Ctx *c, const Light *light, int n, const double *o, const float *l,
                           const float *tmax, const float *bias, const float *hit, float *vis)
 {
-    RayState *st = mem_alloc((size_t)n * sizeof *st);
-    int *act = mem_alloc((size_t)n * sizeof *act);
+    size_t mark = stack_mark(c->stk);
+    RayState *st = salloc(c, (size_t)n * sizeof *st);
+    int *act = salloc(c, (size_t)n * sizeof *act);
     int nact = 0;
     const MarchParams *mp = &c->mp;
     for (int i = 0; i < n; i++) {
@@ -1028,8 +1035,7 @@ static void shadow_packet(Ctx *c, const Light *light, int n, const double *o, co
         }
         nact = keep;
     }
-    mem_free(st);
-    mem_free(act);
+    stack_release(c->stk, mark);
 }
 
 typedef struct Hit {
@@ -1071,10 +1077,11 @@ static void ambient_occlusion(Ctx *c, Hit *hits, int nh, float *ao)
 
 static void light_hits(Ctx *c, const Light *light, Hit *hits, int nh, float *rgb)
 {
-    float *L = mem_alloc((size_t)nh * 3 * sizeof(float));
-    float *atten = mem_alloc((size_t)nh * sizeof(float));
-    float *tmax = mem_alloc((size_t)nh * sizeof(float));
-    int *lit = mem_alloc((size_t)nh * sizeof(int));
+    size_t mark = stack_mark(c->stk);
+    float *L = salloc(c, (size_t)nh * 3 * sizeof(float));
+    float *atten = salloc(c, (size_t)nh * sizeof(float));
+    float *tmax = salloc(c, (size_t)nh * sizeof(float));
+    int *lit = salloc(c, (size_t)nh * sizeof(int));
     int nlit = 0;
     for (int i = 0; i < nh; i++) {
         float *l = L + 3 * i;
@@ -1097,13 +1104,13 @@ static void light_hits(Ctx *c, const Light *light, Hit *hits, int nh, float *rgb
         if (dot3(hits[i].n, l) > 0 && atten[i] > 0)
             lit[nlit++] = i;
     }
-    float *vis = mem_alloc(((size_t)nlit + 1) * sizeof(float));
+    float *vis = salloc(c, ((size_t)nlit + 1) * sizeof(float));
     if (light->shadow != SHADOW_NONE && nlit > 0) {
-        double *so = mem_alloc((size_t)nlit * 3 * sizeof(double));
-        float *sl = mem_alloc((size_t)nlit * 3 * sizeof(float));
-        float *stm = mem_alloc((size_t)nlit * sizeof(float));
-        float *sb = mem_alloc((size_t)nlit * sizeof(float));
-        float *shit = mem_alloc((size_t)nlit * sizeof(float));
+        double *so = salloc(c, (size_t)nlit * 3 * sizeof(double));
+        float *sl = salloc(c, (size_t)nlit * 3 * sizeof(float));
+        float *stm = salloc(c, (size_t)nlit * sizeof(float));
+        float *sb = salloc(c, (size_t)nlit * sizeof(float));
+        float *shit = salloc(c, (size_t)nlit * sizeof(float));
         for (int j = 0; j < nlit; j++) {
             int i = lit[j];
             for (int a = 0; a < 3; a++) {
@@ -1115,11 +1122,6 @@ static void light_hits(Ctx *c, const Light *light, Hit *hits, int nh, float *rgb
             shit[j] = 0.5f * hits[i].bias * fminf(hits[i].glen, 1.0f);
         }
         shadow_packet(c, light, nlit, so, sl, stm, sb, shit, vis);
-        mem_free(shit);
-        mem_free(so);
-        mem_free(sl);
-        mem_free(stm);
-        mem_free(sb);
     } else {
         for (int j = 0; j < nlit; j++)
             vis[j] = 1.0f;
@@ -1144,15 +1146,12 @@ static void light_hits(Ctx *c, const Light *light, Hit *hits, int nh, float *rgb
         for (int a = 0; a < 3; a++)
             rgb[3 * h->ray + a] += (h->m.v[MAT_R + a] * diff + spec) * light->color[a] * scale;
     }
-    mem_free(vis);
-    mem_free(L);
-    mem_free(atten);
-    mem_free(tmax);
-    mem_free(lit);
+    stack_release(c->stk, mark);
 }
 
 static void materials(Ctx *c, Hit *hits, int nh)
 {
+    size_t mark = stack_mark(c->stk);
     const Scene *s = c->scene;
     if (!c->ms) {
         for (int i = 0; i < nh; i++)
@@ -1160,7 +1159,7 @@ static void materials(Ctx *c, Hit *hits, int nh)
         return;
     }
     ensure_points(c, nh);
-    float *ch = mem_alloc((size_t)nh * (1 + MAT_CHANNELS) * sizeof(float));
+    float *ch = salloc(c, (size_t)nh * (1 + MAT_CHANNELS) * sizeof(float));
     float *outs[1 + MAT_CHANNELS];
     for (int k = 0; k <= MAT_CHANNELS; k++)
         outs[k] = k < s->mat->noutputs ? ch + (size_t)k * nh : NULL;
@@ -1177,20 +1176,21 @@ static void materials(Ctx *c, Hit *hits, int nh)
                                                : material_default.v[k];
             hits[i].m.v[k] = isfinite(v) ? v : material_default.v[k];
         }
-    mem_free(ch);
+    stack_release(c->stk, mark);
 }
 
 /* Colours of n rays (o: 3n doubles, d: 3n floats), depth 0 for primary
  * rays (whose geometry goes to c->rec when AOVs are wanted). */
 static void shade_batch(Ctx *c, int n, const double *o, const float *d, int depth, float *rgb)
 {
+    size_t mark = stack_mark(c->stk);
     const RenderSettings *rs = c->rs;
     const Scene *s = c->scene;
     bool primary = depth == 0;
     PrimaryRec *rec = primary ? c->rec : NULL;
-    MarchOut *mo = mem_alloc((size_t)n * sizeof *mo);
+    MarchOut *mo = salloc(c, (size_t)n * sizeof *mo);
     march_packet(c, &c->mpm, n, o, d, NULL, primary ? EV_PRIMARY : EV_REFLECT, mo, NULL, 0);
-    Hit *hits = mem_alloc((size_t)n * sizeof *hits);
+    Hit *hits = salloc(c, (size_t)n * sizeof *hits);
     int nh = 0;
     for (int i = 0; i < n; i++) {
         if (primary) {
@@ -1241,19 +1241,17 @@ static void shade_batch(Ctx *c, int n, const double *o, const float *d, int dept
         if (rec)
             rec->depth[i] = (float)h->t;
     }
-    mem_free(mo);
     if (nh > 0) {
-        double *p = mem_alloc((size_t)nh * 3 * sizeof(double));
-        double *hstep = mem_alloc((size_t)nh * sizeof(double));
-        float *g = mem_alloc((size_t)nh * 3 * sizeof(float));
-        float *f0 = mem_alloc((size_t)nh * sizeof(float));
+        double *p = salloc(c, (size_t)nh * 3 * sizeof(double));
+        double *hstep = salloc(c, (size_t)nh * sizeof(double));
+        float *g = salloc(c, (size_t)nh * 3 * sizeof(float));
+        float *f0 = salloc(c, (size_t)nh * sizeof(float));
         for (int i = 0; i < nh; i++) {
             memcpy(p + 3 * i, hits[i].p, 3 * sizeof(double));
             hstep[i] = normal_step(c, hits[i].t, hits[i].p);
             f0[i] = hits[i].d0;
         }
         gradients(c, nh, p, hstep, rs->normals, primary ? EV_NORMAL : EV_REFLECT, g, f0);
-        mem_free(f0);
         for (int i = 0; i < nh; i++) {
             Hit *h = &hits[i];
             memcpy(h->n, g + 3 * i, 3 * sizeof(float));
@@ -1271,14 +1269,11 @@ static void shade_batch(Ctx *c, int n, const double *o, const float *d, int dept
             if (rec)
                 memcpy(rec->normal + 3 * h->ray, h->n, 3 * sizeof(float));
         }
-        mem_free(p);
-        mem_free(hstep);
-        mem_free(g);
         materials(c, hits, nh);
 
         float *ao = NULL;
         if (rs->ao > 0) {
-            ao = mem_alloc((size_t)nh * sizeof(float));
+            ao = salloc(c, (size_t)nh * sizeof(float));
             ambient_occlusion(c, hits, nh, ao);
         }
         for (int i = 0; i < nh; i++) {
@@ -1288,7 +1283,6 @@ static void shade_batch(Ctx *c, int n, const double *o, const float *d, int dept
                 rgb[3 * h->ray + a] = rs->ambient[a] * h->m.v[MAT_R + a] * occ +
                                       h->m.v[MAT_EMIT_R + a];
         }
-        mem_free(ao);
         for (int l = 0; l < s->nlights; l++)
             light_hits(c, &s->lights[l], hits, nh, rgb);
 
@@ -1297,9 +1291,9 @@ static void shade_batch(Ctx *c, int n, const double *o, const float *d, int dept
             for (int i = 0; i < nh; i++)
                 nr += hits[i].m.v[MAT_REFLECT] > 0;
             if (nr > 0) {
-                double *ro = mem_alloc((size_t)nr * 3 * sizeof(double));
-                float *rd = mem_alloc((size_t)nr * 3 * sizeof(float));
-                float *rc = mem_alloc((size_t)nr * 3 * sizeof(float));
+                double *ro = salloc(c, (size_t)nr * 3 * sizeof(double));
+                float *rd = salloc(c, (size_t)nr * 3 * sizeof(float));
+                float *rc = salloc(c, (size_t)nr * 3 * sizeof(float));
                 int k = 0;
                 for (int i = 0; i < nh; i++) {
                     const Hit *h = &hits[i];
@@ -1325,9 +1319,6 @@ static void shade_batch(Ctx *c, int n, const double *o, const float *d, int dept
                         rgb[3 * h->ray + a] = rgb[3 * h->ray + a] * (1 - r) + rc[3 * k + a] * r;
                     k++;
                 }
-                mem_free(ro);
-                mem_free(rd);
-                mem_free(rc);
             }
         }
         if (rs->fog > 0) {
@@ -1339,13 +1330,14 @@ static void shade_batch(Ctx *c, int n, const double *o, const float *d, int dept
             }
         }
     }
-    mem_free(hits);
+    stack_release(c->stk, mark);
 }
 
 /* ---- tiles and threads ----------------------------------------------------------------- */
 
 typedef struct Job {
     const Scene *scene;
+    CameraView view;
     const RenderSettings *rs;
     MarchParams mp;
     bool dbl;
@@ -1374,8 +1366,8 @@ static void render_tile(Ctx *c, const Job *job, int tile)
             int k = 0;
             for (int j = y0; j < y1; j++)
                 for (int i = x0; i < x1; i++, k++) {
-                    camera_ray(&job->scene->camera, W, H, (float)i + ((float)sx + 0.5f) / (float)aa,
-                               (float)j + ((float)sy + 0.5f) / (float)aa, of, d + 3 * k);
+                    camera_view_ray(&job->view, (float)i + ((float)sx + 0.5f) / (float)aa,
+                                    (float)j + ((float)sy + 0.5f) / (float)aa, of, d + 3 * k);
                     for (int a = 0; a < 3; a++)
                         o[3 * k + a] = of[a];
                 }
@@ -1478,6 +1470,7 @@ void render_image_aov(const Scene *scene, const RenderSettings *rs, int threads,
     Job job;
     memset(&job, 0, sizeof job);
     job.scene = scene;
+    camera_view(&scene->camera, rs->width, rs->height, &job.view);
     job.rs = rs;
     job.mp = march_params(scene, rs);
     double d_camera = camera_field(scene);         /* one evaluation, counted in the stats */

@@ -79,6 +79,16 @@ float render_footprint(const Camera *cam, int height);
 void camera_ray(const Camera *cam, int width, int height, float px, float py,
                 float origin[3], float dir[3]);
 
+/* The same rays with the basis worked out once per image: camera_view_ray
+ * gives bit for bit what camera_ray gives. */
+typedef struct CameraView {
+    double fw[3], rt[3], up[3];
+    double tf, w, h;
+    float from[3];
+} CameraView;
+void camera_view(const Camera *cam, int width, int height, CameraView *v);
+void camera_view_ray(const CameraView *v, float px, float py, float origin[3], float dir[3]);
+
 /* ---- marching one ray (REPL march / :trace, tests) -------------------- */
 
 typedef enum { MARCH_HIT, MARCH_MISS_FAR, MARCH_MISS_STEPS } MarchOutcome;

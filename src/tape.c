@@ -465,6 +465,7 @@ struct TapeScratch {
     int nregs;
     float *regs;                         /* nregs rows of TAPE_BATCH */
     float *dual;                         /* tape_eval_grad: 4 rows per register, on first use */
+    double *dregs;                       /* tape_eval_double: nregs rows, on first use */
 };
 
 TapeScratch *tape_scratch_new(const Tape *t)
@@ -483,7 +484,9 @@ static void scratch_fit(const Tape *t, TapeScratch *s)
         return;
     mem_free(s->regs);
     mem_free(s->dual);
+    mem_free(s->dregs);
     s->dual = NULL;
+    s->dregs = NULL;
     s->nregs = t->nregs;
     s->regs = mem_alloc((size_t)t->nregs * TAPE_BATCH * sizeof *s->regs);
 }
@@ -494,6 +497,7 @@ void tape_scratch_free(TapeScratch *s)
         return;
     mem_free(s->regs);
     mem_free(s->dual);
+    mem_free(s->dregs);
     mem_free(s);
 }
 
@@ -520,11 +524,19 @@ float tape_eval1(const Tape *t, TapeScratch *s, float x, float y, float z)
     return t->noutputs > 0 ? s->regs[(size_t)t->outputs[0] * TAPE_BATCH] : 0.0f;
 }
 
-void tape_eval_double(const Tape *t, const double *x, const double *y,
+void tape_eval_double(const Tape *t, TapeScratch *s, const double *x, const double *y,
                       const double *z, int n, double *const *out)
 {
     assert(t->nregs >= 1 && t->nregs <= TAPE_MAX_REGS);
-    double *regs = mem_alloc((size_t)t->nregs * TAPE_BATCH * sizeof *regs);
+    double *regs;
+    if (s) {
+        scratch_fit(t, s);
+        if (!s->dregs)
+            s->dregs = mem_alloc((size_t)s->nregs * TAPE_BATCH * sizeof *s->dregs);
+        regs = s->dregs;
+    } else {
+        regs = mem_alloc((size_t)t->nregs * TAPE_BATCH * sizeof *regs);
+    }
     for (int base = 0; base < n; base += TAPE_BATCH) {
         int m = n - base < TAPE_BATCH ? n - base : TAPE_BATCH;
         opd_run(t, regs, x + base, y + base, z + base, m);
@@ -533,7 +545,8 @@ void tape_eval_double(const Tape *t, const double *x, const double *y,
                 memcpy(out[k] + base, regs + (size_t)t->outputs[k] * TAPE_BATCH,
                        (size_t)m * sizeof(double));
     }
-    mem_free(regs);
+    if (!s)
+        mem_free(regs);
 }
 
 /* ---- gradients by dual numbers ---------------------------------------------- */

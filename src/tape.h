@@ -133,8 +133,9 @@ void tape_eval(const Tape *t, TapeScratch *s, const float *x, const float *y,
                const float *z, int n, float *const *out);
 /* One point, first output. */
 float tape_eval1(const Tape *t, TapeScratch *s, float x, float y, float z);
-/* The same code in double precision (the accuracy reference). */
-void tape_eval_double(const Tape *t, const double *x, const double *y,
+/* The same code in double precision (the accuracy reference).  s may be
+ * NULL (registers allocated for the call). */
+void tape_eval_double(const Tape *t, TapeScratch *s, const double *x, const double *y,
                       const double *z, int n, double *const *out);
 
 /* Output 0 and its gradient at n points by forward-mode automatic

@@ -152,6 +152,7 @@ static inline void FN(lanes_copy)(T *restrict o, const T *restrict a, int m)
 /* The dispatch loop: one switch per instruction, a tight loop over the
  * lanes of the batch inside each case.  regs holds nregs rows of
  * TAPE_BATCH values; x, y, z hold m values (m <= TAPE_BATCH). */
+__attribute__((target_clones("avx2", "default")))
 static void FN(run)(const Tape *t, T *regs, const T *x, const T *y, const T *z, int m)
 {
 #define R(k) (regs + (size_t)(k) * TAPE_BATCH)

@@ -119,6 +119,28 @@ static void test_png_round_trip(void **state)
     assert_int_equal(st.st_mode & 0777, 0666 & ~mask);   /* not mkstemp's 0600 */
 }
 
+/* The PNG writer is libpng in the executable (image_png.c): OpenImageIO,
+ * reading the file through the plugin, sees 8-bit RGB with exactly the
+ * values image_srgb8 gives. */
+static void test_png_read_by_plugin(void **state)
+{
+    (void)state;
+    float rgb[W * H * 3];
+    gradient(rgb);
+    char path[400], err[512] = "";
+    snprintf(path, sizeof path, "%s/native.png", tmpdir);
+    assert_true(image_write(path, rgb, W, H, err, sizeof err));
+    ImageChannels c = { 0 };
+    assert_true(image_read_channels(path, &c, err, sizeof err));
+    assert_int_equal(c.width, W);
+    assert_int_equal(c.height, H);
+    assert_int_equal(c.nchannels, 3);
+    assert_string_equal(c.formats[0], "uint8");
+    for (int k = 0; k < W * H * 3; k++)
+        assert_int_equal((int)lroundf(c.data[k] * 255.0f), image_srgb8(rgb[k]));
+    image_channels_free(&c);
+}
+
 static void test_exr_round_trip(void **state)
 {
     (void)state;
@@ -599,6 +621,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_png_round_trip),
+        cmocka_unit_test(test_png_read_by_plugin),
         cmocka_unit_test(test_exr_round_trip),
         cmocka_unit_test(test_missing_folder),
         cmocka_unit_test(test_existing_file_kept_on_failure),

@@ -171,7 +171,7 @@ static void test_double_eval(void **state)
         pz[i] = rng_uniform(-3, 3);
     }
     double *outs[1] = { out };
-    tape_eval_double(t, px, py, pz, 300, outs);
+    tape_eval_double(t, NULL, px, py, pz, 300, outs);
     for (int i = 0; i < 300; i++) {
         double want = sqrt(px[i] * px[i] + py[i] * py[i] + pz[i] * pz[i]) - 1.0;
         assert_true(out[i] == want);
@@ -413,7 +413,7 @@ static void test_gradient_dual(void **state)
             zs[k] = pz[i] + (k == 5 ? h : k == 6 ? -h : 0);
         }
         double *od[1] = { o };
-        tape_eval_double(t, xs, ys, zs, 7, od);
+        tape_eval_double(t, NULL, xs, ys, zs, 7, od);
         if (fabs((double)px[i] - py[i] - 2 * pz[i]) < 1e-2 || fabs(pz[i]) < 1e-2)
             continue;                    /* near a kink of min or abs */
         for (int c = 0; c < 3; c++) {
