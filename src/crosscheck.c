@@ -41,6 +41,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #define GL_INSTALL_HINT \
     "install libegl1 libegl-mesa0 libgles2 libgl1-mesa-dri (apt-get)"
@@ -521,7 +522,7 @@ bool gl_eval_points(GlHarness *g, const char *snippet, const char *entry,
 /* ---- rendering a full shader --------------------------------------------- */
 
 bool gl_render_full(GlHarness *g, const char *shader, int w, int h, float *rgb,
-                    char *err, size_t errlen)
+                    double *frame_ms, char *err, size_t errlen)
 {
     if (w <= 0 || h <= 0) {
         errbuf_printf(err, errlen, "bad image size %dx%d", w, h);
@@ -552,10 +553,19 @@ bool gl_render_full(GlHarness *g, const char *shader, int w, int h, float *rgb,
         if (loc >= 0)
             g->glUniform1f(loc, 0.0f);
         g->glViewport(0, 0, w, h);
-        g->glDrawArrays(GL_TRIANGLES, 0, 3);
         px = mem_alloc((size_t)w * (size_t)h * 4 * sizeof(float));
         g->glPixelStorei(GL_PACK_ALIGNMENT, 4);
+        if (frame_ms) {                  /* the first frame compiles the shader */
+            g->glDrawArrays(GL_TRIANGLES, 0, 3);
+            g->glReadPixels(0, 0, w, h, GL_RGBA, GL_FLOAT, px);
+        }
+        struct timespec t0, t1;
+        clock_gettime(CLOCK_MONOTONIC, &t0);
+        g->glDrawArrays(GL_TRIANGLES, 0, 3);
         g->glReadPixels(0, 0, w, h, GL_RGBA, GL_FLOAT, px);
+        clock_gettime(CLOCK_MONOTONIC, &t1);
+        if (frame_ms)
+            *frame_ms = (double)(t1.tv_sec - t0.tv_sec) * 1e3 + (double)(t1.tv_nsec - t0.tv_nsec) / 1e6;
         ok = check_gl_error(g, "rendering the shader", err, errlen);
     }
     /* GL's row 0 is the bottom one; ours is the top. */
@@ -871,7 +881,7 @@ bool crosscheck_scene(const Scene *s, int min_points, double tolerance,
 }
 
 bool crosscheck_render_gl(const Scene *s, const RenderSettings *rs, float *rgb,
-                          char *err, size_t errlen)
+                          double *frame_ms, char *err, size_t errlen)
 {
     if (!rs)
         rs = &s->render;
@@ -881,7 +891,7 @@ bool crosscheck_render_gl(const Scene *s, const RenderSettings *rs, float *rgb,
     if (shader) {
         GlHarness *g = gl_open(err, errlen);
         if (g) {
-            ok = gl_render_full(g, shader, rs->width, rs->height, rgb, err, errlen);
+            ok = gl_render_full(g, shader, rs->width, rs->height, rgb, frame_ms, err, errlen);
             gl_close(g);
         }
     }

@@ -25,9 +25,12 @@ bool gl_eval_points(GlHarness *g, const char *snippet, const char *entry,
                     const float *xyz, int n, float *out, char *err, size_t errlen);
 
 /* Renders a full GLSL ES 3.00 fragment shader (as glsl_emit GLSL_FULL
- * gives) at w×h; rgb receives w*h*3 linear floats, row 0 on top. */
+ * gives) at w×h; rgb receives w*h*3 linear floats, row 0 on top.
+ * frame_ms (NULL: not wanted): the time of one frame, draw and read-back,
+ * measured on a second draw after a first that lets the driver compile the
+ * shader (llvmpipe compiles on first use). */
 bool gl_render_full(GlHarness *g, const char *shader, int w, int h, float *rgb,
-                    char *err, size_t errlen);
+                    double *frame_ms, char *err, size_t errlen);
 
 typedef struct CrossCheckReport {
     int npoints;
@@ -69,8 +72,9 @@ void crosscheck_compare(const float *xyz, const float *gl, const float *cpu, int
 /* The full shader (glsl_emit GLSL_FULL with rs; NULL: the scene's settings)
  * rendered on llvmpipe at rs->width × rs->height: rgb receives W*H*3
  * floats, row 0 on top, as the shader writes them.  false with err when
- * the GLSL backend or GL failed (`sdfc --gl-render`). */
+ * the GLSL backend or GL failed (`sdfc --gl-render`).  frame_ms: as
+ * gl_render_full's (NULL: not wanted). */
 bool crosscheck_render_gl(const Scene *s, const RenderSettings *rs, float *rgb,
-                          char *err, size_t errlen);
+                          double *frame_ms, char *err, size_t errlen);
 
 #endif

@@ -148,6 +148,8 @@ typedef struct Instance {
     bool carries;                       /* mat: returns sdfc_Surface */
     const char *name;
     int state;                          /* 0 not written, 1 being written, 2 written */
+    uint64_t hash;                      /* of the key find_instance looks up */
+    struct Instance *next;              /* in its hash bucket */
 } Instance;
 
 enum {                                  /* the small helpers of material variants */
@@ -170,6 +172,13 @@ typedef struct GlobalConst {            /* a top-level let the code reads: a con
     const char *name;
 } GlobalConst;
 
+/* A table from strings to counters (open addressing). */
+typedef struct StrCount {
+    const char **keys;
+    int *vals;
+    int n, cap;                         /* cap: a power of two, or 0 */
+} StrCount;
+
 typedef struct Gen {
     const Scene *scene;
     DiagCtx *diag;
@@ -178,10 +187,14 @@ typedef struct Gen {
     GlslBuf consts;                     /* const declarations of the globals read */
     GlobalConst *globals;
     int nglobals, capglobals;
-    const char **names;
-    int nnames, capnames;
+    const char **names;                 /* every name taken: an open-addressing set */
+    int nnames, capnames;               /* capnames: a power of two, or 0 */
+    StrCount bases;                     /* unique_name: per base, the last suffix tried */
+    StrCount fn_insts;                  /* per function and variant, its instances */
     Instance **insts;
     int ninsts, capinsts;
+    Instance **ibuckets;                /* find_instance: insts by key hash */
+    int nbuckets, nindexed;             /* insts[0..nindexed) are in the buckets */
     NeedConst *needs;
     int nneeds, capneeds;
     signed char *carry_memo;            /* per shape id: -1 unknown, 0, 1, 2 computing */
@@ -319,20 +332,78 @@ static const char *local_name(Gen *g, const char *name)
     return s;
 }
 
+/* FNV-1a over bytes, continuing from h. */
+static uint64_t hash_bytes(uint64_t h, const void *p, size_t n)
+{
+    const unsigned char *c = p;
+    for (size_t i = 0; i < n; i++)
+        h = (h ^ c[i]) * 0x100000001b3ull;
+    return h;
+}
+
+static uint64_t hash_str(const char *s) { return hash_bytes(0xcbf29ce484222325ull, s, strlen(s)); }
+
+/* The slot of name in an open-addressing table of strings (cap a power of
+ * two): where it is, or the empty slot where it would go. */
+static int str_slot(const char *const *tab, int cap, const char *name)
+{
+    int i = (int)(hash_str(name) & (uint64_t)(cap - 1));
+    while (tab[i] && strcmp(tab[i], name) != 0)
+        i = (i + 1) & (cap - 1);
+    return i;
+}
+
 static bool name_taken(const Gen *g, const char *name)
 {
-    for (int i = 0; i < g->nnames; i++)
-        if (strcmp(g->names[i], name) == 0)
-            return true;
-    return false;
+    return g->capnames > 0 && g->names[str_slot(g->names, g->capnames, name)] != NULL;
 }
 
 static void name_reserve(Gen *g, const char *name)
 {
-    ARRAY_PUSH(g->tmp, g->names, g->nnames, g->capnames, name);
+    if (2 * (g->nnames + 1) > g->capnames) {
+        int cap = g->capnames ? 2 * g->capnames : 64;
+        const char **tab = arena_alloc(g->tmp, (size_t)cap * sizeof *tab);
+        for (int i = 0; i < g->capnames; i++)
+            if (g->names[i])
+                tab[str_slot(tab, cap, g->names[i])] = g->names[i];
+        g->names = tab;
+        g->capnames = cap;
+    }
+    int at = str_slot(g->names, g->capnames, name);
+    if (!g->names[at]) {
+        g->names[at] = name;
+        g->nnames++;
+    }
 }
 
-/* sdfc_BASE, or sdfc_BASE_2, ... when taken. */
+/* The counter of key in t (0 when new); key must outlive the table. */
+static int *str_count(Gen *g, StrCount *t, const char *key)
+{
+    if (2 * (t->n + 1) > t->cap) {
+        int cap = t->cap ? 2 * t->cap : 64;
+        const char **keys = arena_alloc(g->tmp, (size_t)cap * sizeof *keys);
+        int *vals = arena_alloc(g->tmp, (size_t)cap * sizeof *vals);
+        for (int i = 0; i < t->cap; i++)
+            if (t->keys[i]) {
+                int at = str_slot(keys, cap, t->keys[i]);
+                keys[at] = t->keys[i];
+                vals[at] = t->vals[i];
+            }
+        t->keys = keys;
+        t->vals = vals;
+        t->cap = cap;
+    }
+    int at = str_slot(t->keys, t->cap, key);
+    if (!t->keys[at]) {
+        t->keys[at] = key;
+        t->n++;
+    }
+    return &t->vals[at];
+}
+
+/* sdfc_BASE, or sdfc_BASE_2, ... when taken.  The suffixes of a base are
+ * tried in order, each once over the whole emission, so n shapes of one
+ * name cost n lookups, not n^2. */
 static const char *unique_name(Gen *g, const char *base)
 {
     char *clean = arena_strdup(g->tmp, base);
@@ -343,8 +414,18 @@ static const char *unique_name(Gen *g, const char *base)
     for (char *q; (q = strstr(clean, "__")) != NULL;)
         memmove(q, q + 1, strlen(q));
     const char *name = arena_printf(g->tmp, "sdfc_%s", clean);
-    for (int k = 2; name_taken(g, name); k++)
-        name = arena_printf(g->tmp, "sdfc_%s_%d", clean, k);
+    int *k = str_count(g, &g->bases, clean);
+    if (*k == 0 && !name_taken(g, name)) {
+        *k = 1;
+    } else {
+        if (*k < 2)
+            *k = 2;
+        for (;; (*k)++) {
+            name = arena_printf(g->tmp, "sdfc_%s_%d", clean, *k);
+            if (!name_taken(g, name))
+                break;
+        }
+    }
     name_reserve(g, name);
     return name;
 }
@@ -840,18 +921,68 @@ static bool binds_equal(const Binding *a, int na, const Binding *b, int nb)
     return true;
 }
 
+static uint64_t instance_hash(InstKind kind, const void *key, bool mat, const Binding *binds,
+                              int nbinds, bool generic, unsigned matparams)
+{
+    uint64_t h = 0xcbf29ce484222325ull;
+    int head[4] = { (int)kind, mat, generic, (int)matparams };
+    h = hash_bytes(h, head, sizeof head);
+    h = hash_bytes(h, &key, sizeof key);
+    for (int i = 0; i < nbinds; i++) {   /* what binds_equal compares */
+        h = hash_bytes(h, &binds[i].sym, sizeof binds[i].sym);
+        h = hash_bytes(h, &binds[i].shape, sizeof binds[i].shape);
+        if (!binds[i].shape) {
+            h = hash_bytes(h, &binds[i].val.type, sizeof binds[i].val.type);
+            h = hash_bytes(h, binds[i].val.v, sizeof binds[i].val.v);
+        }
+    }
+    return h;
+}
+
+static const void *instance_key(const Instance *in)
+{
+    return in->kind == INST_LIT ? (const void *)in->lit
+         : in->kind == INST_FN ? (const void *)in->fn : (const void *)in->shape;
+}
+
+/* Puts the instances made since the last lookup into the buckets (their
+ * keys are set by then: every maker fills them before it recurses). */
+static void index_instances(Gen *g)
+{
+    if (2 * g->ninsts > g->nbuckets) {
+        int cap = g->nbuckets ? 2 * g->nbuckets : 64;
+        while (2 * g->ninsts > cap)
+            cap *= 2;
+        g->ibuckets = arena_alloc(g->tmp, (size_t)cap * sizeof *g->ibuckets);
+        g->nbuckets = cap;
+        g->nindexed = 0;
+    }
+    for (; g->nindexed < g->ninsts; g->nindexed++) {
+        Instance *in = g->insts[g->nindexed];
+        in->hash = instance_hash(in->kind, instance_key(in), in->mat, in->binds, in->nbinds,
+                                 in->params != NULL, in->matparams);
+        Instance **b = &g->ibuckets[in->hash & (uint64_t)(g->nbuckets - 1)];
+        in->next = *b;
+        *b = in;
+    }
+}
+
 static Instance *find_instance(Gen *g, InstKind kind, const void *key, bool mat,
                                const Binding *binds, int nbinds, bool generic, unsigned matparams)
 {
-    for (int i = 0; i < g->ninsts; i++) {
-        Instance *in = g->insts[i];
-        const void *k = kind == INST_LIT ? (const void *)in->lit
-                      : kind == INST_FN ? (const void *)in->fn : (const void *)in->shape;
-        if (in->kind == kind && k == key && in->mat == mat && in->matparams == matparams &&
-            (in->params != NULL) == generic && binds_equal(in->binds, in->nbinds, binds, nbinds))
-            return in;
-    }
-    return NULL;
+    index_instances(g);
+    if (g->nbuckets == 0)
+        return NULL;
+    uint64_t h = instance_hash(kind, key, mat, binds, nbinds, generic, matparams);
+    /* the bucket holds the newest first: take the oldest match, as a scan
+     * of insts in order would */
+    Instance *found = NULL;
+    for (Instance *in = g->ibuckets[h & (uint64_t)(g->nbuckets - 1)]; in; in = in->next)
+        if (in->hash == h && in->kind == kind && instance_key(in) == key && in->mat == mat &&
+            in->matparams == matparams && (in->params != NULL) == generic &&
+            binds_equal(in->binds, in->nbinds, binds, nbinds))
+            found = in;
+    return found;
 }
 
 static Instance *new_instance(Gen *g, InstKind kind)
@@ -1462,9 +1593,8 @@ static Instance *fn_instance(Fx *fx, const Expr *call, bool mat, const char ***a
         add_matparams(&sub, in);
         in->carries = analyse_mat(&sub, fn->body);
     }
-    int count = 0;
-    for (int i = 0; i < g->ninsts; i++)
-        count += g->insts[i]->kind == INST_FN && g->insts[i]->fn == fn && g->insts[i]->mat == mat;
+    /* the how-manieth instance of this function and variant */
+    int count = ++*str_count(g, &g->fn_insts, arena_printf(g->tmp, "%p %d", (const void *)fn, mat));
     const char *base = count > 1 ? arena_printf(g->tmp, "%s_%d", fn->name, count) : fn->name;
     in->name = unique_name(g, mat ? arena_printf(g->tmp, "%s_m", base) : base);
     return in;

@@ -10,6 +10,7 @@
 #include "crosscheck.h"
 #include "glsl.h"
 #include "image.h"
+#include "jit.h"
 #include "render.h"
 #include "repl.h"
 #include "repl_probe.h"
@@ -34,7 +35,7 @@
 enum { EXIT_SCENE = 1, EXIT_USAGE = 2, EXIT_IO = 3 };
 
 typedef enum {
-    CMD_RENDER, CMD_GLSL, CMD_AT, CMD_CHECK, CMD_REPL, CMD_CROSSCHECK, CMD_GL_RENDER,
+    CMD_RENDER, CMD_GLSL, CMD_EMIT_C, CMD_AT, CMD_CHECK, CMD_REPL, CMD_CROSSCHECK, CMD_GL_RENDER,
     CMD_ACCURACY
 } Command;
 
@@ -58,6 +59,7 @@ typedef struct Options {
     int nknobs;
     const char *format;         /* --accuracy: table, csv or json */
     const char *plot_dir;       /* --accuracy: --plot DIR */
+    bool jit;                   /* --jit: the field compiled to native code */
     unsigned aov;               /* --aov: bits AOV_DEPTH... */
     int naov;
 } Options;
@@ -73,6 +75,7 @@ static const char usage_text[] =
     "usage: sdfc SCENE.sdf -o OUT.png        render on the CPU (png, exr, jpg, tif)\n"
     "       sdfc -o OUT.png                  render the built-in default scene\n"
     "       sdfc --emit-glsl[=paste|full|shadertoy] SCENE.sdf [-o FILE] [--glsl-entry NAME]\n"
+    "       sdfc --emit-c SCENE.sdf [-o FILE]   the distance field's tape as a C function\n"
     "       sdfc --at X,Y,Z [--at X,Y,Z ...] SCENE.sdf   print the distance at points\n"
     "       sdfc --check SCENE.sdf           parse, type-check, audit Lipschitz bounds\n"
     "       sdfc --repl [SCENE.sdf]          explore distances interactively\n"
@@ -94,6 +97,9 @@ static const char usage_text[] =
     "      --threads N          worker threads (default: all cores); output is the same for any N\n"
     "      --stats              print ray and evaluation counters to stderr\n"
     "      --quiet              no progress bar\n"
+    "      --jit                compile the field with the system C compiler (cached in\n"
+    "                           ~/.cache/sdfc; the same image; without a compiler: a\n"
+    "                           warning, and the interpreter)\n"
     "      --aov LIST           also write depth, normal, steps, stuck, error (against the\n"
     "                           reference): named channels of an .exr, or one AOV as a\n"
     "                           heatmap (normal: a normal map) in an 8-bit image\n"
@@ -179,7 +185,8 @@ static bool is_option(const char *arg, const char *name)
 static void set_command(Options *o, Command c, bool *set)
 {
     if (*set && o->cmd != c)
-        usage_error("%s", "only one of --emit-glsl, --at, --check, --repl, --cross-check may be given");
+        usage_error("%s", "only one of --emit-glsl, --emit-c, --at, --check, --repl, --cross-check, "
+                          "--gl-render, --accuracy may be given");
     o->cmd = c;
     *set = true;
 }
@@ -209,6 +216,10 @@ static Options parse_args(int argc, char **argv)
             else if (!strcmp(t, "full")) o.glsl_target = GLSL_FULL;
             else if (!strcmp(t, "shadertoy")) o.glsl_target = GLSL_SHADERTOY;
             else usage_error("--emit-glsl target must be paste, full or shadertoy, found '%s'", t);
+        } else if (!strcmp(a, "--emit-c")) {
+            set_command(&o, CMD_EMIT_C, &cmd_set);
+        } else if (!strcmp(a, "--jit")) {
+            o.jit = true;
         } else if (is_option(a, "--glsl-entry")) {
             o.glsl_entry = option_value(argc, argv, &i, "--glsl-entry");
             if (!glsl_valid_entry(o.glsl_entry))
@@ -317,8 +328,11 @@ static Options parse_args(int argc, char **argv)
     } else if (o.cmd != CMD_REPL && !o.scene) {
         usage_error("%s", "this command needs a scene file (or '-' for stdin)");
     }
-    if (o.out && o.cmd != CMD_RENDER && o.cmd != CMD_GLSL && o.cmd != CMD_GL_RENDER)
-        usage_error("%s", "-o is only for rendering and --emit-glsl");
+    if (o.out && o.cmd != CMD_RENDER && o.cmd != CMD_GLSL && o.cmd != CMD_GL_RENDER &&
+        o.cmd != CMD_EMIT_C)
+        usage_error("%s", "-o is only for rendering, --emit-glsl and --emit-c");
+    if (o.jit && o.cmd != CMD_RENDER)
+        usage_error("%s", "--jit is only for rendering");
     if (o.glsl_entry && o.cmd != CMD_GLSL)
         usage_error("%s", "--glsl-entry is only for --emit-glsl");
     if (o.aov && o.cmd != CMD_RENDER)
@@ -519,9 +533,36 @@ static bool write_aovs(const Options *o, const RenderSettings *rs, const float *
     return image_write_heatmap(o->out, v, 1, w, h, name, err, errlen);
 }
 
+/* --jit: the distance (and step) tapes compiled; on failure a warning,
+ * and the interpreter renders.  The compile time goes to --stats. */
+static void load_native(const Options *o, Loaded *l, double *compile_ms)
+{
+    Scene *s = l->scene;
+    const Tape *tapes[2] = { s->dist, s->step };
+    JitFieldFn *fns[2] = { &s->native_dist, &s->native_step };
+    for (int k = 0; k < 2; k++) {
+        if (!tapes[k])
+            continue;
+        JitStats js;
+        char err[400];
+        *fns[k] = jit_load(tapes[k], &js, err, sizeof err);
+        *compile_ms += js.compile_ms;
+        if (!*fns[k]) {
+            fprintf(stderr, "sdfc: warning: --jit: %s; rendering with the interpreter\n", err);
+            s->native_dist = s->native_step = NULL;
+            return;
+        }
+        if (o->stats && js.cached)
+            fprintf(stderr, "jit.cached: %s\n", js.path);
+    }
+}
+
 static int cmd_render(const Options *o, Loaded *l)
 {
     scene_compute_bounds(l->scene);     /* lets the renderer skip rays that miss the box */
+    double jit_ms = 0;
+    if (o->jit)
+        load_native(o, l, &jit_ms);
     RenderSettings rs = settings_with_overrides(l->scene, o);
     size_t npx = (size_t)rs.width * (size_t)rs.height, n = npx * 3;
     float *rgb = mem_alloc(n * sizeof(float));
@@ -561,8 +602,11 @@ static int cmd_render(const Options *o, Loaded *l)
         return EXIT_IO;
     }
     warn_overshoot(l, &st);
-    if (o->stats)
+    if (o->stats) {
         render_stats_print(&st, stderr);
+        if (o->jit)
+            fprintf(stderr, "jit.compile_ms: %.1f\n", jit_ms);
+    }
     return 0;
 }
 
@@ -610,6 +654,26 @@ static int cmd_glsl(const Options *o, Loaded *l)
         return EXIT_SCENE;
     }
     return write_text(o->out, text);
+}
+
+/* --emit-c: the distance tape as C (jit.h), the native reference. */
+static int cmd_emit_c(const Options *o, Loaded *l)
+{
+    char *text = NULL;
+    size_t len = 0;
+    FILE *f = open_memstream(&text, &len);
+    if (!f) {
+        fprintf(stderr, "sdfc: out of memory\n");
+        return EXIT_IO;
+    }
+    char header[600];
+    snprintf(header, sizeof header, "generated by sdfc %s from %s", SDFC_VERSION,
+             o->scene ? o->scene : "<default>");
+    jit_emit_c(l->scene->dist, "sdfc_field", header, f);
+    fclose(f);
+    int rc = write_text(o->out, text);
+    free(text);
+    return rc;
 }
 
 static int cmd_at(const Options *o, Loaded *l)
@@ -721,12 +785,15 @@ static int cmd_gl_render(const Options *o, Loaded *l)
     float *rgb = mem_alloc((size_t)rs.width * (size_t)rs.height * 3 * sizeof(float));
     char err[4096];
     int rc = 0;
-    if (!crosscheck_render_gl(l->scene, &rs, rgb, err, sizeof err)) {
+    double frame_ms = 0;
+    if (!crosscheck_render_gl(l->scene, &rs, rgb, o->stats ? &frame_ms : NULL, err, sizeof err)) {
         fprintf(stderr, "sdfc: --gl-render: %s\n", err);
         rc = EXIT_IO;
     } else if (!image_write(o->out, rgb, rs.width, rs.height, err, sizeof err)) {
         fprintf(stderr, "sdfc: cannot write '%s': %s\n", o->out, err);
         rc = EXIT_IO;
+    } else if (o->stats) {
+        fprintf(stderr, "time.ms: %.1f\n", frame_ms);   /* one frame, as the CPU's */
     }
     mem_free(rgb);
     return rc;
@@ -888,6 +955,7 @@ static int run_command(Options *o)
         switch (o->cmd) {
         case CMD_RENDER: rc = cmd_render(o, &l); break;
         case CMD_GLSL: rc = cmd_glsl(o, &l); break;
+        case CMD_EMIT_C: rc = cmd_emit_c(o, &l); break;
         case CMD_AT: rc = cmd_at(o, &l); break;
         case CMD_CHECK: rc = cmd_check(&l); break;
         case CMD_CROSSCHECK: rc = cmd_crosscheck(o, &l); break;

@@ -47,7 +47,9 @@
 #include <time.h>
 #include <unistd.h>
 
-enum { TILE = 16 };
+enum { TILE = RENDER_TILE };
+/* Rays marched at once: the batch of one pass through the tape. */
+enum { MARCH_WINDOW = 256 };
 
 enum { EV_PRIMARY, EV_NORMAL, EV_SHADOW, EV_AO, EV_REFLECT, EV_MATERIAL, EV_COUNT };
 
@@ -83,6 +85,10 @@ static void normalize_or(float v[3], const float fallback[3])
     for (int i = 0; i < 3; i++)
         v[i] /= l;
 }
+
+/* fmax without the libm call (GCC calls it for its NaN rule, which this
+ * keeps: a NaN operand gives the other). */
+static inline double maxd(double a, double b) { return (a < b || a != a) ? b : a; }
 
 static float clampf(float v, float lo, float hi) { return v < lo ? lo : v > hi ? hi : v; }
 
@@ -192,9 +198,9 @@ static bool needs_double(const Scene *s, float footprint, double d_camera)
 {
     double m = 1;
     for (int i = 0; i < 3; i++) {
-        m = fmax(m, fabs((double)s->camera.from[i]));
+        m = maxd(m, fabs((double)s->camera.from[i]));
         if (s->bounded)
-            m = fmax(m, fmax(fabs((double)s->bounds_lo[i]), fabs((double)s->bounds_hi[i])));
+            m = maxd(m, maxd(fabs((double)s->bounds_lo[i]), fabs((double)s->bounds_hi[i])));
     }
     double near = fabs(d_camera) / (s->lipschitz >= 1 ? s->lipschitz : 1.0);
     if (!(near > 1e-3))
@@ -302,8 +308,15 @@ static void eval_field(Ctx *c, const Tape *t, TapeScratch *scr, int n, int purpo
             c->y[i] = (float)c->yd[i];
             c->z[i] = (float)c->zd[i];
         }
-        float *out[1] = { c->v };
-        tape_eval(t, scr, c->x, c->y, c->z, n, out);
+        const Scene *s = c->scene;
+        void (*native)(const float *, const float *, const float *, int, float *) =
+            !s ? NULL : t == s->dist ? s->native_dist : t == s->step ? s->native_step : NULL;
+        if (native) {
+            native(c->x, c->y, c->z, n, c->v);
+        } else {
+            float *out[1] = { c->v };
+            tape_eval(t, scr, c->x, c->y, c->z, n, out);
+        }
         for (int i = 0; i < n; i++)
             c->vd[i] = c->v[i];
     }
@@ -342,10 +355,10 @@ static void ctx_init(Ctx *c, const Scene *s, const Tape *dist, const RenderSetti
     if (s && s->has_material && s->mat)
         c->ms = tape_scratch_new(s->mat);
     if (s && s->bounded) {
-        double pad = fmax((double)mp->eps * mp->max_dist, mp->eps_floor) * 2.0 + 1e-4;
+        double pad = maxd((double)mp->eps * mp->max_dist, mp->eps_floor) * 2.0 + 1e-4;
         c->clip = true;
         for (int i = 0; i < 3; i++) {
-            double ext = fmax(fabs((double)s->bounds_lo[i]), fabs((double)s->bounds_hi[i]));
+            double ext = maxd(fabs((double)s->bounds_lo[i]), fabs((double)s->bounds_hi[i]));
             c->box_lo[i] = s->bounds_lo[i] - pad - ext * 1e-5;
             c->box_hi[i] = s->bounds_hi[i] + pad + ext * 1e-5;
         }
@@ -439,19 +452,19 @@ typedef struct RayState {
 
 static double cone_thr(const MarchParams *mp, double t)
 {
-    return fmax(fmax((double)mp->eps * t, (double)mp->eps_floor), 1e-30);
+    return maxd(maxd((double)mp->eps * t, (double)mp->eps_floor), 1e-30);
 }
 
 static double refine_thr(const MarchParams *mp, double t)
 {
-    return fmax(fmax((double)mp->eps_refine * t, (double)mp->eps_floor), 1e-30);
+    return maxd(maxd((double)mp->eps_refine * t, (double)mp->eps_floor), 1e-30);
 }
 
 /* Close enough to stop refining: a thousandth of the silhouette
  * threshold, or a tenth of the absolute floor (float rounding). */
 static double done_thr(const MarchParams *mp, double t)
 {
-    return fmax(refine_thr(mp, t) * 1e-3, (double)mp->eps_floor * 0.1);
+    return maxd(refine_thr(mp, t) * 1e-3, (double)mp->eps_floor * 0.1);
 }
 
 static bool finish(MarchOut *out, MarchOutcome oc, double t)
@@ -469,7 +482,7 @@ static void start_bisect(RayState *st, double lo, double d_lo, double hi, double
     st->lo = lo, st->d_lo = d_lo, st->hi = hi, st->d_hi = d_hi;
     st->side = 0;
     double f = d_lo / (d_lo - d_hi);
-    st->t = lo + (hi - lo) * (f == f ? fmin(fmax(f, 0.01), 0.99) : 0.5);
+    st->t = lo + (hi - lo) * (f == f ? fmin(maxd(f, 0.01), 0.99) : 0.5);
 }
 
 /* Looks ahead from st->t (distance d > 0) for the crossing, along the
@@ -577,7 +590,7 @@ static bool bisect_update(const MarchParams *mp, RayState *st, double d, MarchOu
     if (width < 1e-3 * (double)mp->footprint * st->t || width <= 0 || st->extra >= BISECT_EVALS)
         return finish(out, MARCH_HIT, st->lo);
     double f = st->d_lo / (st->d_lo - st->d_hi);
-    st->t = st->lo + width * (f == f ? fmin(fmax(f, 0.001), 0.999) : 0.5);
+    st->t = st->lo + width * (f == f ? fmin(maxd(f, 0.001), 0.999) : 0.5);
     return false;
 }
 
@@ -656,7 +669,7 @@ static bool march_update(const MarchParams *mp, RayState *st, double d, MarchOut
          * step (a ray passing a surface closely): glide, relaxed by 1.9
          * under the same check; a failed check costs one plain step */
         if (st->phase == PH_REFINE && !st->glide_failed && d >= 0.8 * st->d_prev)
-            omega = fmax(omega, GLIDE);
+            omega = maxd(omega, GLIDE);
         st->boosted = omega > st->omega;
         st->glide_failed = false;
         st->t_prev = st->t;
@@ -690,26 +703,32 @@ static void march_packet(Ctx *c, const MarchParams *mp, int n, const double *o, 
     size_t mark = stack_mark(c->stk);
     RayState *st = salloc(c, (size_t)n * sizeof *st);
     int *act = salloc(c, (size_t)n * sizeof *act);
-    int nact = 0;
-    for (int i = 0; i < n; i++) {
-        double t0 = 0, t1 = tmax ? tmax[i] : mp->max_dist;
-        memset(&out[i], 0, sizeof out[i]);
-        out[i].d = out[i].d_prev = INFINITY;
-        if (!clip_ray(c, o + 3 * i, d + 3 * i, &t0, &t1)) {
-            out[i].outcome = MARCH_MISS_FAR;
-            out[i].t = tmax ? tmax[i] : mp->max_dist;
-            continue;
+    int nact = 0, next = 0;
+    while (nact > 0 || next < n) {
+        /* refill: rays start as others finish, so that every pass through
+         * the tape has up to MARCH_WINDOW live rays (a pass costs about
+         * the same for 16 rays as for 64) */
+        while (nact < MARCH_WINDOW && next < n) {
+            int i = next++;
+            double t0 = 0, t1 = tmax ? tmax[i] : mp->max_dist;
+            memset(&out[i], 0, sizeof out[i]);
+            out[i].d = out[i].d_prev = INFINITY;
+            if (!clip_ray(c, o + 3 * i, d + 3 * i, &t0, &t1)) {
+                out[i].outcome = MARCH_MISS_FAR;
+                out[i].t = tmax ? tmax[i] : mp->max_dist;
+                continue;
+            }
+            memset(&st[i], 0, sizeof st[i]);
+            st[i].t = st[i].t_prev = t0;
+            st[i].d_prev = INFINITY;
+            st[i].omega = mp->relax;
+            st[i].tmax = t1;
+            st[i].phase = PH_MARCH;
+            st[i].sign = 1;
+            act[nact++] = i;
         }
-        memset(&st[i], 0, sizeof st[i]);
-        st[i].t = st[i].t_prev = t0;
-        st[i].d_prev = INFINITY;
-        st[i].omega = mp->relax;
-        st[i].tmax = t1;
-        st[i].phase = PH_MARCH;
-        st[i].sign = 1;
-        act[nact++] = i;
-    }
-    while (nact > 0) {
+        if (nact == 0)
+            break;
         ensure_points_d(c, nact);
         for (int k = 0; k < nact; k++)
             set_point(c, k, o + 3 * act[k], d + 3 * act[k], st[act[k]].t);
@@ -740,7 +759,7 @@ static const float tetra_k[4][3] = { { 1, -1, -1 }, { -1, -1, 1 }, { -1, 1, -1 }
 /* The smallest difference step that rounding allows at p. */
 static double step_floor(const Ctx *c, const double p[3])
 {
-    double ext = fmax(fmax(fabs(p[0]), fabs(p[1])), fmax(fabs(p[2]), 1.0));
+    double ext = maxd(maxd(fabs(p[0]), fabs(p[1])), maxd(fabs(p[2]), 1.0));
     return (c->dbl ? 0x1p-44 : 4e-5) * ext;
 }
 
@@ -821,7 +840,7 @@ static void gradients_once(Ctx *c, int n, const double *p, const double *h, Norm
         } else {
             for (int a = 0; a < 3; a++) {
                 g[3 * i + a] = (float)((v[2 * a] - v[2 * a + 1]) / (2 * h[i]));
-                bend = fmax(bend, fabs(v[2 * a] + v[2 * a + 1] - 2.0 * (f0 ? f0[i] : 0)) / (2 * h[i]));
+                bend = maxd(bend, fabs(v[2 * a] + v[2 * a + 1] - 2.0 * (f0 ? f0[i] : 0)) / (2 * h[i]));
             }
         }
         if (nl)
@@ -937,7 +956,7 @@ void field_gradient(const Tape *dist, TapeScratch *scratch, const float p[3],
 
 static double normal_step(const Ctx *c, double t, const double p[3])
 {
-    return fmax(0.5 * c->footprint * t, step_floor(c, p));
+    return maxd(0.5 * c->footprint * t, step_floor(c, p));
 }
 
 MarchResult march_ray(const Tape *dist, TapeScratch *scratch, const MarchParams *mp,
@@ -1236,7 +1255,7 @@ static void shade_batch(Ctx *c, int n, const double *o, const float *d, int dept
             h->view[a] = -d[3 * i + a];
         }
         float thr = (float)cone_thr(&c->mp, h->t);
-        float ext = (float)fmax(fmax(fabs(h->p[0]), fabs(h->p[1])), fmax(fabs(h->p[2]), 1.0));
+        float ext = (float)maxd(maxd(fabs(h->p[0]), fabs(h->p[1])), maxd(fabs(h->p[2]), 1.0));
         h->bias = fmaxf(2.0f * thr, (c->dbl ? 1e-9f : 1e-4f) * ext);
         if (rec)
             rec->depth[i] = (float)h->t;

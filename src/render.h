@@ -41,6 +41,9 @@ typedef struct RenderStats {
 void render_stats_print(const RenderStats *st, FILE *out);
 
 typedef void (*RenderProgress)(void *user, int done, int total);
+/* The image is rendered in tiles of RENDER_TILE x RENDER_TILE pixels (the
+ * last row and column of tiles cut to the image); progress counts tiles. */
+enum { RENDER_TILE = 32 };
 
 /* threads <= 0: all cores.  rgb receives W*H*3 floats. */
 void render_image(const Scene *scene, const RenderSettings *rs, int threads,

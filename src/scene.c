@@ -822,18 +822,21 @@ static bool nothing_beyond(const Tape *t, float R, const float blo[3], const flo
  * is inside out_lo/hi unless BOX_REACHES).  In ±1e3 it is the search it
  * always was, two passes (depth 10, then the found box padded by a cell at
  * depth 8); a set found in a wider box gets more refining passes, while
- * they shrink the box, since its first cells are large (2e4 at ±1e7). */
-static BoxFit field_bounds(const Tape *t, float out_lo[3], float out_hi[3])
+ * they shrink the box, since its first cells are large (2e4 at ±1e7).
+ * Without refine, a set found in ±1e3 keeps the first pass's box, searched
+ * two levels deeper (cells of 0.5: still conservative, a third of the
+ * evaluations). */
+static BoxFit field_bounds_ex(const Tape *t, bool refine, float out_lo[3], float out_hi[3])
 {
     for (int ri = 0; ri < NRADII; ri++) {
         float R = bounds_radii[ri];
         bool last = ri == NRADII - 1;
         float lo[3] = {-R, -R, -R}, hi[3] = {R, R, R};
-        bool found = field_bounds_in(t, lo, hi, 10, out_lo, out_hi);
+        bool found = field_bounds_in(t, lo, hi, ri == 0 && !refine ? 12 : 10, out_lo, out_hi);
         float cell[3];
         for (int i = 0; i < 3; i++)
             cell[i] = (hi[i] - lo[i]) / 1024.0f;
-        int passes = ri == 0 ? 1 : 8;
+        int passes = ri == 0 ? (refine ? 1 : 0) : 8;
         for (int pass = 0; pass < passes && found; pass++) {
             float before[3];
             for (int i = 0; i < 3; i++)
@@ -871,6 +874,11 @@ static BoxFit field_bounds(const Tape *t, float out_lo[3], float out_hi[3])
         ri = NRADII - 2;                 /* more beyond, or not shown: straight to ±1e7 */
     }
     return BOX_EMPTY;                    /* not reached: the last radius returns */
+}
+
+static BoxFit field_bounds(const Tape *t, float out_lo[3], float out_hi[3])
+{
+    return field_bounds_ex(t, true, out_lo, out_hi);
 }
 
 static Value shape_bounds(Eval *ev, SrcLoc at, Shape *sh, bool hi)
@@ -1822,6 +1830,30 @@ static void lower_step(Eval *ev, SrcLoc at, const TNode q[3])
     s->step = compile_field(ev, at, &g, 1);
 }
 
+/* The parts of a root union (unions and material wrappers followed into
+ * their kids), each part's distance node appended to s->parts: the hull of
+ * the parts' boxes is the scene's (scene_compute_bounds). */
+static void collect_parts(Eval *ev, Shape *sh, const TNode q[3], int *cap)
+{
+    Scene *s = ev->s;
+    if (ev->failed)
+        return;
+    if (sh->kind == SHAPE_MATERIAL && sh->nkids == 1) {
+        collect_parts(ev, sh->kids[0], q, cap);
+        return;
+    }
+    if (stdlib_node(sh, "union") && sh->nkids == 2) {
+        collect_parts(ev, sh->kids[0], q, cap);
+        collect_parts(ev, sh->kids[1], q, cap);
+        return;
+    }
+    Value d = apply_shape(ev, sh, q, sh->loc);
+    if (ev->failed)
+        return;
+    assert(type_width(d.type) == 1);
+    ARRAY_PUSH(ev->arena, s->parts, s->nparts, *cap, d.c[0]);
+}
+
 static bool lower_root(Eval *ev, SrcLoc at)
 {
     Scene *s = ev->s;
@@ -1847,9 +1879,114 @@ static bool lower_root(Eval *ev, SrcLoc at)
     lower_step(ev, at, q);
     if (ev->failed)
         return false;
+    int cap = 0;
+    if (stdlib_node(s->root, "union") || s->root->kind == SHAPE_MATERIAL)
+        collect_parts(ev, s->root, q, &cap);
+    if (ev->failed)
+        return false;
+    if (s->nparts < 2)
+        s->nparts = 0;
     for (int i = 0; i < 3; i++)
         s->bounds_lo[i] = -1e3f, s->bounds_hi[i] = 1e3f;
     return true;
+}
+
+/* The bounds of a root union, part by part: {min(a, b) <= 0} is
+ * {a <= 0} u {b <= 0}, so the hull of the parts' boxes is the union's
+ * box, and a part that reaches its search box (a plane) makes the union
+ * reach it too.  A search per part costs the part's own tape, where a
+ * search of the whole field costs every part at every cell.
+ *
+ * Every part gets the first, coarse pass (field_bounds_ex without refine);
+ * then each face of the hull is refined from the parts whose coarse boxes
+ * reach furthest, until the best refined face beats every coarse box left,
+ * or PARTS_REFINED parts were refined for that face (many parts level with
+ * each other, as a row of spheres on a floor: the rest keep their coarse
+ * face, a conservative box a cell looser). */
+enum { PARTS_REFINED = 12 };
+
+typedef struct PartBox {
+    float lo[3], hi[3];                  /* coarse, then refined */
+    BoxFit fit;
+    bool refined;
+} PartBox;
+
+typedef struct FaceOrder {
+    const PartBox *pb;
+    int axis, upper;
+} FaceOrder;
+
+static float face_of(const PartBox *b, int axis, int upper)
+{
+    return upper ? b->hi[axis] : -b->lo[axis];   /* larger: further out */
+}
+
+static BoxFit parts_bounds(const Scene *s, float out_lo[3], float out_hi[3])
+{
+    Arena *tmp = arena_new();
+    int n = s->nparts;
+    PartBox *pb = mem_alloc((size_t)n * sizeof *pb);
+    Tape **tapes = mem_alloc((size_t)n * sizeof *tapes);
+    BoxFit fit = BOX_EMPTY;
+    for (int k = 0; k < n; k++) {
+        TNode node = s->parts[k];
+        tapes[k] = tape_compile(s->tb, &node, 1, tmp);
+        /* (a part is smaller than the whole, which compiled: never NULL) */
+        pb[k].fit = tapes[k] ? field_bounds_ex(tapes[k], false, pb[k].lo, pb[k].hi) : BOX_REACHES;
+        if (!tapes[k])
+            for (int i = 0; i < 3; i++)
+                pb[k].lo[i] = -BOUNDS_FAR, pb[k].hi[i] = BOUNDS_FAR;
+        if (pb[k].fit == BOX_EMPTY)
+            continue;
+        if (fit == BOX_EMPTY || pb[k].fit == BOX_REACHES)
+            fit = pb[k].fit;             /* the first part found, or one that reaches */
+    }
+    int *order = mem_alloc((size_t)n * sizeof *order);
+    for (int axis = 0; axis < 3 && fit != BOX_EMPTY; axis++)
+        for (int upper = 0; upper < 2; upper++) {
+            /* the parts by face, furthest out first (the PARTS_REFINED
+             * furthest are enough: the rest count as they are) */
+            int m = 0;
+            for (int k = 0; k < n; k++)
+                if (pb[k].fit != BOX_EMPTY)
+                    order[m++] = k;
+            int want = m < PARTS_REFINED ? m : PARTS_REFINED;
+            for (int a = 0; a < want; a++) {
+                int best = a;
+                for (int b = a + 1; b < m; b++)
+                    if (face_of(&pb[order[b]], axis, upper) > face_of(&pb[order[best]], axis, upper))
+                        best = b;
+                int t = order[a];
+                order[a] = order[best];
+                order[best] = t;
+            }
+            float face = -INFINITY;      /* the best refined face so far */
+            int a = 0;
+            for (; a < want; a++) {
+                PartBox *b = &pb[order[a]];
+                if (face_of(b, axis, upper) <= face)
+                    break;               /* no coarse box left beats it */
+                if (!b->refined && tapes[order[a]] && b->fit == BOX_INSIDE) {
+                    BoxFit f = field_bounds_ex(tapes[order[a]], true, b->lo, b->hi);
+                    assert(f == BOX_INSIDE);
+                    (void)f;
+                }
+                b->refined = true;
+                face = fmaxf(face, face_of(b, axis, upper));
+            }
+            if (a == want)               /* out of refinements: the rest as they are */
+                for (int b = want; b < m; b++)
+                    face = fmaxf(face, face_of(&pb[order[b]], axis, upper));
+            if (upper)
+                out_hi[axis] = face;
+            else
+                out_lo[axis] = -face;
+        }
+    mem_free(order);
+    mem_free(tapes);
+    mem_free(pb);
+    arena_free(tmp);
+    return fit;
 }
 
 void scene_compute_bounds(Scene *s)
@@ -1857,7 +1994,9 @@ void scene_compute_bounds(Scene *s)
     if (s->bounds_ready || !s->dist)
         return;
     s->bounds_ready = true;
-    switch (field_bounds(s->dist, s->bounds_lo, s->bounds_hi)) {
+    BoxFit fit = s->nparts >= 2 ? parts_bounds(s, s->bounds_lo, s->bounds_hi)
+                                : field_bounds(s->dist, s->bounds_lo, s->bounds_hi);
+    switch (fit) {
     case BOX_INSIDE:
         s->bounded = true;
         break;

@@ -159,6 +159,11 @@ struct Scene {
                                             L = 1: a root union whose parts with L > 1 are
                                             stepped by their own L over their own boxes
                                             (docs/rendering.md, "Local bounds") */
+    /* the compiled forms of dist and step (--jit, jit.h), NULL: interpreted */
+    void (*native_dist)(const float *x, const float *y, const float *z, int n, float *out);
+    void (*native_step)(const float *x, const float *y, const float *z, int n, float *out);
+    int32_t *parts;                      /* a root union: the distance node of each part, */
+    int nparts;                          /* whose boxes' hull is the scene's (0: no union) */
     float bounds_lo[3], bounds_hi[3];    /* of the root's {d <= 0}, searched in ±1e3, then up */
     bool bounded;                        /* to ±1e7 (valid after scene_compute_bounds); false */
     bool bounds_ready;                   /* when it reaches the search box or none is found */
@@ -169,8 +174,9 @@ struct Scene {
  * statement (root then NULL).  Returns NULL on error (diagnostics in diag). */
 Scene *scene_build(Program *prog, DiagCtx *diag, bool scene_required);
 
-/* Fills bounds_lo/hi and bounded (interval search: costs up to a few
- * hundred ms on big scenes, so only commands that need it call it).  When
+/* Fills bounds_lo/hi and bounded (interval search, part by part for a root
+ * union, so its cost grows with the scene's size, not its square; a few ms
+ * for small scenes, so only commands that need it call it).  When
  * bounded, the box holds every inside point within ±1e7, so clipping rays to
  * it loses nothing; when nothing is found the scene is not bounded. */
 void scene_compute_bounds(Scene *s);

@@ -20,6 +20,7 @@
 #include <assert.h>
 #include <float.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <tgmath.h>
 
@@ -284,11 +285,35 @@ TNode tb_op3(TapeBuilder *b, TapeOp op, TNode a, TNode b2, TNode c) { return tb_
 
 /* ---- compiling ------------------------------------------------------------ */
 
-/* Dead code elimination (marks from the outputs; nodes are created after
- * their operands, so index order is a topological order), then register
- * allocation by linear scan: an operand's register is freed at its last
- * use, after the result's register is taken, so a result never shares a
- * register with its operands (the lane loops use restrict pointers).
+static int cmp_node(const void *a, const void *b)
+{
+    TNode x = *(const TNode *)a, y = *(const TNode *)b;
+    return (x > y) - (x < y);
+}
+
+/* The position of node k in the sorted live list (k is in it). */
+static int live_pos(const TNode *list, int nlive, TNode k)
+{
+    int lo = 0, hi = nlive - 1;
+    while (lo < hi) {
+        int mid = lo + (hi - lo) / 2;
+        if (list[mid] < k)
+            lo = mid + 1;
+        else
+            hi = mid;
+    }
+    assert(list[lo] == k);
+    return lo;
+}
+
+/* Dead code elimination (a walk from the outputs collects the live nodes;
+ * nodes are created after their operands, so sorted index order is a
+ * topological order), then register allocation by linear scan: an
+ * operand's register is freed at its last use, after the result's register
+ * is taken, so a result never shares a register with its operands (the
+ * lane loops use restrict pointers).  The work follows the live nodes, not
+ * the builder (a scene's builder holds every part and the materials; a tape
+ * of one part costs that part), apart from one bit per builder node.
  * Registers are counted before anything is emitted, so a tape over
  * TAPE_MAX_REGS costs the arena nothing. */
 Tape *tape_compile_checked(const TapeBuilder *b, const TNode *outputs, int noutputs,
@@ -296,70 +321,84 @@ Tape *tape_compile_checked(const TapeBuilder *b, const TNode *outputs, int noutp
 {
     assert(b && noutputs >= 0 && (outputs || noutputs == 0));
     int n = b->n;
-    char *live = mem_alloc((size_t)n + 1);
-    int *last = mem_alloc(((size_t)n + 1) * sizeof *last);
-    int *reg = mem_alloc(((size_t)n + 1) * sizeof *reg);
-    for (int k = 0; k < noutputs; k++)
-        if (outputs[k] >= 0 && outputs[k] < n)
-            live[outputs[k]] = 1;
-    int ncode = 0;
-    for (int k = n - 1; k >= 0; k--) {
-        if (!live[k])
-            continue;
-        ncode++;
+    unsigned char *seen = mem_alloc((size_t)n / 8 + 1);
+    int cap = 64, nlive = 0, nstack = 0;
+    TNode *list = mem_alloc((size_t)cap * sizeof *list);
+    TNode *stack = mem_alloc((size_t)cap * sizeof *stack);
+#define SEEN(k) (seen[(k) >> 3] & (1u << ((k) & 7)))
+#define MARK(k)                                                              \
+    do {                                                                     \
+        seen[(k) >> 3] |= (unsigned char)(1u << ((k) & 7));                  \
+        if (nstack + nlive == cap) {                                         \
+            cap *= 2;                                                        \
+            list = mem_realloc(list, (size_t)cap * sizeof *list);            \
+            stack = mem_realloc(stack, (size_t)cap * sizeof *stack);         \
+        }                                                                    \
+        stack[nstack++] = (k);                                               \
+    } while (0)
+    bool need_zero = false;              /* an invalid output gets constant 0 */
+    for (int k = 0; k < noutputs; k++) {
+        if (outputs[k] < 0 || outputs[k] >= n)
+            need_zero = true;
+        else if (!SEEN(outputs[k]))
+            MARK(outputs[k]);
+    }
+    while (nstack > 0) {
+        TNode k = stack[--nstack];
+        list[nlive++] = k;
         const BNode *nd = &b->nodes[k];
         TNode ops[3] = { nd->a, nd->b, nd->c };
         assert((unsigned)nd->op < TOP_COUNT);
         for (int j = 0; j < tape_op_arity(nd->op); j++) {
             assert(ops[j] >= 0 && ops[j] < k);   /* built before the node itself */
-            live[ops[j]] = 1;
+            if (!SEEN(ops[j]))
+                MARK(ops[j]);
         }
     }
-    bool need_zero = false;              /* an invalid output gets constant 0 */
-    for (int k = 0; k < noutputs; k++)
-        if (outputs[k] < 0 || outputs[k] >= n)
-            need_zero = true;
-
-    /* last use, as an instruction index; outputs live to the end */
-    int idx = 0;
-    for (int k = 0; k < n; k++) {
-        if (!live[k])
-            continue;
-        last[k] = -1;
-        const BNode *nd = &b->nodes[k];
+#undef SEEN
+#undef MARK
+    mem_free(stack);
+    mem_free(seen);
+    qsort(list, (size_t)nlive, sizeof *list, cmp_node);
+    int ncode = nlive;
+    /* operand positions, last uses (as instruction indices; outputs live
+     * to the end) and registers, all by position in the list */
+    int *opos = mem_alloc(((size_t)nlive * 3 + 1) * sizeof *opos);
+    int *last = mem_alloc(((size_t)nlive + 1) * sizeof *last);
+    int *reg = mem_alloc(((size_t)nlive + 1) * sizeof *reg);
+    for (int i = 0; i < nlive; i++) {
+        const BNode *nd = &b->nodes[list[i]];
         TNode ops[3] = { nd->a, nd->b, nd->c };
-        for (int j = 0; j < tape_op_arity(nd->op); j++)
-            last[ops[j]] = idx;
-        idx++;
+        last[i] = -1;
+        for (int j = 0; j < tape_op_arity(nd->op); j++) {
+            opos[3 * i + j] = live_pos(list, nlive, ops[j]);
+            last[opos[3 * i + j]] = i;
+        }
     }
     for (int k = 0; k < noutputs; k++)
         if (outputs[k] >= 0 && outputs[k] < n)
-            last[outputs[k]] = ncode + 1;
+            last[live_pos(list, nlive, outputs[k])] = ncode + 1;
 
     /* registers, by linear scan in instruction order */
     int *free_regs = mem_alloc(((size_t)ncode + 2) * sizeof *free_regs);
     int nfree = 0, nregs = 0;
-    idx = 0;
-    for (int k = 0; k < n; k++) {
-        if (!live[k])
-            continue;
-        const BNode *nd = &b->nodes[k];
-        TNode ops[3] = { nd->a, nd->b, nd->c };
+    for (int i = 0; i < nlive; i++) {
+        const BNode *nd = &b->nodes[list[i]];
         int ar = tape_op_arity(nd->op);
+        const int *ops = opos + 3 * i;
         /* the result's register first: it never aliases an operand's */
-        reg[k] = nfree > 0 ? free_regs[--nfree] : nregs++;
+        reg[i] = nfree > 0 ? free_regs[--nfree] : nregs++;
         for (int j = 0; j < ar; j++) {
             bool dup = false;            /* free a register once even if used twice */
-            for (int i = 0; i < j; i++)
-                dup |= ops[i] == ops[j];
-            if (!dup && last[ops[j]] == idx)
+            for (int q = 0; q < j; q++)
+                dup |= ops[q] == ops[j];
+            if (!dup && last[ops[j]] == i)
                 free_regs[nfree++] = reg[ops[j]];
         }
-        idx++;
     }
-    assert(idx == ncode && nfree <= nregs);
+    assert(nfree <= nregs);
     if (need_zero)
-        reg[n] = nregs++;
+        reg[nlive] = nregs++;
     mem_free(free_regs);
     if (nregs > TAPE_MAX_REGS) {
         if (err) {
@@ -369,7 +408,8 @@ Tape *tape_compile_checked(const TapeBuilder *b, const TNode *outputs, int noutp
                      "the field needs %d live registers at once; the limit is %d", nregs,
                      (int)TAPE_MAX_REGS);
         }
-        mem_free(live);
+        mem_free(list);
+        mem_free(opos);
         mem_free(last);
         mem_free(reg);
         return NULL;
@@ -380,31 +420,29 @@ Tape *tape_compile_checked(const TapeBuilder *b, const TNode *outputs, int noutp
     t->tags = arena_alloc(arena, ((size_t)ncode + 1) * sizeof *t->tags);
     t->noutputs = noutputs;
     t->outputs = arena_alloc(arena, ((size_t)noutputs + 1) * sizeof *t->outputs);
-    /* owner[r]: the node whose value register r holds, to check the
+    /* owner[r]: the position whose value register r holds, to check the
      * allocation: every operand is read from the register its node was
      * written to, not overwritten since */
     int *owner = mem_alloc(((size_t)nregs + 1) * sizeof *owner);
     for (int r = 0; r <= nregs; r++)
         owner[r] = -1;
-    idx = 0;
-    for (int k = 0; k < n; k++) {
-        if (!live[k])
-            continue;
-        const BNode *nd = &b->nodes[k];
-        TNode ops[3] = { nd->a, nd->b, nd->c };
+    int idx = 0;
+    for (int i = 0; i < nlive; i++) {
+        const BNode *nd = &b->nodes[list[i]];
         int ar = tape_op_arity(nd->op);
         TapeInstr *in = &t->code[idx];
         in->op = (uint8_t)nd->op;
         in->imm = nd->op == TOP_CONST ? nd->imm : 0.0f;
         TapeReg *slots[3] = { &in->a, &in->b, &in->c };
         for (int j = 0; j < ar; j++) {
-            assert(reg[ops[j]] >= 0 && reg[ops[j]] < nregs && owner[reg[ops[j]]] == ops[j]);
-            assert(reg[ops[j]] != reg[k]);
-            *slots[j] = (TapeReg)reg[ops[j]];
+            int q = opos[3 * i + j];
+            assert(reg[q] >= 0 && reg[q] < nregs && owner[reg[q]] == q);
+            assert(reg[q] != reg[i]);
+            *slots[j] = (TapeReg)reg[q];
         }
-        assert(reg[k] >= 0 && reg[k] < nregs);
-        in->out = (TapeReg)reg[k];
-        owner[reg[k]] = k;
+        assert(reg[i] >= 0 && reg[i] < nregs);
+        in->out = (TapeReg)reg[i];
+        owner[reg[i]] = i;
         t->tags[idx] = nd->tag;
         idx++;
     }
@@ -412,20 +450,21 @@ Tape *tape_compile_checked(const TapeBuilder *b, const TNode *outputs, int noutp
         TapeInstr *in = &t->code[idx];
         memset(in, 0, sizeof *in);
         in->op = TOP_CONST;
-        in->out = (TapeReg)reg[n];
-        owner[reg[n]] = n;
+        in->out = (TapeReg)reg[nlive];
+        owner[reg[nlive]] = nlive;
         t->tags[idx] = -1;
         idx++;
     }
     t->ncode = idx;
     t->nregs = nregs > 0 ? nregs : 1;
     for (int k = 0; k < noutputs; k++) {
-        int node = outputs[k] >= 0 && outputs[k] < n ? outputs[k] : n;
-        assert(reg[node] >= 0 && reg[node] < t->nregs && owner[reg[node]] == node);
-        t->outputs[k] = (TapeReg)reg[node];
+        int q = outputs[k] >= 0 && outputs[k] < n ? live_pos(list, nlive, outputs[k]) : nlive;
+        assert(reg[q] >= 0 && reg[q] < t->nregs && owner[reg[q]] == q);
+        t->outputs[k] = (TapeReg)reg[q];
     }
     mem_free(owner);
-    mem_free(live);
+    mem_free(list);
+    mem_free(opos);
     mem_free(last);
     mem_free(reg);
     return t;

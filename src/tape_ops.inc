@@ -152,14 +152,14 @@ static inline void FN(lanes_copy)(T *restrict o, const T *restrict a, int m)
 /* The dispatch loop: one switch per instruction, a tight loop over the
  * lanes of the batch inside each case.  regs holds nregs rows of
  * TAPE_BATCH values; x, y, z hold m values (m <= TAPE_BATCH). */
-__attribute__((target_clones("avx2", "default")))
+__attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
 static void FN(run)(const Tape *t, T *regs, const T *x, const T *y, const T *z, int m)
 {
 #define R(k) (regs + (size_t)(k) * TAPE_BATCH)
 #define CASE1(OP, f) case OP: FN(lanes_##f)(o, R(in->a), mm); break;
 #define CASE2(OP, f) case OP: FN(lanes_##f)(o, R(in->a), R(in->b), mm); break;
 #define CASE3(OP, f) case OP: FN(lanes_##f)(o, R(in->a), R(in->b), R(in->c), mm); break;
-    int mm = (m + 7) & ~7;
+    int mm = (m + 15) & ~15;
     for (int k = 0; k < t->ncode; k++) {
         const TapeInstr *in = &t->code[k];
         T *o = R(in->out);

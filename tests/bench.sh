@@ -1,13 +1,18 @@
 #!/bin/bash
 # bench.sh BUILD_DIR (make bench): what renders and start-up cost.
 #
-# 1. Every examples/*.sdf at 800x600 with --stats: the frame time (time.ms,
-#    the render without start-up and image writing), the whole run's wall
-#    time, rays/s and field evaluations/s (evals.total / time.ms).
-# 2. Start-up of the commands that write no image, `--at 0,0,0` and
-#    `--check` on examples/sphere.sdf: mean wall time (hyperfine when
-#    installed) and peak memory (max RSS of the child, by getrusage), against
-#    the targets <= 30 ms and <= 20 MB.  PASS/FAIL is printed; the exit
+# 1. docs/performance.md's table: per frame (time.ms, best of 3) of the
+#    typical scene (tests/bench/typical.sdf) and every examples/*.sdf at
+#    800x600: the interpreter, the native build (--jit), llvmpipe running
+#    the --emit-glsl=full shader (--gl-render), on 1 and 2 threads, and
+#    evaluations per second; then N spheres (tests/bench/spheres.sh) from 10
+#    to 1000 (BENCH_PLOT=PREFIX keeps the data for the plot), and every
+#    example's whole run.
+# 2. Start-up: `--at 0,0,0` and `--check` on examples/sphere.sdf and a
+#    64x64 PNG of it: mean wall time (hyperfine when installed) and peak
+#    memory (max RSS of the child, by getrusage), against the targets <= 30
+#    ms and <= 20 MB (<= 50 ms for the PNG); --emit-glsl of 5000 spheres
+#    (<= 1 s) and compile and bounds of 1000 (<= 100 ms).  PASS/FAIL is printed; the exit
 #    status never depends on timings.
 # 3. What the accuracy defaults cost (docs/rendering.md, "Marching"): every
 #    example and hard case (tests/hard) at 640x480 on one thread, with the
@@ -32,20 +37,70 @@ trap 'rm -rf "$tmp"' EXIT
 now_ms() { date +%s%N | awk '{ printf "%.1f", $1 / 1e6 }'; }
 stat_of() { sed -n "s/^$1: //p" "$2" | head -n 1; }
 
-echo "== renders at $size ($(nproc) cores, default threads)"
-printf '%-22s %10s %10s %12s %14s %10s\n' example frame_ms wall_ms rays/s evals/s steps.mean
+best_ms() {  # command...: the best time.ms of three runs (stderr --stats)
+    local best="" i ms
+    for i in 1 2 3; do
+        "$@" --stats >/dev/null 2>"$tmp/b" </dev/null || return 1
+        ms=$(stat_of time.ms "$tmp/b")
+        best=$(awk -v a="$ms" -v b="$best" 'BEGIN { print (b == "" || a < b) ? a : b }')
+    done
+    echo "$best"
+}
+export XDG_CACHE_HOME="$tmp/cache"    # --jit compiles once per scene, into a cache of its own
+
+echo "== per frame at $size: the interpreter against native code and llvmpipe (docs/performance.md)"
+echo "   sdfc: the tape interpreter; native: --jit (the field compiled by cc, the same marcher);"
+echo "   llvmpipe: --gl-render of the same scene's --emit-glsl=full shader; ratios are time / time"
+printf '%-14s %8s %8s %6s %8s %6s %8s %8s %6s %6s %9s\n' scene sdfc_ms native_ms ratio llvm_ms ratio \
+    sdfc2_ms llvm2_ms ratio2 x2 evals/s
 shopt -s nullglob
+for s in tests/bench/typical.sdf examples/*.sdf; do
+    n=$(basename "$s" .sdf)
+    a=$(best_ms "$SDFC" "$s" -o "$tmp/o.png" --size "$size" --threads 1) || { echo "$n: failed"; continue; }
+    evals=$(stat_of evals.total "$tmp/b")
+    j=$(best_ms "$SDFC" "$s" -o "$tmp/j.png" --size "$size" --threads 1 --jit) || j=nan
+    a2=$(best_ms "$SDFC" "$s" -o "$tmp/o.png" --size "$size" --threads 2) || a2=nan
+    g=$(LP_NUM_THREADS=1 best_ms "$SDFC" --gl-render "$s" -o "$tmp/g.png" --size "$size") || g=nan
+    g2=$(LP_NUM_THREADS=2 best_ms "$SDFC" --gl-render "$s" -o "$tmp/g.png" --size "$size") || g2=nan
+    awk -v n="$n" -v a="$a" -v j="$j" -v g="$g" -v a2="$a2" -v g2="$g2" -v e="$evals" 'BEGIN {
+        printf "%-14s %8.1f %8.1f %6.2f %8.1f %6.2f %8.1f %8.1f %6.2f %6.2f %9.3g\n", n, a, j, a / j, g, a / g,
+               a2, g2, a2 / g2, a / a2, e / (a / 1000) }'
+done
+
+echo
+echo "== scaling with the scene: N spheres (tests/bench/spheres.sh) at $size, 1 thread, ms per frame"
+printf '%-8s %9s %9s %9s %9s %12s\n' spheres sdfc_ms native_ms llvm_ms ratio compile_ms
+for k in 10 30 100 300 1000; do
+    sh tests/bench/spheres.sh "$k" > "$tmp/s.sdf"
+    a=$(best_ms "$SDFC" "$tmp/s.sdf" -o "$tmp/o.png" --size "$size" --threads 1) || { echo "$k: failed"; continue; }
+    j=$(best_ms "$SDFC" "$tmp/s.sdf" -o "$tmp/j.png" --size "$size" --threads 1 --jit) || j=nan
+    g=$(LP_NUM_THREADS=1 best_ms "$SDFC" --gl-render "$tmp/s.sdf" -o "$tmp/g.png" --size "$size") || g=nan
+    # compile and bounds: the whole process of a 1x1 render
+    t0=$(now_ms); "$SDFC" "$tmp/s.sdf" -o "$tmp/c.png" --size 1x1 --threads 1 </dev/null; t1=$(now_ms)
+    awk -v n="$k" -v a="$a" -v j="$j" -v g="$g" -v c="$t0 $t1" 'BEGIN { split(c, t, " ");
+        printf "%-8s %9.1f %9.1f %9.1f %9.2f %12.1f\n", n, a, j, g, a / j, t[2] - t[1] }'
+    echo "$k $a $j $g" >> "$tmp/scaling.dat"
+done
+awk '{ if ($1 == 10) s10 = $2; if ($1 == 1000) s1000 = $2 }
+     END { if (s10 > 0) printf "1000 spheres / 10 spheres, interpreter: %.1fx (target <= 5)\n", s1000 / s10 }' "$tmp/scaling.dat"
+if [ -n "${BENCH_PLOT:-}" ]; then
+    cp "$tmp/scaling.dat" "$BENCH_PLOT.dat"
+    echo "(scaling data in $BENCH_PLOT.dat)"
+fi
+
+echo
+echo "== whole runs at $size (default threads): wall time, rays/s"
+printf '%-22s %10s %10s %12s %10s\n' example frame_ms wall_ms rays/s steps.mean
 for s in examples/*.sdf; do
     t0=$(now_ms)
     if "$SDFC" "$s" -o "$tmp/out.png" --size "$size" --stats >/dev/null 2>"$tmp/stats" </dev/null; then
         t1=$(now_ms)
         ms=$(stat_of time.ms "$tmp/stats")
         rays=$(stat_of rays "$tmp/stats")
-        evals=$(stat_of evals.total "$tmp/stats")
         steps=$(stat_of steps.mean "$tmp/stats")
-        awk -v n="$(basename "$s" .sdf)" -v ms="$ms" -v w="$t0 $t1" -v r="$rays" -v e="$evals" -v st="$steps" \
+        awk -v n="$(basename "$s" .sdf)" -v ms="$ms" -v w="$t0 $t1" -v r="$rays" -v st="$steps" \
             'BEGIN { split(w, t, " "); sec = ms / 1000; if (sec <= 0) sec = 1e-9;
-                     printf "%-22s %10.1f %10.1f %12.3g %14.3g %10s\n", n, ms, t[2] - t[1], r / sec, e / sec, st }'
+                     printf "%-22s %10.1f %10.1f %12.3g %10s\n", n, ms, t[2] - t[1], r / sec, st }'
     else
         printf '%-22s failed: %s\n' "$(basename "$s" .sdf)" "$(head -n 1 "$tmp/stats")"
     fi
@@ -77,17 +132,26 @@ mean_ms() {
 }
 
 echo
-echo "== start-up (targets: <= 30 ms, <= 20 MB)"
+echo "== start-up (targets: --at, --check <= 30 ms and <= 20 MB; a 64x64 PNG <= 50 ms)"
 how=loop; command -v hyperfine >/dev/null 2>&1 && how=hyperfine
 printf '%-36s %9s %6s %9s %6s\n' command "mean_ms" "" "max_MB" ""
-for cmd in "--at 0,0,0 examples/sphere.sdf" "--check examples/sphere.sdf"; do
+for cmd in "--at 0,0,0 examples/sphere.sdf" "--check examples/sphere.sdf" \
+           "examples/sphere.sdf -o $tmp/small.png --size 64x64"; do
     # shellcheck disable=SC2086
     ms=$(mean_ms "$SDFC" $cmd)
     # shellcheck disable=SC2086
     mb=$(max_rss_mb "$SDFC" $cmd)
     awk -v c="sdfc $cmd" -v ms="$ms" -v mb="$mb" 'BEGIN {
-        printf "%-36s %9.1f %6s %9.1f %6s\n", c, ms, (ms <= 30 ? "PASS" : "FAIL"), mb, (mb <= 20 ? "PASS" : "FAIL") }'
+        big = c ~ /64x64/; lim = big ? 50 : 30
+        printf "%-36s %9.1f %6s %9.1f %6s\n", substr(c, 1, 36), ms, (ms <= lim ? "PASS" : "FAIL"), mb,
+               (big ? "" : mb <= 20 ? "PASS" : "FAIL") }'
 done
+sh tests/bench/spheres.sh 5000 > "$tmp/s5000.sdf"
+ms=$(mean_ms "$SDFC" --emit-glsl "$tmp/s5000.sdf")
+awk -v ms="$ms" 'BEGIN { printf "%-36s %9.1f %6s\n", "sdfc --emit-glsl (5000 spheres)", ms, (ms <= 1000 ? "PASS" : "FAIL") }'
+sh tests/bench/spheres.sh 1000 > "$tmp/s1000.sdf"
+ms=$(mean_ms "$SDFC" "$tmp/s1000.sdf" -o "$tmp/c.png" --size 1x1 --threads 1)
+awk -v ms="$ms" 'BEGIN { printf "%-36s %9.1f %6s\n", "compile+bounds, 1000 spheres (1x1)", ms, (ms <= 100 ? "PASS" : "FAIL") }' 
 echo "(times by $how; the build's CFLAGS apply: bench the default -O2 build)"
 
 echo

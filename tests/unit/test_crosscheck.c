@@ -129,7 +129,7 @@ static void test_render_full(void **state)
     const int w = 64, h = 32;
     float *rgb = mem_alloc((size_t)w * h * 3 * sizeof(float));
     char err[2048] = "";
-    assert_true(gl_render_full(g, shader, w, h, rgb, err, sizeof err));
+    assert_true(gl_render_full(g, shader, w, h, rgb, NULL, err, sizeof err));
     for (int j = 0; j < h; j++)
         for (int i = 0; i < w; i++) {
             const float *px = rgb + 3 * ((size_t)j * w + i);
@@ -137,7 +137,7 @@ static void test_render_full(void **state)
             assert_float_equal(px[1], (h - 1 - j + 0.5f) / h, 1e-6f);   /* top row: y near 1 */
             assert_float_equal(px[2], 2.5f, 0.0f);
         }
-    assert_false(gl_render_full(g, "#version 300 es\nvoid main() { oops }\n", w, h, rgb,
+    assert_false(gl_render_full(g, "#version 300 es\nvoid main() { oops }\n", w, h, rgb, NULL,
                                 err, sizeof err));
     assert_non_null(strstr(err, "fragment shader does not compile"));
     mem_free(rgb);

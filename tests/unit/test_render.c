@@ -460,7 +460,8 @@ static void test_progress_and_stats_print(void **state)
     float *rgb = malloc(sizeof(float) * 3 * 40 * 20);
     RenderStats st;
     render_image(&ts->s, r, 2, rgb, &st, on_progress, NULL);
-    assert_int_equal(progress_total, 3 * 2);
+    int tx = (40 + RENDER_TILE - 1) / RENDER_TILE, ty = (20 + RENDER_TILE - 1) / RENDER_TILE;
+    assert_int_equal(progress_total, tx * ty);
     assert_int_equal(progress_calls, progress_total);
     assert_int_equal(progress_last, progress_total);
     char buf[2048];
