@@ -594,8 +594,10 @@ void tape_eval_double(const Tape *t, TapeScratch *s, const double *x, const doub
  * constant operand is 0, not NaN). */
 static inline float dprod(float d, float g) { return g == 0 ? 0.0f : d * g; }
 
-/* One op's value (the evaluator's own) and its partial derivatives. */
-static float dual_partials(TapeOp op, float a, float b, float c, float d[3])
+/* One op's value (the evaluator's own) and its partial derivatives.
+ * Always inlined: dual_lanes calls it with a constant op. */
+__attribute__((always_inline)) static inline float dual_partials(TapeOp op, float a, float b,
+                                                                 float c, float d[3])
 {
     float v = opf_apply(op, a, b, c);
     d[0] = d[1] = d[2] = 0.0f;
@@ -641,6 +643,30 @@ static float dual_partials(TapeOp op, float a, float b, float c, float d[3])
     return v;
 }
 
+/* One instruction over m lanes: value and gradient rows o[0..3] from the
+ * operands' rows A, B, C (value, d/dx, d/dy, d/dz).  Inlined with a
+ * constant op and arity, so each op gets a loop of its own. */
+__attribute__((always_inline)) static inline void dual_lanes(TapeOp op, int ar, float *const o[4],
+                                                             const float *const A[4],
+                                                             const float *const B[4],
+                                                             const float *const C[4], int m)
+{
+    for (int i = 0; i < m; i++) {
+        float d[3];
+        float r = dual_partials(op, A[0][i], ar > 1 ? B[0][i] : 0.0f, ar > 2 ? C[0][i] : 0.0f, d);
+        for (int c = 0; c < 3; c++) {
+            float g = 0;
+            g += dprod(d[0], A[1 + c][i]);
+            if (ar > 1)
+                g += dprod(d[1], B[1 + c][i]);
+            if (ar > 2)
+                g += dprod(d[2], C[1 + c][i]);
+            o[1 + c][i] = g;
+        }
+        o[0][i] = r;
+    }
+}
+
 void tape_eval_grad(const Tape *t, TapeScratch *s, const float *x, const float *y,
                     const float *z, int n, float *value, float *gx, float *gy, float *gz)
 {
@@ -668,18 +694,29 @@ void tape_eval_grad(const Tape *t, TapeScratch *s, const float *x, const float *
             TapeReg regs[3] = { in->a, in->b, in->c };
             for (int j = 0; j < ar; j++)
                 assert(regs[j] < (TapeReg)t->nregs && regs[j] != in->out);
-            for (int i = 0; i < m; i++) {
-                float v[3] = { 0, 0, 0 }, d[3];
-                for (int j = 0; j < ar; j++)
-                    v[j] = DROW(regs[j], 0)[i];
-                float r = dual_partials(op, v[0], v[1], v[2], d);
-                float g[3] = { 0, 0, 0 };
-                for (int j = 0; j < ar; j++)
-                    for (int c = 0; c < 3; c++)
-                        g[c] += dprod(d[j], DROW(regs[j], 1 + c)[i]);
-                o[0][i] = r;
-                for (int c = 0; c < 3; c++)
-                    o[1 + c][i] = g[c];
+            const float *A[4], *B[4], *C[4];
+            for (int q = 0; q < 4; q++) {
+                A[q] = DROW(regs[0], q);
+                B[q] = DROW(ar > 1 ? regs[1] : regs[0], q);
+                C[q] = DROW(ar > 2 ? regs[2] : regs[0], q);
+            }
+            switch (op) {
+#define DCASE(OP, AR) case OP: dual_lanes(OP, AR, o, A, B, C, m); break;
+            DCASE(TOP_NEG, 1) DCASE(TOP_ABS, 1) DCASE(TOP_SQRT, 1) DCASE(TOP_INVSQRT, 1)
+            DCASE(TOP_SQUARE, 1) DCASE(TOP_SIN, 1) DCASE(TOP_COS, 1) DCASE(TOP_TAN, 1)
+            DCASE(TOP_ASIN, 1) DCASE(TOP_ACOS, 1) DCASE(TOP_ATAN, 1) DCASE(TOP_EXP, 1)
+            DCASE(TOP_LOG, 1) DCASE(TOP_EXP2, 1) DCASE(TOP_LOG2, 1) DCASE(TOP_FLOOR, 1)
+            DCASE(TOP_CEIL, 1) DCASE(TOP_FRACT, 1) DCASE(TOP_ROUND, 1) DCASE(TOP_SIGN, 1)
+            DCASE(TOP_NOT, 1)
+            DCASE(TOP_ADD, 2) DCASE(TOP_SUB, 2) DCASE(TOP_MUL, 2) DCASE(TOP_DIV, 2)
+            DCASE(TOP_MIN, 2) DCASE(TOP_MAX, 2) DCASE(TOP_POW, 2) DCASE(TOP_ATAN2, 2)
+            DCASE(TOP_MOD, 2) DCASE(TOP_STEP, 2) DCASE(TOP_LT, 2) DCASE(TOP_LE, 2)
+            DCASE(TOP_GT, 2) DCASE(TOP_GE, 2) DCASE(TOP_EQ, 2) DCASE(TOP_NE, 2)
+            DCASE(TOP_AND, 2) DCASE(TOP_OR, 2)
+            DCASE(TOP_SELECT, 3) DCASE(TOP_CLAMP, 3) DCASE(TOP_MIX, 3) DCASE(TOP_FMA_UNUSED, 3)
+#undef DCASE
+            case TOP_CONST: case TOP_X: case TOP_Y: case TOP_Z: case TOP_COUNT:
+                break;
             }
         }
         int out = t->noutputs > 0 ? t->outputs[0] : 0;

@@ -59,8 +59,10 @@ static inline T FN(clamp)(T a, T b, T c) { return FN(min)(FN(max)(a, b), c); }
 static inline T FN(mix)(T a, T b, T c) { return a + (b - a) * c; }
 static inline T FN(fma)(T a, T b, T c) { return a * b + c; }
 
-/* One op on scalars: the constant folder (and single-point helpers). */
-__attribute__((unused)) static T FN(apply)(TapeOp op, T a, T b, T c)
+/* One op on scalars: the constant folder (and single-point helpers).  Always
+ * inlined: called with a constant op (the dual-number lanes), the switch
+ * folds away. */
+__attribute__((unused, always_inline)) static inline T FN(apply)(TapeOp op, T a, T b, T c)
 {
     switch (op) {
     case TOP_NEG: return FN(neg)(a);
