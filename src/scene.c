@@ -847,7 +847,16 @@ static BoxFit field_bounds_ex(const Tape *t, bool refine, float out_lo[3], float
                 box_lo[i] = fmaxf(out_lo[i] - cell[i], -R);
                 box_hi[i] = fminf(out_hi[i] + cell[i], R);
             }
+            float prev_lo[3], prev_hi[3];
+            memcpy(prev_lo, out_lo, sizeof prev_lo);
+            memcpy(prev_hi, out_hi, sizeof prev_hi);
             found = field_bounds_in(t, box_lo, box_hi, 8, out_lo, out_hi);
+            /* both boxes hold the set: keep what each proves (a pass that
+             * ran out of budget takes whole cells, and can come out looser) */
+            for (int i = 0; i < 3 && found; i++) {
+                out_lo[i] = fmaxf(out_lo[i], prev_lo[i]);
+                out_hi[i] = fminf(out_hi[i], prev_hi[i]);
+            }
             bool shrinking = false;
             for (int i = 0; i < 3; i++) {
                 cell[i] = (box_hi[i] - box_lo[i]) / 256.0f;
@@ -1830,30 +1839,6 @@ static void lower_step(Eval *ev, SrcLoc at, const TNode q[3])
     s->step = compile_field(ev, at, &g, 1);
 }
 
-/* The parts of a root union (unions and material wrappers followed into
- * their kids), each part's distance node appended to s->parts: the hull of
- * the parts' boxes is the scene's (scene_compute_bounds). */
-static void collect_parts(Eval *ev, Shape *sh, const TNode q[3], int *cap)
-{
-    Scene *s = ev->s;
-    if (ev->failed)
-        return;
-    if (sh->kind == SHAPE_MATERIAL && sh->nkids == 1) {
-        collect_parts(ev, sh->kids[0], q, cap);
-        return;
-    }
-    if (stdlib_node(sh, "union") && sh->nkids == 2) {
-        collect_parts(ev, sh->kids[0], q, cap);
-        collect_parts(ev, sh->kids[1], q, cap);
-        return;
-    }
-    Value d = apply_shape(ev, sh, q, sh->loc);
-    if (ev->failed)
-        return;
-    assert(type_width(d.type) == 1);
-    ARRAY_PUSH(ev->arena, s->parts, s->nparts, *cap, d.c[0]);
-}
-
 static bool lower_root(Eval *ev, SrcLoc at)
 {
     Scene *s = ev->s;
@@ -1868,6 +1853,7 @@ static bool lower_root(Eval *ev, SrcLoc at)
     outs[0] = d.c[0];
     memcpy(outs + 1, m->ch, sizeof m->ch);
     s->dist = compile_field(ev, at, outs, 1);
+    s->dist_node = outs[0];
     s->mat = s->dist ? compile_field(ev, at, outs, 1 + MAT_CHANNELS) : NULL;
     if (!s->dist || !s->mat) {
         s->dist = s->mat = NULL;
@@ -1879,23 +1865,17 @@ static bool lower_root(Eval *ev, SrcLoc at)
     lower_step(ev, at, q);
     if (ev->failed)
         return false;
-    int cap = 0;
-    if (stdlib_node(s->root, "union") || s->root->kind == SHAPE_MATERIAL)
-        collect_parts(ev, s->root, q, &cap);
-    if (ev->failed)
-        return false;
-    if (s->nparts < 2)
-        s->nparts = 0;
     for (int i = 0; i < 3; i++)
         s->bounds_lo[i] = -1e3f, s->bounds_hi[i] = 1e3f;
     return true;
 }
 
-/* The bounds of a root union, part by part: {min(a, b) <= 0} is
- * {a <= 0} u {b <= 0}, so the hull of the parts' boxes is the union's
- * box, and a part that reaches its search box (a plane) makes the union
- * reach it too.  A search per part costs the part's own tape, where a
- * search of the whole field costs every part at every cell.
+/* The bounds of a field whose top is a tree of min (a union, however it
+ * was written), part by part: {min(a, b) <= 0} is {a <= 0} u {b <= 0}, so
+ * the hull of the parts' boxes is the field's box, and a part that reaches
+ * its search box (a plane) makes the whole reach it too.  A search per part
+ * costs the part's own tape, where a search of the whole field costs every
+ * part at every cell.
  *
  * Every part gets the first, coarse pass (field_bounds_ex without refine);
  * then each face of the hull is refined from the parts whose coarse boxes
@@ -1921,16 +1901,50 @@ static float face_of(const PartBox *b, int axis, int upper)
     return upper ? b->hi[axis] : -b->lo[axis];   /* larger: further out */
 }
 
-static BoxFit parts_bounds(const Scene *s, float out_lo[3], float out_hi[3])
+/* The operands below the min nodes at the top of root (each once: a DAG
+ * may reach a node by several paths), into *parts (mem_alloc); their
+ * number. */
+static int min_parts(const TapeBuilder *b, TNode root, TNode **parts)
+{
+    unsigned char *seen = mem_alloc((size_t)tb_node_count(b) / 8 + 1);
+    int n = 0, cap = 16, nstack = 0, scap = 16;
+    TNode *out = mem_alloc((size_t)cap * sizeof *out);
+    TNode *stack = mem_alloc((size_t)scap * sizeof *stack);
+    stack[nstack++] = root;
+    seen[root >> 3] |= (unsigned char)(1u << (root & 7));
+    while (nstack > 0) {
+        TNode k = stack[--nstack], args[3];
+        if (tb_node_op(b, k, args) != TOP_MIN) {
+            if (n == cap)
+                out = mem_realloc(out, (size_t)(cap *= 2) * sizeof *out);
+            out[n++] = k;
+            continue;
+        }
+        for (int j = 0; j < 2; j++) {
+            TNode a = args[j];
+            if (seen[a >> 3] & (1u << (a & 7)))
+                continue;
+            seen[a >> 3] |= (unsigned char)(1u << (a & 7));
+            if (nstack == scap)
+                stack = mem_realloc(stack, (size_t)(scap *= 2) * sizeof *stack);
+            stack[nstack++] = a;
+        }
+    }
+    mem_free(stack);
+    mem_free(seen);
+    *parts = out;
+    return n;
+}
+
+static BoxFit parts_bounds(const Scene *s, const TNode *parts, int n, float out_lo[3],
+                           float out_hi[3])
 {
     Arena *tmp = arena_new();
-    int n = s->nparts;
     PartBox *pb = mem_alloc((size_t)n * sizeof *pb);
     Tape **tapes = mem_alloc((size_t)n * sizeof *tapes);
     BoxFit fit = BOX_EMPTY;
     for (int k = 0; k < n; k++) {
-        TNode node = s->parts[k];
-        tapes[k] = tape_compile(s->tb, &node, 1, tmp);
+        tapes[k] = tape_compile(s->tb, &parts[k], 1, tmp);
         /* (a part is smaller than the whole, which compiled: never NULL) */
         pb[k].fit = tapes[k] ? field_bounds_ex(tapes[k], false, pb[k].lo, pb[k].hi) : BOX_REACHES;
         if (!tapes[k])
@@ -1966,10 +1980,13 @@ static BoxFit parts_bounds(const Scene *s, float out_lo[3], float out_hi[3])
                 PartBox *b = &pb[order[a]];
                 if (face_of(b, axis, upper) <= face)
                     break;               /* no coarse box left beats it */
-                if (!b->refined && tapes[order[a]] && b->fit == BOX_INSIDE) {
-                    BoxFit f = field_bounds_ex(tapes[order[a]], true, b->lo, b->hi);
-                    assert(f == BOX_INSIDE);
-                    (void)f;
+                if (!b->refined && b->fit == BOX_INSIDE) {
+                    float lo[3], hi[3];
+                    if (field_bounds_ex(tapes[order[a]], true, lo, hi) == BOX_INSIDE)
+                        for (int i = 0; i < 3; i++) {   /* both hold the part */
+                            b->lo[i] = fmaxf(b->lo[i], lo[i]);
+                            b->hi[i] = fminf(b->hi[i], hi[i]);
+                        }
                 }
                 b->refined = true;
                 face = fmaxf(face, face_of(b, axis, upper));
@@ -1981,6 +1998,11 @@ static BoxFit parts_bounds(const Scene *s, float out_lo[3], float out_hi[3])
                 out_hi[axis] = face;
             else
                 out_lo[axis] = -face;
+        }
+    if (fit == BOX_REACHES)              /* as the search of the whole field reports it: */
+        for (int i = 0; i < 3; i++) {    /* the part of the hull in the first search box */
+            out_lo[i] = fmaxf(out_lo[i], -bounds_radii[0]);
+            out_hi[i] = fminf(out_hi[i], bounds_radii[0]);
         }
     mem_free(order);
     mem_free(tapes);
@@ -1994,8 +2016,11 @@ void scene_compute_bounds(Scene *s)
     if (s->bounds_ready || !s->dist)
         return;
     s->bounds_ready = true;
-    BoxFit fit = s->nparts >= 2 ? parts_bounds(s, s->bounds_lo, s->bounds_hi)
-                                : field_bounds(s->dist, s->bounds_lo, s->bounds_hi);
+    TNode *parts;
+    int nparts = min_parts(s->tb, s->dist_node, &parts);
+    BoxFit fit = nparts >= 2 ? parts_bounds(s, parts, nparts, s->bounds_lo, s->bounds_hi)
+                             : field_bounds(s->dist, s->bounds_lo, s->bounds_hi);
+    mem_free(parts);
     switch (fit) {
     case BOX_INSIDE:
         s->bounded = true;

@@ -180,6 +180,17 @@ static bool is_const_bits(const TapeBuilder *b, TNode n, uint32_t bits)
 
 static TapeOp node_op(const TapeBuilder *b, TNode n) { return b->nodes[n].op; }
 
+TapeOp tb_node_op(const TapeBuilder *b, TNode n, TNode args[3])
+{
+    assert(n >= 0 && n < b->n);
+    const BNode *nd = &b->nodes[n];
+    int ar = tape_op_arity(nd->op);
+    args[0] = ar > 0 ? nd->a : -1;
+    args[1] = ar > 1 ? nd->b : -1;
+    args[2] = ar > 2 ? nd->c : -1;
+    return nd->op;
+}
+
 /* Rewrites exact in IEEE float; returns the node or -1 to build normally. */
 static TNode simplify(TapeBuilder *b, TapeOp *op, TNode *a, TNode *b2, TNode *c)
 {

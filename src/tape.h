@@ -67,6 +67,8 @@ TNode tb_op2(TapeBuilder *b, TapeOp op, TNode a, TNode b2);
 TNode tb_op3(TapeBuilder *b, TapeOp op, TNode a, TNode b2, TNode c);
 bool tb_is_const(const TapeBuilder *b, TNode n, float *value);
 int tb_node_count(const TapeBuilder *b);
+/* The op of node n, and its operands in args (-1 past the arity). */
+TapeOp tb_node_op(const TapeBuilder *b, TNode n, TNode args[3]);
 /* Tag the nodes created from now on with a shape id (for tracing; -1 none). */
 void tb_set_tag(TapeBuilder *b, int tag);
 
