@@ -187,8 +187,7 @@ typedef struct Gen {
     GlslBuf consts;                     /* const declarations of the globals read */
     GlobalConst *globals;
     int nglobals, capglobals;
-    const char **names;                 /* every name taken: an open-addressing set */
-    int nnames, capnames;               /* capnames: a power of two, or 0 */
+    StrCount names;                     /* every name taken (the counts unused) */
     StrCount bases;                     /* unique_name: per base, the last suffix tried */
     StrCount fn_insts;                  /* per function and variant, its instances */
     Instance **insts;
@@ -353,29 +352,6 @@ static int str_slot(const char *const *tab, int cap, const char *name)
     return i;
 }
 
-static bool name_taken(const Gen *g, const char *name)
-{
-    return g->capnames > 0 && g->names[str_slot(g->names, g->capnames, name)] != NULL;
-}
-
-static void name_reserve(Gen *g, const char *name)
-{
-    if (2 * (g->nnames + 1) > g->capnames) {
-        int cap = g->capnames ? 2 * g->capnames : 64;
-        const char **tab = arena_alloc(g->tmp, (size_t)cap * sizeof *tab);
-        for (int i = 0; i < g->capnames; i++)
-            if (g->names[i])
-                tab[str_slot(tab, cap, g->names[i])] = g->names[i];
-        g->names = tab;
-        g->capnames = cap;
-    }
-    int at = str_slot(g->names, g->capnames, name);
-    if (!g->names[at]) {
-        g->names[at] = name;
-        g->nnames++;
-    }
-}
-
 /* The counter of key in t (0 when new); key must outlive the table. */
 static int *str_count(Gen *g, StrCount *t, const char *key)
 {
@@ -400,6 +376,13 @@ static int *str_count(Gen *g, StrCount *t, const char *key)
     }
     return &t->vals[at];
 }
+
+static bool name_taken(const Gen *g, const char *name)
+{
+    return g->names.cap > 0 && g->names.keys[str_slot(g->names.keys, g->names.cap, name)] != NULL;
+}
+
+static void name_reserve(Gen *g, const char *name) { *str_count(g, &g->names, name) = 1; }
 
 /* sdfc_BASE, or sdfc_BASE_2, ... when taken.  The suffixes of a base are
  * tried in order, each once over the whole emission, so n shapes of one
