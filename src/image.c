@@ -2,9 +2,8 @@
  * the OpenImageIO plugin, loaded on demand.
  *
  * PNG files (renders, heatmaps) are written here: encoded to 8-bit sRGB,
- * written to a temporary `.stem.XXXXXX.png` beside the target and renamed
- * over it when complete, as the plugin does for its formats, so a failure
- * never leaves a partial file nor harms an existing one.  Reading a PNG
+ * written whole or not at all (outfile.h), as the plugin does for its
+ * formats.  Reading a PNG
  * needs no plugin either.
  *
  * Nothing here links OpenImageIO: the plugin sdfc-image.so (image_oiio.cpp)
@@ -26,9 +25,7 @@
 
 #include "image_png.h"
 #include "mem.h"
-
-#include <errno.h>
-#include <sys/stat.h>
+#include "outfile.h"
 
 #include <dlfcn.h>
 #include <limits.h>
@@ -83,56 +80,15 @@ bool image_format_supported(const char *path)
 
 /* ---- PNG, atomically --------------------------------------------------------- */
 
-/* Writes width*height 8-bit RGB pixels to path through a temporary file
- * beside it (`.stem.XXXXXX.png`, the permissions of an ordinary new file),
- * renamed over path when complete; on failure the temporary is removed. */
+/* Writes width*height 8-bit RGB pixels to path through outfile.h. */
 static bool write_png_atomic(const char *path, const unsigned char *px, int width, int height,
                              char *err, size_t errlen)
 {
-    const char *slash = strrchr(path, '/');
-    size_t dirlen = slash ? (size_t)(slash - path) + 1 : 0;
-    const char *base = path + dirlen;
-    const char *ext = extension(path);
-    size_t extlen = ext ? strlen(ext) + 1 : 0;          /* with the dot */
-    size_t stemlen = strlen(base) - extlen;
-    size_t n = dirlen + 1 + stemlen + 7 + extlen + 1;
-    char *tmp = mem_alloc(n);
-    snprintf(tmp, n, "%.*s.%.*s.XXXXXX%s%s", (int)dirlen, path, (int)stemlen, base,
-             ext ? "." : "", ext ? ext : "");
-    int fd = mkstemps(tmp, (int)extlen);
-    if (fd < 0) {
-        errbuf_printf(err, errlen, "cannot create a file in '%.*s': %s",
-                      dirlen ? (int)dirlen : 1, dirlen ? path : ".", strerror(errno));
-        mem_free(tmp);
+    OutFile of;
+    if (!outfile_open(&of, path, err, errlen))
         return false;
-    }
-    mode_t mask = umask(0);              /* mkstemps makes 0600: give the usual mode */
-    umask(mask);
-    (void)fchmod(fd, 0666 & ~mask);
-    FILE *f = fdopen(fd, "wb");
-    bool ok = f != NULL;
-    if (!f) {
-        errbuf_printf(err, errlen, "%s", strerror(errno));
-        close(fd);
-    } else {
-        ok = png_write_rgb8(f, px, width, height, err, errlen);
-        if (fflush(f) != 0 && ok) {
-            errbuf_printf(err, errlen, "%s", strerror(errno));
-            ok = false;
-        }
-        if (fclose(f) != 0 && ok) {
-            errbuf_printf(err, errlen, "%s", strerror(errno));
-            ok = false;
-        }
-    }
-    if (ok && rename(tmp, path) != 0) {
-        errbuf_printf(err, errlen, "cannot rename the temporary file: %s", strerror(errno));
-        ok = false;
-    }
-    if (!ok)
-        remove(tmp);
-    mem_free(tmp);
-    return ok;
+    bool ok = png_write_rgb8(of.f, px, width, height, err, errlen);
+    return outfile_commit(&of, ok, err, errlen);
 }
 
 

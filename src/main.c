@@ -11,6 +11,7 @@
 #include "glsl.h"
 #include "image.h"
 #include "jit.h"
+#include "outfile.h"
 #include "render.h"
 #include "repl.h"
 #include "repl_probe.h"
@@ -616,30 +617,18 @@ static int write_text(const char *path, const char *text)
         fputs(text, stdout);
         return fflush(stdout) == 0 ? 0 : EXIT_IO;
     }
-    /* a temporary file in the same folder, renamed when complete */
-    size_t n = strlen(path);
-    char *tmp = mem_alloc(n + 16);
-    snprintf(tmp, n + 16, "%s.XXXXXX", path);
-    int fd = mkstemp(tmp);
-    if (fd < 0) {
-        fprintf(stderr, "sdfc: cannot write '%s': %s\n", path, strerror(errno));
-        mem_free(tmp);
-        return EXIT_IO;
+    /* whole or not at all */
+    OutFile of;
+    char err[512];
+    bool ok = outfile_open(&of, path, err, sizeof err);
+    if (ok) {
+        bool wrote = fputs(text, of.f) >= 0;
+        if (!wrote)
+            errbuf_printf(err, sizeof err, "%s", strerror(errno));
+        ok = outfile_commit(&of, wrote, err, sizeof err);
     }
-    /* mkstemp makes the file 0600: give it the mode a new file gets */
-    mode_t mask = umask(0);
-    umask(mask);
-    fchmod(fd, 0666 & ~mask);
-    FILE *f = fdopen(fd, "w");
-    bool ok = f && fputs(text, f) >= 0;
-    ok = f && fclose(f) == 0 && ok;
-    if (ok && rename(tmp, path) != 0)
-        ok = false;
-    if (!ok) {
-        fprintf(stderr, "sdfc: cannot write '%s': %s\n", path, strerror(errno));
-        unlink(tmp);
-    }
-    mem_free(tmp);
+    if (!ok)
+        fprintf(stderr, "sdfc: cannot write '%s': %s\n", path, err);
     return ok ? 0 : EXIT_IO;
 }
 
