@@ -202,6 +202,68 @@ static void first_line(const char *path, char *buf, size_t len)
     fclose(f);
 }
 
+static const char *const cc_flags[] = { "-O3", "-march=native", "-ffp-contract=off",
+                                        "-fno-math-errno", "-fPIC", "-shared", "-w" };
+enum { NFLAGS = sizeof cc_flags / sizeof cc_flags[0] };
+
+/* Compiles the source into the shared object `out` in dir: the source
+ * and the object are written under temporary names (stem: `dir/jit-HASH.XXXXXX`)
+ * and the object renamed to `out` when complete.  Every temporary is
+ * removed, whatever happens. */
+static bool compile_object(const char *cc, const char *src, size_t srclen, const char *dir,
+                           uint64_t h, const char *out, JitStats *stats, char *err, size_t errlen)
+{
+    char stem[520], cfile[530], tmpso[540], errpath[540];
+    snprintf(stem, sizeof stem, "%s/jit-%016llx.XXXXXX", dir, (unsigned long long)h);
+    int fd = mkstemp(stem);
+    if (fd < 0) {
+        errbuf_printf(err, errlen, "cannot write in %s: %s", dir, strerror(errno));
+        return false;
+    }
+    bool wrote = write(fd, src, srclen) == (ssize_t)srclen;
+    close(fd);
+    /* the compiler picks the language by extension: give it one */
+    snprintf(cfile, sizeof cfile, "%s.c", stem);
+    snprintf(tmpso, sizeof tmpso, "%s.so", stem);
+    snprintf(errpath, sizeof errpath, "%s.err", stem);
+    bool ok = false;
+    if (!wrote || rename(stem, cfile) != 0) {
+        errbuf_printf(err, errlen, "cannot write in %s: %s", dir, strerror(errno));
+    } else {
+        char *argv[NFLAGS + 8];
+        int na = 0;
+        argv[na++] = (char *)cc;
+        for (int i = 0; i < NFLAGS; i++)
+            argv[na++] = (char *)cc_flags[i];
+        argv[na++] = "-o";
+        argv[na++] = tmpso;
+        argv[na++] = cfile;
+        argv[na++] = "-lm";
+        argv[na] = NULL;
+        double t0 = now_ms();
+        int rc = run(argv, errpath);
+        int why = errno;                 /* run's, before first_line's calls */
+        stats->compile_ms = now_ms() - t0;
+        if (rc < 0) {
+            errbuf_printf(err, errlen, "no C compiler ('%s': %s)", cc, strerror(why));
+        } else if (rc != 0) {
+            char line[200];
+            first_line(errpath, line, sizeof line);
+            errbuf_printf(err, errlen, "'%s' failed (exit %d)%s%s", cc, rc, line[0] ? ": " : "",
+                          line);
+        } else if (rename(tmpso, out) != 0) {
+            errbuf_printf(err, errlen, "cannot write in %s: %s", dir, strerror(errno));
+        } else {
+            ok = true;
+        }
+    }
+    unlink(stem);
+    unlink(cfile);
+    unlink(tmpso);
+    unlink(errpath);
+    return ok;
+}
+
 JitFieldFn jit_load(const Tape *t, JitStats *stats, char *err, size_t errlen)
 {
     JitStats local;
@@ -211,9 +273,6 @@ JitFieldFn jit_load(const Tape *t, JitStats *stats, char *err, size_t errlen)
     const char *cc = getenv("SDFC_CC");
     if (!cc || !*cc)
         cc = "cc";
-    static const char *const flags[] = { "-O3", "-march=native", "-ffp-contract=off",
-                                         "-fno-math-errno", "-fPIC", "-shared", "-w" };
-    enum { NFLAGS = sizeof flags / sizeof flags[0] };
 
     char *src = NULL;
     size_t srclen = 0;
@@ -231,88 +290,31 @@ JitFieldFn jit_load(const Tape *t, JitStats *stats, char *err, size_t errlen)
     uint64_t h = fnv(0xcbf29ce484222325ull, src, srclen);
     h = fnv(h, cc, strlen(cc) + 1);
     for (int i = 0; i < NFLAGS; i++)
-        h = fnv(h, flags[i], strlen(flags[i]) + 1);
+        h = fnv(h, cc_flags[i], strlen(cc_flags[i]) + 1);
     h = fnv(h, un.machine, strlen(un.machine) + 1);
     h = fnv(h, un.nodename, strlen(un.nodename) + 1);   /* -march=native: this machine's */
 
     char dir[400];
+    void *dl = NULL;
     if (!cache_dir(dir, sizeof dir)) {
         errbuf_printf(err, errlen, "cannot make the cache folder %s: %s", dir, strerror(errno));
-        free(src);
-        return NULL;
-    }
-    snprintf(stats->path, sizeof stats->path, "%s/jit-%016llx.so", dir, (unsigned long long)h);
-    void *dl = NULL;
-    if (access(stats->path, R_OK) == 0) {
-        dl = dlopen(stats->path, RTLD_NOW | RTLD_LOCAL);
-        stats->cached = dl != NULL;
-    }
-    if (!dl) {
-        char csrc[520], tmpso[540], errpath[540];
-        snprintf(csrc, sizeof csrc, "%s/jit-%016llx.XXXXXX", dir, (unsigned long long)h);
-        int fd = mkstemp(csrc);
-        if (fd < 0) {
-            errbuf_printf(err, errlen, "cannot write in %s: %s", dir, strerror(errno));
-            free(src);
-            return NULL;
+    } else {
+        snprintf(stats->path, sizeof stats->path, "%s/jit-%016llx.so", dir, (unsigned long long)h);
+        if (access(stats->path, R_OK) == 0) {
+            dl = dlopen(stats->path, RTLD_NOW | RTLD_LOCAL);
+            stats->cached = dl != NULL;
         }
-        bool wrote = write(fd, src, srclen) == (ssize_t)srclen;
-        close(fd);
-        /* the compiler picks the language by extension: give it one */
-        char cfile[530];
-        snprintf(cfile, sizeof cfile, "%s.c", csrc);
-        snprintf(tmpso, sizeof tmpso, "%s.so", csrc);
-        snprintf(errpath, sizeof errpath, "%s.err", csrc);
-        if (!wrote || rename(csrc, cfile) != 0) {
-            errbuf_printf(err, errlen, "cannot write in %s: %s", dir, strerror(errno));
-            unlink(csrc);
-            free(src);
-            return NULL;
-        }
-        char *argv[NFLAGS + 8];
-        int na = 0;
-        argv[na++] = (char *)cc;
-        for (int i = 0; i < NFLAGS; i++)
-            argv[na++] = (char *)flags[i];
-        argv[na++] = "-o";
-        argv[na++] = tmpso;
-        argv[na++] = cfile;
-        argv[na++] = "-lm";
-        argv[na] = NULL;
-        double t0 = now_ms();
-        int rc = run(argv, errpath);
-        stats->compile_ms = now_ms() - t0;
-        if (rc != 0) {
-            char line[200];
-            first_line(errpath, line, sizeof line);
-            if (rc < 0)
-                errbuf_printf(err, errlen, "no C compiler ('%s': %s)", cc, strerror(errno));
-            else
-                errbuf_printf(err, errlen, "'%s' failed (exit %d)%s%s", cc, rc, line[0] ? ": " : "",
-                              line);
-            unlink(cfile);
-            unlink(tmpso);
-            unlink(errpath);
-            free(src);
-            return NULL;
-        }
-        unlink(cfile);
-        unlink(errpath);
-        if (rename(tmpso, stats->path) != 0) {
-            errbuf_printf(err, errlen, "cannot write in %s: %s", dir, strerror(errno));
-            unlink(tmpso);
-            free(src);
-            return NULL;
-        }
-        dl = dlopen(stats->path, RTLD_NOW | RTLD_LOCAL);
-        if (!dl) {
-            const char *e = dlerror();
-            errbuf_printf(err, errlen, "cannot load %s: %s", stats->path, e ? e : "?");
-            free(src);
-            return NULL;
+        if (!dl && compile_object(cc, src, srclen, dir, h, stats->path, stats, err, errlen)) {
+            dl = dlopen(stats->path, RTLD_NOW | RTLD_LOCAL);
+            if (!dl) {
+                const char *e = dlerror();
+                errbuf_printf(err, errlen, "cannot load %s: %s", stats->path, e ? e : "?");
+            }
         }
     }
     free(src);
+    if (!dl)
+        return NULL;
     JitFieldFn fn;
     *(void **)&fn = dlsym(dl, "sdfc_field");
     if (!fn)
