@@ -19,22 +19,14 @@
 
 #include "image.h"
 #include "mem.h"
+#include "test_plugin.h"
 
 static char tmpdir[256];
 
 static int setup(void **state)
 {
     (void)state;
-    if (!getenv("SDFC_IMAGE_PLUGIN")) {
-        char exe[1024];
-        ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 64);
-        assert_true(n > 0);
-        exe[n] = '\0';
-        *strrchr(exe, '/') = '\0';
-        char plugin[1200];
-        snprintf(plugin, sizeof plugin, "%s/../sdfc-image.so", exe);
-        setenv("SDFC_IMAGE_PLUGIN", plugin, 1);
-    }
+    use_build_plugin();
     snprintf(tmpdir, sizeof tmpdir, "/tmp/sdfc-test-image.XXXXXX");
     assert_non_null(mkdtemp(tmpdir));
     return 0;
@@ -85,6 +77,16 @@ static void gradient(float *rgb)
     rgb[0] = 2.0f;                       /* out of range: clamped in 8 bits */
 }
 
+/* The gradient written to tmpdir/name (path receives it). */
+static void write_gradient(const char *name, float rgb[W * H * 3], char path[400])
+{
+    gradient(rgb);
+    char err[512] = "";
+    snprintf(path, 400, "%s/%s", tmpdir, name);
+    if (!image_write(path, rgb, W, H, err, sizeof err))
+        fail_msg("writing %s: %s", path, err);
+}
+
 static float srgb_round_trip(float v)
 {
     if (v <= 0) return 0;
@@ -98,10 +100,8 @@ static void test_png_round_trip(void **state)
 {
     (void)state;
     float rgb[W * H * 3];
-    gradient(rgb);
     char path[400], err[512] = "";
-    snprintf(path, sizeof path, "%s/out.png", tmpdir);
-    assert_true(image_write(path, rgb, W, H, err, sizeof err));
+    write_gradient("out.png", rgb, path);
     float *back;
     int w, h;
     assert_true(image_read(path, &back, &w, &h, err, sizeof err));
@@ -126,10 +126,8 @@ static void test_png_read_by_plugin(void **state)
 {
     (void)state;
     float rgb[W * H * 3];
-    gradient(rgb);
     char path[400], err[512] = "";
-    snprintf(path, sizeof path, "%s/native.png", tmpdir);
-    assert_true(image_write(path, rgb, W, H, err, sizeof err));
+    write_gradient("native.png", rgb, path);
     ImageChannels c = { 0 };
     assert_true(image_read_channels(path, &c, err, sizeof err));
     assert_int_equal(c.width, W);
@@ -145,10 +143,8 @@ static void test_exr_round_trip(void **state)
 {
     (void)state;
     float rgb[W * H * 3];
-    gradient(rgb);
     char path[400], err[512] = "";
-    snprintf(path, sizeof path, "%s/out.exr", tmpdir);
-    assert_true(image_write(path, rgb, W, H, err, sizeof err));
+    write_gradient("out.exr", rgb, path);
     float *back;
     int w, h;
     assert_true(image_read(path, &back, &w, &h, err, sizeof err));

@@ -24,43 +24,9 @@
 
 #include "jit.h"
 #include "tape.h"
+#include "test_values.h"
 
 enum { NPTS = 509 };
-
-static uint64_t rng_state = 0x2545f4914f6cdd1dull;
-
-static uint32_t rng_next(void)
-{
-    rng_state ^= rng_state << 13;
-    rng_state ^= rng_state >> 7;
-    rng_state ^= rng_state << 17;
-    return (uint32_t)(rng_state >> 16);
-}
-
-static float rng_value(void)
-{
-    static const float special[] = { 0.0f, -0.0f, 1.0f, -1.0f, 0.5f, -0.5f, 2.0f,
-                                     3.0f, -2.5f, 1e-30f, 1e8f, -1e8f, 0.25f };
-    uint32_t k = rng_next() % 10;
-    if (k == 0)
-        return special[rng_next() % (sizeof special / sizeof special[0])];
-    float u = (float)(rng_next() & 0xffffff) / (float)0xffffff;
-    if (k == 1)
-        return -1000.0f + 2000.0f * u;
-    if (k == 2)
-        return (float)((int)(rng_next() % 11) - 5);
-    return -4.0f + 8.0f * u;
-}
-
-static bool same_bits(float a, float b)
-{
-    if (isnan(a) && isnan(b))
-        return true;
-    uint32_t ua, ub;
-    memcpy(&ua, &a, 4);
-    memcpy(&ub, &b, 4);
-    return ua == ub;
-}
 
 static char cache[256];
 
@@ -72,6 +38,7 @@ static int setup(void **state)
     if (!mkdtemp(cache))
         return -1;
     setenv("XDG_CACHE_HOME", cache, 1);
+    rng_state = 0x2545f4914f6cdd1dull;   /* values of its own, not test_tape's */
     return 0;
 }
 
