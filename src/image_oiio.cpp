@@ -256,27 +256,39 @@ extern "C" int sdfc_image_plugin_write_channels(const char *path, int w, int h,
     return finish(ok, tmp, path, why, err, errlen);
 }
 
+// Every channel of the first subimage as floats (interleaved), and its spec.
+static bool read_floats(const char *path, ImageSpec &spec, std::vector<float> &px, char *err,
+                        size_t errlen)
+{
+    auto in = ImageInput::open(path);
+    if (!in) {
+        set_error(err, errlen, "%s", OIIO::geterror().c_str());
+        return false;
+    }
+    spec = in->spec();
+    if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0) {
+        set_error(err, errlen, "empty image");
+        return false;
+    }
+    px.resize((size_t)spec.width * (size_t)spec.height * (size_t)spec.nchannels);
+    if (!in->read_image(0, 0, 0, spec.nchannels, TypeDesc::FLOAT, px.data())) {
+        set_error(err, errlen, "%s", in->geterror().c_str());
+        return false;
+    }
+    in->close();
+    return true;
+}
+
 extern "C" int sdfc_image_plugin_read(const char *path, float **rgb, int *w, int *h,
                                       char *err, size_t errlen)
 {
     *rgb = nullptr;
-    auto in = ImageInput::open(path);
-    if (!in) {
-        set_error(err, errlen, "%s", OIIO::geterror().c_str());
+    ImageSpec spec;
+    std::vector<float> data;
+    if (!read_floats(path, spec, data, err, errlen))
         return 0;
-    }
-    const ImageSpec &spec = in->spec();
     int nch = spec.nchannels;
-    if (spec.width <= 0 || spec.height <= 0 || nch <= 0) {
-        set_error(err, errlen, "empty image");
-        return 0;
-    }
     size_t npix = (size_t)spec.width * (size_t)spec.height;
-    std::vector<float> data(npix * (size_t)nch);
-    if (!in->read_image(0, 0, 0, nch, TypeDesc::FLOAT, data.data())) {
-        set_error(err, errlen, "%s", in->geterror().c_str());
-        return 0;
-    }
     bool encoded = spec.format.basetype == TypeDesc::UINT8 ||
                    spec.format.basetype == TypeDesc::UINT16;
     float *outp = (float *)std::malloc(npix * 3 * sizeof(float));
@@ -289,7 +301,6 @@ extern "C" int sdfc_image_plugin_read(const char *path, float **rgb, int *w, int
             float v = data[i * (size_t)nch + (size_t)(c < nch ? c : 0)];
             outp[i * 3 + (size_t)c] = encoded ? srgb_decode(v) : v;
         }
-    in->close();
     *rgb = outp;
     *w = spec.width;
     *h = spec.height;
@@ -303,24 +314,12 @@ extern "C" int sdfc_image_plugin_read_channels(const char *path, int *w, int *h,
 {
     *names = *formats = nullptr;
     *data = nullptr;
-    auto in = ImageInput::open(path);
-    if (!in) {
-        set_error(err, errlen, "%s", OIIO::geterror().c_str());
+    ImageSpec spec;
+    std::vector<float> px;
+    if (!read_floats(path, spec, px, err, errlen))
         return 0;
-    }
-    const ImageSpec &spec = in->spec();
     int n = spec.nchannels;
-    if (spec.width <= 0 || spec.height <= 0 || n <= 0) {
-        set_error(err, errlen, "empty image");
-        return 0;
-    }
-    size_t count = (size_t)spec.width * (size_t)spec.height * (size_t)n;
-    std::vector<float> px(count);
-    if (!in->read_image(0, 0, 0, n, TypeDesc::FLOAT, px.data())) {
-        set_error(err, errlen, "%s", in->geterror().c_str());
-        return 0;
-    }
-    in->close();
+    size_t count = px.size();
     std::string nm, fm;
     for (int c = 0; c < n; c++) {
         nm += c < (int)spec.channelnames.size() ? spec.channelnames[(size_t)c] : std::string();
