@@ -133,11 +133,13 @@ void accuracy_compare(const Camera *cam, int width, int height, const RenderAov 
 
     /* the reference's hit points, for the depth-continuity test */
     double *pts = mem_alloc(3 * n * sizeof *pts);
+    CameraView view;
+    camera_view(cam, W, H, &view);
     for (int j = 0; j < H; j++)
         for (int i = 0; i < W; i++) {
             size_t k = (size_t)j * (size_t)W + (size_t)i;
             float o[3], d[3];
-            camera_ray(cam, W, H, (float)i + 0.5f, (float)j + 0.5f, o, d);
+            camera_view_ray(&view, (float)i + 0.5f, (float)j + 0.5f, o, d);
             double t = isfinite(ref->depth[k]) ? ref->depth[k] : 0.0;
             for (int a = 0; a < 3; a++)
                 pts[3 * k + a] = (double)o[a] + t * (double)d[a];

@@ -31,16 +31,18 @@ typedef struct RefJob {
     const Scene *s;
     const RenderSettings *rs;
     RenderAov *aov;
+    CameraView view;
     double footprint, lipschitz, max_dist;
     int next_row;
     pthread_mutex_t lock;
 } RefJob;
 
-static double field_at(const Tape *t, const double o[3], const double d[3], double s)
+static double field_at(const Tape *t, TapeScratch *scr, const double o[3], const double d[3],
+                       double s)
 {
     double x = o[0] + s * d[0], y = o[1] + s * d[1], z = o[2] + s * d[2], v;
     double *out[1] = { &v };
-    tape_eval_double(t, NULL, &x, &y, &z, 1, out);
+    tape_eval_double(t, scr, &x, &y, &z, 1, out);
     return v;
 }
 
@@ -132,7 +134,7 @@ static void ref_update(const RefJob *job, RefRay *r, double v)
 }
 
 /* Marches the rays of one row together (one batched evaluation per step). */
-static void ref_march_row(const RefJob *job, RefRay *rays, int n)
+static void ref_march_row(const RefJob *job, TapeScratch *scr, RefRay *rays, int n)
 {
     int *act = mem_alloc((size_t)n * sizeof *act);
     double *x = mem_alloc((size_t)n * sizeof *x), *y = mem_alloc((size_t)n * sizeof *y);
@@ -150,7 +152,7 @@ static void ref_march_row(const RefJob *job, RefRay *rays, int n)
             z[k] = r->o[2] + r->t * r->d[2];
         }
         double *out[1] = { v };
-        tape_eval_double(job->s->dist, NULL, x, y, z, nact, out);
+        tape_eval_double(job->s->dist, scr, x, y, z, nact, out);
         int keep = 0;
         for (int k = 0; k < nact; k++) {
             RefRay *r = &rays[act[k]];
@@ -167,15 +169,15 @@ static void ref_march_row(const RefJob *job, RefRay *rays, int n)
     mem_free(v);
 }
 
-static void ref_normal(const Tape *tape, const double p[3], double h, float n[3])
+static void ref_normal(const Tape *tape, TapeScratch *scr, const double p[3], double h, float n[3])
 {
     double g[3], len = 0;
     for (int a = 0; a < 3; a++) {
         double q[3] = { p[0], p[1], p[2] }, zero[3] = { 0, 0, 0 };
         q[a] = p[a] + h;
-        double f1 = field_at(tape, q, zero, 0);
+        double f1 = field_at(tape, scr, q, zero, 0);
         q[a] = p[a] - h;
-        double f0 = field_at(tape, q, zero, 0);
+        double f0 = field_at(tape, scr, q, zero, 0);
         g[a] = (f1 - f0) / (2 * h);
         len += g[a] * g[a];
     }
@@ -191,14 +193,16 @@ static void ref_row(RefJob *job, int j)
     RefRay *rays = mem_alloc((size_t)rs->width * sizeof *rays);
     for (int i = 0; i < rs->width; i++) {
         float of[3], df[3];
-        camera_ray(&job->s->camera, rs->width, rs->height, (float)i + 0.5f, (float)j + 0.5f, of, df);
+        camera_view_ray(&job->view, (float)i + 0.5f, (float)j + 0.5f, of, df);
         for (int a = 0; a < 3; a++) {
             rays[i].o[a] = of[a];
             rays[i].d[a] = df[a];
         }
     }
+    /* one scratch for the row's march and normals (registers allocated once) */
+    TapeScratch *scr = job->s->dist ? tape_scratch_new(job->s->dist) : NULL;
     if (job->s->dist)
-        ref_march_row(job, rays, rs->width);
+        ref_march_row(job, scr, rays, rs->width);
     for (int i = 0; i < rs->width; i++) {
         const RefRay *r = &rays[i];
         double t = job->s->dist ? r->result : INFINITY;
@@ -210,7 +214,7 @@ static void ref_row(RefJob *job, int j)
                 p[a] = r->o[a] + t * r->d[a];
                 scale = fmax(scale, fabs(p[a]));
             }
-            ref_normal(job->s->dist, p, fmax(1e-3 * job->footprint * fmax(t, 1e-3), 1e-10 * scale), n);
+            ref_normal(job->s->dist, scr, p, fmax(1e-3 * job->footprint * fmax(t, 1e-3), 1e-10 * scale), n);
             if (r->inside && n[0] * r->d[0] + n[1] * r->d[1] + n[2] * r->d[2] > 0)
                 for (int a = 0; a < 3; a++)
                     n[a] = -n[a];        /* seen from inside: the side facing the ray */
@@ -224,6 +228,7 @@ static void ref_row(RefJob *job, int j)
         if (av->stuck)
             av->stuck[px] = job->s->dist && r->stuck;
     }
+    tape_scratch_free(scr);
     mem_free(rays);
 }
 
@@ -246,6 +251,7 @@ void render_reference(const Scene *scene, const RenderSettings *rs, int threads,
     memset(&job, 0, sizeof job);
     job.s = scene;
     job.rs = rs;
+    camera_view(&scene->camera, rs->width, rs->height, &job.view);
     job.aov = aov;
     job.footprint = render_footprint(&scene->camera, rs->height);
     job.lipschitz = scene->lipschitz >= 1 ? scene->lipschitz : 1.0;
