@@ -264,7 +264,7 @@ static bool compile_object(const char *cc, const char *src, size_t srclen, const
     return ok;
 }
 
-JitFieldFn jit_load(const Tape *t, JitStats *stats, char *err, size_t errlen)
+TapeNativeFn jit_load(const Tape *t, JitStats *stats, char *err, size_t errlen)
 {
     JitStats local;
     if (!stats)
@@ -315,7 +315,7 @@ JitFieldFn jit_load(const Tape *t, JitStats *stats, char *err, size_t errlen)
     free(src);
     if (!dl)
         return NULL;
-    JitFieldFn fn;
+    TapeNativeFn fn;
     *(void **)&fn = dlsym(dl, "sdfc_field");
     if (!fn)
         errbuf_printf(err, errlen, "%s has no sdfc_field", stats->path);

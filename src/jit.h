@@ -22,9 +22,6 @@
 #include <stddef.h>
 #include <stdio.h>
 
-/* out[i] = output 0 of the tape at (x[i], y[i], z[i]), i < n. */
-typedef void (*JitFieldFn)(const float *x, const float *y, const float *z, int n, float *out);
-
 /* The C source of output 0 of t as `void NAME(const float *x, const float
  * *y, const float *z, int n, float *out)`, with the includes it needs;
  * header: a comment line put at the top (NULL: none). */
@@ -38,6 +35,6 @@ typedef struct JitStats {
 
 /* The compiled field of t, or NULL with the reason in err.  The object
  * stays loaded until exit. */
-JitFieldFn jit_load(const Tape *t, JitStats *stats, char *err, size_t errlen);
+TapeNativeFn jit_load(const Tape *t, JitStats *stats, char *err, size_t errlen);
 
 #endif

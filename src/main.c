@@ -540,7 +540,7 @@ static void load_native(const Options *o, Loaded *l, double *compile_ms)
 {
     Scene *s = l->scene;
     const Tape *tapes[2] = { s->dist, s->step };
-    JitFieldFn *fns[2] = { &s->native_dist, &s->native_step };
+    TapeNativeFn *fns[2] = { &s->native_dist, &s->native_step };
     for (int k = 0; k < 2; k++) {
         if (!tapes[k])
             continue;

@@ -160,8 +160,7 @@ struct Scene {
                                             stepped by their own L over their own boxes
                                             (docs/rendering.md, "Local bounds") */
     /* the compiled forms of dist and step (--jit, jit.h), NULL: interpreted */
-    void (*native_dist)(const float *x, const float *y, const float *z, int n, float *out);
-    void (*native_step)(const float *x, const float *y, const float *z, int n, float *out);
+    TapeNativeFn native_dist, native_step;
     int32_t dist_node;                   /* output 0 of dist, as a node of tb */
     float bounds_lo[3], bounds_hi[3];    /* of the root's {d <= 0}, searched in ±1e3, then up */
     bool bounded;                        /* to ±1e7 (valid after scene_compute_bounds); false */

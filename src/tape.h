@@ -148,6 +148,10 @@ void tape_eval_double(const Tape *t, TapeScratch *s, const double *x, const doub
 void tape_eval_grad(const Tape *t, TapeScratch *s, const float *x, const float *y,
                     const float *z, int n, float *value, float *gx, float *gy, float *gz);
 
+/* A compiled form of a tape's output 0 (jit.h): out[i] at (x[i], y[i],
+ * z[i]), i < n, the bits tape_eval gives. */
+typedef void (*TapeNativeFn)(const float *x, const float *y, const float *z, int n, float *out);
+
 typedef struct Interval { float lo, hi; } Interval;
 /* out[k] encloses output k over the box x × y × z (NaN-free: an op whose
  * result is unbounded gives [-inf, inf]). */

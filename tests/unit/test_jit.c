@@ -61,7 +61,7 @@ static void check_tape(const Tape *t, const float *x, const float *y, const floa
 {
     char err[512] = "";
     JitStats js;
-    JitFieldFn fn = jit_load(t, &js, err, sizeof err);
+    TapeNativeFn fn = jit_load(t, &js, err, sizeof err);
     if (!fn)
         fail_msg("%s: jit_load: %s", what, err);
     float want[NPTS], got[NPTS];
