@@ -42,6 +42,7 @@ best_ms() {  # command...: the best time.ms of three runs (stderr --stats)
     for i in 1 2 3; do
         "$@" --stats >/dev/null 2>"$tmp/b" </dev/null || return 1
         ms=$(stat_of time.ms "$tmp/b")
+        [ -n "$ms" ] || return 1         # no time.ms (an older sdfc): not measured
         best=$(awk -v a="$ms" -v b="$best" 'BEGIN { print (b == "" || a < b) ? a : b }')
     done
     echo "$best"
