@@ -155,6 +155,7 @@ struct FnDecl {
     Stmt *body;                         /* S_BLOCK */
     const char *doc;                    /* the // comment lines just above, joined, or NULL */
     Module *module;
+    Symbol *sym;                        /* sema: its symbol, once registered */
 };
 
 typedef enum ItemKind { I_IMPORT, I_LET, I_FN, I_CAMERA, I_LIGHT, I_RENDER, I_SCENE } ItemKind;

@@ -7,6 +7,11 @@
 #include <stdlib.h>
 #include <string.h>
 
+enum {
+    DIAG_MSG_MAX = 400,         /* characters of a message before its middle is cut */
+    DIAG_LINE_MAX = 160         /* columns of a source line shown around the caret */
+};
+
 typedef struct Source {
     const char *file, *text;
 } Source;
@@ -72,6 +77,16 @@ static void add(DiagCtx *d, DiagLevel level, SrcLoc loc, const char *fmt, va_lis
     va_end(ap2);
     char *msg = mem_alloc((size_t)len + 1);
     vsnprintf(msg, (size_t)len + 1, fmt, ap);
+    if (len > DIAG_MSG_MAX) {
+        /* a message quoting a huge name (a 50 MB import path) keeps its
+         * head and its tail */
+        int head = DIAG_MSG_MAX / 2, tail = DIAG_MSG_MAX / 4;
+        char *cut = mem_alloc((size_t)(head + tail) + 64);
+        snprintf(cut, (size_t)(head + tail) + 64, "%.*s[... %d bytes cut ...]%s", head, msg,
+                 len - head - tail, msg + len - tail);
+        mem_free(msg);
+        msg = cut;
+    }
     if (d->n == d->cap) {
         d->cap = d->cap ? d->cap * 2 : 16;
         d->items = mem_realloc(d->items, (size_t)d->cap * sizeof(Diag));
@@ -131,8 +146,20 @@ void diag_print_one(const DiagCtx *d, const Diag *m, FILE *out, bool with_source
     const char *line = with_source ? find_line(d, m->loc, &len) : NULL;
     if (!line)
         return;
-    fprintf(out, "    %.*s\n    ", (int)len, line);
-    for (int i = 0; i + 1 < m->loc.col && (size_t)i < len; i++)
+    /* A long line is shown as a window around the caret, "..." marking
+     * what is cut (as clang does). */
+    size_t caret = m->loc.col > 0 ? (size_t)m->loc.col - 1 : 0;
+    size_t from = 0, to = len;
+    if (len > DIAG_LINE_MAX) {
+        from = caret > DIAG_LINE_MAX / 2 ? caret - DIAG_LINE_MAX / 2 : 0;
+        to = from + DIAG_LINE_MAX < len ? from + DIAG_LINE_MAX : len;
+        if (to == len && len > DIAG_LINE_MAX)
+            from = len - DIAG_LINE_MAX;
+    }
+    const char *pre = from > 0 ? "..." : "", *post = to < len ? "..." : "";
+    fprintf(out, "    %s%.*s%s\n    %s", pre, (int)(to - from), line + from, post,
+            from > 0 ? "   " : "");
+    for (size_t i = from; i < caret && i < to; i++)
         fputc(line[i] == '\t' ? '\t' : ' ', out);
     fputs("^\n", out);
 }

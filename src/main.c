@@ -8,9 +8,11 @@
  * render command; EGL/GLES only by --cross-check.
  */
 #include "crosscheck.h"
+#include "deep.h"
 #include "glsl.h"
 #include "image.h"
 #include "jit.h"
+#include "limit.h"
 #include "outfile.h"
 #include "render.h"
 #include "repl.h"
@@ -21,12 +23,13 @@
 
 #include <errno.h>
 #include <math.h>
-#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <signal.h>
 #include <sys/stat.h>
+#include <sys/time.h>
 #include <unistd.h>
 
 #ifndef SDFC_VERSION
@@ -63,6 +66,7 @@ typedef struct Options {
     bool jit;                   /* --jit: the field compiled to native code */
     unsigned aov;               /* --aov: bits AOV_DEPTH... */
     int naov;
+    Limits limits;              /* --limit-NAME, --sandbox */
 } Options;
 
 /* --aov's channels (docs/cli.md "AOVs"), in the order they are written */
@@ -115,8 +119,27 @@ static const char usage_text[] =
     "      --normals M          central | tetra | dual | forward (default central)\n"
     "      --double             march and evaluate in double precision (automatic for a\n"
     "                           scene so far from the origin that float runs out)\n"
+    "untrusted scenes (docs/reliability.md):\n"
+    "      --sandbox            imports only from the stdlib and the scene's own folder\n";
+
+static const char usage_tail[] =
     "\n"
-    "exit status: 0 success, 1 scene errors, 2 bad command line, 3 input/output failure\n";
+    "exit status: 0 success, 1 scene errors or a limit reached, 2 bad command line,\n"
+    "3 input/output failure\n";
+
+/* The usage text, with the --limit-NAME lines made from their table. */
+static void print_usage(FILE *out)
+{
+    fputs(usage_text, out);
+    for (int i = 0; i < limit_noptions; i++) {
+        const LimitOption *lo = &limit_options[i];
+        char opt[64];
+        snprintf(opt, sizeof opt, "--limit-%s %s", lo->name, lo->unit);
+        fprintf(out, "      %-20s %s (default %.10g)\n", opt, lo->help,
+                limits_get(&limits_default, lo));
+    }
+    fputs(usage_tail, out);
+}
 
 static void usage_error(const char *fmt, const char *arg)
 {
@@ -192,9 +215,36 @@ static void set_command(Options *o, Command c, bool *set)
     *set = true;
 }
 
+/* --limit-NAME N, from the table in limit.h. */
+static void parse_limit(Limits *l, int argc, char **argv, int *i)
+{
+    const char *a = argv[*i];
+    size_t len = strcspn(a + 8, "=");
+    for (int k = 0; k < limit_noptions; k++) {
+        const LimitOption *lo = &limit_options[k];
+        if (strlen(lo->name) != len || strncmp(a + 8, lo->name, len))
+            continue;
+        char opt[64];
+        snprintf(opt, sizeof opt, "--limit-%s", lo->name);
+        const char *v = option_value(argc, argv, i, opt);
+        char *end;
+        errno = 0;
+        double x = strtod(v, &end);
+        if (errno || *end || end == v || !isfinite(x) || x < lo->min || x > lo->max) {
+            fprintf(stderr, "sdfc: %s needs a number from %g to %g, found '%s'\nTry 'sdfc --help'.\n",
+                    opt, lo->min, lo->max, v);
+            exit(EXIT_USAGE);
+        }
+        *limits_field(l, lo) = x;
+        return;
+    }
+    usage_error("unknown option '%s' (the limits are listed by --help)", a);
+}
+
 static Options parse_args(int argc, char **argv)
 {
     Options o = {0};
+    o.limits = limits_default;
     o.cmd = CMD_RENDER;
     o.normals = -1;
     o.glsl_target = GLSL_PASTE;
@@ -203,7 +253,7 @@ static Options parse_args(int argc, char **argv)
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            fputs(usage_text, stdout);
+            print_usage(stdout);
             exit(0);
         } else if (!strcmp(a, "--version")) {
             printf("sdfc %s\n", SDFC_VERSION);
@@ -313,6 +363,10 @@ static Options parse_args(int argc, char **argv)
             else usage_error("--normals must be central, tetra, dual or forward, found '%s'", v);
         } else if (!strcmp(a, "--double")) {
             o.double_precision = true;
+        } else if (!strcmp(a, "--sandbox")) {
+            o.limits.sandbox = true;
+        } else if (!strncmp(a, "--limit-", 8)) {
+            parse_limit(&o.limits, argc, argv, &i);
         } else if (a[0] == '-' && a[1] != 0) {
             usage_error("unknown option '%s'", a);
         } else {
@@ -962,41 +1016,76 @@ typedef struct Job {
     int rc;
 } Job;
 
-static void *command_thread(void *arg)
+static void command_job(void *arg)
 {
     Job *j = arg;
     j->rc = run_command(j->o);
-    return NULL;
 }
 
-/* The front end, the evaluator and the GLSL backend recurse as deep as the
- * scene nests (a union of thousands of shapes is a chain that deep), so
- * the command runs on a thread with a large stack; only the pages it
- * touches are ever committed. */
-enum { COMMAND_STACK = 512u << 20 };
+/* ---- --limit-time and --limit-memory ------------------------------------------
+ * A whole run (compile and render) within them, or exit 1 with a message
+ * and nothing written.  The messages are made before the run, so that the
+ * signal handler and the allocator only write(2) them. */
+
+static char time_message[128], memory_message[128];
+static size_t time_message_len, memory_message_len;
+
+static void limit_exit(const char *msg, size_t len)
+{
+    ssize_t w = write(STDERR_FILENO, msg, len);
+    (void)w;
+    _exit(EXIT_SCENE);
+}
+
+static void on_time_limit(int sig)
+{
+    (void)sig;
+    limit_exit(time_message, time_message_len);
+}
+
+static void on_memory_limit(size_t bytes)
+{
+    (void)bytes;
+    limit_exit(memory_message, memory_message_len);
+}
+
+static void start_run_limits(const Limits *l)
+{
+    if (l->time_s > 0) {
+        snprintf(time_message, sizeof time_message,
+                 "sdfc: error: the run took longer than %g s (--limit-time)\n", l->time_s);
+        time_message_len = strlen(time_message);
+        struct sigaction sa;
+        memset(&sa, 0, sizeof sa);
+        sa.sa_handler = on_time_limit;
+        sigemptyset(&sa.sa_mask);
+        sigaction(SIGALRM, &sa, NULL);
+        struct itimerval it = {{0, 0}, {0, 0}};
+        it.it_value.tv_sec = (time_t)l->time_s;
+        it.it_value.tv_usec = (suseconds_t)((l->time_s - (double)(time_t)l->time_s) * 1e6);
+        if (it.it_value.tv_sec == 0 && it.it_value.tv_usec == 0)
+            it.it_value.tv_usec = 1;
+        setitimer(ITIMER_REAL, &it, NULL);
+    }
+    if (l->memory_mb > 0) {
+        snprintf(memory_message, sizeof memory_message,
+                 "sdfc: error: the run needs more than %g MB of memory (--limit-memory)\n",
+                 l->memory_mb);
+        memory_message_len = strlen(memory_message);
+        mem_set_limit((size_t)(l->memory_mb * 1024 * 1024), on_memory_limit);
+    }
+}
 
 int main(int argc, char **argv)
 {
     Options o = parse_args(argc, argv);
+    limits_set(&o.limits);
+    start_run_limits(&o.limits);
     Job job = {&o, 0};
-    if (o.cmd == CMD_REPL) {
-        /* on the main thread, where the terminal's signals (Ctrl-C
-         * abandons the line) reach libedit's read */
-        command_thread(&job);
-        mem_free(o.at);
-        mem_free(o.knobs);
-        return job.rc;
-    }
-    pthread_attr_t attr;
-    pthread_t t;
-    bool threaded = pthread_attr_init(&attr) == 0 &&
-                    pthread_attr_setstacksize(&attr, COMMAND_STACK) == 0 &&
-                    pthread_create(&t, &attr, command_thread, &job) == 0;
-    if (threaded)
-        pthread_join(t, NULL);
+    if (o.cmd == CMD_REPL)
+        command_job(&job);  /* the REPL reads lines here and evaluates each on a deep stack */
     else
-        command_thread(&job);   /* no thread to be had: the main stack */
-    pthread_attr_destroy(&attr);
+        deep_run(command_job, &job);
     mem_free(o.at);
     mem_free(o.knobs);
     return job.rc;

@@ -11,6 +11,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <malloc.h>
 
 static void out_of_memory(size_t size)
 {
@@ -18,23 +19,64 @@ static void out_of_memory(size_t size)
     abort();
 }
 
+/* ---- accounting: the bytes held, for mem_set_limit ----------------------- */
+
+/* Signed: a block malloc()ed elsewhere and freed here (readline's lines)
+ * was never counted, and may take it below zero by that much. */
+static long in_use;                         /* atomic: render threads allocate too */
+static size_t ceiling;                      /* 0: none */
+static void (*over_ceiling)(size_t bytes);
+
+void mem_set_limit(size_t bytes, void (*on_limit)(size_t bytes))
+{
+    ceiling = bytes;
+    over_ceiling = on_limit;
+}
+
+size_t mem_in_use(void)
+{
+    long n = __atomic_load_n(&in_use, __ATOMIC_RELAXED);
+    return n > 0 ? (size_t)n : 0;
+}
+
+static void *counted(void *p)
+{
+    if (p) {
+        long now = __atomic_add_fetch(&in_use, (long)malloc_usable_size(p), __ATOMIC_RELAXED);
+        if (ceiling && now > (long)ceiling && over_ceiling)
+            over_ceiling(ceiling);
+    }
+    return p;
+}
+
+static void uncount(void *p)
+{
+    if (p)
+        __atomic_sub_fetch(&in_use, (long)malloc_usable_size(p), __ATOMIC_RELAXED);
+}
+
 void *mem_alloc(size_t size)
 {
     void *p = calloc(1, size ? size : 1);
     if (!p)
         out_of_memory(size);
-    return p;
+    return counted(p);
 }
 
 void *mem_realloc(void *p, size_t size)
 {
+    uncount(p);
     void *q = realloc(p, size ? size : 1);
     if (!q)
         out_of_memory(size);
-    return q;
+    return counted(q);
 }
 
-void mem_free(void *p) { free(p); }
+void mem_free(void *p)
+{
+    uncount(p);
+    free(p);
+}
 
 char *mem_strdup(const char *s)
 {
@@ -76,7 +118,7 @@ void *arena_alloc(Arena *a, size_t size)
     Block *b = a->head;
     if (!b || b->size - b->used < size) {
         size_t cap = size > ARENA_BLOCK ? size : ARENA_BLOCK;
-        Block *nb = malloc(sizeof(Block) + cap);
+        Block *nb = counted(malloc(sizeof(Block) + cap));
         if (!nb)
             out_of_memory(cap);
         nb->used = 0;
@@ -156,7 +198,7 @@ void stack_free(Stack *s)
     if (!s)
         return;
     for (int k = 0; k < s->nchunks; k++)
-        free(s->chunk[k]);
+        mem_free(s->chunk[k]);
     mem_free(s);
 }
 
@@ -180,7 +222,7 @@ void *stack_alloc(Stack *s, size_t size)
             size_t last = k ? s->size[k - 1] : STACK_FIRST / 2;
             size_t cap = last * 2 > size ? last * 2 : size;
             /* aligned_alloc wants a multiple of the alignment: cap is one */
-            s->chunk[k] = aligned_alloc(STACK_ALIGN, cap);
+            s->chunk[k] = counted(aligned_alloc(STACK_ALIGN, cap));
             if (!s->chunk[k])
                 out_of_memory(cap);
             s->base[k] = k ? s->base[k - 1] + s->size[k - 1] : 0;

@@ -17,6 +17,13 @@ void *mem_realloc(void *p, size_t size);
 void mem_free(void *p);
 char *mem_strdup(const char *s);
 
+/* A ceiling on the bytes held through this family and the arenas and
+ * stacks below (0: none; --limit-memory, docs/reliability.md).  The
+ * allocation that passes it calls on_limit(bytes), which must not return:
+ * main prints the limit and exits.  mem_in_use: the bytes held now. */
+void mem_set_limit(size_t bytes, void (*on_limit)(size_t bytes));
+size_t mem_in_use(void);
+
 typedef struct Arena Arena;
 
 Arena *arena_new(void);

@@ -22,6 +22,7 @@
 #include "repl.h"
 
 #include "ast.h"
+#include "deep.h"
 #include "diag.h"
 #include "glsl.h"
 #include "mem.h"
@@ -475,12 +476,23 @@ static bool define_item(Session *s, Item *item)
                     print_fn(s, sym);
         }
         return true;
-    case I_IMPORT:
+    case I_IMPORT: {
+        int from = s->prog->nmodules;
         if (failed(s, sema_add_item(s->prog, s->diag, item)))
             return false;
+        /* the modules this import loaded (itself and what it imports, in
+         * order) get their lets evaluated, as a scene file's would */
+        for (int mi = from; mi < s->prog->nmodules; mi++) {
+            const Module *m = s->prog->modules[mi];
+            for (int i = 0; i < m->nitems; i++)
+                if (m->items[i]->kind == I_LET &&
+                    failed(s, scene_define(s->scene, s->diag, m->items[i])))
+                    return false;
+        }
         if (!s->replaying)
             fprintf(s->out, "imported \"%s\"\n", item->u.import.path);
         return true;
+    }
     default: {
         const char *what = item->kind == I_CAMERA ? "camera"
                            : item->kind == I_LIGHT ? "light"
@@ -891,12 +903,46 @@ static InputStatus run_command(Session *s, const char *text, size_t cmd)
     return commands[found].run(s, copy, cmd, arg);
 }
 
-static InputStatus run_input(Session *s, const char *text)
+static InputStatus run_input_here(Session *s, const char *text)
 {
     size_t lead = strspn(text, " \t");
     if (text[lead] == ':')
         return run_command(s, text, lead);
     return run_code(s, text);
+}
+
+/* Each input (and the first load) is evaluated on a deep stack (deep.h),
+ * as every other command is, so a scene that loads from the command line
+ * loads here too; the terminal stays with this thread. */
+typedef struct DeepInput {
+    Session *s;
+    const char *text;       /* NULL: load path */
+    const char *path;
+    InputStatus status;
+    bool loaded;
+} DeepInput;
+
+static void deep_input(void *arg)
+{
+    DeepInput *in = arg;
+    if (in->text)
+        in->status = run_input_here(in->s, in->text);
+    else
+        in->loaded = session_load(in->s, in->path, NULL);
+}
+
+static InputStatus run_input(Session *s, const char *text)
+{
+    DeepInput in = {.s = s, .text = text};
+    deep_run(deep_input, &in);
+    return in.status;
+}
+
+static bool first_load(Session *s, const char *path)
+{
+    DeepInput in = {.s = s, .path = path};
+    deep_run(deep_input, &in);
+    return in.loaded;
 }
 
 /* ---- terminal: line editing, history, completion ------------------------- */
@@ -1042,35 +1088,45 @@ static char *read_line(Session *s, FILE *in, const char *prompt, bool *cancelled
     *cancelled = false;
     if (s->interactive) {
         interrupted = 0;
-        char *line = readline(prompt);   /* malloc'd: mem_free is free */
-        if (!line && interrupted) {
+        char *got = readline(prompt);
+        if (!got && interrupted) {
             *cancelled = true;
             fputc('\n', s->out);
             return NULL;
         }
-        if (line && !blank(line))
-            add_history(line);
+        if (!got)
+            return NULL;
+        if (!blank(got))
+            add_history(got);
+        char *line = mem_strdup(got);   /* what mem.h counts and frees */
+        free(got);
         return line;
     }
-    size_t cap = 256, n = 0;
-    char *buf = mem_alloc(cap);
-    while (fgets(buf + n, (int)(cap - n), in)) {
-        n += strlen(buf + n);
-        if (n > 0 && buf[n - 1] == '\n') {
+    /* a line is read whole, NUL bytes included, so that one cannot cut it
+     * short and glue the rest to the next line: such a line is refused */
+    for (;;) {
+        size_t cap = 0;
+        char *buf = NULL;
+        ssize_t n = getline(&buf, &cap, in);
+        if (n < 0) {
+            free(buf);
+            return NULL;
+        }
+        if (n > 0 && buf[n - 1] == '\n')
             buf[--n] = '\0';
-            if (n > 0 && buf[n - 1] == '\r')
-                buf[--n] = '\0';
-            return buf;
+        if (n > 0 && buf[n - 1] == '\r')
+            buf[--n] = '\0';
+        const char *nul = memchr(buf, 0, (size_t)n);
+        if (!nul) {
+            char *line = mem_strdup(buf);   /* what mem.h counts and frees */
+            free(buf);
+            return line;
         }
-        if (n + 1 == cap) {
-            cap *= 2;
-            buf = mem_realloc(buf, cap);
-        }
+        fprintf(s->out, "error: column %ld: a NUL byte in the input line (is this a text file?); "
+                        "the line is skipped\n",
+                (long)(nul - buf) + 1);
+        free(buf);
     }
-    if (n > 0)
-        return buf;
-    mem_free(buf);
-    return NULL;
 }
 
 static void append(char **buf, size_t *len, const char *line)
@@ -1086,10 +1142,10 @@ static void append(char **buf, size_t *len, const char *line)
 int repl_run(const char *scene_path, FILE *in, FILE *out, bool interactive)
 {
     Session s = {.out = out, .interactive = interactive};
-    if (!session_load(&s, scene_path, NULL)) {
+    if (!first_load(&s, scene_path)) {
         /* The file's errors are printed; explore the prelude meanwhile and
          * let :reload try the file again. */
-        if (!session_load(&s, NULL, NULL))
+        if (!first_load(&s, NULL))
             return 1;
         s.path = scene_path ? mem_strdup(scene_path) : NULL;
         if (scene_path)

@@ -20,9 +20,12 @@
  */
 #include "scene.h"
 
+#include "limit.h"
+
 #include <assert.h>
 #include <math.h>
 #include <stdarg.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -37,11 +40,9 @@ const char scene_default_source[] =
     "let ground = plane([0, 1, 0], 0).color([0.55, 0.55, 0.5]);\n"
     "scene ball | ground;\n";
 
-enum {
-    MAX_NODES = 4 * 1000 * 1000,    /* builder nodes for one scene */
-    MAX_DEPTH = 20000,              /* nested calls while inlining (main gives a big stack) */
-    MAX_ITERATIONS = 1000 * 1000    /* unrolled loop iterations, all loops */
-};
+/* The evaluator's budgets (limit.h): a located error, never a hang. */
+#define LIMIT(f) (limits()->f)
+#define LIMIT_HINT(opt) " (the limit; --limit-" opt " N raises it)"
 
 const char *field_kind_name(FieldKind k)
 {
@@ -63,14 +64,24 @@ typedef struct Binding {
     Value v;
 } Binding;
 
-/* One activation: a function call or a shape application. */
+/* One activation: a function call or a shape application.  Its bindings
+ * are an array, with a hash index (symbol -> position + 1) once there are
+ * more than FRAME_SCAN of them, so that a program of a million top-level
+ * lets binds in linear time.  Frames are copied by value (the REPL runs
+ * each input on a copy of the globals and keeps it only on success), so a
+ * slot naming a position at or past the copy's n is stale: lookups skip
+ * it and inserts may take it. */
 typedef struct Frame {
     Binding *items;
     int n, cap;
+    int *slots;                 /* 0 empty, else position + 1; NULL below FRAME_SCAN */
+    int nslots;                 /* a power of two, > 2n */
     const Shape *shape;         /* shape application: captures and the point */
     TNode point[3];
     const FnDecl *fn;           /* function being run (NULL at top level) */
 } Frame;
+
+enum { FRAME_SCAN = 16 };
 
 typedef struct Eval {
     Scene *s;
@@ -81,7 +92,9 @@ typedef struct Eval {
     Frame *frame;
     int depth;
     long iterations;
+    long work;                  /* expressions evaluated, shapes applied, calls made */
     SrcLoc user_loc;            /* innermost call written in a user module */
+    Stack *frames;              /* bindings of call and application frames (LIFO) */
     bool failed;                /* an error was reported: unwind */
     /* statement state */
     TNode live;
@@ -91,31 +104,99 @@ typedef struct Eval {
     TNode one, zero;
 } Eval;
 
+static unsigned sym_hash(const Symbol *sym)
+{
+    uintptr_t h = (uintptr_t)sym;
+    h ^= h >> 17;
+    h *= (uintptr_t)0x9E3779B97F4A7C15ull;
+    return (unsigned)(h >> 7);
+}
+
+/* The position of sym among f's bindings, or -1. */
+static int frame_find(const Frame *f, const Symbol *sym)
+{
+    if (!f->slots) {
+        for (int i = f->n - 1; i >= 0; i--)
+            if (f->items[i].sym == sym)
+                return i;
+        return -1;
+    }
+    unsigned mask = (unsigned)f->nslots - 1;
+    for (unsigned h = sym_hash(sym) & mask;; h = (h + 1) & mask) {
+        int at = f->slots[h] - 1;
+        if (at < 0)
+            return -1;
+        if (at < f->n && f->items[at].sym == sym)
+            return at;
+    }
+}
+
+/* Records position at for its symbol in f's index (new tables start empty). */
+static void frame_index(Frame *f, int at)
+{
+    unsigned mask = (unsigned)f->nslots - 1;
+    unsigned h = sym_hash(f->items[at].sym) & mask;
+    while (f->slots[h] != 0 && f->slots[h] - 1 < f->n)
+        h = (h + 1) & mask;
+    f->slots[h] = at + 1;
+}
+
 static Value *lookup(Eval *ev, const Symbol *sym)
 {
     Frame *f = ev->frame;
-    for (int i = f->n - 1; i >= 0; i--)
-        if (f->items[i].sym == sym)
-            return &f->items[i].v;
+    int at = frame_find(f, sym);
+    if (at >= 0)
+        return &f->items[at].v;
     if (f->shape)
         for (int i = 0; i < f->shape->ncaptures; i++)
             if (f->shape->captures[i].sym == sym)
                 return f->shape->captures[i].value;
-    for (int i = ev->globals.n - 1; i >= 0; i--)
-        if (ev->globals.items[i].sym == sym)
-            return &ev->globals.items[i].v;
-    return NULL;
+    at = frame_find(&ev->globals, sym);
+    return at >= 0 ? &ev->globals.items[at].v : NULL;
 }
 
 static void bind(Eval *ev, Frame *f, const Symbol *sym, Value v)
 {
-    for (int i = f->n - 1; i >= 0; i--)
-        if (f->items[i].sym == sym) {
-            f->items[i].v = v;
-            return;
-        }
+    int at = frame_find(f, sym);
+    if (at >= 0) {
+        f->items[at].v = v;
+        return;
+    }
     Binding b = {sym, v};
-    ARRAY_PUSH(ev->arena, f->items, f->n, f->cap, b);
+    bool global = f == &ev->globals;   /* the globals outlive the evaluation */
+    if (global) {
+        ARRAY_PUSH(ev->arena, f->items, f->n, f->cap, b);
+    } else {
+        /* a call's frame dies with the call: its storage is released then
+         * (run_frame), so that deep or repeated calls do not pile it up */
+        if (f->n == f->cap) {
+            int cap = f->cap ? 2 * f->cap : 4;
+            Binding *items = stack_alloc(ev->frames, (size_t)cap * sizeof *items);
+            if (f->n)
+                memcpy(items, f->items, (size_t)f->n * sizeof *items);
+            f->items = items;
+            f->cap = cap;
+        }
+        f->items[f->n++] = b;
+    }
+    if (f->n <= FRAME_SCAN)
+        return;
+    if (f->slots && 2 * f->n < f->nslots) {
+        f->n--;                         /* index it as one not yet bound */
+        frame_index(f, f->n);
+        f->n++;
+        return;
+    }
+    /* a new table, four times the bindings: the old one may be a copy's */
+    int nslots = 64;
+    while (nslots < 4 * f->n)
+        nslots *= 2;
+    size_t bytes = (size_t)nslots * sizeof *f->slots;
+    f->slots = global ? arena_alloc(ev->arena, bytes) : stack_alloc(ev->frames, bytes);
+    f->nslots = nslots;
+    int n = f->n;
+    for (f->n = 0; f->n < n; f->n++)
+        frame_index(f, f->n);
 }
 
 /* ---- errors ---------------------------------------------------------------- */
@@ -298,6 +379,21 @@ static void check_shape(const Shape *sh)
     (void)sh;
 }
 
+/* A shape's depth is one more than its deepest kid's: how deep applying
+ * it will recurse.  Checked where the shape is made, so that a loop
+ * building a union of a million shapes stops at the shape past the limit,
+ * not after building them all. */
+static void set_depth(Eval *ev, Shape *sh)
+{
+    int d = 0;
+    for (int i = 0; i < sh->nkids; i++)
+        if (sh->kids[i]->depth > d)
+            d = sh->kids[i]->depth;
+    sh->depth = d + 1;
+    if (sh->depth > LIMIT(depth))
+        eval_error(ev, sh->loc, "shapes nested deeper than %.0f" LIMIT_HINT("depth"), LIMIT(depth));
+}
+
 static float kids_lipschitz(const Shape *sh)
 {
     float L = 1;
@@ -440,6 +536,7 @@ static Value make_literal(Eval *ev, const Expr *e)
     sh->field = FIELD_UNKNOWN;
     sh->lipschitz = kids_lipschitz(sh);
     check_shape(sh);
+    set_depth(ev, sh);
     Value v = {0};
     v.type = T_SHAPE;
     v.shape = sh;
@@ -490,8 +587,9 @@ static Value apply_shape(Eval *ev, const Shape *sh, const TNode q[3], SrcLoc at)
         v.mat = m;
         return v;
     }
-    if (++ev->depth > MAX_DEPTH) {
-        eval_error(ev, in_user_code(at) ? at : sh->loc, "shapes nested deeper than %d", MAX_DEPTH);
+    if (++ev->depth > LIMIT(depth)) {
+        eval_error(ev, in_user_code(at) ? at : sh->loc,
+                   "shapes nested deeper than %.0f" LIMIT_HINT("depth"), LIMIT(depth));
         ev->depth--;
         return vscalar(T_FLOAT, ev->zero);
     }
@@ -500,7 +598,13 @@ static Value apply_shape(Eval *ev, const Shape *sh, const TNode q[3], SrcLoc at)
     f.shape = sh;
     f.fn = sh->fn;
     memcpy(f.point, q, sizeof f.point);
+    size_t mark = stack_mark(ev->frames);
+    SrcLoc saved_user = ev->user_loc;
+    if (in_user_code(sh->loc))
+        ev->user_loc = sh->loc;     /* errors in a stdlib body: at the user's shape */
     Value r = run_body(ev, &f, sh->lit->u.sdf.body);
+    ev->user_loc = saved_user;
+    stack_release(ev->frames, mark);
     if (r.type == T_VOID)
         r = vscalar(T_FLOAT, ev->zero);
     ev->depth--;
@@ -511,16 +615,21 @@ static Value apply_shape(Eval *ev, const Shape *sh, const TNode q[3], SrcLoc at)
 
 static Value call_fn(Eval *ev, const FnDecl *fn, Value *args, SrcLoc at)
 {
-    if (++ev->depth > MAX_DEPTH) {
-        eval_error(ev, at, "calls nested deeper than %d", MAX_DEPTH);
+    if (ev->failed)
+        return vscalar(T_FLOAT, ev->zero);   /* unwinding: a budget ran out */
+    ev->work++;
+    if (++ev->depth > LIMIT(depth)) {
+        eval_error(ev, at, "calls nested deeper than %.0f" LIMIT_HINT("depth"), LIMIT(depth));
         ev->depth--;
         return vscalar(T_FLOAT, ev->zero);
     }
     Frame f = {0};
     f.fn = fn;
+    size_t mark = stack_mark(ev->frames);
     for (int i = 0; i < fn->nparams; i++)
         bind(ev, &f, fn->params[i].sym, convert(args[i], fn->params[i].type));
     Value r = run_body(ev, &f, fn->body);
+    stack_release(ev->frames, mark);
     ev->depth--;
     return r;
 }
@@ -642,6 +751,7 @@ static Value annotate(Eval *ev, const Expr *call, Builtin b, Value s, float L)
         break;
     }
     check_shape(sh);
+    set_depth(ev, sh);
     return shape_value(sh);
 }
 
@@ -952,6 +1062,7 @@ static Value eval_material_record(Eval *ev, const Expr *call, Value s, Value rec
         if ((sh->mat_set & (1u << c)) && sh->mat.v[c] > 0)
             ev->s->has_emission = true;
     check_shape(sh);
+    set_depth(ev, sh);
     return shape_value(sh);
 }
 
@@ -1221,7 +1332,8 @@ static int swizzle_index(char ch)
 static Value eval_call(Eval *ev, const Expr *e)
 {
     int n = e->u.call.nargs;
-    Value *args = arena_alloc(ev->arena, sizeof(Value) * (size_t)(n + 1));
+    size_t mark = stack_mark(ev->frames);   /* the arguments die with the call */
+    Value *args = stack_alloc(ev->frames, sizeof(Value) * (size_t)(n + 1));
     SrcLoc saved_user = ev->user_loc;
     if (in_user_code(e->loc))
         ev->user_loc = e->loc;
@@ -1262,6 +1374,7 @@ static Value eval_call(Eval *ev, const Expr *e)
         else
             eval_error(ev, e->loc, "only a shape can be applied to a point");
     }
+    stack_release(ev->frames, mark);
     ev->user_loc = saved_user;
     return r;
 }
@@ -1371,8 +1484,15 @@ static Value eval_expr_raw(Eval *ev, const Expr *e)
 
 static Value eval_expr(Eval *ev, const Expr *e)
 {
-    if (tb_node_count(ev->tb) > MAX_NODES) {
-        eval_error(ev, e->loc, "scene too large: more than %d operations after inlining", MAX_NODES);
+    if (!ev->failed && ++ev->work > LIMIT(work)) {
+        eval_error(ev, e->loc,
+                   "the scene takes more than %.0f steps to evaluate" LIMIT_HINT("work"),
+                   LIMIT(work));
+        ev->failed = true;
+    } else if (tb_node_count(ev->tb) > LIMIT(nodes)) {
+        eval_error(ev, e->loc,
+                   "scene too large: more than %.0f operations after inlining" LIMIT_HINT("nodes"),
+                   LIMIT(nodes));
         ev->failed = true;
     }
     Value v = eval_expr_raw(ev, e);
@@ -1444,19 +1564,31 @@ static void exec_for(Eval *ev, const Stmt *st, TNode live)
         eval_error(ev, st->loc, "loop bounds must be integers, found %g..%g", a, b);
         return;
     }
+    /* The counter is an integer; its values are tape constants, floats,
+     * which hold every integer up to 2^24 and not all of them past it. */
+    const float exact = 16777216.0f;
+    if (a < b && (a < -exact || (double)b - 1 > exact)) {
+        eval_error(ev, st->loc,
+                   "loop counters must stay within -16777216..16777216 (2^24, where every "
+                   "integer is exact in a float), found %.0f..%.0f",
+                   a, b);
+        return;
+    }
+    long long first = (long long)a, end = a < b ? (long long)b : first;
     TNode saved_live = ev->live, saved_brk = ev->broken, saved_cont = ev->continued;
     ev->live = live;
     ev->broken = ev->zero;
-    for (float i = a; i < b && !ev->failed; i++) {
-        if (++ev->iterations > MAX_ITERATIONS) {
-            eval_error(ev, st->loc, "loops unroll to more than %d iterations", MAX_ITERATIONS);
+    for (long long i = first; i < end && !ev->failed; i++) {
+        if (++ev->iterations > LIMIT(iterations)) {
+            eval_error(ev, st->loc, "loops unroll to more than %.0f iterations" LIMIT_HINT("iterations"),
+                       LIMIT(iterations));
             break;
         }
         ev->continued = ev->zero;
         if (is_dead(ev, cur_live(ev)))
             break;
         Frame *f = ev->frame;
-        bind(ev, f, st->u.for_.sym, vscalar(T_INT, k(ev, i)));
+        bind(ev, f, st->u.for_.sym, vscalar(T_INT, k(ev, (float)i)));
         exec_stmt(ev, st->u.for_.body);
     }
     ev->live = saved_live;
@@ -1568,6 +1700,13 @@ static void eval_init(Eval *ev, Scene *s, DiagCtx *diag)
     ev->zero = tb_const(s->tb, 0);
     ev->live = ev->one;
     ev->returned = ev->broken = ev->continued = ev->zero;
+    ev->frames = stack_new();
+}
+
+static void eval_finish(Eval *ev)
+{
+    stack_free(ev->frames);
+    ev->frames = NULL;
 }
 
 /* The globals live in the scene so that the REPL can evaluate more. */
@@ -2081,6 +2220,7 @@ Scene *scene_build(Program *prog, DiagCtx *diag, bool scene_required)
     }
     if (!ev.failed && s->root)
         lower_root(&ev, scene_item->loc);
+    eval_finish(&ev);
     if (ev.failed || diag_error_count(diag) > 0)
         return NULL;
     SceneState *st = arena_alloc(s->arena, sizeof *st);
@@ -2096,6 +2236,7 @@ Tape *scene_shape_tape(Scene *s, Shape *sh)
     eval_init(&ev, s, diag);
     ev.globals = s->state->globals;
     const Tape *t = shape_tape(&ev, sh, sh->loc);   /* NULL when too big: no tape to probe */
+    eval_finish(&ev);
     diag_free(diag);
     return (Tape *)t;
 }
@@ -2106,6 +2247,7 @@ bool scene_eval_expr(Scene *s, DiagCtx *diag, const Expr *e, Value *out)
     eval_init(&ev, s, diag);
     ev.globals = s->state->globals;
     *out = eval_expr(&ev, e);
+    eval_finish(&ev);
     s->state->globals = ev.globals;
     return !ev.failed;
 }
@@ -2116,6 +2258,7 @@ bool scene_define(Scene *s, DiagCtx *diag, Item *let_item)
     eval_init(&ev, s, diag);
     ev.globals = s->state->globals;
     eval_global_let(&ev, let_item);
+    eval_finish(&ev);
     if (!ev.failed)
         s->state->globals = ev.globals;
     return !ev.failed;

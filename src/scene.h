@@ -63,6 +63,7 @@ struct Shape {
     SrcLoc loc;                          /* the call in the user's own source that made it */
     Shape **kids;                        /* the shapes it captured (or wraps) */
     int nkids;
+    int depth;                           /* 1 + the deepest kid's (limit.h depth) */
     FieldKind field;
     float lipschitz;                     /* L >= 1 for all but FIELD_EXACT/BOUND at 1 */
     Material mat;                        /* SHAPE_MATERIAL: the values */

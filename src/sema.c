@@ -27,6 +27,8 @@
  */
 #include "sema.h"
 
+#include "limit.h"
+
 #include "stdlib_files.h"
 
 #include <errno.h>
@@ -35,6 +37,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 /* ---- dependency masks -------------------------------------------------- */
 
@@ -124,6 +127,7 @@ struct Scope {
     Module *repl;
     bool repl_mode;
     bool parse_failed;
+    const char *sandbox;        /* --sandbox: the scene's folder, resolved; NULL: imports trusted */
     Item *scene_item, *camera_item, *render_item;
     int capglobals, capmodules;
 };
@@ -1842,6 +1846,7 @@ static Sym *register_item(Checker *C, Module *m, Item *it, bool replace)
     f->info = arena_alloc(C->arena, sizeof(FnInfo));
     f->info->sym = f;
     f->info->decl = d;
+    d->sym = &f->s;
     /* append, so that overloads keep their source order */
     Sym **tail = &b->fns[lv];
     while (*tail)
@@ -2017,25 +2022,38 @@ static const char *nearest_module(const char *name)
     return diag_nearest(name, cands, k);
 }
 
-/* Where the last read_stream found a NUL byte (-1: none). */
-static long read_nul_at = -1;
-
-/* Reads a whole stream into the arena; NULL with errno set on failure. */
-static char *read_stream(Arena *a, FILE *f)
+/* Reads a stream into the arena, up to its first NUL byte (the lexer
+ * would stop there anyway, and /dev/zero never ends) and at most the
+ * input limit (limit.h): *nul_at is where a NUL stood (-1: none).  NULL
+ * with errno set on failure, EFBIG past the limit. */
+static char *read_stream(Arena *a, FILE *f, long *nul_at)
 {
+    size_t max = (size_t)(limits()->input_mb * 1024 * 1024);
     size_t len = 0, cap = 4096;
     char *buf = mem_alloc(cap);
+    *nul_at = -1;
     for (;;) {
         if (len + 1 >= cap) {
             cap *= 2;
             buf = mem_realloc(buf, cap);
         }
         size_t got = fread(buf + len, 1, cap - len - 1, f);
+        char *nul = memchr(buf + len, 0, got);
         len += got;
+        if (nul) {
+            len = (size_t)(nul - buf);
+            *nul_at = (long)len;
+            break;
+        }
+        if (len > max) {
+            mem_free(buf);
+            errno = EFBIG;
+            return NULL;
+        }
         if (got == 0)
             break;
     }
-    if (ferror(f)) {
+    if (*nul_at < 0 && ferror(f)) {
         int err = errno ? errno : EIO;
         mem_free(buf);
         errno = err;
@@ -2043,18 +2061,26 @@ static char *read_stream(Arena *a, FILE *f)
     }
     char *text = arena_strndup(a, buf, len);
     mem_free(buf);
-    read_nul_at = memchr(text, 0, len) ? (long)strlen(text) : -1;
     return text;
 }
 
-/* A NUL byte inside a file would silently end it (the lexer stops at the
- * first NUL): report it where it stands. */
-static void check_nul(DiagCtx *diag, const char *display, const char *text)
+/* Why a read failed, for "cannot read 'X': ..." */
+static const char *read_error(Arena *a, int err)
 {
-    if (read_nul_at < 0)
+    if (err == EFBIG)
+        return arena_printf(a, "larger than %g MB (the limit; --limit-input MB raises it)",
+                            limits()->input_mb);
+    return strerror(err ? err : EIO);
+}
+
+/* A NUL byte inside a file would silently end it: report it where it
+ * stands (text ends there). */
+static void check_nul(DiagCtx *diag, const char *display, const char *text, long nul_at)
+{
+    if (nul_at < 0)
         return;
     SrcLoc at = {display, 1, 1};
-    for (long i = 0; i < read_nul_at; i++) {
+    for (long i = 0; i < nul_at; i++) {
         if (text[i] == '\n') {
             at.line++;
             at.col = 1;
@@ -2063,16 +2089,15 @@ static void check_nul(DiagCtx *diag, const char *display, const char *text)
         }
     }
     diag_error(diag, at, "unexpected character '\\x00' (a NUL byte: is this a text file?)");
-    read_nul_at = -1;
 }
 
-static char *read_file(Arena *a, const char *path)
+static char *read_file(Arena *a, const char *path, long *nul_at)
 {
     FILE *f = fopen(path, "rb");
     if (!f)
         return NULL;
     errno = 0;
-    char *text = read_stream(a, f);
+    char *text = read_stream(a, f, nul_at);
     int err = errno;
     fclose(f);
     errno = err;
@@ -2107,6 +2132,31 @@ static Module *find_loaded(Checker *C, const char *key)
 static Module *load_text(Checker *C, const char *display, const char *key, const char *text,
                          bool is_std);
 
+/* An import reads only a regular file (a FIFO would block, a device
+ * never end) and, under --sandbox, only one inside the scene's folder
+ * once every symlink is resolved.  A refused file is never read, so no
+ * line of it can be quoted. */
+static bool import_allowed(Checker *C, SrcLoc loc, const char *name, const char *real)
+{
+    struct stat st;
+    if (stat(real, &st) != 0 || !S_ISREG(st.st_mode)) {
+        diag_error(C->diag, loc, "cannot import '%s': not a regular file", name);
+        return false;
+    }
+    if (!C->sandbox)
+        return true;
+    size_t n = strlen(C->sandbox);
+    bool inside = strncmp(real, C->sandbox, n) == 0 &&
+                  (real[n] == '/' || (n > 0 && C->sandbox[n - 1] == '/'));
+    if (!inside) {
+        diag_error(C->diag, loc,
+                   "cannot import '%s': --sandbox allows only the stdlib and files in %s", name,
+                   C->sandbox);
+        return false;
+    }
+    return true;
+}
+
 static Module *resolve_import(Checker *C, Module *m, Item *it)
 {
     const char *s = it->u.import.path ? it->u.import.path : "";
@@ -2140,6 +2190,8 @@ static Module *resolve_import(Checker *C, Module *m, Item *it)
         }
         key = arena_strdup(C->arena, real);
         free(real);
+        if (!import_allowed(C, loc, s, key))
+            return NULL;
     }
     for (int i = 0; i < C->nstack; i++)
         if (strcmp(C->stack[i].key, key) == 0) {
@@ -2160,12 +2212,13 @@ static Module *resolve_import(Checker *C, Module *m, Item *it)
     if (done)
         return done;
     if (!text) {
-        text = read_file(C->arena, display);
+        long nul_at;
+        text = read_file(C->arena, display, &nul_at);
         if (!text) {
-            diag_error(C->diag, loc, "cannot read '%s': %s", display, strerror(errno));
+            diag_error(C->diag, loc, "cannot read '%s': %s", display, read_error(C->arena, errno));
             return NULL;
         }
-        check_nul(C->diag, display, text);
+        check_nul(C->diag, display, text, nul_at);
     }
     return load_text(C, display, key, text, is_std);
 }
@@ -2239,13 +2292,8 @@ static void check_modules(Checker *C, int from)
                 }
                 break;
             case I_FN:
-                for (int k = 0; k < P->nglobals; k++) {
-                    Sym *f = (Sym *)P->globals[k];
-                    if (f->s.kind == SYM_FN && f->s.fn == it->u.fn) {
-                        ensure_fn(C, f->info);
-                        break;
-                    }
-                }
+                if (it->u.fn->sym)
+                    ensure_fn(C, ((Sym *)it->u.fn->sym)->info);
                 break;
             case I_CAMERA:
             case I_LIGHT:
@@ -2295,19 +2343,26 @@ static Program *load_main(Arena *arena, DiagCtx *diag, const char *path, const c
     const char *display = is_stdin ? "<stdin>" : arena_strdup(arena, path);
     if (!text) {
         errno = 0;
-        text = is_stdin ? read_stream(arena, stdin) : read_file(arena, path);
+        long nul_at;
+        text = is_stdin ? read_stream(arena, stdin, &nul_at) : read_file(arena, path, &nul_at);
         if (!text) {
             SrcLoc none = {NULL, 0, 0};
             diag_error(diag, none, "cannot read '%s': %s", is_stdin ? "<stdin>" : path,
-                       strerror(errno ? errno : EIO));
+                       read_error(arena, errno));
             if (io_error)
                 *io_error = true;
             return NULL;
         }
-        check_nul(diag, display, text);
+        check_nul(diag, display, text, nul_at);
     }
     Checker *C = new_checker(arena, diag);
     Program *P = C->prog;
+    if (limits()->sandbox) {
+        const char *dir = is_stdin ? "." : folder_of(arena, display);
+        char *real = realpath(dir, NULL);
+        C->sandbox = real ? arena_strdup(arena, real) : arena_strdup(arena, "/nonexistent/");
+        free(real);
+    }
     load_prelude(C);
     const char *key = display;
     if (!is_stdin) {
