@@ -71,21 +71,29 @@ static void add(DiagCtx *d, DiagLevel level, SrcLoc loc, const char *fmt, va_lis
         return;
     if (level != DIAG_ERROR && d->errors > d->limit)
         return;
+    char small[DIAG_MSG_MAX + 1];
     va_list ap2;
     va_copy(ap2, ap);
-    int len = vsnprintf(NULL, 0, fmt, ap2);
+    int len = vsnprintf(small, sizeof small, fmt, ap2);
     va_end(ap2);
-    char *msg = mem_alloc((size_t)len + 1);
-    vsnprintf(msg, (size_t)len + 1, fmt, ap);
-    if (len > DIAG_MSG_MAX) {
+    if (len < 0)
+        len = 0;
+    char *msg;
+    if (len <= DIAG_MSG_MAX) {
+        msg = mem_strdup(small);
+    } else {
         /* a message quoting a huge name (a 50 MB import path) keeps its
          * head and its tail */
-        int head = DIAG_MSG_MAX / 2, tail = DIAG_MSG_MAX / 4;
-        char *cut = mem_alloc((size_t)(head + tail) + 64);
-        snprintf(cut, (size_t)(head + tail) + 64, "%.*s[... %d bytes cut ...]%s", head, msg,
-                 len - head - tail, msg + len - tail);
-        mem_free(msg);
-        msg = cut;
+        char *full = mem_alloc((size_t)len + 1);
+        vsnprintf(full, (size_t)len + 1, fmt, ap);
+        size_t head = DIAG_MSG_MAX / 2, tail = DIAG_MSG_MAX / 4;
+        char mid[64];
+        int nmid = snprintf(mid, sizeof mid, "[... %zu bytes cut ...]", (size_t)len - head - tail);
+        msg = mem_alloc(head + (size_t)nmid + tail + 1);
+        memcpy(msg, full, head);
+        memcpy(msg + head, mid, (size_t)nmid);
+        memcpy(msg + head + (size_t)nmid, full + len - tail, tail + 1);
+        mem_free(full);
     }
     if (d->n == d->cap) {
         d->cap = d->cap ? d->cap * 2 : 16;
