@@ -653,53 +653,17 @@ static void grid_box(const Scene *s, float lo[3], float hi[3])
 }
 
 /* The pixel's ray by the camera model of docs/rendering.md (pixel centre i+½, j+½). */
-static void pixel_ray(const Camera *cam, int w, int h, double px, double py,
-                      float dir[3])
-{
-    float f[3], up[3], r[3], u[3];
-    for (int a = 0; a < 3; a++) {
-        f[a] = cam->at[a] - cam->from[a];
-        up[a] = cam->up[a];
-    }
-    if (!(vlen(up) > 0.0f)) {
-        up[0] = 0.0f; up[1] = 1.0f; up[2] = 0.0f;
-    }
-    float lf = vlen(f);
-    for (int a = 0; a < 3; a++)
-        f[a] = lf > 0.0f ? f[a] / lf : (a == 2 ? -1.0f : 0.0f);
-    r[0] = f[1] * up[2] - f[2] * up[1];
-    r[1] = f[2] * up[0] - f[0] * up[2];
-    r[2] = f[0] * up[1] - f[1] * up[0];
-    float lr = vlen(r);
-    if (!(lr > 1e-6f)) {
-        r[0] = 1.0f; r[1] = 0.0f; r[2] = 0.0f; lr = 1.0f;
-    }
-    for (int a = 0; a < 3; a++)
-        r[a] /= lr;
-    u[0] = r[1] * f[2] - r[2] * f[1];
-    u[1] = r[2] * f[0] - r[0] * f[2];
-    u[2] = r[0] * f[1] - r[1] * f[0];
-    double t = tan(cam->fov * M_PI / 360.0);
-    double x = (2.0 * px / w - 1.0) * ((double)w / h) * t;
-    double y = (1.0 - 2.0 * py / h) * t;
-    float d[3];
-    for (int a = 0; a < 3; a++)
-        d[a] = (float)(f[a] + x * r[a] + y * u[a]);
-    float ld = vlen(d);
-    for (int a = 0; a < 3; a++)
-        dir[a] = d[a] / ld;
-}
-
 /* Points within a pixel's footprint of the surface: the camera's rays over
  * the image, marched on the CPU; each hit jittered by ±one footprint per
  * axis, as many times as needed to reach `want`.  Returns the hits found. */
 static int surface_points(const Scene *s, int want, Rng *rng, PointSet *ps)
 {
     const RenderSettings *rs = &s->render;
-    int w = rs->width > 0 ? rs->width : 640, h = rs->height > 0 ? rs->height : 480;
+    int w = rs->width > 0 ? rs->width : render_default.width;
+    int h = rs->height > 0 ? rs->height : render_default.height;
     MarchParams mp = march_params(s, rs);
     TapeScratch *scratch = tape_scratch_new(s->dist);
-    double pixel_angle = 2.0 * tan(s->camera.fov * M_PI / 360.0) / h;
+    double pixel_angle = 2.0 * camera_tan_half_fov(&s->camera) / h;
     int side = (int)ceil(sqrt((double)want));
     float *hits = mem_alloc((size_t)side * (size_t)side * 4 * sizeof(float));
     int nhits = 0;
@@ -707,8 +671,8 @@ static int surface_points(const Scene *s, int want, Rng *rng, PointSet *ps)
         for (int i = 0; i < side; i++) {
             double px = ((double)i + rng_unit(rng)) * w / side;
             double py = ((double)j + rng_unit(rng)) * h / side;
-            float dir[3];
-            pixel_ray(&s->camera, w, h, px, py, dir);
+            float origin[3], dir[3];
+            camera_ray(&s->camera, w, h, (float)px, (float)py, origin, dir);
             MarchResult m = march_ray(s->dist, scratch, &mp, s->camera.from, dir,
                                       rs->normals, NULL, 0);
             if (m.outcome != MARCH_HIT)

@@ -58,71 +58,38 @@ typedef struct Params {
     int max_steps;
 } Params;
 
-static Params params(const Scene *s, const RenderSettings *rs)
+static Params params(const Scene *s, const RenderSettings *given)
 {
+    RenderSettings rs = settings_resolved(given);
     Params p;
-    double fov = s->camera.fov > 0 && s->camera.fov < 180 ? s->camera.fov : 45.0;
-    p.tan_half = (float)tan(fov * 3.14159265358979323846 / 360.0);
-    p.eps = rs->eps > 0 ? rs->eps : 0.5f;
-    p.eps_floor = rs->eps_floor > 0 ? rs->eps_floor : 1e-5f;
-    p.relax = rs->relax >= 1 && rs->relax < 2 ? rs->relax : 1.0f;
-    p.max_dist = rs->max_dist > 0 ? rs->max_dist : 100.0f;
+    p.tan_half = (float)camera_tan_half_fov(&s->camera);
+    p.eps = rs.eps;
+    p.eps_floor = rs.eps_floor;
+    p.relax = rs.relax;
+    p.max_dist = rs.max_dist;
     p.lipschitz = s->lipschitz >= 1 ? s->lipschitz : 1.0f;
-    p.max_steps = rs->max_steps > 0 ? rs->max_steps : 256;
-    MarchParams mp = march_params(s, rs);
+    p.max_steps = rs.max_steps;
+    MarchParams mp = march_params(s, &rs);
     p.refine = mp.eps_refine > 0 ? mp.eps_refine / mp.footprint : 0.0f;
     return p;
 }
 
-/* render.c's camera_basis, done here in double. */
-static void camera_basis(const Camera *cam, float fw[3], float rt[3], float up[3])
+/* The camera basis of settings.h, printed as float constants. */
+static void camera_basis_f(const Camera *cam, float fw[3], float rt[3], float up[3])
 {
-    double f[3], u[3] = {cam->up[0], cam->up[1], cam->up[2]}, r[3], v[3];
-    for (int i = 0; i < 3; i++)
-        f[i] = (double)cam->at[i] - (double)cam->from[i];
-    double l = sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]);
-    if (l > 0 && isfinite(l)) {
-        for (int i = 0; i < 3; i++)
-            f[i] /= l;
-    } else {
-        f[0] = 0, f[1] = 0, f[2] = -1;
-    }
-    l = sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
-    if (l > 0 && isfinite(l)) {
-        for (int i = 0; i < 3; i++)
-            u[i] /= l;
-    } else {
-        u[0] = 0, u[1] = 1, u[2] = 0;
-    }
-    r[0] = f[1] * u[2] - f[2] * u[1];
-    r[1] = f[2] * u[0] - f[0] * u[2];
-    r[2] = f[0] * u[1] - f[1] * u[0];
-    l = sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
-    if (!(l > 0) || !isfinite(l)) {
-        double alt[3] = {0, 0, fabs(f[2]) < 0.9 ? -1 : 0};
-        if (alt[2] == 0)
-            alt[0] = 1;
-        r[0] = f[1] * alt[2] - f[2] * alt[1];
-        r[1] = f[2] * alt[0] - f[0] * alt[2];
-        r[2] = f[0] * alt[1] - f[1] * alt[0];
-        l = sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
-    }
-    for (int i = 0; i < 3; i++)
-        r[i] = l > 0 ? r[i] / l : r[i];
-    v[0] = r[1] * f[2] - r[2] * f[1];
-    v[1] = r[2] * f[0] - r[0] * f[2];
-    v[2] = r[0] * f[1] - r[1] * f[0];
+    double f[3], r[3], u[3];
+    camera_basis(cam, f, r, u);
     for (int i = 0; i < 3; i++) {
         fw[i] = (float)f[i];
         rt[i] = (float)r[i];
-        up[i] = (float)v[i];
+        up[i] = (float)u[i];
     }
 }
 
 static void write_constants(GlslBuf *b, const Scene *s, const RenderSettings *rs, const Params *p)
 {
     float fw[3], rt[3], up[3];
-    camera_basis(&s->camera, fw, rt, up);
+    camera_basis_f(&s->camera, fw, rt, up);
     gbuf_puts(b, "\n// ---- camera, marcher and shading: src/render.c's model ----\n");
     gbuf_puts(b, "const vec3 sdfc_CAM_FROM = "); vec3_lit(b, s->camera.from); gbuf_puts(b, ";\n");
     gbuf_printf(b, "const bool sdfc_CAM_INSIDE = %s;   // the camera starts inside a solid\n",
@@ -451,7 +418,7 @@ static void write_shadow(GlslBuf *b, const Scene *s, const char *dist)
 
 static void write_ao(GlslBuf *b, const RenderSettings *rs, const char *dist)
 {
-    float radius = rs->ao_radius > 0 ? rs->ao_radius : 0.5f;
+    float radius = settings_resolved(rs).ao_radius;
     gbuf_printf(b, "// ambient occlusion: how far the field at p + n h falls short of h, weights 1/s\n"
                    "float sdfc_ao(vec3 p, vec3 n) {\n"
                    "    float occ = 0.0;\n"

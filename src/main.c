@@ -108,14 +108,21 @@ static const char usage_text[] =
     "      --aov LIST           also write depth, normal, steps, stuck, error (against the\n"
     "                           reference): named channels of an .exr, or one AOV as a\n"
     "                           heatmap (normal: a normal map) in an 8-bit image\n"
-    "accuracy knobs:\n"
-    "      --eps E              near a surface when d < E x pixel footprint at t (default 0.5)\n"
-    "      --refine PX|off      silhouettes: a ray that comes within eps is refined until it\n"
-    "                           meets the surface to within PX pixels (default 0.01);\n"
-    "                           off: within eps is a hit\n"
-    "      --max-steps N        march step limit per ray (default 256, 64 more while refining)\n"
-    "      --relax R            over-relaxation factor in [1, 2) (default 1)\n"
-    "      --max-dist D         far limit along a ray (default 100)\n"
+    "accuracy knobs:\n";
+
+/* The knob options, each with the render field it overrides, whose range
+ * and default (settings.h) the parser and these lines use. */
+static const struct { const char *opt, *field, *before, *after; } knob_lines[] = {
+    {"--eps E", "eps", "near a surface when d < E x pixel footprint at t", ""},
+    {"--refine PX|off", "refine", "silhouettes: a ray that comes within eps is refined until it\n"
+     "                           meets the surface to within PX pixels", ";\n"
+     "                           off (or 0): within eps is a hit"},
+    {"--max-steps N", "max_steps", "march step limit per ray", ", 64 more while refining"},
+    {"--relax R", "relax", "over-relaxation factor in [1, 2)", ""},
+    {"--max-dist D", "max_dist", "far limit along a ray", ""},
+};
+
+static const char usage_knobs_tail[] =
     "      --normals M          central | tetra | dual | forward (default central)\n"
     "      --double             march and evaluate in double precision (automatic for a\n"
     "                           scene so far from the origin that float runs out)\n"
@@ -127,10 +134,19 @@ static const char usage_tail[] =
     "exit status: 0 success, 1 scene errors or a limit reached, 2 bad command line,\n"
     "3 input/output failure\n";
 
-/* The usage text, with the --limit-NAME lines made from their table. */
+/* The usage text, with the knobs' defaults and the --limit-NAME lines
+ * made from their tables. */
 static void print_usage(FILE *out)
 {
     fputs(usage_text, out);
+    for (size_t i = 0; i < sizeof knob_lines / sizeof knob_lines[0]; i++) {
+        const SettingDef *d = setting_find(BLOCK_RENDER, knob_lines[i].field);
+        RenderSettings def = render_default;
+        double v = d->type == T_INT ? *setting_int(d, &def) : *setting_float(d, &def);
+        fprintf(out, "      %-20s %s (default %g%s)\n", knob_lines[i].opt, knob_lines[i].before, v,
+                knob_lines[i].after);
+    }
+    fputs(usage_knobs_tail, out);
     for (int i = 0; i < limit_noptions; i++) {
         const LimitOption *lo = &limit_options[i];
         char opt[64];
@@ -162,17 +178,21 @@ static int parse_int(const char *opt, const char *s, int lo, int hi)
     return (int)v;
 }
 
-static float parse_float(const char *opt, const char *s, float lo, float hi)
+/* The value of a command-line option that overrides a render field, in
+ * that field's range (settings.h). */
+static double parse_setting(const char *opt, const char *v)
 {
+    const SettingDef *d = setting_for_option(opt);
     char *end;
     errno = 0;
-    float v = strtof(s, &end);
-    if (errno || *end || end == s || !isfinite(v) || v < lo || v > hi) {
-        fprintf(stderr, "sdfc: %s needs a number from %g to %g, found '%s'\nTry 'sdfc --help'.\n",
-                opt, lo, hi, s);
+    double x = strtod(v, &end);
+    if (errno || *end || end == v || !isfinite(x) || !setting_accepts(d, x)) {
+        char what[96];
+        setting_range_text(d, what, sizeof what);
+        fprintf(stderr, "sdfc: %s must be %s, found '%s'\nTry 'sdfc --help'.\n", opt, what, v);
         exit(EXIT_USAGE);
     }
-    return v;
+    return x;
 }
 
 static void parse_point(const char *s, float p[3])
@@ -326,9 +346,9 @@ static Options parse_args(int argc, char **argv)
         } else if (is_option(a, "--plot")) {
             o.plot_dir = option_value(argc, argv, &i, "--plot");
         } else if (!strcmp(a, "-W") || is_option(a, "--width")) {
-            o.width = parse_int("--width", option_value(argc, argv, &i, a[1] == 'W' ? "-W" : "--width"), 1, 16384);
+            o.width = (int)parse_setting("--width", option_value(argc, argv, &i, a[1] == 'W' ? "-W" : "--width"));
         } else if (!strcmp(a, "-H") || is_option(a, "--height")) {
-            o.height = parse_int("--height", option_value(argc, argv, &i, a[1] == 'H' ? "-H" : "--height"), 1, 16384);
+            o.height = (int)parse_setting("--height", option_value(argc, argv, &i, a[1] == 'H' ? "-H" : "--height"));
         } else if (is_option(a, "--size")) {
             const char *v = option_value(argc, argv, &i, "--size");
             int w, h;
@@ -344,16 +364,18 @@ static Options parse_args(int argc, char **argv)
         } else if (!strcmp(a, "--quiet") || !strcmp(a, "-q")) {
             o.quiet = true;
         } else if (is_option(a, "--eps")) {
-            o.eps = parse_float("--eps", option_value(argc, argv, &i, "--eps"), 1e-6f, 1e3f);
+            o.eps = (float)parse_setting("--eps", option_value(argc, argv, &i, "--eps"));
         } else if (is_option(a, "--refine")) {
             const char *v = option_value(argc, argv, &i, "--refine");
-            o.refine = !strcmp(v, "off") ? -1.0f : parse_float("--refine", v, 1e-6f, 1e3f);
+            o.refine = !strcmp(v, "off") ? -1.0f : (float)parse_setting("--refine", v);
+            if (o.refine == 0)
+                o.refine = -1.0f;       /* 0: off, as in a render block */
         } else if (is_option(a, "--max-steps")) {
-            o.max_steps = parse_int("--max-steps", option_value(argc, argv, &i, "--max-steps"), 1, 1000000);
+            o.max_steps = (int)parse_setting("--max-steps", option_value(argc, argv, &i, "--max-steps"));
         } else if (is_option(a, "--relax")) {
-            o.relax = parse_float("--relax", option_value(argc, argv, &i, "--relax"), 1, 1.99f);
+            o.relax = (float)parse_setting("--relax", option_value(argc, argv, &i, "--relax"));
         } else if (is_option(a, "--max-dist")) {
-            o.max_dist = parse_float("--max-dist", option_value(argc, argv, &i, "--max-dist"), 1e-3f, 1e6f);
+            o.max_dist = (float)parse_setting("--max-dist", option_value(argc, argv, &i, "--max-dist"));
         } else if (is_option(a, "--normals")) {
             const char *v = option_value(argc, argv, &i, "--normals");
             if (!strcmp(v, "central")) o.normals = NORMALS_CENTRAL;

@@ -57,13 +57,6 @@ enum { EV_PRIMARY, EV_NORMAL, EV_SHADOW, EV_AO, EV_REFLECT, EV_MATERIAL, EV_COUN
 
 static float dot3(const float a[3], const float b[3]) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
-static void cross3(const double a[3], const double b[3], double out[3])
-{
-    out[0] = a[1] * b[2] - a[2] * b[1];
-    out[1] = a[2] * b[0] - a[0] * b[2];
-    out[2] = a[0] * b[1] - a[1] * b[0];
-}
-
 static bool normalize3d(double v[3])
 {
     double l = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
@@ -94,33 +87,10 @@ static float clampf(float v, float lo, float hi) { return v < lo ? lo : v > hi ?
 
 /* ---- camera --------------------------------------------------------------- */
 
-/* forward, right, up of a camera; degenerate set-ups get sane substitutes
- * (from == at looks down -z; up parallel to the view picks another up). */
-static void camera_basis(const Camera *cam, double fw[3], double rt[3], double up[3])
-{
-    for (int i = 0; i < 3; i++)
-        fw[i] = (double)cam->at[i] - (double)cam->from[i];
-    if (!normalize3d(fw))
-        fw[0] = 0, fw[1] = 0, fw[2] = -1;
-    double wup[3] = { cam->up[0], cam->up[1], cam->up[2] };
-    if (!normalize3d(wup))
-        wup[0] = 0, wup[1] = 1, wup[2] = 0;
-    cross3(fw, wup, rt);
-    if (!normalize3d(rt)) {
-        double alt[3] = { 0, 0, fabs(fw[2]) < 0.9 ? -1 : 0 };
-        if (alt[2] == 0)
-            alt[0] = 1;
-        cross3(fw, alt, rt);
-        normalize3d(rt);
-    }
-    cross3(rt, fw, up);
-}
-
 void camera_view(const Camera *cam, int width, int height, CameraView *v)
 {
     camera_basis(cam, v->fw, v->rt, v->up);
-    double fov = cam->fov > 0 && cam->fov < 180 ? cam->fov : 45.0;
-    v->tf = tan(fov * 3.14159265358979323846 / 360.0);
+    v->tf = camera_tan_half_fov(cam);
     v->w = width > 0 ? width : 1;
     v->h = height > 0 ? height : 1;
     memcpy(v->from, cam->from, sizeof v->from);
@@ -151,26 +121,25 @@ void camera_ray(const Camera *cam, int width, int height, float px, float py,
 /* Size of a pixel at unit distance along the view. */
 static float pixel_footprint(const Camera *cam, int height)
 {
-    double fov = cam->fov > 0 && cam->fov < 180 ? cam->fov : 45.0;
-    return (float)(2.0 * tan(fov * 3.14159265358979323846 / 360.0) / (height > 0 ? height : 1));
+    return (float)(2.0 * camera_tan_half_fov(cam) / (height > 0 ? height : 1));
 }
 
 float render_footprint(const Camera *cam, int height) { return pixel_footprint(cam, height); }
 
-MarchParams march_params(const Scene *s, const RenderSettings *rs)
+MarchParams march_params(const Scene *s, const RenderSettings *given)
 {
+    RenderSettings rs = settings_resolved(given);
     MarchParams mp;
-    mp.footprint = pixel_footprint(&s->camera, rs->height);
-    float eps_px = rs->eps > 0 ? rs->eps : 0.5f;
-    mp.eps = eps_px * mp.footprint;
-    /* refine < 0: off (hit at the cone threshold); 0: the default 0.05 px */
-    float refine_px = rs->refine < 0 ? eps_px : rs->refine > 0 ? rs->refine : 0.01f;
-    mp.eps_refine = refine_px < eps_px ? refine_px * mp.footprint : 0.0f;
-    mp.eps_floor = rs->eps_floor > 0 ? rs->eps_floor : 1e-5f;
-    mp.relax = rs->relax >= 1 && rs->relax < 2 ? rs->relax : 1.0f;
-    mp.max_dist = rs->max_dist > 0 ? rs->max_dist : 100.0f;
+    mp.footprint = pixel_footprint(&s->camera, rs.height);
+    mp.eps = rs.eps * mp.footprint;
+    /* refine < 0: off (hit at the cone threshold) */
+    float refine_px = rs.refine < 0 ? rs.eps : rs.refine;
+    mp.eps_refine = refine_px < rs.eps ? refine_px * mp.footprint : 0.0f;
+    mp.eps_floor = rs.eps_floor;
+    mp.relax = rs.relax;
+    mp.max_dist = rs.max_dist;
     mp.lipschitz = s->lipschitz >= 1 ? s->lipschitz : 1.0f;
-    mp.max_steps = rs->max_steps > 0 ? rs->max_steps : 256;
+    mp.max_steps = rs.max_steps;
     mp.camera_inside = false;
     return mp;
 }
@@ -1074,7 +1043,7 @@ static void shade_batch(Ctx *c, int n, const double *o, const float *d, int dept
 static void ambient_occlusion(Ctx *c, Hit *hits, int nh, float *ao)
 {
     int ns = c->rs->ao;
-    float radius = c->rs->ao_radius > 0 ? c->rs->ao_radius : 0.5f;
+    float radius = settings_resolved(c->rs).ao_radius;
     ensure_points_d(c, nh);
     float wsum = 0;
     for (int i = 0; i < nh; i++)

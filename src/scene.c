@@ -25,6 +25,7 @@
 #include <assert.h>
 #include <math.h>
 #include <stdarg.h>
+#include <stddef.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <string.h>
@@ -1028,31 +1029,28 @@ static Value eval_material_record(Eval *ev, const Expr *call, Value s, Value rec
     sh->field = s.shape ? s.shape->field : FIELD_UNKNOWN;
     sh->lipschitz = s.shape ? s.shape->lipschitz : 1;
     sh->mat = material_default;
-    static const struct { const char *name; int ch, width; } fields[] = {
-        {"color", MAT_R, 3}, {"diffuse", MAT_DIFFUSE, 1}, {"specular", MAT_SPECULAR, 1},
-        {"shininess", MAT_SHININESS, 1}, {"reflect", MAT_REFLECT, 1}, {"emission", MAT_EMIT_R, 3},
-    };
     for (int i = 0; rec.record && i < rec.record->n; i++) {
         const Field *f = &rec.record->fields[i];
-        for (size_t j = 0; j < sizeof fields / sizeof fields[0]; j++) {
-            if (strcmp(fields[j].name, f->name) != 0)
-                continue;
-            float c[4];
-            if (!value_const(ev->s, rec.record->values[i], c)) {
-                eval_error(ev, f->loc, "material field '%s' must be a constant", f->name);
+        const SettingDef *d = setting_find(BLOCK_MATERIAL, f->name);
+        if (!d)
+            continue;           /* sema reported it */
+        float c[4];
+        if (!value_const(ev->s, rec.record->values[i], c)) {
+            eval_error(ev, f->loc, "material field '%s' must be a constant", f->name);
+            return shape_value(sh);
+        }
+        int w = type_width(rec.record->values[i]->type), width = type_width(d->type);
+        int ch = (d->offset - (int)offsetof(Material, v)) / (int)sizeof(float);
+        for (int m = 0; m < width; m++) {
+            float x = c[w == 1 ? 0 : m];
+            if (!setting_accepts(d, x)) {
+                char what[96];
+                setting_range_text(d, what, sizeof what);
+                eval_error(ev, f->loc, "material %s must be %s, found %g", f->name, what, x);
                 return shape_value(sh);
             }
-            int w = type_width(rec.record->values[i]->type);
-            for (int m = 0; m < fields[j].width; m++) {
-                float x = c[w == 1 ? 0 : m];
-                if (x < 0 || (fields[j].ch == MAT_REFLECT && x > 1)) {
-                    eval_error(ev, f->loc, "material %s must be %s, found %g", f->name,
-                               fields[j].ch == MAT_REFLECT ? "between 0 and 1" : "at least 0", x);
-                    return shape_value(sh);
-                }
-                sh->mat.v[fields[j].ch + m] = x;
-                sh->mat_set |= 1u << (fields[j].ch + m);
-            }
+            sh->mat.v[ch + m] = x;
+            sh->mat_set |= 1u << (ch + m);
         }
     }
     ev->s->has_material = true;
@@ -1735,21 +1733,52 @@ static bool field_vec(Eval *ev, const Field *f, int width, float *out)
     return true;
 }
 
-static void range_error(Eval *ev, const Field *f, const char *what, float v)
+/* A field's value checked against its row of settings.h: constant,
+ * finite, each component in range.  out gets 1, 2 or 3 components. */
+static bool field_value(Eval *ev, const Field *f, SettingBlock block, const SettingDef *d,
+                        float out[3])
 {
-    eval_error(ev, f->value->loc, "%s must be %s, found %g", f->name, what, v);
+    int width = d->type == T_VEC3 ? 3 : d->type == T_VEC2 ? 2 : 1;
+    if (!field_vec(ev, f, width, out))
+        return false;
+    for (int i = 0; i < width; i++) {
+        if (setting_accepts(d, out[i]))
+            continue;
+        char what[96];
+        setting_range_text(d, what, sizeof what);
+        const char *prefix = block == BLOCK_MATERIAL ? "material " : "";
+        if (width == 2)
+            eval_error(ev, f->value->loc, "%s%s must be two %s, found [%g, %g]", prefix, f->name,
+                       what, out[0], out[1]);
+        else
+            eval_error(ev, f->value->loc, "%s%s must be %s, found %g", prefix, f->name, what, out[i]);
+        return false;
+    }
+    return true;
+}
+
+/* Sets a field that is a plain number or vector of its block's struct
+ * (base); NULL when it is not (sema reported an unknown name) or on an
+ * error.  Fields without an offset are checked and left to the caller. */
+static const SettingDef *set_field(Eval *ev, const Field *f, SettingBlock block, void *base,
+                                   float v[3])
+{
+    const SettingDef *d = setting_find(block, f->name);
+    if (!d || d->type == T_SHADOW || !field_value(ev, f, block, d, v))
+        return NULL;
+    if (d->type == T_INT)
+        *setting_int(d, base) = (int)v[0];
+    else if (d->offset >= 0)
+        memcpy(setting_float(d, base), v, sizeof(float) * (d->type == T_VEC3 ? 3 : 1));
+    return d;
 }
 
 static void eval_camera(Eval *ev, const Item *it)
 {
     Camera *c = &ev->s->camera;
     for (int i = 0; i < it->u.block.n && !ev->failed; i++) {
-        const Field *f = &it->u.block.fields[i];
-        if (!strcmp(f->name, "from")) field_vec(ev, f, 3, c->from);
-        else if (!strcmp(f->name, "at")) field_vec(ev, f, 3, c->at);
-        else if (!strcmp(f->name, "up")) field_vec(ev, f, 3, c->up);
-        else if (!strcmp(f->name, "fov") && field_vec(ev, f, 1, &c->fov) && !(c->fov > 0 && c->fov < 180))
-            range_error(ev, f, "between 0 and 180 degrees", c->fov);
+        float v[3];
+        set_field(ev, &it->u.block.fields[i], BLOCK_CAMERA, c, v);
     }
     float d[3] = {c->at[0] - c->from[0], c->at[1] - c->from[1], c->at[2] - c->from[2]};
     if (!ev->failed && d[0] == 0 && d[1] == 0 && d[2] == 0)
@@ -1758,26 +1787,21 @@ static void eval_camera(Eval *ev, const Item *it)
 
 static void eval_light(Eval *ev, const Item *it)
 {
-    Light l = {0};
-    l.kind = LIGHT_DIRECTIONAL;
-    l.dir[0] = -1, l.dir[1] = -2, l.dir[2] = -1;
-    l.color[0] = l.color[1] = l.color[2] = 1;
-    l.intensity = 1;
+    Light l = light_default;
     l.loc = it->loc;
     bool has_dir = false, has_pos = false;
     for (int i = 0; i < it->u.block.n && !ev->failed; i++) {
         const Field *f = &it->u.block.fields[i];
-        if (!strcmp(f->name, "dir")) has_dir = field_vec(ev, f, 3, l.dir);
-        else if (!strcmp(f->name, "pos")) has_pos = field_vec(ev, f, 3, l.pos);
-        else if (!strcmp(f->name, "color")) field_vec(ev, f, 3, l.color);
-        else if (!strcmp(f->name, "intensity") && field_vec(ev, f, 1, &l.intensity) && l.intensity < 0)
-            range_error(ev, f, "at least 0", l.intensity);
-        else if (!strcmp(f->name, "shadow")) {
-            Value v = eval_expr(ev, f->value);
-            if (v.type == T_SHADOW) {
-                l.shadow = v.shadow;
-                l.shadow_k = v.shadow_k;
+        float v[3];
+        if (!strcmp(f->name, "shadow")) {
+            Value sv = eval_expr(ev, f->value);
+            if (sv.type == T_SHADOW) {
+                l.shadow = sv.shadow;
+                l.shadow_k = sv.shadow_k;
             }
+        } else if (set_field(ev, f, BLOCK_LIGHT, &l, v)) {
+            has_dir |= !strcmp(f->name, "dir");
+            has_pos |= !strcmp(f->name, "pos");
         }
     }
     if (ev->failed)
@@ -1803,54 +1827,22 @@ static void eval_light(Eval *ev, const Item *it)
     s->lights = nl;
 }
 
-static bool field_int(Eval *ev, const Field *f, int lo, int hi, int *out)
-{
-    float v;
-    if (!field_vec(ev, f, 1, &v))
-        return false;
-    if (v != floorf(v) || v < lo || v > hi) {
-        char what[64];
-        snprintf(what, sizeof what, "a whole number from %d to %d", lo, hi);
-        range_error(ev, f, what, v);
-        return false;
-    }
-    *out = (int)v;
-    return true;
-}
-
 static void eval_render(Eval *ev, const Item *it)
 {
     RenderSettings *r = &ev->s->render;
     bool fog_color = false;
     for (int i = 0; i < it->u.block.n && !ev->failed; i++) {
         const Field *f = &it->u.block.fields[i];
-        const char *n = f->name;
-        float v;
-        if (!strcmp(n, "size")) {
-            float sz[2];
-            if (field_vec(ev, f, 2, sz)) {
-                if (sz[0] != floorf(sz[0]) || sz[1] != floorf(sz[1]) || sz[0] < 1 || sz[1] < 1 ||
-                    sz[0] > 16384 || sz[1] > 16384)
-                    eval_error(ev, f->value->loc, "size must be two whole numbers from 1 to 16384, found [%g, %g]",
-                               sz[0], sz[1]);
-                else
-                    r->width = (int)sz[0], r->height = (int)sz[1];
-            }
-        } else if (!strcmp(n, "width")) field_int(ev, f, 1, 16384, &r->width);
-        else if (!strcmp(n, "height")) field_int(ev, f, 1, 16384, &r->height);
-        else if (!strcmp(n, "background")) field_vec(ev, f, 3, r->background);
-        else if (!strcmp(n, "ambient")) field_vec(ev, f, 3, r->ambient);
-        else if (!strcmp(n, "ao")) field_int(ev, f, 0, 64, &r->ao);
-        else if (!strcmp(n, "ao_radius")) { if (field_vec(ev, f, 1, &r->ao_radius) && !(r->ao_radius > 0)) range_error(ev, f, "positive", r->ao_radius); }
-        else if (!strcmp(n, "fog")) { if (field_vec(ev, f, 1, &r->fog) && r->fog < 0) range_error(ev, f, "at least 0", r->fog); }
-        else if (!strcmp(n, "fog_color")) fog_color = field_vec(ev, f, 3, r->fog_color);
-        else if (!strcmp(n, "bounces")) field_int(ev, f, 0, 16, &r->bounces);
-        else if (!strcmp(n, "aa")) field_int(ev, f, 1, 16, &r->aa);
-        else if (!strcmp(n, "eps")) { if (field_vec(ev, f, 1, &v) && !(v > 0)) range_error(ev, f, "positive", v); else r->eps = v; }
-        else if (!strcmp(n, "max_steps")) field_int(ev, f, 1, 100000, &r->max_steps);
-        else if (!strcmp(n, "relax")) { if (field_vec(ev, f, 1, &v) && !(v >= 1 && v < 2)) range_error(ev, f, "from 1 to below 2", v); else r->relax = v; }
-        else if (!strcmp(n, "max_dist")) { if (field_vec(ev, f, 1, &v) && !(v > 0)) range_error(ev, f, "positive", v); else r->max_dist = v; }
-        else if (!strcmp(n, "refine")) { if (field_vec(ev, f, 1, &v) && !(v >= 0)) range_error(ev, f, "at least 0 (0: off)", v); else r->refine = v > 0 ? v : -1.0f; }
+        float v[3];
+        const SettingDef *d = set_field(ev, f, BLOCK_RENDER, r, v);
+        if (!d)
+            continue;
+        if (!strcmp(d->name, "size"))
+            r->width = (int)v[0], r->height = (int)v[1];
+        else if (!strcmp(d->name, "refine"))
+            r->refine = v[0] > 0 ? v[0] : -1.0f;     /* 0: off */
+        else if (!strcmp(d->name, "fog_color"))
+            fog_color = true;
     }
     if (!fog_color)
         memcpy(r->fog_color, r->background, sizeof r->fog_color);
@@ -1858,28 +1850,8 @@ static void eval_render(Eval *ev, const Item *it)
 
 static void settings_defaults(Scene *s)
 {
-    Camera *c = &s->camera;
-    c->from[0] = 0, c->from[1] = 1, c->from[2] = 5;
-    c->at[0] = c->at[1] = c->at[2] = 0;
-    c->up[0] = 0, c->up[1] = 1, c->up[2] = 0;
-    c->fov = 45;
-    RenderSettings *r = &s->render;
-    r->width = 640;
-    r->height = 480;
-    r->aa = 1;
-    r->ao = 0;
-    r->ao_radius = 0.5f;
-    r->fog = 0;
-    r->background[0] = 0.7f, r->background[1] = 0.8f, r->background[2] = 1.0f;
-    r->ambient[0] = 0.08f, r->ambient[1] = 0.09f, r->ambient[2] = 0.11f;
-    r->bounces = 1;
-    r->eps = 0.5f;
-    r->eps_floor = 1e-5f;
-    r->max_steps = 256;
-    r->relax = 1;
-    r->max_dist = 100;
-    r->normals = NORMALS_CENTRAL;
-    memcpy(r->fog_color, r->background, sizeof r->fog_color);
+    s->camera = camera_default;
+    s->render = render_default;
 }
 
 /* ---- the scene ---------------------------------------------------------------- */

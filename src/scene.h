@@ -18,6 +18,7 @@
 #define SDFC_SCENE_H
 
 #include "sema.h"
+#include "settings.h"
 #include "tape.h"
 
 typedef enum FieldKind {
@@ -95,49 +96,7 @@ struct Value {
 bool value_const(const Scene *s, const Value *v, float out[4]);
 const Value *shape_capture(const Shape *sh, const Symbol *sym);
 
-typedef struct Camera { float from[3], at[3], up[3], fov; } Camera;
-
-typedef enum { SHADOW_NONE, SHADOW_HARD, SHADOW_SOFT } ShadowKind;
-typedef enum { LIGHT_DIRECTIONAL, LIGHT_POINT } LightKind;
-
-typedef struct Light {
-    LightKind kind;
-    float dir[3];                        /* directional: the direction light travels (normalised) */
-    float pos[3];                        /* point */
-    float color[3];
-    float intensity;
-    ShadowKind shadow;
-    float shadow_k;                      /* soft(k): penumbra sharpness */
-    SrcLoc loc;
-} Light;
-
-/* central: 6 evaluations; tetra: 4; dual: 1 dual-number evaluation;
- * forward: 3, (f(p + h e) - f(p)) / h with f(p) = 0 taken at a hit. */
-typedef enum { NORMALS_CENTRAL, NORMALS_TETRA, NORMALS_DUAL, NORMALS_FORWARD } NormalMethod;
-
-/* Everything a render needs besides geometry; command-line values override
- * the scene's after scene_build.  Defaults in docs/language.md. */
-typedef struct RenderSettings {
-    int width, height;
-    int aa;                              /* samples per pixel side; 1 = off */
-    int ao;                              /* AO samples; 0 = off */
-    float ao_radius;
-    float fog;                           /* density; 0 = off */
-    float fog_color[3];                  /* default: the background */
-    float background[3];
-    float ambient[3];                    /* sky/ambient term */
-    int bounces;                         /* reflection depth (used only with reflective materials) */
-    float eps;                           /* hit when d < eps * t (pixel-footprint cone) ... */
-    float eps_floor;                     /* ... or d < eps_floor */
-    float refine;                        /* silhouette threshold in pixels, < eps: a ray that
-                                            comes within eps is refined to it (0: default
-                                            0.01; < 0: off, hit at eps) */
-    int max_steps;
-    float relax;                         /* over-relaxation factor, 1 = plain sphere tracing */
-    float max_dist;                      /* far clip along the ray */
-    NormalMethod normals;
-    bool double_precision;               /* march in double (accuracy reference) */
-} RenderSettings;
+/* Camera, Light and RenderSettings, with their defaults and ranges: settings.h */
 
 struct Scene {
     Program *prog;

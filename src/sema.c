@@ -28,6 +28,7 @@
 #include "sema.h"
 
 #include "limit.h"
+#include "settings.h"
 
 #include "stdlib_files.h"
 
@@ -346,26 +347,8 @@ static const BuiltinDef *builtin_def(Builtin b)
 }
 
 /* ---- field tables: blocks and material records ------------------------- */
-
-typedef struct FieldDef {
-    const char *name;
-    Type type;
-} FieldDef;
-
-static const FieldDef camera_fields[] = {
-    {"from", T_VEC3}, {"at", T_VEC3}, {"up", T_VEC3}, {"fov", T_FLOAT}, {NULL, T_VOID}};
-static const FieldDef light_fields[] = {
-    {"dir", T_VEC3}, {"pos", T_VEC3}, {"color", T_VEC3}, {"intensity", T_FLOAT},
-    {"shadow", T_SHADOW}, {NULL, T_VOID}};
-static const FieldDef render_fields[] = {
-    {"size", T_VEC2}, {"width", T_INT}, {"height", T_INT}, {"background", T_VEC3},
-    {"ambient", T_VEC3}, {"ao", T_INT}, {"ao_radius", T_FLOAT}, {"fog", T_FLOAT},
-    {"fog_color", T_VEC3}, {"bounces", T_INT}, {"aa", T_INT}, {"eps", T_FLOAT},
-    {"max_steps", T_INT}, {"relax", T_FLOAT}, {"max_dist", T_FLOAT}, {"refine", T_FLOAT},
-    {NULL, T_VOID}};
-static const FieldDef material_fields[] = {
-    {"color", T_VEC3}, {"diffuse", T_FLOAT}, {"specular", T_FLOAT}, {"shininess", T_FLOAT},
-    {"reflect", T_FLOAT}, {"emission", T_VEC3}, {NULL, T_VOID}};
+/* The fields of camera, light and render blocks and of material records,
+ * with their types: settings.h. */
 
 /* ---- diagnostics helpers ----------------------------------------------- */
 
@@ -1030,7 +1013,7 @@ static bool check_arg(Checker *C, Expr *arg, int i, const char *fname, Type want
     return true;
 }
 
-static Dep check_record(Checker *C, Frame *F, Expr *e, const FieldDef *defs, const char *what);
+static Dep check_record(Checker *C, Frame *F, Expr *e, SettingBlock block);
 
 /* genType arguments: kinds 'g' (the common float/vecN type) or 'f' (that
  * type or a float).  Returns the common type or T_ERROR. */
@@ -1209,7 +1192,7 @@ static Dep check_call_args(Checker *C, Frame *F, Expr *e, Dep *deps, bool record
     for (int i = 0; i < e->u.call.nargs; i++) {
         Expr *a = e->u.call.args[i];
         if (record_ok && i == 1 && a->kind == E_RECORD)
-            deps[i] = check_record(C, F, a, material_fields, "material");
+            deps[i] = check_record(C, F, a, BLOCK_MATERIAL);
         else
             deps[i] = check_expr(C, F, a);
         all |= deps[i];
@@ -1359,52 +1342,50 @@ static Dep check_call(Checker *C, Frame *F, Expr *e)
  * type of a repeated field and wants a value; a record keeps checking. */
 static bool value_ok(Checker *C, Expr *e, const char *what);
 
-static Dep check_field_list(Checker *C, Frame *F, Field *fields, int n, const FieldDef *defs,
-                            const char *what, bool block)
+static Dep check_field_list(Checker *C, Frame *F, Field *fields, int n, SettingBlock block,
+                            bool is_block)
 {
     Dep dep = 0;
-    const char *names[32];
-    int nn = 0;
-    for (int k = 0; defs[k].name; k++)
-        names[nn++] = defs[k].name;
+    const char *what = setting_block_name(block);
     for (int i = 0; i < n; i++) {
         Field *fl = &fields[i];
         dep |= check_expr(C, F, fl->value);
-        int k = 0;
-        while (defs[k].name && strcmp(defs[k].name, fl->name) != 0)
-            k++;
-        if (!defs[k].name) {
-            const char *near = diag_nearest(fl->name, names, nn);
+        const SettingDef *d = setting_find(block, fl->name);
+        if (!d) {
+            const SettingDef *near = setting_suggest(block, fl->name);
             if (near)
                 diag_error(C->diag, fl->loc, "unknown field '%s' in %s; did you mean '%s'?",
-                           fl->name, what, near);
+                           fl->name, what, near->name);
             else
                 diag_error(C->diag, fl->loc, "unknown field '%s' in %s", fl->name, what);
+            char names[256];
+            setting_names(block, names, sizeof names);
+            diag_note(C->diag, fl->loc, "the fields of %s: %s", what, names);
             continue;
         }
         bool twice = false;
         for (int j = 0; j < i && !twice; j++)
             if (strcmp(fields[j].name, fl->name) == 0) {
-                if (block)
+                if (is_block)
                     diag_error(C->diag, fl->loc, "field '%s' is given twice in %s", fl->name, what);
                 else
                     diag_error(C->diag, fl->loc, "field '%s' is given twice", fl->name);
                 diag_note(C->diag, fields[j].loc, "the first '%s' is here", fl->name);
                 twice = true;
             }
-        if (block && (twice || !value_ok(C, fl->value, "the value")))
+        if (is_block && (twice || !value_ok(C, fl->value, "the value")))
             continue;
-        if (!coerce(fl->value, defs[k].type))
+        if (!coerce(fl->value, d->type))
             diag_error(C->diag, fl->value->loc, "field '%s' of %s must be %s, found %s", fl->name,
-                       what, type_name(defs[k].type), type_name(fl->value->type));
+                       what, type_name(d->type), type_name(fl->value->type));
     }
     return dep;
 }
 
 /* { name: value; ... } checked against a table of fields. */
-static Dep check_record(Checker *C, Frame *F, Expr *e, const FieldDef *defs, const char *what)
+static Dep check_record(Checker *C, Frame *F, Expr *e, SettingBlock block)
 {
-    Dep dep = check_field_list(C, F, e->u.record.fields, e->u.record.n, defs, what, false);
+    Dep dep = check_field_list(C, F, e->u.record.fields, e->u.record.n, block, false);
     set_type(e, T_RECORD);
     return dep;
 }
@@ -1432,7 +1413,7 @@ static Dep check_expr(Checker *C, Frame *F, Expr *e)
     case E_SDF: return check_sdf(C, F, e);
     case E_RECORD: {
         diag_error(C->diag, e->loc, "a record can only be the second argument of 'material'");
-        Dep d = check_record(C, F, e, material_fields, "material");
+        Dep d = check_record(C, F, e, BLOCK_MATERIAL);
         set_type(e, T_ERROR);
         return d;
     }
@@ -1867,9 +1848,9 @@ static void top_frame(Frame *f, Module *m)
     f->ret = T_VOID;
 }
 
-static void check_fields(Checker *C, Frame *F, Item *it, const FieldDef *defs, const char *what)
+static void check_fields(Checker *C, Frame *F, Item *it, SettingBlock block)
 {
-    check_field_list(C, F, it->u.block.fields, it->u.block.n, defs, what, true);
+    check_field_list(C, F, it->u.block.fields, it->u.block.n, block, true);
 }
 
 static const Field *find_field(const Item *it, const char *name)
@@ -1902,9 +1883,8 @@ static void check_block_item(Checker *C, Module *m, Item *it, int let_order)
             *first = it;
         }
     }
-    const FieldDef *defs = it->kind == I_CAMERA ? camera_fields
-                           : it->kind == I_LIGHT ? light_fields : render_fields;
-    check_fields(C, &f, it, defs, what);
+    check_fields(C, &f, it, it->kind == I_CAMERA ? BLOCK_CAMERA
+                            : it->kind == I_LIGHT ? BLOCK_LIGHT : BLOCK_RENDER);
     if (it->kind == I_LIGHT) {
         const Field *dir = find_field(it, "dir"), *pos = find_field(it, "pos");
         if (dir && pos)

@@ -20,19 +20,20 @@ const char sweep_csv_header[] =
 typedef struct KnobDef {
     const char *name;
     const char *defaults;                /* the default sweep's values */
-    const char *what;                    /* for errors: what a value must be */
+    const char *field;                   /* the render field whose range it takes (settings.h) */
+    const char *what;                    /* for errors: what a value must be, beyond that range */
 } KnobDef;
 
 static const KnobDef knob_defs[] = {
-    { "eps", "2,1,0.5,0.25,0.1", "a number of pixels above 0" },
-    { "refine", "off,0.1,0.05,0.01,0.002", "off or a number of pixels above 0" },
-    { "max_steps", "32,64,128,256,512,1024", "a whole number from 1 to 1000000" },
-    { "relax", "1,1.2,1.4,1.6,1.8", "a number from 1 to below 2" },
-    { "normals", "central,tetra,dual,forward", "central, tetra, dual or forward" },
-    { "precision", "float,double", "float or double" },
-    { "shadow_k", "4,8,16,32,64", "a number above 0 (the scene needs a soft shadow)" },
-    { "ao", "1,2,4,8,16", "a whole number from 1 to 64 (the scene needs ao)" },
-    { "aa", "1,2,3,4", "a whole number from 1 to 16" },
+    { "eps", "2,1,0.5,0.25,0.1", "eps", "a number of pixels" },
+    { "refine", "off,0.1,0.05,0.01,0.002", "refine", "off or a number of pixels above 0" },
+    { "max_steps", "32,64,128,256,512,1024", "max_steps", NULL },
+    { "relax", "1,1.2,1.4,1.6,1.8", "relax", NULL },
+    { "normals", "central,tetra,dual,forward", NULL, "central, tetra, dual or forward" },
+    { "precision", "float,double", NULL, "float or double" },
+    { "shadow_k", "4,8,16,32,64", NULL, "a number above 0 (the scene needs a soft shadow)" },
+    { "ao", "1,2,4,8,16", NULL, "a whole number from 1 to 64 (the scene needs ao)" },
+    { "aa", "1,2,3,4", "aa", NULL },
 };
 enum { NKNOBS = sizeof knob_defs / sizeof knob_defs[0] };
 
@@ -51,6 +52,18 @@ static bool parse_number(const char *v, double lo, double hi, bool whole, double
     if (end == v || *end != '\0' || !(x >= lo && x <= hi))
         return false;
     if (whole && x != floor(x))
+        return false;
+    *out = x;
+    return true;
+}
+
+/* A value in the range of the render field of that name (settings.h). */
+static bool parse_setting(const char *v, const char *field, double *out)
+{
+    const SettingDef *d = setting_find(BLOCK_RENDER, field);
+    char *end;
+    double x = strtod(v, &end);
+    if (end == v || *end != '\0' || !setting_accepts(d, x))
         return false;
     *out = x;
     return true;
@@ -75,21 +88,21 @@ bool sweep_apply(Scene *s, RenderSettings *rs, const char *knob, const char *val
         return false;
     }
     if (!strcmp(knob, "eps")) {
-        ok = parse_number(value, 1e-6, 1e3, false, &x) && x > 0;
+        ok = parse_setting(value, "eps", &x);
         if (ok) rs->eps = (float)x;
     } else if (!strcmp(knob, "refine")) {
         if (!strcmp(value, "off")) {
             rs->refine = -1;
             ok = true;
         } else {
-            ok = parse_number(value, 1e-6, 1e3, false, &x) && x > 0;
+            ok = parse_setting(value, "refine", &x) && x > 0;
             if (ok) rs->refine = (float)x;
         }
     } else if (!strcmp(knob, "max_steps")) {
-        ok = parse_number(value, 1, 1e6, true, &x);
+        ok = parse_setting(value, "max_steps", &x);
         if (ok) rs->max_steps = (int)x;
     } else if (!strcmp(knob, "relax")) {
-        ok = parse_number(value, 1, 1.99, false, &x);
+        ok = parse_setting(value, "relax", &x);
         if (ok) rs->relax = (float)x;
     } else if (!strcmp(knob, "normals")) {
         static const char *const names[] = { "central", "tetra", "dual", "forward" };
@@ -112,11 +125,17 @@ bool sweep_apply(Scene *s, RenderSettings *rs, const char *knob, const char *val
         ok = rs->ao > 0 && parse_number(value, 1, 64, true, &x);
         if (ok) rs->ao = (int)x;
     } else if (!strcmp(knob, "aa")) {
-        ok = parse_number(value, 1, 16, true, &x);
+        ok = parse_setting(value, "aa", &x);
         if (ok) rs->aa = (int)x;
     }
-    if (!ok)
+    if (!ok && kd->field) {
+        char range[96];
+        setting_range_text(setting_find(BLOCK_RENDER, kd->field), range, sizeof range);
+        snprintf(msg, msglen, "knob %s: '%s' is not %s%s%s", knob, value, kd->what ? kd->what : "",
+                 kd->what ? ", " : "", range);
+    } else if (!ok) {
         snprintf(msg, msglen, "knob %s: '%s' is not %s", knob, value, kd->what);
+    }
     return ok;
 }
 
