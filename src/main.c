@@ -7,6 +7,7 @@
  * output failure.  The image writer (OpenImageIO) is loaded only by the
  * render command; EGL/GLES only by --cross-check.
  */
+#include "audit.h"
 #include "crosscheck.h"
 #include "deep.h"
 #include "glsl.h"
@@ -758,62 +759,19 @@ static int cmd_at(const Options *o, Loaded *l)
 /* --check's lint: every field written in the user's own source (and the
  * root) is sampled over the scene's bounds; a gradient above the declared
  * bound is reported with the bound to declare. */
-static bool user_field(const Shape *sh)
-{
-    return sh->kind == SHAPE_FIELD && sh->lit && sh->lit->loc.file &&
-           strncmp(sh->lit->loc.file, "<stdlib>", 8) != 0;
-}
-
+/* --check's audit (audit.h): a warning at each user field whose gradient
+ * exceeds its declared bound; the stdlib's bounds are derived, not guessed. */
 static void audit_bounds(Loaded *l)
 {
-    Scene *s = l->scene;
-    bool any = false;
-    for (int si = 0; si < s->nshapes && !any; si++)
-        any = user_field(s->shapes[si]);
-    if (!any)
-        return;                         /* the stdlib's bounds are derived, not guessed */
-    scene_compute_bounds(s);
-    enum { N = 2048 };
-    float lo[3], hi[3];
-    for (int i = 0; i < 3; i++) {
-        float pad = 0.1f * (s->bounds_hi[i] - s->bounds_lo[i]) + 0.1f;
-        lo[i] = s->bounds_lo[i] - pad;
-        hi[i] = s->bounds_hi[i] + pad;
-        if (lo[i] < -50) lo[i] = -50;
-        if (hi[i] > 50) hi[i] = 50;
+    Audit a = scene_audit(l->scene, true);
+    for (int i = 0; i < a.n; i++) {
+        const AuditRow *r = &a.rows[i];
+        if (r->verdict == AUDIT_EXCEEDED)
+            diag_warning(l->diag, r->shape->lit->loc,
+                         "field's gradient reaches %.3g, above its bound %.3g; declare .lipschitz(%g)",
+                         r->worst, r->shape->lipschitz, r->suggest);
     }
-    for (int si = 0; si < s->nshapes; si++) {
-        Shape *sh = s->shapes[si];
-        if (!user_field(sh))
-            continue;
-        Tape *t = scene_shape_tape(s, sh);
-        if (!t)
-            continue;
-        TapeScratch *scr = tape_scratch_new(t);
-        unsigned seed = 12345u + (unsigned)si;
-        float worst = 0;
-        /* exact local gradients (dual numbers), so that a field with a
-         * jump is judged by its slopes, not by the jump */
-        static float x[N], y[N], z[N], v[N], gx[N], gy[N], gz[N];
-        for (int i = 0; i < N; i++) {
-            float *p[3] = {&x[i], &y[i], &z[i]};
-            for (int c = 0; c < 3; c++) {
-                seed = seed * 1664525u + 1013904223u;
-                *p[c] = lo[c] + (hi[c] - lo[c]) * (float)(seed >> 8) / 16777216.0f;
-            }
-        }
-        tape_eval_grad(t, scr, x, y, z, N, v, gx, gy, gz);
-        for (int i = 0; i < N; i++) {
-            float g = sqrtf(gx[i] * gx[i] + gy[i] * gy[i] + gz[i] * gz[i]);
-            if (isfinite(g) && g > worst)
-                worst = g;
-        }
-        tape_scratch_free(scr);
-        if (isfinite(worst) && worst > sh->lipschitz * 1.05f)
-            diag_warning(l->diag, sh->lit->loc,
-                         "field's gradient reaches %.3g, above its bound %.3g; declare .lipschitz(%.2g)",
-                         worst, sh->lipschitz, ceilf(worst * 1.1f * 100) / 100);
-    }
+    audit_free(&a);
 }
 
 static int cmd_check(Loaded *l)

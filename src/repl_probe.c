@@ -9,6 +9,8 @@
  */
 #include "repl_probe.h"
 
+#include "audit.h"
+
 #include "mem.h"
 #include "render.h"
 #include "tape.h"
@@ -183,145 +185,26 @@ void probe_trace(Probe *p, const float o[3], const float dir[3], FILE *out)
 
 /* ---- the audit ----------------------------------------------------------- */
 
-enum { AUDIT_POINTS = 4096 };
-
-/* The box a node is sampled over: its own bounds when it has some, else
- * the scene's; padded, and kept within ±50 (a plane reaches the search box). */
-static void audit_box(Probe *p, Tape *t, float lo[3], float hi[3])
-{
-    const Scene *s = p->scene;
-    const float search_lo[3] = {-1e3f, -1e3f, -1e3f}, search_hi[3] = {1e3f, 1e3f, 1e3f};
-    float olo[3], ohi[3];
-    bool own = tape_bounds(t, search_lo, search_hi, 10, olo, ohi);
-    for (int i = 0; own && i < 3; i++)
-        if (olo[i] <= -999.0f || ohi[i] >= 999.0f)
-            own = false;
-    for (int i = 0; i < 3; i++) {
-        float a = own ? olo[i] : s->bounds_lo[i], b = own ? ohi[i] : s->bounds_hi[i];
-        float pad = 0.1f * (b - a) + 0.1f;
-        lo[i] = fmaxf(a - pad, -50.0f);
-        hi[i] = fminf(b + pad, 50.0f);
-        if (!(lo[i] < hi[i])) {
-            lo[i] = -1.0f;
-            hi[i] = 1.0f;
-        }
-    }
-}
-
-/* The largest |grad| of the node's field found at AUDIT_POINTS points of
- * its box (the derivative of its tape, tape_eval_grad). */
-static float audit_node(Probe *p, const Shape *sh)
-{
-    Tape *t = node_tape(p, sh);
-    if (!t)
-        return NAN;
-    float lo[3], hi[3];
-    audit_box(p, t, lo, hi);
-    enum { N = AUDIT_POINTS };
-    float *x = mem_alloc(N * sizeof *x), *y = mem_alloc(N * sizeof *y);
-    float *z = mem_alloc(N * sizeof *z);
-    float *gx = mem_alloc(N * sizeof *gx), *gy = mem_alloc(N * sizeof *gy);
-    float *gz = mem_alloc(N * sizeof *gz);
-    unsigned seed = 2654435761u ^ (unsigned)sh->id;
-    float *axes[3] = {x, y, z};
-    for (int i = 0; i < N; i++)
-        for (int c = 0; c < 3; c++) {
-            seed = seed * 1664525u + 1013904223u;
-            axes[c][i] = lo[c] + (hi[c] - lo[c]) * (float)(seed >> 8) / 16777216.0f;
-        }
-    tape_eval_grad(t, p->scratch[sh->id], x, y, z, N, NULL, gx, gy, gz);
-    float worst = 0;
-    for (int i = 0; i < N; i++) {
-        float g = sqrtf(gx[i] * gx[i] + gy[i] * gy[i] + gz[i] * gz[i]);
-        if (isfinite(g) && g > worst)
-            worst = g;
-    }
-    mem_free(x);
-    mem_free(y);
-    mem_free(z);
-    mem_free(gx);
-    mem_free(gy);
-    mem_free(gz);
-    return worst;
-}
-
-/* Marks the nodes reachable from sh (the scene's tree, not the shapes the
- * session made on the side). */
-static void mark_tree(const Shape *sh, int n, bool *seen)
-{
-    if (sh->id < 0 || sh->id >= n || seen[sh->id])
-        return;
-    seen[sh->id] = true;
-    for (int k = 0; k < sh->nkids; k++)
-        mark_tree(sh->kids[k], n, seen);
-}
-
-/* x rounded up to two significant digits: the bound to suggest. */
-static double round_up_2(double x)
-{
-    if (!(x > 0))
-        return x;
-    double m = pow(10.0, floor(log10(x)) - 1);
-    return ceil(x / m - 1e-9) * m;
-}
-
 int probe_audit(Probe *p, FILE *out)
 {
-    if (!p->scene->bounds_ready)
-        scene_compute_bounds(p->scene);     /* the box of nodes without their own */
-    const Scene *s = p->scene;
-    /* A node wrapped by lipschitz()/exact()/bound() is declared by the
-     * wrapper; a color()/material() node has its kid's field. */
-    bool *covered = mem_alloc((size_t)(p->n + 1) * sizeof *covered);
-    bool *in_tree = mem_alloc((size_t)(p->n + 1) * sizeof *in_tree);
-    bool *over = mem_alloc((size_t)(p->n + 1) * sizeof *over);
-    if (s->root)
-        mark_tree(s->root, p->n, in_tree);
-    for (int i = 0; i < p->n; i++) {
-        const Shape *sh = s->shapes[i];
-        if (in_tree[i] && sh->kind == SHAPE_ALIAS)
-            for (int k = 0; k < sh->nkids; k++)
-                if (sh->kids[k]->id >= 0 && sh->kids[k]->id < p->n)
-                    covered[sh->kids[k]->id] = true;
-    }
+    Audit a = scene_audit(p->scene, false);
     fprintf(out, "%-28s  %-9s  %12s  %12s\n", "node", "kind", "declared L", "max |grad|");
-    int exceeded = 0, audited = 0;
-    for (int i = 0; i < p->n; i++) {
-        const Shape *sh = s->shapes[i];
-        if (in_tree[i] && sh->kind == SHAPE_MATERIAL && sh->nkids == 1)
-            over[i] = over[sh->kids[0]->id];   /* the kid's field, reported there */
-        if (!in_tree[i] || covered[i] || sh->kind == SHAPE_MATERIAL)
-            continue;
-        float worst = audit_node(p, sh);
-        if (isnan(worst))
-            continue;
-        audited++;
-        fprintf(out, "%-28s  %-9s  %12.9g  %12.9g", probe_node_label(sh),
-                field_kind_name(sh->field), (double)sh->lipschitz, (double)worst);
-        if (worst > sh->lipschitz * 1.05f) {
-            /* Kids come before their parents in Scene.shapes: a parent
-             * that only passes on a kid's excess is not a cause itself. */
-            bool inherited = false;
-            for (int k = 0; k < sh->nkids; k++)
-                inherited |= sh->kids[k]->id >= 0 && sh->kids[k]->id < p->n &&
-                             over[sh->kids[k]->id];
-            over[i] = true;
-            if (inherited) {
-                fputs("  exceeded, as a part of it does", out);
-            } else {
-                fprintf(out, "  exceeded: declare .lipschitz(%g)", round_up_2(worst * 1.1));
-                exceeded++;
-            }
-        }
+    for (int i = 0; i < a.n; i++) {
+        const AuditRow *r = &a.rows[i];
+        fprintf(out, "%-28s  %-9s  %12.9g  %12.9g", probe_node_label(r->shape),
+                field_kind_name(r->shape->field), (double)r->shape->lipschitz, (double)r->worst);
+        if (r->verdict == AUDIT_INHERITED)
+            fputs("  exceeded, as a part of it does", out);
+        else if (r->verdict == AUDIT_EXCEEDED)
+            fprintf(out, "  exceeded: declare .lipschitz(%g)", r->suggest);
         fputc('\n', out);
     }
-    fprintf(out, "%d node%s, %d points each: ", audited, audited == 1 ? "" : "s", AUDIT_POINTS);
-    if (exceeded)
-        fprintf(out, "%d field%s above the declared bound\n", exceeded, exceeded == 1 ? "" : "s");
+    fprintf(out, "%d node%s, %d points each: ", a.n, a.n == 1 ? "" : "s", AUDIT_POINTS);
+    if (a.exceeded)
+        fprintf(out, "%d field%s above the declared bound\n", a.exceeded, a.exceeded == 1 ? "" : "s");
     else
         fputs("every gradient within its declared bound\n", out);
-    mem_free(covered);
-    mem_free(in_tree);
-    mem_free(over);
+    int exceeded = a.exceeded;
+    audit_free(&a);
     return exceeded;
 }
