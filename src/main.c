@@ -126,6 +126,37 @@ static void usage_error(const char *fmt, const char *arg)
     exit(EXIT_USAGE);
 }
 
+/* The exit status once standard output and error are flushed and closed:
+ * a write that failed there (a full disk, /dev/full) is an output failure,
+ * with a message when stderr still works. */
+static int finish_std_streams(int rc)
+{
+    errno = 0;
+    bool bad = fflush(stdout) != 0 || ferror(stdout);
+    int e = errno;
+    if (fclose(stdout) != 0 && !bad) {
+        bad = true;
+        e = errno;
+    }
+    if (bad && rc != EXIT_IO)            /* EXIT_IO: the command said why already */
+        fprintf(stderr, "sdfc: cannot write to standard output: %s\n",
+                e ? strerror(e) : "write error");
+    if (bad || fflush(stderr) != 0 || ferror(stderr))
+        return rc ? rc : EXIT_IO;
+    return rc;
+}
+
+/* --help, --version: text on stdout and exit 0, or 3 when it cannot be
+ * written. */
+static void print_and_exit(const char *text)
+{
+    if (fputs(text, stdout) < 0 || fflush(stdout) != 0) {
+        fprintf(stderr, "sdfc: cannot write to standard output: %s\n", strerror(errno));
+        exit(EXIT_IO);
+    }
+    exit(finish_std_streams(0));
+}
+
 static int parse_int(const char *opt, const char *s, int lo, int hi)
 {
     char *end;
@@ -203,11 +234,9 @@ static Options parse_args(int argc, char **argv)
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            fputs(usage_text, stdout);
-            exit(0);
+            print_and_exit(usage_text);
         } else if (!strcmp(a, "--version")) {
-            printf("sdfc %s\n", SDFC_VERSION);
-            exit(0);
+            print_and_exit("sdfc " SDFC_VERSION "\n");
         } else if (!strcmp(a, "-o") || is_option(a, "--output")) {
             o.out = option_value(argc, argv, &i, a[1] == 'o' ? "-o" : "--output");
         } else if (!strcmp(a, "--emit-glsl") || !strncmp(a, "--emit-glsl=", 12)) {
@@ -281,12 +310,15 @@ static Options parse_args(int argc, char **argv)
             o.height = parse_int("--height", option_value(argc, argv, &i, a[1] == 'H' ? "-H" : "--height"), 1, 16384);
         } else if (is_option(a, "--size")) {
             const char *v = option_value(argc, argv, &i, "--size");
-            int w, h;
-            char tail;
-            if (sscanf(v, "%dx%d%c", &w, &h, &tail) != 2 || w < 1 || h < 1 || w > 16384 || h > 16384)
+            /* strtol, not sscanf's %d, which wraps 4294967312 to 16 */
+            char *x, *end = NULL;
+            errno = 0;
+            long w = strtol(v, &x, 10), h = *x == 'x' ? strtol(x + 1, &end, 10) : 0;
+            if (errno || x == v || *x != 'x' || end == x + 1 || *end || w < 1 || h < 1 ||
+                w > 16384 || h > 16384)
                 usage_error("--size needs WxH with W and H from 1 to 16384, found '%s'", v);
-            o.width = w;
-            o.height = h;
+            o.width = (int)w;
+            o.height = (int)h;
         } else if (is_option(a, "--threads")) {
             o.threads = parse_int("--threads", option_value(argc, argv, &i, "--threads"), 1, 1024);
         } else if (!strcmp(a, "--stats")) {
@@ -614,8 +646,11 @@ static int cmd_render(const Options *o, Loaded *l)
 static int write_text(const char *path, const char *text)
 {
     if (!path) {
-        fputs(text, stdout);
-        return fflush(stdout) == 0 ? 0 : EXIT_IO;
+        if (fputs(text, stdout) < 0 || fflush(stdout) != 0) {
+            fprintf(stderr, "sdfc: cannot write to standard output: %s\n", strerror(errno));
+            return EXIT_IO;
+        }
+        return 0;
     }
     /* whole or not at all */
     OutFile of;
@@ -676,7 +711,11 @@ static int cmd_at(const Options *o, Loaded *l)
             printf("%.9g\n", d);
     }
     tape_scratch_free(s);
-    return fflush(stdout) == 0 ? 0 : EXIT_IO;
+    if (fflush(stdout) != 0) {
+        fprintf(stderr, "sdfc: cannot write to standard output: %s\n", strerror(errno));
+        return EXIT_IO;
+    }
+    return 0;
 }
 
 /* --check's lint: every field written in the user's own source (and the
@@ -985,7 +1024,7 @@ int main(int argc, char **argv)
         command_thread(&job);
         mem_free(o.at);
         mem_free(o.knobs);
-        return job.rc;
+        return finish_std_streams(job.rc);
     }
     pthread_attr_t attr;
     pthread_t t;
@@ -999,5 +1038,5 @@ int main(int argc, char **argv)
     pthread_attr_destroy(&attr);
     mem_free(o.at);
     mem_free(o.knobs);
-    return job.rc;
+    return finish_std_streams(job.rc);
 }
