@@ -1,10 +1,11 @@
 /* image.c: image files: PNG through libpng (image_png.c), the rest through
  * the OpenImageIO plugin, loaded on demand.
  *
- * PNG files (renders, heatmaps) are written here: encoded to 8-bit sRGB,
- * written whole or not at all (outfile.h), as the plugin does for its
- * formats.  Reading a PNG
- * needs no plugin either.
+ * PNG files (renders, heatmaps) are written here: encoded to 8-bit sRGB a
+ * row at a time.  Reading a PNG needs no plugin either.  Every output,
+ * PNG or the plugin's, is opened here through outfile.h (whole or not at
+ * all; devices and FIFOs directly; symlinks followed; permissions kept);
+ * the plugin is handed the name of the file to write.
  *
  * Nothing here links OpenImageIO: the plugin sdfc-image.so (image_oiio.cpp)
  * is dlopen()ed the first time an image is written or read, so commands
@@ -78,16 +79,33 @@ bool image_format_supported(const char *path)
 }
 
 
-/* ---- PNG, atomically --------------------------------------------------------- */
+/* ---- PNG, a row at a time ------------------------------------------------------ */
 
-/* Writes width*height 8-bit RGB pixels to path through outfile.h. */
-static bool write_png_atomic(const char *path, const unsigned char *px, int width, int height,
-                             char *err, size_t errlen)
+/* Where the rows come from: linear floats (encoded here) or 8-bit values. */
+typedef struct PngSource {
+    const float *linear;        /* width*height*3, or NULL */
+    const unsigned char *rgb8;  /* width*height*3 when linear is NULL */
+    int width;
+} PngSource;
+
+static void png_row(void *user, int j, unsigned char *out)
+{
+    const PngSource *src = user;
+    size_t n = (size_t)src->width * 3, at = (size_t)j * n;
+    if (src->linear)
+        for (size_t i = 0; i < n; i++)
+            out[i] = image_srgb8(src->linear[at + i]);
+    else
+        memcpy(out, src->rgb8 + at, n);
+}
+
+static bool write_png(const char *path, const PngSource *src, int width, int height,
+                      char *err, size_t errlen)
 {
     OutFile of;
     if (!outfile_open(&of, path, err, errlen))
         return false;
-    bool ok = png_write_rgb8(of.f, px, width, height, err, errlen);
+    bool ok = png_write_rgb8_rows(of.f, width, height, png_row, (void *)src, err, errlen);
     return outfile_commit(&of, ok, err, errlen);
 }
 
@@ -96,10 +114,10 @@ static bool write_png_atomic(const char *path, const unsigned char *px, int widt
 
 static pthread_mutex_t plugin_lock = PTHREAD_MUTEX_INITIALIZER;
 static void *plugin_handle;
-static ImagePluginWrite plugin_write;
 static ImagePluginRead plugin_read;
-static ImagePluginWriteChannels plugin_write_channels;   /* NULL: an older plugin */
+static ImagePluginWriteStrips plugin_write_strips;
 static ImagePluginReadChannels plugin_read_channels;
+static ImagePluginCanWrite plugin_can_write;
 static char plugin_error[1024];
 
 static bool try_open(const char *path)
@@ -110,20 +128,17 @@ static bool try_open(const char *path)
         snprintf(plugin_error, sizeof plugin_error, "%s", e ? e : path);
         return false;
     }
-    ImagePluginWrite w;
-    ImagePluginRead r;
-    *(void **)&w = dlsym(h, IMAGE_PLUGIN_WRITE);
-    *(void **)&r = dlsym(h, IMAGE_PLUGIN_READ);
-    if (!w || !r) {
-        snprintf(plugin_error, sizeof plugin_error, "%s: not an sdfc image plugin", path);
+    *(void **)&plugin_read = dlsym(h, IMAGE_PLUGIN_READ);
+    *(void **)&plugin_write_strips = dlsym(h, IMAGE_PLUGIN_WRITE_STRIPS);
+    *(void **)&plugin_read_channels = dlsym(h, IMAGE_PLUGIN_READ_CHANNELS);
+    *(void **)&plugin_can_write = dlsym(h, IMAGE_PLUGIN_CAN_WRITE);
+    if (!plugin_read || !plugin_write_strips || !plugin_read_channels || !plugin_can_write) {
+        snprintf(plugin_error, sizeof plugin_error,
+                 "%s: not an sdfc image plugin of this version (rebuild it)", path);
         dlclose(h);
         return false;
     }
     plugin_handle = h;
-    plugin_write = w;
-    plugin_read = r;
-    *(void **)&plugin_write_channels = dlsym(h, IMAGE_PLUGIN_WRITE_CHANNELS);
-    *(void **)&plugin_read_channels = dlsym(h, IMAGE_PLUGIN_READ_CHANNELS);
     return true;
 }
 
@@ -164,6 +179,32 @@ static bool load_plugin(char *err, size_t errlen)
     return ok;
 }
 
+bool image_check_output(const char *path, char *err, size_t errlen)
+{
+    if (!image_format_supported(path)) {
+        errbuf_printf(err, errlen, "unknown image format (use .png, .exr, .jpg or .tif)");
+        return false;
+    }
+    if (!outfile_check(path, err, errlen))
+        return false;
+    if (ext_is(extension(path), "png"))
+        return true;
+    return load_plugin(err, errlen) && plugin_can_write(path, err, errlen);
+}
+
+/* The plugin writes the channels to the file outfile.h opens for it. */
+static bool write_by_plugin(const char *path, int width, int height,
+                            const ImagePluginChannel *ch, int nch, char *err, size_t errlen)
+{
+    if (!load_plugin(err, errlen))
+        return false;
+    OutFile of;
+    if (!outfile_open_path(&of, path, err, errlen))
+        return false;
+    bool ok = plugin_write_strips(of.write_path, width, height, ch, nch, err, errlen) != 0;
+    return outfile_commit(&of, ok, err, errlen);
+}
+
 bool image_write(const char *path, const float *rgb, int width, int height,
                  char *err, size_t errlen)
 {
@@ -176,18 +217,16 @@ bool image_write(const char *path, const float *rgb, int width, int height,
         return false;
     }
     if (ext_is(extension(path), "png")) {
-        size_t n = (size_t)width * (size_t)height * 3;
-        unsigned char *px = mem_alloc(n);
-        for (size_t i = 0; i < n; i++)
-            px[i] = image_srgb8(rgb[i]);
-        bool ok = write_png_atomic(path, px, width, height, err, errlen);
-        mem_free(px);
-        return ok;
+        PngSource src = { rgb, NULL, width };
+        return write_png(path, &src, width, height, err, errlen);
     }
-    if (!load_plugin(err, errlen))
-        return false;
-    bool srgb = !ext_is(extension(path), "exr");
-    return plugin_write(path, rgb, width, height, srgb ? 1 : 0, err, errlen) != 0;
+    bool exr = ext_is(extension(path), "exr");
+    int bits = exr ? 16 : 8;
+    ImagePluginChannel ch[3] = {
+        { "R", rgb + 0, 3, bits, !exr }, { "G", rgb + 1, 3, bits, !exr },
+        { "B", rgb + 2, 3, bits, !exr },
+    };
+    return write_by_plugin(path, width, height, ch, 3, err, errlen);
 }
 
 bool image_read(const char *path, float **rgb, int *width, int *height,
@@ -208,20 +247,6 @@ bool image_read(const char *path, float **rgb, int *width, int *height,
     free(raw);                           /* the plugin's malloc (it cannot use mem.h) */
     *width = w;
     *height = h;
-    return true;
-}
-
-/* The channel writer, loaded on demand; false (err set) when the plugin is
- * missing or too old to have it. */
-static bool load_channels(char *err, size_t errlen)
-{
-    if (!load_plugin(err, errlen))
-        return false;
-    if (!plugin_write_channels || !plugin_read_channels) {
-        errbuf_printf(err, errlen, "the image plugin sdfc-image.so is too old for "
-                      "multi-channel images (rebuild it)");
-        return false;
-    }
     return true;
 }
 
@@ -270,15 +295,13 @@ bool image_write_exr_aov(const char *path, const float *rgb, int width, int heig
                 return false;
             }
     }
-    if (!load_channels(err, errlen))
-        return false;
     ImagePluginChannel *pc = mem_alloc((size_t)(base + nch) * sizeof *pc);
     for (int k = 0; k < base; k++)
-        pc[k] = (ImagePluginChannel){ rgb_names[k], rgb + k, 3, 16 };
+        pc[k] = (ImagePluginChannel){ rgb_names[k], rgb + k, 3, 16, 0 };
     for (int c = 0; c < nch; c++)
         pc[base + c] = (ImagePluginChannel){ ch[c].name, ch[c].data,
-                                             ch[c].stride > 0 ? ch[c].stride : 1, 32 };
-    bool ok = plugin_write_channels(path, width, height, pc, base + nch, err, errlen) != 0;
+                                             ch[c].stride > 0 ? ch[c].stride : 1, 32, 0 };
+    bool ok = write_by_plugin(path, width, height, pc, base + nch, err, errlen);
     mem_free(pc);
     return ok;
 }
@@ -514,16 +537,17 @@ bool image_write_heatmap(const char *path, const float *values, int stride,
 
     bool ok;
     if (ext_is(extension(path), "png")) {
-        ok = write_png_atomic(path, cv.px, cv.w, cv.h, err, errlen);
-    } else if ((ok = load_channels(err, errlen))) {
+        PngSource src = { NULL, cv.px, cv.w };
+        ok = write_png(path, &src, cv.w, cv.h, err, errlen);
+    } else {
         size_t n = (size_t)cv.w * (size_t)cv.h * 3;
         float *f = mem_alloc(n * sizeof(float));
         for (size_t i = 0; i < n; i++)
             f[i] = cv.px[i] / 255.0f;
         ImagePluginChannel pc[3] = {
-            { "R", f + 0, 3, 8 }, { "G", f + 1, 3, 8 }, { "B", f + 2, 3, 8 },
+            { "R", f + 0, 3, 8, 0 }, { "G", f + 1, 3, 8, 0 }, { "B", f + 2, 3, 8, 0 },
         };
-        ok = plugin_write_channels(path, cv.w, cv.h, pc, 3, err, errlen) != 0;
+        ok = write_by_plugin(path, cv.w, cv.h, pc, 3, err, errlen);
         mem_free(f);
     }
     mem_free(cv.px);
@@ -552,7 +576,7 @@ static char **split_names(const char *block, int n)
 bool image_read_channels(const char *path, ImageChannels *out, char *err, size_t errlen)
 {
     memset(out, 0, sizeof *out);
-    if (!load_channels(err, errlen))
+    if (!load_plugin(err, errlen))
         return false;
     char *names = NULL, *formats = NULL;
     float *data = NULL;

@@ -6,9 +6,10 @@
  * in a plugin (image_oiio.cpp built as sdfc-image.so) that is dlopen()ed
  * only when such an image is written or read.  The format follows the
  * extension (png, exr, jpg/jpeg, tif/tiff); PNG/JPEG/TIFF get sRGB-encoded
- * 8-bit values, EXR linear half floats.  The image goes to a temporary file
- * in the same folder, renamed over the target only when complete, so a
- * failure never leaves a partial file nor harms an existing one.
+ * 8-bit values, EXR linear half floats.  Every image is written through outfile.h (a temporary renamed
+ * over the target only when complete; devices and FIFOs directly; symlinks
+ * followed; permissions kept), a strip of rows at a time from the caller's
+ * floats, never through a whole copy of the picture.
  *
  * For AOVs (render.h RenderAov): image_write_exr_aov adds named 32-bit
  * float channels to an EXR; image_write_heatmap draws one channel in false
@@ -29,6 +30,12 @@ float image_srgb_decode(float encoded);
 /* true when the extension of path is one we can write. */
 bool image_format_supported(const char *path);
 
+/* Whether an image could be written to path, judged before any work is
+ * done: a format we write, a target outfile_check accepts and, for the
+ * formats OpenImageIO writes, a plugin that loads and has a writer for it
+ * (this loads the plugin, about 0.5 s, which the write would pay anyway). */
+bool image_check_output(const char *path, char *err, size_t errlen);
+
 /* Writes W*H*3 linear floats (row 0 on top).  On failure returns false with
  * a message in err. */
 bool image_write(const char *path, const float *rgb, int width, int height,
@@ -40,8 +47,8 @@ bool image_read(const char *path, float **rgb, int *width, int *height,
 
 /* ---- AOVs: extra channels, heatmaps ---------------------------------------
  *
- * Both go through the plugin, to a temporary file renamed over the target,
- * like image_write; errors come back in err (the reason only). */
+ * Both are written like image_write (outfile.h, in strips); errors come
+ * back in err (the reason only). */
 
 /* One channel of floats: pixel (i, j) (row j = 0 on top) is
  * data[(j * width + i) * stride], so the 3 components of a W*H*3 normal
@@ -103,36 +110,46 @@ typedef struct ImageChannels {
 bool image_read_channels(const char *path, ImageChannels *out, char *err, size_t errlen);
 void image_channels_free(ImageChannels *c);   /* zeroes *c; a zeroed one is fine */
 
-/* ---- the C interface the plugin exports (dlsym names) -------------------- */
+/* ---- the C interface the plugin exports (dlsym names) --------------------
+ *
+ * image.c opens every output itself (outfile.h: symlinks, devices,
+ * permissions, signals) and hands the plugin the name of the file to write:
+ * the plugin writes exactly that path, by name, and never renames. */
 
-typedef int (*ImagePluginWrite)(const char *path, const float *rgb, int w, int h,
-                                int srgb, char *err, size_t errlen);
 typedef int (*ImagePluginRead)(const char *path, float **rgb, int *w, int *h,
                                char *err, size_t errlen);
-#define IMAGE_PLUGIN_WRITE "sdfc_image_plugin_write"
 #define IMAGE_PLUGIN_READ "sdfc_image_plugin_read"
 
-/* A channel for sdfc_image_plugin_write_channels.  bits: 8 (round(255 v),
- * v clamped to [0, 1], NaN as 0: the value is already display-encoded), 16
- * (half; a non-finite value as 0) or 32 (float, as is).  A file's channels
- * are all 8-bit or none; mixed half and float need a format with
- * per-channel types (EXR). */
+/* A channel for sdfc_image_plugin_write_strips.  bits: 8 (round(255 v), v
+ * clamped to [0, 1], NaN as 0; with srgb, v is first encoded from linear
+ * by the sRGB curve, else it is already display-encoded), 16 (half; a
+ * non-finite value as 0) or 32 (float, as is).  A file's channels are all 8-bit or none; mixed half and
+ * float need a format with per-channel types (EXR). */
 typedef struct ImagePluginChannel {
     const char *name;
     const float *data;     /* pixel p = j * w + i at data[p * stride] */
     int stride;            /* >= 1 */
     int bits;
+    int srgb;              /* 8 bits only: encode linear values first */
 } ImagePluginChannel;
 
-typedef int (*ImagePluginWriteChannels)(const char *path, int w, int h,
-                                        const ImagePluginChannel *ch, int nch,
-                                        char *err, size_t errlen);
+/* Writes the channels to path, converting and handing over a strip of rows
+ * at a time (a few MB), so that writing costs no copy of the image. */
+typedef int (*ImagePluginWriteStrips)(const char *path, int w, int h,
+                                      const ImagePluginChannel *ch, int nch,
+                                      char *err, size_t errlen);
+#define IMAGE_PLUGIN_WRITE_STRIPS "sdfc_image_plugin_write_strips"
+
+/* Whether OpenImageIO has a writer for path's extension (nothing is
+ * created). */
+typedef int (*ImagePluginCanWrite)(const char *path, char *err, size_t errlen);
+#define IMAGE_PLUGIN_CAN_WRITE "sdfc_image_plugin_can_write"
+
 /* *names and *formats: nch NUL-terminated strings back to back; *data:
  * w*h*nch floats; all three malloc()ed by the plugin. */
 typedef int (*ImagePluginReadChannels)(const char *path, int *w, int *h, int *nch,
                                        char **names, char **formats, float **data,
                                        char *err, size_t errlen);
-#define IMAGE_PLUGIN_WRITE_CHANNELS "sdfc_image_plugin_write_channels"
 #define IMAGE_PLUGIN_READ_CHANNELS "sdfc_image_plugin_read_channels"
 
 #endif

@@ -3,14 +3,13 @@
 // write_channels, read_channels) and nothing else that sdfc uses; image.c
 // dlopen()s it when an image is written or read.
 //
-// Writing: PNG, JPEG and TIFF get 8-bit values encoded here with the sRGB
-// curve (round to nearest, clamped); EXR gets linear half floats.  The image
-// is written to a temporary `.name.XXXXXX.ext` beside the target (so the
-// format still follows the extension), then renamed over the target; on
-// any failure the temporary is removed, so no partial file is ever left and
-// an existing file is never harmed.  write_channels (EXR AOVs, heatmaps)
-// takes named channels of 8 bits (values already display-encoded), half or
-// float, per channel where the format allows it (EXR).
+// Writing: write_strips takes named channels of 8 bits (encoded here with
+// the sRGB curve, or already display-encoded), half or float, per channel where the format allows it (EXR), and converts and
+// writes them a strip of rows at a time, so that no copy of the whole
+// image is ever made.  It writes exactly the path it is given: image.c
+// opens every output through outfile.h (the temporary beside the target
+// and its rename, devices, symlinks, permissions, signals), so nothing
+// here creates, renames or removes files.
 //
 // Reading: any format OpenImageIO knows; 8- and 16-bit data is decoded from
 // sRGB to linear, float data is taken as linear.  The buffer is malloc()ed
@@ -22,7 +21,6 @@
 
 #include <OpenImageIO/imageio.h>
 
-#include <cerrno>
 #include <cmath>
 #include <cstdarg>
 #include <cstdio>
@@ -31,8 +29,6 @@
 #include <string>
 #include <vector>
 
-#include <sys/stat.h>
-#include <unistd.h>
 
 using OIIO::ImageInput;
 using OIIO::ImageOutput;
@@ -69,114 +65,38 @@ static float srgb_decode(float e)
     return e <= 0.04045f ? e / 12.92f : std::pow((e + 0.055f) / 1.055f, 2.4f);
 }
 
-static std::string extension_of(const std::string &path)
+// One channel's value as the plugin stores it (image.h ImagePluginChannel).
+static float stored_value(const ImagePluginChannel &c, float v)
 {
-    size_t slash = path.find_last_of('/');
-    size_t dot = path.find_last_of('.');
-    if (dot == std::string::npos || (slash != std::string::npos && dot < slash))
-        return "";
-    return path.substr(dot);
+    if (c.bits == 8) {
+        if (c.srgb)
+            v = srgb_encode(v);
+        v = v > 0.0f ? (v < 1.0f ? v : 1.0f) : 0.0f;    // NaN to 0
+        return std::round(v * 255.0f);
+    }
+    if (c.bits == 16 && !std::isfinite(v))
+        return 0.0f;                     // half cannot hold NaN usefully
+    return v;
 }
 
-// Creates the temporary `.stem.XXXXXX.ext` beside path (permissions as an
-// ordinary new file would get); false with the reason in err.
-static bool make_temp(const char *path, std::string &tmp, char *err, size_t errlen)
+// A strip of about 4 MB of converted values, in whole blocks of 16 rows
+// (OpenEXR's zip block) when the image is that tall.
+static int strip_rows(int w, int h, int nch, size_t elem)
 {
-    std::string target(path);
-    size_t slash = target.find_last_of('/');
-    std::string dir = slash == std::string::npos ? "" : target.substr(0, slash + 1);
-    std::string base = slash == std::string::npos ? target : target.substr(slash + 1);
-    std::string ext = extension_of(base);
-    std::string stem = base.substr(0, base.size() - ext.size());
-    std::string tmpl = dir + "." + stem + ".XXXXXX" + ext;
-    std::vector<char> buf(tmpl.begin(), tmpl.end());
-    buf.push_back('\0');
-    int fd = mkstemps(buf.data(), (int)ext.size());
-    if (fd < 0) {
-        set_error(err, errlen, "cannot create a file in '%s': %s",
-                  dir.empty() ? "." : dir.c_str(), std::strerror(errno));
-        return false;
-    }
-    // mkstemps makes the file 0600; give the image the usual permissions.
-    mode_t mask = umask(0);
-    umask(mask);
-    (void)fchmod(fd, 0666 & ~mask);
-    close(fd);
-    tmp = buf.data();
-    return true;
+    size_t row = (size_t)w * (size_t)nch * elem;
+    size_t rows = ((size_t)4 << 20) / (row ? row : 1);
+    if (rows >= 16)
+        rows -= rows % 16;
+    if (rows < 1)
+        rows = 1;
+    return rows > (size_t)h ? h : (int)rows;
 }
 
-// Renames a complete temporary over path, or removes it and reports why.
-static int finish(bool ok, const std::string &tmp, const char *path, std::string why,
-                  char *err, size_t errlen)
-{
-    if (ok && std::rename(tmp.c_str(), path) != 0) {
-        why = std::string("cannot rename the temporary file: ") + std::strerror(errno);
-        ok = false;
-    }
-    if (!ok) {
-        std::remove(tmp.c_str());
-        set_error(err, errlen, "%s", why.empty() ? "unknown OpenImageIO error" : why.c_str());
-    }
-    return ok ? 1 : 0;
-}
-
-// Writes the pixels (in `type`) to the open output, then closes it.
-static bool write_and_close(ImageOutput &out, TypeDesc type, const void *px, std::string &why)
-{
-    bool wrote = out.write_image(type, px);
-    if (!wrote)
-        why = out.geterror();
-    if (!out.close() && wrote) {
-        wrote = false;
-        why = out.geterror();
-    }
-    return wrote;
-}
-
-extern "C" int sdfc_image_plugin_write(const char *path, const float *rgb, int w, int h,
-                                       int srgb, char *err, size_t errlen)
-{
-    std::string tmp;
-    if (!make_temp(path, tmp, err, errlen))
-        return 0;
-
-    bool ok = false;
-    std::string why;
-    auto out = ImageOutput::create(tmp);
-    if (!out) {
-        why = OIIO::geterror();
-    } else {
-        size_t n = (size_t)w * (size_t)h * 3;
-        ImageSpec spec(w, h, 3, srgb ? TypeDesc::UINT8 : TypeDesc::HALF);
-        if (srgb) {
-            spec.attribute("oiio:ColorSpace", "sRGB");
-            spec.attribute("CompressionQuality", 95);
-        } else {
-            spec.attribute("oiio:ColorSpace", "Linear");
-        }
-        if (!out->open(tmp, spec)) {
-            why = out->geterror();
-        } else if (srgb) {
-            std::vector<unsigned char> px(n);
-            for (size_t i = 0; i < n; i++)
-                px[i] = (unsigned char)std::lround(srgb_encode(rgb[i]) * 255.0f);
-            ok = write_and_close(*out, TypeDesc::UINT8, px.data(), why);
-        } else {
-            std::vector<float> px(rgb, rgb + n);
-            for (size_t i = 0; i < n; i++)     // half cannot hold NaN usefully
-                if (!std::isfinite(px[i]))
-                    px[i] = 0.0f;
-            ok = write_and_close(*out, TypeDesc::FLOAT, px.data(), why);
-        }
-    }
-    return finish(ok, tmp, path, why, err, errlen);
-}
-
-// Channels of any count and names, each 8-bit, half or float (image.h).
-extern "C" int sdfc_image_plugin_write_channels(const char *path, int w, int h,
-                                                const ImagePluginChannel *ch, int nch,
-                                                char *err, size_t errlen)
+// Channels of any count and names, each 8-bit, half or float (image.h),
+// written to exactly path, a strip of rows at a time.
+extern "C" int sdfc_image_plugin_write_strips(const char *path, int w, int h,
+                                              const ImagePluginChannel *ch, int nch,
+                                              char *err, size_t errlen)
 {
     if (w <= 0 || h <= 0 || nch <= 0 || !ch) {
         set_error(err, errlen, "empty image");
@@ -199,61 +119,84 @@ extern "C" int sdfc_image_plugin_write_channels(const char *path, int w, int h,
     bool bytes = n8 == nch;
     bool mixed = !bytes && n16 && n16 != nch;
 
-    std::string tmp;
-    if (!make_temp(path, tmp, err, errlen))
-        return 0;
-    bool ok = false;
-    std::string why;
-    auto out = ImageOutput::create(tmp);
+    auto out = ImageOutput::create(path);
     if (!out) {
-        why = OIIO::geterror();
-    } else if (mixed && !out->supports("channelformats")) {
-        why = "this file format cannot mix half and float channels (use .exr)";
-    } else if (nch > 4 && !out->supports("nchannels")) {
-        why = "this file format cannot hold more than 4 channels (use .exr)";
-    } else {
-        TypeDesc fmt = bytes ? TypeDesc::UINT8 : n16 == nch ? TypeDesc::HALF : TypeDesc::FLOAT;
-        ImageSpec spec(w, h, nch, fmt);
-        spec.channelnames.clear();
-        for (int c = 0; c < nch; c++) {
-            spec.channelnames.push_back(ch[c].name);
-            if (mixed)
-                spec.channelformats.push_back(ch[c].bits == 16 ? TypeDesc::HALF
-                                                               : TypeDesc::FLOAT);
-        }
-        spec.alpha_channel = -1;
-        if (bytes) {
-            spec.attribute("oiio:ColorSpace", "sRGB");
-            spec.attribute("CompressionQuality", 95);
-        } else {
-            spec.attribute("oiio:ColorSpace", "Linear");
-            spec.attribute("compression", "zip");      // lossless for float too
-        }
-        size_t npix = (size_t)w * (size_t)h;
-        if (!out->open(tmp, spec)) {
-            why = out->geterror();
-        } else if (bytes) {
-            std::vector<unsigned char> px(npix * (size_t)nch);
-            for (size_t p = 0; p < npix; p++)
-                for (int c = 0; c < nch; c++) {
-                    float v = ch[c].data[p * (size_t)ch[c].stride];
-                    v = v > 0.0f ? (v < 1.0f ? v : 1.0f) : 0.0f;    // NaN to 0
-                    px[p * (size_t)nch + (size_t)c] = (unsigned char)std::lround(v * 255.0f);
-                }
-            ok = write_and_close(*out, TypeDesc::UINT8, px.data(), why);
-        } else {
-            std::vector<float> px(npix * (size_t)nch);
-            for (size_t p = 0; p < npix; p++)
-                for (int c = 0; c < nch; c++) {
-                    float v = ch[c].data[p * (size_t)ch[c].stride];
-                    if (ch[c].bits == 16 && !std::isfinite(v))
-                        v = 0.0f;
-                    px[p * (size_t)nch + (size_t)c] = v;
-                }
-            ok = write_and_close(*out, TypeDesc::FLOAT, px.data(), why);
-        }
+        set_error(err, errlen, "%s", OIIO::geterror().c_str());
+        return 0;
     }
-    return finish(ok, tmp, path, why, err, errlen);
+    if (mixed && !out->supports("channelformats")) {
+        set_error(err, errlen, "this file format cannot mix half and float channels (use .exr)");
+        return 0;
+    }
+    if (nch > 4 && !out->supports("nchannels")) {
+        set_error(err, errlen, "this file format cannot hold more than 4 channels (use .exr)");
+        return 0;
+    }
+    TypeDesc fmt = bytes ? TypeDesc::UINT8 : n16 == nch ? TypeDesc::HALF : TypeDesc::FLOAT;
+    ImageSpec spec(w, h, nch, fmt);
+    spec.channelnames.clear();
+    for (int c = 0; c < nch; c++) {
+        spec.channelnames.push_back(ch[c].name);
+        if (mixed)
+            spec.channelformats.push_back(ch[c].bits == 16 ? TypeDesc::HALF : TypeDesc::FLOAT);
+    }
+    spec.alpha_channel = -1;
+    if (bytes) {
+        spec.attribute("oiio:ColorSpace", "sRGB");
+        spec.attribute("CompressionQuality", 95);
+    } else {
+        spec.attribute("oiio:ColorSpace", "Linear");
+        spec.attribute("compression", "zip");      // lossless for float too
+    }
+    if (!out->open(path, spec)) {
+        set_error(err, errlen, "%s", out->geterror().c_str());
+        return 0;
+    }
+    // One strip buffer, converted from the caller's channels and handed
+    // over; 8-bit values go as bytes, the rest as floats (OpenImageIO
+    // converts to each channel's type).
+    int rows = strip_rows(w, h, nch, bytes ? 1 : sizeof(float));
+    size_t per_row = (size_t)w * (size_t)nch;
+    std::vector<unsigned char> px8(bytes ? per_row * (size_t)rows : 0);
+    std::vector<float> pxf(bytes ? 0 : per_row * (size_t)rows);
+    bool ok = true;
+    for (int y0 = 0; ok && y0 < h; y0 += rows) {
+        int y1 = y0 + rows < h ? y0 + rows : h;
+        for (int y = y0; y < y1; y++)
+            for (int i = 0; i < w; i++) {
+                size_t p = (size_t)y * (size_t)w + (size_t)i;
+                size_t q = ((size_t)(y - y0) * (size_t)w + (size_t)i) * (size_t)nch;
+                for (int c = 0; c < nch; c++) {
+                    float v = stored_value(ch[c], ch[c].data[p * (size_t)ch[c].stride]);
+                    if (bytes)
+                        px8[q + (size_t)c] = (unsigned char)v;
+                    else
+                        pxf[q + (size_t)c] = v;
+                }
+            }
+        ok = bytes ? out->write_scanlines(y0, y1, 0, TypeDesc::UINT8, px8.data())
+                   : out->write_scanlines(y0, y1, 0, TypeDesc::FLOAT, pxf.data());
+    }
+    std::string why = ok ? "" : out->geterror();
+    if (!out->close() && ok) {
+        ok = false;
+        why = out->geterror();
+    }
+    if (!ok)
+        set_error(err, errlen, "%s", why.empty() ? "unknown OpenImageIO error" : why.c_str());
+    return ok ? 1 : 0;
+}
+
+extern "C" int sdfc_image_plugin_can_write(const char *path, char *err, size_t errlen)
+{
+    auto out = ImageOutput::create(path);      // by the extension; creates no file
+    if (!out) {
+        std::string why = OIIO::geterror();
+        set_error(err, errlen, "OpenImageIO cannot write this format%s%s",
+                  why.empty() ? "" : ": ", why.c_str());
+        return 0;
+    }
+    return 1;
 }
 
 // Every channel of the first subimage as floats (interleaved), and its spec.

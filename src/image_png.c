@@ -9,6 +9,10 @@
  * channels (a grey image's one channel three times), 8- or 16-bit values
  * decoded from sRGB to linear.
  *
+ * An image is written a row at a time from the caller's pixels (one row
+ * of 8-bit values at a time, never a copy of the whole picture), so that
+ * a large render costs its float buffer and no second one.
+ *
  * libpng reports errors by longjmp; every call that can fail runs inside
  * one setjmp, with nothing on the C stack that needs freeing past it (the
  * rows are allocated before, freed after).
@@ -47,8 +51,24 @@ static void on_warning(png_structp png, png_const_charp msg)
     (void)msg;                           /* warnings (odd chunks) are not errors */
 }
 
-bool png_write_rgb8(FILE *f, const unsigned char *px, int width, int height,
-                    char *err, size_t errlen)
+/* libpng's writes, through stdio, with the reason of a failure (ENOSPC)
+ * kept for the message instead of libpng's bare "Write Error". */
+static void write_data(png_structp png, png_bytep data, size_t n)
+{
+    FILE *f = png_get_io_ptr(png);
+    if (fwrite(data, 1, n, f) != n)
+        png_error(png, strerror(errno));
+}
+
+static void flush_data(png_structp png)
+{
+    FILE *f = png_get_io_ptr(png);
+    if (fflush(f) != 0)
+        png_error(png, strerror(errno));
+}
+
+bool png_write_rgb8_rows(FILE *f, int width, int height, PngRowFn row, void *user,
+                         char *err, size_t errlen)
 {
     if (err && errlen)
         err[0] = '\0';
@@ -59,12 +79,10 @@ bool png_write_rgb8(FILE *f, const unsigned char *px, int width, int height,
         return false;
     }
     png_infop info = png_create_info_struct(png);
-    png_bytep *rows = mem_alloc((size_t)height * sizeof *rows);
-    for (int j = 0; j < height; j++)
-        rows[j] = (png_bytep)(px + (size_t)j * (size_t)width * 3);
+    unsigned char *line = mem_alloc((size_t)width * 3);
     volatile bool ok = false;
     if (info && !setjmp(png_jmpbuf(png))) {
-        png_init_io(png, f);
+        png_set_write_fn(png, f, write_data, flush_data);
         /* level 6 is zlib's own default: a render compresses to about what
          * the plugin wrote, in a fraction of level 9's time */
         png_set_compression_level(png, 6);
@@ -72,14 +90,17 @@ bool png_write_rgb8(FILE *f, const unsigned char *px, int width, int height,
                      PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
         png_set_sRGB_gAMA_and_cHRM(png, info, PNG_sRGB_INTENT_PERCEPTUAL);
         png_write_info(png, info);
-        png_write_image(png, rows);
+        for (int j = 0; j < height; j++) {
+            row(user, j, line);
+            png_write_row(png, line);
+        }
         png_write_end(png, info);
         ok = true;
     }
     if (!ok && err && errlen && !err[0])
         errbuf_printf(err, errlen, "%s", info ? "cannot write the PNG" : "out of memory");
     png_destroy_write_struct(&png, info ? &info : NULL);
-    mem_free(rows);
+    mem_free(line);
     return ok;
 }
 

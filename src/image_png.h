@@ -1,6 +1,6 @@
 /* image_png.h: PNG through libpng, without the OpenImageIO plugin (see
  * image_png.c).  image.c is the only user: it chooses the writer by
- * extension and makes the write atomic. */
+ * extension and opens the file (outfile.h). */
 #ifndef SDFC_IMAGE_PNG_H
 #define SDFC_IMAGE_PNG_H
 
@@ -8,9 +8,13 @@
 #include <stddef.h>
 #include <stdio.h>
 
-/* Writes width*height 8-bit RGB pixels (row 0 on top) as a PNG to f. */
-bool png_write_rgb8(FILE *f, const unsigned char *px, int width, int height,
-                    char *err, size_t errlen);
+/* Fills one row (row 0 on top) of width 8-bit RGB pixels, 3 * width bytes. */
+typedef void (*PngRowFn)(void *user, int row, unsigned char *rgb8);
+
+/* Writes a width x height 8-bit RGB PNG to f, asking row() for each row in
+ * turn. */
+bool png_write_rgb8_rows(FILE *f, int width, int height, PngRowFn row, void *user,
+                         char *err, size_t errlen);
 /* true when the file starts with the PNG signature. */
 bool png_is_png(const char *path);
 /* Reads a PNG as linear floats (*rgb from mem_alloc), as image_read does. */

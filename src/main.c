@@ -977,6 +977,17 @@ static int run_command(Options *o)
 {
     if (o->cmd == CMD_REPL)
         return repl_run(o->scene, stdin, stdout, isatty(0) && isatty(1));
+    /* the output is judged before any work: a render of minutes must not
+     * find at its end that its folder is missing (outfile.h) */
+    if (o->out) {
+        char err[1024];
+        bool image = o->cmd == CMD_RENDER || o->cmd == CMD_GL_RENDER;
+        if (!(image ? image_check_output(o->out, err, sizeof err)
+                    : outfile_check(o->out, err, sizeof err))) {
+            fprintf(stderr, "sdfc: cannot write '%s': %s\n", o->out, err);
+            return EXIT_IO;
+        }
+    }
     Loaded l = {0};
     int rc = load_scene(o, &l, true);
     if (rc == 0) {

@@ -402,13 +402,13 @@ static void test_aov_unwritable(void **state)
     assert_non_null(strstr(err, "No such"));
     assert_int_equal(count_entries(tmpdir), before);
 
-    /* a folder where the file should go: written, not renamed, removed
-     * (works as root too, where permissions would not stop the write) */
+    /* a folder where the file should go: refused before anything is
+     * written (works as root too, where permissions would not stop it) */
     snprintf(path, sizeof path, "%s/taken.exr", tmpdir);
     assert_int_equal(mkdir(path, 0755), 0);
     err[0] = '\0';
     assert_false(image_write_exr_aov(path, a.rgb, W, H, ch, 6, err, sizeof err));
-    assert_non_null(strstr(err, "rename"));
+    assert_non_null(strstr(err, "is a directory"));
     assert_int_equal(count_entries(tmpdir), before + 1);
     assert_int_equal(count_entries(path), 0);
     rmdir(path);
@@ -416,7 +416,7 @@ static void test_aov_unwritable(void **state)
     assert_int_equal(mkdir(path, 0755), 0);
     err[0] = '\0';
     assert_false(image_write_heatmap(path, a.depth, 1, W, H, "depth", err, sizeof err));
-    assert_non_null(strstr(err, "rename"));
+    assert_non_null(strstr(err, "is a directory"));
     assert_int_equal(count_entries(tmpdir), before + 1);
     rmdir(path);
 }
