@@ -6,7 +6,8 @@
  * in a plugin (image_oiio.cpp built as sdfc-image.so) that is dlopen()ed
  * only when such an image is written or read.  The format follows the
  * extension (png, exr, jpg/jpeg, tif/tiff); PNG/JPEG/TIFF get sRGB-encoded
- * 8-bit values, EXR linear half floats.  Every image is written through outfile.h (a temporary renamed
+ * 8-bit values, EXR linear half floats (clamped to the largest half,
+ * +-65504).  Every image is written through outfile.h (a temporary renamed
  * over the target only when complete; devices and FIFOs directly; symlinks
  * followed; permissions kept), a strip of rows at a time from the caller's
  * floats, never through a whole copy of the picture.
@@ -60,8 +61,8 @@ typedef struct ImageAovChannel {
     int stride;            /* in floats */
 } ImageAovChannel;
 
-/* An EXR with R, G, B from rgb (W*H*3 linear floats, stored as half, a
- * non-finite value as 0, as image_write does; rgb NULL: no R, G, B) and
+/* An EXR with R, G, B from rgb (W*H*3 linear floats, stored as half, as
+ * image_write does: clamped to +-65504, a non-finite value as 0; rgb NULL: no R, G, B) and
  * then the nch channels of ch, each as 32-bit float, bit for bit
  * (infinities and NaN included), zip-compressed (lossless).  The names must
  * be non-empty, distinct and, with rgb, not R, G or B.  OpenEXR itself keeps
@@ -122,8 +123,10 @@ typedef int (*ImagePluginRead)(const char *path, float **rgb, int *w, int *h,
 
 /* A channel for sdfc_image_plugin_write_strips.  bits: 8 (round(255 v), v
  * clamped to [0, 1], NaN as 0; with srgb, v is first encoded from linear
- * by the sRGB curve, else it is already display-encoded), 16 (half; a
- * non-finite value as 0) or 32 (float, as is).  A file's channels are all 8-bit or none; mixed half and
+ * by the sRGB curve, else it is already display-encoded), 16 (half: a
+ * finite value beyond the largest half, 65504, clamped to +-65504, so that
+ * a value finite in float stays finite; NaN and infinities as 0) or 32
+ * (float, as is).  A file's channels are all 8-bit or none; mixed half and
  * float need a format with per-channel types (EXR). */
 typedef struct ImagePluginChannel {
     const char *name;

@@ -4,7 +4,8 @@
 // dlopen()s it when an image is written or read.
 //
 // Writing: write_strips takes named channels of 8 bits (encoded here with
-// the sRGB curve, or already display-encoded), half or float, per channel where the format allows it (EXR), and converts and
+// the sRGB curve, or already display-encoded), half (clamped to +-65504)
+// or float, per channel where the format allows it (EXR), and converts and
 // writes them a strip of rows at a time, so that no copy of the whole
 // image is ever made.  It writes exactly the path it is given: image.c
 // opens every output through outfile.h (the temporary beside the target
@@ -74,8 +75,12 @@ static float stored_value(const ImagePluginChannel &c, float v)
         v = v > 0.0f ? (v < 1.0f ? v : 1.0f) : 0.0f;    // NaN to 0
         return std::round(v * 255.0f);
     }
-    if (c.bits == 16 && !std::isfinite(v))
-        return 0.0f;                     // half cannot hold NaN usefully
+    if (c.bits == 16) {                  // half: finite stays finite
+        const float half_max = 65504.0f;
+        if (!std::isfinite(v))
+            return 0.0f;
+        return v > half_max ? half_max : v < -half_max ? -half_max : v;
+    }
     return v;
 }
 

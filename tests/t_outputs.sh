@@ -11,6 +11,8 @@
 #   permissions   a 0444 file refused (exit 3) and left as it was; a 0640
 #                 file replaced keeps 0640
 #   --size        4294967312x4294967312 refused (sscanf's %d wrapped it to 16)
+#   EXR           a background of 1e38 gives finite 65504, not infinities
+#                 (read back by tests/exr_stats.py, which needs no library)
 #   before work   a missing folder, a directory target, a missing image
 #                 plugin: refused in well under a second where the render
 #                 takes many
@@ -181,6 +183,19 @@ for args in "--size 4294967312x4294967312" "--size 16x4294967312" "--size 999999
     fi
     rm -f wrap.png
 done
+
+# ---- EXR: finite in float stays finite in half ------------------------------------
+
+printf 'camera { from: [0, 0, 5]; at: [0, 0, 0]; }\nrender { size: [64, 16]; background: [1e38, -1e38, 0.5]; }\nscene sphere(0.1).translate([0, 50, 0]);\n' > huge.sdf
+"$SDFC" huge.sdf -o huge.exr && python3 "$ROOT/tests/exr_stats.py" huge.exr > huge.txt
+want="B half min=0.5 max=0.5 nonfinite=0 count=1024
+G half min=-65504 max=-65504 nonfinite=0 count=1024
+R half min=65504 max=65504 nonfinite=0 count=1024"
+if [ "$(cat huge.txt)" = "$want" ]; then
+    ok "EXR background 1e38, -1e38: 65504 and -65504 (finite), not infinities"
+else
+    bad "EXR background 1e38: $(cat huge.txt)"
+fi
 
 # ---- refused before the work -------------------------------------------------------
 

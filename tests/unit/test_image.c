@@ -193,11 +193,15 @@ static void test_existing_file_kept_on_failure(void **state)
 
 /* ---- AOVs ------------------------------------------------------------------ */
 
-/* float -> half -> float, round to nearest even (finite values in half's range). */
+/* float -> half -> float as the writer stores it: round to nearest even,
+ * finite values beyond the largest half (65504) clamped to it, non-finite
+ * ones as 0 (image.h). */
 static float half_round(float v)
 {
     if (!isfinite(v))
-        return 0.0f;                     /* what the writer stores for them */
+        return 0.0f;
+    if (fabsf(v) > 65504.0f)
+        return v > 0 ? 65504.0f : -65504.0f;
     if (v == 0.0f)
         return v;
     int e;
@@ -232,6 +236,9 @@ static void make_aov(Aov *a)
     a->rgb[5] = NAN;                     /* non-finite colour: stored as 0 */
     a->rgb[7] = 1.0f / 3.0f;             /* needs rounding to half */
     a->rgb[8] = 1e-6f;                   /* a half subnormal */
+    a->rgb[9] = 1e38f;                   /* finite in float, not in half: 65504 */
+    a->rgb[10] = -70000.0f;              /* -65504 */
+    a->rgb[11] = INFINITY;               /* non-finite: 0 */
     for (int p = 0; p < W * H; p++) {
         a->depth[p] = 1.0f + (float)p / 7.0f;                  /* not representable in half */
         float n[3] = { sinf((float)p), cosf((float)p), 0.1f * (float)p };
@@ -297,6 +304,8 @@ static void test_exr_aov_round_trip(void **state)
         }
     assert_true(isinf(c.data[2 * 9 + channel_index(&c, "depth")]));
     assert_true(c.data[0] > 1.99f);      /* half, unclamped */
+    assert_true(c.data[3 * 9 + 0] == 65504.0f && c.data[3 * 9 + 1] == -65504.0f &&
+                c.data[3 * 9 + 2] == 0.0f);
     image_channels_free(&c);
     assert_null(c.data);
 
