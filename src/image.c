@@ -135,6 +135,10 @@ static bool try_open(const char *path)
     if (!plugin_read || !plugin_write_strips || !plugin_read_channels || !plugin_can_write) {
         snprintf(plugin_error, sizeof plugin_error,
                  "%s: not an sdfc image plugin of this version (rebuild it)", path);
+        plugin_read = NULL;
+        plugin_write_strips = NULL;
+        plugin_read_channels = NULL;
+        plugin_can_write = NULL;
         dlclose(h);
         return false;
     }
