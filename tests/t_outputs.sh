@@ -4,7 +4,7 @@
 #
 # Each check below failed before the writer learned it:
 #   symlinks      the link kept, its target written (text, PNG, EXR; a
-#                 dangling link creates its target)
+#                 dangling link creates its target; a loop of links refused)
 #   devices       a FIFO written in place (read back by cat), a character
 #                 device (our own mknod of /dev/null's numbers, or a link to
 #                 /dev/null) still a character device afterwards
@@ -72,6 +72,17 @@ if "$SDFC" "$SCENE" --size 8x8 -o pic.exr && [ -L pic.exr ] &&
     ok "-o LINK.exr to data.bin (dangling): the target created as EXR, the link kept"
 else
     bad "-o LINK.exr: $(ls -l pic.exr data.bin 2>&1)"
+fi
+
+ln -s loop2.glsl loop1.glsl
+ln -s loop1.glsl loop2.glsl
+"$SDFC" --emit-glsl "$SCENE" -o loop1.glsl 2> loop.err
+st=$?
+if [ $st -eq 3 ] && [ -L loop1.glsl ] && [ -L loop2.glsl ] &&
+    grep -q "cannot write 'loop1.glsl': Too many levels of symbolic links" loop.err; then
+    ok "-o a symlink loop: refused (exit 3), the links kept"
+else
+    bad "-o a symlink loop: exit $st, $(cat loop.err)"
 fi
 
 # ---- FIFOs and devices ---------------------------------------------------------------
