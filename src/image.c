@@ -227,8 +227,8 @@ bool image_write(const char *path, const float *rgb, int width, int height,
     bool exr = ext_is(extension(path), "exr");
     int bits = exr ? 16 : 8;
     ImagePluginChannel ch[3] = {
-        { "R", rgb + 0, 3, bits, !exr }, { "G", rgb + 1, 3, bits, !exr },
-        { "B", rgb + 2, 3, bits, !exr },
+        { "R", rgb + 0, 3, bits, !exr, NULL }, { "G", rgb + 1, 3, bits, !exr, NULL },
+        { "B", rgb + 2, 3, bits, !exr, NULL },
     };
     return write_by_plugin(path, width, height, ch, 3, err, errlen);
 }
@@ -301,10 +301,10 @@ bool image_write_exr_aov(const char *path, const float *rgb, int width, int heig
     }
     ImagePluginChannel *pc = mem_alloc((size_t)(base + nch) * sizeof *pc);
     for (int k = 0; k < base; k++)
-        pc[k] = (ImagePluginChannel){ rgb_names[k], rgb + k, 3, 16, 0 };
+        pc[k] = (ImagePluginChannel){ rgb_names[k], rgb + k, 3, 16, 0, NULL };
     for (int c = 0; c < nch; c++)
         pc[base + c] = (ImagePluginChannel){ ch[c].name, ch[c].data,
-                                             ch[c].stride > 0 ? ch[c].stride : 1, 32, 0 };
+                                             ch[c].stride > 0 ? ch[c].stride : 1, 32, 0, NULL };
     bool ok = write_by_plugin(path, width, height, pc, base + nch, err, errlen);
     mem_free(pc);
     return ok;
@@ -543,16 +543,12 @@ bool image_write_heatmap(const char *path, const float *values, int stride,
     if (ext_is(extension(path), "png")) {
         PngSource src = { NULL, cv.px, cv.w };
         ok = write_png(path, &src, cv.w, cv.h, err, errlen);
-    } else {
-        size_t n = (size_t)cv.w * (size_t)cv.h * 3;
-        float *f = mem_alloc(n * sizeof(float));
-        for (size_t i = 0; i < n; i++)
-            f[i] = cv.px[i] / 255.0f;
+    } else {                             /* the 8-bit canvas as it is, no float copy */
         ImagePluginChannel pc[3] = {
-            { "R", f + 0, 3, 8, 0 }, { "G", f + 1, 3, 8, 0 }, { "B", f + 2, 3, 8, 0 },
+            { "R", NULL, 3, 8, 0, cv.px + 0 }, { "G", NULL, 3, 8, 0, cv.px + 1 },
+            { "B", NULL, 3, 8, 0, cv.px + 2 },
         };
         ok = write_by_plugin(path, cv.w, cv.h, pc, 3, err, errlen);
-        mem_free(f);
     }
     mem_free(cv.px);
     return ok;

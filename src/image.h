@@ -134,6 +134,8 @@ typedef struct ImagePluginChannel {
     int stride;            /* >= 1 */
     int bits;
     int srgb;              /* 8 bits only: encode linear values first */
+    const unsigned char *data8;   /* 8 bits only, instead of data: the values
+                                     as they are (a picture drawn in 8 bits) */
 } ImagePluginChannel;
 
 /* Writes the channels to path, converting and handing over a strip of rows

@@ -109,8 +109,9 @@ extern "C" int sdfc_image_plugin_write_strips(const char *path, int w, int h,
     }
     int n8 = 0, n16 = 0;
     for (int c = 0; c < nch; c++) {
-        if (!ch[c].name || !ch[c].name[0] || !ch[c].data || ch[c].stride < 1 ||
-            (ch[c].bits != 8 && ch[c].bits != 16 && ch[c].bits != 32)) {
+        if (!ch[c].name || !ch[c].name[0] || !(ch[c].data || ch[c].data8) || ch[c].stride < 1 ||
+            (ch[c].bits != 8 && ch[c].bits != 16 && ch[c].bits != 32) ||
+            (ch[c].data8 && ch[c].bits != 8)) {
             set_error(err, errlen, "bad channel %d", c);
             return 0;
         }
@@ -172,11 +173,13 @@ extern "C" int sdfc_image_plugin_write_strips(const char *path, int w, int h,
                 size_t p = (size_t)y * (size_t)w + (size_t)i;
                 size_t q = ((size_t)(y - y0) * (size_t)w + (size_t)i) * (size_t)nch;
                 for (int c = 0; c < nch; c++) {
-                    float v = stored_value(ch[c], ch[c].data[p * (size_t)ch[c].stride]);
-                    if (bytes)
-                        px8[q + (size_t)c] = (unsigned char)v;
+                    size_t at = p * (size_t)ch[c].stride;
+                    if (ch[c].data8)
+                        px8[q + (size_t)c] = ch[c].data8[at];
+                    else if (bytes)
+                        px8[q + (size_t)c] = (unsigned char)stored_value(ch[c], ch[c].data[at]);
                     else
-                        pxf[q + (size_t)c] = v;
+                        pxf[q + (size_t)c] = stored_value(ch[c], ch[c].data[at]);
                 }
             }
         ok = bytes ? out->write_scanlines(y0, y1, 0, TypeDesc::UINT8, px8.data())
