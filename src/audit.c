@@ -10,21 +10,18 @@ bool audit_user_field(const Shape *sh)
            strncmp(sh->lit->loc.file, "<stdlib>", 8) != 0;
 }
 
-/* The box a node is sampled over: its own bounds when it has some, else
- * the scene's; padded, and kept within ±50 (a plane reaches the search box). */
-static void audit_box(const Scene *s, const Tape *t, float lo[3], float hi[3])
+/* The box every node is sampled over: the scene's bounds, padded, and kept
+ * within ±50 (a plane reaches the search box).  A node's own bounds would
+ * be tighter, but their interval search costs seconds on some fields (a
+ * sum of sines), and --check must stay fast. */
+static void audit_box(const Scene *s, float lo[3], float hi[3])
 {
-    const float search_lo[3] = {-1e3f, -1e3f, -1e3f}, search_hi[3] = {1e3f, 1e3f, 1e3f};
-    float olo[3], ohi[3];
-    bool own = tape_bounds(t, search_lo, search_hi, 10, olo, ohi);
-    for (int i = 0; own && i < 3; i++)
-        if (olo[i] <= -999.0f || ohi[i] >= 999.0f)
-            own = false;
+    float blo[3], bhi[3];
+    scene_bounds(s, blo, bhi);
     for (int i = 0; i < 3; i++) {
-        float a = own ? olo[i] : s->bounds_lo[i], b = own ? ohi[i] : s->bounds_hi[i];
-        float pad = 0.1f * (b - a) + 0.1f;
-        lo[i] = fmaxf(a - pad, -50.0f);
-        hi[i] = fminf(b + pad, 50.0f);
+        float pad = 0.1f * (bhi[i] - blo[i]) + 0.1f;
+        lo[i] = fmaxf(blo[i] - pad, -50.0f);
+        hi[i] = fminf(bhi[i] + pad, 50.0f);
         if (!(lo[i] < hi[i])) {
             lo[i] = -1.0f;
             hi[i] = 1.0f;
@@ -41,7 +38,7 @@ static float audit_node(Scene *s, const Shape *sh)
     if (!t)
         return NAN;
     float lo[3], hi[3];
-    audit_box(s, t, lo, hi);
+    audit_box(s, lo, hi);
     enum { N = AUDIT_POINTS };
     float *buf = mem_alloc(6 * N * sizeof *buf);
     float *x = buf, *y = buf + N, *z = buf + 2 * N, *gx = buf + 3 * N, *gy = buf + 4 * N,
@@ -105,8 +102,6 @@ Audit scene_audit(Scene *s, bool user_only)
                     covered[sh->kids[k]->id] = true;
         any |= in_tree[i] && (!user_only || audit_user_field(sh));
     }
-    if (any && !s->bounds_ready)
-        scene_compute_bounds(s);     /* the box of nodes without their own */
     for (int i = 0; any && i < n; i++) {
         const Shape *sh = s->shapes[i];
         if (in_tree[i] && sh->kind == SHAPE_MATERIAL && sh->nkids == 1)

@@ -3,7 +3,7 @@
  * The marcher steps by d / L, so a field whose gradient exceeds its
  * declared L oversteps and misses the surface.  scene_audit samples |grad|
  * of each node of the scene's tree (dual-number gradients of the node's
- * own tape, scene_shape_tape) at AUDIT_POINTS points of its box and
+ * own tape, scene_shape_tape) at AUDIT_POINTS points of the scene's box and
  * compares it with the node's L.  One audit serves `--check` (a warning
  * at each user field that exceeds its bound, docs/cli.md) and the REPL's
  * `:audit` (a table of every node, docs/repl.md), so both suggest the

@@ -615,9 +615,8 @@ static void push_point(PointSet *ps, float x, float y, float z)
 static float vlen(const float v[3]) { return sqrtf(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
 
 /* The box the grid covers: the scene's bounds padded by 10% (at least a
- * little, so flat shapes get thickness).  An unbounded scene (a plane), or
- * one whose bounds were not computed (scene_compute_bounds), is cut to the
- * cube around the camera's target as wide as the camera is far. */
+ * little, so flat shapes get thickness).  An unbounded scene (a plane) is
+ * cut to the cube around the camera's target as wide as the camera is far. */
 static void grid_box(const Scene *s, float lo[3], float hi[3])
 {
     const Camera *cam = &s->camera;
@@ -627,10 +626,9 @@ static void grid_box(const Scene *s, float lo[3], float hi[3])
     if (!(reach > 1e-3f))
         reach = 1.0f;
     float size = 0.0f;
+    bool bounded = scene_bounds(s, lo, hi);
     for (int a = 0; a < 3; a++) {
-        lo[a] = s->bounds_ready ? s->bounds_lo[a] : -1e3f;
-        hi[a] = s->bounds_ready ? s->bounds_hi[a] : 1e3f;
-        if (!s->bounds_ready || !s->bounded) {
+        if (!bounded) {
             float clo = cam->at[a] - reach, chi = cam->at[a] + reach;
             lo[a] = lo[a] > clo ? lo[a] : clo;
             hi[a] = hi[a] < chi ? hi[a] : chi;

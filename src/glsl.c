@@ -42,48 +42,6 @@
 #define SDFC_VERSION "unknown"
 #endif
 
-/* ---- text buffers --------------------------------------------------------- */
-
-void gbuf_puts(GlslBuf *b, const char *s)
-{
-    size_t len = strlen(s);
-    if (b->n + len + 1 > b->cap) {
-        size_t cap = b->cap ? b->cap : 1024;
-        while (cap < b->n + len + 1)
-            cap *= 2;
-        b->s = mem_realloc(b->s, cap);
-        b->cap = cap;
-    }
-    memcpy(b->s + b->n, s, len + 1);
-    b->n += len;
-}
-
-void gbuf_printf(GlslBuf *b, const char *fmt, ...)
-{
-    char small[512];
-    va_list ap;
-    va_start(ap, fmt);
-    int len = vsnprintf(small, sizeof small, fmt, ap);
-    va_end(ap);
-    if (len < (int)sizeof small) {
-        gbuf_puts(b, small);
-        return;
-    }
-    char *big = mem_alloc((size_t)len + 1);
-    va_start(ap, fmt);
-    vsnprintf(big, (size_t)len + 1, fmt, ap);
-    va_end(ap);
-    gbuf_puts(b, big);
-    mem_free(big);
-}
-
-void gbuf_free(GlslBuf *b)
-{
-    mem_free(b->s);
-    b->s = NULL;
-    b->n = b->cap = 0;
-}
-
 void glsl_format_float(char *buf, float v)
 {
     if (isnan(v)) {
@@ -183,8 +141,8 @@ typedef struct Gen {
     const Scene *scene;
     DiagCtx *diag;
     Arena *tmp;                         /* every intermediate string and table */
-    GlslBuf fns;                        /* the functions, callee before caller */
-    GlslBuf consts;                     /* const declarations of the globals read */
+    StrBuf fns;                        /* the functions, callee before caller */
+    StrBuf consts;                     /* const declarations of the globals read */
     GlobalConst *globals;
     int nglobals, capglobals;
     StrCount names;                     /* every name taken (the counts unused) */
@@ -214,7 +172,7 @@ typedef struct Fx {                     /* one function being written */
     int nmatvars, capmatvars;
     bool mat;
     bool carries;
-    GlslBuf body;
+    StrBuf body;
     int indent;
 } Fx;
 
@@ -466,13 +424,13 @@ static void need_helper(Gen *g, int h)
     g->helper[h] = true;
 }
 
-static void write_helpers(const Gen *g, GlslBuf *b)
+static void write_helpers(const Gen *g, StrBuf *b)
 {
     /* normalize(0) is 0 on the CPU (never NaN): the same here */
     static const char *const vt[5] = {NULL, "float", "vec2", "vec3", "vec4"};
     for (int w = 1; w <= 4; w++)
         if (g->normalize[w])
-            gbuf_printf(b, "%s sdfc_safe_normalize(%s v) { return v / max(length(v), 1.0e-30); }\n",
+            strbuf_printf(b, "%s sdfc_safe_normalize(%s v) { return v / max(length(v), 1.0e-30); }\n",
                         vt[w], vt[w]);
     if (!g->helper[H_SURFACE])
         return;
@@ -480,22 +438,22 @@ static void write_helpers(const Gen *g, GlslBuf *b)
     char c[MAT_CHANNELS][48];
     for (int i = 0; i < MAT_CHANNELS; i++)
         glsl_format_float(c[i], m->v[i]);
-    gbuf_puts(b, "// a distance with the material of the surface it comes from:\n"
+    strbuf_puts(b, "// a distance with the material of the surface it comes from:\n"
                  "// brdf = (diffuse, specular, shininess, reflect)\n"
                  "struct sdfc_Surface { float d; vec3 color; vec4 brdf; vec3 emission; };\n");
     if (g->helper[H_PLAIN])
-        gbuf_printf(b, "sdfc_Surface sdfc_plain(float d) {\n"
+        strbuf_printf(b, "sdfc_Surface sdfc_plain(float d) {\n"
                        "    return sdfc_Surface(d, vec3(%s, %s, %s), vec4(%s, %s, %s, %s), vec3(%s, %s, %s));\n}\n",
                     c[MAT_R], c[MAT_G], c[MAT_B], c[MAT_DIFFUSE], c[MAT_SPECULAR],
                     c[MAT_SHININESS], c[MAT_REFLECT], c[MAT_EMIT_R], c[MAT_EMIT_G], c[MAT_EMIT_B]);
     if (g->helper[H_MIN])
-        gbuf_puts(b, "sdfc_Surface sdfc_surf_min(sdfc_Surface a, sdfc_Surface b) {\n"
+        strbuf_puts(b, "sdfc_Surface sdfc_surf_min(sdfc_Surface a, sdfc_Surface b) {\n"
                      "    if (a.d < b.d) return a;\n    return b;\n}\n");
     if (g->helper[H_MAX])
-        gbuf_puts(b, "sdfc_Surface sdfc_surf_max(sdfc_Surface a, sdfc_Surface b) {\n"
+        strbuf_puts(b, "sdfc_Surface sdfc_surf_max(sdfc_Surface a, sdfc_Surface b) {\n"
                      "    if (a.d > b.d) return a;\n    return b;\n}\n");
     if (g->helper[H_MIX])
-        gbuf_puts(b, "sdfc_Surface sdfc_surf_mix(sdfc_Surface a, sdfc_Surface b, float t) {\n"
+        strbuf_puts(b, "sdfc_Surface sdfc_surf_mix(sdfc_Surface a, sdfc_Surface b, float t) {\n"
                      "    return sdfc_Surface(mix(a.d, b.d, t), mix(a.color, b.color, t),\n"
                      "                        mix(a.brdf, b.brdf, t), mix(a.emission, b.emission, t));\n}\n");
     static const struct { int h; const char *text; } ops[] = {
@@ -510,7 +468,7 @@ static void write_helpers(const Gen *g, GlslBuf *b)
     };
     for (size_t i = 0; i < sizeof ops / sizeof ops[0]; i++)
         if (g->helper[ops[i].h])
-            gbuf_puts(b, ops[i].text);
+            strbuf_puts(b, ops[i].text);
 }
 
 /* ---- forward declarations of the mutually recursive parts ------------------ */
@@ -1332,7 +1290,7 @@ static Out emit_name(Fx *fx, const Expr *e, bool mat)
         }
         GlobalConst gc = {sym, unique_name(g, sym->name)};
         ARRAY_PUSH(g->tmp, g->globals, g->nglobals, g->capglobals, gc);
-        gbuf_printf(&g->consts, "const %s %s = %s;\n", glsl_type(val.type), gc.name, val_lit(g, &val).s);
+        strbuf_printf(&g->consts, "const %s %s = %s;\n", glsl_type(val.type), gc.name, val_lit(g, &val).s);
         return out_mk(P_POST, false, gc.name);
     }
     if (sym->kind == SYM_FN || sym->kind == SYM_BUILTIN) {
@@ -1702,12 +1660,12 @@ static Out emit_expr(Fx *fx, const Expr *e, bool want_mat)
 static void put_indent(Fx *fx)
 {
     for (int i = 0; i < fx->indent; i++)
-        gbuf_puts(&fx->body, "    ");
+        strbuf_puts(&fx->body, "    ");
 }
 
 static void emit_block(Fx *fx, const Stmt *s)
 {
-    gbuf_puts(&fx->body, "{\n");
+    strbuf_puts(&fx->body, "{\n");
     fx->indent++;
     if (s->kind == S_BLOCK) {
         for (int i = 0; i < s->u.block.n; i++)
@@ -1717,16 +1675,16 @@ static void emit_block(Fx *fx, const Stmt *s)
     }
     fx->indent--;
     put_indent(fx);
-    gbuf_puts(&fx->body, "}");
+    strbuf_puts(&fx->body, "}");
 }
 
 static void emit_if(Fx *fx, const Stmt *s)
 {
     Out c = emit_expr(fx, s->u.if_.cond, false);
-    gbuf_printf(&fx->body, "if (%s) ", c.s);
+    strbuf_printf(&fx->body, "if (%s) ", c.s);
     emit_block(fx, s->u.if_.then);
     if (s->u.if_.els) {
-        gbuf_puts(&fx->body, " else ");
+        strbuf_puts(&fx->body, " else ");
         if (s->u.if_.els->kind == S_IF)
             emit_if(fx, s->u.if_.els);
         else
@@ -1752,7 +1710,7 @@ static void emit_for(Fx *fx, const Stmt *s)
         if (bd && fx->declared && fx->declared[bd - fx->binds])
             his = local_name(g, he->u.name.sym->name);
     }
-    gbuf_printf(&fx->body, "for (int %s = %s; %s < %s; %s++) ", i, los, i, his, i);
+    strbuf_printf(&fx->body, "for (int %s = %s; %s < %s; %s++) ", i, los, i, his, i);
     emit_block(fx, s->u.for_.body);
 }
 
@@ -1778,12 +1736,12 @@ static void emit_stmt(Fx *fx, const Stmt *s)
         const char *name = local_name(g, s->u.let.name);
         if (sym && is_matvar(fx, sym)) {
             Out v = emit_expr(fx, s->u.let.init, true);
-            gbuf_printf(&fx->body, "sdfc_Surface %s = %s;", name, lift(fx, v));
+            strbuf_printf(&fx->body, "sdfc_Surface %s = %s;", name, lift(fx, v));
             need_helper(g, H_SURFACE);
             break;
         }
         Out v = emit_expr(fx, s->u.let.init, false);
-        gbuf_printf(&fx->body, "%s %s = %s;", glsl_type(t), name, v.s);
+        strbuf_printf(&fx->body, "%s %s = %s;", glsl_type(t), name, v.s);
         Binding known;
         memset(&known, 0, sizeof known);
         if (s->kind == S_LET && sym && fold(fx, s->u.let.init, &known.val)) {
@@ -1800,16 +1758,16 @@ static void emit_stmt(Fx *fx, const Stmt *s)
             const char *name = local_name(g, t->u.name.sym->name);
             if (op == '=') {
                 Out v = emit_expr(fx, s->u.assign.value, true);
-                gbuf_printf(&fx->body, "%s = %s;", name, lift(fx, v));
+                strbuf_printf(&fx->body, "%s = %s;", name, lift(fx, v));
             } else {
                 Out v = emit_expr(fx, s->u.assign.value, false);
-                gbuf_printf(&fx->body, "%s.d %s %s;", name, ops, v.s);
+                strbuf_printf(&fx->body, "%s.d %s %s;", name, ops, v.s);
             }
             break;
         }
         Out target = emit_raw(fx, t, false);
         Out v = emit_expr(fx, s->u.assign.value, false);
-        gbuf_printf(&fx->body, "%s %s %s;", target.s, ops, v.s);
+        strbuf_printf(&fx->body, "%s %s %s;", target.s, ops, v.s);
         break;
     }
     case S_IF:
@@ -1819,20 +1777,20 @@ static void emit_stmt(Fx *fx, const Stmt *s)
         emit_for(fx, s);
         break;
     case S_BREAK:
-        gbuf_puts(&fx->body, "break;");
+        strbuf_puts(&fx->body, "break;");
         break;
     case S_CONTINUE:
-        gbuf_puts(&fx->body, "continue;");
+        strbuf_puts(&fx->body, "continue;");
         break;
     case S_RETURN: {
         Out v = emit_expr(fx, s->u.ret, fx->carries);
-        gbuf_printf(&fx->body, "return %s;", fx->carries ? lift(fx, v) : v.s);
+        strbuf_printf(&fx->body, "return %s;", fx->carries ? lift(fx, v) : v.s);
         break;
     }
     default:
         break;
     }
-    gbuf_puts(&fx->body, "\n");
+    strbuf_puts(&fx->body, "\n");
 }
 
 /* ---- writing instances ------------------------------------------------------------- */
@@ -1867,23 +1825,23 @@ static void declare_bindings(Gen *g, Fx *fx, const Stmt *body, const char *point
             (point && strcmp(point, bd->sym->name) == 0))
             continue;
         fx->declared[i] = true;
-        gbuf_printf(&fx->body, "    const %s %s = %s;\n", glsl_type(bd->val.type),
+        strbuf_printf(&fx->body, "    const %s %s = %s;\n", glsl_type(bd->val.type),
                     local_name(g, bd->sym->name), val_lit(g, &bd->val).s);
     }
 }
 
-static void write_comment_loc(GlslBuf *b, const char *what, SrcLoc loc)
+static void write_comment_loc(StrBuf *b, const char *what, SrcLoc loc)
 {
-    gbuf_printf(b, "// %s", what);
+    strbuf_printf(b, "// %s", what);
     if (loc.file) {
-        gbuf_puts(b, ", ");
+        strbuf_puts(b, ", ");
         for (const char *q = loc.file; *q; q++) {   /* plain ASCII in comments */
             char c[2] = {(*q >= 32 && *q < 127) ? *q : '?', 0};
-            gbuf_puts(b, c);
+            strbuf_puts(b, c);
         }
-        gbuf_printf(b, ":%d:%d", loc.line, loc.col);
+        strbuf_printf(b, ":%d:%d", loc.line, loc.col);
     }
-    gbuf_puts(b, "\n");
+    strbuf_puts(b, "\n");
 }
 
 static void write_body(Fx *fx, const Stmt *body)
@@ -1902,8 +1860,8 @@ static void write_matnode(Gen *g, Instance *in)
     fx_init(&fx, g, NULL, 0, true);
     const Shape *kid = sh->kids[0];
     Out inner = emit_shape_call(&fx, kid, "p", shape_carries(g, kid));
-    GlslBuf *b = &fx.body;
-    gbuf_printf(b, "    sdfc_Surface s = %s;\n", lift(&fx, inner));
+    StrBuf *b = &fx.body;
+    strbuf_printf(b, "    sdfc_Surface s = %s;\n", lift(&fx, inner));
     char c[MAT_CHANNELS][48];
     for (int i = 0; i < MAT_CHANNELS; i++)
         glsl_format_float(c[i], sh->mat.v[i]);
@@ -1911,25 +1869,25 @@ static void write_matnode(Gen *g, Instance *in)
     unsigned rgb = (1u << MAT_R) | (1u << MAT_G) | (1u << MAT_B);
     unsigned emi = (1u << MAT_EMIT_R) | (1u << MAT_EMIT_G) | (1u << MAT_EMIT_B);
     if ((set & rgb) == rgb)
-        gbuf_printf(b, "    s.color = vec3(%s, %s, %s);\n", c[MAT_R], c[MAT_G], c[MAT_B]);
+        strbuf_printf(b, "    s.color = vec3(%s, %s, %s);\n", c[MAT_R], c[MAT_G], c[MAT_B]);
     else
         for (int i = MAT_R; i <= MAT_B; i++)
             if (set & (1u << i))
-                gbuf_printf(b, "    s.color.%c = %s;\n", "rgb"[i - MAT_R], c[i]);
+                strbuf_printf(b, "    s.color.%c = %s;\n", "rgb"[i - MAT_R], c[i]);
     for (int i = MAT_DIFFUSE; i <= MAT_REFLECT; i++)
         if (set & (1u << i))
-            gbuf_printf(b, "    s.brdf.%c = %s;\n", "xyzw"[i - MAT_DIFFUSE], c[i]);
+            strbuf_printf(b, "    s.brdf.%c = %s;\n", "xyzw"[i - MAT_DIFFUSE], c[i]);
     if ((set & emi) == emi)
-        gbuf_printf(b, "    s.emission = vec3(%s, %s, %s);\n", c[MAT_EMIT_R], c[MAT_EMIT_G], c[MAT_EMIT_B]);
+        strbuf_printf(b, "    s.emission = vec3(%s, %s, %s);\n", c[MAT_EMIT_R], c[MAT_EMIT_G], c[MAT_EMIT_B]);
     else
         for (int i = MAT_EMIT_R; i <= MAT_EMIT_B; i++)
             if (set & (1u << i))
-                gbuf_printf(b, "    s.emission.%c = %s;\n", "rgb"[i - MAT_EMIT_R], c[i]);
-    gbuf_puts(b, "    return s;\n");
+                strbuf_printf(b, "    s.emission.%c = %s;\n", "rgb"[i - MAT_EMIT_R], c[i]);
+    strbuf_puts(b, "    return s;\n");
     need_helper(g, H_SURFACE);
     write_comment_loc(&g->fns, sh->name ? sh->name : "material", sh->loc);
-    gbuf_printf(&g->fns, "sdfc_Surface %s(vec3 p) {\n%s}\n", in->name, b->s ? b->s : "");
-    gbuf_free(b);
+    strbuf_printf(&g->fns, "sdfc_Surface %s(vec3 p) {\n%s}\n", in->name, b->s ? b->s : "");
+    strbuf_free(b);
 }
 
 /* Writes in (and, first, everything it calls) unless it is written. */
@@ -1995,8 +1953,8 @@ static void write_instance(Gen *g, Instance *in)
     } else {
         write_comment_loc(&g->fns, arena_printf(g->tmp, "fn %s", in->fn->name), in->fn->loc);
     }
-    gbuf_printf(&g->fns, "%s %s(%s) {\n%s}\n", ret, in->name, sig, fx.body.s ? fx.body.s : "");
-    gbuf_free(&fx.body);
+    strbuf_printf(&g->fns, "%s %s(%s) {\n%s}\n", ret, in->name, sig, fx.body.s ? fx.body.s : "");
+    strbuf_free(&fx.body);
     in->state = 2;
 }
 
@@ -2027,21 +1985,21 @@ static void gen_init(Gen *g, const Scene *s, DiagCtx *diag)
 
 static void gen_free(Gen *g)
 {
-    gbuf_free(&g->consts);
-    gbuf_free(&g->fns);
+    strbuf_free(&g->consts);
+    strbuf_free(&g->fns);
     arena_free(g->tmp);
 }
 
-static void write_header(GlslBuf *b, const char *scene_name)
+static void write_header(StrBuf *b, const char *scene_name)
 {
-    gbuf_puts(b, "// generated by sdfc " SDFC_VERSION " from ");
+    strbuf_puts(b, "// generated by sdfc " SDFC_VERSION " from ");
     if (!scene_name || strcmp(scene_name, "-") == 0)
         scene_name = "<stdin>";
     for (const char *q = scene_name; *q; q++) {
         char c[2] = {(*q >= 32 && *q < 127) ? *q : '?', 0};
-        gbuf_puts(b, c);
+        strbuf_puts(b, c);
     }
-    gbuf_puts(b, "\n");
+    strbuf_puts(b, "\n");
 }
 
 static bool valid_entry(const char *e)
@@ -2091,55 +2049,56 @@ char *glsl_emit(const Scene *s, const GlslOptions *opt, DiagCtx *diag, Arena *ar
         Out m = emit_shape_call(&fx, s->root, "p", carries);
         surf = lift(&fx, m);
     }
-    GlslBuf out = {0};
+    StrBuf out = {0};
     write_header(&out, opt ? opt->scene_name : NULL);
     /* Hints a paste-box page may use (docs/demo reads them): the bound L
      * the marcher must step by, and a box that holds the whole surface
      * (padded a little), where rays may start. */
     if (s->lipschitz > 1)
-        gbuf_printf(&out, "// lipschitz: %.9g\n", s->lipschitz);
-    if (s->bounds_ready && s->bounded) {
+        strbuf_printf(&out, "// lipschitz: %.9g\n", s->lipschitz);
+    float blo[3], bhi[3];
+    if (scene_bounds(s, blo, bhi)) {
         float d2 = 0;
         for (int i = 0; i < 3; i++)
-            d2 += (s->bounds_hi[i] - s->bounds_lo[i]) * (s->bounds_hi[i] - s->bounds_lo[i]);
+            d2 += (bhi[i] - blo[i]) * (bhi[i] - blo[i]);
         float pad = 0.02f * sqrtf(d2) + 0.05f;
-        gbuf_printf(&out, "// bounds: [%.6g, %.6g, %.6g] .. [%.6g, %.6g, %.6g]\n",
-                    s->bounds_lo[0] - pad, s->bounds_lo[1] - pad, s->bounds_lo[2] - pad,
-                    s->bounds_hi[0] + pad, s->bounds_hi[1] + pad, s->bounds_hi[2] + pad);
+        strbuf_printf(&out, "// bounds: [%.6g, %.6g, %.6g] .. [%.6g, %.6g, %.6g]\n",
+                      blo[0] - pad, blo[1] - pad, blo[2] - pad, bhi[0] + pad, bhi[1] + pad,
+                      bhi[2] + pad);
     }
-    GlslBuf text = {0};
+    StrBuf text = {0};
     write_helpers(&g, &text);
-    gbuf_puts(&text, g.consts.s ? g.consts.s : "");
-    gbuf_puts(&text, g.fns.s ? g.fns.s : "");
-    gbuf_printf(&text, "// the scene distance\nfloat %s(vec3 p) {\n    return %s;\n}\n", entry, d.s);
+    strbuf_puts(&text, g.consts.s ? g.consts.s : "");
+    strbuf_puts(&text, g.fns.s ? g.fns.s : "");
+    strbuf_printf(&text, "// the scene distance\nfloat %s(vec3 p) {\n    return %s;\n}\n", entry, d.s);
     if (surf)
-        gbuf_printf(&text, "// the colour of the surface nearest to p\nvec3 sdfColor(vec3 p) {\n"
+        strbuf_printf(&text, "// the colour of the surface nearest to p\nvec3 sdfColor(vec3 p) {\n"
                            "    return %s.color;\n}\n", surf);
     char *result = NULL;
     if (!g.failed) {
         if (target == GLSL_PASTE) {
-            gbuf_puts(&out, text.s);
+            strbuf_puts(&out, text.s);
         } else {
             /* the #version line must come first: the comment follows it */
-            GlslBuf full = {0};
+            StrBuf full = {0};
             if (target == GLSL_FULL)
-                gbuf_puts(&full, "#version 300 es\n");
-            gbuf_puts(&full, out.s);
+                strbuf_puts(&full, "#version 300 es\n");
+            strbuf_puts(&full, out.s);
             if (target == GLSL_FULL)
-                gbuf_puts(&full, "precision highp float;\nprecision highp int;\n");
-            gbuf_puts(&full, text.s);
+                strbuf_puts(&full, "precision highp float;\nprecision highp int;\n");
+            strbuf_puts(&full, text.s);
             if (surf)
-                gbuf_printf(&full, "sdfc_Surface sdfc_surface(vec3 p) {\n    return %s;\n}\n", surf);
+                strbuf_printf(&full, "sdfc_Surface sdfc_surface(vec3 p) {\n    return %s;\n}\n", surf);
             GlslSceneFns fns = {entry, surf ? "sdfc_surface" : NULL};
             const RenderSettings *rs = opt && opt->rs ? opt->rs : &s->render;
             glsl_write_shader(&full, s, rs, target, &fns);
-            gbuf_free(&out);
+            strbuf_free(&out);
             out = full;
         }
         result = arena_strdup(arena, out.s);
     }
-    gbuf_free(&text);
-    gbuf_free(&out);
+    strbuf_free(&text);
+    strbuf_free(&out);
     gen_free(&g);
     return result;
 }
@@ -2148,7 +2107,7 @@ char *glsl_emit_expr(const Scene *s, const Expr *e, DiagCtx *diag, Arena *arena)
 {
     Gen g;
     gen_init(&g, s, diag);
-    GlslBuf text = {0};
+    StrBuf text = {0};
     Fx fx;
     fx_init(&fx, &g, NULL, 0, false);
     if (e->type == T_SHAPE) {
@@ -2157,21 +2116,21 @@ char *glsl_emit_expr(const Scene *s, const Expr *e, DiagCtx *diag, Arena *arena)
         if (scene_eval_expr((Scene *)s, diag, e, &v) && v.shape) {
             Out d = emit_shape_call(&fx, v.shape, "p", false);
             write_helpers(&g, &text);
-            gbuf_puts(&text, g.consts.s ? g.consts.s : "");
-            gbuf_puts(&text, g.fns.s ? g.fns.s : "");
-            gbuf_printf(&text, "float sdfc_expr(vec3 p) {\n    return %s;\n}\n", d.s);
+            strbuf_puts(&text, g.consts.s ? g.consts.s : "");
+            strbuf_puts(&text, g.fns.s ? g.fns.s : "");
+            strbuf_printf(&text, "float sdfc_expr(vec3 p) {\n    return %s;\n}\n", d.s);
         } else {
             g.failed = true;
         }
     } else {
         Out o = emit_expr(&fx, e, false);
         write_helpers(&g, &text);
-        gbuf_puts(&text, g.consts.s ? g.consts.s : "");
-        gbuf_puts(&text, g.fns.s ? g.fns.s : "");
-        gbuf_printf(&text, "%s\n", o.s);
+        strbuf_puts(&text, g.consts.s ? g.consts.s : "");
+        strbuf_puts(&text, g.fns.s ? g.fns.s : "");
+        strbuf_printf(&text, "%s\n", o.s);
     }
     char *result = g.failed ? NULL : arena_strdup(arena, text.s ? text.s : "");
-    gbuf_free(&text);
+    strbuf_free(&text);
     gen_free(&g);
     return result;
 }

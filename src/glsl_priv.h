@@ -3,7 +3,7 @@
  * src/glsl.c lowers the shape tree to GLSL functions (the paste snippet);
  * src/glsl_shader.c writes the rest of a whole shader around it (camera,
  * marcher, normals, shading, the declared effects, main/mainImage).  Text
- * is collected in a GlslBuf (heap, through mem.h) and copied into the
+ * is collected in a StrBuf (mem.h) and copied into the
  * caller's arena at the end.
  */
 #ifndef SDFC_GLSL_PRIV_H
@@ -12,15 +12,6 @@
 #include "glsl.h"
 
 #include <stddef.h>
-
-typedef struct GlslBuf {
-    char *s;
-    size_t n, cap;
-} GlslBuf;
-
-void gbuf_puts(GlslBuf *b, const char *s);
-void gbuf_printf(GlslBuf *b, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
-void gbuf_free(GlslBuf *b);
 
 /* A GLSL float literal that reads back as exactly v (always with a decimal
  * point; negative values start with '-'), written into buf (>= 48 bytes). */
@@ -33,7 +24,7 @@ typedef struct GlslSceneFns {
 } GlslSceneFns;
 
 /* Appends the part of a FULL or SHADERTOY shader after the scene functions. */
-void glsl_write_shader(GlslBuf *out, const Scene *s, const RenderSettings *rs,
+void glsl_write_shader(StrBuf *out, const Scene *s, const RenderSettings *rs,
                        GlslTarget target, const GlslSceneFns *fns);
 
 #endif

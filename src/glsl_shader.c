@@ -38,9 +38,9 @@ static Lit f1(float v)
     return l;
 }
 
-static void vec3_lit(GlslBuf *b, const float v[3])
+static void vec3_lit(StrBuf *b, const float v[3])
 {
-    gbuf_printf(b, "vec3(%s, %s, %s)", f1(v[0]).s, f1(v[1]).s, f1(v[2]).s);
+    strbuf_printf(b, "vec3(%s, %s, %s)", f1(v[0]).s, f1(v[1]).s, f1(v[2]).s);
 }
 
 static bool any_shadow(const Scene *s)
@@ -86,47 +86,48 @@ static void camera_basis_f(const Camera *cam, float fw[3], float rt[3], float up
     }
 }
 
-static void write_constants(GlslBuf *b, const Scene *s, const RenderSettings *rs, const Params *p)
+static void write_constants(StrBuf *b, const Scene *s, const RenderSettings *rs, const Params *p)
 {
     float fw[3], rt[3], up[3];
     camera_basis_f(&s->camera, fw, rt, up);
-    gbuf_puts(b, "\n// ---- camera, marcher and shading: src/render.c's model ----\n");
-    gbuf_puts(b, "const vec3 sdfc_CAM_FROM = "); vec3_lit(b, s->camera.from); gbuf_puts(b, ";\n");
-    gbuf_printf(b, "const bool sdfc_CAM_INSIDE = %s;   // the camera starts inside a solid\n",
+    strbuf_puts(b, "\n// ---- camera, marcher and shading: src/render.c's model ----\n");
+    strbuf_puts(b, "const vec3 sdfc_CAM_FROM = "); vec3_lit(b, s->camera.from); strbuf_puts(b, ";\n");
+    strbuf_printf(b, "const bool sdfc_CAM_INSIDE = %s;   // the camera starts inside a solid\n",
                 camera_inside(s) ? "true" : "false");
-    gbuf_puts(b, "const vec3 sdfc_CAM_FORWARD = "); vec3_lit(b, fw); gbuf_puts(b, ";\n");
-    gbuf_puts(b, "const vec3 sdfc_CAM_RIGHT = "); vec3_lit(b, rt); gbuf_puts(b, ";\n");
-    gbuf_puts(b, "const vec3 sdfc_CAM_UP = "); vec3_lit(b, up); gbuf_puts(b, ";\n");
-    gbuf_printf(b, "const float sdfc_TAN_HALF_FOV = %s;\n", f1(p->tan_half).s);
-    gbuf_printf(b, "const float sdfc_LIPSCHITZ = %s;   // the marcher steps by d / L\n", f1(p->lipschitz).s);
-    gbuf_printf(b, "const float sdfc_EPS = %s;         // hit: d < eps * footprint * t (in pixels) ...\n", f1(p->eps).s);
-    gbuf_printf(b, "const float sdfc_EPS_FLOOR = %s;   // ... or d < this\n", f1(p->eps_floor).s);
-    gbuf_printf(b, "const int sdfc_MAX_STEPS = %d;\n", p->max_steps);
-    gbuf_printf(b, "const float sdfc_MAX_DIST = %s;\n", f1(p->max_dist).s);
+    strbuf_puts(b, "const vec3 sdfc_CAM_FORWARD = "); vec3_lit(b, fw); strbuf_puts(b, ";\n");
+    strbuf_puts(b, "const vec3 sdfc_CAM_RIGHT = "); vec3_lit(b, rt); strbuf_puts(b, ";\n");
+    strbuf_puts(b, "const vec3 sdfc_CAM_UP = "); vec3_lit(b, up); strbuf_puts(b, ";\n");
+    strbuf_printf(b, "const float sdfc_TAN_HALF_FOV = %s;\n", f1(p->tan_half).s);
+    strbuf_printf(b, "const float sdfc_LIPSCHITZ = %s;   // the marcher steps by d / L\n", f1(p->lipschitz).s);
+    strbuf_printf(b, "const float sdfc_EPS = %s;         // hit: d < eps * footprint * t (in pixels) ...\n", f1(p->eps).s);
+    strbuf_printf(b, "const float sdfc_EPS_FLOOR = %s;   // ... or d < this\n", f1(p->eps_floor).s);
+    strbuf_printf(b, "const int sdfc_MAX_STEPS = %d;\n", p->max_steps);
+    strbuf_printf(b, "const float sdfc_MAX_DIST = %s;\n", f1(p->max_dist).s);
     if (p->relax > 1)
-        gbuf_printf(b, "const float sdfc_RELAX = %s;       // over-relaxation\n", f1(p->relax).s);
+        strbuf_printf(b, "const float sdfc_RELAX = %s;       // over-relaxation\n", f1(p->relax).s);
     if (p->refine > 0)
-        gbuf_printf(b, "const float sdfc_REFINE = %s;   // silhouettes: refined to d < this * footprint * t\n",
+        strbuf_printf(b, "const float sdfc_REFINE = %s;   // silhouettes: refined to d < this * footprint * t\n",
                     f1(p->refine).s);
     const float *bg = rs->fog > 0 ? rs->fog_color : rs->background;
-    gbuf_puts(b, "const vec3 sdfc_BACKGROUND = "); vec3_lit(b, bg); gbuf_puts(b, ";\n");
-    gbuf_puts(b, "const vec3 sdfc_AMBIENT = "); vec3_lit(b, rs->ambient); gbuf_puts(b, ";\n");
-    if (s->bounded) {
+    strbuf_puts(b, "const vec3 sdfc_BACKGROUND = "); vec3_lit(b, bg); strbuf_puts(b, ";\n");
+    strbuf_puts(b, "const vec3 sdfc_AMBIENT = "); vec3_lit(b, rs->ambient); strbuf_puts(b, ";\n");
+    float blo[3], bhi[3];
+    if (scene_bounds(s, blo, bhi)) {
         float lo[3], hi[3];
         for (int i = 0; i < 3; i++) {
-            float ext = fmaxf(fabsf(s->bounds_lo[i]), fabsf(s->bounds_hi[i]));
-            lo[i] = s->bounds_lo[i] - ext * 1e-5f;
-            hi[i] = s->bounds_hi[i] + ext * 1e-5f;
+            float ext = fmaxf(fabsf(blo[i]), fabsf(bhi[i]));
+            lo[i] = blo[i] - ext * 1e-5f;
+            hi[i] = bhi[i] + ext * 1e-5f;
         }
-        gbuf_puts(b, "const vec3 sdfc_BOX_LO = "); vec3_lit(b, lo); gbuf_puts(b, ";   // the scene's bounds\n");
-        gbuf_puts(b, "const vec3 sdfc_BOX_HI = "); vec3_lit(b, hi); gbuf_puts(b, ";\n");
+        strbuf_puts(b, "const vec3 sdfc_BOX_LO = "); vec3_lit(b, lo); strbuf_puts(b, ";   // the scene's bounds\n");
+        strbuf_puts(b, "const vec3 sdfc_BOX_HI = "); vec3_lit(b, hi); strbuf_puts(b, ";\n");
     }
-    gbuf_puts(b, "float sdfc_footprint;   // a pixel's size at unit distance, 2 tan(fov/2) / height\n");
+    strbuf_puts(b, "float sdfc_footprint;   // a pixel's size at unit distance, 2 tan(fov/2) / height\n");
 }
 
-static void write_clip(GlslBuf *b)
+static void write_clip(StrBuf *b)
 {
-    gbuf_puts(b, "// the part [t0, t1] of a ray inside the scene's box, padded by the hit threshold\n"
+    strbuf_puts(b, "// the part [t0, t1] of a ray inside the scene's box, padded by the hit threshold\n"
                  "bool sdfc_slab(float o, float d, float lo, float hi, inout float t0, inout float t1) {\n"
                  "    if (d == 0.0) return o >= lo && o <= hi;\n"
                  "    float a = (lo - o) / d;\n"
@@ -148,28 +149,28 @@ static void write_clip(GlslBuf *b)
 }
 
 /* t along the ray, or -1.0 for a miss: the plain marcher (refinement off). */
-static void write_march_plain(GlslBuf *b, const Scene *s, const Params *p, const char *dist)
+static void write_march_plain(StrBuf *b, const Scene *s, const Params *p, const char *dist)
 {
     bool relax = p->relax > 1;
-    gbuf_puts(b, "// sphere tracing: t_{n+1} = t_n + |f(r(t_n))| / L until f is below the pixel cone\n"
+    strbuf_puts(b, "// sphere tracing: t_{n+1} = t_n + |f(r(t_n))| / L until f is below the pixel cone\n"
                  "float sdfc_march(vec3 ro, vec3 rd) {\n"
                  "    float tmax = sdfc_MAX_DIST;\n");
     if (s->bounded)
-        gbuf_puts(b, "    float t = 0.0;\n"
+        strbuf_puts(b, "    float t = 0.0;\n"
                      "    if (!sdfc_clip(ro, rd, t, tmax)) return -1.0;\n");
     else
-        gbuf_puts(b, "    float t = 0.0;\n");
+        strbuf_puts(b, "    float t = 0.0;\n");
     if (relax)
-        gbuf_puts(b, "    float omega = sdfc_RELAX;\n"
+        strbuf_puts(b, "    float omega = sdfc_RELAX;\n"
                      "    float t_prev = t;\n"
                      "    float r_prev = 0.0;\n"
                      "    float step = 0.0;\n");
-    gbuf_puts(b, "    for (int i = 0; i < sdfc_MAX_STEPS; i++) {\n");
-    gbuf_printf(b, "        float d = %s(ro + rd * t);\n", dist);
-    gbuf_puts(b, "        if (isnan(d)) return -1.0;\n"
+    strbuf_puts(b, "    for (int i = 0; i < sdfc_MAX_STEPS; i++) {\n");
+    strbuf_printf(b, "        float d = %s(ro + rd * t);\n", dist);
+    strbuf_puts(b, "        if (isnan(d)) return -1.0;\n"
                  "        float r = abs(d) / sdfc_LIPSCHITZ;\n");
     if (relax) {
-        gbuf_puts(b, "        if (omega > 1.0 && step > 0.0 && (r + r_prev < step || d < 0.0)) {\n"
+        strbuf_puts(b, "        if (omega > 1.0 && step > 0.0 && (r + r_prev < step || d < 0.0)) {\n"
                      "            // the balls do not overlap: back to the last safe point, plain steps\n"
                      "            omega = 1.0;\n"
                      "            step = r_prev;\n"
@@ -191,11 +192,11 @@ static void write_march_plain(GlslBuf *b, const Scene *s, const Params *p, const
                      "            }\n"
                      "        }\n");
     } else {
-        gbuf_puts(b, "        if (d < max(max(sdfc_EPS * sdfc_footprint * t, sdfc_EPS_FLOOR), 1.0e-30)) return t;\n"
+        strbuf_puts(b, "        if (d < max(max(sdfc_EPS * sdfc_footprint * t, sdfc_EPS_FLOOR), 1.0e-30)) return t;\n"
                      "        t += r;\n"
                      "        if (t > tmax) return -1.0;\n");
     }
-    gbuf_puts(b, "    }\n"
+    strbuf_puts(b, "    }\n"
                  "    return -1.0;\n"
                  "}\n");
 }
@@ -203,13 +204,13 @@ static void write_march_plain(GlslBuf *b, const Scene *s, const Params *p, const
 /* The marcher of src/render.c with its silhouette refinement, phase for
  * phase (docs/rendering.md, "Marching"); t along the ray, or -1.0 for a
  * miss.  The CPU's packet of rays is one ray here. */
-static void write_march(GlslBuf *b, const Scene *s, const Params *p, const char *dist)
+static void write_march(StrBuf *b, const Scene *s, const Params *p, const char *dist)
 {
     if (!(p->refine > 0)) {
         write_march_plain(b, s, p, dist);
         return;
     }
-    gbuf_puts(b, "// looks ahead of t (distance d > 0) along the secant of the last two samples\n"
+    strbuf_puts(b, "// looks ahead of t (distance d > 0) along the secant of the last two samples\n"
                  "void sdfc_probe(float d, inout float t, inout float t_prev, inout float d_prev, float tmax) {\n"
                  "    float r = d / sdfc_LIPSCHITZ;\n"
                  "    float ahead = 2.0 * r;\n"
@@ -220,21 +221,21 @@ static void write_march(GlslBuf *b, const Scene *s, const Params *p, const char 
                  "    t += ahead;\n"
                  "    if (t > tmax && t_prev < tmax) t = tmax;\n"
                  "}\n");
-    gbuf_puts(b, "// sphere tracing by |d| / L to the pixel cone, then the silhouette refined:\n"
+    strbuf_puts(b, "// sphere tracing by |d| / L to the pixel cone, then the silhouette refined:\n"
                  "// phase 0 march, 1 refine (plain steps), 2 probe ahead, 3 bisect the sign change\n"
                  "float sdfc_march(vec3 ro, vec3 rd) {\n"
                  "    float tmax = sdfc_MAX_DIST;\n"
                  "    float t = 0.0;\n");
     if (s->bounded)
-        gbuf_puts(b, "    if (!sdfc_clip(ro, rd, t, tmax)) return -1.0;\n");
-    gbuf_printf(b, "    float omega = %s;\n", p->relax > 1 ? "sdfc_RELAX" : "1.0");
-    gbuf_puts(b, "    float t_prev = t, d_prev = 1.0e30, r_prev = 0.0, step = 0.0, sgn = 1.0;\n"
+        strbuf_puts(b, "    if (!sdfc_clip(ro, rd, t, tmax)) return -1.0;\n");
+    strbuf_printf(b, "    float omega = %s;\n", p->relax > 1 ? "sdfc_RELAX" : "1.0");
+    strbuf_puts(b, "    float t_prev = t, d_prev = 1.0e30, r_prev = 0.0, step = 0.0, sgn = 1.0;\n"
                  "    float lo = 0.0, hi = 0.0, dlo = 0.0, dhi = 0.0;\n"
                  "    int phase = 0, mode = 0, extra = 0, refined = 0, side = 0, steps = 0;\n"
                  "    bool boosted = false, glide_failed = false;\n"
                  "    for (int i = 0; i < sdfc_MAX_STEPS + 320; i++) {\n");
-    gbuf_printf(b, "        float d = %s(ro + rd * t);\n", dist);
-    gbuf_puts(b, "        steps++;\n"
+    strbuf_printf(b, "        float d = %s(ro + rd * t);\n", dist);
+    strbuf_puts(b, "        steps++;\n"
                  "        if (isnan(d)) return -1.0;\n"
                  "        if (steps == 1 && d < 0.0) sgn = -1.0;   // starts inside a solid: march out\n"
                  "        d *= sgn;\n"
@@ -339,12 +340,12 @@ static void write_march(GlslBuf *b, const Scene *s, const Params *p, const char 
                  "}\n");
 }
 
-static void write_normal(GlslBuf *b, const RenderSettings *rs, const char *dist)
+static void write_normal(StrBuf *b, const RenderSettings *rs, const char *dist)
 {
-    gbuf_puts(b, "// the normal: the gradient of the field by differences of step h, facing the viewer\n"
+    strbuf_puts(b, "// the normal: the gradient of the field by differences of step h, facing the viewer\n"
                  "vec3 sdfc_normal(vec3 p, float h, vec3 view, bool inside, out float glen) {\n");
     if (rs->normals == NORMALS_TETRA) {
-        gbuf_printf(b, "    vec3 k0 = vec3(1.0, -1.0, -1.0);\n"
+        strbuf_printf(b, "    vec3 k0 = vec3(1.0, -1.0, -1.0);\n"
                        "    vec3 k1 = vec3(-1.0, -1.0, 1.0);\n"
                        "    vec3 k2 = vec3(-1.0, 1.0, -1.0);\n"
                        "    vec3 k3 = vec3(1.0, 1.0, 1.0);\n"
@@ -352,19 +353,19 @@ static void write_normal(GlslBuf *b, const RenderSettings *rs, const char *dist)
                        "              + k3 * %s(p + k3 * h)) / (4.0 * h);\n",
                     dist, dist, dist, dist);
     } else if (rs->normals == NORMALS_FORWARD) {
-        gbuf_printf(b, "    // forward differences, f(p) = 0 taken on a hit\n"
+        strbuf_printf(b, "    // forward differences, f(p) = 0 taken on a hit\n"
                        "    vec3 g = vec3(%s(p + vec3(h, 0.0, 0.0)), %s(p + vec3(0.0, h, 0.0)),\n"
                        "                  %s(p + vec3(0.0, 0.0, h))) / h;\n",
                     dist, dist, dist);
     } else {
         if (rs->normals == NORMALS_DUAL)
-            gbuf_puts(b, "    // (the CPU's exact derivatives have no GLSL form: central differences)\n");
+            strbuf_puts(b, "    // (the CPU's exact derivatives have no GLSL form: central differences)\n");
 
         /* render.c's gradients: where the field is far from linear across
          * the step, smaller steps; then the smaller one-sided difference
          * per axis (the CPU's double path; its float path takes dual
          * numbers, which GLSL has not) */
-        gbuf_printf(b, "    vec3 fp, fm, g;\n"
+        strbuf_printf(b, "    vec3 fp, fm, g;\n"
                        "    float bend = 0.0;\n"
                        "    float hmin = 4.0e-5 * max(max(abs(p.x), abs(p.y)), max(abs(p.z), 1.0));\n"
                        "    for (int k = 0; k < 4; k++) {\n"
@@ -384,28 +385,28 @@ static void write_normal(GlslBuf *b, const RenderSettings *rs, const char *dist)
                        "    }\n",
                     dist, dist, dist, dist, dist, dist, dist);
     }
-    gbuf_puts(b, "    float l = length(g);\n"
+    strbuf_puts(b, "    float l = length(g);\n"
                  "    glen = l > 0.0 && !isinf(l) ? l : 1.0;\n"
                  "    vec3 n = l > 0.0 && !isinf(l) ? g / l : view;\n"
                  "    return inside && dot(n, view) < 0.0 ? -n : n;\n"
                  "}\n");
 }
 
-static void write_shadow(GlslBuf *b, const Scene *s, const char *dist)
+static void write_shadow(StrBuf *b, const Scene *s, const char *dist)
 {
-    gbuf_puts(b, "// how much of a light reaches o along l (0 or 1 hard, min(k d / t) soft)\n"
+    strbuf_puts(b, "// how much of a light reaches o along l (0 or 1 hard, min(k d / t) soft)\n"
                  "float sdfc_shadow(vec3 o, vec3 l, float tmax, float bias, float hit, float k, bool soft) {\n"
                  "    float vis = 1.0;\n");
     if (s->bounded)
-        gbuf_puts(b, "    float t0;\n"
+        strbuf_puts(b, "    float t0;\n"
                      "    if (!sdfc_clip(o, l, t0, tmax)) return 1.0;\n"
                      "    float t = max(t0, bias);\n");
     else
-        gbuf_puts(b, "    float t = bias;\n");
-    gbuf_puts(b, "    if (!(t < tmax)) return 1.0;\n"
+        strbuf_puts(b, "    float t = bias;\n");
+    strbuf_puts(b, "    if (!(t < tmax)) return 1.0;\n"
                  "    for (int i = 0; i < sdfc_MAX_STEPS; i++) {\n");
-    gbuf_printf(b, "        float f = %s(o + l * t);\n", dist);
-    gbuf_puts(b, "        float d = f / sdfc_LIPSCHITZ;\n"
+    strbuf_printf(b, "        float f = %s(o + l * t);\n", dist);
+    strbuf_puts(b, "        float d = f / sdfc_LIPSCHITZ;\n"
                  "        if (isnan(d)) return vis;\n"
                  "        if (f < hit) return 0.0;   // blocked: half of what f rises over the offset\n"
                  "        if (soft) vis = min(vis, clamp(k * d / t, 0.0, 1.0));\n"
@@ -416,10 +417,10 @@ static void write_shadow(GlslBuf *b, const Scene *s, const char *dist)
                  "}\n");
 }
 
-static void write_ao(GlslBuf *b, const RenderSettings *rs, const char *dist)
+static void write_ao(StrBuf *b, const RenderSettings *rs, const char *dist)
 {
     float radius = settings_resolved(rs).ao_radius;
-    gbuf_printf(b, "// ambient occlusion: how far the field at p + n h falls short of h, weights 1/s\n"
+    strbuf_printf(b, "// ambient occlusion: how far the field at p + n h falls short of h, weights 1/s\n"
                    "float sdfc_ao(vec3 p, vec3 n) {\n"
                    "    float occ = 0.0;\n"
                    "    float wsum = 0.0;\n"
@@ -435,10 +436,10 @@ static void write_ao(GlslBuf *b, const RenderSettings *rs, const char *dist)
                 rs->ao, f1(radius).s, f1((float)rs->ao).s, dist);
 }
 
-static void write_default_surface(GlslBuf *b)
+static void write_default_surface(StrBuf *b)
 {
     const Material *m = &material_default;
-    gbuf_printf(b, "sdfc_Surface(0.0, vec3(%s, %s, %s), vec4(%s, %s, %s, %s), vec3(%s, %s, %s))",
+    strbuf_printf(b, "sdfc_Surface(0.0, vec3(%s, %s, %s), vec4(%s, %s, %s, %s), vec3(%s, %s, %s))",
                 f1(m->v[MAT_R]).s, f1(m->v[MAT_G]).s, f1(m->v[MAT_B]).s, f1(m->v[MAT_DIFFUSE]).s,
                 f1(m->v[MAT_SPECULAR]).s, f1(m->v[MAT_SHININESS]).s, f1(m->v[MAT_REFLECT]).s,
                 f1(m->v[MAT_EMIT_R]).s, f1(m->v[MAT_EMIT_G]).s, f1(m->v[MAT_EMIT_B]).s);
@@ -446,25 +447,25 @@ static void write_default_surface(GlslBuf *b)
 
 /* The local colour of a hit (ambient, emission, lights), before
  * reflection and fog; also gives its material. */
-static void write_shade(GlslBuf *b, const Scene *s, const RenderSettings *rs, const GlslSceneFns *fns)
+static void write_shade(StrBuf *b, const Scene *s, const RenderSettings *rs, const GlslSceneFns *fns)
 {
-    gbuf_puts(b, "// the light leaving the hit p towards the viewer (view = -ray direction)\n"
+    strbuf_puts(b, "// the light leaving the hit p towards the viewer (view = -ray direction)\n"
                  "vec3 sdfc_shade(vec3 p, vec3 n, vec3 view, float bias, float glen, sdfc_Surface m) {\n");
     if (rs->ao > 0)
-        gbuf_puts(b, "    vec3 col = sdfc_AMBIENT * m.color * sdfc_ao(p, n) + m.emission;\n");
+        strbuf_puts(b, "    vec3 col = sdfc_AMBIENT * m.color * sdfc_ao(p, n) + m.emission;\n");
     else
-        gbuf_puts(b, "    vec3 col = sdfc_AMBIENT * m.color + m.emission;\n");
+        strbuf_puts(b, "    vec3 col = sdfc_AMBIENT * m.color + m.emission;\n");
     if (s->nlights > 0)
-        gbuf_puts(b, "    vec3 l;\n"
+        strbuf_puts(b, "    vec3 l;\n"
                      "    float atten;\n"
                      "    float tmax;\n"
                      "    float vis;\n");
     for (int i = 0; i < s->nlights; i++) {
         const Light *L = &s->lights[i];
-        gbuf_printf(b, "    // light %d: %s\n", i + 1, L->kind == LIGHT_POINT ? "point" : "directional");
+        strbuf_printf(b, "    // light %d: %s\n", i + 1, L->kind == LIGHT_POINT ? "point" : "directional");
         if (L->kind == LIGHT_POINT) {
-            gbuf_puts(b, "    l = "); vec3_lit(b, L->pos); gbuf_puts(b, " - p;\n");
-            gbuf_printf(b, "    tmax = length(l);\n"
+            strbuf_puts(b, "    l = "); vec3_lit(b, L->pos); strbuf_puts(b, " - p;\n");
+            strbuf_printf(b, "    tmax = length(l);\n"
                            "    atten = tmax > 0.0 ? %s / dot(l, l) : 0.0;\n"
                            "    l = tmax > 0.0 ? l / tmax : vec3(0.0, 1.0, 0.0);\n",
                         f1(L->intensity).s);
@@ -475,17 +476,17 @@ static void write_shade(GlslBuf *b, const Scene *s, const RenderSettings *rs, co
             if (len > 0 && isfinite(len))
                 for (int a = 0; a < 3; a++)
                     l[a] = d[a] / len;
-            gbuf_puts(b, "    l = "); vec3_lit(b, l); gbuf_puts(b, ";\n");
-            gbuf_printf(b, "    tmax = sdfc_MAX_DIST;\n    atten = %s;\n", f1(L->intensity).s);
+            strbuf_puts(b, "    l = "); vec3_lit(b, l); strbuf_puts(b, ";\n");
+            strbuf_printf(b, "    tmax = sdfc_MAX_DIST;\n    atten = %s;\n", f1(L->intensity).s);
         }
-        gbuf_puts(b, "    if (dot(n, l) > 0.0 && atten > 0.0) {\n");
+        strbuf_puts(b, "    if (dot(n, l) > 0.0 && atten > 0.0) {\n");
         if (L->shadow != SHADOW_NONE)
-            gbuf_printf(b, "        vis = sdfc_shadow(p + n * bias, l, tmax, bias, 0.5 * bias * min(glen, 1.0), %s, %s);\n",
+            strbuf_printf(b, "        vis = sdfc_shadow(p + n * bias, l, tmax, bias, 0.5 * bias * min(glen, 1.0), %s, %s);\n",
                         f1(L->shadow_k > 0 ? L->shadow_k : 16.0f).s,
                         L->shadow == SHADOW_SOFT ? "true" : "false");
         else
-            gbuf_puts(b, "        vis = 1.0;\n");
-        gbuf_puts(b, "        float scale = atten * vis;\n"
+            strbuf_puts(b, "        vis = 1.0;\n");
+        strbuf_puts(b, "        float scale = atten * vis;\n"
                      "        if (scale > 0.0) {\n"
                      "            float spec = 0.0;\n"
                      "            if (m.brdf.y > 0.0) {\n"
@@ -495,36 +496,36 @@ static void write_shade(GlslBuf *b, const Scene *s, const RenderSettings *rs, co
                      "                spec = m.brdf.y * pow(max(dot(n, hv), 0.0), max(m.brdf.z, 0.0));\n"
                      "            }\n"
                      "            float diff = m.brdf.x * dot(n, l);\n");
-        gbuf_puts(b, "            col += (m.color * diff + spec) * "); vec3_lit(b, L->color);
-        gbuf_puts(b, " * scale;\n"
+        strbuf_puts(b, "            col += (m.color * diff + spec) * "); vec3_lit(b, L->color);
+        strbuf_puts(b, " * scale;\n"
                      "        }\n"
                      "    }\n");
     }
-    gbuf_puts(b, "    return col;\n}\n");
+    strbuf_puts(b, "    return col;\n}\n");
     (void)fns;
 }
 
-static void write_pixel(GlslBuf *b, const Scene *s, const RenderSettings *rs, const GlslSceneFns *fns)
+static void write_pixel(StrBuf *b, const Scene *s, const RenderSettings *rs, const GlslSceneFns *fns)
 {
     bool reflect = s->has_reflect && rs->bounces > 0;
     bool fog = rs->fog > 0;
-    gbuf_puts(b, "// the colour seen through (px, py), in pixels from the top left corner (docs/rendering.md)\n"
+    strbuf_puts(b, "// the colour seen through (px, py), in pixels from the top left corner (docs/rendering.md)\n"
                  "vec3 sdfc_pixel(vec2 res, float px, float py) {\n"
                  "    float x = (2.0 * px / res.x - 1.0) * (res.x / res.y) * sdfc_TAN_HALF_FOV;\n"
                  "    float y = (1.0 - 2.0 * py / res.y) * sdfc_TAN_HALF_FOV;\n"
                  "    vec3 ro = sdfc_CAM_FROM;\n"
                  "    vec3 rd = normalize(sdfc_CAM_FORWARD + x * sdfc_CAM_RIGHT + y * sdfc_CAM_UP);\n");
     if (reflect)
-        gbuf_printf(b, "    vec3 col = vec3(0.0);\n"
+        strbuf_printf(b, "    vec3 col = vec3(0.0);\n"
                        "    float weight = 1.0;   // the product of the reflectivities (and fog) above\n"
                        "    for (int depth = 0; depth <= %d; depth++) {\n", rs->bounces);
     const char *in = reflect ? "        " : "    ";
-    gbuf_printf(b, "%sfloat t = sdfc_march(ro, rd);\n", in);
+    strbuf_printf(b, "%sfloat t = sdfc_march(ro, rd);\n", in);
     if (reflect)
-        gbuf_printf(b, "%sif (t < 0.0) {\n%s    col += weight * sdfc_BACKGROUND;\n%s    break;\n%s}\n", in, in, in, in);
+        strbuf_printf(b, "%sif (t < 0.0) {\n%s    col += weight * sdfc_BACKGROUND;\n%s    break;\n%s}\n", in, in, in, in);
     else
-        gbuf_printf(b, "%sif (t < 0.0) return sdfc_BACKGROUND;\n", in);
-    gbuf_printf(b, "%svec3 p = ro + rd * t;\n"
+        strbuf_printf(b, "%sif (t < 0.0) return sdfc_BACKGROUND;\n", in);
+    strbuf_printf(b, "%svec3 p = ro + rd * t;\n"
                    "%svec3 view = -rd;\n"
                    "%sfloat ext = max(max(abs(p.x), abs(p.y)), max(abs(p.z), 1.0));\n"
                    "%sfloat bias = max(2.0 * max(sdfc_EPS * sdfc_footprint * t, sdfc_EPS_FLOOR), 1.0e-4 * ext);\n"
@@ -532,32 +533,32 @@ static void write_pixel(GlslBuf *b, const Scene *s, const RenderSettings *rs, co
                    "%svec3 n = sdfc_normal(p, max(0.5 * sdfc_footprint * t, 4.0e-5 * ext), view, %s, glen);\n",
                 in, in, in, in, in, in, reflect ? "depth == 0 && sdfc_CAM_INSIDE" : "sdfc_CAM_INSIDE");
     if (fns->surface) {
-        gbuf_printf(b, "%ssdfc_Surface m = %s(p);\n", in, fns->surface);
+        strbuf_printf(b, "%ssdfc_Surface m = %s(p);\n", in, fns->surface);
     } else {
-        gbuf_printf(b, "%ssdfc_Surface m = ", in);
+        strbuf_printf(b, "%ssdfc_Surface m = ", in);
         write_default_surface(b);
-        gbuf_puts(b, ";\n");
+        strbuf_puts(b, ";\n");
     }
-    gbuf_printf(b, "%svec3 local = sdfc_shade(p, n, view, bias, glen, m);\n", in);
+    strbuf_printf(b, "%svec3 local = sdfc_shade(p, n, view, bias, glen, m);\n", in);
     if (fog)
-        gbuf_printf(b, "%sfloat f = exp(-%s * t);\n", in, f1(rs->fog).s);
+        strbuf_printf(b, "%sfloat f = exp(-%s * t);\n", in, f1(rs->fog).s);
     if (!reflect) {
         if (fog)
-            gbuf_puts(b, "    return local * f + sdfc_BACKGROUND * (1.0 - f);\n");
+            strbuf_puts(b, "    return local * f + sdfc_BACKGROUND * (1.0 - f);\n");
         else
-            gbuf_puts(b, "    return local;\n");
-        gbuf_puts(b, "}\n");
+            strbuf_puts(b, "    return local;\n");
+        strbuf_puts(b, "}\n");
         return;
     }
-    gbuf_printf(b, "        float r = depth < %d && m.brdf.w > 0.0 ? clamp(m.brdf.w, 0.0, 1.0) : 0.0;\n",
+    strbuf_printf(b, "        float r = depth < %d && m.brdf.w > 0.0 ? clamp(m.brdf.w, 0.0, 1.0) : 0.0;\n",
                 rs->bounces);
     if (fog)
-        gbuf_puts(b, "        col += weight * ((local * (1.0 - r)) * f + sdfc_BACKGROUND * (1.0 - f));\n"
+        strbuf_puts(b, "        col += weight * ((local * (1.0 - r)) * f + sdfc_BACKGROUND * (1.0 - f));\n"
                      "        weight *= r * f;\n");
     else
-        gbuf_puts(b, "        col += weight * (local * (1.0 - r));\n"
+        strbuf_puts(b, "        col += weight * (local * (1.0 - r));\n"
                      "        weight *= r;\n");
-    gbuf_puts(b, "        if (!(r > 0.0)) break;\n"
+    strbuf_puts(b, "        if (!(r > 0.0)) break;\n"
                  "        ro = p + n * bias;\n"
                  "        rd = reflect(rd, n);\n"
                  "        float rl = length(rd);\n"
@@ -567,28 +568,28 @@ static void write_pixel(GlslBuf *b, const Scene *s, const RenderSettings *rs, co
                  "}\n");
 }
 
-static void write_main(GlslBuf *b, const RenderSettings *rs, GlslTarget target)
+static void write_main(StrBuf *b, const RenderSettings *rs, GlslTarget target)
 {
     int aa = rs->aa > 1 ? rs->aa : 1;
     bool toy = target == GLSL_SHADERTOY;
     const char *res = toy ? "iResolution.xy" : "uResolution";
     const char *fc = toy ? "fragCoord" : "gl_FragCoord.xy";
     if (toy)
-        gbuf_puts(b, "// linear light to the sRGB that Shadertoy shows\n"
+        strbuf_puts(b, "// linear light to the sRGB that Shadertoy shows\n"
                      "vec3 sdfc_srgb(vec3 c) {\n"
                      "    c = clamp(c, 0.0, 1.0);\n"
                      "    return mix(c * 12.92, 1.055 * pow(c, vec3(1.0 / 2.4)) - 0.055, step(0.0031308, c));\n"
                      "}\n"
                      "void mainImage(out vec4 fragColor, in vec2 fragCoord) {\n");
     else
-        gbuf_puts(b, "void main() {\n");
+        strbuf_puts(b, "void main() {\n");
     /* the pixel centre is (i + 1/2, H - j - 1/2) with j counted from the top */
-    gbuf_printf(b, "    vec2 res = %s;\n"
+    strbuf_printf(b, "    vec2 res = %s;\n"
                    "    sdfc_footprint = 2.0 * sdfc_TAN_HALF_FOV / res.y;\n"
                    "    float i = %s.x - 0.5;\n"
                    "    float j = res.y - %s.y - 0.5;\n", res, fc, fc);
     if (aa > 1) {
-        gbuf_printf(b, "    vec3 col = vec3(0.0);\n"
+        strbuf_printf(b, "    vec3 col = vec3(0.0);\n"
                        "    for (int sy = 0; sy < %d; sy++) {\n"
                        "        for (int sx = 0; sx < %d; sx++) {\n"
                        "            col += sdfc_pixel(res, i + (float(sx) + 0.5) / %s, j + (float(sy) + 0.5) / %s);\n"
@@ -597,20 +598,20 @@ static void write_main(GlslBuf *b, const RenderSettings *rs, GlslTarget target)
                        "    col /= %s;\n",
                     aa, aa, f1((float)aa).s, f1((float)aa).s, f1((float)(aa * aa)).s);
     } else {
-        gbuf_puts(b, "    vec3 col = sdfc_pixel(res, i + 0.5, j + 0.5);\n");
+        strbuf_puts(b, "    vec3 col = sdfc_pixel(res, i + 0.5, j + 0.5);\n");
     }
-    gbuf_puts(b, "    if (any(isnan(col)) || any(isinf(col))) col = vec3(0.0);\n");
-    gbuf_printf(b, "    fragColor = vec4(%s, 1.0);\n}\n", toy ? "sdfc_srgb(col)" : "col");
+    strbuf_puts(b, "    if (any(isnan(col)) || any(isinf(col))) col = vec3(0.0);\n");
+    strbuf_printf(b, "    fragColor = vec4(%s, 1.0);\n}\n", toy ? "sdfc_srgb(col)" : "col");
 }
 
-void glsl_write_shader(GlslBuf *out, const Scene *s, const RenderSettings *rs,
+void glsl_write_shader(StrBuf *out, const Scene *s, const RenderSettings *rs,
                        GlslTarget target, const GlslSceneFns *fns)
 {
     Params p = params(s, rs);
     if (target == GLSL_FULL)
-        gbuf_puts(out, "\nuniform vec2 uResolution;\nout vec4 fragColor;\n");
+        strbuf_puts(out, "\nuniform vec2 uResolution;\nout vec4 fragColor;\n");
     if (!fns->surface)
-        gbuf_puts(out, "struct sdfc_Surface { float d; vec3 color; vec4 brdf; vec3 emission; };\n");
+        strbuf_puts(out, "struct sdfc_Surface { float d; vec3 color; vec4 brdf; vec3 emission; };\n");
     write_constants(out, s, rs, &p);
     if (s->bounded)
         write_clip(out);

@@ -243,3 +243,45 @@ void *stack_alloc(Stack *s, size_t size)
         return p;
     }
 }
+
+/* ---- growable strings ------------------------------------------------------ */
+
+void strbuf_puts(StrBuf *b, const char *s)
+{
+    size_t len = strlen(s);
+    if (b->n + len + 1 > b->cap) {
+        size_t cap = b->cap ? b->cap : 1024;
+        while (cap < b->n + len + 1)
+            cap *= 2;
+        b->s = mem_realloc(b->s, cap);
+        b->cap = cap;
+    }
+    memcpy(b->s + b->n, s, len + 1);
+    b->n += len;
+}
+
+void strbuf_printf(StrBuf *b, const char *fmt, ...)
+{
+    char small[512];
+    va_list ap;
+    va_start(ap, fmt);
+    int len = vsnprintf(small, sizeof small, fmt, ap);
+    va_end(ap);
+    if (len < (int)sizeof small) {
+        strbuf_puts(b, small);
+        return;
+    }
+    char *big = mem_alloc((size_t)len + 1);
+    va_start(ap, fmt);
+    vsnprintf(big, (size_t)len + 1, fmt, ap);
+    va_end(ap);
+    strbuf_puts(b, big);
+    mem_free(big);
+}
+
+void strbuf_free(StrBuf *b)
+{
+    mem_free(b->s);
+    b->s = NULL;
+    b->n = b->cap = 0;
+}

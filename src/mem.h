@@ -59,4 +59,15 @@ void *arena_grow(Arena *a, void *items, int n, int *cap, size_t elem);
         (items)[(n)++] = (value);                                             \
     } while (0)
 
+/* A growable NUL-terminated string on the heap (the GLSL writer's text):
+ * start from {0}; s is NULL until something is appended. */
+typedef struct StrBuf {
+    char *s;
+    size_t n, cap;
+} StrBuf;
+
+void strbuf_puts(StrBuf *b, const char *s);
+void strbuf_printf(StrBuf *b, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+void strbuf_free(StrBuf *b);
+
 #endif

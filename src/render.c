@@ -166,10 +166,12 @@ bool camera_inside(const Scene *s)
 static bool needs_double(const Scene *s, float footprint, double d_camera)
 {
     double m = 1;
+    float lo[3], hi[3];
+    bool bounded = scene_bounds(s, lo, hi);
     for (int i = 0; i < 3; i++) {
         m = maxd(m, fabs((double)s->camera.from[i]));
-        if (s->bounded)
-            m = maxd(m, maxd(fabs((double)s->bounds_lo[i]), fabs((double)s->bounds_hi[i])));
+        if (bounded)
+            m = maxd(m, maxd(fabs((double)lo[i]), fabs((double)hi[i])));
     }
     double near = fabs(d_camera) / (s->lipschitz >= 1 ? s->lipschitz : 1.0);
     if (!(near > 1e-3))
@@ -323,13 +325,14 @@ static void ctx_init(Ctx *c, const Scene *s, const Tape *dist, const RenderSetti
     }
     if (s && s->has_material && s->mat)
         c->ms = tape_scratch_new(s->mat);
-    if (s && s->bounded) {
+    float blo[3], bhi[3];
+    if (s && scene_bounds(s, blo, bhi)) {
         double pad = maxd((double)mp->eps * mp->max_dist, mp->eps_floor) * 2.0 + 1e-4;
         c->clip = true;
         for (int i = 0; i < 3; i++) {
-            double ext = maxd(fabs((double)s->bounds_lo[i]), fabs((double)s->bounds_hi[i]));
-            c->box_lo[i] = s->bounds_lo[i] - pad - ext * 1e-5;
-            c->box_hi[i] = s->bounds_hi[i] + pad + ext * 1e-5;
+            double ext = maxd(fabs((double)blo[i]), fabs((double)bhi[i]));
+            c->box_lo[i] = blo[i] - pad - ext * 1e-5;
+            c->box_hi[i] = bhi[i] + pad + ext * 1e-5;
         }
     }
 }

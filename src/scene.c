@@ -2122,6 +2122,16 @@ static BoxFit parts_bounds(const Scene *s, const TNode *parts, int n, float out_
     return fit;
 }
 
+bool scene_bounds(const Scene *s, float lo[3], float hi[3])
+{
+    scene_compute_bounds((Scene *)s);   /* the cache, the one place a const Scene changes */
+    for (int i = 0; i < 3; i++) {
+        lo[i] = s->bounds_lo[i];
+        hi[i] = s->bounds_hi[i];
+    }
+    return s->bounds_ready && s->bounded;
+}
+
 void scene_compute_bounds(Scene *s)
 {
     if (s->bounds_ready || !s->dist)

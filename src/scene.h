@@ -139,6 +139,12 @@ Scene *scene_build(Program *prog, DiagCtx *diag, bool scene_required);
  * it loses nothing; when nothing is found the scene is not bounded. */
 void scene_compute_bounds(Scene *s);
 
+/* The bounds, found on the first call and kept (a cache in the Scene, so a
+ * const Scene may ask): whether the scene is bounded, and its box then.
+ * Every reader goes through it, so no output depends on whether some
+ * earlier command happened to compute them. */
+bool scene_bounds(const Scene *s, float lo[3], float hi[3]);
+
 /* The distance tape of any node (REPL, audit); tagged by shape id.  NULL
  * when the node's field cannot be compiled (over TAPE_MAX_REGS registers). */
 Tape *scene_shape_tape(Scene *s, Shape *sh);

@@ -78,6 +78,7 @@ static TestScene *scene_new(bool with_floor, bool bounded)
     s->lights = ts->lights;
     s->nlights = 1;
     defaults(&s->render, 33, 25);
+    s->bounds_ready = true;     /* the bounds cache (scene_bounds): set here, unbounded or not */
     if (bounded) {
         float lo[3] = { -1e3f, -1e3f, -1e3f }, hi[3] = { 1e3f, 1e3f, 1e3f };
         s->bounded = tape_bounds(s->dist, lo, hi, 10, s->bounds_lo, s->bounds_hi);
