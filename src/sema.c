@@ -306,27 +306,9 @@ typedef struct BuiltinDef {
 } BuiltinDef;
 
 static const BuiltinDef builtin_defs[] = {
-    {"sin", B_SIN, 1, 1}, {"cos", B_COS, 1, 1}, {"tan", B_TAN, 1, 1},
-    {"asin", B_ASIN, 1, 1}, {"acos", B_ACOS, 1, 1}, {"atan", B_ATAN, 1, 2},
-    {"pow", B_POW, 2, 2}, {"exp", B_EXP, 1, 1}, {"log", B_LOG, 1, 1},
-    {"exp2", B_EXP2, 1, 1}, {"log2", B_LOG2, 1, 1}, {"sqrt", B_SQRT, 1, 1},
-    {"inversesqrt", B_INVERSESQRT, 1, 1}, {"abs", B_ABS, 1, 1}, {"sign", B_SIGN, 1, 1},
-    {"floor", B_FLOOR, 1, 1}, {"ceil", B_CEIL, 1, 1}, {"fract", B_FRACT, 1, 1},
-    {"round", B_ROUND, 1, 1}, {"mod", B_MOD, 2, 2}, {"min", B_MIN, 2, 2},
-    {"max", B_MAX, 2, 2}, {"clamp", B_CLAMP, 3, 3}, {"mix", B_MIX, 3, 3},
-    {"step", B_STEP, 2, 2}, {"smoothstep", B_SMOOTHSTEP, 3, 3},
-    {"length", B_LENGTH, 1, 1}, {"distance", B_DISTANCE, 2, 2}, {"dot", B_DOT, 2, 2},
-    {"cross", B_CROSS, 2, 2}, {"normalize", B_NORMALIZE, 1, 1},
-    {"reflect", B_REFLECT, 2, 2}, {"radians", B_RADIANS, 1, 1},
-    {"degrees", B_DEGREES, 1, 1},
-    {"float", B_FLOAT, 1, 1}, {"int", B_INT, 1, 1}, {"bool", B_BOOL, 1, 1},
-    {"vec2", B_VEC2, 1, 2}, {"vec3", B_VEC3, 1, 3}, {"vec4", B_VEC4, 1, 4},
-    {"color", B_COLOR, 2, 2}, {"material", B_MATERIAL, 2, 2},
-    {"lipschitz", B_LIPSCHITZ, 2, 2}, {"exact", B_EXACT, 1, 1}, {"bound", B_BOUND, 1, 1},
-    {"preserve", B_PRESERVE, 1, 1}, {"lip", B_LIP, 1, 1},
-    {"bounds_lo", B_BOUNDS_LO, 1, 1}, {"bounds_hi", B_BOUNDS_HI, 1, 1},
-    {"hard", B_HARD, 0, -1}, {"soft", B_SOFT, 1, 1},
-    {"require", B_REQUIRE, 2, 2},
+#define BUILTIN_DEF(NAME, name, min, max) {#name, B_##NAME, min, max},
+    BUILTINS(BUILTIN_DEF)
+#undef BUILTIN_DEF
 };
 #define NBUILTINS ((int)(sizeof builtin_defs / sizeof builtin_defs[0]))
 

@@ -30,32 +30,52 @@ typedef enum SymKind {
     SYM_POINT       /* the p of sdf(p) { } (vec3) */
 } SymKind;
 
+/* Every builtin, once: B(NAME, name, min, max), the fewest and most
+ * arguments (max -1: a value, not a function).  The enum B_NAME and sema's
+ * table of names and arities come from this list; the evaluator gives each
+ * its meaning (scene.c, eval_builtin) and the GLSL writer its text
+ * (glsl.c), and the compiler asks both for every one (-Wswitch). */
+#define BUILTINS(B)                                                              \
+    /* math, componentwise where GLSL is */                                      \
+    B(SIN, sin, 1, 1) B(COS, cos, 1, 1) B(TAN, tan, 1, 1) B(ASIN, asin, 1, 1)    \
+    B(ACOS, acos, 1, 1) B(ATAN, atan, 1, 2) B(POW, pow, 2, 2) B(EXP, exp, 1, 1)  \
+    B(LOG, log, 1, 1) B(EXP2, exp2, 1, 1) B(LOG2, log2, 1, 1)                    \
+    B(SQRT, sqrt, 1, 1) B(INVERSESQRT, inversesqrt, 1, 1) B(ABS, abs, 1, 1)      \
+    B(SIGN, sign, 1, 1) B(FLOOR, floor, 1, 1) B(CEIL, ceil, 1, 1)                \
+    B(FRACT, fract, 1, 1) B(ROUND, round, 1, 1) B(MOD, mod, 2, 2)                \
+    B(MIN, min, 2, 2) B(MAX, max, 2, 2) B(CLAMP, clamp, 3, 3) B(MIX, mix, 3, 3)  \
+    B(STEP, step, 2, 2) B(SMOOTHSTEP, smoothstep, 3, 3) B(LENGTH, length, 1, 1)  \
+    B(DISTANCE, distance, 2, 2) B(DOT, dot, 2, 2) B(CROSS, cross, 2, 2)          \
+    B(NORMALIZE, normalize, 1, 1) B(REFLECT, reflect, 2, 2)                      \
+    B(RADIANS, radians, 1, 1) B(DEGREES, degrees, 1, 1)                          \
+    /* constructors */                                                           \
+    B(FLOAT, float, 1, 1) B(INT, int, 1, 1) B(BOOL, bool, 1, 1)                  \
+    B(VEC2, vec2, 1, 2) B(VEC3, vec3, 1, 3) B(VEC4, vec4, 1, 4)                  \
+    /* shapes */                                                                 \
+    B(COLOR, color, 2, 2)         /* color(s, rgb) */                            \
+    B(MATERIAL, material, 2, 2)   /* material(s, { ... }) */                     \
+    B(LIPSCHITZ, lipschitz, 2, 2) /* lipschitz(s, L): the field is L-Lipschitz */ \
+    B(EXACT, exact, 1, 1)         /* exact(s): the field is an exact distance */ \
+    B(BOUND, bound, 1, 1)         /* bound(s): a lower bound of distance, L = max \
+                                     of the captured shapes' L (1 if none) */    \
+    B(PRESERVE, preserve, 1, 1)   /* preserve(s): exactness and L of the one     \
+                                     captured shape */                           \
+    B(LIP, lip, 1, 1)             /* lip(s) -> float: the declared bound L of s */ \
+    B(BOUNDS_LO, bounds_lo, 1, 1) /* bounds_lo(s) -> vec3: lower corner of its box */ \
+    B(BOUNDS_HI, bounds_hi, 1, 1)                                                \
+    /* light blocks */                                                           \
+    B(HARD, hard, 0, -1)          /* shadow: hard */                             \
+    B(SOFT, soft, 1, 1)           /* shadow: soft(k) */                          \
+    /* checks */                                                                 \
+    B(REQUIRE, require, 2, 2)     /* require(cond: bool, message: string): a     \
+                                     compile-time error at the user's call site  \
+                                     when cond is false (stdlib argument checks) */
+
 typedef enum Builtin {
     B_NONE,
-    /* math, componentwise where GLSL is */
-    B_SIN, B_COS, B_TAN, B_ASIN, B_ACOS, B_ATAN, B_POW, B_EXP, B_LOG, B_EXP2,
-    B_LOG2, B_SQRT, B_INVERSESQRT, B_ABS, B_SIGN, B_FLOOR, B_CEIL, B_FRACT,
-    B_ROUND, B_MOD, B_MIN, B_MAX, B_CLAMP, B_MIX, B_STEP, B_SMOOTHSTEP,
-    B_LENGTH, B_DISTANCE, B_DOT, B_CROSS, B_NORMALIZE, B_REFLECT, B_RADIANS,
-    B_DEGREES,
-    /* constructors */
-    B_FLOAT, B_INT, B_BOOL, B_VEC2, B_VEC3, B_VEC4,
-    /* shapes */
-    B_COLOR,        /* color(s, rgb) */
-    B_MATERIAL,     /* material(s, { ... }) */
-    B_LIPSCHITZ,    /* lipschitz(s, L): the field is L-Lipschitz */
-    B_EXACT,        /* exact(s): the field is an exact distance */
-    B_BOUND,        /* bound(s): a lower bound of distance, L = max of the captured shapes' L (1 if none) */
-    B_PRESERVE,     /* preserve(s): exactness and L of the one captured shape */
-    B_LIP,          /* lip(s) -> float: the declared bound L of s */
-    B_BOUNDS_LO,    /* bounds_lo(s) -> vec3: lower corner of s's bounding box */
-    B_BOUNDS_HI,
-    /* light blocks */
-    B_HARD,         /* shadow: hard */
-    B_SOFT,         /* shadow: soft(k) */
-    /* checks */
-    B_REQUIRE,      /* require(cond: bool, message: string): a compile-time error at the
-                       user's call site when cond is false (stdlib argument checks) */
+#define BUILTIN_ENUM(NAME, name, min, max) B_##NAME,
+    BUILTINS(BUILTIN_ENUM)
+#undef BUILTIN_ENUM
     B_COUNT
 } Builtin;
 

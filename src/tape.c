@@ -38,13 +38,15 @@
 #undef FN
 
 static const char *const op_names[TOP_COUNT] = {
-    "const", "x", "y", "z",
-    "neg", "abs", "sqrt", "invsqrt", "square", "sin", "cos", "tan", "asin",
-    "acos", "atan", "exp", "log", "exp2", "log2", "floor", "ceil", "fract",
-    "round", "sign", "not",
-    "add", "sub", "mul", "div", "min", "max", "pow", "atan2", "mod", "step",
-    "lt", "le", "gt", "ge", "eq", "ne", "and", "or",
-    "select", "clamp", "mix", "fma",
+#define OP_NAME(NAME, name, arity) #name,
+    TAPE_OPS(OP_NAME)
+#undef OP_NAME
+};
+
+static const unsigned char op_arity[TOP_COUNT] = {
+#define OP_ARITY(NAME, name, arity) arity,
+    TAPE_OPS(OP_ARITY)
+#undef OP_ARITY
 };
 
 const char *tape_op_name(TapeOp op)
@@ -54,15 +56,7 @@ const char *tape_op_name(TapeOp op)
 
 int tape_op_arity(TapeOp op)
 {
-    if (op <= TOP_Z)
-        return 0;
-    if (op <= TOP_NOT)
-        return 1;
-    if (op <= TOP_OR)
-        return 2;
-    if (op < TOP_COUNT)
-        return 3;
-    return 0;
+    return (unsigned)op < TOP_COUNT ? op_arity[op] : 0;
 }
 
 /* ---- builder ------------------------------------------------------------ */
@@ -712,20 +706,17 @@ void tape_eval_grad(const Tape *t, TapeScratch *s, const float *x, const float *
                 C[q] = DROW(ar > 2 ? regs[2] : regs[0], q);
             }
             switch (op) {
-#define DCASE(OP, AR) case OP: dual_lanes(OP, AR, o, A, B, C, m); break;
-            DCASE(TOP_NEG, 1) DCASE(TOP_ABS, 1) DCASE(TOP_SQRT, 1) DCASE(TOP_INVSQRT, 1)
-            DCASE(TOP_SQUARE, 1) DCASE(TOP_SIN, 1) DCASE(TOP_COS, 1) DCASE(TOP_TAN, 1)
-            DCASE(TOP_ASIN, 1) DCASE(TOP_ACOS, 1) DCASE(TOP_ATAN, 1) DCASE(TOP_EXP, 1)
-            DCASE(TOP_LOG, 1) DCASE(TOP_EXP2, 1) DCASE(TOP_LOG2, 1) DCASE(TOP_FLOOR, 1)
-            DCASE(TOP_CEIL, 1) DCASE(TOP_FRACT, 1) DCASE(TOP_ROUND, 1) DCASE(TOP_SIGN, 1)
-            DCASE(TOP_NOT, 1)
-            DCASE(TOP_ADD, 2) DCASE(TOP_SUB, 2) DCASE(TOP_MUL, 2) DCASE(TOP_DIV, 2)
-            DCASE(TOP_MIN, 2) DCASE(TOP_MAX, 2) DCASE(TOP_POW, 2) DCASE(TOP_ATAN2, 2)
-            DCASE(TOP_MOD, 2) DCASE(TOP_STEP, 2) DCASE(TOP_LT, 2) DCASE(TOP_LE, 2)
-            DCASE(TOP_GT, 2) DCASE(TOP_GE, 2) DCASE(TOP_EQ, 2) DCASE(TOP_NE, 2)
-            DCASE(TOP_AND, 2) DCASE(TOP_OR, 2)
-            DCASE(TOP_SELECT, 3) DCASE(TOP_CLAMP, 3) DCASE(TOP_MIX, 3) DCASE(TOP_FMA_UNUSED, 3)
+#define DCASE0(OP)
+#define DCASE1(OP) case OP: dual_lanes(OP, 1, o, A, B, C, m); break;
+#define DCASE2(OP) case OP: dual_lanes(OP, 2, o, A, B, C, m); break;
+#define DCASE3(OP) case OP: dual_lanes(OP, 3, o, A, B, C, m); break;
+#define DCASE(NAME, name, arity) DCASE##arity(TOP_##NAME)
+            TAPE_OPS(DCASE)
 #undef DCASE
+#undef DCASE0
+#undef DCASE1
+#undef DCASE2
+#undef DCASE3
             case TOP_CONST: case TOP_X: case TOP_Y: case TOP_Z: case TOP_COUNT:
                 break;
             }

@@ -32,21 +32,41 @@
 #include <stdbool.h>
 #include <stdint.h>
 
+/* Every op, once: OP(NAME, name, arity).  TOP_NAME, tape_op_name's
+ * "name", tape_op_arity and the dispatch of both interpreters
+ * (tape_ops.inc) and of the dual-number evaluator (tape.c) are made from
+ * this list.  An op's arithmetic is FN(name) in tape_ops.inc (float and
+ * double); its derivative and its interval form are in tape.c (dual_op,
+ * interval_op) and its C text in jit.c: adding an op is one line here and
+ * those four functions, which the compiler asks for (-Wswitch). */
+#define TAPE_OPS(OP)                                                          \
+    /* leaves */                                                              \
+    OP(CONST, const, 0) OP(X, x, 0) OP(Y, y, 0) OP(Z, z, 0)                   \
+    /* unary */                                                               \
+    OP(NEG, neg, 1) OP(ABS, abs, 1) OP(SQRT, sqrt, 1) OP(INVSQRT, invsqrt, 1) \
+    OP(SQUARE, square, 1) OP(SIN, sin, 1) OP(COS, cos, 1) OP(TAN, tan, 1)     \
+    OP(ASIN, asin, 1) OP(ACOS, acos, 1) OP(ATAN, atan, 1) OP(EXP, exp, 1)     \
+    OP(LOG, log, 1) OP(EXP2, exp2, 1) OP(LOG2, log2, 1) OP(FLOOR, floor, 1)   \
+    OP(CEIL, ceil, 1) OP(FRACT, fract, 1)                                     \
+    OP(ROUND, round, 1) /* floor(x + 0.5) */                                  \
+    OP(SIGN, sign, 1) OP(NOT, not, 1)                                         \
+    /* binary */                                                              \
+    OP(ADD, add, 2) OP(SUB, sub, 2) OP(MUL, mul, 2) OP(DIV, div, 2)           \
+    OP(MIN, min, 2) OP(MAX, max, 2) OP(POW, pow, 2) OP(ATAN2, atan2, 2)       \
+    OP(MOD, mod, 2)                                                           \
+    OP(STEP, step, 2) /* step(edge=a, x=b): b < a ? 0 : 1 */                  \
+    OP(LT, lt, 2) OP(LE, le, 2) OP(GT, gt, 2) OP(GE, ge, 2) OP(EQ, eq, 2)     \
+    OP(NE, ne, 2) OP(AND, and, 2) OP(OR, or, 2)                               \
+    /* ternary */                                                             \
+    OP(SELECT, select, 3) /* a != 0 ? b : c */                                \
+    OP(CLAMP, clamp, 3)   /* min(max(a, b), c) */                             \
+    OP(MIX, mix, 3)       /* a + (b - a) * c */                               \
+    OP(FMA_UNUSED, fma, 3)
+
 typedef enum TapeOp {
-    /* leaves */
-    TOP_CONST, TOP_X, TOP_Y, TOP_Z,
-    /* unary */
-    TOP_NEG, TOP_ABS, TOP_SQRT, TOP_INVSQRT, TOP_SQUARE, TOP_SIN, TOP_COS,
-    TOP_TAN, TOP_ASIN, TOP_ACOS, TOP_ATAN, TOP_EXP, TOP_LOG, TOP_EXP2, TOP_LOG2,
-    TOP_FLOOR, TOP_CEIL, TOP_FRACT, TOP_ROUND /* floor(x + 0.5) */, TOP_SIGN,
-    TOP_NOT,
-    /* binary */
-    TOP_ADD, TOP_SUB, TOP_MUL, TOP_DIV, TOP_MIN, TOP_MAX, TOP_POW, TOP_ATAN2,
-    TOP_MOD, TOP_STEP /* step(edge=a, x=b): b < a ? 0 : 1 */,
-    TOP_LT, TOP_LE, TOP_GT, TOP_GE, TOP_EQ, TOP_NE, TOP_AND, TOP_OR,
-    /* ternary */
-    TOP_SELECT /* a != 0 ? b : c */, TOP_CLAMP /* min(max(a, b), c) */,
-    TOP_MIX /* a + (b - a) * c */, TOP_FMA_UNUSED,
+#define TAPE_OP_ENUM(NAME, name, arity) TOP_##NAME,
+    TAPE_OPS(TAPE_OP_ENUM)
+#undef TAPE_OP_ENUM
     TOP_COUNT
 } TapeOp;
 

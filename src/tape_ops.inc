@@ -65,49 +65,17 @@ static inline T FN(fma)(T a, T b, T c) { return a * b + c; }
 __attribute__((unused, always_inline)) static inline T FN(apply)(TapeOp op, T a, T b, T c)
 {
     switch (op) {
-    case TOP_NEG: return FN(neg)(a);
-    case TOP_ABS: return FN(abs)(a);
-    case TOP_SQRT: return FN(sqrt)(a);
-    case TOP_INVSQRT: return FN(invsqrt)(a);
-    case TOP_SQUARE: return FN(square)(a);
-    case TOP_SIN: return FN(sin)(a);
-    case TOP_COS: return FN(cos)(a);
-    case TOP_TAN: return FN(tan)(a);
-    case TOP_ASIN: return FN(asin)(a);
-    case TOP_ACOS: return FN(acos)(a);
-    case TOP_ATAN: return FN(atan)(a);
-    case TOP_EXP: return FN(exp)(a);
-    case TOP_LOG: return FN(log)(a);
-    case TOP_EXP2: return FN(exp2)(a);
-    case TOP_LOG2: return FN(log2)(a);
-    case TOP_FLOOR: return FN(floor)(a);
-    case TOP_CEIL: return FN(ceil)(a);
-    case TOP_FRACT: return FN(fract)(a);
-    case TOP_ROUND: return FN(round)(a);
-    case TOP_SIGN: return FN(sign)(a);
-    case TOP_NOT: return FN(not)(a);
-    case TOP_ADD: return FN(add)(a, b);
-    case TOP_SUB: return FN(sub)(a, b);
-    case TOP_MUL: return FN(mul)(a, b);
-    case TOP_DIV: return FN(div)(a, b);
-    case TOP_MIN: return FN(min)(a, b);
-    case TOP_MAX: return FN(max)(a, b);
-    case TOP_POW: return FN(pow)(a, b);
-    case TOP_ATAN2: return FN(atan2)(a, b);
-    case TOP_MOD: return FN(mod)(a, b);
-    case TOP_STEP: return FN(step)(a, b);
-    case TOP_LT: return FN(lt)(a, b);
-    case TOP_LE: return FN(le)(a, b);
-    case TOP_GT: return FN(gt)(a, b);
-    case TOP_GE: return FN(ge)(a, b);
-    case TOP_EQ: return FN(eq)(a, b);
-    case TOP_NE: return FN(ne)(a, b);
-    case TOP_AND: return FN(and)(a, b);
-    case TOP_OR: return FN(or)(a, b);
-    case TOP_SELECT: return FN(select)(a, b, c);
-    case TOP_CLAMP: return FN(clamp)(a, b, c);
-    case TOP_MIX: return FN(mix)(a, b, c);
-    case TOP_FMA_UNUSED: return FN(fma)(a, b, c);
+#define APPLY0(NAME, name)
+#define APPLY1(NAME, name) case TOP_##NAME: return FN(name)(a);
+#define APPLY2(NAME, name) case TOP_##NAME: return FN(name)(a, b);
+#define APPLY3(NAME, name) case TOP_##NAME: return FN(name)(a, b, c);
+#define APPLY(NAME, name, arity) APPLY##arity(NAME, name)
+    TAPE_OPS(APPLY)
+#undef APPLY
+#undef APPLY0
+#undef APPLY1
+#undef APPLY2
+#undef APPLY3
     case TOP_CONST: case TOP_X: case TOP_Y: case TOP_Z: case TOP_COUNT:
         break;
     }
@@ -170,21 +138,11 @@ static void FN(run)(const Tape *t, T *regs, const T *x, const T *y, const T *z, 
         case TOP_X: FN(lanes_copy)(o, x, m); break;
         case TOP_Y: FN(lanes_copy)(o, y, m); break;
         case TOP_Z: FN(lanes_copy)(o, z, m); break;
-        CASE1(TOP_NEG, neg) CASE1(TOP_ABS, abs) CASE1(TOP_SQRT, sqrt)
-        CASE1(TOP_INVSQRT, invsqrt) CASE1(TOP_SQUARE, square) CASE1(TOP_SIN, sin)
-        CASE1(TOP_COS, cos) CASE1(TOP_TAN, tan) CASE1(TOP_ASIN, asin)
-        CASE1(TOP_ACOS, acos) CASE1(TOP_ATAN, atan) CASE1(TOP_EXP, exp)
-        CASE1(TOP_LOG, log) CASE1(TOP_EXP2, exp2) CASE1(TOP_LOG2, log2)
-        CASE1(TOP_FLOOR, floor) CASE1(TOP_CEIL, ceil) CASE1(TOP_FRACT, fract)
-        CASE1(TOP_ROUND, round) CASE1(TOP_SIGN, sign) CASE1(TOP_NOT, not)
-        CASE2(TOP_ADD, add) CASE2(TOP_SUB, sub) CASE2(TOP_MUL, mul)
-        CASE2(TOP_DIV, div) CASE2(TOP_MIN, min) CASE2(TOP_MAX, max)
-        CASE2(TOP_POW, pow) CASE2(TOP_ATAN2, atan2) CASE2(TOP_MOD, mod)
-        CASE2(TOP_STEP, step) CASE2(TOP_LT, lt) CASE2(TOP_LE, le)
-        CASE2(TOP_GT, gt) CASE2(TOP_GE, ge) CASE2(TOP_EQ, eq) CASE2(TOP_NE, ne)
-        CASE2(TOP_AND, and) CASE2(TOP_OR, or)
-        CASE3(TOP_SELECT, select) CASE3(TOP_CLAMP, clamp) CASE3(TOP_MIX, mix)
-        CASE3(TOP_FMA_UNUSED, fma)
+#define CASE0(OP, f)
+#define CASE(NAME, name, arity) CASE##arity(TOP_##NAME, name)
+        TAPE_OPS(CASE)
+#undef CASE
+#undef CASE0
         case TOP_COUNT: break;
         }
     }
