@@ -88,7 +88,7 @@ static void put(Buf *b, const char *s)
     b->n += len;
 }
 
-static const char *op_text(int op)
+const char *ast_op_text(int op)
 {
     switch (op) {
     case OP_LE: return "<=";
@@ -231,7 +231,7 @@ static void dump_expr(Buf *b, const Expr *e)
         break;
     case E_UNARY:
         put(b, "(");
-        put(b, op_text(e->u.unary.op));
+        put(b, ast_op_text(e->u.unary.op));
         dump_expr(b, e->u.unary.a);
         put(b, ")");
         break;
@@ -239,7 +239,7 @@ static void dump_expr(Buf *b, const Expr *e)
         put(b, "(");
         dump_expr(b, e->u.binary.a);
         put(b, " ");
-        put(b, op_text(e->u.binary.op));
+        put(b, ast_op_text(e->u.binary.op));
         put(b, " ");
         dump_expr(b, e->u.binary.b);
         put(b, ")");

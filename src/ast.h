@@ -204,5 +204,7 @@ Item *ast_item(Arena *a, ItemKind kind, SrcLoc loc);
 
 /* A readable, parenthesised dump of an expression (tests, REPL :type). */
 char *ast_expr_to_string(Arena *a, const Expr *e);
+/* The source text of an operator (OP_ADD: "+", OP_UNION: "|"), "?" if none. */
+const char *ast_op_text(int op);
 
 #endif

@@ -114,6 +114,17 @@ DEFINE_LEVEL(diag_error, DIAG_ERROR)
 DEFINE_LEVEL(diag_warning, DIAG_WARNING)
 DEFINE_LEVEL(diag_note, DIAG_NOTE)
 
+void diag_verror(DiagCtx *d, SrcLoc loc, const char *prefix, const char *fmt, va_list ap)
+{
+    if (!prefix) {
+        add(d, DIAG_ERROR, loc, fmt, ap);
+        return;
+    }
+    char msg[DIAG_MSG_MAX + 1];
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    diag_error(d, loc, "%s%s", prefix, msg);
+}
+
 int diag_error_count(const DiagCtx *d) { return d->errors; }
 int diag_count(const DiagCtx *d) { return d->n; }
 const Diag *diag_get(const DiagCtx *d, int i) { return &d->items[i]; }

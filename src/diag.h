@@ -14,6 +14,7 @@
 #ifndef SDFC_DIAG_H
 #define SDFC_DIAG_H
 
+#include <stdarg.h>
 #include <stdbool.h>
 #include <stdio.h>
 
@@ -42,6 +43,10 @@ void diag_warning(DiagCtx *d, SrcLoc loc, const char *fmt, ...)
     __attribute__((format(printf, 3, 4)));
 void diag_note(DiagCtx *d, SrcLoc loc, const char *fmt, ...)
     __attribute__((format(printf, 3, 4)));
+/* diag_error for the modules' own error helpers, which add a policy (where
+ * to report, what to mark failed): prefix (or NULL) goes before the text. */
+void diag_verror(DiagCtx *d, SrcLoc loc, const char *prefix, const char *fmt, va_list ap)
+    __attribute__((format(printf, 4, 0)));
 
 int diag_error_count(const DiagCtx *d);
 int diag_count(const DiagCtx *d);

@@ -189,12 +189,10 @@ enum { P_TERN = 3, P_OR = 4, P_AND = 6, P_EQ = 10, P_REL = 11, P_ADD = 13, P_MUL
 static void fail(Gen *g, SrcLoc loc, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
 static void fail(Gen *g, SrcLoc loc, const char *fmt, ...)
 {
-    char msg[512];
     va_list ap;
     va_start(ap, fmt);
-    vsnprintf(msg, sizeof msg, fmt, ap);
+    diag_verror(g->diag, loc, "cannot emit GLSL: ", fmt, ap);
     va_end(ap);
-    diag_error(g->diag, loc, "cannot emit GLSL: %s", msg);
     g->failed = true;
 }
 

@@ -141,12 +141,10 @@ static void repl_error(Session *s, SrcLoc loc, const char *fmt, ...)
     __attribute__((format(printf, 3, 4)));
 static void repl_error(Session *s, SrcLoc loc, const char *fmt, ...)
 {
-    char msg[512];
     va_list ap;
     va_start(ap, fmt);
-    vsnprintf(msg, sizeof msg, fmt, ap);
+    diag_verror(s->diag, loc, NULL, fmt, ap);
     va_end(ap);
-    diag_error(s->diag, loc, "%s", msg);
     failed(s, false);
 }
 

@@ -212,13 +212,11 @@ static void eval_error(Eval *ev, SrcLoc loc, const char *fmt, ...)
 {
     if (ev->failed)
         return;
-    char buf[512];
+    SrcLoc at = in_user_code(loc) || !ev->user_loc.file ? loc : ev->user_loc;
     va_list ap;
     va_start(ap, fmt);
-    vsnprintf(buf, sizeof buf, fmt, ap);
+    diag_verror(ev->diag, at, NULL, fmt, ap);
     va_end(ap);
-    SrcLoc at = in_user_code(loc) || !ev->user_loc.file ? loc : ev->user_loc;
-    diag_error(ev->diag, at, "%s", buf);
     ev->failed = true;
 }
 

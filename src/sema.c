@@ -529,27 +529,6 @@ static Type arith_type(Type a, Type b)
     return T_VOID;
 }
 
-static const char *op_text(int op)
-{
-    switch (op) {
-    case OP_LT: return "<";
-    case OP_GT: return ">";
-    case OP_LE: return "<=";
-    case OP_GE: return ">=";
-    case OP_EQ: return "==";
-    case OP_NE: return "!=";
-    case OP_AND: return "&&";
-    case OP_OR: return "||";
-    case OP_UNION: return "|";
-    case OP_INTERSECT: return "&";
-    case OP_ADD: return "+";
-    case OP_SUB: return "-";
-    case OP_MUL: return "*";
-    case OP_DIV: return "/";
-    }
-    return "?";
-}
-
 static Sym *shape_operator(Checker *C, Frame *F, const char *name, SrcLoc loc);
 
 static Dep check_binary(Checker *C, Frame *F, Expr *e)
@@ -566,7 +545,7 @@ static Dep check_binary(Checker *C, Frame *F, Expr *e)
     case OP_UNION:
     case OP_INTERSECT:
         if (ta != T_SHAPE || tb != T_SHAPE) {
-            diag_error(C->diag, e->loc, "'%s' needs two shapes, found %s and %s", op_text(op),
+            diag_error(C->diag, e->loc, "'%s' needs two shapes, found %s and %s", ast_op_text(op),
                        type_name(ta), type_name(tb));
             return dep;
         }
@@ -614,7 +593,7 @@ static Dep check_binary(Checker *C, Frame *F, Expr *e)
     case OP_AND:
     case OP_OR:
         if (ta != T_BOOL || tb != T_BOOL) {
-            diag_error(C->diag, e->loc, "'%s' needs bool operands, found %s and %s", op_text(op),
+            diag_error(C->diag, e->loc, "'%s' needs bool operands, found %s and %s", ast_op_text(op),
                        type_name(ta), type_name(tb));
             return dep;
         }
