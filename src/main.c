@@ -293,6 +293,215 @@ static void parse_limit(Limits *l, int argc, char **argv, int *i)
     usage_error("unknown option '%s' (the limits are listed by --help)", a);
 }
 
+/* ---- the option table --------------------------------------------------------
+ * One row per option: its names, whether it takes a value, and what it does
+ * with it.  parse_args matches each argument against the rows. */
+
+typedef struct Parse {
+    Options *o;
+    bool cmd_set;
+    int at_cap;
+} Parse;
+
+typedef enum { NO_VALUE, VALUE, OPTIONAL_VALUE } OptArg;   /* OPTIONAL: only as --opt=V */
+
+typedef struct OptDef {
+    const char *name, *alias;   /* "--output", "-o" (alias NULL: none) */
+    OptArg arg;
+    void (*apply)(Parse *p, const char *value);
+} OptDef;
+
+static void opt_help(Parse *p, const char *v)
+{
+    (void)p, (void)v;
+    print_usage(stdout);
+    exit(finish_std_streams(0));
+}
+
+static void opt_version(Parse *p, const char *v)
+{
+    (void)p, (void)v;
+    print_and_exit("sdfc " SDFC_VERSION "\n");
+}
+
+static void opt_output(Parse *p, const char *v) { p->o->out = v; }
+
+static void opt_emit_glsl(Parse *p, const char *v)
+{
+    set_command(p->o, CMD_GLSL, &p->cmd_set);
+    const char *t = v ? v : "paste";
+    if (!strcmp(t, "paste")) p->o->glsl_target = GLSL_PASTE;
+    else if (!strcmp(t, "full")) p->o->glsl_target = GLSL_FULL;
+    else if (!strcmp(t, "shadertoy")) p->o->glsl_target = GLSL_SHADERTOY;
+    else usage_error("--emit-glsl target must be paste, full or shadertoy, found '%s'", t);
+}
+
+static void opt_emit_c(Parse *p, const char *v) { (void)v; set_command(p->o, CMD_EMIT_C, &p->cmd_set); }
+static void opt_check(Parse *p, const char *v) { (void)v; set_command(p->o, CMD_CHECK, &p->cmd_set); }
+static void opt_repl(Parse *p, const char *v) { (void)v; set_command(p->o, CMD_REPL, &p->cmd_set); }
+static void opt_cross_check(Parse *p, const char *v) { (void)v; set_command(p->o, CMD_CROSSCHECK, &p->cmd_set); }
+static void opt_gl_render(Parse *p, const char *v) { (void)v; set_command(p->o, CMD_GL_RENDER, &p->cmd_set); }
+static void opt_accuracy(Parse *p, const char *v) { (void)v; set_command(p->o, CMD_ACCURACY, &p->cmd_set); }
+static void opt_jit(Parse *p, const char *v) { (void)v; p->o->jit = true; }
+static void opt_stats(Parse *p, const char *v) { (void)v; p->o->stats = true; }
+static void opt_quiet(Parse *p, const char *v) { (void)v; p->o->quiet = true; }
+static void opt_double(Parse *p, const char *v) { (void)v; p->o->double_precision = true; }
+static void opt_sandbox(Parse *p, const char *v) { (void)v; p->o->limits.sandbox = true; }
+static void opt_plot(Parse *p, const char *v) { p->o->plot_dir = v; }
+
+static void opt_glsl_entry(Parse *p, const char *v)
+{
+    if (!glsl_valid_entry(v))
+        usage_error("--glsl-entry needs a GLSL identifier that is no keyword, built-in, "
+                    "main, gl_* or sdfc_* name, found '%s'", v);
+    p->o->glsl_entry = v;
+}
+
+static void opt_at(Parse *p, const char *v)
+{
+    Options *o = p->o;
+    set_command(o, CMD_AT, &p->cmd_set);
+    if (o->nat == p->at_cap) {
+        p->at_cap = p->at_cap ? p->at_cap * 2 : 8;
+        o->at = mem_realloc(o->at, sizeof(float[3]) * (size_t)p->at_cap);
+    }
+    parse_point(v, o->at[o->nat++]);
+}
+
+static void opt_knob(Parse *p, const char *v)
+{
+    Options *o = p->o;
+    o->knobs = mem_realloc(o->knobs, sizeof *o->knobs * (size_t)(o->nknobs + 1));
+    char why[256];
+    if (!sweep_parse_knob(v, &o->knobs[o->nknobs], why, sizeof why))
+        usage_error("%s", why);
+    o->nknobs++;
+}
+
+static void opt_format(Parse *p, const char *v)
+{
+    if (strcmp(v, "table") && strcmp(v, "csv") && strcmp(v, "json"))
+        usage_error("--format must be table, csv or json, found '%s'", v);
+    p->o->format = v;
+}
+
+static void opt_aov(Parse *p, const char *v)
+{
+    Options *o = p->o;
+    for (const char *c = v; *c;) {
+        size_t len = strcspn(c, ",");
+        unsigned bit = 0;
+        for (size_t k = 0; k < sizeof aov_names / sizeof aov_names[0]; k++)
+            if (strlen(aov_names[k].name) == len && !strncmp(c, aov_names[k].name, len))
+                bit = aov_names[k].bit;
+        if (!bit)
+            usage_error("--aov takes depth, normal, steps, stuck and error, comma-separated, "
+                        "found '%s'", v);
+        if (!(o->aov & bit))
+            o->naov++;
+        o->aov |= bit;
+        c += len + (c[len] == ',');
+    }
+    if (!o->aov)
+        usage_error("--aov needs a list, found '%s'", v);
+}
+
+static void opt_width(Parse *p, const char *v) { p->o->width = (int)parse_setting("--width", v); }
+static void opt_height(Parse *p, const char *v) { p->o->height = (int)parse_setting("--height", v); }
+
+static void opt_size(Parse *p, const char *v)
+{
+    /* strtol, not sscanf's %d, which wraps 4294967312 to 16 */
+    char *x, *end = NULL;
+    errno = 0;
+    long w = strtol(v, &x, 10), h = *x == 'x' ? strtol(x + 1, &end, 10) : 0;
+    const SettingDef *sz = setting_for_option("--size");   /* the render field's range */
+    if (errno || x == v || *x != 'x' || end == x + 1 || *end || !setting_accepts(sz, (double)w) ||
+        !setting_accepts(sz, (double)h)) {
+        char what[96], msg[160];
+        setting_range_text(sz, what, sizeof what);
+        snprintf(msg, sizeof msg, "--size needs WxH with W and H %s, found '%%s'", what);
+        usage_error(msg, v);
+    }
+    p->o->width = (int)w;
+    p->o->height = (int)h;
+}
+
+static void opt_threads(Parse *p, const char *v) { p->o->threads = parse_int("--threads", v, 1, 1024); }
+static void opt_eps(Parse *p, const char *v) { p->o->eps = (float)parse_setting("--eps", v); }
+
+static void opt_refine(Parse *p, const char *v)
+{
+    float r = !strcmp(v, "off") ? -1.0f : (float)parse_setting("--refine", v);
+    p->o->refine = r == 0 ? -1.0f : r;      /* 0: off, as in a render block */
+}
+
+static void opt_max_steps(Parse *p, const char *v) { p->o->max_steps = (int)parse_setting("--max-steps", v); }
+static void opt_relax(Parse *p, const char *v) { p->o->relax = (float)parse_setting("--relax", v); }
+static void opt_max_dist(Parse *p, const char *v) { p->o->max_dist = (float)parse_setting("--max-dist", v); }
+
+static void opt_normals(Parse *p, const char *v)
+{
+    if (!strcmp(v, "central")) p->o->normals = NORMALS_CENTRAL;
+    else if (!strcmp(v, "tetra")) p->o->normals = NORMALS_TETRA;
+    else if (!strcmp(v, "dual")) p->o->normals = NORMALS_DUAL;
+    else if (!strcmp(v, "forward")) p->o->normals = NORMALS_FORWARD;
+    else usage_error("--normals must be central, tetra, dual or forward, found '%s'", v);
+}
+
+static const OptDef options[] = {
+    {"--help", "-h", NO_VALUE, opt_help},
+    {"--version", NULL, NO_VALUE, opt_version},
+    {"--output", "-o", VALUE, opt_output},
+    {"--emit-glsl", NULL, OPTIONAL_VALUE, opt_emit_glsl},
+    {"--emit-c", NULL, NO_VALUE, opt_emit_c},
+    {"--jit", NULL, NO_VALUE, opt_jit},
+    {"--glsl-entry", NULL, VALUE, opt_glsl_entry},
+    {"--at", NULL, VALUE, opt_at},
+    {"--check", NULL, NO_VALUE, opt_check},
+    {"--repl", NULL, NO_VALUE, opt_repl},
+    {"--cross-check", NULL, NO_VALUE, opt_cross_check},
+    {"--gl-render", NULL, NO_VALUE, opt_gl_render},
+    {"--accuracy", NULL, NO_VALUE, opt_accuracy},
+    {"--knob", NULL, VALUE, opt_knob},
+    {"--format", NULL, VALUE, opt_format},
+    {"--aov", NULL, VALUE, opt_aov},
+    {"--plot", NULL, VALUE, opt_plot},
+    {"--width", "-W", VALUE, opt_width},
+    {"--height", "-H", VALUE, opt_height},
+    {"--size", NULL, VALUE, opt_size},
+    {"--threads", NULL, VALUE, opt_threads},
+    {"--stats", NULL, NO_VALUE, opt_stats},
+    {"--quiet", "-q", NO_VALUE, opt_quiet},
+    {"--eps", NULL, VALUE, opt_eps},
+    {"--refine", NULL, VALUE, opt_refine},
+    {"--max-steps", NULL, VALUE, opt_max_steps},
+    {"--relax", NULL, VALUE, opt_relax},
+    {"--max-dist", NULL, VALUE, opt_max_dist},
+    {"--normals", NULL, VALUE, opt_normals},
+    {"--double", NULL, NO_VALUE, opt_double},
+    {"--sandbox", NULL, NO_VALUE, opt_sandbox},
+};
+
+/* The row argument a names, and its value (NULL: none); NULL: no row. */
+static const OptDef *find_option(int argc, char **argv, int *i, const char **value)
+{
+    const char *a = argv[*i];
+    *value = NULL;
+    for (size_t k = 0; k < sizeof options / sizeof options[0]; k++) {
+        const OptDef *d = &options[k];
+        bool alias = d->alias && !strcmp(a, d->alias);
+        if (!alias && !(d->arg == NO_VALUE ? !strcmp(a, d->name) : is_option(a, d->name)))
+            continue;
+        if (d->arg == VALUE)
+            *value = option_value(argc, argv, i, alias ? d->alias : d->name);
+        else if (d->arg == OPTIONAL_VALUE && a[strlen(d->name)] == '=')
+            *value = a + strlen(d->name) + 1;
+        return d;
+    }
+    return NULL;
+}
+
 static Options parse_args(int argc, char **argv)
 {
     Options o = {0};
@@ -300,134 +509,14 @@ static Options parse_args(int argc, char **argv)
     o.cmd = CMD_RENDER;
     o.normals = -1;
     o.glsl_target = GLSL_PASTE;
-    bool cmd_set = false;
-    int cap = 0;
+    Parse p = {&o, false, 0};
     for (int i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            print_usage(stdout);
-            exit(finish_std_streams(0));
-        } else if (!strcmp(a, "--version")) {
-            print_and_exit("sdfc " SDFC_VERSION "\n");
-        } else if (!strcmp(a, "-o") || is_option(a, "--output")) {
-            o.out = option_value(argc, argv, &i, a[1] == 'o' ? "-o" : "--output");
-        } else if (!strcmp(a, "--emit-glsl") || !strncmp(a, "--emit-glsl=", 12)) {
-            set_command(&o, CMD_GLSL, &cmd_set);
-            const char *t = a[11] == '=' ? a + 12 : "paste";
-            if (!strcmp(t, "paste")) o.glsl_target = GLSL_PASTE;
-            else if (!strcmp(t, "full")) o.glsl_target = GLSL_FULL;
-            else if (!strcmp(t, "shadertoy")) o.glsl_target = GLSL_SHADERTOY;
-            else usage_error("--emit-glsl target must be paste, full or shadertoy, found '%s'", t);
-        } else if (!strcmp(a, "--emit-c")) {
-            set_command(&o, CMD_EMIT_C, &cmd_set);
-        } else if (!strcmp(a, "--jit")) {
-            o.jit = true;
-        } else if (is_option(a, "--glsl-entry")) {
-            o.glsl_entry = option_value(argc, argv, &i, "--glsl-entry");
-            if (!glsl_valid_entry(o.glsl_entry))
-                usage_error("--glsl-entry needs a GLSL identifier that is no keyword, built-in, "
-                            "main, gl_* or sdfc_* name, found '%s'", o.glsl_entry);
-        } else if (is_option(a, "--at")) {
-            set_command(&o, CMD_AT, &cmd_set);
-            const char *v = option_value(argc, argv, &i, "--at");
-            if (o.nat == cap) {
-                cap = cap ? cap * 2 : 8;
-                o.at = mem_realloc(o.at, sizeof(float[3]) * (size_t)cap);
-            }
-            parse_point(v, o.at[o.nat++]);
-        } else if (!strcmp(a, "--check")) {
-            set_command(&o, CMD_CHECK, &cmd_set);
-        } else if (!strcmp(a, "--repl")) {
-            set_command(&o, CMD_REPL, &cmd_set);
-        } else if (!strcmp(a, "--cross-check")) {
-            set_command(&o, CMD_CROSSCHECK, &cmd_set);
-        } else if (!strcmp(a, "--gl-render")) {
-            set_command(&o, CMD_GL_RENDER, &cmd_set);
-        } else if (!strcmp(a, "--accuracy")) {
-            set_command(&o, CMD_ACCURACY, &cmd_set);
-        } else if (is_option(a, "--knob")) {
-            const char *v = option_value(argc, argv, &i, "--knob");
-            o.knobs = mem_realloc(o.knobs, sizeof *o.knobs * (size_t)(o.nknobs + 1));
-            char why[256];
-            if (!sweep_parse_knob(v, &o.knobs[o.nknobs], why, sizeof why))
-                usage_error("%s", why);
-            o.nknobs++;
-        } else if (is_option(a, "--format")) {
-            o.format = option_value(argc, argv, &i, "--format");
-            if (strcmp(o.format, "table") && strcmp(o.format, "csv") && strcmp(o.format, "json"))
-                usage_error("--format must be table, csv or json, found '%s'", o.format);
-        } else if (is_option(a, "--aov")) {
-            const char *v = option_value(argc, argv, &i, "--aov");
-            for (const char *p = v; *p;) {
-                size_t len = strcspn(p, ",");
-                unsigned bit = 0;
-                for (size_t k = 0; k < sizeof aov_names / sizeof aov_names[0]; k++)
-                    if (strlen(aov_names[k].name) == len && !strncmp(p, aov_names[k].name, len))
-                        bit = aov_names[k].bit;
-                if (!bit)
-                    usage_error("--aov takes depth, normal, steps, stuck and error, comma-separated, "
-                                "found '%s'", v);
-                if (!(o.aov & bit))
-                    o.naov++;
-                o.aov |= bit;
-                p += len + (p[len] == ',');
-            }
-            if (!o.aov)
-                usage_error("--aov needs a list, found '%s'", v);
-        } else if (is_option(a, "--plot")) {
-            o.plot_dir = option_value(argc, argv, &i, "--plot");
-        } else if (!strcmp(a, "-W") || is_option(a, "--width")) {
-            o.width = (int)parse_setting("--width", option_value(argc, argv, &i, a[1] == 'W' ? "-W" : "--width"));
-        } else if (!strcmp(a, "-H") || is_option(a, "--height")) {
-            o.height = (int)parse_setting("--height", option_value(argc, argv, &i, a[1] == 'H' ? "-H" : "--height"));
-        } else if (is_option(a, "--size")) {
-            const char *v = option_value(argc, argv, &i, "--size");
-            /* strtol, not sscanf's %d, which wraps 4294967312 to 16 */
-            char *x, *end = NULL;
-            errno = 0;
-            long w = strtol(v, &x, 10), h = *x == 'x' ? strtol(x + 1, &end, 10) : 0;
-            const SettingDef *sz = setting_for_option("--size");   /* the render field's range */
-            if (errno || x == v || *x != 'x' || end == x + 1 || *end || !setting_accepts(sz, (double)w) ||
-                !setting_accepts(sz, (double)h)) {
-                char what[96], msg[160];
-                setting_range_text(sz, what, sizeof what);
-                snprintf(msg, sizeof msg, "--size needs WxH with W and H %s, found '%%s'", what);
-                usage_error(msg, v);
-            }
-            o.width = (int)w;
-            o.height = (int)h;
-        } else if (is_option(a, "--threads")) {
-            o.threads = parse_int("--threads", option_value(argc, argv, &i, "--threads"), 1, 1024);
-        } else if (!strcmp(a, "--stats")) {
-            o.stats = true;
-        } else if (!strcmp(a, "--quiet") || !strcmp(a, "-q")) {
-            o.quiet = true;
-        } else if (is_option(a, "--eps")) {
-            o.eps = (float)parse_setting("--eps", option_value(argc, argv, &i, "--eps"));
-        } else if (is_option(a, "--refine")) {
-            const char *v = option_value(argc, argv, &i, "--refine");
-            o.refine = !strcmp(v, "off") ? -1.0f : (float)parse_setting("--refine", v);
-            if (o.refine == 0)
-                o.refine = -1.0f;       /* 0: off, as in a render block */
-        } else if (is_option(a, "--max-steps")) {
-            o.max_steps = (int)parse_setting("--max-steps", option_value(argc, argv, &i, "--max-steps"));
-        } else if (is_option(a, "--relax")) {
-            o.relax = (float)parse_setting("--relax", option_value(argc, argv, &i, "--relax"));
-        } else if (is_option(a, "--max-dist")) {
-            o.max_dist = (float)parse_setting("--max-dist", option_value(argc, argv, &i, "--max-dist"));
-        } else if (is_option(a, "--normals")) {
-            const char *v = option_value(argc, argv, &i, "--normals");
-            if (!strcmp(v, "central")) o.normals = NORMALS_CENTRAL;
-            else if (!strcmp(v, "tetra")) o.normals = NORMALS_TETRA;
-            else if (!strcmp(v, "dual")) o.normals = NORMALS_DUAL;
-            else if (!strcmp(v, "forward")) o.normals = NORMALS_FORWARD;
-            else usage_error("--normals must be central, tetra, dual or forward, found '%s'", v);
-        } else if (!strcmp(a, "--double")) {
-            o.double_precision = true;
-        } else if (!strcmp(a, "--sandbox")) {
-            o.limits.sandbox = true;
-        } else if (!strncmp(a, "--limit-", 8)) {
+        const char *a = argv[i], *value;
+        const OptDef *d;
+        if (!strncmp(a, "--limit-", 8)) {
             parse_limit(&o.limits, argc, argv, &i);
+        } else if ((d = find_option(argc, argv, &i, &value))) {
+            d->apply(&p, value);
         } else if (a[0] == '-' && a[1] != 0) {
             usage_error("unknown option '%s'", a);
         } else {
