@@ -2,8 +2,8 @@
 """closed_form.py BUILD_DIR: the stdlib against closed forms.
 
 For every exact primitive, every rigid motion (translate, rotate,
-rotate_x/y/z, scale, mirror) and the operators whose formula the brief fixes
-(booleans, smooth blends with k = 0 and k > 0, round, onion, elongate,
+rotate_x/y/z, scale, mirror) and the operators whose formula docs/language.md
+§11 fixes (booleans, smooth blends with k = 0 and k > 0, round, onion, elongate,
 repeat, twist, bend, displace, ...), this writes a one-line scene to a
 temporary folder, asks `BUILD_DIR/sdfc --at x,y,z ... scene.sdf` for the
 distance at 1,000 seeded random points in one run, and compares it with the

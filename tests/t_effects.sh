@@ -1,5 +1,5 @@
 #!/bin/sh
-# t_effects.sh BUILD: effects cost nothing unless declared (issue 5).
+# t_effects.sh BUILD: effects cost nothing unless declared (docs/effects.md).
 #
 # For a plain scene and for the same scene with one effect declared at a
 # time: the --stats counters of that effect are 0 without it and positive
