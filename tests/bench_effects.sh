@@ -1,4 +1,4 @@
-#!/bin/sh
+#!/bin/bash
 # bench_effects.sh BUILD [W H] [IMAGES_DIR]: the cost of each effect on one
 # scene.  Renders the same scene plain and with one effect declared at a
 # time (then all of them), and prints, per variant, the field evaluations
@@ -6,11 +6,14 @@
 # one (time.ms of --stats, best of 5 runs, after one warm-up render).  With IMAGES_DIR, also keeps
 # each variant's picture there as effect_NAME.png (docs/effects.md).
 set -eu
-BUILD=${1:-build}
+BUILD=$(cd "${1:-build}" && pwd)
 W=${2:-640}
 H=${3:-480}
-IMAGES=${4:-}
-SDFC="$BUILD/sdfc"
+IMAGES=${4:+$(cd "$4" && pwd)}
+cd "$(dirname "$0")/.."
+. tests/lib.sh
+SDFC=$(sdfc_bin "$BUILD")
+need_sdfc
 TMP=$(mktemp -d)
 trap 'rm -rf "$TMP"' EXIT
 
@@ -41,8 +44,6 @@ variant aa2         ""                 "aa: 2;"              ""
 variant aa3         ""                 "aa: 3;"              ""
 variant all         "shadow: soft(4);"  "ao: 5; fog: 0.05; aa: 2; bounces: 1;" "reflect: 0.4;"
 
-stat() { grep "^$1:" "$2" | sed 's/^[^:]*: //'; }
-
 printf 'effect costs: %dx%d, one scene (tests/bench_effects.sh), best of 5\n' "$W" "$H"
 printf '%-12s %12s %10s %10s %10s %10s %10s %10s\n' variant evals/pixel shadow ao reflect time.ms relative rays
 base=""
@@ -51,14 +52,14 @@ for v in plain hard_shadow soft_shadow ao fog reflect aa2 aa3 all; do
     best=""
     for run in 1 2 3 4 5; do
         "$SDFC" "$TMP/$v.sdf" -o "$TMP/$v.png" --stats --quiet 2> "$TMP/$v.stats"
-        t=$(stat time.ms "$TMP/$v.stats")
+        t=$(stat_of time.ms "$TMP/$v.stats")
         if [ -z "$best" ] || awk "BEGIN{exit !($t < $best)}"; then best=$t; fi
     done
-    total=$(stat evals.total "$TMP/$v.stats")
+    total=$(stat_of evals.total "$TMP/$v.stats")
     [ -z "$base" ] && base=$best
     awk -v v="$v" -v total="$total" -v px=$((W * H)) -v t="$best" -v base="$base" \
-        -v sh="$(stat evals.shadow "$TMP/$v.stats")" -v ao="$(stat evals.ao "$TMP/$v.stats")" \
-        -v rf="$(stat evals.reflect "$TMP/$v.stats")" -v rays="$(stat rays "$TMP/$v.stats")" \
+        -v sh="$(stat_of evals.shadow "$TMP/$v.stats")" -v ao="$(stat_of evals.ao "$TMP/$v.stats")" \
+        -v rf="$(stat_of evals.reflect "$TMP/$v.stats")" -v rays="$(stat_of rays "$TMP/$v.stats")" \
         'BEGIN { printf "%-12s %12.1f %10.1f %10.1f %10.1f %10.1f %9.2fx %10d\n", v, total/px, sh/px, ao/px, rf/px, t, t/base, rays }'
     if [ -n "$IMAGES" ]; then cp "$TMP/$v.png" "$IMAGES/effect_$v.png"; fi
 done

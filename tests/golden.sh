@@ -22,29 +22,24 @@ files=(tests/errors/*.sdf)
 if [ ${#files[@]} -eq 0 ]; then
     skip "no tests/errors/*.sdf yet"
 fi
-if [ ! -x "$SDFC" ]; then
-    echo "FAIL: no binary $SDFC"
-    exit 1
-fi
+need_sdfc
 
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 limit=20
 [ "${SDFC_SANITIZE:-0}" = 1 ] && limit=60
 
-n=0 bad=0
-fail() {
-    echo "FAIL $f: $*"
-    bad=$((bad + 1))
-}
+n=0
 
 # compare EXPECTED ACTUAL WHAT: byte-for-byte, with a diff on mismatch.
 compare() {
     if [ ! -f "$1" ]; then
-        fail "$3: no expected file $1"
+        bad "$f: $3: no expected file $1"
     elif ! cmp -s "$1" "$2"; then
-        fail "$3: stderr differs from $1"
+        bad "$f: $3: stderr differs from $1"
         diff -u "$1" "$2" | head -n 20 | sed 's/^/    /'
+    else
+        ok "$f: $3"
     fi
 }
 
@@ -64,9 +59,9 @@ for f in "${files[@]}"; do
     if [ "${GOLDEN_UPDATE:-0}" = 1 ]; then
         cp "$tmp/stderr" "$err"; echo "wrote $err (exit $st)"
     else
-        [ $st -eq 1 ] || fail "--check: exit status $st, expected 1"
+        [ $st -eq 1 ] || bad "$f: --check: exit status $st, expected 1"
         compare "$err" "$tmp/stderr" "--check"
-        [ "$before" = "$after" ] || fail "--check created a file: $(diff <(echo "$before") <(echo "$after") | grep '^>' | head -n 3)"
+        [ "$before" = "$after" ] || bad "$f: --check created a file: $(diff <(echo "$before") <(echo "$after") | grep '^>' | head -n 3)"
     fi
 
     case $f in
@@ -81,14 +76,14 @@ for f in "${files[@]}"; do
                 cp "$tmp/rstderr" "${f%.sdf}.render.err"; echo "wrote ${f%.sdf}.render.err (exit $st)"
             fi
         else
-            [ $st -eq 1 ] || fail "render: exit status $st, expected 1"
+            [ $st -eq 1 ] || bad "$f: render: exit status $st, expected 1"
             compare "$rerr" "$tmp/rstderr" "render"
             left=$(ls -A "$tmp/out")
-            [ -z "$left" ] || fail "render left files behind: $left"
+            [ -z "$left" ] || bad "$f: render left files behind: $left"
         fi
         ;;
     esac
 done
 
-echo "golden: $n files, $bad failures"
-[ $bad -eq 0 ]
+echo "golden: $n files, $fail failures"
+[ "$fail" -eq 0 ]

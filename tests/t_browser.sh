@@ -15,10 +15,7 @@ CHROMIUM=${CHROMIUM:-/usr/bin/chromium}
 if [ ! -x "$CHROMIUM" ]; then
     skip "needs Chromium at $CHROMIUM (run make deps)"
 fi
-if [ ! -x "$SDFC" ]; then
-    echo "FAIL: no binary $SDFC"
-    exit 1
-fi
+need_sdfc
 if [ ! -d docs/demo/node_modules/three ] || [ ! -d docs/demo/node_modules/playwright-core ]; then
     echo "npm ci in docs/demo"
     (cd docs/demo && npm ci --no-audit --no-fund) || { echo "FAIL: npm ci in docs/demo"; exit 1; }

@@ -20,10 +20,7 @@ cd "$(dirname "$0")/.."
 SDFC=$(sdfc_bin "${1:-build}")
 BUILD_ABS=${SDFC_BUILD:-$(cd "${1:-build}" && pwd)}
 need python3
-if [ ! -x "$SDFC" ]; then
-    echo "FAIL: no binary $SDFC"
-    exit 1
-fi
+need_sdfc
 
 shopt -s nullglob
 if [ -n "${CROSSCHECK_EXAMPLES:-}" ]; then
@@ -40,13 +37,7 @@ mkdir -p "$LOGS"
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
-passed=0 failed=0
 worst_rel=0 worst_scene=-
-ok() { passed=$((passed + 1)); echo "ok   $*"; }
-bad() { failed=$((failed + 1)); echo "FAIL $*"; }
-
-# field NAME FILE: the value of the `NAME: value` line.
-field() { sed -n "s/^$1: //p" "$2" | head -n 1; }
 
 for s in "${scenes[@]}"; do
     name=$(basename "$s" .sdf)
@@ -55,11 +46,11 @@ for s in "${scenes[@]}"; do
     out="$tmp/$name.cc"
     "$SDFC" --cross-check "$s" >"$out" 2>&1
     st=$?
-    points=$(field points "$out")
-    rel=$(field max_rel "$out")
+    points=$(stat_of points "$out")
+    rel=$(stat_of max_rel "$out")
     if [ $st -eq 0 ] && grep -qx PASS "$out" && [ -n "$points" ] && [ "$points" -ge 4096 ] &&
         [ -n "$rel" ]; then
-        ok "$name numeric: points $points max_abs $(field max_abs "$out") p99_abs $(field p99_abs "$out") max_rel $rel"
+        ok "$name numeric: points $points max_abs $(stat_of max_abs "$out") p99_abs $(stat_of p99_abs "$out") max_rel $rel"
         if awk "BEGIN { exit !($rel > $worst_rel) }"; then
             worst_rel=$rel worst_scene=$name
         fi
@@ -91,5 +82,4 @@ for s in "${scenes[@]}"; do
 done
 
 echo "numeric max_rel over ${#scenes[@]} scenes: $worst_rel ($worst_scene)"
-echo "$passed passed, $failed failed"
-[ $failed -eq 0 ]
+summary

@@ -1,4 +1,4 @@
-#!/bin/sh
+#!/bin/bash
 # t_effects.sh BUILD: effects cost nothing unless declared (docs/effects.md).
 #
 # For a plain scene and for the same scene with one effect declared at a
@@ -6,17 +6,12 @@
 # with it, the ray count follows aa, and the emitted full and shadertoy
 # shaders contain the effect's code only when it is declared.
 set -u
-BUILD=${1:-build}
-SDFC="$BUILD/sdfc"
+cd "$(dirname "$0")/.."
+. tests/lib.sh
+SDFC=$(sdfc_bin "${1:-build}")
+need_sdfc
 TMP=$(mktemp -d)
 trap 'rm -rf "$TMP"' EXIT
-pass=0
-fail=0
-check() {  # description, then a command that must succeed
-    desc=$1
-    shift
-    if "$@"; then pass=$((pass + 1)); else fail=$((fail + 1)); echo "FAIL $desc"; fi
-}
 
 scene() {  # $1 light extras, $2 render extras, $3 floor material extras
     cat <<SDF
@@ -30,11 +25,13 @@ scene ball | post | floor;
 SDF
 }
 
-stat() { grep "^$1:" "$2" | sed 's/^[^:]*: //'; }
-zero() { [ "$(stat "$1" "$2")" = 0 ]; }
-positive() { v=$(stat "$1" "$2"); [ -n "$v" ] && [ "$v" -gt 0 ]; }
+# NAME FILE: a --stats counter is 0 / above 0; NAME A B: the same in two files
+zero() { [ "$(stat_of "$1" "$2")" = 0 ]; }
+positive() { local v; v=$(stat_of "$1" "$2"); [ -n "$v" ] && [ "$v" -gt 0 ]; }
+same() { local a; a=$(stat_of "$1" "$2"); [ -n "$a" ] && [ "$a" = "$(stat_of "$1" "$3")" ]; }
+# TEXT FILE: the shader has / lacks TEXT
 has() { grep -q -- "$1" "$2"; }
-lacks() { ! grep -q -- "$1" "$2"; }
+lacks() { [ -f "$2" ] && ! grep -q -- "$1" "$2"; }   # a missing file is no evidence: it fails
 
 # what each effect leaves in the full shader
 SHADOW_CODE='sdfc_shadow'
@@ -46,11 +43,11 @@ AA_CODE='for (int sy'
 run() {  # name light render floor
     scene "$2" "$3" "$4" > "$TMP/$1.sdf"
     if ! "$SDFC" "$TMP/$1.sdf" -o "$TMP/$1.png" --stats --quiet --threads 2 2> "$TMP/$1.stats"; then
-        echo "FAIL $1: render failed"; cat "$TMP/$1.stats"; fail=$((fail + 1)); return
+        bad "$1: render failed"; cat "$TMP/$1.stats"; return
     fi
     for target in full shadertoy; do
         if ! "$SDFC" --emit-glsl=$target "$TMP/$1.sdf" -o "$TMP/$1.$target.glsl" 2> "$TMP/$1.err"; then
-            echo "FAIL $1: --emit-glsl=$target failed"; cat "$TMP/$1.err"; fail=$((fail + 1))
+            bad "$1: --emit-glsl=$target failed"; cat "$TMP/$1.err"
         fi
     done
 }
@@ -68,7 +65,7 @@ P="$TMP/plain.stats"
 check "plain: no shadow evaluations" zero evals.shadow "$P"
 check "plain: no ao evaluations" zero evals.ao "$P"
 check "plain: no reflection evaluations" zero evals.reflect "$P"
-check "plain: one ray per pixel" [ "$(stat rays "$P")" = 3072 ]
+check "plain: one ray per pixel" [ "$(stat_of rays "$P")" = 3072 ]
 check "shadow: shadow evaluations" positive evals.shadow "$TMP/shadow.stats"
 check "hard shadow: shadow evaluations" positive evals.shadow "$TMP/hard.stats"
 check "shadow: no ao evaluations" zero evals.ao "$TMP/shadow.stats"
@@ -76,8 +73,8 @@ check "ao: ao evaluations" positive evals.ao "$TMP/ao.stats"
 check "ao: no shadow evaluations" zero evals.shadow "$TMP/ao.stats"
 check "reflect: reflection evaluations" positive evals.reflect "$TMP/reflect.stats"
 check "bounces without reflect: no reflection evaluations" zero evals.reflect "$TMP/noreflect.stats"
-check "aa 2: four rays per pixel" [ "$(stat rays "$TMP/aa.stats")" = 12288 ]
-check "fog: same evaluations as plain" [ "$(stat evals.total "$TMP/fog.stats")" = "$(stat evals.total "$P")" ]
+check "aa 2: four rays per pixel" [ "$(stat_of rays "$TMP/aa.stats")" = 12288 ]
+check "fog: same evaluations as plain" same evals.total "$TMP/fog.stats" "$P"
 
 for target in full shadertoy; do
     check "$target plain: no shadow code" lacks "$SHADOW_CODE" "$TMP/plain.$target.glsl"
@@ -94,5 +91,4 @@ for target in full shadertoy; do
     check "$target shadow: no ao code" lacks "$AO_CODE" "$TMP/shadow.$target.glsl"
 done
 
-echo "effects: $pass passed, $fail failed"
-[ "$fail" -eq 0 ]
+summary effects

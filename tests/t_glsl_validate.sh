@@ -20,16 +20,10 @@ cd "$(dirname "$0")/.."
 . tests/lib.sh
 SDFC=$(sdfc_bin "${1:-build}")
 need glslangValidator python3
-if [ ! -x "$SDFC" ]; then
-    echo "FAIL: no binary $SDFC"
-    exit 1
-fi
+need_sdfc
 
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-passed=0 failed=0
-ok() { passed=$((passed + 1)); }
-bad() { failed=$((failed + 1)); echo "FAIL $*"; }
 
 # One scene per shape-making stdlib function, arguments by parameter type.
 python3 - "$tmp/gen" stdlib/*.sdf <<'EOF'
@@ -112,17 +106,17 @@ for s in tests/glsl_errors/*.sdf; do
         bad "$name: diagnostics differ:"
         diff "${s%.sdf}.err" "$tmp/err.txt" | head -n 10
     else
-        ok
+        ok "$name: exactly its diagnostics"
     fi
     "$SDFC" --emit-glsl "$s" -o "$tmp/err.glsl" 2>/dev/null
-    if [ -e "$tmp/err.glsl" ]; then bad "$name: -o left a file"; else ok; fi
+    if [ -e "$tmp/err.glsl" ]; then bad "$name: -o left a file"; else ok "$name: -o leaves no file"; fi
 done
 
 # The contract checks, the wrapped files and one glslangValidator run per
 # target and 40 files; one line per result: "ok X" or "FAIL X: why".
 python3 tests/glsl_validate.py "$tmp/out" >"$tmp/results" 2>&1 || echo "FAIL tests/glsl_validate.py" >>"$tmp/results"
 grep '^FAIL' "$tmp/results"
-passed=$((passed + $(grep -c '^ok' "$tmp/results")))
-failed=$((failed + $(grep -c '^FAIL' "$tmp/results")))
-echo "${#scenes[@]} scenes; $passed passed, $failed failed"
-[ $failed -eq 0 ]
+pass=$((pass + $(grep -c '^ok' "$tmp/results")))
+fail=$((fail + $(grep -c '^FAIL' "$tmp/results")))
+echo "${#scenes[@]} scenes; $(counts)"
+[ "$fail" -eq 0 ]

@@ -14,14 +14,7 @@ cd "$(dirname "$0")/.."
 . tests/lib.sh
 SDFC=$(sdfc_bin "${1:-build}")
 need python3
-if [ ! -x "$SDFC" ]; then
-    echo "FAIL: no binary $SDFC"
-    exit 1
-fi
-
-passed=0 failed=0
-ok() { passed=$((passed + 1)); }
-bad() { echo "FAIL: $*"; failed=$((failed + 1)); }
+need_sdfc
 
 # 1. golden sessions
 for case in tests/repl/*.in; do
@@ -30,7 +23,7 @@ for case in tests/repl/*.in; do
         python3 tests/repl/drive.py "$SDFC" "$case" --update && echo "updated ${case%.in}.out"
         continue
     fi
-    if python3 tests/repl/drive.py "$SDFC" "$case"; then ok; else bad "golden $case"; fi
+    check "golden $case" python3 tests/repl/drive.py "$SDFC" "$case"
 done
 
 # 2. d(p) == sdfc --at, string for string
@@ -53,8 +46,8 @@ for scene in examples/sphere.sdf examples/cube.sdf examples/torus.sdf examples/t
     got=$(printf '%s' "$input" | "$SDFC" --repl "$scene" 2>&1)
     # each --at line appears twice in the REPL's output (two spellings)
     doubled=$(printf '%s\n' "$want" | sed 'p')
-    if [ "$got" = "$doubled" ]; then
-        ok
+    if [ -n "$want" ] && [ "$got" = "$doubled" ]; then
+        ok "d(p) is --at's string on $scene"
     else
         bad "d(p) differs from --at on $scene"
         diff <(printf '%s\n' "$doubled") <(printf '%s\n' "$got") | head -20
@@ -76,7 +69,7 @@ for scene in examples/torus.sdf examples/twist.sdf examples/user_field.sdf; do
     want=$("$SDFC" "${args[@]}" "$scene" 2>&1)
     got=$(printf '%s' "$input" | "$SDFC" --repl "$scene" 2>&1)
     if [ -n "$want" ] && [ "$got" = "$want" ]; then
-        ok
+        ok "d(p) is --at's string on $scene at random points"
     else
         bad "d(p) differs from --at on $scene at random points"
         diff <(printf '%s\n' "$want") <(printf '%s\n' "$got") | head -10
@@ -87,23 +80,22 @@ done
 got=$(printf '1 + 2\nlet r = 0.5;\n[1, 2, 3] * r\nnosuchname\n:type r\n' | "$SDFC" --repl 2>&1)
 n=$(printf '%s\n' "$got" | wc -l)
 if [ "$n" -eq 5 ] && [ "$(printf '%s\n' "$got" | head -n 1)" = 3 ]; then
-    ok
+    ok "plain mode: one line per input"
 else
     bad "plain mode: expected 5 lines starting with 3, got:"
     printf '%s\n' "$got"
 fi
 case "$got" in
     *"sdf>"*) bad "plain mode printed a prompt" ;;
-    *) ok ;;
+    *) ok "plain mode: no prompt" ;;
 esac
 
 # end of input without :quit exits 0, and so does :quit with input after it
 if printf 'd(1, 0, 0)\n' | "$SDFC" --repl tests/repl/basic.sdf >/dev/null 2>&1 &&
    [ "$(printf ':quit\n1 + 1\n' | "$SDFC" --repl 2>&1)" = "" ]; then
-    ok
+    ok ":quit or end of input"
 else
     bad ":quit or end of input"
 fi
 
-echo "$passed passed, $failed failed"
-[ "$failed" -eq 0 ]
+summary

@@ -15,10 +15,7 @@ cd "$(dirname "$0")/.."
 . tests/lib.sh
 SDFC=$(sdfc_bin "${1:-build}")
 need tmux
-if [ ! -x "$SDFC" ]; then
-    echo "FAIL: no binary $SDFC"
-    exit 1
-fi
+need_sdfc
 
 tmp=$(mktemp -d)
 sock="sdfc-repl-test-$$"
@@ -30,13 +27,10 @@ cleanup() {
 trap cleanup EXIT
 cp tests/repl/basic.sdf "$tmp/"
 
-passed=0 failed=0
-ok() { passed=$((passed + 1)); }
-bad() {
-    echo "FAIL: $*"
+# after each failed check (tests/lib.sh), the screen as it is
+after_bad() {
     echo "--- screen:"
     screen | sed 's/^/| /'
-    failed=$((failed + 1))
 }
 screen() { T capture-pane -p -t repl 2>/dev/null | sed -e :a -e '/^\n*$/{$d;N;ba' -e '}'; }
 last_line() { screen | grep -v '^$' | tail -n 1; }
@@ -78,64 +72,63 @@ start() {
 }
 
 start
-if wait_for '^sdfc .* REPL on basic\.sdf' && wait_last 'sdf>'; then ok; else bad "banner and prompt"; fi
+if wait_for '^sdfc .* REPL on basic\.sdf' && wait_last 'sdf>'; then ok "banner and prompt"; else bad "banner and prompt"; fi
 
 T send-keys -t repl 'd(0, 0, 0)' Enter
-if wait_for '^-0\.25$' && wait_last 'sdf>'; then ok; else bad "d(0, 0, 0) printed -0.25"; fi
+if wait_for '^-0\.25$' && wait_last 'sdf>'; then ok "d(0, 0, 0) printed -0.25"; else bad "d(0, 0, 0) printed -0.25"; fi
 
 # Up recalls the line just typed; Enter runs it again
 T send-keys -t repl Up
-if wait_last 'sdf> d(0, 0, 0)'; then ok; else bad "Up recalls the last line"; fi
+check "Up recalls the last line" wait_last 'sdf> d(0, 0, 0)'
 T send-keys -t repl Enter
 for i in $(seq 1 300); do [ "$(count_lines '-0.25')" -ge 2 ] && break; sleep 0.1; done
-if [ "$(count_lines '-0.25')" -eq 2 ]; then ok; else bad "the recalled line ran again"; fi
+check "the recalled line ran again" [ "$(count_lines '-0.25')" -eq 2 ]
 
 # Tab completes a stdlib name (one candidate) and a command
 T send-keys -t repl 'sphe' Tab
-if wait_last 'sdf> sphere'; then ok; else bad "Tab completes sphe to sphere"; fi
+check "Tab completes sphe to sphere" wait_last 'sdf> sphere'
 T send-keys -t repl '(1)([3, 0, 0])' Enter
-if wait_for '^2$'; then ok; else bad "the completed line evaluates"; fi
+check "the completed line evaluates" wait_for '^2$'
 T send-keys -t repl ':rel' Tab
-if wait_last 'sdf> :reload'; then ok; else bad "Tab completes :rel to :reload"; fi
+check "Tab completes :rel to :reload" wait_last 'sdf> :reload'
 T send-keys -t repl Enter
-if wait_for '^reloaded basic\.sdf$'; then ok; else bad ":reload"; fi
+check ":reload" wait_for '^reloaded basic\.sdf$'
 T send-keys -t repl 'sla' Tab
-if wait_last 'sdf> slab'; then ok; else bad "Tab completes a name of the scene (slab)"; fi
+check "Tab completes a name of the scene (slab)" wait_last 'sdf> slab'
 T send-keys -t repl C-u
 
 # an open bracket asks for another line
 T send-keys -t repl '[1,' Enter
-if wait_last '...>'; then ok; else bad "continuation prompt"; fi
+check "continuation prompt" wait_last '...>'
 T send-keys -t repl '2]' Enter
-if wait_for '^\[1, 2\]$'; then ok; else bad "the two lines give [1, 2]"; fi
+check "the two lines give [1, 2]" wait_for '^\[1, 2\]$'
 
 # Ctrl-C abandons an unfinished input and the session goes on
 T send-keys -t repl '[7,' Enter
 wait_last '...>' >/dev/null
 T send-keys -t repl C-c
-if wait_last 'sdf>'; then ok; else bad "Ctrl-C abandons the input"; fi
+check "Ctrl-C abandons the input" wait_last 'sdf>'
 T send-keys -t repl '6 * 7' Enter
-if wait_for '^42$' && [ "$(T list-panes -t repl -F '#{pane_dead}')" = 0 ]; then ok; else bad "the session goes on after Ctrl-C"; fi
+if wait_for '^42$' && [ "$(T list-panes -t repl -F '#{pane_dead}')" = 0 ]; then ok "the session goes on after Ctrl-C"; else bad "the session goes on after Ctrl-C"; fi
 
 # an error: caret under the column, after the prompt's width
 T send-keys -t repl 'sphere(1) + foo' Enter
 if wait_for "^error: column 13: unknown name 'foo'" &&
-   screen | grep -qx '                 \^'; then ok; else bad "error with a caret"; fi
+   screen | grep -qx '                 \^'; then ok "error with a caret"; else bad "error with a caret"; fi
 
 T send-keys -t repl ':quit' Enter
-if wait_dead; then ok; else bad ":quit ends the program"; fi
-if grep -q 'sphere(1)' "$tmp/.sdfc_history" 2>/dev/null; then ok; else bad "history written to \$HOME/.sdfc_history"; fi
+check ":quit ends the program" wait_dead
+check "history written to \$HOME/.sdfc_history" grep -qs 'sphere(1)' "$tmp/.sdfc_history"
 
 # a new session recalls the last session's lines
 T kill-session -t repl
 start
 wait_last 'sdf>' >/dev/null
 T send-keys -t repl Up
-if wait_last 'sdf> :quit'; then ok; else bad "history recalled in a new session"; fi
+check "history recalled in a new session" wait_last 'sdf> :quit'
 T send-keys -t repl Up
-if wait_last 'sdf> sphere(1) + foo'; then ok; else bad "Up twice: the line before"; fi
+check "Up twice: the line before" wait_last 'sdf> sphere(1) + foo'
 T send-keys -t repl C-u C-d
-if wait_dead; then ok; else bad "Ctrl-D ends the program"; fi
+check "Ctrl-D ends the program" wait_dead
 
-echo "$passed passed, $failed failed"
-[ "$failed" -eq 0 ]
+summary

@@ -13,10 +13,7 @@ cd "$(dirname "$0")/.."
 . tests/lib.sh
 SDFC=$(sdfc_bin "$BUILD_ARG")
 need cmp
-if [ ! -x "$SDFC" ]; then
-    echo "FAIL: no binary $SDFC"
-    exit 1
-fi
+need_sdfc
 
 shopt -s nullglob
 if [ -n "${THREADS_EXAMPLES:-}" ]; then
@@ -39,40 +36,36 @@ tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 names="rays steps.mean steps.p99 rays.stuck evals.primary evals.normal evals.shadow evals.ao evals.reflect evals.total time.ms"
 
-bad=0
-fail() {
-    echo "FAIL $s: $*"
-    bad=$((bad + 1))
-}
-
 for s in "${scenes[@]}"; do
-    ok=1
+    rendered=1 fail0=$fail
     for n in 1 2 3; do
         if ! "$SDFC" "$s" -o "$tmp/t$n.png" --size ${W}x$H --threads $n --stats \
                 >/dev/null 2>"$tmp/s$n.txt" </dev/null; then
-            fail "--threads $n failed: $(head -n 3 "$tmp/s$n.txt")"
-            ok=0
+            bad "$s: --threads $n failed: $(head -n 3 "$tmp/s$n.txt")"
+            rendered=0
             break
         fi
         grep -v '^time\.ms:' "$tmp/s$n.txt" >"$tmp/c$n.txt"
     done
-    [ $ok = 1 ] || continue
+    [ $rendered = 1 ] || continue
     for name in $names; do
-        grep -q "^$name: " "$tmp/s1.txt" || fail "--stats has no '$name:' line"
+        grep -q "^$name: " "$tmp/s1.txt" || bad "$s: --stats has no '$name:' line"
     done
     rays=$(sed -n 's/^rays: //p' "$tmp/s1.txt")
     if ! grep -Eq '(^|[{;[:space:]])aa[[:space:]]*:' "$s" && [ "$rays" != $((W * H)) ]; then
-        fail "rays: $rays, expected $((W * H)) (no aa)"
+        bad "$s: rays: $rays, expected $((W * H)) (no aa)"
     fi
     for n in 2 3; do
-        cmp -s "$tmp/t1.png" "$tmp/t$n.png" || fail "--threads 1 and $n give different images"
+        cmp -s "$tmp/t1.png" "$tmp/t$n.png" || bad "$s: --threads 1 and $n give different images"
         if ! cmp -s "$tmp/c1.txt" "$tmp/c$n.txt"; then
-            fail "--threads 1 and $n give different counts"
+            bad "$s: --threads 1 and $n give different counts"
             diff "$tmp/c1.txt" "$tmp/c$n.txt" | head -n 10 | sed 's/^/    /'
         fi
     done
-    echo "ok $s: $(sed -n 's/^evals.total: //p' "$tmp/s1.txt") evaluations, same for 1, 2, 3 threads"
+    if [ "$fail" -eq "$fail0" ]; then
+        ok "$s: $(stat_of evals.total "$tmp/s1.txt") evaluations, same for 1, 2, 3 threads"
+    fi
 done
 
-echo "threads: ${#scenes[@]} scenes, $bad failures"
-[ $bad -eq 0 ]
+echo "threads: ${#scenes[@]} scenes, $fail failures"
+[ "$fail" -eq 0 ]
