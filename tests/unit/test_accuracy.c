@@ -8,6 +8,7 @@
 
 #include "accuracy.h"
 #include "image.h"
+#include "test_fixtures.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -78,7 +79,8 @@ static void test_identical_is_perfect(void **state)
     assert_int_equal(f.stuck, 0);
     assert_int_equal(f.nonfinite, 0);
     assert_true(f.depth_p99_px == 0 && f.normal_p99_deg == 0 && f.normal_max_deg == 0);
-    assert_true(fabs(f.steps_mean - 3) < 1e-12 && fabs(f.ref_steps_mean - 3) < 1e-12);
+    assert_near(f.steps_mean, 3, 1e-12);
+    assert_near(f.ref_steps_mean, 3, 1e-12);
     char msg[256];
     assert_int_equal(accuracy_check(&f, &accuracy_gates_default, msg, sizeof msg), 0);
     assert_string_equal(msg, "");
@@ -107,12 +109,12 @@ static void test_counts_and_percentiles(void **state)
     accuracy_compare(&front, W, H, &a.aov, NULL, &r.aov, &f);
     /* 100 depth errors: 98 zeros, 0.3, 0.5; nearest rank ceil(0.99 * 100) = 99 */
     assert_int_equal(f.both, N);
-    assert_true(fabs(f.depth_max_px - 0.5) < 1e-3);
-    assert_true(fabs(f.depth_p99_px - 0.3) < 1e-3);
+    assert_near(f.depth_max_px, 0.5, 1e-3);
+    assert_near(f.depth_p99_px, 0.3, 1e-3);
     /* 64 smooth pixels, one at 1 degree: rank ceil(0.99 * 64) = 64, the largest */
     assert_int_equal(f.smooth, (W - 2) * (H - 2));
-    assert_true(fabs(f.normal_p99_deg - 1.0) < 1e-4);
-    assert_true(fabs(f.normal_max_deg - 1.0) < 1e-4);
+    assert_near(f.normal_p99_deg, 1.0, 1e-4);
+    assert_near(f.normal_max_deg, 1.0, 1e-4);
     /* a miss where the reference hits, two stuck rays, NaN in the picture */
     int k4 = 0;
     a.depth[k4] = INFINITY;
@@ -123,14 +125,14 @@ static void test_counts_and_percentiles(void **state)
     rgb[8] = INFINITY;
     accuracy_compare(&front, W, H, &a.aov, rgb, &r.aov, &f);
     assert_int_equal(f.wrong, 1);
-    assert_true(fabs(f.wrong_pct - 1.0) < 1e-12);
+    assert_near(f.wrong_pct, 1.0, 1e-12);
     assert_int_equal(f.stuck, 2);
-    assert_true(fabs(f.stuck_pct - 2.0) < 1e-12);
+    assert_near(f.stuck_pct, 2.0, 1e-12);
     assert_int_equal(f.both, N - 1);
     assert_int_equal(f.nonfinite_rgb, 2);
     assert_int_equal(f.nonfinite, 2);
     /* 99 depth errors now: rank ceil(98.01) = 99, the largest */
-    assert_true(fabs(f.depth_p99_px - 0.5) < 1e-3);
+    assert_near(f.depth_p99_px, 0.5, 1e-3);
     char msg[512];
     assert_int_equal(accuracy_check(&f, &accuracy_gates_default, msg, sizeof msg), 5);
     assert_non_null(strstr(msg, "nonfinite 2"));
@@ -150,7 +152,7 @@ static void test_counts_and_percentiles(void **state)
     assert_int_equal(f.nonfinite_depth, 1);
     assert_int_equal(f.nonfinite_normal, 1);
     assert_int_equal(f.nonfinite, 2);
-    assert_true(fabs(f.normal_max_deg - 180) < 1e-9);
+    assert_near(f.normal_max_deg, 180, 1e-9);
 }
 
 static void test_away_from_edges(void **state)
@@ -317,8 +319,8 @@ static void test_srgb8_is_the_png_encoding(void **state)
     float *rgb = malloc(sizeof(float) * 3 * RW * RH);
     for (int k = 0; k < 3 * RW * RH; k++)
         rgb[k] = (float)k / (3 * RW * RH - 1) * 1.1f - 0.05f;   /* below 0 to above 1 */
-    char dir[] = "/tmp/sdfc-test-accuracy.XXXXXX";
-    assert_non_null(mkdtemp(dir));
+    char dir[96];
+    assert_true(tmpdir_make(dir, sizeof dir, "accuracy"));
     char path[128], err[256];
     snprintf(path, sizeof path, "%s/ramp.png", dir);
     assert_true(image_write(path, rgb, RW, RH, err, sizeof err));
@@ -335,8 +337,7 @@ static void test_srgb8_is_the_png_encoding(void **state)
     assert_true(accuracy_rgb_match(rgb, back, RW, RH) == 1.0);
     mem_free(back);
     free(rgb);
-    unlink(path);
-    rmdir(dir);
+    assert_int_equal(tmpdir_remove(dir), 0);
 }
 
 int main(void)

@@ -9,6 +9,7 @@
 #include <cmocka.h>
 
 #include "image.h"
+#include "test_fixtures.h"
 #include "test_plugin.h"
 
 #include <math.h>
@@ -17,7 +18,7 @@
 #include <string.h>
 #include <unistd.h>
 
-static char dir[] = "/tmp/sdfc-aov-XXXXXX";
+static char dir[96];
 
 static const char *sdfc_bin(void)
 {
@@ -30,10 +31,7 @@ static int run(const char *scene_text, const char *args)
 {
     char scene[256], cmd[1024];
     snprintf(scene, sizeof scene, "%s/s.sdf", dir);
-    FILE *f = fopen(scene, "w");
-    assert_non_null(f);
-    fputs(scene_text, f);
-    fclose(f);
+    write_text(scene, scene_text);
     snprintf(cmd, sizeof cmd, "'%s' '%s' %s 2>%s/err", sdfc_bin(), scene, args, dir);
     int st = system(cmd);
     return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
@@ -100,7 +98,7 @@ static void test_exr_channels(void **state)
             if (disc < -1e-3 || isinf(t))
                 continue;
             double exact = -b - sqrt(disc > 0 ? disc : 0);
-            assert_true(fabs(t - exact) < 0.01 * foot * exact + 1e-4);
+            assert_near(t, exact, 0.01 * foot * exact + 1e-4);
         }
     image_channels_free(&c);
 }
@@ -134,15 +132,13 @@ static int setup(void **state)
 {
     (void)state;
     use_build_plugin();
-    return mkdtemp(dir) ? 0 : -1;
+    return tmpdir_make(dir, sizeof dir, "aov") ? 0 : -1;
 }
 
 static int teardown(void **state)
 {
     (void)state;
-    char cmd[300];
-    snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
-    return system(cmd) == 0 ? 0 : -1;
+    return tmpdir_remove(dir);
 }
 
 int main(void)

@@ -15,6 +15,7 @@
 #include "scene.h"
 #include "sema.h"
 #include "tape.h"
+#include "test_fixtures.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -154,8 +155,8 @@ static void test_compare(void **state)
     crosscheck_compare(xyz, gl, cpu, 4, 0.0, &r);
     assert_int_equal(r.npoints, 4);
     assert_true(r.tolerance == CROSSCHECK_TOLERANCE);
-    assert_true(fabs(r.max_abs - 0.005) < 1e-5);
-    assert_true(fabs(r.max_scaled - 5e-5) < 1e-6);       /* 0.005 / 100 */
+    assert_near(r.max_abs, 0.005, 1e-5);
+    assert_near(r.max_scaled, 5e-5, 1e-6);       /* 0.005 / 100 */
     assert_true(r.worst[0] == 1.0f);
     assert_true(r.pass);
     gl[2] = -2.001f;                                      /* 1e-3 at |d| = 2: scaled 5e-4 */
@@ -178,17 +179,8 @@ static void test_scene_points(void **state)
         "camera { from: [0, 1, 5]; at: [0, 0, 0]; fov: 45; }\n"
         "render { size: [320, 240]; }\n"
         "scene sphere(0.75).translate([0.25, 0, 0]);\n";
-    Arena *arena = arena_new();
-    DiagCtx *diag = diag_new();
-    bool io = false;
-    Program *prog = sema_load(arena, diag, "points.sdf", src, &io);
-    assert_non_null(prog);
-    Scene *s = diag_error_count(diag) ? NULL : scene_build(prog, diag, true);
-    if (!s) {
-        diag_print(diag, stdout);
-        fail_msg("the test scene does not build");
-    }
-    scene_compute_bounds(s);
+    Built b = build_ok(src);
+    Scene *s = b.scene;
     assert_true(s->bounded);
     float *xyz = NULL;
     int n = crosscheck_points(s, 4096, &xyz);
@@ -234,14 +226,13 @@ static void test_scene_points(void **state)
     assert_true(gl_eval_points(g, wrong, "sdf", xyz, n, gl, err, sizeof err));
     crosscheck_compare(xyz, gl, cpu, n, 0.0, &r);
     assert_false(r.pass);
-    assert_true(fabs(r.max_abs - 2e-4) < 2e-5);
+    assert_near(r.max_abs, 2e-4, 2e-5);
     gl_close(g);
     mem_free(gl);
     mem_free(cpu);
     mem_free(x);
     mem_free(xyz);
-    diag_free(diag);
-    arena_free(arena);
+    done(&b);
 }
 
 /* Without the libraries: a message that says what to install. */

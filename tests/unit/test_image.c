@@ -19,6 +19,7 @@
 
 #include "image.h"
 #include "mem.h"
+#include "test_fixtures.h"
 #include "test_plugin.h"
 
 static char tmpdir[256];
@@ -27,9 +28,7 @@ static int setup(void **state)
 {
     (void)state;
     use_build_plugin();
-    snprintf(tmpdir, sizeof tmpdir, "/tmp/sdfc-test-image.XXXXXX");
-    assert_non_null(mkdtemp(tmpdir));
-    return 0;
+    return tmpdir_make(tmpdir, sizeof tmpdir, "image") ? 0 : -1;
 }
 
 static int count_entries(const char *dir)
@@ -49,18 +48,7 @@ static int count_entries(const char *dir)
 static int teardown(void **state)
 {
     (void)state;
-    DIR *d = opendir(tmpdir);
-    struct dirent *e;
-    while (d && (e = readdir(d))) {
-        char p[600];
-        snprintf(p, sizeof p, "%s/%s", tmpdir, e->d_name);
-        if (strcmp(e->d_name, ".") && strcmp(e->d_name, ".."))
-            unlink(p);
-    }
-    if (d)
-        closedir(d);
-    rmdir(tmpdir);
-    return 0;
+    return tmpdir_remove(tmpdir);
 }
 
 enum { W = 7, H = 5 };

@@ -24,6 +24,7 @@
 
 #include "jit.h"
 #include "tape.h"
+#include "test_fixtures.h"
 #include "test_values.h"
 
 enum { NPTS = 509 };
@@ -34,8 +35,7 @@ static int setup(void **state)
 {
     (void)state;
     /* a cache of the test's own, so that the first load compiles */
-    snprintf(cache, sizeof cache, "/tmp/sdfc-test-jit.XXXXXX");
-    if (!mkdtemp(cache))
+    if (!tmpdir_make(cache, sizeof cache, "jit"))
         return -1;
     setenv("XDG_CACHE_HOME", cache, 1);
     rng_state = 0x2545f4914f6cdd1dull;   /* values of its own, not test_tape's */
@@ -45,9 +45,7 @@ static int setup(void **state)
 static int teardown(void **state)
 {
     (void)state;
-    char cmd[400];
-    snprintf(cmd, sizeof cmd, "rm -rf '%s'", cache);
-    return system(cmd) == 0 ? 0 : -1;
+    return tmpdir_remove(cache);
 }
 
 static bool have_compiler(void)

@@ -14,6 +14,7 @@
 #include <string.h>
 
 #include "render.h"
+#include "test_fixtures.h"
 
 /* length(p - c) - r */
 static TNode sphere_node(TapeBuilder *b, const float c[3], float r)
@@ -128,7 +129,7 @@ static void test_camera_closed_form(void **state)
     camera_ray(&cam, W, H, (float)i + 0.5f, (float)j + 0.5f, o, dir);
     for (int a = 0; a < 3; a++) {
         assert_true(o[a] == cam.from[a]);
-        assert_true(fabs(dir[a] - d[a] / sqrt(dl)) < 1e-6);
+        assert_near(dir[a], d[a] / sqrt(dl), 1e-6);
     }
     /* pixel (0, 0) is the top left: up and to the left of the view */
     camera_ray(&cam, W, H, 0.5f, 0.5f, o, dir);

@@ -10,50 +10,16 @@
 
 #include "render.h"
 #include "scene.h"
+#include "test_fixtures.h"
 
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
 
-typedef struct Built {
-    Arena *arena;
-    DiagCtx *diag;
-    Scene *scene;
-} Built;
-
-static Built build(const char *src)
-{
-    Built b = {arena_new(), diag_new(), NULL};
-    bool io = false;
-    Program *p = sema_load(b.arena, b.diag, "test.sdf", src, &io);
-    if (p && diag_error_count(b.diag) == 0)
-        b.scene = scene_build(p, b.diag, true);
-    if (!b.scene)
-        diag_print(b.diag, stderr);
-    return b;
-}
-
-static void done(Built *b)
-{
-    diag_free(b->diag);
-    arena_free(b->arena);
-}
-
+/* The scene's distance at a point. */
 static float at(Scene *s, float x, float y, float z)
 {
-    TapeScratch *scr = tape_scratch_new(s->dist);
-    float d = tape_eval1(s->dist, scr, x, y, z);
-    tape_scratch_free(scr);
-    return d;
-}
-
-/* The first error message, or "" */
-static const char *first_error(Built *b)
-{
-    for (int i = 0; i < diag_count(b->diag); i++)
-        if (diag_get(b->diag, i)->level == DIAG_ERROR)
-            return diag_get(b->diag, i)->msg;
-    return "";
+    return dist_at(s->dist, x, y, z);
 }
 
 static void test_sphere_distance(void **state)
@@ -250,10 +216,7 @@ static void test_camera_inside(void **state)
  * twist by its own L inside its box, by the box distance outside. */
 static float step_at(Scene *s, float x, float y, float z)
 {
-    TapeScratch *scr = tape_scratch_new(s->step);
-    float v = tape_eval1(s->step, scr, x, y, z);
-    tape_scratch_free(scr);
-    return v;
+    return dist_at(s->step, x, y, z);
 }
 
 static void test_local_step_field(void **state)
