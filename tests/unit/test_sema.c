@@ -1,5 +1,11 @@
-/* test_sema.c: names, overloads, imports, types, conversions, point
- * dependence and the REPL entry points of src/sema.c.
+/* test_sema.c: what src/sema.c resolves in programs it accepts: names,
+ * overloads, imports, types, conversions, slots, and the REPL entry points.
+ *
+ * The diagnostics of programs it rejects are goldens, each with its exact
+ * text and place: tests/errors/sema_*.sdf beside their .err files
+ * (tests/golden.sh).  The error checks left here look at what a golden
+ * does not: the fields of a Diag (level, file, line), an I/O error that has
+ * no place, the REPL keeping a binding when its replacement fails.
  *
  * Most tests run against a small prelude of their own (sema_use_stdlib), so
  * that they do not change with stdlib/core.sdf; a few load the real one. */
@@ -11,12 +17,12 @@
 
 #include "sema.h"
 #include "stdlib_files.h"
+#include "test_fixtures.h"
 
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
-#include <unistd.h>
 
 static const char mini_core[] =
     "fn sphere(r: float) -> shape {\n"
@@ -84,31 +90,6 @@ static void expect_clean(Fixture *f, const char *text)
         diag_print(f->diag, stdout);
         fail_msg("unexpected errors for:\n%s", text);
     }
-}
-
-/* The program has an error (not a note) whose message contains want. */
-static void expect_error(Fixture *f, const char *text, const char *want)
-{
-    diag_clear(f->diag);
-    load(f, text);
-    for (int i = 0; i < diag_count(f->diag); i++) {
-        const Diag *d = diag_get(f->diag, i);
-        if (d->level == DIAG_ERROR && strstr(d->msg, want))
-            return;
-    }
-    diag_print(f->diag, stdout);
-    fail_msg("no error containing \"%s\" for:\n%s", want, text);
-}
-
-static int count_errors_with(Fixture *f, const char *want)
-{
-    int n = 0;
-    for (int i = 0; i < diag_count(f->diag); i++) {
-        const Diag *d = diag_get(f->diag, i);
-        if (d->level == DIAG_ERROR && strstr(d->msg, want))
-            n++;
-    }
-    return n;
 }
 
 static Item *item(Fixture *f, int i)
@@ -197,21 +178,6 @@ static void test_calls_resolve(void **state)
     assert_int_equal(e->type, T_FLOAT);
 }
 
-static void test_unknown_names_suggest(void **state)
-{
-    Fixture *f = *state;
-    expect_error(f, "scene spere(1);\n", "unknown name 'spere'; did you mean 'sphere'?");
-    expect_error(f, "let radius = 1; scene sphere(radiu);\n",
-                 "unknown name 'radiu'; did you mean 'radius'?");
-    expect_error(f, "scene sphere(zzzzzzzz);\n", "unknown name 'zzzzzzzz'");
-    expect_error(f, "scene sphere;\n", "'sphere' is a function");
-    /* once per function (or item) */
-    expect_error(f, "fn g(x: float) -> float { return kk * x + kk; }\n"
-                    "fn h(x: float) -> float { return kk; }\nscene sphere(g(1) + h(2));\n",
-                 "unknown name 'kk'");
-    assert_int_equal(count_errors_with(f, "unknown name 'kk'"), 2);
-}
-
 static void test_value_does_not_hide_function(void **state)
 {
     Fixture *f = *state;
@@ -221,17 +187,11 @@ static void test_value_does_not_hide_function(void **state)
     Expr *scene = item(f, 2)->u.scene;
     assert_int_equal(scene->u.call.fn->kind, SYM_FN);
     assert_int_equal(scene->u.call.args[0]->u.vec.items[0]->u.name.sym->kind, SYM_GLOBAL);
-    expect_error(f, "let r = 2.0;\nscene sphere(r(1));\n", "'r' is a float, not a function or a shape");
-    expect_error(f, "light { shadow: hard(2); }\nscene sphere(1);\n", "'hard' is not a function");
 }
 
 static void test_arity(void **state)
 {
     Fixture *f = *state;
-    expect_error(f, "scene sphere(1, 2);\n", "'sphere' takes 1 argument, found 2");
-    expect_error(f, "scene repeat(sphere(1));\n", "'repeat' takes 2 or 3 arguments, found 1");
-    expect_error(f, "scene union(sphere(1));\n", "'union' takes 2 or more arguments, found 1");
-    expect_error(f, "let x = clamp(1, 2); scene sphere(1);\n", "'clamp' takes 3 arguments, found 2");
     expect_clean(f, "scene repeat(sphere(1), 2.0, 3);\n");
     Expr *r = item(f, 0)->u.scene;
     assert_int_equal(r->u.call.fn->fn->nparams, 3);
@@ -253,8 +213,6 @@ static void test_fold_left(void **state)
     Expr *u = item(f, 0)->u.scene;
     assert_int_equal(u->type, T_SHAPE);
     assert_int_equal(u->u.call.fn->fn->nparams, 2);
-    expect_error(f, "scene union(sphere(1), sphere(2), 3.0);\n",
-                 "argument 3 of 'union' must be shape, found float");
 }
 
 static void test_shape_operators(void **state)
@@ -274,26 +232,11 @@ static void test_shape_operators(void **state)
     }
     assert_null(let_init(f, 3)->u.binary.fn);
     assert_int_equal(let_init(f, 3)->type, T_INT);
-    expect_error(f, "scene sphere(1) | 2;\n", "'|' needs two shapes, found shape and int");
-    expect_error(f, "scene sphere(1) + sphere(2);\n", "cannot add shape and shape");
 }
 
 static void test_operand_types(void **state)
 {
     Fixture *f = *state;
-    expect_error(f, "let v = [1, 2, 3] + [1, 2]; scene sphere(1);\n", "cannot add vec3 and vec2");
-    expect_error(f, "let v = true * 2; scene sphere(1);\n", "cannot multiply bool by int");
-    expect_error(f, "let v = [1, 2] < 2; scene sphere(1);\n", "cannot compare vec2 and int");
-    expect_error(f, "let v = 1 && true; scene sphere(1);\n", "'&&' needs bool operands, found int and bool");
-    expect_error(f, "let v = !1.0; scene sphere(1);\n", "'!' needs a bool, found float");
-    expect_error(f, "scene sphere(1).translate(true);\n",
-                 "argument 2 of 'translate' must be vec3, found bool");
-    expect_error(f, "let v = pow([1, 2, 3], [1, 2]); scene sphere(1);\n",
-                 "argument 2 of 'pow' must be vec3, found vec2");
-    expect_error(f, "let v = vec3(1, 2, 3, 4); scene sphere(1);\n", "'vec3' takes 1, 2 or 3 arguments, found 4");
-    expect_error(f, "let v = vec4([1, 2], 3); scene sphere(1);\n", "'vec4' needs 4 components, found 3");
-    expect_error(f, "let v = cross([1, 2], [1, 2, 3]); scene sphere(1);\n",
-                 "argument 1 of 'cross' must be vec3, found vec2");
     expect_clean(f, "let a = vec4([1, 2], 3, 4) + vec3(1) .xyzz;\n"
                     "let b = mod([1, 2, 3], 2.0) + min([1, 2, 3], 1) + mix([1, 2, 3], [3, 2, 1], 0.5);\n"
                     "let c = clamp(2, 0, 1) + step(0.5, 1.0) + smoothstep(0.0, 1.0, 0.5);\n"
@@ -328,13 +271,6 @@ static void test_swizzle_and_index(void **state)
     assert_int_equal(let_init(f, 2)->type, T_VEC3);
     assert_int_equal(let_init(f, 3)->type, T_FLOAT);
     assert_int_equal(let_init(f, 4)->type, T_FLOAT);
-    expect_error(f, "let v = [1, 2, 3].xw; scene sphere(1);\n", "swizzle '.xw' is out of range for vec3");
-    expect_error(f, "let v = [1, 2, 3].xg; scene sphere(1);\n", "invalid swizzle '.xg' of vec3");
-    expect_error(f, "let v = [1, 2, 3].xyzwx; scene sphere(1);\n", "invalid swizzle '.xyzwx' of vec3");
-    expect_error(f, "let v = (1.0).x; scene sphere(1);\n", "cannot swizzle float");
-    expect_error(f, "let v = [1, 2, 3][3]; scene sphere(1);\n", "index 3 is out of range for vec3");
-    expect_error(f, "let v = [1, 2, 3][1.0]; scene sphere(1);\n", "index must be int, found float");
-    expect_error(f, "scene sdf(p) { return p[int(p.x)]; };\n", "index must be a constant int");
 }
 
 static void test_ternary(void **state)
@@ -346,11 +282,6 @@ static void test_ternary(void **state)
     assert_int_equal(a->u.ternary.a->from, T_INT);
     assert_int_equal(a->u.ternary.a->type, T_FLOAT);
     assert_int_equal(let_init(f, 1)->type, T_VEC3);
-    expect_error(f, "let a = true ? 1 : sphere(1); scene sphere(1);\n",
-                 "the two arms of '?:' differ: int and shape");
-    expect_error(f, "let a = 1 ? 1 : 2; scene sphere(1);\n", "condition of '?:' must be bool, found int");
-    expect_error(f, "scene sdf(p) { return (p.x > 0.0 ? sphere(1) : sphere(2))(p); };\n",
-                 "a shape cannot depend on the point 'p'");
 }
 
 /* ---- functions --------------------------------------------------------- */
@@ -407,50 +338,11 @@ static void test_return_inference(void **state)
     assert_int_equal(let_init(f, 2)->type, T_FLOAT);
     assert_int_equal(let_init(f, 2)->u.binary.b->type, T_FLOAT);
     assert_int_equal(let_init(f, 2)->u.binary.b->from, T_INT);
-    expect_error(f, "fn g(x: float) { if x > 0.0 { return 1.0; } return [1, 2]; }\nscene sphere(1);\n",
-                 "'g' returns vec2 here but float above");
-    expect_error(f, "fn g(x: float) -> float { return [1, 2, 3]; }\nscene sphere(1);\n",
-                 "'g' returns float, found vec3");
-    expect_error(f, "fn g(x: float) -> float { if x > 0.0 { return 1.0; } }\nscene sphere(1);\n",
-                 "missing return at the end of 'g'");
-    expect_error(f, "scene sdf(p) { return p; };\n", "an sdf body must return float, found vec3");
-    expect_error(f, "scene sdf(p) { let a = 1.0; };\n", "missing return at the end of the sdf body");
-    expect_error(f, "fn g(x: float) -> float { if x { return 1.0; } return 2.0; }\nscene sphere(1);\n",
-                 "condition of 'if' must be bool, found float");
-}
-
-static void test_recursion(void **state)
-{
-    Fixture *f = *state;
-    expect_error(f, "fn f(x: float) -> float { return f(x - 1.0); }\nscene sphere(1);\n",
-                 "recursive call of 'f' (GLSL has no recursion)");
-    expect_error(f, "fn f(x: float) -> float { return g(x); }\n"
-                    "fn g(x: float) -> float { return f(x); }\nscene sphere(1);\n",
-                 "recursive call of 'f' (GLSL has no recursion)");
-    assert_int_equal(count_errors_with(f, "recursive"), 1);
 }
 
 static void test_assignments(void **state)
 {
     Fixture *f = *state;
-    const char *pre = "fn g(x: float) -> float {\n";
-    const char *post = "\n    return x;\n}\nscene sphere(1);\n";
-    char buf[512];
-    struct { const char *body, *want; } cases[] = {
-        {"let a = 1.0; a = 2.0;", "cannot assign to 'a': it is a let binding"},
-        {"x = 2.0;", "cannot assign to 'x': it is a parameter"},
-        {"for i in 0..3 { i = 1; }", "cannot assign to 'i': it is a loop counter"},
-        {"pi = 3.0;", "cannot assign to 'pi': it is a let binding"},
-        {"var v = 1; v = 0.5;", "cannot assign float to 'v' (int)"},
-        {"var v = [1, 2, 3]; v.xx = [1, 2];", "a component is repeated"},
-        {"var v = 1.0; let s = sdf(p) { v = 2.0; return 0.0; };", "the shape captured its value"},
-        {"break;", "'break' outside a loop"},
-        {"let a = 1.0; let a = 2.0;", "'a' is already defined in this block"},
-    };
-    for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
-        snprintf(buf, sizeof buf, "%s    %s%s", pre, cases[k].body, post);
-        expect_error(f, buf, cases[k].want);
-    }
     expect_clean(f, "fn g(x: float) -> vec3 {\n"
                     "    var v = [1, 2, 3]; v.xy = [x, x]; v *= 2.0; v = 1;\n"
                     "    let a = 1.0; if a > 0.0 { let a = 2.0; v.z = a; }\n"
@@ -464,37 +356,11 @@ static void test_loop_bounds(void **state)
                     "fn g(k: int) -> float { var s = 0.0; for i in 0..k + n { s += float(i); } return s; }\n"
                     "let a = g(2);\n"
                     "scene sdf(p) { return length(p) - g(4); };\n");
-    expect_error(f, "fn g() -> float { var k = 3; var s = 0.0; for i in 0..k { s += 1.0; } return s; }\n"
-                    "scene sphere(1);\n",
-                 "loop bound must be a constant");
-    expect_error(f, "scene sdf(p) { var s = 0.0; for i in 0..int(p.x) { s += 1.0; } return s; };\n",
-                 "loop bound must be a constant");
-    expect_error(f, "fn g(k: int) -> float { var s = 0.0; for i in 0..k { s += 1.0; } return s; }\n"
-                    "scene sdf(p) { return g(int(p.y)); };\n",
-                 "argument 1 of 'g' must be a constant");
-    expect_error(f, "fn g() -> float { for i in 0..2.5 { } return 1.0; }\nscene sphere(1);\n",
-                 "loop bound must be int, found float");
 }
 
 static void test_point_dependence(void **state)
 {
     Fixture *f = *state;
-    expect_error(f, "scene sdf(p) { return sphere(p.x)(p); };\n",
-                 "a shape cannot depend on the point 'p'");
-    expect_error(f, "scene sdf(q) { return sphere(1).translate(q)(q); };\n",
-                 "a shape cannot depend on the point 'q'");
-    expect_error(f, "fn mk(r: float) -> shape { return sphere(r); }\n"
-                    "scene sdf(p) { return mk(p.x)(p); };\n",
-                 "a shape cannot depend on the point 'p'");
-    /* a float function that makes a shape from its parameter inside */
-    expect_error(f, "fn g(x: float) -> float { return sphere(x)([0, 0, 0]); }\n"
-                    "scene sdf(p) { return g(p.x); };\n",
-                 "a shape cannot depend on the point 'p'");
-    /* an sdf literal inside an sdf body capturing the outer point */
-    expect_error(f, "scene sdf(p) { let s = sdf(q) { return length(q) - p.x; }; return s(p); };\n",
-                 "a shape cannot depend on the point 'p'");
-    expect_error(f, "scene sdf(p) { var s = sphere(1); if p.x > 0.0 { s = sphere(2); } return s(p); };\n",
-                 "a shape cannot depend on the point 'p'");
     /* fine: shapes from constants and parameters, applied to the point */
     expect_clean(f, "fn g(x: float, q: vec3) -> float { return sphere(x)(q); }\n"
                     "fn mk(r: float) -> shape { return sdf(p) { return length(p) - r; }; }\n"
@@ -505,13 +371,6 @@ static void test_point_dependence(void **state)
 static void test_let_order(void **state)
 {
     Fixture *f = *state;
-    expect_error(f, "let a = b;\nlet b = 1;\nscene sphere(1);\n", "'b' is used before its definition");
-    expect_error(f, "let a = g();\nlet k = 2.0;\nfn g() -> float { return k; }\nscene sphere(1);\n",
-                 "'a' calls 'g', which uses 'k' before its definition");
-    expect_error(f, "let s = sdf(p) { return length(p) - r; };\nlet r = 1.0;\nscene s;\n",
-                 "'r' is used before its definition");
-    expect_error(f, "let a = g();\nfn g() -> float { return a; }\nscene sphere(1);\n",
-                 "'a' uses itself through a call of 'g'");
     /* functions may come after their use, and use lets above the caller */
     expect_clean(f, "let k = 2.0;\nlet a = g();\nfn g() -> float { return k + h(); }\n"
                     "fn h() -> float { return 1.0; }\nscene sphere(a);\n");
@@ -527,11 +386,6 @@ static void test_duplicates_and_shadowing(void **state)
     assert_int_equal(diag_get(f->diag, 0)->loc.line, 2);
     assert_int_equal(diag_get(f->diag, 1)->level, DIAG_NOTE);
     assert_int_equal(diag_get(f->diag, 1)->loc.line, 1);
-    expect_error(f, "fn g(x: float) -> float { return x; }\nfn g(y: float) -> float { return y; }\n"
-                    "scene sphere(1);\n",
-                 "'g' with 1 parameter is already defined");
-    expect_error(f, "let g = 1;\nfn g(x: float) -> float { return x; }\nscene sphere(1);\n",
-                 "'g' is already defined");
     /* a user function shadows the stdlib's of the same arity; the stdlib's
      * own calls still see the stdlib one */
     expect_clean(f, "fn sphere(r: float) -> shape { return box([r, r, r]); }\n"
@@ -568,12 +422,6 @@ static void test_builtin_shapes(void **state)
     Field *fl = &mat->u.call.args[1]->u.record.fields[2];
     assert_int_equal(fl->value->from, T_INT);
     assert_int_equal(fl->value->type, T_FLOAT);
-    expect_error(f, "scene material(sphere(1), { colr: [1, 1, 1]; });\n",
-                 "unknown field 'colr' in material; did you mean 'color'?");
-    expect_error(f, "let r = { color: [1, 1, 1]; };\nscene sphere(1);\n",
-                 "a record can only be the second argument of 'material'");
-    expect_error(f, "scene color(sphere(1), true);\n", "argument 2 of 'color' must be vec3, found bool");
-    expect_error(f, "scene 1.0;\n", "the scene must be a shape, found float");
 }
 
 /* ---- items ------------------------------------------------------------- */
@@ -591,20 +439,6 @@ static void test_blocks(void **state)
     Item *cam = item(f, 0);
     assert_int_equal(cam->u.block.fields[3].value->from, T_INT);
     assert_int_equal(cam->u.block.fields[3].value->type, T_FLOAT);
-    expect_error(f, "camera { fvo: 45; }\nscene sphere(1);\n",
-                 "unknown field 'fvo' in camera; did you mean 'fov'?");
-    expect_error(f, "camera { fov: [1, 2]; }\nscene sphere(1);\n",
-                 "field 'fov' of camera must be float, found vec2");
-    expect_error(f, "render { width: 1.5; }\nscene sphere(1);\n",
-                 "field 'width' of render must be int, found float");
-    expect_error(f, "light { shadow: 1; }\nscene sphere(1);\n",
-                 "field 'shadow' of light must be shadow, found int");
-    expect_error(f, "light { dir: [0, -1, 0]; pos: [0, 1, 0]; }\nscene sphere(1);\n", "not both");
-    expect_error(f, "camera { fov: 40; }\ncamera { fov: 50; }\nscene sphere(1);\n",
-                 "a second camera block: only one is allowed");
-    expect_error(f, "render { ao: 1; }\nrender { ao: 2; }\nscene sphere(1);\n",
-                 "a second render block: only one is allowed");
-    expect_error(f, "camera { fov: 40; fov: 50; }\nscene sphere(1);\n", "field 'fov' is given twice");
 }
 
 static void test_scene_count(void **state)
@@ -618,7 +452,6 @@ static void test_scene_count(void **state)
     assert_string_equal(d->loc.file, "t.sdf");
     assert_int_equal(d->loc.line, 1);
     assert_int_equal(d->loc.col, 1);
-    expect_error(f, "scene sphere(1);\nscene sphere(2);\n", "a second scene");
     diag_clear(f->diag);
     bool io = false;
     assert_non_null(sema_load_library(f->arena, f->diag, "lib.sdf", "let a = 1;\n", &io));
@@ -627,16 +460,13 @@ static void test_scene_count(void **state)
 
 /* ---- imports ----------------------------------------------------------- */
 
-static char tmpdir[64];
+static char tmpdir[96];
 
 static void write_file(const char *name, const char *text)
 {
     char path[256];
     snprintf(path, sizeof path, "%s/%s", tmpdir, name);
-    FILE *fp = fopen(path, "w");
-    assert_non_null(fp);
-    fputs(text, fp);
-    fclose(fp);
+    write_text(path, text);
 }
 
 static int load_path(Fixture *f, const char *name)
@@ -653,9 +483,8 @@ static int load_path(Fixture *f, const char *name)
 static void test_imports(void **state)
 {
     Fixture *f = *state;
-    strcpy(tmpdir, "/tmp/test_sema_XXXXXX");
-    assert_non_null(mkdtemp(tmpdir));
-    char sub[96];
+    assert_true(tmpdir_make(tmpdir, sizeof tmpdir, "sema"));
+    char sub[128];
     snprintf(sub, sizeof sub, "%s/lib", tmpdir);
     assert_int_equal(mkdir(sub, 0700), 0);
     write_file("lib/shapes.sdf", "import \"more\";\nfn blob() -> shape { return sphere(k); }\n");
@@ -692,16 +521,7 @@ static void test_imports(void **state)
     load_path(f, "missing.sdf");
     snprintf(want, sizeof want, "cannot find module 'foo' (looked in the stdlib and %s/foo.sdf)", tmpdir);
     assert_string_equal(diag_get(f->diag, 0)->msg, want);
-
-    const char *names[] = {"lib/shapes.sdf", "lib/more.sdf", "main.sdf", "cyc_a.sdf", "cyc_b.sdf",
-                           "cyc_main.sdf", "missing.sdf"};
-    for (size_t i = 0; i < sizeof names / sizeof names[0]; i++) {
-        char path[256];
-        snprintf(path, sizeof path, "%s/%s", tmpdir, names[i]);
-        unlink(path);
-    }
-    rmdir(sub);
-    rmdir(tmpdir);
+    assert_int_equal(tmpdir_remove(tmpdir), 0);
 }
 
 static void test_io_error(void **state)
@@ -818,7 +638,6 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_setup_teardown(test_let_types_and_conversions, setup, teardown),
         cmocka_unit_test_setup_teardown(test_calls_resolve, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_unknown_names_suggest, setup, teardown),
         cmocka_unit_test_setup_teardown(test_value_does_not_hide_function, setup, teardown),
         cmocka_unit_test_setup_teardown(test_arity, setup, teardown),
         cmocka_unit_test_setup_teardown(test_overload_with_builtin, setup, teardown),
@@ -830,7 +649,6 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_ternary, setup, teardown),
         cmocka_unit_test_setup_teardown(test_function_locals, setup, teardown),
         cmocka_unit_test_setup_teardown(test_return_inference, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_recursion, setup, teardown),
         cmocka_unit_test_setup_teardown(test_assignments, setup, teardown),
         cmocka_unit_test_setup_teardown(test_loop_bounds, setup, teardown),
         cmocka_unit_test_setup_teardown(test_point_dependence, setup, teardown),
