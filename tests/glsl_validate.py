@@ -69,7 +69,11 @@ def main():
              "void main() { vec3 p = gl_FragCoord.xyz; pageColor = vec4(%s, 1.0); }\n" % value)
     for path in sorted(glob.glob(os.path.join(out, "*.full"))):
         name = os.path.basename(path)[:-len(".full")]
-        wrap("full", name, open(path).read())
+        text = open(path).read()
+        # glslangValidator accepts an empty file: the shader must be whole
+        if not text.startswith("#version 300 es\n") or not re.search(r"^void main\(\)", text, re.M):
+            results.append("FAIL %s full: not a whole shader (#version 300 es, void main())" % name)
+        wrap("full", name, text)
     for path in sorted(glob.glob(os.path.join(out, "*.shadertoy"))):
         name = os.path.basename(path)[:-len(".shadertoy")]
         text = open(path).read()
