@@ -13,6 +13,7 @@ BUILD=${1:-build}
 cd "$(dirname "$0")/.."
 . tests/lib.sh
 SDFC=$(sdfc_bin "$BUILD")
+need_sdfc
 size=${ACCURACY_SIZE:-320x240}
 threads=${ACCURACY_THREADS:-1}
 out="$BUILD/accuracy"

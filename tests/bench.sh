@@ -26,16 +26,12 @@ BUILD_ARG=$(cd "${1:-build}" 2>/dev/null && pwd || echo "${1:-build}")
 cd "$(dirname "$0")/.."
 . tests/lib.sh
 SDFC=$(sdfc_bin "$BUILD_ARG")
-if [ ! -x "$SDFC" ]; then
-    echo "bench: no binary $SDFC (run make)" >&2
-    exit 1
-fi
+need_sdfc
 size=${BENCH_SIZE:-800x600}
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
 now_ms() { date +%s%N | awk '{ printf "%.1f", $1 / 1e6 }'; }
-stat_of() { sed -n "s/^$1: //p" "$2" | head -n 1; }
 
 best_ms() {  # command...: the best time.ms of three runs (stderr --stats)
     local best="" i ms

@@ -19,6 +19,7 @@ set -u
 cd "$(dirname "$0")/.."
 . tests/lib.sh
 SDFC=$(sdfc_bin "${1:-build}")
+need_sdfc
 need python3 cc compare
 TMP=$(mktemp -d)
 trap 'rm -rf "$TMP"' EXIT
