@@ -41,14 +41,6 @@ static const char ball[] = "camera { from: [0, 0, 5]; at: [0, 0, 0]; }\n"
                            "render { size: [33, 25]; }\n"
                            "scene sphere(1);\n";
 
-static int channel(const ImageChannels *c, const char *name)
-{
-    for (int i = 0; i < c->nchannels; i++)
-        if (!strcmp(c->names[i], name))
-            return i;
-    return -1;
-}
-
 static float at(const ImageChannels *c, int ch, int i, int j)
 {
     return c->data[((size_t)j * c->width + i) * c->nchannels + ch];
@@ -75,8 +67,8 @@ static void test_exr_channels(void **state)
         assert_string_equal(c.names[i], want[i]);
     for (int i = 3; i < 10; i++)
         assert_string_equal(c.formats[i], "float");
-    int depth = channel(&c, "depth"), nz = channel(&c, "normal.Z"), nx = channel(&c, "normal.X");
-    int steps = channel(&c, "steps"), stuck = channel(&c, "stuck"), error = channel(&c, "error");
+    int depth = channel_index(&c, "depth"), nz = channel_index(&c, "normal.Z"), nx = channel_index(&c, "normal.X");
+    int steps = channel_index(&c, "steps"), stuck = channel_index(&c, "stuck"), error = channel_index(&c, "error");
     /* the centre pixel's ray runs down -z: the sphere at t = 4, normal +z */
     assert_float_equal(at(&c, depth, 16, 12), 4.0f, 1e-4f);
     assert_float_equal(at(&c, nz, 16, 12), 1.0f, 1e-4f);

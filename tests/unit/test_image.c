@@ -201,14 +201,6 @@ static uint32_t bits_of(float f)
     return u;
 }
 
-static int channel_index(const ImageChannels *c, const char *name)
-{
-    for (int k = 0; k < c->nchannels; k++)
-        if (!strcmp(c->names[k], name))
-            return k;
-    return -1;
-}
-
 /* The known arrays of a W x H AOV render. */
 typedef struct Aov {
     float rgb[W * H * 3], depth[W * H], normal[W * H * 3], steps[W * H], stuck[W * H];
