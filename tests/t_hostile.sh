@@ -24,8 +24,8 @@ run() {
     st=$?
 }
 
-# expect_error NAME STATUS REGEX: the run's status and one line matching REGEX
-expect_error() {
+# run_status NAME STATUS REGEX: the run's status and one line matching REGEX
+run_status() {
     if [ "$st" -eq "$2" ] && grep -Eq -- "$3" "$TMP/$1.out"; then
         ok "$1"
     else
@@ -34,8 +34,8 @@ expect_error() {
     fi
 }
 
-# expect_output NAME TEXT: exit 0 and exactly TEXT
-expect_output() {
+# run_gives NAME TEXT: exit 0 and exactly TEXT
+run_gives() {
     if [ "$st" -eq 0 ] && [ "$(cat "$TMP/$1.out")" = "$2" ]; then
         ok "$1"
     else
@@ -49,14 +49,14 @@ awk 'BEGIN { print "let s0 = sphere(1);"
              for (i = 1; i <= 40; i++) printf "let s%d = s%d | s%d;\n", i, i - 1, i - 1
              print "scene s40;" }' > "$TMP/share.sdf"
 run share_lets --limit-memory 1000 --check "$TMP/share.sdf"
-expect_error share_lets 1 "^$TMP/share.sdf:[0-9]+:[0-9]+: error: the scene takes more than 10000000 steps to evaluate \(the limit; --limit-work N raises it\)"
+run_status share_lets 1 "^$TMP/share.sdf:[0-9]+:[0-9]+: error: the scene takes more than 10000000 steps to evaluate \(the limit; --limit-work N raises it\)"
 awk 'BEGIN { print "fn f0(p: vec3) -> float { return length(p) - 1.0; }"
              for (i = 1; i <= 40; i++) printf "fn f%d(p: vec3) -> float { return min(f%d(p), f%d(p)); }\n", i, i - 1, i - 1
              print "scene sdf(p) { return f40(p); };" }' > "$TMP/share_fn.sdf"
 run share_fns --limit-memory 1000 --at 0,0,0 "$TMP/share_fn.sdf"
-expect_error share_fns 1 "^$TMP/share_fn.sdf:[0-9]+:[0-9]+: error: the scene takes more than 10000000 steps"
+run_status share_fns 1 "^$TMP/share_fn.sdf:[0-9]+:[0-9]+: error: the scene takes more than 10000000 steps"
 run work_option --limit-work 1000 --check examples/primitives.sdf
-expect_error work_option 1 "^examples/primitives.sdf:[0-9]+:[0-9]+: error: the scene takes more than 1000 steps"
+run_status work_option 1 "^examples/primitives.sdf:[0-9]+:[0-9]+: error: the scene takes more than 1000 steps"
 # and a budget a real scene never reaches: the 1000-sphere scene of the bench
 bash tests/bench/spheres.sh 1000 > "$TMP/s1000.sdf"
 run real_scene --limit-work 100000 --at 0,0,0 "$TMP/s1000.sdf"
@@ -68,45 +68,45 @@ fn build() -> shape { var s = sphere(0.1); for i in 0..1000000 { s = s | sphere(
 scene build();
 SDF
 run million --limit-memory 500 --check "$TMP/million.sdf"
-expect_error million 1 "^$TMP/million.sdf:1:72: error: shapes nested deeper than 20000 \(the limit; --limit-depth N raises it\)"
+run_status million 1 "^$TMP/million.sdf:1:72: error: shapes nested deeper than 20000 \(the limit; --limit-depth N raises it\)"
 run depth_option --limit-depth 50 --check "$TMP/million.sdf"
-expect_error depth_option 1 "^$TMP/million.sdf:1:72: error: shapes nested deeper than 50 "
+run_status depth_option 1 "^$TMP/million.sdf:1:72: error: shapes nested deeper than 50 "
 
 # ---- the other evaluation limits, each reached --------------------------------
 run nodes_option --limit-nodes 100 --check examples/primitives.sdf
-expect_error nodes_option 1 "^examples/primitives.sdf:[0-9]+:[0-9]+: error: scene too large: more than 100 operations after inlining \(the limit; --limit-nodes N raises it\)"
+run_status nodes_option 1 "^examples/primitives.sdf:[0-9]+:[0-9]+: error: scene too large: more than 100 operations after inlining \(the limit; --limit-nodes N raises it\)"
 cat > "$TMP/spin.sdf" <<'SDF'
 fn f(p: vec3) -> float { for i in 0..2000000 { } return length(p) - 1.0; }
 scene sdf(p) { return f(p); };
 SDF
 run iterations --check "$TMP/spin.sdf"
-expect_error iterations 1 "^$TMP/spin.sdf:1:26: error: loops unroll to more than 1000000 iterations \(the limit; --limit-iterations N raises it\)"
+run_status iterations 1 "^$TMP/spin.sdf:1:26: error: loops unroll to more than 1000000 iterations \(the limit; --limit-iterations N raises it\)"
 run iterations_raised --limit-iterations 3000000 --at 0,0,0 "$TMP/spin.sdf"
-expect_output iterations_raised "-1"
+run_gives iterations_raised "-1"
 
 # ---- integer loop counters ----------------------------------------------------
 printf 'fn f(p: vec3) -> float { var a = 0.0; for i in 16777216..16777218 { a = a + 1.0; } return length(p) - a; }\nscene sdf(p) { return f(p); };\n' > "$TMP/big_counter.sdf"
 run big_counter --at 0,0,0 "$TMP/big_counter.sdf"
-expect_error big_counter 1 "^$TMP/big_counter.sdf:1:39: error: loop counters must stay within -16777216..16777216"
+run_status big_counter 1 "^$TMP/big_counter.sdf:1:39: error: loop counters must stay within -16777216..16777216"
 printf 'fn f(p: vec3) -> float { var a = 0.0; for i in 16777214..16777216 { a = a + float(i) - 16777213.0; } return length(p) - a; }\nscene sdf(p) { return f(p); };\n' > "$TMP/top_counter.sdf"
 run top_counter --at 0,0,0 "$TMP/top_counter.sdf"
-expect_output top_counter "-3"
+run_gives top_counter "-3"
 
 # ---- a linear front end: 200,000 lets -------------------------------------------
 awk 'BEGIN { for (i = 0; i < 200000; i++) printf "let v%d = %d;\n", i, i
              print "scene sphere(v199999 - 199998);" }' > "$TMP/lets.sdf"
 run lets --limit-time "$T" --at 0,0,0 "$TMP/lets.sdf"
-expect_output lets "-1"
+run_gives lets "-1"
 awk 'BEGIN { print "fn f0(x: float) -> float { return x; }"
              for (i = 1; i < 19000; i++) printf "fn f%d(x: float) -> float { return f%d(x) + 1.0; }\n", i, i - 1
              print "scene sdf(p) { return length(p) - f18999(0.0); };" }' > "$TMP/calls.sdf"
 run calls --limit-time "$T" --at 0,0,0 "$TMP/calls.sdf"
-expect_output calls "-18999"
+run_gives calls "-18999"
 
 # ---- the REPL evaluates on the same deep stack ------------------------------------
 printf ':load %s\nd(0, 0, 0)\n' "$TMP/calls.sdf" > "$TMP/repl_calls.in"
 run repl_calls --repl < "$TMP/repl_calls.in"
-expect_output repl_calls "loaded $TMP/calls.sdf
+run_gives repl_calls "loaded $TMP/calls.sdf
 -18999"
 cat > "$TMP/loop_union.sdf" <<'SDF'
 fn build() -> shape { var s = sphere(0.1); for i in 1..5000 { s = s | sphere(0.1).translate([i, 0, 0]); } return s; }
@@ -114,36 +114,36 @@ scene build();
 SDF
 printf 'd(4999, 0.5, 0)\n' > "$TMP/repl_union.in"
 run repl_union --repl "$TMP/loop_union.sdf" < "$TMP/repl_union.in"
-expect_output repl_union "0.400000006"
+run_gives repl_union "0.400000006"
 
 # ---- REPL: an import's lets, a NUL in a line ------------------------------------
 printf 'import "noise";\nscene sdf(p) { return noise3(p); };\n' > "$TMP/noise.sdf"
 want=$("$SDFC" --at 1,2,3 "$TMP/noise.sdf")
 printf 'import "noise";\nnoise3([1, 2, 3])\n' > "$TMP/repl_import.in"
 run repl_import --repl < "$TMP/repl_import.in"
-expect_output repl_import "imported \"noise\"
+run_gives repl_import "imported \"noise\"
 $want"
 printf 'let a = 1;\0 let b = 2;\nlet c = 3;\n' > "$TMP/repl_nul.in"
 run repl_nul --repl < "$TMP/repl_nul.in"
-expect_output repl_nul "error: column 11: a NUL byte in the input line (is this a text file?); the line is skipped
+run_gives repl_nul "error: column 11: a NUL byte in the input line (is this a text file?); the line is skipped
 c = 3"
 
 # ---- input caps: /dev/zero, big files, non-regular imports ------------------------
 run dev_zero --check /dev/zero
-expect_error dev_zero 1 "^/dev/zero:1:1: error: unexpected character '\\\\x00'"
+run_status dev_zero 1 "^/dev/zero:1:1: error: unexpected character '\\\\x00'"
 printf ':load /dev/zero\n1 + 1\n' > "$TMP/repl_zero.in"
 run repl_zero --repl < "$TMP/repl_zero.in"
-expect_error repl_zero 0 "^2$"
+run_status repl_zero 0 "^2$"
 ln -s /dev/zero "$TMP/zero.sdf"
 printf 'import "zero";\nscene sphere(1);\n' > "$TMP/import_zero.sdf"
 run import_zero --check "$TMP/import_zero.sdf"
-expect_error import_zero 1 "^$TMP/import_zero.sdf:1:8: error: cannot import 'zero': not a regular file"
+run_status import_zero 1 "^$TMP/import_zero.sdf:1:8: error: cannot import 'zero': not a regular file"
 head -c 2200000 /dev/zero | tr '\0' ' ' > "$TMP/big.sdf"
 echo 'scene sphere(1);' >> "$TMP/big.sdf"
 run input_limit --limit-input 2 --check "$TMP/big.sdf"
-expect_error input_limit 3 "cannot read '$TMP/big.sdf': larger than 2 MB \(the limit; --limit-input MB raises it\)"
+run_status input_limit 3 "cannot read '$TMP/big.sdf': larger than 2 MB \(the limit; --limit-input MB raises it\)"
 run input_raised --limit-input 3 --at 0,0,0 "$TMP/big.sdf"
-expect_output input_raised "-1"
+run_gives input_raised "-1"
 
 # ---- a huge import name: a short message ----------------------------------------
 python3 -c "print('import \"' + 'a' * 50000000 + '\";'); print('scene sphere(1);')" > "$TMP/long.sdf"
@@ -164,28 +164,28 @@ printf 'import "passwd";\nscene sphere(1);\n' > "$TMP/box/a.sdf"
 printf 'import "../outside";\nscene sphere(r);\n' > "$TMP/box/b.sdf"
 printf 'import "sub/m";\nimport "noise";\nscene sphere(r);\n' > "$TMP/box/c.sdf"
 run sandbox_passwd --sandbox --check "$TMP/box/a.sdf"
-expect_error sandbox_passwd 1 "^$TMP/box/a.sdf:1:8: error: cannot import 'passwd': --sandbox allows only the stdlib and files in "
+run_status sandbox_passwd 1 "^$TMP/box/a.sdf:1:8: error: cannot import 'passwd': --sandbox allows only the stdlib and files in "
 if grep -q "root:" "$TMP/sandbox_passwd.out"; then bad "sandbox quoted the refused file"; else ok "sandbox quotes nothing of the refused file"; fi
 run sandbox_outside --sandbox --check "$TMP/box/b.sdf"
-expect_error sandbox_outside 1 "^$TMP/box/b.sdf:1:8: error: cannot import '../outside': --sandbox"
+run_status sandbox_outside 1 "^$TMP/box/b.sdf:1:8: error: cannot import '../outside': --sandbox"
 run sandbox_inside --sandbox --at 0,0,0 "$TMP/box/c.sdf"
-expect_output sandbox_inside "-1"
+run_gives sandbox_inside "-1"
 run trusted --at 0,0,0 "$TMP/box/b.sdf"
-expect_output trusted "-2"
+run_gives trusted "-2"
 
 # ---- --limit-time and --limit-memory: a whole run, nothing written ---------------------
 printf 'render { size: [16384, 16384]; aa: 16; ao: 64; bounces: 16; }\nscene sphere(1) | plane([0, 1, 0], 1);\n' > "$TMP/huge.sdf"
 run time_limit --limit-time 1 --quiet "$TMP/huge.sdf" -o "$TMP/huge.png"
-expect_error time_limit 1 "^sdfc: error: the run took longer than 1 s \(--limit-time\)$"
+run_status time_limit 1 "^sdfc: error: the run took longer than 1 s \(--limit-time\)$"
 left=$(ls -A "$TMP" | grep -c 'huge\.png' || true)
 if [ "$left" -eq 0 ]; then ok "time limit: no image, no temporary file"; else bad "time limit left $(ls -A "$TMP" | grep huge)"; fi
 run memory_limit --limit-memory 20 --quiet --size 4000x4000 examples/sphere.sdf -o "$TMP/mem.png"
-expect_error memory_limit 1 "^sdfc: error: the run needs more than 20 MB of memory \(--limit-memory\)$"
+run_status memory_limit 1 "^sdfc: error: the run needs more than 20 MB of memory \(--limit-memory\)$"
 if [ ! -e "$TMP/mem.png" ]; then ok "memory limit: no image"; else bad "memory limit wrote an image"; fi
 run limit_bad --limit-work 0 --check examples/sphere.sdf
-expect_error limit_bad 2 "^sdfc: --limit-work needs a number from 1 to 1e\+12, found '0'"
+run_status limit_bad 2 "^sdfc: --limit-work needs a number from 1 to 1e\+12, found '0'"
 run limit_unknown --limit-speed 3 --check examples/sphere.sdf
-expect_error limit_unknown 2 "^sdfc: unknown option '--limit-speed' \(the limits are listed by --help\)"
+run_status limit_unknown 2 "^sdfc: unknown option '--limit-speed' \(the limits are listed by --help\)"
 "$SDFC" --help > "$TMP/help.out"
 missing=
 for name in work depth nodes iterations input time memory; do

@@ -9,6 +9,7 @@
 #include <cmocka.h>
 
 #include "image.h"
+#include "test_fixtures.h"
 #include "test_plugin.h"
 
 #include <math.h>
@@ -17,7 +18,7 @@
 #include <string.h>
 #include <unistd.h>
 
-static char dir[] = "/tmp/sdfc-aov-XXXXXX";
+static char dir[96];
 
 static const char *sdfc_bin(void)
 {
@@ -30,10 +31,7 @@ static int run(const char *scene_text, const char *args)
 {
     char scene[256], cmd[1024];
     snprintf(scene, sizeof scene, "%s/s.sdf", dir);
-    FILE *f = fopen(scene, "w");
-    assert_non_null(f);
-    fputs(scene_text, f);
-    fclose(f);
+    write_text(scene, scene_text);
     snprintf(cmd, sizeof cmd, "'%s' '%s' %s 2>%s/err", sdfc_bin(), scene, args, dir);
     int st = system(cmd);
     return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
@@ -42,14 +40,6 @@ static int run(const char *scene_text, const char *args)
 static const char ball[] = "camera { from: [0, 0, 5]; at: [0, 0, 0]; }\n"
                            "render { size: [33, 25]; }\n"
                            "scene sphere(1);\n";
-
-static int channel(const ImageChannels *c, const char *name)
-{
-    for (int i = 0; i < c->nchannels; i++)
-        if (!strcmp(c->names[i], name))
-            return i;
-    return -1;
-}
 
 static float at(const ImageChannels *c, int ch, int i, int j)
 {
@@ -77,8 +67,8 @@ static void test_exr_channels(void **state)
         assert_string_equal(c.names[i], want[i]);
     for (int i = 3; i < 10; i++)
         assert_string_equal(c.formats[i], "float");
-    int depth = channel(&c, "depth"), nz = channel(&c, "normal.Z"), nx = channel(&c, "normal.X");
-    int steps = channel(&c, "steps"), stuck = channel(&c, "stuck"), error = channel(&c, "error");
+    int depth = channel_index(&c, "depth"), nz = channel_index(&c, "normal.Z"), nx = channel_index(&c, "normal.X");
+    int steps = channel_index(&c, "steps"), stuck = channel_index(&c, "stuck"), error = channel_index(&c, "error");
     /* the centre pixel's ray runs down -z: the sphere at t = 4, normal +z */
     assert_float_equal(at(&c, depth, 16, 12), 4.0f, 1e-4f);
     assert_float_equal(at(&c, nz, 16, 12), 1.0f, 1e-4f);
@@ -100,7 +90,7 @@ static void test_exr_channels(void **state)
             if (disc < -1e-3 || isinf(t))
                 continue;
             double exact = -b - sqrt(disc > 0 ? disc : 0);
-            assert_true(fabs(t - exact) < 0.01 * foot * exact + 1e-4);
+            assert_near(t, exact, 0.01 * foot * exact + 1e-4);
         }
     image_channels_free(&c);
 }
@@ -134,15 +124,13 @@ static int setup(void **state)
 {
     (void)state;
     use_build_plugin();
-    return mkdtemp(dir) ? 0 : -1;
+    return tmpdir_make(dir, sizeof dir, "aov") ? 0 : -1;
 }
 
 static int teardown(void **state)
 {
     (void)state;
-    char cmd[300];
-    snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
-    return system(cmd) == 0 ? 0 : -1;
+    return tmpdir_remove(dir);
 }
 
 int main(void)
