@@ -1161,6 +1161,104 @@ static Dep check_call_args(Checker *C, Frame *F, Expr *e, Dep *deps, bool record
     return all;
 }
 
+/* A call whose callee names a local or a let (`s(p)` with s a shape):
+ * true when that decides it (*dep then holds the call's dependence);
+ * false when the name also names a function, which the call then means
+ * (`length(p)` with a local `length` of type float). */
+static bool check_value_call(Checker *C, Frame *F, Expr *e, Dep *deps, Dep *dep)
+{
+    Expr *callee = e->u.call.callee;
+    const char *name = callee->u.name.id;
+    Sym *l = find_local(C, F, name, NULL);
+    Binding *b0 = binding(C, name, false);
+    int lv0 = frame_level(F);
+    bool value = l != NULL;
+    for (int lv = lv0; !value && b0 && lv < LV_COUNT; lv++) {
+        if (b0->value[lv])
+            value = true;
+        if (b0->fns[lv])
+            break;
+    }
+    if (!value)
+        return false;
+    Dep dc = check_expr(C, F, callee);
+    if (callee->type == T_ERROR) {
+        check_call_args(C, F, e, deps, false);
+        set_type(e, T_ERROR);
+        *dep = dc;
+        return true;
+    }
+    if (callee->type == T_SHAPE) {
+        *dep = check_apply(C, F, e, dc);
+        return true;
+    }
+    /* a local or let that is not a shape hides no function of the same
+     * name: length(p) still calls length */
+    bool has_fn = b0 && (b0->fns[LV_STD] || (lv0 == LV_USER && b0->fns[LV_USER]) ||
+                         (b0->builtin && builtin_def(b0->builtin->s.builtin)->max >= 0));
+    if (!has_fn) {
+        check_call_args(C, F, e, deps, false);
+        diag_error(C->diag, callee->loc, "'%s' is %s %s, not a function or a shape", name,
+                   callee->type == T_INT ? "an" : "a", type_name(callee->type));
+        set_type(e, T_ERROR);
+        *dep = dc;
+        return true;
+    }
+    callee->u.name.sym = NULL;
+    set_type(callee, T_VOID);
+    return false;
+}
+
+/* A call of the user or stdlib function f (fold: a two-shape function
+ * folded over more arguments): no recursion, the argument types, and
+ * what the callee needs constant, checked with this call's arguments (one
+ * error per call).  Sets e's type. */
+static void check_fn_call(Checker *C, Frame *F, Expr *e, Sym *f, bool fold, const Dep *deps)
+{
+    Expr *callee = e->u.call.callee;
+    const char *name = callee->u.name.id;
+    int n = e->u.call.nargs;
+    FnInfo *fi = f->info;
+    if (fi->state == 1) {
+        diag_error(C->diag, callee->loc, "recursive call of '%s' (GLSL has no recursion)", name);
+        set_type(e, f->s.fn->ret != T_VOID ? f->s.fn->ret : T_ERROR);
+        return;
+    }
+    ensure_fn(C, fi);
+    uses_call(C, root_frame(F)->uses, fi);
+    FnDecl *d = f->s.fn;
+    bool ok = true;
+    for (int i = 0; i < n; i++) {
+        Type want = fold ? T_SHAPE : d->params[i].type;
+        if (!check_arg(C, e->u.call.args[i], i, name, want))
+            ok = false;
+    }
+    if (!ok)
+        return;
+    bool makes_shape = f->s.type == T_SHAPE;
+    for (int i = 0; i < n; i++) {
+        int pi = fold ? (i == 0 ? 0 : 1) : i;
+        Expr *a = e->u.call.args[i];
+        if ((makes_shape || (fi->shape_params & DEP_PARAM(pi))) && !shape_made(C, F, deps[i], a->loc))
+            break;
+        char msg[160];
+        if (fi->loop_params & DEP_PARAM(pi)) {
+            snprintf(msg, sizeof msg,
+                     "argument %d of '%s' must be a constant (a loop bound or an index in '%s')",
+                     i + 1, name, name);
+            if (!must_be_const(C, F, deps[i], false, a->loc, msg))
+                break;
+        }
+        if (fi->const_params & DEP_PARAM(pi)) {
+            snprintf(msg, sizeof msg, "argument %d of '%s' cannot depend on the point '%s'",
+                     i + 1, name, point_name(F));
+            if (!must_be_const(C, F, deps[i], true, a->loc, msg))
+                break;
+        }
+    }
+    set_type(e, f->s.type == T_VOID ? T_ERROR : f->s.type);
+}
+
 static Dep check_call(Checker *C, Frame *F, Expr *e)
 {
     Expr *callee = e->u.call.callee;
@@ -1180,42 +1278,9 @@ static Dep check_call(Checker *C, Frame *F, Expr *e)
     }
     const char *name = callee->u.name.id;
     set_type(callee, T_VOID);
-    if (!e->u.call.method) {
-        Sym *l = find_local(C, F, name, NULL);
-        Binding *b0 = binding(C, name, false);
-        int lv0 = frame_level(F);
-        bool value = l != NULL;
-        for (int lv = lv0; !value && b0 && lv < LV_COUNT; lv++) {
-            if (b0->value[lv])
-                value = true;
-            if (b0->fns[lv])
-                break;
-        }
-        if (value) {
-            Dep dc = check_expr(C, F, callee);
-            if (callee->type == T_SHAPE || callee->type == T_ERROR) {
-                if (callee->type == T_ERROR) {
-                    check_call_args(C, F, e, deps, false);
-                    set_type(e, T_ERROR);
-                    return dc;
-                }
-                return check_apply(C, F, e, dc);
-            }
-            /* a local or let that is not a shape hides no function of
-             * the same name: length(p) still calls length */
-            bool has_fn = b0 && (b0->fns[LV_STD] || (lv0 == LV_USER && b0->fns[LV_USER]) ||
-                                 (b0->builtin && builtin_def(b0->builtin->s.builtin)->max >= 0));
-            if (!has_fn) {
-                check_call_args(C, F, e, deps, false);
-                diag_error(C->diag, callee->loc, "'%s' is %s %s, not a function or a shape", name,
-                           callee->type == T_INT ? "an" : "a", type_name(callee->type));
-                set_type(e, T_ERROR);
-                return dc;
-            }
-            callee->u.name.sym = NULL;
-            set_type(callee, T_VOID);
-        }
-    }
+    Dep decided;
+    if (!e->u.call.method && check_value_call(C, F, e, deps, &decided))
+        return decided;
     Binding *b = binding(C, name, false);
     Dep all = check_call_args(C, F, e, deps, true);
     set_type(e, T_ERROR);
@@ -1249,51 +1314,10 @@ static Dep check_call(Checker *C, Frame *F, Expr *e)
                        "a record can only be the second argument of 'material'");
             return all;
         }
-    if (f->s.kind == SYM_BUILTIN) {
+    if (f->s.kind == SYM_BUILTIN)
         set_type(e, check_builtin(C, F, e, f->s.builtin, deps));
-        return all;
-    }
-    FnInfo *fi = f->info;
-    if (fi->state == 1) {
-        diag_error(C->diag, callee->loc, "recursive call of '%s' (GLSL has no recursion)", name);
-        set_type(e, f->s.fn->ret != T_VOID ? f->s.fn->ret : T_ERROR);
-        return all;
-    }
-    ensure_fn(C, fi);
-    uses_call(C, root_frame(F)->uses, fi);
-    FnDecl *d = f->s.fn;
-    bool ok = true;
-    for (int i = 0; i < n; i++) {
-        Type want = fold ? T_SHAPE : d->params[i].type;
-        if (!check_arg(C, e->u.call.args[i], i, name, want))
-            ok = false;
-    }
-    if (!ok)
-        return all;
-    /* what the callee needs constant, checked with this call's arguments;
-     * one error per call */
-    bool makes_shape = f->s.type == T_SHAPE;
-    for (int i = 0; i < n; i++) {
-        int pi = fold ? (i == 0 ? 0 : 1) : i;
-        Expr *a = e->u.call.args[i];
-        if ((makes_shape || (fi->shape_params & DEP_PARAM(pi))) && !shape_made(C, F, deps[i], a->loc))
-            break;
-        char msg[160];
-        if (fi->loop_params & DEP_PARAM(pi)) {
-            snprintf(msg, sizeof msg,
-                     "argument %d of '%s' must be a constant (a loop bound or an index in '%s')",
-                     i + 1, name, name);
-            if (!must_be_const(C, F, deps[i], false, a->loc, msg))
-                break;
-        }
-        if (fi->const_params & DEP_PARAM(pi)) {
-            snprintf(msg, sizeof msg, "argument %d of '%s' cannot depend on the point '%s'",
-                     i + 1, name, point_name(F));
-            if (!must_be_const(C, F, deps[i], true, a->loc, msg))
-                break;
-        }
-    }
-    set_type(e, f->s.type == T_VOID ? T_ERROR : f->s.type);
+    else
+        check_fn_call(C, F, e, f, fold, deps);
     return all;
 }
 
