@@ -1171,6 +1171,79 @@ static void materials(Ctx *c, Hit *hits, int nh)
     stack_release(c->stk, mark);
 }
 
+/* The unit normals of the hits (their gradients, by the scene's method),
+ * recorded for the depth and normal AOVs of primary rays. */
+static void hit_normals(Ctx *c, Hit *hits, int nh, bool primary, PrimaryRec *rec)
+{
+    const RenderSettings *rs = c->rs;
+    double *p = salloc(c, (size_t)nh * 3 * sizeof(double));
+    double *hstep = salloc(c, (size_t)nh * sizeof(double));
+    float *g = salloc(c, (size_t)nh * 3 * sizeof(float));
+    float *f0 = salloc(c, (size_t)nh * sizeof(float));
+    for (int i = 0; i < nh; i++) {
+        memcpy(p + 3 * i, hits[i].p, 3 * sizeof(double));
+        hstep[i] = normal_step(c, hits[i].t, hits[i].p);
+        f0[i] = hits[i].d0;
+    }
+    gradients(c, nh, p, hstep, rs->normals, primary ? EV_NORMAL : EV_REFLECT, g, f0);
+    for (int i = 0; i < nh; i++) {
+        Hit *h = &hits[i];
+        memcpy(h->n, g + 3 * i, 3 * sizeof(float));
+        h->glen = sqrtf(dot3(h->n, h->n));
+        if (!(h->glen > 0) || !isfinite(h->glen))
+            h->glen = 1;
+        normalize_or(h->n, h->view);
+        if (primary && c->mp.camera_inside && dot3(h->n, h->view) < 0) {
+            /* seen from behind by a camera inside a solid: shade the
+             * side that faces the ray.  (From outside, a grazing hit
+             * can have n.view slightly below 0: it keeps its normal.) */
+            for (int a = 0; a < 3; a++)
+                h->n[a] = -h->n[a];
+        }
+        if (rec)
+            memcpy(rec->normal + 3 * h->ray, h->n, 3 * sizeof(float));
+    }
+}
+
+/* Mixes into rgb what each reflective hit sees in its mirror direction:
+ * one more shade_batch, one bounce deeper. */
+static void reflect_hits(Ctx *c, const Hit *hits, int nh, int depth, float *rgb)
+{
+    int nr = 0;
+    for (int i = 0; i < nh; i++)
+        nr += hits[i].m.v[MAT_REFLECT] > 0;
+    if (nr > 0) {
+        double *ro = salloc(c, (size_t)nr * 3 * sizeof(double));
+        float *rd = salloc(c, (size_t)nr * 3 * sizeof(float));
+        float *rc = salloc(c, (size_t)nr * 3 * sizeof(float));
+        int k = 0;
+        for (int i = 0; i < nh; i++) {
+            const Hit *h = &hits[i];
+            if (!(h->m.v[MAT_REFLECT] > 0))
+                continue;
+            float dn = -dot3(h->view, h->n);      /* dir . n */
+            for (int a = 0; a < 3; a++) {
+                ro[3 * k + a] = h->p[a] + (double)h->n[a] * h->bias;
+                rd[3 * k + a] = -h->view[a] - 2.0f * dn * h->n[a];
+            }
+            normalize_or(rd + 3 * k, h->n);
+            k++;
+        }
+        shade_batch(c, nr, ro, rd, depth + 1, rc);
+        k = 0;
+        for (int i = 0; i < nh; i++) {
+            const Hit *h = &hits[i];
+            float r = h->m.v[MAT_REFLECT];
+            if (!(r > 0))
+                continue;
+            r = clampf(r, 0.0f, 1.0f);
+            for (int a = 0; a < 3; a++)
+                rgb[3 * h->ray + a] = rgb[3 * h->ray + a] * (1 - r) + rc[3 * k + a] * r;
+            k++;
+        }
+    }
+}
+
 /* Colours of n rays (o: 3n doubles, d: 3n floats), depth 0 for primary
  * rays (whose geometry goes to c->rec when AOVs are wanted). */
 static void shade_batch(Ctx *c, int n, const double *o, const float *d, int depth, float *rgb)
@@ -1234,33 +1307,7 @@ static void shade_batch(Ctx *c, int n, const double *o, const float *d, int dept
             rec->depth[i] = (float)h->t;
     }
     if (nh > 0) {
-        double *p = salloc(c, (size_t)nh * 3 * sizeof(double));
-        double *hstep = salloc(c, (size_t)nh * sizeof(double));
-        float *g = salloc(c, (size_t)nh * 3 * sizeof(float));
-        float *f0 = salloc(c, (size_t)nh * sizeof(float));
-        for (int i = 0; i < nh; i++) {
-            memcpy(p + 3 * i, hits[i].p, 3 * sizeof(double));
-            hstep[i] = normal_step(c, hits[i].t, hits[i].p);
-            f0[i] = hits[i].d0;
-        }
-        gradients(c, nh, p, hstep, rs->normals, primary ? EV_NORMAL : EV_REFLECT, g, f0);
-        for (int i = 0; i < nh; i++) {
-            Hit *h = &hits[i];
-            memcpy(h->n, g + 3 * i, 3 * sizeof(float));
-            h->glen = sqrtf(dot3(h->n, h->n));
-            if (!(h->glen > 0) || !isfinite(h->glen))
-                h->glen = 1;
-            normalize_or(h->n, h->view);
-            if (primary && c->mp.camera_inside && dot3(h->n, h->view) < 0) {
-                /* seen from behind by a camera inside a solid: shade the
-                 * side that faces the ray.  (From outside, a grazing hit
-                 * can have n.view slightly below 0: it keeps its normal.) */
-                for (int a = 0; a < 3; a++)
-                    h->n[a] = -h->n[a];
-            }
-            if (rec)
-                memcpy(rec->normal + 3 * h->ray, h->n, 3 * sizeof(float));
-        }
+        hit_normals(c, hits, nh, primary, rec);
         materials(c, hits, nh);
 
         float *ao = NULL;
@@ -1278,41 +1325,8 @@ static void shade_batch(Ctx *c, int n, const double *o, const float *d, int dept
         for (int l = 0; l < s->nlights; l++)
             light_hits(c, &s->lights[l], hits, nh, rgb);
 
-        if (s->has_reflect && depth < rs->bounces) {
-            int nr = 0;
-            for (int i = 0; i < nh; i++)
-                nr += hits[i].m.v[MAT_REFLECT] > 0;
-            if (nr > 0) {
-                double *ro = salloc(c, (size_t)nr * 3 * sizeof(double));
-                float *rd = salloc(c, (size_t)nr * 3 * sizeof(float));
-                float *rc = salloc(c, (size_t)nr * 3 * sizeof(float));
-                int k = 0;
-                for (int i = 0; i < nh; i++) {
-                    const Hit *h = &hits[i];
-                    if (!(h->m.v[MAT_REFLECT] > 0))
-                        continue;
-                    float dn = -dot3(h->view, h->n);      /* dir . n */
-                    for (int a = 0; a < 3; a++) {
-                        ro[3 * k + a] = h->p[a] + (double)h->n[a] * h->bias;
-                        rd[3 * k + a] = -h->view[a] - 2.0f * dn * h->n[a];
-                    }
-                    normalize_or(rd + 3 * k, h->n);
-                    k++;
-                }
-                shade_batch(c, nr, ro, rd, depth + 1, rc);
-                k = 0;
-                for (int i = 0; i < nh; i++) {
-                    const Hit *h = &hits[i];
-                    float r = h->m.v[MAT_REFLECT];
-                    if (!(r > 0))
-                        continue;
-                    r = clampf(r, 0.0f, 1.0f);
-                    for (int a = 0; a < 3; a++)
-                        rgb[3 * h->ray + a] = rgb[3 * h->ray + a] * (1 - r) + rc[3 * k + a] * r;
-                    k++;
-                }
-            }
-        }
+        if (s->has_reflect && depth < rs->bounces)
+            reflect_hits(c, hits, nh, depth, rgb);
         if (rs->fog > 0) {
             for (int i = 0; i < nh; i++) {
                 const Hit *h = &hits[i];
