@@ -57,16 +57,6 @@ enum { EV_PRIMARY, EV_NORMAL, EV_SHADOW, EV_AO, EV_REFLECT, EV_MATERIAL, EV_COUN
 
 static float dot3(const float a[3], const float b[3]) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
-static bool normalize3d(double v[3])
-{
-    double l = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
-    if (!(l > 0) || !isfinite(l))
-        return false;
-    for (int i = 0; i < 3; i++)
-        v[i] /= l;
-    return true;
-}
-
 /* Normalises v; when v is zero or not finite, uses fallback instead. */
 static void normalize_or(float v[3], const float fallback[3])
 {
@@ -103,7 +93,7 @@ void camera_view_ray(const CameraView *v, float px, float py, float origin[3], f
     double d[3];
     for (int i = 0; i < 3; i++)
         d[i] = v->fw[i] + x * v->rt[i] + y * v->up[i];
-    normalize3d(d);
+    camera_normalize(d);
     for (int i = 0; i < 3; i++) {
         origin[i] = v->from[i];
         dir[i] = (float)d[i];

@@ -250,7 +250,7 @@ static void cross3(const double a[3], const double b[3], double out[3])
     out[2] = a[0] * b[1] - a[1] * b[0];
 }
 
-static bool normalize3(double v[3])
+bool camera_normalize(double v[3])
 {
     double l = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
     if (!(l > 0) || !isfinite(l))
@@ -266,18 +266,18 @@ void camera_basis(const Camera *cam, double fw[3], double rt[3], double up[3])
 {
     for (int i = 0; i < 3; i++)
         fw[i] = (double)cam->at[i] - (double)cam->from[i];
-    if (!normalize3(fw))
+    if (!camera_normalize(fw))
         fw[0] = 0, fw[1] = 0, fw[2] = -1;
     double wup[3] = {cam->up[0], cam->up[1], cam->up[2]};
-    if (!normalize3(wup))
+    if (!camera_normalize(wup))
         wup[0] = 0, wup[1] = 1, wup[2] = 0;
     cross3(fw, wup, rt);
-    if (!normalize3(rt)) {
+    if (!camera_normalize(rt)) {
         double alt[3] = {0, 0, fabs(fw[2]) < 0.9 ? -1 : 0};
         if (alt[2] == 0)
             alt[0] = 1;
         cross3(fw, alt, rt);
-        normalize3(rt);
+        camera_normalize(rt);
     }
     cross3(rt, fw, up);
 }

@@ -125,6 +125,10 @@ RenderSettings settings_resolved(const RenderSettings *rs);
  * degenerate `up` or `at` falls back as docs/rendering.md says). */
 void camera_basis(const Camera *cam, double fw[3], double rt[3], double up[3]);
 
+/* v scaled to unit length; false (v unchanged) when it is zero or not
+ * finite.  The basis's and the rays' normalisation. */
+bool camera_normalize(double v[3]);
+
 /* tan(fov / 2), the fov taken from the default when out of its range. */
 double camera_tan_half_fov(const Camera *cam);
 
