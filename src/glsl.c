@@ -837,10 +837,8 @@ static const bool *fn_need_const(Gen *g, const FnDecl *fn)
     bool *need = arena_alloc(g->tmp, sizeof(bool) * (size_t)(fn->nparams + 1));
     NeedConst nc = {fn, need};
     ARRAY_PUSH(g->tmp, g->needs, g->nneeds, g->capneeds, nc);   /* no recursion in the language */
-    SymList deps;
-    scan_body(g, fn->body, &deps);
     for (int i = 0; i < fn->nparams; i++)
-        need[i] = symlist_has(&deps, fn->params[i].sym);
+        need[i] = sema_bounds_loop(fn, i);
     return need;
 }
 

@@ -70,6 +70,8 @@ struct FnInfo {
     Dep shape_params;           /* params that flow into a shape */
     Dep const_params;           /* params that flow into a require() condition */
     Dep loop_params;            /* params that flow into a loop bound or an index */
+    Dep bound_params;           /* those that flow into a loop bound (the GLSL writer
+                                   specialises them: sema_bounds_loop) */
     Uses uses;
     int visit;
 };
@@ -1248,6 +1250,8 @@ static void check_fn_call(Checker *C, Frame *F, Expr *e, Sym *f, bool fold, cons
                      i + 1, name, name);
             if (!must_be_const(C, F, deps[i], false, a->loc, msg))
                 break;
+            if ((fi->bound_params & DEP_PARAM(pi)) && F->fn && !makes_shape)
+                F->fn->bound_params |= deps[i] & DEP_PARAMS;
         }
         if (fi->const_params & DEP_PARAM(pi)) {
             snprintf(msg, sizeof msg, "argument %d of '%s' cannot depend on the point '%s'",
@@ -1546,8 +1550,9 @@ static void check_for(Checker *C, Frame *F, Stmt *s)
             diag_error(C->diag, b->loc, "loop bound must be int, found %s", type_name(b->type));
             continue;
         }
-        if (b->type == T_INT)
-            must_be_const(C, F, d, false, b->loc, "loop bound must be a constant");
+        if (b->type == T_INT && must_be_const(C, F, d, false, b->loc, "loop bound must be a constant") &&
+            F->fn)
+            F->fn->bound_params |= d & DEP_PARAMS;
         dep |= d;
     }
     int mark = C->nlocals;
@@ -1660,6 +1665,12 @@ static void ensure_fn(Checker *C, FnInfo *fi)
 {
     if (fi->state == 0)
         check_fn(C, fi);
+}
+
+bool sema_bounds_loop(const FnDecl *fn, int param)
+{
+    const Sym *f = fn && fn->sym ? (const Sym *)fn->sym : NULL;
+    return f && f->info && param >= 0 && (f->info->bound_params & DEP_PARAM(param));
 }
 
 /* A top-level let's initializer, checked in a frame of its own. */

@@ -81,6 +81,12 @@ typedef enum Builtin {
 
 const char *builtin_name(Builtin b);
 
+/* Whether parameter param of fn (a checked function) flows into the
+ * bounds of a loop, directly, through its locals or through the calls it
+ * makes: the GLSL writer specialises such parameters to the call's
+ * constants (GLSL ES 1.00 needs constant loop bounds). */
+bool sema_bounds_loop(const FnDecl *fn, int param);
+
 struct Symbol {
     SymKind kind;
     const char *name;
