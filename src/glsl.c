@@ -529,7 +529,7 @@ static Type natural_type(const Expr *e)
 static bool global_value(Gen *g, const Expr *e, Value *out)
 {
     memset(out, 0, sizeof *out);
-    return scene_eval_expr((Scene *)g->scene, g->diag, e, out);
+    return scene_global_value(g->scene, e, out);
 }
 
 static bool fold(Fx *fx, const Expr *e, Val *out);
@@ -2099,7 +2099,7 @@ char *glsl_emit(const Scene *s, const GlslOptions *opt, DiagCtx *diag, Arena *ar
     return result;
 }
 
-char *glsl_emit_expr(const Scene *s, const Expr *e, DiagCtx *diag, Arena *arena)
+char *glsl_emit_expr(Scene *s, const Expr *e, DiagCtx *diag, Arena *arena)
 {
     Gen g;
     gen_init(&g, s, diag);
@@ -2109,7 +2109,7 @@ char *glsl_emit_expr(const Scene *s, const Expr *e, DiagCtx *diag, Arena *arena)
     if (e->type == T_SHAPE) {
         Value v;
         memset(&v, 0, sizeof v);
-        if (scene_eval_expr((Scene *)s, diag, e, &v) && v.shape) {
+        if (scene_eval_expr(s, diag, e, &v) && v.shape) {
             Out d = emit_shape_call(&fx, v.shape, "p", false);
             write_helpers(&g, &text);
             strbuf_puts(&text, g.consts.s ? g.consts.s : "");

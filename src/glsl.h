@@ -42,7 +42,9 @@ char *glsl_emit(const Scene *s, const GlslOptions *opt, DiagCtx *diag, Arena *ar
 
 /* The GLSL of one checked expression of the REPL (:glsl): for a shape, the
  * functions it needs and a `float sdfc_expr(vec3 p)`; for a value, the
- * expression itself. */
-char *glsl_emit_expr(const Scene *s, const Expr *e, DiagCtx *diag, Arena *arena);
+ * expression itself.  A shape expression is evaluated in s (it may make
+ * new shapes, as the session's own evaluation does); glsl_emit leaves its
+ * scene as it is. */
+char *glsl_emit_expr(Scene *s, const Expr *e, DiagCtx *diag, Arena *arena);
 
 #endif

@@ -2221,6 +2221,20 @@ Tape *scene_shape_tape(Scene *s, Shape *sh)
     return (Tape *)t;
 }
 
+bool scene_global_value(const Scene *s, const Expr *e, Value *out)
+{
+    if (!s->state || e->kind != E_NAME || !e->u.name.sym)
+        return false;
+    const Frame *g = &s->state->globals;
+    int at = frame_find(g, e->u.name.sym);
+    if (at < 0)
+        return false;
+    *out = g->items[at].v;
+    if (e->type != T_ERROR && e->type != T_VOID && out->type != e->type)
+        *out = convert(*out, e->type);
+    return true;
+}
+
 bool scene_eval_expr(Scene *s, DiagCtx *diag, const Expr *e, Value *out)
 {
     Eval ev;

@@ -157,6 +157,11 @@ extern const char scene_default_source[];
 /* REPL support: evaluate a checked expression at compile time against the
  * scene's globals (a shape applied to a constant point folds to a number);
  * define one more checked top-level let.  false on error (diagnostics). */
+/* The value of a top-level name (e an E_NAME of a SYM_GLOBAL), converted
+ * to e's type as the evaluator would: read from the scene, which stays
+ * as it is (the GLSL writer's view).  false when it has none. */
+bool scene_global_value(const Scene *s, const Expr *e, Value *out);
+
 bool scene_eval_expr(Scene *s, DiagCtx *diag, const Expr *e, Value *out);
 bool scene_define(Scene *s, DiagCtx *diag, Item *let_item);
 #endif

@@ -349,10 +349,34 @@ static void test_float_literals(void **state)
     }
 }
 
+/* Emission reads the scene and leaves it as it was: the same text whether
+ * or not something computed the bounds first, and no new builder nodes
+ * (docs/internals.md: the two lowerings read the same facts). */
+static void test_emission_leaves_scene(void **state)
+{
+    (void)state;
+    const char *src = "let r = 2;\nscene sphere(r).translate([1, 0, 0]) | box([1, 1, 1]);\n";
+    Built fresh = build(src);       /* bounds not computed */
+    assert_non_null(fresh.scene);
+    int nodes = tb_node_count(fresh.scene->tb);
+    char *first = emit(&fresh, GLSL_PASTE, NULL);
+    assert_non_null(first);
+    assert_non_null(strstr(first, "// bounds:"));
+    assert_int_equal(tb_node_count(fresh.scene->tb), nodes);
+    char *again = emit(&fresh, GLSL_PASTE, NULL);
+    assert_string_equal(first, again);
+    Built computed = build_ok(src);   /* bounds computed before */
+    char *other = emit(&computed, GLSL_PASTE, NULL);
+    assert_string_equal(first, other);
+    done(&fresh);
+    done(&computed);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_snippet_contract),
+        cmocka_unit_test(test_emission_leaves_scene),
         cmocka_unit_test(test_colour_function),
         cmocka_unit_test(test_entry_renamed),
         cmocka_unit_test(test_generic_primitive_shared),
