@@ -9,6 +9,7 @@ cd "$(dirname "$0")/.."
 
 packages=(
     re2c bison pkg-config make gcc g++     # build
+    clang libclang-rt-14-dev               # the clang build; make fuzz (libFuzzer, sanitizers)
     libopenimageio-dev                     # images (the dlopen()ed plugin)
     libcmocka-dev                          # unit tests
     libedit-dev                            # REPL line editing

@@ -51,8 +51,8 @@ static inline T FN(gt)(T a, T b) { return a > b ? (T)1 : (T)0; }
 static inline T FN(ge)(T a, T b) { return a >= b ? (T)1 : (T)0; }
 static inline T FN(eq)(T a, T b) { return a == b ? (T)1 : (T)0; }
 static inline T FN(ne)(T a, T b) { return a != b ? (T)1 : (T)0; }
-static inline T FN(and)(T a, T b) { return (a != 0) & (b != 0) ? (T)1 : (T)0; }
-static inline T FN(or)(T a, T b) { return (a != 0) | (b != 0) ? (T)1 : (T)0; }
+static inline T FN(and)(T a, T b) { return ((a != 0) & (b != 0)) ? (T)1 : (T)0; }
+static inline T FN(or)(T a, T b) { return ((a != 0) | (b != 0)) ? (T)1 : (T)0; }
 
 static inline T FN(select)(T a, T b, T c) { return a != 0 ? b : c; }
 static inline T FN(clamp)(T a, T b, T c) { return FN(min)(FN(max)(a, b), c); }
