@@ -937,7 +937,7 @@ static int cmd_accuracy(const Options *o, Loaded *l)
 static int run_command(Options *o)
 {
     if (o->cmd == CMD_REPL)
-        return repl_run(o->scene, stdin, stdout, isatty(0) && isatty(1));
+        return repl_run(o->scene, NULL, stdin, stdout, isatty(0) && isatty(1));
     Loaded l = {0};
     int rc = load_scene(o, &l, true);
     if (rc == 0) {

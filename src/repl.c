@@ -51,6 +51,7 @@ typedef enum { INPUT_DONE, INPUT_MORE, INPUT_QUIT } InputStatus;
 
 typedef struct Session {
     char *path;             /* the scene file (mem), NULL: prelude only */
+    const Prelude *prelude; /* every load starts from it (sema.h); NULL: its own */
     Arena *arena;           /* program, scene, every input's text and tree */
     DiagCtx *diag;
     Program *prog;
@@ -583,8 +584,7 @@ static bool session_load(Session *s, const char *path, const char *verb)
     Arena *arena = arena_new();
     DiagCtx *diag = diag_new();
     bool io_error = false;
-    Program *prog = path ? sema_load_library(arena, diag, path, NULL, &io_error)
-                         : sema_prelude(arena, diag);
+    Program *prog = sema_load_with(s->prelude, arena, diag, path, NULL, false, &io_error);
     Scene *scene = NULL;
     if (prog && diag_error_count(diag) == 0)
         scene = scene_build(prog, diag, false);
@@ -1083,14 +1083,25 @@ static void append(char **buf, size_t *len, const char *line)
     *len += n;
 }
 
-int repl_run(const char *scene_path, FILE *in, FILE *out, bool interactive)
+int repl_run(const char *scene_path, const Prelude *prelude, FILE *in, FILE *out,
+             bool interactive)
 {
-    Session s = {.out = out, .interactive = interactive};
+    Session s = {.out = out, .interactive = interactive, .prelude = prelude};
+    Prelude *own = NULL;
+    if (!prelude) {
+        /* :load and :reload check the prelude once; a broken stdlib
+         * (diagnostics here dropped) is found again by each load */
+        DiagCtx *diag = diag_new();
+        s.prelude = own = sema_prelude_new(diag);
+        diag_free(diag);
+    }
     if (!session_load(&s, scene_path, NULL)) {
         /* The file's errors are printed; explore the prelude meanwhile and
          * let :reload try the file again. */
-        if (!session_load(&s, NULL, NULL))
+        if (!session_load(&s, NULL, NULL)) {
+            sema_prelude_free(own);
             return 1;
+        }
         s.path = scene_path ? mem_strdup(scene_path) : NULL;
         if (scene_path)
             fprintf(out, "not loaded: %s; the prelude only until :reload\n", scene_path);
@@ -1152,5 +1163,6 @@ int repl_run(const char *scene_path, FILE *in, FILE *out, bool interactive)
         mem_free(s.defs[i]);
     mem_free(s.defs);
     mem_free(s.path);
+    sema_prelude_free(own);
     return 0;
 }

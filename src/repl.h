@@ -12,7 +12,12 @@
 #include <stdbool.h>
 #include <stdio.h>
 
-/* Returns the exit status (0 after :quit or end of input). */
-int repl_run(const char *scene_path, FILE *in, FILE *out, bool interactive);
+/* Returns the exit status (0 after :quit or end of input).  prelude: the
+ * checked stdlib prelude (sema.h) that every load of the session starts
+ * from; NULL: the session makes one of its own (a caller that runs many
+ * sessions, such as tests/fuzz/fuzz_repl.c, passes one). */
+struct Prelude;
+int repl_run(const char *scene_path, const struct Prelude *prelude, FILE *in, FILE *out,
+             bool interactive);
 
 #endif

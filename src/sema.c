@@ -81,6 +81,8 @@ struct Sym {
     Uses *uses;                 /* global let */
     Module *module;
     Sym *lnext;                 /* next overload in the same level */
+    bool shared;                /* part of a Prelude that loads share: never written
+                                   after the prelude is built (see struct Prelude) */
 };
 
 typedef struct Binding {
@@ -246,17 +248,19 @@ static Sym *new_sym(Checker *C, SymKind kind, const char *name, SrcLoc loc, Type
     return s;
 }
 
-/* Public overload chain: user overloads, then stdlib ones. */
+/* Public overload chain: user overloads, then stdlib ones.  The symbols of
+ * a shared prelude end the chain and already link as they should, so they
+ * are left alone. */
 static void relink(Binding *b)
 {
     Sym *last = NULL;
     for (int lv = 0; lv < LV_COUNT; lv++)
         for (Sym *f = b->fns[lv]; f; f = f->lnext) {
-            if (last)
+            if (last && !last->shared)
                 last->s.next = &f->s;
             last = f;
         }
-    if (last)
+    if (last && !last->shared)
         last->s.next = NULL;
 }
 
@@ -484,7 +488,6 @@ static Dep check_name(Checker *C, Frame *F, Expr *e)
     Sym *l = find_local(C, F, name, &idx);
     if (l) {
         e->u.name.sym = &l->s;
-        l->s.used = true;
         capture_local(F, idx, l);
         set_type(e, l->s.type);
         return l->dep;
@@ -495,7 +498,6 @@ static Dep check_name(Checker *C, Frame *F, Expr *e)
         Sym *g = b->value[lv];
         if (g) {
             e->u.name.sym = &g->s;
-            g->s.used = true;
             uses_global(C, root_frame(F)->uses, g);
             if (g->order >= F->let_order) {
                 diag_error(C->diag, e->loc, "'%s' is used before its definition", name);
@@ -1293,7 +1295,6 @@ static Dep check_call(Checker *C, Frame *F, Expr *e)
     }
     callee->u.name.sym = &f->s;
     e->u.call.fn = &f->s;
-    f->s.used = true;
     for (int i = 0; i < n; i++)
         if (e->u.call.args[i]->kind == E_RECORD &&
             !(f->s.kind == SYM_BUILTIN && f->s.builtin == B_MATERIAL && i == 1)) {
@@ -1779,6 +1780,21 @@ static void duplicate(Checker *C, const char *name, SrcLoc loc, SrcLoc first, co
 
 /* Enters a let or fn item of module m; replace (REPL) drops an earlier
  * user definition of the same kind instead of reporting it. */
+/* Before an overload is appended to a chain that holds symbols of a shared
+ * prelude (a stdlib module overloading a prelude name), the binding gets
+ * copies of them to link on, so that the prelude itself never changes.  A
+ * copy keeps the original's FnInfo (its checked body). */
+static void unshare_chain(Checker *C, Sym **link)
+{
+    for (; *link; link = &(*link)->lnext)
+        if ((*link)->shared) {
+            Sym *copy = arena_alloc(C->arena, sizeof *copy);
+            *copy = **link;
+            copy->shared = false;
+            *link = copy;
+        }
+}
+
 static Sym *register_item(Checker *C, Module *m, Item *it, bool replace)
 {
     int lv = m->is_stdlib ? LV_STD : LV_USER;
@@ -1821,6 +1837,7 @@ static Sym *register_item(Checker *C, Module *m, Item *it, bool replace)
         }
         b->value[lv] = NULL;
     }
+    unshare_chain(C, &b->fns[lv]);
     Sym **link = &b->fns[lv];
     for (; *link; link = &(*link)->lnext)
         if ((*link)->s.fn->nparams == d->nparams) {
@@ -1935,12 +1952,16 @@ static void check_scene_item(Checker *C, Module *m, Item *it)
 /* ---- the order of top-level lets --------------------------------------- */
 
 /* Searches the functions called (transitively) from u for a use of a let
- * defined at or after order. */
+ * defined at or after order.  The functions of a shared prelude are not
+ * searched: they see only the prelude's lets (a stdlib frame looks names up
+ * from LV_STD on), which come before every other let, and the prelude's own
+ * order was checked when it was built; nor is their visit mark ours to
+ * write. */
 static Sym *late_global(Checker *C, Uses *u, int order, FnInfo **via)
 {
     for (int i = 0; i < u->ncalls; i++) {
         FnInfo *f = u->calls[i];
-        if (f->visit == C->visit)
+        if (f->sym->shared || f->visit == C->visit)
             continue;
         f->visit = C->visit;
         for (int j = 0; j < f->uses.nglobals; j++) {
@@ -2263,7 +2284,7 @@ static void check_modules(Checker *C, int from)
     check_let_order(C, first_global);
 }
 
-/* ---- the public interface ---------------------------------------------- */
+/* ---- the prelude, checked once ----------------------------------------- */
 
 static Checker *new_checker(Arena *arena, DiagCtx *diag)
 {
@@ -2286,11 +2307,115 @@ static Checker *new_checker(Arena *arena, DiagCtx *diag)
     return C;
 }
 
-static Program *load_main(Arena *arena, DiagCtx *diag, const char *path, const char *text,
-                          bool *io_error, bool scene_required)
+/* A Prelude is a checker as it stands after the check of the prelude alone:
+ * the builtins and the prelude's names in the global scope, every function
+ * of the prelude checked.  Every load starts from a copy of one
+ * (checker_from): the binding table and the lists are copied, the symbols
+ * and the AST are shared.  A load writes nothing into what it shares: its
+ * own names go into its copy of the bindings; the prelude's functions are
+ * done (FnInfo.state 2) and never checked again; its symbols carry
+ * Sym.shared, so that relink, unshare_chain and late_global leave them
+ * alone. */
+struct Prelude {
+    Arena *arena;               /* owns the checker, the AST and the symbols */
+    Checker *checker;
+};
+
+/* The prelude's checker, in arena; its diagnostics go to diag. */
+static Checker *build_prelude(Arena *arena, DiagCtx *diag)
+{
+    Checker *C = new_checker(arena, diag);
+    load_prelude(C);
+    check_modules(C, 0);
+    for (int i = 0; i < C->prog->nglobals; i++)
+        ((Sym *)C->prog->globals[i])->shared = true;
+    return C;
+}
+
+static void *copy_array(Arena *a, const void *items, int n, size_t elem)
+{
+    if (n == 0)
+        return NULL;
+    void *d = arena_alloc(a, (size_t)n * elem);
+    memcpy(d, items, (size_t)n * elem);
+    return d;
+}
+
+/* A new checker and Program in arena that start where pre stands. */
+static Checker *checker_from(Arena *arena, DiagCtx *diag, const Checker *pre)
+{
+    const Program *PP = pre->prog;
+    Program *P = arena_alloc(arena, sizeof *P);
+    Checker *C = arena_alloc(arena, sizeof *C);
+    *C = *pre;
+    C->arena = arena;
+    C->diag = diag;
+    C->prog = P;
+    C->table = arena_alloc(arena, sizeof(Binding *) * (size_t)pre->cap);
+    for (int i = 0; i < pre->cap; i++)
+        if (pre->table[i]) {
+            Binding *b = arena_alloc(arena, sizeof *b);
+            *b = *pre->table[i];
+            C->table[i] = b;
+        }
+    C->locals = NULL;
+    C->nlocals = C->caplocals = 0;
+    C->stack = NULL;
+    C->nstack = C->capstack = 0;
+    C->loaded = copy_array(arena, pre->loaded, pre->nloaded, sizeof *pre->loaded);
+    C->caploaded = pre->nloaded;
+    P->arena = arena;
+    P->scope = C;
+    P->modules = copy_array(arena, PP->modules, PP->nmodules, sizeof *PP->modules);
+    P->nmodules = C->capmodules = PP->nmodules;
+    P->globals = copy_array(arena, PP->globals, PP->nglobals, sizeof *PP->globals);
+    P->nglobals = C->capglobals = PP->nglobals;
+    return C;
+}
+
+/* The checker a load starts from: a copy of pre's, or (pre NULL) of a
+ * prelude built in the program's own arena, its diagnostics part of the
+ * load's. */
+static Checker *start_checker(const Prelude *pre, Arena *arena, DiagCtx *diag)
+{
+    if (!pre)
+        return checker_from(arena, diag, build_prelude(arena, diag));
+    Checker *C = checker_from(arena, diag, pre->checker);
+    for (int i = 0; i < C->prog->nmodules; i++)
+        diag_add_source(diag, C->prog->modules[i]->path, C->prog->modules[i]->text);
+    return C;
+}
+
+Prelude *sema_prelude_new(DiagCtx *diag)
+{
+    Arena *arena = arena_new();
+    int before = diag_error_count(diag);
+    Checker *C = build_prelude(arena, diag);
+    if (diag_error_count(diag) > before) {
+        arena_free(arena);
+        return NULL;
+    }
+    Prelude *pre = arena_alloc(arena, sizeof *pre);
+    pre->arena = arena;
+    pre->checker = C;
+    return pre;
+}
+
+void sema_prelude_free(Prelude *pre)
+{
+    if (pre)
+        arena_free(pre->arena);
+}
+
+/* ---- the public interface ---------------------------------------------- */
+
+Program *sema_load_with(const Prelude *pre, Arena *arena, DiagCtx *diag, const char *path,
+                        const char *text, bool scene_required, bool *io_error)
 {
     if (io_error)
         *io_error = false;
+    if (!path)
+        return start_checker(pre, arena, diag)->prog;
     bool is_stdin = strcmp(path, "-") == 0;
     const char *display = is_stdin ? "<stdin>" : arena_strdup(arena, path);
     if (!text) {
@@ -2306,9 +2431,9 @@ static Program *load_main(Arena *arena, DiagCtx *diag, const char *path, const c
         }
         check_nul(diag, display, text);
     }
-    Checker *C = new_checker(arena, diag);
+    Checker *C = start_checker(pre, arena, diag);
     Program *P = C->prog;
-    load_prelude(C);
+    int first = P->nmodules;
     const char *key = display;
     if (!is_stdin) {
         char *real = realpath(path, NULL);
@@ -2320,7 +2445,7 @@ static Program *load_main(Arena *arena, DiagCtx *diag, const char *path, const c
     /* the main module goes last: it is loaded after the prelude, and its
      * imports are appended before it */
     P->main = load_text(C, display, key, text, false);
-    check_modules(C, 0);
+    check_modules(C, first);
     if (scene_required && !C->parse_failed && !C->scene_item) {
         SrcLoc top = {display, 1, 1};
         diag_error(diag, top, "no scene: add 'scene <shape>;' at end of file");
@@ -2331,21 +2456,18 @@ static Program *load_main(Arena *arena, DiagCtx *diag, const char *path, const c
 Program *sema_load(Arena *arena, DiagCtx *diag, const char *path, const char *text,
                    bool *io_error)
 {
-    return load_main(arena, diag, path, text, io_error, true);
+    return sema_load_with(NULL, arena, diag, path, text, true, io_error);
 }
 
 Program *sema_load_library(Arena *arena, DiagCtx *diag, const char *path, const char *text,
                            bool *io_error)
 {
-    return load_main(arena, diag, path, text, io_error, false);
+    return sema_load_with(NULL, arena, diag, path, text, false, io_error);
 }
 
 Program *sema_prelude(Arena *arena, DiagCtx *diag)
 {
-    Checker *C = new_checker(arena, diag);
-    load_prelude(C);
-    check_modules(C, 0);
-    return C->prog;
+    return sema_load_with(NULL, arena, diag, NULL, NULL, false, NULL);
 }
 
 Symbol *sema_lookup(const Program *prog, const char *name)

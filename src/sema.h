@@ -71,7 +71,6 @@ struct Symbol {
     Builtin builtin;        /* SYM_BUILTIN */
     Item *item;             /* SYM_GLOBAL: its let item */
     int index;              /* locals: slot number inside the function (eval uses it) */
-    bool used;
 };
 
 typedef struct Program {
@@ -97,6 +96,29 @@ Program *sema_load_library(Arena *arena, DiagCtx *diag, const char *path, const 
 
 /* An empty program with only the stdlib prelude (REPL without a scene). */
 Program *sema_prelude(Arena *arena, DiagCtx *diag);
+
+/* The stdlib prelude (stdlib/core.sdf), parsed and checked once for many
+ * loads.  Every load starts from a checked prelude: sema_load and its
+ * siblings above build one in the program's arena each time (about 1 ms,
+ * half of a small scene's load); sema_load_with given one copies its global
+ * scope instead, sharing its AST and symbols, which no load changes.  For
+ * whoever loads again and again: the REPL (its :load and :reload), the
+ * fuzz targets (tests/fuzz/).
+ *
+ * sema_prelude_new returns NULL when the prelude has errors (they are in
+ * diag; only a broken stdlib from sema_use_stdlib has any).  It is made from
+ * the stdlib in use at the time.  It must outlive every Program loaded with
+ * it; one may serve any number of them, one after the other or at once, but
+ * not from two threads at once. */
+typedef struct Prelude Prelude;
+Prelude *sema_prelude_new(DiagCtx *diag);
+void sema_prelude_free(Prelude *pre);         /* NULL is fine */
+
+/* sema_load (scene_required true) or sema_load_library (false), starting
+ * from pre (NULL: a prelude of its own); path NULL: sema_prelude, the
+ * prelude alone. */
+Program *sema_load_with(const Prelude *pre, Arena *arena, DiagCtx *diag, const char *path,
+                        const char *text, bool scene_required, bool *io_error);
 
 /* Looks a global name up (user definitions first). */
 Symbol *sema_lookup(const Program *prog, const char *name);

@@ -731,6 +731,67 @@ static void test_sources_registered(void **state)
     free(buf);
 }
 
+/* ---- a prelude shared by many loads ---------------------------------- */
+
+/* A stdlib module that overloads a prelude name (appends to its chain). */
+static const char extra_std[] =
+    "fn sphere(r: float, s: float) -> shape { return sphere(r + s); }\n";
+static const StdlibFile shared_files[] = {
+    {"core", mini_core}, {"noise", mini_noise}, {"extra", extra_std}};
+
+static bool has_error(Fixture *f, const char *want)
+{
+    return count_errors_with(f, want) > 0;
+}
+
+/* What one load does with a shared prelude (sema_load_with) is not seen by
+ * the next: neither its own names nor the overloads that a stdlib module it
+ * imports adds to a prelude name; and a load from the shared prelude says
+ * what a load with a prelude of its own says. */
+static void test_shared_prelude(void **state)
+{
+    Fixture *f = *state;
+    sema_use_stdlib(shared_files, 3);
+    Prelude *pre = sema_prelude_new(f->diag);
+    assert_non_null(pre);
+    assert_int_equal(diag_count(f->diag), 0);
+    bool io = false;
+    const char *first = "import \"extra\";\n"
+                        "fn box(r: float) -> shape { return sphere(r, 1.0); }\n"
+                        "let k = 2;\n"
+                        "scene box(k) | sphere(1.0, 2.0);\n";
+    Program *a = sema_load_with(pre, f->arena, f->diag, "a.sdf", first, true, &io);
+    assert_non_null(a);
+    if (diag_error_count(f->diag)) {
+        diag_print(f->diag, stdout);
+        fail_msg("the first load has errors");
+    }
+    Symbol *sa = sema_lookup(a, "sphere");
+    assert_non_null(sa->next);                      /* core's, then extra's */
+    assert_null(sa->next->next);
+
+    const char *second = "scene sphere(1.0, 2.0) | box(k);\n";
+    Program *b = sema_load_with(pre, f->arena, f->diag, "b.sdf", second, true, &io);
+    assert_non_null(b);
+    assert_true(has_error(f, "takes 1 argument, found 2"));
+    assert_true(has_error(f, "unknown name 'k'"));
+    Symbol *sb = sema_lookup(b, "sphere");
+    Program *alone = sema_load_with(pre, f->arena, f->diag, NULL, NULL, false, NULL);
+    assert_ptr_equal(sb, sema_lookup(alone, "sphere"));  /* the prelude's own symbol, */
+    assert_ptr_not_equal(sa, sb);                        /* which a linked on a copy of */
+    assert_null(sb->next);
+    assert_true(sema_lookup(b, "box")->fn->module->is_stdlib);
+    assert_null(sema_lookup(b, "k"));
+
+    /* the same diagnostics as a load with a prelude of its own */
+    int shared_errors = diag_error_count(f->diag);
+    diag_clear(f->diag);
+    Program *c = sema_load(f->arena, f->diag, "b.sdf", second, &io);
+    assert_non_null(c);
+    assert_int_equal(diag_error_count(f->diag), shared_errors);
+    sema_prelude_free(pre);
+}
+
 /* ---- the REPL ---------------------------------------------------------- */
 
 static ReplInput repl_parse(Fixture *f, const char *text)
@@ -842,6 +903,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_imports, setup, teardown),
         cmocka_unit_test_setup_teardown(test_io_error, setup, teardown),
         cmocka_unit_test_setup_teardown(test_sources_registered, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_shared_prelude, setup, teardown),
         cmocka_unit_test_setup_teardown(test_repl, setup, teardown),
         cmocka_unit_test_setup_teardown(test_real_stdlib, setup, teardown),
     };
