@@ -8,6 +8,8 @@
 #   make test-asan the suite on the ASan + UBSan build (build-asan/)
 #   make bench     timings (figures printed, never asserted)
 #   make accuracy  docs/accuracy.md: every knob's cost and errors, measured
+#   make fuzz      the libFuzzer targets, built with clang under ASan + UBSan, in
+#                  BUILD/fuzz/ (tests/fuzz/; how to run them: docs/reliability.md)
 #   make install PREFIX=/usr/local DESTDIR=
 #   make clean
 #
@@ -42,7 +44,17 @@ UNIT_BIN := $(UNIT_SRC:tests/unit/%.c=$(BUILD)/tests/%)
 STDLIB   := $(sort $(wildcard stdlib/*.sdf))
 VERSION  := 0.1.0
 
-.PHONY: all deps run test test-fast test-asan bench accuracy install clean unit
+# make fuzz: clang with libFuzzer's coverage, ASan and UBSan, its own objects
+# under BUILD/fuzz/obj (the generated sources are shared with the build).
+# FUZZ_CFLAGS is yours, as CFLAGS is.
+FUZZ_CC     ?= clang
+FUZZ_CFLAGS ?= -O1 -g
+FUZZ_SAN    := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
+FUZZ_OBJ    := $(LIB_OBJ:$(BUILD)/obj/%=$(BUILD)/fuzz/obj/%)
+FUZZ_SRC    := $(wildcard tests/fuzz/fuzz_*.c)
+FUZZ_BIN    := $(FUZZ_SRC:tests/fuzz/%.c=$(BUILD)/fuzz/%)
+
+.PHONY: all deps run test test-fast test-asan bench accuracy install clean unit fuzz
 all: $(BUILD)/sdfc $(BUILD)/sdfc-image.so
 
 $(BUILD)/sdfc: $(OBJ)
@@ -81,6 +93,26 @@ $(BUILD)/tests/%: tests/unit/%.c $(LIB_OBJ)
 	$(CC) $(CFLAGS) $(WARN) $(PROJ) -Wno-missing-prototypes -o $@ $< $(LIB_OBJ) $(LIBS) -lcmocka
 
 unit: $(UNIT_BIN)
+
+fuzz: $(FUZZ_BIN)
+
+$(BUILD)/fuzz/obj/%.o: src/%.c | $(GEN_HDR)
+	@mkdir -p $(dir $@)
+	$(FUZZ_CC) $(FUZZ_CFLAGS) $(FUZZ_SAN) -fsanitize=fuzzer-no-link $(WARN) $(PROJ) \
+	    -DSDFC_VERSION='"$(VERSION)"' -c -o $@ $<
+
+# The generated lexer and parser are table code: comparisons traced for the
+# fuzzer there cost a third of the time and teach it what sdf.dict says.
+$(BUILD)/fuzz/obj/gen_%.o: $(BUILD)/gen/%.c | $(GEN_HDR)
+	@mkdir -p $(dir $@)
+	$(FUZZ_CC) $(FUZZ_CFLAGS) $(FUZZ_SAN) -fsanitize=fuzzer-no-link -fno-sanitize-coverage=trace-cmp \
+	    -Wall -Wextra -Werror \
+	    -Wno-unused-function -Wno-unused-parameter $(PROJ) -Ilang -c -o $@ $<
+
+$(FUZZ_BIN): $(BUILD)/fuzz/%: tests/fuzz/%.c tests/fuzz/fuzz.h $(FUZZ_OBJ)
+	@mkdir -p $(dir $@)
+	$(FUZZ_CC) $(FUZZ_CFLAGS) $(FUZZ_SAN) -fsanitize=fuzzer $(WARN) $(PROJ) -o $@ $< \
+	    $(FUZZ_OBJ) $(LIBS)
 
 deps:
 	@bash .ci/deps.sh
@@ -122,4 +154,4 @@ install: all
 clean:
 	rm -rf build build-asan
 
--include $(OBJ:.o=.d) $(UNIT_BIN:=.d)
+-include $(OBJ:.o=.d) $(UNIT_BIN:=.d) $(FUZZ_OBJ:.o=.d) $(FUZZ_BIN:=.d)
