@@ -4,9 +4,13 @@
  * written once at start-up, so that d(), grad(), march(), :trace and
  * :audit have a scene, reads the input as its lines from a memory stream
  * and writes its answers to /dev/null: definitions, expressions, multi-line
- * input, the commands.  Inputs with ":l" are skipped: `:load PATH` reads
- * whatever path the user names (/dev/zero reads forever), which is the
- * user's own choice, not hostile input. */
+ * input, the commands.  Two commands are left out, by skipping inputs
+ * that contain what they begin with: ":l", since `:load PATH` reads
+ * whatever path the user names (/dev/zero reads forever), the user's own
+ * choice, not hostile input; and ":a", since :audit samples 4096 points of
+ * every node, 0.1 s a node under the sanitizers, by design: an input that
+ * names it would cost a hundred others (fuzz_scene evaluates the same
+ * tapes). */
 #include "fuzz.h"
 #include "repl.h"
 
@@ -40,7 +44,7 @@ int LLVMFuzzerInitialize(int *argc, char ***argv)
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
-    if (size == 0 || memmem(data, size, ":l", 2))
+    if (size == 0 || memmem(data, size, ":l", 2) || memmem(data, size, ":a", 2))
         return 0;
     FILE *in = fmemopen((void *)data, size, "r");
     if (!in)
