@@ -9,6 +9,7 @@
 #include <stdint.h>
 #include <cmocka.h>
 
+#include "repl.h"
 #include "sema.h"
 #include "stdlib_files.h"
 
@@ -792,6 +793,43 @@ static void test_shared_prelude(void **state)
     sema_prelude_free(pre);
 }
 
+/* What one REPL session prints for lines, starting from pre. */
+static char *repl_answers(const Prelude *pre, const char *lines)
+{
+    FILE *in = fmemopen((void *)lines, strlen(lines), "r");
+    char *buf = NULL;
+    size_t len = 0;
+    FILE *out = open_memstream(&buf, &len);
+    assert_non_null(in);
+    assert_non_null(out);
+    assert_int_equal(repl_run(NULL, pre, in, out, false), 0);
+    fclose(in);
+    fclose(out);
+    return buf;
+}
+
+/* Two REPL sessions from one prelude: what the first defines, a sphere of
+ * its own included, the second does not see. */
+static void test_repl_sessions_share_prelude(void **state)
+{
+    (void)state;
+    sema_use_stdlib(NULL, 0);
+    DiagCtx *diag = diag_new();
+    Prelude *pre = sema_prelude_new(diag);
+    assert_non_null(pre);
+    char *first = repl_answers(pre, "fn sphere(r: float) -> shape { return box([r, r, r]); }\n"
+                                    "let k = 2;\n"
+                                    "sphere(1)([2, 2, 0])\n");
+    assert_non_null(strstr(first, "1.41421354"));   /* the box's corner distance */
+    char *second = repl_answers(pre, "sphere(1)([2, 2, 0])\nk\n");
+    assert_non_null(strstr(second, "1.82842708"));  /* the stdlib sphere's */
+    assert_non_null(strstr(second, "unknown name 'k'"));
+    free(first);
+    free(second);
+    sema_prelude_free(pre);
+    diag_free(diag);
+}
+
 /* ---- the REPL ---------------------------------------------------------- */
 
 static ReplInput repl_parse(Fixture *f, const char *text)
@@ -905,6 +943,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_sources_registered, setup, teardown),
         cmocka_unit_test_setup_teardown(test_shared_prelude, setup, teardown),
         cmocka_unit_test_setup_teardown(test_repl, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_repl_sessions_share_prelude, setup, teardown),
         cmocka_unit_test_setup_teardown(test_real_stdlib, setup, teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
