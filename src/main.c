@@ -1105,7 +1105,7 @@ static int cmd_accuracy(const Options *o, Loaded *l)
 static int run_command(Options *o)
 {
     if (o->cmd == CMD_REPL)
-        return repl_run(o->scene, stdin, stdout, isatty(0) && isatty(1));
+        return repl_run(o->scene, NULL, stdin, stdout, isatty(0) && isatty(1));
     /* the output is judged before any work: a render of minutes must not
      * find at its end that its folder is missing (outfile.h) */
     if (o->out) {

@@ -15,6 +15,7 @@
 #include <stdint.h>
 #include <cmocka.h>
 
+#include "repl.h"
 #include "sema.h"
 #include "stdlib_files.h"
 #include "test_fixtures.h"
@@ -551,6 +552,110 @@ static void test_sources_registered(void **state)
     free(buf);
 }
 
+/* ---- a prelude shared by many loads ---------------------------------- */
+
+/* A stdlib module that overloads a prelude name (appends to its chain). */
+static const char extra_std[] =
+    "fn sphere(r: float, s: float) -> shape { return sphere(r + s); }\n";
+static const StdlibFile shared_files[] = {
+    {"core", mini_core}, {"noise", mini_noise}, {"extra", extra_std}};
+
+/* Whether some error of f's diagnostics contains want. */
+static bool has_error(Fixture *f, const char *want)
+{
+    for (int i = 0; i < diag_count(f->diag); i++) {
+        const Diag *d = diag_get(f->diag, i);
+        if (d->level == DIAG_ERROR && strstr(d->msg, want))
+            return true;
+    }
+    return false;
+}
+
+/* What one load does with a shared prelude (sema_load_with) is not seen by
+ * the next: neither its own names nor the overloads that a stdlib module it
+ * imports adds to a prelude name; and a load from the shared prelude says
+ * what a load with a prelude of its own says. */
+static void test_shared_prelude(void **state)
+{
+    Fixture *f = *state;
+    sema_use_stdlib(shared_files, 3);
+    Prelude *pre = sema_prelude_new(f->diag);
+    assert_non_null(pre);
+    assert_int_equal(diag_count(f->diag), 0);
+    bool io = false;
+    const char *first = "import \"extra\";\n"
+                        "fn box(r: float) -> shape { return sphere(r, 1.0); }\n"
+                        "let k = 2;\n"
+                        "scene box(k) | sphere(1.0, 2.0);\n";
+    Program *a = sema_load_with(pre, f->arena, f->diag, "a.sdf", first, true, &io);
+    assert_non_null(a);
+    if (diag_error_count(f->diag)) {
+        diag_print(f->diag, stdout);
+        fail_msg("the first load has errors");
+    }
+    Symbol *sa = sema_lookup(a, "sphere");
+    assert_non_null(sa->next);                      /* core's, then extra's */
+    assert_null(sa->next->next);
+
+    const char *second = "scene sphere(1.0, 2.0) | box(k);\n";
+    Program *b = sema_load_with(pre, f->arena, f->diag, "b.sdf", second, true, &io);
+    assert_non_null(b);
+    assert_true(has_error(f, "takes 1 argument, found 2"));
+    assert_true(has_error(f, "unknown name 'k'"));
+    Symbol *sb = sema_lookup(b, "sphere");
+    Program *alone = sema_load_with(pre, f->arena, f->diag, NULL, NULL, false, NULL);
+    assert_ptr_equal(sb, sema_lookup(alone, "sphere"));  /* the prelude's own symbol, */
+    assert_ptr_not_equal(sa, sb);                        /* which a linked on a copy of */
+    assert_null(sb->next);
+    assert_true(sema_lookup(b, "box")->fn->module->is_stdlib);
+    assert_null(sema_lookup(b, "k"));
+
+    /* the same diagnostics as a load with a prelude of its own */
+    int shared_errors = diag_error_count(f->diag);
+    diag_clear(f->diag);
+    Program *c = sema_load(f->arena, f->diag, "b.sdf", second, &io);
+    assert_non_null(c);
+    assert_int_equal(diag_error_count(f->diag), shared_errors);
+    sema_prelude_free(pre);
+}
+
+/* What one REPL session prints for lines, starting from pre. */
+static char *repl_answers(const Prelude *pre, const char *lines)
+{
+    FILE *in = fmemopen((void *)lines, strlen(lines), "r");
+    char *buf = NULL;
+    size_t len = 0;
+    FILE *out = open_memstream(&buf, &len);
+    assert_non_null(in);
+    assert_non_null(out);
+    assert_int_equal(repl_run(NULL, pre, in, out, false), 0);
+    fclose(in);
+    fclose(out);
+    return buf;
+}
+
+/* Two REPL sessions from one prelude: what the first defines, a sphere of
+ * its own included, the second does not see. */
+static void test_repl_sessions_share_prelude(void **state)
+{
+    (void)state;
+    sema_use_stdlib(NULL, 0);
+    DiagCtx *diag = diag_new();
+    Prelude *pre = sema_prelude_new(diag);
+    assert_non_null(pre);
+    char *first = repl_answers(pre, "fn sphere(r: float) -> shape { return box([r, r, r]); }\n"
+                                    "let k = 2;\n"
+                                    "sphere(1)([2, 2, 0])\n");
+    assert_non_null(strstr(first, "1.41421354"));   /* the box's corner distance */
+    char *second = repl_answers(pre, "sphere(1)([2, 2, 0])\nk\n");
+    assert_non_null(strstr(second, "1.82842708"));  /* the stdlib sphere's */
+    assert_non_null(strstr(second, "unknown name 'k'"));
+    free(first);
+    free(second);
+    sema_prelude_free(pre);
+    diag_free(diag);
+}
+
 /* ---- the REPL ---------------------------------------------------------- */
 
 static ReplInput repl_parse(Fixture *f, const char *text)
@@ -660,7 +765,9 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_imports, setup, teardown),
         cmocka_unit_test_setup_teardown(test_io_error, setup, teardown),
         cmocka_unit_test_setup_teardown(test_sources_registered, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_shared_prelude, setup, teardown),
         cmocka_unit_test_setup_teardown(test_repl, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_repl_sessions_share_prelude, setup, teardown),
         cmocka_unit_test_setup_teardown(test_real_stdlib, setup, teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
