@@ -29,6 +29,7 @@
 
 #include "limit.h"
 #include "settings.h"
+#include "source.h"
 
 #include "stdlib_files.h"
 
@@ -2019,88 +2020,6 @@ static const char *nearest_module(const char *name)
     return diag_nearest(name, cands, k);
 }
 
-/* Reads a stream into the arena, up to its first NUL byte (the lexer
- * would stop there anyway, and /dev/zero never ends) and at most the
- * input limit (limit.h): *nul_at is where a NUL stood (-1: none).  NULL
- * with errno set on failure, EFBIG past the limit. */
-static char *read_stream(Arena *a, FILE *f, long *nul_at)
-{
-    size_t max = (size_t)(limits()->input_mb * 1024 * 1024);
-    size_t len = 0, cap = 4096;
-    char *buf = mem_alloc(cap);
-    *nul_at = -1;
-    for (;;) {
-        if (len + 1 >= cap) {
-            cap *= 2;
-            buf = mem_realloc(buf, cap);
-        }
-        size_t got = fread(buf + len, 1, cap - len - 1, f);
-        char *nul = memchr(buf + len, 0, got);
-        len += got;
-        if (nul) {
-            len = (size_t)(nul - buf);
-            *nul_at = (long)len;
-            break;
-        }
-        if (len > max) {
-            mem_free(buf);
-            errno = EFBIG;
-            return NULL;
-        }
-        if (got == 0)
-            break;
-    }
-    if (*nul_at < 0 && ferror(f)) {
-        int err = errno ? errno : EIO;
-        mem_free(buf);
-        errno = err;
-        return NULL;
-    }
-    char *text = arena_strndup(a, buf, len);
-    mem_free(buf);
-    return text;
-}
-
-/* Why a read failed, for "cannot read 'X': ..." */
-static const char *read_error(Arena *a, int err)
-{
-    if (err == EFBIG)
-        return arena_printf(a, "larger than %g MB (the limit; --limit-input MB raises it)",
-                            limits()->input_mb);
-    return strerror(err ? err : EIO);
-}
-
-/* A NUL byte inside a file would silently end it: report it where it
- * stands (text ends there). */
-static void check_nul(DiagCtx *diag, const char *display, const char *text, long nul_at)
-{
-    if (nul_at < 0)
-        return;
-    SrcLoc at = {display, 1, 1};
-    for (long i = 0; i < nul_at; i++) {
-        if (text[i] == '\n') {
-            at.line++;
-            at.col = 1;
-        } else {
-            at.col++;
-        }
-    }
-    diag_error(diag, at, "unexpected character '\\x00' (a NUL byte: is this a text file?)");
-}
-
-static char *read_file(Arena *a, const char *path, long *nul_at)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f)
-        return NULL;
-    errno = 0;
-    char *text = read_stream(a, f, nul_at);
-    int err = errno;
-    fclose(f);
-    errno = err;
-    return text;
-}
-
 static bool ends_with(const char *s, const char *suffix)
 {
     size_t n = strlen(s), k = strlen(suffix);
@@ -2210,12 +2129,12 @@ static Module *resolve_import(Checker *C, Module *m, Item *it)
         return done;
     if (!text) {
         long nul_at;
-        text = read_file(C->arena, display, &nul_at);
+        text = source_read_file(C->arena, display, &nul_at);
         if (!text) {
-            diag_error(C->diag, loc, "cannot read '%s': %s", display, read_error(C->arena, errno));
+            diag_error(C->diag, loc, "cannot read '%s': %s", display, source_read_error(C->arena, errno));
             return NULL;
         }
-        check_nul(C->diag, display, text, nul_at);
+        source_check_nul(C->diag, display, text, nul_at);
     }
     return load_text(C, display, key, text, is_std);
 }
@@ -2445,16 +2364,16 @@ Program *sema_load_with(const Prelude *pre, Arena *arena, DiagCtx *diag, const c
     if (!text) {
         errno = 0;
         long nul_at;
-        text = is_stdin ? read_stream(arena, stdin, &nul_at) : read_file(arena, path, &nul_at);
+        text = is_stdin ? source_read_stream(arena, stdin, &nul_at) : source_read_file(arena, path, &nul_at);
         if (!text) {
             SrcLoc none = {NULL, 0, 0};
             diag_error(diag, none, "cannot read '%s': %s", is_stdin ? "<stdin>" : path,
-                       read_error(arena, errno));
+                       source_read_error(arena, errno));
             if (io_error)
                 *io_error = true;
             return NULL;
         }
-        check_nul(diag, display, text, nul_at);
+        source_check_nul(diag, display, text, nul_at);
     }
     Checker *C = start_checker(pre, arena, diag);
     Program *P = C->prog;
