@@ -1165,14 +1165,6 @@ static Out emit_shape_call(Fx *fx, const Shape *sh, const char *arg, bool mat)
 
 /* ---- materials along expressions --------------------------------------------- */
 
-static bool is_minmax_mix(const Expr *e)
-{
-    const Symbol *fn = e->u.call.fn;
-    return fn && fn->kind == SYM_BUILTIN &&
-           (fn->builtin == B_MIN || fn->builtin == B_MAX || fn->builtin == B_MIX) &&
-           e->u.call.nargs >= 2;
-}
-
 static Instance *fn_instance(Fx *fx, const Expr *call, bool mat, const char ***args, int *nargs);
 
 /* Whether e, in a material variant, gives an sdfc_Surface. */
@@ -1184,13 +1176,11 @@ static bool expr_carries(Fx *fx, const Expr *e)
     case E_NAME:
         return is_matvar(fx, e->u.name.sym);
     case E_UNARY:
-        return e->u.unary.op != OP_NOT && expr_carries(fx, e->u.unary.a);
-    case E_BINARY: {
-        int op = e->u.binary.op;
-        if (op != OP_ADD && op != OP_SUB && op != OP_MUL && op != OP_DIV)
-            return false;
-        return expr_carries(fx, e->u.binary.a) != expr_carries(fx, e->u.binary.b);
-    }
+        return material_rule_unary(e->u.unary.op) == MATERIAL_KEEPS &&
+               expr_carries(fx, e->u.unary.a);
+    case E_BINARY:
+        return material_rule_binary(e->u.binary.op) == MATERIAL_ONE_SIDE &&
+               expr_carries(fx, e->u.binary.a) != expr_carries(fx, e->u.binary.b);
     case E_TERNARY:
         return expr_carries(fx, e->u.ternary.a) || expr_carries(fx, e->u.ternary.b);
     case E_CALL: {
@@ -1209,11 +1199,13 @@ static bool expr_carries(Fx *fx, const Expr *e)
             }
             return false;
         }
-        if (fn->kind == SYM_BUILTIN && (fn->builtin == B_ABS || fn->builtin == B_FLOAT))
-            return e->u.call.nargs == 1 && expr_carries(fx, e->u.call.args[0]);
-        if (fn->kind == SYM_BUILTIN)
-            return is_minmax_mix(e) &&
+        if (fn->kind == SYM_BUILTIN) {
+            MaterialRule rule = material_rule_builtin(fn->builtin);
+            if (rule == MATERIAL_KEEPS)
+                return e->u.call.nargs == 1 && expr_carries(fx, e->u.call.args[0]);
+            return (rule == MATERIAL_PICKS || rule == MATERIAL_BLENDS) && e->u.call.nargs >= 2 &&
                    (expr_carries(fx, e->u.call.args[0]) || expr_carries(fx, e->u.call.args[1]));
+        }
         if (fn->kind == SYM_FN && fn->type != T_SHAPE) {
             bool failed = fx->g->failed;
             Instance *in = fn_instance(fx, e, true, NULL, NULL);

@@ -220,6 +220,31 @@ static void eval_error(Eval *ev, SrcLoc loc, const char *fmt, ...)
     ev->failed = true;
 }
 
+/* ---- the material rules (scene.h) ------------------------------------------ */
+
+MaterialRule material_rule_unary(int op)
+{
+    return op == OP_NEG || op == OP_SUB ? MATERIAL_KEEPS : MATERIAL_DROPS;   /* -a, as parsed */
+}
+
+MaterialRule material_rule_binary(int op)
+{
+    switch (op) {
+    case OP_ADD: case OP_SUB: case OP_MUL: case OP_DIV: return MATERIAL_ONE_SIDE;
+    default: return MATERIAL_DROPS;
+    }
+}
+
+MaterialRule material_rule_builtin(Builtin b)
+{
+    switch (b) {
+    case B_ABS: case B_FLOAT: return MATERIAL_KEEPS;
+    case B_MIN: case B_MAX: return MATERIAL_PICKS;
+    case B_MIX: return MATERIAL_BLENDS;
+    default: return MATERIAL_DROPS;
+    }
+}
+
 /* ---- values ---------------------------------------------------------------- */
 
 static Value vnum(Type t, const TNode *c)
@@ -1079,7 +1104,10 @@ static Value eval_builtin(Eval *ev, const Expr *e, Builtin b, Value *a, int n)
     case B_LOG2: return map1(ev, TOP_LOG2, a[0]);
     case B_SQRT: return map1(ev, TOP_SQRT, a[0]);
     case B_INVERSESQRT: return map1(ev, TOP_INVSQRT, a[0]);
-    case B_ABS: r = map1(ev, TOP_ABS, a[0]); r.mat = a[0].mat; return r;
+    case B_ABS:
+        r = map1(ev, TOP_ABS, a[0]);
+        r.mat = material_rule_builtin(b) == MATERIAL_KEEPS ? a[0].mat : NULL;
+        return r;
     case B_SIGN: return map1(ev, TOP_SIGN, a[0]);
     case B_FLOOR: return map1(ev, TOP_FLOOR, a[0]);
     case B_CEIL: return map1(ev, TOP_CEIL, a[0]);
@@ -1134,7 +1162,11 @@ static Value eval_builtin(Eval *ev, const Expr *e, Builtin b, Value *a, int n)
     }
     case B_RADIANS: return map2(ev, TOP_MUL, a[0], vscalar(T_FLOAT, k(ev, (float)(M_PI / 180.0))));
     case B_DEGREES: return map2(ev, TOP_MUL, a[0], vscalar(T_FLOAT, k(ev, (float)(180.0 / M_PI))));
-    case B_FLOAT: r.type = T_FLOAT; r.c[0] = a[0].c[0]; r.mat = a[0].mat; return r;
+    case B_FLOAT:
+        r.type = T_FLOAT;
+        r.c[0] = a[0].c[0];
+        r.mat = material_rule_builtin(b) == MATERIAL_KEEPS ? a[0].mat : NULL;
+        return r;
     case B_INT: {
         TNode x = a[0].c[0];
         TNode t = op2(ev, TOP_MUL, op1(ev, TOP_SIGN, x), op1(ev, TOP_FLOOR, op1(ev, TOP_ABS, x)));
@@ -1241,7 +1273,7 @@ static Value eval_arith(Eval *ev, int op, Value a, Value b)
         r.c[0] = op2(ev, TOP_MUL, op1(ev, TOP_SIGN, q), op1(ev, TOP_FLOOR, op1(ev, TOP_ABS, q)));
         return r;
     }
-    if (type_width(r.type) == 1) {
+    if (type_width(r.type) == 1 && material_rule_binary(op) == MATERIAL_ONE_SIDE) {
         bool ma = has_material_value(&a), mb = has_material_value(&b);
         if (ma != mb)
             r.mat = ma ? a.mat : b.mat;
@@ -1421,7 +1453,7 @@ static Value eval_expr_raw(Eval *ev, const Expr *e)
         if (e->u.unary.op == OP_NOT || e->u.unary.op == '!')
             return vscalar(T_BOOL, op1(ev, TOP_NOT, a.c[0]));
         Value n = map1(ev, TOP_NEG, a);
-        n.mat = type_width(a.type) == 1 ? a.mat : NULL;
+        n.mat = type_width(a.type) == 1 && material_rule_unary(OP_NEG) == MATERIAL_KEEPS ? a.mat : NULL;
         return n;
     }
     case E_BINARY:

@@ -91,6 +91,21 @@ struct Value {
     const char *str;                     /* T_STRING */
 };
 
+/* How an operation passes on the materials its float operands carry: the
+ * rules of docs/internals.md ("Materials"), read by the evaluator and by
+ * the GLSL writer, so the two lowerings apply the same ones. */
+typedef enum MaterialRule {
+    MATERIAL_DROPS,         /* the result carries none */
+    MATERIAL_KEEPS,         /* unary: the operand's (-a, abs(a), float(a)) */
+    MATERIAL_ONE_SIDE,      /* a ± c, a * c, a / c: the one side's that carries one */
+    MATERIAL_PICKS,         /* min, max, c ? a : b: the side chosen */
+    MATERIAL_BLENDS         /* mix(a, b, t): both, blended by t */
+} MaterialRule;
+
+MaterialRule material_rule_unary(int op);       /* OP_NEG, OP_NOT */
+MaterialRule material_rule_binary(int op);      /* OP_ADD ... */
+MaterialRule material_rule_builtin(Builtin b);
+
 /* The constant components of a value known at compile time; false when
  * some component depends on the point. */
 bool value_const(const Scene *s, const Value *v, float out[4]);
