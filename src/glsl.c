@@ -564,7 +564,7 @@ static bool fold_natural(Fx *fx, const Expr *e, Val *out)
         if (!fold(fx, e->u.unary.a, &a))
             return false;
         for (int i = 0; i < 4; i++)
-            out->v[i] = e->u.unary.op == OP_NOT ? (a.v[i] == 0.0f) : -a.v[i];
+            out->v[i] = tape_fold(e->u.unary.op == OP_NOT ? TOP_NOT : TOP_NEG, a.v[i], 0, 0);
         return true;
     case E_BINARY: {
         if (!fold(fx, e->u.binary.a, &a) || !fold(fx, e->u.binary.b, &b))
@@ -573,27 +573,26 @@ static bool fold_natural(Fx *fx, const Expr *e, Val *out)
         bool isint = a.type == T_INT && b.type == T_INT;
         for (int i = 0; i < 4; i++) {
             float x = a.v[wa == 1 ? 0 : i], y = b.v[wb == 1 ? 0 : i];
-            float r;
-            switch (e->u.binary.op) {
-            case OP_ADD: r = x + y; break;
-            case OP_SUB: r = x - y; break;
-            case OP_MUL: r = x * y; break;
-            case OP_DIV:
-                if (isint && y == 0.0f)
-                    return false;
-                r = isint ? truncf(x / y) : x / y;
-                break;
-            case OP_LT: r = x < y; break;
-            case OP_GT: r = x > y; break;
-            case OP_LE: r = x <= y; break;
-            case OP_GE: r = x >= y; break;
-            case OP_EQ: r = x == y; break;
-            case OP_NE: r = x != y; break;
-            case OP_AND: r = x != 0.0f && y != 0.0f; break;
-            case OP_OR: r = x != 0.0f || y != 0.0f; break;
+            TapeOp top;
+            switch (e->u.binary.op) {       /* the tape's arithmetic: tape_fold */
+            case OP_ADD: top = TOP_ADD; break;
+            case OP_SUB: top = TOP_SUB; break;
+            case OP_MUL: top = TOP_MUL; break;
+            case OP_DIV: top = TOP_DIV; break;
+            case OP_LT: top = TOP_LT; break;
+            case OP_GT: top = TOP_GT; break;
+            case OP_LE: top = TOP_LE; break;
+            case OP_GE: top = TOP_GE; break;
+            case OP_EQ: top = TOP_EQ; break;
+            case OP_NE: top = TOP_NE; break;
+            case OP_AND: top = TOP_AND; break;
+            case OP_OR: top = TOP_OR; break;
             default: return false;
             }
-            out->v[i] = r;
+            if (top == TOP_DIV && isint && y == 0.0f)
+                return false;
+            float r = tape_fold(top, x, y, 0);
+            out->v[i] = top == TOP_DIV && isint ? truncf(r) : r;
         }
         return true;
     }
@@ -634,15 +633,16 @@ static bool fold_natural(Fx *fx, const Expr *e, Val *out)
         for (int i = 0; i < 4; i++) {
             float x = a.v[type_width(a.type) == 1 ? 0 : i];
             float y = e->u.call.nargs == 2 ? b.v[type_width(b.type) == 1 ? 0 : i] : 0.0f;
+            bool two = e->u.call.nargs == 2;
             switch (fn->builtin) {
             case B_INT: out->v[i] = truncf(x); break;
             case B_FLOAT: out->v[i] = x; break;
-            case B_ABS: out->v[i] = fabsf(x); break;
-            case B_FLOOR: out->v[i] = floorf(x); break;
-            case B_CEIL: out->v[i] = ceilf(x); break;
-            case B_ROUND: out->v[i] = floorf(x + 0.5f); break;
-            case B_MIN: if (e->u.call.nargs != 2) return false; out->v[i] = y < x ? y : x; break;
-            case B_MAX: if (e->u.call.nargs != 2) return false; out->v[i] = x < y ? y : x; break;
+            case B_ABS: out->v[i] = tape_fold(TOP_ABS, x, 0, 0); break;
+            case B_FLOOR: out->v[i] = tape_fold(TOP_FLOOR, x, 0, 0); break;
+            case B_CEIL: out->v[i] = tape_fold(TOP_CEIL, x, 0, 0); break;
+            case B_ROUND: out->v[i] = tape_fold(TOP_ROUND, x, 0, 0); break;
+            case B_MIN: if (!two) return false; out->v[i] = tape_fold(TOP_MIN, x, y, 0); break;
+            case B_MAX: if (!two) return false; out->v[i] = tape_fold(TOP_MAX, x, y, 0); break;
             default: return false;
             }
         }

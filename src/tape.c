@@ -54,6 +54,8 @@ const char *tape_op_name(TapeOp op)
     return (unsigned)op < TOP_COUNT ? op_names[op] : "?";
 }
 
+float tape_fold(TapeOp op, float a, float b, float c) { return opf_apply(op, a, b, c); }
+
 int tape_op_arity(TapeOp op)
 {
     return (unsigned)op < TOP_COUNT ? op_arity[op] : 0;

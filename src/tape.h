@@ -70,7 +70,12 @@ typedef enum TapeOp {
     TOP_COUNT
 } TapeOp;
 
-const char *tape_op_name(TapeOp op);     /* "add", "sqrt", ... */
+const char *tape_op_name(TapeOp op);
+
+/* op on constants, with the interpreter's own arithmetic (tape_ops.inc):
+ * what the builder folds to, and what the GLSL writer folds by, so a
+ * constant is the same number in both lowerings. */
+float tape_fold(TapeOp op, float a, float b, float c);     /* "add", "sqrt", ... */
 int tape_op_arity(TapeOp op);            /* 0..3 */
 
 /* ---- building ---------------------------------------------------------- */
