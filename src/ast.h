@@ -13,6 +13,7 @@
 #include "mem.h"
 
 #include <stdbool.h>
+#include <stdint.h>
 
 typedef enum Type {
     T_ERROR,    /* already reported: do not report again */
@@ -99,7 +100,11 @@ struct Expr {
         } call;
         struct { Expr *obj; const char *name; SrcLoc name_loc; } member;
         struct { Expr *obj, *index; } index;
-        struct { const char *param; SrcLoc param_loc; Stmt *body; } sdf;
+        struct {
+            const char *param; SrcLoc param_loc; Stmt *body;
+            uint64_t bound_params;      /* sema: the enclosing function's parameters its
+                                           loop bounds depend on (sema_literal_bounds_loop) */
+        } sdf;
         struct { Field *fields; int n; } record;
     } u;
 };

@@ -120,11 +120,6 @@ static const char *const helper_names[H_COUNT] = {
     "sdfc_surf_mul", "sdfc_surf_div", "sdfc_surf_rdiv",
 };
 
-typedef struct NeedConst {              /* which parameters of a function bound a loop */
-    const FnDecl *fn;
-    bool *need;
-} NeedConst;
-
 typedef struct GlobalConst {            /* a top-level let the code reads: a const */
     const Symbol *sym;
     const char *name;
@@ -152,8 +147,6 @@ typedef struct Gen {
     int ninsts, capinsts;
     Instance **ibuckets;                /* find_instance: insts by key hash */
     int nbuckets, nindexed;             /* insts[0..nindexed) are in the buckets */
-    NeedConst *needs;
-    int nneeds, capneeds;
     signed char *carry_memo;            /* per shape id: -1 unknown, 0, 1, 2 computing */
     int nmemo;
     bool helper[H_COUNT];
@@ -668,180 +661,6 @@ static bool fold(Fx *fx, const Expr *e, Val *out)
     return true;
 }
 
-/* ---- which parameters bound loops (GLSL ES 1.00 needs them constant) ------ */
-
-typedef struct SymList {
-    const Symbol **items;
-    int n, cap;
-} SymList;
-
-static bool symlist_has(const SymList *l, const Symbol *s)
-{
-    for (int i = 0; i < l->n; i++)
-        if (l->items[i] == s)
-            return true;
-    return false;
-}
-
-static void symlist_add(Gen *g, SymList *l, const Symbol *s)
-{
-    if (!symlist_has(l, s))
-        ARRAY_PUSH(g->tmp, l->items, l->n, l->cap, s);
-}
-
-typedef struct LetInit {                /* a local and the expression it was made from */
-    const Symbol *sym;
-    const Expr *init;
-} LetInit;
-
-typedef struct LoopScan {
-    LetInit *lets;
-    int nlets, caplets;
-    SymList need;                       /* names a loop bound depends on */
-} LoopScan;
-
-static const bool *fn_need_const(Gen *g, const FnDecl *fn);
-
-/* Adds the names e depends on (through the lets it reads) to scan->need. */
-static void scan_deps(Gen *g, LoopScan *scan, const Expr *e)
-{
-    if (!e)
-        return;
-    switch (e->kind) {
-    case E_NAME: {
-        const Symbol *s = e->u.name.sym;
-        if (!s || symlist_has(&scan->need, s))
-            return;
-        symlist_add(g, &scan->need, s);
-        for (int i = 0; i < scan->nlets; i++)
-            if (scan->lets[i].sym == s)
-                scan_deps(g, scan, scan->lets[i].init);
-        return;
-    }
-    case E_VECTOR:
-        for (int i = 0; i < e->u.vec.n; i++)
-            scan_deps(g, scan, e->u.vec.items[i]);
-        return;
-    case E_UNARY: scan_deps(g, scan, e->u.unary.a); return;
-    case E_BINARY:
-        scan_deps(g, scan, e->u.binary.a);
-        scan_deps(g, scan, e->u.binary.b);
-        return;
-    case E_TERNARY:
-        scan_deps(g, scan, e->u.ternary.cond);
-        scan_deps(g, scan, e->u.ternary.a);
-        scan_deps(g, scan, e->u.ternary.b);
-        return;
-    case E_CALL:
-        for (int i = 0; i < e->u.call.nargs; i++)
-            scan_deps(g, scan, e->u.call.args[i]);
-        return;
-    case E_MEMBER: scan_deps(g, scan, e->u.member.obj); return;
-    case E_INDEX:
-        scan_deps(g, scan, e->u.index.obj);
-        scan_deps(g, scan, e->u.index.index);
-        return;
-    default:
-        return;
-    }
-}
-
-/* Calls inside e whose callee needs a constant argument make that
- * argument's names needed too. */
-static void scan_calls(Gen *g, LoopScan *scan, const Expr *e)
-{
-    if (!e)
-        return;
-    switch (e->kind) {
-    case E_VECTOR:
-        for (int i = 0; i < e->u.vec.n; i++)
-            scan_calls(g, scan, e->u.vec.items[i]);
-        return;
-    case E_UNARY: scan_calls(g, scan, e->u.unary.a); return;
-    case E_BINARY:
-        scan_calls(g, scan, e->u.binary.a);
-        scan_calls(g, scan, e->u.binary.b);
-        return;
-    case E_TERNARY:
-        scan_calls(g, scan, e->u.ternary.cond);
-        scan_calls(g, scan, e->u.ternary.a);
-        scan_calls(g, scan, e->u.ternary.b);
-        return;
-    case E_CALL: {
-        for (int i = 0; i < e->u.call.nargs; i++)
-            scan_calls(g, scan, e->u.call.args[i]);
-        const Symbol *fn = e->u.call.fn;
-        if (fn && fn->kind == SYM_FN && fn->fn && fn->type != T_SHAPE) {
-            const bool *need = fn_need_const(g, fn->fn);
-            for (int i = 0; i < e->u.call.nargs && i < fn->fn->nparams; i++)
-                if (need[i])
-                    scan_deps(g, scan, e->u.call.args[i]);
-        }
-        return;
-    }
-    case E_MEMBER: scan_calls(g, scan, e->u.member.obj); return;
-    case E_INDEX: scan_calls(g, scan, e->u.index.obj); return;
-    default:
-        return;
-    }
-}
-
-static void scan_stmt(Gen *g, LoopScan *scan, const Stmt *s)
-{
-    if (!s)
-        return;
-    switch (s->kind) {
-    case S_BLOCK:
-        for (int i = 0; i < s->u.block.n; i++)
-            scan_stmt(g, scan, s->u.block.items[i]);
-        return;
-    case S_LET:
-    case S_VAR: {
-        LetInit li = {s->u.let.sym, s->u.let.init};
-        ARRAY_PUSH(g->tmp, scan->lets, scan->nlets, scan->caplets, li);
-        scan_calls(g, scan, s->u.let.init);
-        return;
-    }
-    case S_ASSIGN: scan_calls(g, scan, s->u.assign.value); return;
-    case S_IF:
-        scan_calls(g, scan, s->u.if_.cond);
-        scan_stmt(g, scan, s->u.if_.then);
-        scan_stmt(g, scan, s->u.if_.els);
-        return;
-    case S_FOR:
-        scan_deps(g, scan, s->u.for_.lo);
-        scan_deps(g, scan, s->u.for_.hi);
-        scan_stmt(g, scan, s->u.for_.body);
-        return;
-    case S_RETURN: scan_calls(g, scan, s->u.ret); return;
-    case S_EXPR: scan_calls(g, scan, s->u.expr); return;
-    default:
-        return;
-    }
-}
-
-static void scan_body(Gen *g, const Stmt *body, SymList *need)
-{
-    LoopScan scan;
-    memset(&scan, 0, sizeof scan);
-    scan_stmt(g, &scan, body);
-    *need = scan.need;
-}
-
-/* need[i]: parameter i of fn must be known at compile time. */
-static const bool *fn_need_const(Gen *g, const FnDecl *fn)
-{
-    for (int i = 0; i < g->nneeds; i++)
-        if (g->needs[i].fn == fn)
-            return g->needs[i].need;
-    bool *need = arena_alloc(g->tmp, sizeof(bool) * (size_t)(fn->nparams + 1));
-    NeedConst nc = {fn, need};
-    ARRAY_PUSH(g->tmp, g->needs, g->nneeds, g->capneeds, nc);   /* no recursion in the language */
-    for (int i = 0; i < fn->nparams; i++)
-        need[i] = sema_bounds_loop(fn, i);
-    return need;
-}
-
 /* ---- instances -------------------------------------------------------------- */
 
 static bool binds_equal(const Binding *a, int na, const Binding *b, int nb)
@@ -1014,20 +833,16 @@ static bool lit_is_generic(Gen *g, const Shape *sh)
         const Capture *c = &sh->captures[i];
         if (c->value->type == T_SHAPE || type_width(c->value->type) == 0)
             return false;
-        bool param = false;
+        int param = -1;
         for (int j = 0; j < fn->nparams; j++)
-            param = param || fn->params[j].sym == c->sym;
-        if (!param)
+            if (fn->params[j].sym == c->sym)
+                param = j;
+        if (param < 0 || sema_literal_bounds_loop(sh->lit, param))
             return false;
         float tmp[4];
         if (!value_const(g->scene, c->value, tmp))
             return false;
     }
-    SymList deps;
-    scan_body(g, sh->lit->u.sdf.body, &deps);
-    for (int i = 0; i < sh->ncaptures; i++)
-        if (symlist_has(&deps, sh->captures[i].sym))
-            return false;
     return true;
 }
 
@@ -1469,8 +1284,12 @@ static Instance *fn_instance(Fx *fx, const Expr *call, bool mat, const char ***a
     Gen *g = fx->g;
     const Symbol *sym = call->u.call.fn;
     const FnDecl *fn = sym->fn;
-    const bool *need = fn_need_const(g, fn);
     int n = call->u.call.nargs < fn->nparams ? call->u.call.nargs : fn->nparams;
+    /* need[i]: parameter i bounds a loop, so it takes the call's constant
+     * (GLSL ES 1.00 needs constant loop bounds; sema knows which) */
+    bool *need = arena_alloc(g->tmp, sizeof(bool) * (size_t)(n + 1));
+    for (int i = 0; i < n; i++)
+        need[i] = sema_bounds_loop(fn, i);
     Binding *binds = arena_alloc(g->tmp, sizeof *binds * (size_t)(n + 1));
     int nbinds = 0;
     const char **a = arena_alloc(g->tmp, sizeof *a * (size_t)(n + 1));

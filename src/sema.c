@@ -854,7 +854,16 @@ static Dep check_sdf(Checker *C, Frame *F, Expr *e)
     int saved_depth = C->block_depth++;
     SrcLoc ploc = e->u.sdf.param_loc.line > 0 ? e->u.sdf.param_loc : e->loc;
     declare_local(C, &f, SYM_POINT, e->u.sdf.param, ploc, T_VEC3, DEP_POINT);
+    /* the parameters this body's loop bounds depend on, kept for the
+     * literal (its own) and for the function (with the rest of its body) */
+    Dep outer = F->fn ? F->fn->bound_params : 0;
+    if (F->fn)
+        F->fn->bound_params = 0;
     check_body(C, &f, e->u.sdf.body);
+    if (F->fn) {
+        e->u.sdf.bound_params = F->fn->bound_params;
+        F->fn->bound_params |= outer;
+    }
     finish_returns(C, &f, e->u.sdf.body, "the sdf body", e->loc);
     C->nlocals = f.base;
     C->block_depth = saved_depth;
@@ -1667,6 +1676,11 @@ static void ensure_fn(Checker *C, FnInfo *fi)
 {
     if (fi->state == 0)
         check_fn(C, fi);
+}
+
+bool sema_literal_bounds_loop(const Expr *sdf, int param)
+{
+    return sdf && sdf->kind == E_SDF && param >= 0 && (sdf->u.sdf.bound_params & DEP_PARAM(param));
 }
 
 bool sema_bounds_loop(const FnDecl *fn, int param)

@@ -86,6 +86,9 @@ const char *builtin_name(Builtin b);
  * makes: the GLSL writer specialises such parameters to the call's
  * constants (GLSL ES 1.00 needs constant loop bounds). */
 bool sema_bounds_loop(const FnDecl *fn, int param);
+/* The same for the body of one sdf literal in a function (sdf an E_SDF),
+ * param a parameter of the function that made it. */
+bool sema_literal_bounds_loop(const Expr *sdf, int param);
 
 struct Symbol {
     SymKind kind;
