@@ -1,7 +1,8 @@
 /* sema.c: names, scopes, imports and types (see sema.h).
  *
  * sema_load reads the main file, parses it and, depth first, every module it
- * imports (the stdlib prelude first of all), so Program.modules is in load
+ * imports (the stdlib prelude first of all; finding and loading modules is
+ * loader.c's, reading their text source.c's), so Program.modules is in load
  * order with the prelude first and the main file last.  Then every
  * top-level name of every module is entered into the one global scope (user
  * modules in one level, stdlib modules in another, builtins in a third), and
@@ -26,6 +27,7 @@
  * evaluator's business (scene.c).
  */
 #include "sema.h"
+#include "sema_priv.h"
 
 #include "limit.h"
 #include "settings.h"
@@ -40,126 +42,6 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
-
-/* ---- dependency masks -------------------------------------------------- */
-
-typedef uint64_t Dep;
-#define DEP_POINT ((Dep)1)
-#define DEP_VAR ((Dep)2)
-#define DEP_PARAM(i) ((i) < 62 ? (Dep)4 << (i) : 0)
-#define DEP_PARAMS (~(Dep)3)
-
-/* ---- symbols and scopes ------------------------------------------------ */
-
-enum { LV_USER, LV_STD, LV_COUNT };
-
-typedef struct Sym Sym;
-typedef struct FnInfo FnInfo;
-
-/* What a function body or a top-level let uses, for the order check. */
-typedef struct Uses {
-    Sym **globals;
-    int nglobals, capglobals;
-    FnInfo **calls;
-    int ncalls, capcalls;
-} Uses;
-
-struct FnInfo {
-    Sym *sym;
-    FnDecl *decl;
-    int state;                  /* 0 unchecked, 1 being checked, 2 done */
-    Dep shape_params;           /* params that flow into a shape */
-    Dep const_params;           /* params that flow into a require() condition */
-    Dep loop_params;            /* params that flow into a loop bound or an index */
-    Dep bound_params;           /* those that flow into a loop bound (the GLSL writer
-                                   specialises them: sema_bounds_loop) */
-    Uses uses;
-    int visit;
-};
-
-/* Every Symbol sema makes is the first member of a Sym. */
-struct Sym {
-    Symbol s;
-    Dep dep;                    /* locals: what the value depends on */
-    int level;                  /* LV_USER or LV_STD for globals */
-    int order;                  /* globals: definition order */
-    int state;                  /* global let: 0 unchecked, 1 being checked, 2 done */
-    FnInfo *info;               /* SYM_FN */
-    Uses *uses;                 /* global let */
-    Module *module;
-    Sym *lnext;                 /* next overload in the same level */
-    bool shared;                /* part of a Prelude that loads share: never written
-                                   after the prelude is built (see struct Prelude) */
-};
-
-typedef struct Binding {
-    const char *name;
-    Sym *value[LV_COUNT];       /* a top-level let */
-    Sym *fns[LV_COUNT];         /* functions, chained by lnext */
-    Sym *builtin;
-} Binding;
-
-typedef struct Local {
-    const char *name;
-    Sym *sym;
-    int block;                  /* block depth, for redefinition in one block */
-} Local;
-
-typedef struct Loading {
-    const char *key, *display;
-} Loading;
-
-typedef struct Loaded {
-    const char *key;
-    Module *module;
-} Loaded;
-
-struct Scope {
-    Arena *arena;
-    DiagCtx *diag;
-    Program *prog;
-    Binding **table;            /* open addressing, power of two */
-    int cap, count;
-    Sym *builtins[B_COUNT];
-    Local *locals;
-    int nlocals, caplocals;
-    int block_depth;
-    int order;
-    int visit;
-    Loading *stack;
-    int nstack, capstack;
-    Loaded *loaded;
-    int nloaded, caploaded;
-    Module *repl;
-    bool repl_mode;
-    bool parse_failed;
-    const char *sandbox;        /* --sandbox: the scene's folder, resolved; NULL: imports trusted */
-    Item *scene_item, *camera_item, *render_item;
-    int capglobals, capmodules;
-};
-
-typedef struct Scope Checker;
-
-/* One function body or sdf body being checked. */
-typedef struct Frame {
-    struct Frame *up;           /* the frame an sdf literal stands in */
-    FnInfo *fn;                 /* the function being checked (also in its sdf bodies) */
-    Module *module;
-    bool is_sdf;
-    const char *point;          /* sdf: the name of its point */
-    int base;                   /* first local of this frame */
-    int slots;
-    Type ret;                   /* declared return type; T_VOID: infer */
-    Expr **rets;
-    int nrets, caprets;
-    Dep captures;               /* sdf: what the captured names depend on */
-    int loops;
-    Dep control;                /* what the enclosing if conditions depend on */
-    int let_order;              /* top-level let being checked; INT_MAX elsewhere */
-    Uses *uses;
-    const char **unknown;       /* root frame: unknown names reported (once each) */
-    int nunknown, capunknown;
-} Frame;
 
 /* ---- small helpers ----------------------------------------------------- */
 
@@ -2001,197 +1883,6 @@ static void check_let_order(Checker *C, int from)
     }
 }
 
-/* ---- loading modules --------------------------------------------------- */
-
-static const StdlibFile *test_stdlib;
-static int test_nstdlib = -1;
-
-void sema_use_stdlib(const StdlibFile *files, int n)
-{
-    test_stdlib = files;
-    test_nstdlib = files ? n : -1;
-}
-
-static const StdlibFile *std_find(const char *name)
-{
-    const StdlibFile *files = test_nstdlib >= 0 ? test_stdlib : stdlib_files;
-    int n = test_nstdlib >= 0 ? test_nstdlib : stdlib_nfiles;
-    for (int i = 0; i < n; i++)
-        if (strcmp(files[i].name, name) == 0)
-            return &files[i];
-    return NULL;
-}
-
-/* The stdlib module nearest to a misspelt name, or NULL. */
-static const char *nearest_module(const char *name)
-{
-    const StdlibFile *files = test_nstdlib >= 0 ? test_stdlib : stdlib_files;
-    int n = test_nstdlib >= 0 ? test_nstdlib : stdlib_nfiles;
-    const char *cands[64];
-    int k = 0;
-    for (int i = 0; i < n && k < 64; i++)
-        cands[k++] = files[i].name;
-    return diag_nearest(name, cands, k);
-}
-
-static bool ends_with(const char *s, const char *suffix)
-{
-    size_t n = strlen(s), k = strlen(suffix);
-    return n >= k && strcmp(s + n - k, suffix) == 0;
-}
-
-/* The folder of a module path as shown ("." when it has none). */
-static const char *folder_of(Arena *a, const char *path)
-{
-    if (!path || path[0] == '<' || !strchr(path, '/'))
-        return ".";
-    const char *slash = strrchr(path, '/');
-    if (slash == path)
-        return "/";
-    return arena_strndup(a, path, (size_t)(slash - path));
-}
-
-static Module *find_loaded(Checker *C, const char *key)
-{
-    for (int i = 0; i < C->nloaded; i++)
-        if (strcmp(C->loaded[i].key, key) == 0)
-            return C->loaded[i].module;
-    return NULL;
-}
-
-static Module *load_text(Checker *C, const char *display, const char *key, const char *text,
-                         bool is_std);
-
-/* An import reads only a regular file (a FIFO would block, a device
- * never end) and, under --sandbox, only one inside the scene's folder
- * once every symlink is resolved.  A refused file is never read, so no
- * line of it can be quoted. */
-static bool import_allowed(Checker *C, SrcLoc loc, const char *name, const char *real)
-{
-    struct stat st;
-    if (stat(real, &st) != 0 || !S_ISREG(st.st_mode)) {
-        diag_error(C->diag, loc, "cannot import '%s': not a regular file", name);
-        return false;
-    }
-    if (!C->sandbox)
-        return true;
-    size_t n = strlen(C->sandbox);
-    bool inside = strncmp(real, C->sandbox, n) == 0 &&
-                  (real[n] == '/' || (n > 0 && C->sandbox[n - 1] == '/'));
-    if (!inside) {
-        diag_error(C->diag, loc,
-                   "cannot import '%s': --sandbox allows only the stdlib and files in %s", name,
-                   C->sandbox);
-        return false;
-    }
-    return true;
-}
-
-static Module *resolve_import(Checker *C, Module *m, Item *it)
-{
-    const char *s = it->u.import.path ? it->u.import.path : "";
-    SrcLoc loc = it->u.import.path_loc.line > 0 ? it->u.import.path_loc : it->loc;
-    bool plain = !strchr(s, '/') && !ends_with(s, ".sdf");
-    const char *display, *key, *text = NULL;
-    bool is_std = false;
-    const StdlibFile *sf = plain ? std_find(s) : NULL;
-    if (sf) {
-        display = key = arena_printf(C->arena, "<stdlib>/%s.sdf", s);
-        text = sf->text;
-        is_std = true;
-    } else {
-        const char *file = ends_with(s, ".sdf") ? s : arena_printf(C->arena, "%s.sdf", s);
-        const char *dir = m == C->repl && C->prog->main ? folder_of(C->arena, C->prog->main->path)
-                                                         : folder_of(C->arena, m->path);
-        display = file[0] == '/' ? file : arena_printf(C->arena, "%s/%s", dir, file);
-        char *real = m->is_stdlib ? NULL : realpath(display, NULL);
-        if (!real) {
-            const char *near = plain ? nearest_module(s) : NULL;
-            if (near)
-                diag_error(C->diag, loc,
-                           "cannot find module '%s' (looked in the stdlib and %s); did you mean '%s'?",
-                           s, display, near);
-            else if (plain)
-                diag_error(C->diag, loc, "cannot find module '%s' (looked in the stdlib and %s)", s,
-                           display);
-            else
-                diag_error(C->diag, loc, "cannot find module '%s' (looked in %s)", s, display);
-            return NULL;
-        }
-        key = arena_strdup(C->arena, real);
-        free(real);
-        if (!import_allowed(C, loc, s, key))
-            return NULL;
-    }
-    for (int i = 0; i < C->nstack; i++)
-        if (strcmp(C->stack[i].key, key) == 0) {
-            size_t len = 0;
-            for (int j = i; j < C->nstack; j++)
-                len += strlen(C->stack[j].display) + 4;
-            len += strlen(C->stack[i].display) + 1;
-            char *chain = arena_alloc(C->arena, len);
-            for (int j = i; j < C->nstack; j++) {
-                strcat(chain, C->stack[j].display);
-                strcat(chain, " -> ");
-            }
-            strcat(chain, C->stack[i].display);
-            diag_error(C->diag, loc, "import cycle: %s", chain);
-            return NULL;
-        }
-    Module *done = find_loaded(C, key);
-    if (done)
-        return done;
-    if (!text) {
-        long nul_at;
-        text = source_read_file(C->arena, display, &nul_at);
-        if (!text) {
-            diag_error(C->diag, loc, "cannot read '%s': %s", display, source_read_error(C->arena, errno));
-            return NULL;
-        }
-        source_check_nul(C->diag, display, text, nul_at);
-    }
-    return load_text(C, display, key, text, is_std);
-}
-
-/* Parses one module, then (depth first) what it imports; appends it to
- * Program.modules after them. */
-static Module *load_text(Checker *C, const char *display, const char *key, const char *text,
-                         bool is_std)
-{
-    Program *P = C->prog;
-    diag_add_source(C->diag, display, text);
-    int before = diag_error_count(C->diag);
-    Module *m = parse_module(C->arena, C->diag, display, text);
-    if (diag_error_count(C->diag) > before)
-        C->parse_failed = true;
-    m->path = display;
-    m->text = text;
-    m->is_stdlib = is_std;
-    Loaded l = {key, m};
-    ARRAY_PUSH(C->arena, C->loaded, C->nloaded, C->caploaded, l);
-    Loading s = {key, display};
-    ARRAY_PUSH(C->arena, C->stack, C->nstack, C->capstack, s);
-    for (int i = 0; i < m->nitems; i++) {
-        Item *it = m->items[i];
-        if (it->kind == I_FN)
-            it->u.fn->module = m;
-        if (it->kind == I_IMPORT)
-            it->u.import.module = resolve_import(C, m, it);
-    }
-    C->nstack--;
-    ARRAY_PUSH(C->arena, P->modules, P->nmodules, C->capmodules, m);
-    return m;
-}
-
-static void load_prelude(Checker *C)
-{
-    const StdlibFile *sf = std_find(STDLIB_PRELUDE);
-    if (!sf)
-        return;
-    const char *path = "<stdlib>/" STDLIB_PRELUDE ".sdf";
-    load_text(C, path, path, sf->text, true);
-}
-
 /* Enters the names of modules[from..] and checks their items. */
 static void check_modules(Checker *C, int from)
 {
@@ -2282,7 +1973,7 @@ struct Prelude {
 static Checker *build_prelude(Arena *arena, DiagCtx *diag)
 {
     Checker *C = new_checker(arena, diag);
-    load_prelude(C);
+    sema_load_prelude(C);
     check_modules(C, 0);
     for (int i = 0; i < C->prog->nglobals; i++)
         ((Sym *)C->prog->globals[i])->shared = true;
@@ -2392,7 +2083,7 @@ Program *sema_load_with(const Prelude *pre, Arena *arena, DiagCtx *diag, const c
     Checker *C = start_checker(pre, arena, diag);
     Program *P = C->prog;
     if (limits()->sandbox) {
-        const char *dir = is_stdin ? "." : folder_of(arena, display);
+        const char *dir = is_stdin ? "." : sema_folder_of(arena, display);
         char *real = realpath(dir, NULL);
         C->sandbox = real ? arena_strdup(arena, real) : arena_strdup(arena, "/nonexistent/");
         free(real);
@@ -2408,7 +2099,7 @@ Program *sema_load_with(const Prelude *pre, Arena *arena, DiagCtx *diag, const c
     }
     /* the main module goes last: it is loaded after the prelude, and its
      * imports are appended before it */
-    P->main = load_text(C, display, key, text, false);
+    P->main = sema_load_text(C, display, key, text, false);
     check_modules(C, first);
     if (scene_required && !C->parse_failed && !C->scene_item) {
         SrcLoc top = {display, 1, 1};
@@ -2524,7 +2215,7 @@ bool sema_add_item(Program *prog, DiagCtx *diag, Item *item)
     case I_IMPORT: {
         int from = prog->nmodules;
         C->parse_failed = false;
-        item->u.import.module = resolve_import(C, m, item);
+        item->u.import.module = sema_resolve_import(C, m, item);
         check_modules(C, from);
         break;
     }
