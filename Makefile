@@ -6,6 +6,7 @@
 #   make test      deps + build + the whole test suite, then again under ASan + UBSan
 #   make test-fast the suite once, quickly (no deps, no sanitizers)
 #   make test-asan the suite on the ASan + UBSan build (build-asan/)
+#   make demo      the paste-box page (docs/demo): its modules, a local server, the URL
 #   make bench     timings (figures printed, never asserted)
 #   make accuracy  docs/accuracy.md: every knob's cost and errors, measured
 #   make fuzz      the libFuzzer targets, built with clang under ASan + UBSan, in
@@ -54,7 +55,7 @@ FUZZ_OBJ    := $(LIB_OBJ:$(BUILD)/obj/%=$(BUILD)/fuzz/obj/%)
 FUZZ_SRC    := $(wildcard tests/fuzz/fuzz_*.c)
 FUZZ_BIN    := $(FUZZ_SRC:tests/fuzz/%.c=$(BUILD)/fuzz/%)
 
-.PHONY: all deps run test test-fast test-asan bench accuracy install clean unit fuzz
+.PHONY: all deps run test test-fast test-asan bench accuracy install clean unit fuzz demo
 all: $(BUILD)/sdfc $(BUILD)/sdfc-image.so
 
 $(BUILD)/sdfc: $(OBJ)
@@ -138,6 +139,16 @@ test-asan:
 	    CFLAGS="-O1 -g -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer" \
 	    LDFLAGS="-fsanitize=address,undefined" all unit
 	@SDFC_SANITIZE=1 ASAN_OPTIONS=detect_leaks=1 bash tests/run.sh build-asan
+
+# The page loads three.js from docs/demo/node_modules and needs a server
+# (browsers load no modules from file://).  DEMO_PORT picks the port.
+DEMO_PORT ?= 8000
+demo: all
+	@if [ ! -d docs/demo/node_modules/three ]; then \
+	    echo "npm ci in docs/demo"; (cd docs/demo && npm ci --no-audit --no-fund) || exit 1; fi
+	@echo "the paste-box page: http://127.0.0.1:$(DEMO_PORT)/  (Ctrl-C stops the server)"
+	@echo "paste the output of: $(BUILD)/sdfc --emit-glsl examples/sphere.sdf"
+	@python3 -m http.server $(DEMO_PORT) --bind 127.0.0.1 --directory docs/demo
 
 bench: all
 	@bash tests/bench.sh $(BUILD)

@@ -161,6 +161,24 @@ async function main() {
       : fs.readdirSync(path.join(ROOT, 'examples')).filter((f) => f.endsWith('.sdf')).sort()
         .map((f) => path.join('examples', f));
     if (process.env.SDFC_FAST === '1') scenes = scenes.slice(0, 3);
+    // Without its modules (a copy of the page with no node_modules), the
+    // page says what to run instead of staying blank.
+    {
+      const bare = path.join(tmp, 'bare');
+      fs.mkdirSync(bare);
+      for (const f of ['index.html', 'demo.js']) fs.copyFileSync(path.join(DEMO, f), path.join(bare, f));
+      const plain = await serve({ '/': bare });
+      const page = await context.newPage();
+      await page.goto(plain.url);
+      await page.waitForFunction(() => document.getElementById('log').textContent !== '', null,
+        { timeout: 10000 }).catch(() => {});
+      const log = await page.evaluate(() => document.getElementById('log').textContent);
+      check(log.includes('could not load its modules') && log.includes('make demo'),
+        'without node_modules the page says to run make demo', log.split('\n')[0]);
+      await page.screenshot({ path: path.join(OUT, 'page.no-modules.png') });
+      await page.close();
+      await plain.close();
+    }
     for (const mode of ['webgl2', 'webgl1']) {
       const { page, errors } = await openPage(context, server.url, mode);
       // (a canvas hands out only the kind of context it already has)
