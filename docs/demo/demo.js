@@ -427,19 +427,29 @@ function threeBackend() {
       renderer.setSize(w, h);
     },
     build(snippet) {
-      if (quad.material) quad.material.dispose();
+      // The new material is compiled before the old one goes: a paste that
+      // does not compile leaves the last good picture (docs/demo.md).
+      const old = quad.material;
       for (const [k, v] of Object.entries(uniformValues())) uniforms[k] = { value: toThree(v) };
-      quad.material = new THREE.ShaderMaterial({
+      const material = new THREE.ShaderMaterial({
         vertexShader: VERTEX_THREE,
         fragmentShader: fragmentSource(snippet),
         uniforms,
         depthTest: false,
         depthWrite: false,
       });
+      quad.material = material;
       failure = null;
       renderer.compile(scene, camera);
-      this.draw();
-      return failure ? { ok: false, log: failure } : { ok: true, log: '' };
+      this.draw();                    // Three.js reads the compile log on first use
+      if (failure) {
+        quad.material = old;
+        material.dispose();
+        this.draw();
+        return { ok: false, log: failure };
+      }
+      if (old) old.dispose();
+      return { ok: true, log: '' };
     },
     draw() {
       if (!quad.material) return;

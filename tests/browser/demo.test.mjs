@@ -252,11 +252,19 @@ async function main() {
       check(Math.abs(cam.from[0]) > 0.5 && Math.abs(r0 - Math.hypot(1, 5)) < 1e-3 && after !== before,
         `${mode}: dragging orbits the camera about its target`, `from ${cam.from.map((c) => c.toFixed(3))}`);
 
-      // A paste that does not compile: its log is in the page.
+      // A paste that does not compile: its log is in the page, at the
+      // snippet's own line, and the last good picture stays.
+      await page.evaluate(() => window.sdfcDemo.setCamera([0, 1, 5], [0, 0, 0], 45));
+      const lastGood = await page.evaluate(() => window.sdfcDemo.canvas().toDataURL('image/png'));
       const bad = 'float sdf(vec3 p) {\n    return length(p) - undefined_radius;\n}\n';
       const r = await paste(page, bad);
       check(r.status.startsWith('compile error') && r.log.includes('undefined_radius'),
         `${mode}: a bad paste shows its compile log`, r.log.split('\n')[0]);
+      check(/\b0?:2\b|:2:|line 2\b/.test(r.log.split('\n').find((l) => l.includes('undefined_radius')) || ''),
+        `${mode}: the error is at the snippet's line 2`, r.log.split('\n')[0]);
+      await page.evaluate(() => window.sdfcDemo.setCamera([0, 1, 5], [0, 0, 0], 45));
+      const kept = await page.evaluate(() => window.sdfcDemo.canvas().toDataURL('image/png'));
+      check(kept === lastGood, `${mode}: a bad paste keeps the last good picture`);
       await page.screenshot({ path: path.join(OUT, `page.${mode}.bad-paste.png`) });
       const good = await paste(page, 'float sdf(vec3 p) { return length(p) - 1.0; }\n');
       check(good.log === '' && good.status.startsWith('compiled'), `${mode}: a good paste clears the log`);
