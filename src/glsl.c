@@ -1858,6 +1858,8 @@ char *glsl_emit(const Scene *s, const GlslOptions *opt, DiagCtx *diag, Arena *ar
     }
     StrBuf out = {0};
     write_header(&out, opt ? opt->scene_name : NULL);
+    if (strcmp(entry, "sdf") != 0)      /* so a page knows what to call (docs/demo.md) */
+        strbuf_printf(&out, "// entry: %s\n", entry);
     /* Hints a paste-box page may use (docs/demo reads them): the bound L
      * the marcher must step by, and a box that holds the whole surface
      * (padded a little), where rays may start. */

@@ -325,9 +325,13 @@ void main() {
 function fragmentSource(snippet) {
   const code = snippet.replace(/\/\*[\s\S]*?\*\//g, '').replace(/\/\/.*$/gm, '');
   const hasColor = /\bvec3\s+sdfColor\s*\(/.test(code);
+  // `// entry: NAME` (sdfc --glsl-entry NAME): the distance function the
+  // marcher calls is NAME, not sdf
+  const entry = snippet.match(/^\s*\/\/\s*entry:\s*([A-Za-z_][A-Za-z0-9_]*)\s*$/m);
+  const rename = entry && entry[1] !== 'sdf' ? `#define sdf ${entry[1]}\n` : '';
   // #line 1: the compile log's line numbers are the snippet's own.
   return PAGE_HEAD + (hasColor ? '#define PAGE_HAS_COLOR 1\n' : '') +
-    '#line 1\n' + snippet + '\n' + PAGE_MARCHER;
+    '#line 1\n' + snippet + '\n' + rename + PAGE_MARCHER;
 }
 
 const VERTEX_THREE = `

@@ -252,6 +252,19 @@ async function main() {
       check(Math.abs(cam.from[0]) > 0.5 && Math.abs(r0 - Math.hypot(1, 5)) < 1e-3 && after !== before,
         `${mode}: dragging orbits the camera about its target`, `from ${cam.from.map((c) => c.toFixed(3))}`);
 
+      // Every entry name the docs show works on the page: the snippet says
+      // `// entry: NAME` and the page calls it.
+      const docsEntries = [...fs.readFileSync(path.join(ROOT, 'docs/cli.md'), 'utf8')
+        .matchAll(/--glsl-entry ([A-Za-z_][A-Za-z0-9_]*)/g)].map((m) => m[1])
+        .filter((n) => n !== 'NAME');                    // the placeholder of the prose
+      for (const name of new Set(docsEntries)) {
+        const snip = run(['--emit-glsl', '--glsl-entry', name, path.join(ROOT, 'examples/torus.sdf')]);
+        const re = await paste(page, snip);
+        check(re.log === '' && re.status.startsWith('compiled'),
+          `${mode}: --glsl-entry ${name} (docs/cli.md) compiles on the page`, re.log.split('\n')[0]);
+      }
+      check(docsEntries.length > 0, 'docs/cli.md shows an entry name');
+
       // A paste that does not compile: its log is in the page, at the
       // snippet's own line, and the last good picture stays.
       await page.evaluate(() => window.sdfcDemo.setCamera([0, 1, 5], [0, 0, 0], 45));
