@@ -780,7 +780,11 @@ void crosscheck_compare(const float *xyz, const float *gl, const float *cpu, int
         if (sc > r->max_scaled) {
             r->max_scaled = sc;
             memcpy(r->worst, xyz + 3 * (size_t)i, sizeof r->worst);
+            r->worst_gl = gl[i];
+            r->worst_cpu = cpu[i];
         }
+        if (!(sc <= r->tolerance))
+            r->nfailed++;
     }
     if (n > 0) {
         qsort(abs_diff, (size_t)n, sizeof *abs_diff, compare_double);

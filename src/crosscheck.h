@@ -39,6 +39,8 @@ typedef struct CrossCheckReport {
     double max_scaled;          /* max |d_gl - d_cpu| / max(1, |d_cpu|) */
     double tolerance;           /* on the scaled difference */
     float worst[3];             /* where max_scaled was found */
+    float worst_gl, worst_cpu;  /* the two distances there */
+    int nfailed;                /* points past the tolerance */
     bool pass;
 } CrossCheckReport;
 

@@ -920,7 +920,6 @@ static int cmd_crosscheck(const Options *o, Loaded *l)
 {
     CrossCheckReport r = {0};
     char err[2048];
-    (void)o;
     scene_compute_bounds(l->scene);
     if (!crosscheck_scene(l->scene, 4096, 1e-4, &r, err, sizeof err)) {
         fprintf(stderr, "sdfc: cross-check failed to run: %s\n", err);
@@ -928,8 +927,20 @@ static int cmd_crosscheck(const Options *o, Loaded *l)
     }
     printf("points: %d\nmax_abs: %.3g\np99_abs: %.3g\nmax_rel: %.3g\ntolerance: %g\n%s\n", r.npoints,
            r.max_abs, r.p99_abs, r.max_scaled, r.tolerance, r.pass ? "PASS" : "FAIL");
-    if (!r.pass)
+    if (!r.pass) {
+        /* where, and how to look again: the point, both answers, the shape
+         * giving the distance there, and the command for the CPU side */
         printf("worst point: %.9g,%.9g,%.9g\n", r.worst[0], r.worst[1], r.worst[2]);
+        printf("there: glsl %.9g, cpu %.9g\n", r.worst_gl, r.worst_cpu);
+        printf("points past the tolerance: %d of %d\n", r.nfailed, r.npoints);
+        Probe *pr = probe_new(l->scene);
+        const Shape *leaf = probe_leaf_at(pr, r.worst);
+        if (leaf)
+            printf("shape there: %s\n", probe_node_label(leaf));
+        probe_free(pr);
+        printf("look again: sdfc --at %.9g,%.9g,%.9g %s\n", r.worst[0], r.worst[1], r.worst[2],
+               o->scene ? o->scene : "");
+    }
     return r.pass ? 0 : EXIT_SCENE;
 }
 

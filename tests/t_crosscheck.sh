@@ -81,5 +81,23 @@ for s in "${scenes[@]}"; do
     fi
 done
 
+# A failing cross-check says where: sin of 1e30-sized arguments, which
+# libm reduces exactly and llvmpipe does not, so the two disagree.
+printf 'scene sdf(p) { return length(p) - 1.0 + 0.5 * sin(1.0e30 * p.x * p.y + 3.0e29 * p.z); }.lipschitz(70000);\n' \
+    > "$tmp/disagree.sdf"
+"$SDFC" --cross-check "$tmp/disagree.sdf" > "$tmp/disagree.out" 2>&1
+st=$?
+if [ $st -eq 1 ] && grep -q '^FAIL$' "$tmp/disagree.out" &&
+    grep -Eq '^worst point: [-0-9.e]+,[-0-9.e]+,[-0-9.e]+$' "$tmp/disagree.out" &&
+    grep -Eq '^there: glsl [-0-9.e]+, cpu [-0-9.e]+$' "$tmp/disagree.out" &&
+    grep -Eq '^points past the tolerance: [0-9]+ of [0-9]+$' "$tmp/disagree.out" &&
+    grep -q '^shape there: sdf (line 1)$' "$tmp/disagree.out" &&
+    grep -Eq "^look again: sdfc --at [-0-9.e,]+ $tmp/disagree.sdf\$" "$tmp/disagree.out"; then
+    ok "a failing cross-check says where, both answers, the shape and the command"
+else
+    bad "a failing cross-check (exit $st):"
+    sed 's/^/     | /' "$tmp/disagree.out" | head -n 20
+fi
+
 echo "numeric max_rel over ${#scenes[@]} scenes: $worst_rel ($worst_scene)"
 summary

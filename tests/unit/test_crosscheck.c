@@ -163,6 +163,8 @@ static void test_compare(void **state)
     crosscheck_compare(xyz, gl, cpu, 4, 1e-4, &r);
     assert_false(r.pass);
     assert_true(r.worst[0] == 2.0f);
+    assert_true(r.worst_gl == -2.001f && r.worst_cpu == -2.0f);   /* both answers there */
+    assert_int_equal(r.nfailed, 1);
     gl[3] = 0.0f;                                         /* NaN against a number */
     crosscheck_compare(xyz, gl, cpu, 4, 1e-4, &r);
     assert_false(r.pass);
