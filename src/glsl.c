@@ -1900,6 +1900,10 @@ char *glsl_emit(const Scene *s, const GlslOptions *opt, DiagCtx *diag, Arena *ar
                 strbuf_printf(&full, "sdfc_Surface sdfc_surface(vec3 p) {\n    return %s;\n}\n", surf);
             GlslSceneFns fns = {entry, surf ? "sdfc_surface" : NULL};
             const RenderSettings *rs = opt && opt->rs ? opt->rs : &s->render;
+            if (rs->normals == NORMALS_DUAL)
+                diag_warning(diag, (SrcLoc){0},
+                             "--normals dual has no GLSL form: the shader takes central "
+                             "differences (docs/glsl.md)");
             glsl_write_shader(&full, s, rs, target, &fns);
             strbuf_free(&out);
             out = full;

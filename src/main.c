@@ -841,14 +841,13 @@ static int write_text(const char *path, const char *text)
 
 static int cmd_glsl(const Options *o, Loaded *l)
 {
-    scene_compute_bounds(l->scene);     /* the snippet's `// bounds:` hint */
     RenderSettings rs = settings_with_overrides(l->scene, o);
     GlslOptions go = {o->glsl_target, o->glsl_entry, o->scene ? o->scene : "<default>", &rs};
+    diag_clear(l->diag);                /* the build's warnings are printed already */
     char *text = glsl_emit(l->scene, &go, l->diag, l->arena);
-    if (!text) {
-        diag_print(l->diag, stderr);
+    diag_print(l->diag, stderr);
+    if (!text)
         return EXIT_SCENE;
-    }
     return write_text(o->out, text);
 }
 

@@ -112,6 +112,17 @@ for s in tests/glsl_errors/*.sdf; do
     if [ -e "$tmp/err.glsl" ]; then bad "$name: -o left a file"; else ok "$name: -o leaves no file"; fi
 done
 
+# --normals dual has no GLSL form: the full shader says it falls back,
+# once, and a plain one says nothing.
+"$SDFC" --emit-glsl=full --normals dual examples/sphere.sdf 2>"$tmp/dual.err" >"$tmp/dual.glsl"
+"$SDFC" --emit-glsl=full examples/sphere.sdf 2>"$tmp/central.err" >/dev/null
+if [ "$(grep -c 'warning: --normals dual has no GLSL form' "$tmp/dual.err")" -eq 1 ] && [ ! -s "$tmp/central.err" ] &&
+    grep -q 'void main' "$tmp/dual.glsl"; then
+    ok "--normals dual: the full shader warns that it takes central differences"
+else
+    bad "--normals dual: no warning, or one too many: $(cat "$tmp/dual.err" "$tmp/central.err")"
+fi
+
 # The contract checks, the wrapped files and one glslangValidator run per
 # target and 40 files; one line per result: "ok X" or "FAIL X: why".
 python3 tests/glsl_validate.py "$tmp/out" >"$tmp/results" 2>&1 || echo "FAIL tests/glsl_validate.py" >>"$tmp/results"
