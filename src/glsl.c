@@ -1865,6 +1865,13 @@ char *glsl_emit(const Scene *s, const GlslOptions *opt, DiagCtx *diag, Arena *ar
      * (padded a little), where rays may start. */
     if (s->lipschitz > 1)
         strbuf_printf(&out, "// lipschitz: %.9g\n", s->lipschitz);
+    /* the scene's view, so that a page shows a paste as sdfc renders it */
+    const Camera *cam = &s->camera;
+    strbuf_printf(&out, "// camera: from [%.6g, %.6g, %.6g] at [%.6g, %.6g, %.6g] fov %.6g\n",
+                  cam->from[0], cam->from[1], cam->from[2], cam->at[0], cam->at[1], cam->at[2],
+                  cam->fov);
+    const float *bg = s->render.background;
+    strbuf_printf(&out, "// background: [%.6g, %.6g, %.6g]\n", bg[0], bg[1], bg[2]);
     float blo[3], bhi[3];
     if (scene_bounds(s, blo, bhi)) {
         float d2 = 0;

@@ -544,11 +544,26 @@ syncEye();
 let lastLog = '';
 
 // Hints a snippet may carry in its comments (sdfc writes them when it
-// knows): `// lipschitz: L` (the marcher steps by d / L) and
-// `// bounds: [x, y, z] .. [x, y, z]` (rays start where they enter the box).
-// URL parameters and setView() win over them.
+// knows): `// lipschitz: L` (the marcher steps by d / L),
+// `// bounds: [x, y, z] .. [x, y, z]` (rays start where they enter the box),
+// `// camera: from [x, y, z] at [x, y, z] fov F` and `// background: [r, g, b]`
+// (the scene's own view).  URL parameters and setView()/setCamera() win
+// over them; a camera hint is applied when it changes, so orbiting survives
+// pressing Render again.
+function vec3Of(text) {
+  const v = text.split(',').map(Number);
+  return v.length === 3 && v.every(Number.isFinite) ? v : null;
+}
+
 function snippetHints(text) {
   const hints = {};
+  const cam = text.match(/^\s*\/\/\s*camera:\s*from\s*\[([^\]]*)\]\s*at\s*\[([^\]]*)\]\s*fov\s*([-+0-9.eE]+)/m);
+  if (cam) {
+    const from = vec3Of(cam[1]), at = vec3Of(cam[2]), fov = Number(cam[3]);
+    if (from && at && fov > 0 && fov < 180) hints.camera = { from, at, fov, key: cam[0] };
+  }
+  const bg = text.match(/^\s*\/\/\s*background:\s*\[([^\]]*)\]/m);
+  if (bg && vec3Of(bg[1])) hints.background = vec3Of(bg[1]);
   const lip = text.match(/^\s*\/\/\s*lipschitz:\s*([-+0-9.eE]+)/m);
   if (lip && Number(lip[1]) >= 1) hints.lipschitz = Number(lip[1]);
   const b = text.match(/^\s*\/\/\s*bounds:\s*\[([^\]]*)\]\s*\.\.\s*\[([^\]]*)\]/m);
@@ -559,12 +574,22 @@ function snippetHints(text) {
   return hints;
 }
 
-const pinned = { lipschitz: params.has('lipschitz'), box: params.has('box') };
+const pinned = { lipschitz: params.has('lipschitz'), box: params.has('box'),
+  camera: params.has('from') || params.has('at') || params.has('fov'), background: params.has('bg') };
+let appliedCamera = null;
 
 function render() {
   const hints = snippetHints(codeBox.value);
   if (!pinned.lipschitz) view.lipschitz = hints.lipschitz || 1;
   if (!pinned.box) view.box = hints.box || null;
+  if (!pinned.background && hints.background) view.background = hints.background;
+  if (!pinned.camera && hints.camera && hints.camera.key !== appliedCamera) {
+    appliedCamera = hints.camera.key;
+    view.from = hints.camera.from;
+    view.at = hints.camera.at;
+    view.fov = hints.camera.fov;
+    syncEye();
+  }
   const result = backend.build(codeBox.value);
   lastLog = result.log;
   logBox.textContent = result.ok ? '' : result.log;
@@ -583,6 +608,7 @@ window.sdfcDemo = {
   setCode(text) { codeBox.value = text; },
   render,
   setCamera(from, at, fov) {
+    pinned.camera = true;
     view.from = from.slice();
     view.at = at.slice();
     if (fov !== undefined) view.fov = fov;
@@ -590,7 +616,10 @@ window.sdfcDemo = {
     backend.draw();
   },
   setView(opts) {
-    if (opts.background) view.background = opts.background.slice();
+    if (opts.background) {
+      view.background = opts.background.slice();
+      pinned.background = true;
+    }
     if (opts.light) view.light = opts.light.slice();
     if (opts.lightColor) view.lightColor = opts.lightColor.slice();
     if (opts.ambient) view.ambient = opts.ambient.slice();

@@ -188,6 +188,20 @@ async function main() {
       });
       check(await page.evaluate(() => window.sdfcDemo.mode) === mode && kind === mode,
         `${mode}: the page runs on a ${mode} context`, kind);
+      // A paste brings the scene's own view: its camera and background
+      // hints are applied (nothing pinned them yet on this fresh page).
+      {
+        const snip = run(['--emit-glsl', path.join(ROOT, 'examples/menger.sdf')]);
+        const hint = snip.match(/^\/\/ camera: from \[([^\]]*)\] at \[([^\]]*)\] fov (\S+)$/m);
+        const r = await paste(page, snip);
+        const cam = await page.evaluate(() => window.sdfcDemo.camera());
+        const want = hint ? { from: hint[1].split(',').map(Number), at: hint[2].split(',').map(Number),
+          fov: Number(hint[3]) } : null;
+        const near = (a, b) => a.every((c, i) => Math.abs(c - b[i]) < 1e-4);
+        check(r.status.startsWith('compiled') && want && near(cam.from, want.from) && near(cam.at, want.at) &&
+          Math.abs(cam.fov - want.fov) < 1e-4,
+          `${mode}: a pasted snippet is seen from its scene's camera`, JSON.stringify(cam));
+      }
       for (const scene of scenes) {
         const name = path.basename(scene, '.sdf');
         const file = path.resolve(ROOT, scene);
