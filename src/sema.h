@@ -99,11 +99,11 @@ Program *sema_prelude(Arena *arena, DiagCtx *diag);
 
 /* The stdlib prelude (stdlib/core.sdf), parsed and checked once for many
  * loads.  Every load starts from a checked prelude: sema_load and its
- * siblings above build one in the program's arena each time (about 1 ms,
- * half of a small scene's load); sema_load_with given one copies its global
- * scope instead, sharing its AST and symbols, which no load changes.  For
- * whoever loads again and again: the REPL (its :load and :reload), the
- * fuzz targets (tests/fuzz/).
+ * siblings above build one in the program's arena each time (0.5 ms,
+ * nearly all that a small scene's load costs); sema_load_with given one
+ * copies its global scope instead, sharing its AST and symbols, which no
+ * load changes.  For whoever loads again and again: the REPL (its :load
+ * and :reload), the fuzz targets (tests/fuzz/).
  *
  * sema_prelude_new returns NULL when the prelude has errors (they are in
  * diag; only a broken stdlib from sema_use_stdlib has any).  It is made from
