@@ -566,22 +566,9 @@ static bool fold_natural(Fx *fx, const Expr *e, Val *out)
         bool isint = a.type == T_INT && b.type == T_INT;
         for (int i = 0; i < 4; i++) {
             float x = a.v[wa == 1 ? 0 : i], y = b.v[wb == 1 ? 0 : i];
-            TapeOp top;
-            switch (e->u.binary.op) {       /* the tape's arithmetic: tape_fold */
-            case OP_ADD: top = TOP_ADD; break;
-            case OP_SUB: top = TOP_SUB; break;
-            case OP_MUL: top = TOP_MUL; break;
-            case OP_DIV: top = TOP_DIV; break;
-            case OP_LT: top = TOP_LT; break;
-            case OP_GT: top = TOP_GT; break;
-            case OP_LE: top = TOP_LE; break;
-            case OP_GE: top = TOP_GE; break;
-            case OP_EQ: top = TOP_EQ; break;
-            case OP_NE: top = TOP_NE; break;
-            case OP_AND: top = TOP_AND; break;
-            case OP_OR: top = TOP_OR; break;
-            default: return false;
-            }
+            TapeOp top = scene_binary_op(e->u.binary.op);   /* the tape's arithmetic */
+            if (top == TOP_COUNT)
+                return false;
             if (top == TOP_DIV && isint && y == 0.0f)
                 return false;
             float r = tape_fold(top, x, y, 0);

@@ -222,6 +222,25 @@ static void eval_error(Eval *ev, SrcLoc loc, const char *fmt, ...)
 
 /* ---- the material rules (scene.h) ------------------------------------------ */
 
+TapeOp scene_binary_op(int op)
+{
+    switch (op) {
+    case OP_ADD: return TOP_ADD;
+    case OP_SUB: return TOP_SUB;
+    case OP_MUL: return TOP_MUL;
+    case OP_DIV: return TOP_DIV;
+    case OP_LT: return TOP_LT;
+    case OP_GT: return TOP_GT;
+    case OP_LE: return TOP_LE;
+    case OP_GE: return TOP_GE;
+    case OP_EQ: return TOP_EQ;
+    case OP_NE: return TOP_NE;
+    case OP_AND: return TOP_AND;
+    case OP_OR: return TOP_OR;
+    default: return TOP_COUNT;
+    }
+}
+
 MaterialRule material_rule_unary(int op)
 {
     return op == OP_NEG || op == OP_SUB ? MATERIAL_KEEPS : MATERIAL_DROPS;   /* -a, as parsed */
@@ -1265,8 +1284,7 @@ static bool has_material_value(const Value *v) { return type_width(v->type) == 1
 
 static Value eval_arith(Eval *ev, int op, Value a, Value b)
 {
-    TapeOp top = op == OP_ADD ? TOP_ADD : op == OP_SUB ? TOP_SUB : op == OP_MUL ? TOP_MUL : TOP_DIV;
-    Value r = map2(ev, top, a, b);
+    Value r = map2(ev, scene_binary_op(op), a, b);
     if (op == OP_DIV && a.type == T_INT && b.type == T_INT) {
         /* int / int truncates toward zero, as in GLSL */
         TNode q = r.c[0];
@@ -1283,15 +1301,9 @@ static Value eval_arith(Eval *ev, int op, Value a, Value b)
 
 static Value eval_compare(Eval *ev, int op, Value a, Value b)
 {
-    TapeOp top;
-    switch (op) {
-    case OP_LT: top = TOP_LT; break;
-    case OP_GT: top = TOP_GT; break;
-    case OP_LE: top = TOP_LE; break;
-    case OP_GE: top = TOP_GE; break;
-    case OP_EQ: top = TOP_EQ; break;
-    default: top = TOP_NE; break;
-    }
+    TapeOp top = scene_binary_op(op);
+    if (!(top >= TOP_LT && top <= TOP_NE))
+        top = TOP_NE;                   /* sema lets only comparisons come here */
     int w = type_width(a.type) > type_width(b.type) ? type_width(a.type) : type_width(b.type);
     Value r = map2(ev, top, a, b);
     TNode acc = r.c[0];
@@ -1327,7 +1339,7 @@ static Value eval_binary(Eval *ev, const Expr *e)
         if (is_const(ev, a.c[0], &c) && ((op == OP_AND && c == 0) || (op == OP_OR && c != 0)))
             return a;   /* short circuit on a constant */
         Value b = eval_expr(ev, e->u.binary.b);
-        return vscalar(T_BOOL, op2(ev, op == OP_AND ? TOP_AND : TOP_OR, a.c[0], b.c[0]));
+        return vscalar(T_BOOL, op2(ev, scene_binary_op(op), a.c[0], b.c[0]));
     }
     Value a = eval_expr(ev, e->u.binary.a);
     Value b = eval_expr(ev, e->u.binary.b);

@@ -102,6 +102,11 @@ typedef enum MaterialRule {
     MATERIAL_BLENDS         /* mix(a, b, t): both, blended by t */
 } MaterialRule;
 
+/* The tape op of a binary operator on numbers or bools (OP_ADD ... OP_OR),
+ * TOP_COUNT for one that has none (OP_UNION, ...): the evaluator lowers by
+ * it and the GLSL writer folds constants by it (tape_fold). */
+TapeOp scene_binary_op(int op);
+
 MaterialRule material_rule_unary(int op);       /* OP_NEG, OP_NOT */
 MaterialRule material_rule_binary(int op);      /* OP_ADD ... */
 MaterialRule material_rule_builtin(Builtin b);
