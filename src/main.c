@@ -215,10 +215,8 @@ static int parse_int(const char *opt, const char *s, int lo, int hi)
 static double parse_setting(const char *opt, const char *v)
 {
     const SettingDef *d = setting_for_option(opt);
-    char *end;
-    errno = 0;
-    double x = strtod(v, &end);
-    if (errno || *end || end == v || !isfinite(x) || !setting_accepts(d, x)) {
+    double x;
+    if (!setting_parse(d, v, &x)) {
         char what[96];
         setting_range_text(d, what, sizeof what);
         fprintf(stderr, "sdfc: %s must be %s, found '%s'\nTry 'sdfc --help'.\n", opt, what, v);

@@ -4,8 +4,10 @@
 
 #include "scene.h"
 
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 const Camera camera_default = {
@@ -153,6 +155,17 @@ bool setting_accepts(const SettingDef *d, double value)
     if (!(d->lo_open ? v > lo : v >= lo) || !(d->hi_open ? v < hi : v <= hi))
         return false;
     return (d->type != T_INT && d->type != T_VEC2) || v == floor(v);
+}
+
+bool setting_parse(const SettingDef *d, const char *text, double *out)
+{
+    char *end;
+    errno = 0;
+    double x = strtod(text, &end);
+    if (errno || *end || end == text || !isfinite(x) || !setting_accepts(d, x))
+        return false;
+    *out = x;
+    return true;
 }
 
 void setting_range_text(const SettingDef *d, char *buf, size_t n)

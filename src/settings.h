@@ -97,6 +97,10 @@ const SettingDef *setting_for_option(const char *opt);
 /* Whether v is in the field's range (whole, for T_INT). */
 bool setting_accepts(const SettingDef *d, double v);
 
+/* text read as a number in the field's range (the whole of text, finite,
+ * no overflow): the command line's and the --accuracy knobs' parser. */
+bool setting_parse(const SettingDef *d, const char *text, double *out);
+
 /* What a value must be: "a whole number from 1 to 16384", "positive",
  * "between 0 and 180 degrees". */
 void setting_range_text(const SettingDef *d, char *buf, size_t n);

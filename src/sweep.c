@@ -60,13 +60,7 @@ static bool parse_number(const char *v, double lo, double hi, bool whole, double
 /* A value in the range of the render field of that name (settings.h). */
 static bool parse_setting(const char *v, const char *field, double *out)
 {
-    const SettingDef *d = setting_find(BLOCK_RENDER, field);
-    char *end;
-    double x = strtod(v, &end);
-    if (end == v || *end != '\0' || !setting_accepts(d, x))
-        return false;
-    *out = x;
-    return true;
+    return setting_parse(setting_find(BLOCK_RENDER, field), v, out);
 }
 
 static bool has_soft_shadow(const Scene *s)
