@@ -102,8 +102,9 @@ struct Expr {
         struct { Expr *obj, *index; } index;
         struct {
             const char *param; SrcLoc param_loc; Stmt *body;
-            uint64_t bound_params;      /* sema: the enclosing function's parameters its
-                                           loop bounds depend on (sema_literal_bounds_loop) */
+            uint64_t static_params;     /* sema: the enclosing function's parameters its
+                                           loop bounds, indices and shapes depend on
+                                           (sema_literal_param_static) */
         } sdf;
         struct { Field *fields; int n; } record;
     } u;

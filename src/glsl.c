@@ -23,11 +23,19 @@
  * side, mix blends, negation and arithmetic with a plain operand keep it,
  * everything else drops it (the value goes on as a plain float).
  *
+ * Shapes built or applied inside a body are compile-time values: the
+ * writer follows what each point of a body knows (captured values,
+ * specialised parameters, known lets and vars, the counters of unrolled
+ * loops) and has the evaluator make each such shape on a fork of the
+ * scene (scene_eval_local); a loop whose counter or assignments a shape
+ * needs is unrolled (docs/glsl.md, "Shapes inside field bodies").
+ *
  * Functions are written in dependency order (a callee before its caller);
  * the struct and the small sdfc_surf_* helpers first, only those used.
- * What GLSL cannot express (a loop bound not known at compile time, a shape
- * built inside a field body) is reported at its source line and the
- * result is NULL.  src/glsl_shader.c writes the rest of whole shaders.
+ * What cannot be written (a value needed at compile time that depends on
+ * the point, which --check refuses first) is reported at its source line
+ * and the result is NULL.  src/glsl_shader.c writes the rest of whole
+ * shaders.
  */
 #include "glsl_priv.h"
 
@@ -87,6 +95,11 @@ typedef struct Binding {                /* a name replaced by its compile-time v
     const Symbol *sym;
     const Shape *shape;                 /* a shape, or NULL for a value */
     Val val;
+    /* a local whose value is known only when the shader runs (from here
+     * on): cause is the loop whose unrolling would make it known, NULL
+     * when nothing would (it depends on the point) */
+    bool unknown;
+    const Stmt *cause;
 } Binding;
 
 typedef enum { INST_LIT, INST_FN, INST_MATNODE } InstKind;
@@ -134,6 +147,8 @@ typedef struct StrCount {
 
 typedef struct Gen {
     const Scene *scene;
+    Scene *work;                        /* a fork of scene: the shapes made inside
+                                           bodies (scene_eval_local) */
     DiagCtx *diag;
     Arena *tmp;                         /* every intermediate string and table */
     StrBuf fns;                        /* the functions, callee before caller */
@@ -151,11 +166,15 @@ typedef struct Gen {
     int nmemo;
     bool helper[H_COUNT];
     bool normalize[5];                  /* sdfc_safe_normalize needed, by width */
+    const Stmt **unrolled;              /* loops written once per value of the counter */
+    int nunrolled, capunrolled;
+    long unroll_left;                   /* copies of loop bodies still allowed */
     bool failed;
 } Gen;
 
 typedef struct Fx {                     /* one function being written */
     Gen *g;
+    const FnDecl *fn;                   /* whose body (NULL: a top-level literal) */
     const Binding *binds;
     int nbinds;
     bool *declared;                     /* per binding: written as a const local */
@@ -167,6 +186,22 @@ typedef struct Fx {                     /* one function being written */
     bool carries;
     StrBuf body;
     int indent;
+    /* compile-time values (docs/glsl.md, "Shapes inside field bodies") */
+    const Stmt *why;                    /* fold failed: the loop to unroll, or NULL */
+    bool why_hard;                      /* ... and no unrolling would help */
+    const Stmt *retry;                  /* write the body again with this loop unrolled */
+    int runtime;                        /* depth of ifs and loops decided when run */
+    const Stmt *rt_cause;               /* the innermost such loop (NULL: an if) */
+    bool rt_hard;
+    const char *brk;                    /* innermost loop unrolled: its break flag */
+    bool in_unrolled;                   /* the innermost loop is unrolled: */
+    const Stmt *unroll_loop;            /* that loop, */
+    int unroll_rt;                      /* the runtime depth of its copies, */
+    int stop;                           /* 1 a continue, 2 a break decided now: the
+                                           rest of the copy is not written */
+    int rt_broken;                      /* levels added by a break decided when run */
+    bool returned;                      /* a return decided when run is above: what is
+                                           assigned from here on is known only then */
 } Fx;
 
 typedef struct Out {                    /* an emitted expression */
@@ -404,7 +439,7 @@ static bool value_to_val(const Gen *g, const Value *value, Val *out)
     out->type = value->type;
     if (type_width(value->type) == 0)
         return false;
-    return value_const(g->scene, value, out->v);
+    return value_const(g->work, value, out->v);
 }
 
 /* ---- helpers of the material variants -------------------------------------- */
@@ -468,6 +503,7 @@ static Out emit_expr(Fx *fx, const Expr *e, bool want_mat);
 static void emit_stmt(Fx *fx, const Stmt *s);
 static bool expr_carries(Fx *fx, const Expr *e);
 static bool shape_carries(Gen *g, const Shape *sh);
+static const Shape *peek_shape(Fx *fx, const Expr *e);
 static Instance *lit_instance(Gen *g, const Shape *sh, bool mat, const char ***args, int *nargs);
 static void write_instance(Gen *g, Instance *in);
 
@@ -502,6 +538,41 @@ static const Binding *fx_binding(const Fx *fx, const Symbol *sym)
     return NULL;
 }
 
+/* From here on, sym has the compile-time value v (or is the shape sh). */
+static void fx_know(Fx *fx, const Symbol *sym, const Val *v, const Shape *sh)
+{
+    Binding b;
+    memset(&b, 0, sizeof b);
+    b.sym = sym;
+    b.shape = sh;
+    if (v)
+        b.val = *v;
+    ARRAY_PUSH(fx->g->tmp, fx->consts, fx->nconsts, fx->capconsts, b);
+}
+
+/* From here on, sym is known only when the shader runs; unrolling cause
+ * (a loop) would make it known, unless hard. */
+static void fx_forget(Fx *fx, const Symbol *sym, const Stmt *cause, bool hard)
+{
+    Binding b;
+    memset(&b, 0, sizeof b);
+    b.sym = sym;
+    b.unknown = true;
+    b.cause = hard ? NULL : cause;
+    ARRAY_PUSH(fx->g->tmp, fx->consts, fx->nconsts, fx->capconsts, b);
+}
+
+/* fx->why and fx->why_hard for a name with no compile-time value. */
+static void note_unknown(Fx *fx, const Binding *bd)
+{
+    if (bd && bd->unknown && bd->cause) {
+        if (!fx->why)
+            fx->why = bd->cause;
+    } else {
+        fx->why_hard = true;
+    }
+}
+
 static bool is_matvar(const Fx *fx, const Symbol *sym)
 {
     for (int i = 0; i < fx->nmatvars; i++)
@@ -525,7 +596,7 @@ static bool global_value(Gen *g, const Expr *e, Value *out)
     return scene_global_value(g->scene, e, out);
 }
 
-static bool fold(Fx *fx, const Expr *e, Val *out);
+static bool fold_rec(Fx *fx, const Expr *e, Val *out);
 
 static bool fold_natural(Fx *fx, const Expr *e, Val *out)
 {
@@ -541,7 +612,7 @@ static bool fold_natural(Fx *fx, const Expr *e, Val *out)
         return true;
     case E_NAME: {
         const Binding *bd = fx_binding(fx, e->u.name.sym);
-        if (bd) {
+        if (bd && !bd->unknown) {
             if (bd->shape)
                 return false;
             *out = bd->val;
@@ -551,16 +622,24 @@ static bool fold_natural(Fx *fx, const Expr *e, Val *out)
             Value v;
             return global_value(fx->g, e, &v) && value_to_val(fx->g, &v, out);
         }
+        note_unknown(fx, bd);
         return false;
     }
     case E_UNARY:
-        if (!fold(fx, e->u.unary.a, &a))
+        if (!fold_rec(fx, e->u.unary.a, &a))
             return false;
         for (int i = 0; i < 4; i++)
             out->v[i] = tape_fold(e->u.unary.op == OP_NOT ? TOP_NOT : TOP_NEG, a.v[i], 0, 0);
         return true;
     case E_BINARY: {
-        if (!fold(fx, e->u.binary.a, &a) || !fold(fx, e->u.binary.b, &b))
+        int bop = e->u.binary.op;
+        if (!fold_rec(fx, e->u.binary.a, &a))
+            return false;
+        if ((bop == OP_AND && a.v[0] == 0.0f) || (bop == OP_OR && a.v[0] != 0.0f)) {
+            *out = a;                   /* the evaluator's short circuit */
+            return true;
+        }
+        if (!fold_rec(fx, e->u.binary.b, &b))
             return false;
         int wa = type_width(a.type), wb = type_width(b.type);
         bool isint = a.type == T_INT && b.type == T_INT;
@@ -577,13 +656,13 @@ static bool fold_natural(Fx *fx, const Expr *e, Val *out)
         return true;
     }
     case E_TERNARY:
-        if (!fold(fx, e->u.ternary.cond, &a))
+        if (!fold_rec(fx, e->u.ternary.cond, &a))
             return false;
-        return fold(fx, a.v[0] != 0.0f ? e->u.ternary.a : e->u.ternary.b, out);
+        return fold_rec(fx, a.v[0] != 0.0f ? e->u.ternary.a : e->u.ternary.b, out);
     case E_VECTOR: {
         int k = 0;
         for (int i = 0; i < e->u.vec.n; i++) {
-            if (!fold(fx, e->u.vec.items[i], &a))
+            if (!fold_rec(fx, e->u.vec.items[i], &a))
                 return false;
             for (int j = 0; j < type_width(a.type) && k < 4; j++)
                 out->v[k++] = a.v[j];
@@ -591,7 +670,7 @@ static bool fold_natural(Fx *fx, const Expr *e, Val *out)
         return true;
     }
     case E_MEMBER: {
-        if (!fold(fx, e->u.member.obj, &a))
+        if (!fold_rec(fx, e->u.member.obj, &a))
             return false;
         const char *n = e->u.member.name;
         for (int i = 0; n[i] && i < 4; i++) {
@@ -606,9 +685,9 @@ static bool fold_natural(Fx *fx, const Expr *e, Val *out)
         const Symbol *fn = e->u.call.fn;
         if (!fn || fn->kind != SYM_BUILTIN || e->u.call.nargs < 1 || e->u.call.nargs > 2)
             return false;
-        if (!fold(fx, e->u.call.args[0], &a))
+        if (!fold_rec(fx, e->u.call.args[0], &a))
             return false;
-        if (e->u.call.nargs == 2 && !fold(fx, e->u.call.args[1], &b))
+        if (e->u.call.nargs == 2 && !fold_rec(fx, e->u.call.args[1], &b))
             return false;
         for (int i = 0; i < 4; i++) {
             float x = a.v[type_width(a.type) == 1 ? 0 : i];
@@ -633,8 +712,8 @@ static bool fold_natural(Fx *fx, const Expr *e, Val *out)
     }
 }
 
-/* The compile-time value of e after its conversion, when it has one. */
-static bool fold(Fx *fx, const Expr *e, Val *out)
+/* The compile-time value of e after its conversion, by the quick rules. */
+static bool fold_rec(Fx *fx, const Expr *e, Val *out)
 {
     if (!fold_natural(fx, e, out))
         return false;
@@ -645,6 +724,71 @@ static bool fold(Fx *fx, const Expr *e, Val *out)
         for (int i = 0; i < 4; i++)
             out->v[i] = truncf(out->v[i]);
     out->type = e->type;
+    return true;
+}
+
+/* scene_eval_local asks the body's names here: their compile-time values. */
+static bool resolve_name(void *ctx, const Symbol *sym, Value *out)
+{
+    Fx *fx = ctx;
+    const Binding *bd = fx_binding(fx, sym);
+    if (!bd || bd->unknown) {
+        note_unknown(fx, bd);
+        return false;
+    }
+    memset(out, 0, sizeof *out);
+    if (bd->shape) {
+        out->type = T_SHAPE;
+        out->shape = (Shape *)bd->shape;
+        return true;
+    }
+    int w = type_width(bd->val.type);
+    if (w == 0)
+        return false;
+    out->type = bd->val.type;
+    for (int i = 0; i < 4; i++)
+        out->c[i] = i < w ? tb_const(fx->g->work->tb, bd->val.v[i]) : -1;
+    return true;
+}
+
+/* The compile-time value of e, by the evaluator (the CPU lowering's own
+ * rules, on the fork): a shape, or a number that depends on no point. */
+static bool eval_local(Fx *fx, const Expr *e, Value *out)
+{
+    return scene_eval_local(fx->g->work, e, fx->fn, resolve_name, fx, out);
+}
+
+/* The compile-time value of e after its conversion, when it has one: by
+ * the quick rules, else by the evaluator (a user function's call, a
+ * builtin the quick rules lack, a shape applied at a constant point).
+ * On failure fx->why names the loop whose unrolling would give one. */
+static bool fold(Fx *fx, const Expr *e, Val *out)
+{
+    fx->why = NULL;
+    fx->why_hard = false;
+    if (fold_rec(fx, e, out))
+        return true;
+    if (fx->why_hard || fx->why || e->type == T_SHAPE || type_width(e->type) == 0)
+        return false;
+    Value v;
+    if (!eval_local(fx, e, &v) || !value_to_val(fx->g, &v, out))
+        return false;
+    out->type = e->type;
+    return true;
+}
+
+/* A value the body needs at compile time (a loop bound, an index, a
+ * shape, a specialised argument) has none: ask for the loop whose
+ * unrolling gives one, else report it.  false: nothing was reported. */
+static bool need_static(Fx *fx, SrcLoc loc, const char *what)
+{
+    if (!fx->why_hard && fx->why) {
+        if (!fx->retry)
+            fx->retry = fx->why;
+        return false;
+    }
+    if (!fx->retry)
+        fail(fx->g, loc, "%s depends on a value known only when the shader runs", what);
     return true;
 }
 
@@ -750,6 +894,13 @@ static bool stmt_returns_mat(Fx *fx, const Stmt *s, bool *changed)
         return any;
     case S_LET:
     case S_VAR:
+        if (s->u.let.sym && s->u.let.sym->type == T_SHAPE) {     /* what it applies */
+            const Binding *bd = fx_binding(fx, s->u.let.sym);
+            const Shape *sh = bd && bd->shape ? NULL : peek_shape(fx, s->u.let.init);
+            if (sh)
+                fx_know(fx, s->u.let.sym, NULL, sh);
+            return false;
+        }
         if (s->u.let.sym && !is_matvar(fx, s->u.let.sym) && expr_carries(fx, s->u.let.init)) {
             ARRAY_PUSH(fx->g->tmp, fx->matvars, fx->nmatvars, fx->capmatvars, s->u.let.sym);
             *changed = true;
@@ -769,8 +920,15 @@ static bool stmt_returns_mat(Fx *fx, const Stmt *s, bool *changed)
         any |= stmt_returns_mat(fx, s->u.if_.then, changed);
         any |= stmt_returns_mat(fx, s->u.if_.els, changed);
         return any;
-    case S_FOR:
+    case S_FOR: {
+        /* the shapes of the body as made in the first pass (a material
+         * seldom depends on the counter's value) */
+        Val lo, hi;
+        if (s->u.for_.sym && fold(fx, s->u.for_.lo, &lo) && fold(fx, s->u.for_.hi, &hi) &&
+            lo.v[0] < hi.v[0] && !fx_binding(fx, s->u.for_.sym))
+            fx_know(fx, s->u.for_.sym, &lo, NULL);
         return stmt_returns_mat(fx, s->u.for_.body, changed);
+    }
     case S_RETURN:
         return expr_carries(fx, s->u.ret);
     default:
@@ -781,12 +939,16 @@ static bool stmt_returns_mat(Fx *fx, const Stmt *s, bool *changed)
 static bool analyse_mat(Fx *fx, const Stmt *body)
 {
     bool changed = true, carries = false;
+    int nconsts = fx->nconsts;
     for (int round = 0; changed && round < 32; round++) {
         changed = false;
         carries = stmt_returns_mat(fx, body, &changed);
     }
+    fx->nconsts = nconsts;              /* the values it assumed: not the writer's */
     return carries;
 }
+
+static bool is_unrolled(const Gen *g, const Stmt *s);
 
 static Binding *capture_binds(Gen *g, const Shape *sh, int *n)
 {
@@ -824,10 +986,10 @@ static bool lit_is_generic(Gen *g, const Shape *sh)
         for (int j = 0; j < fn->nparams; j++)
             if (fn->params[j].sym == c->sym)
                 param = j;
-        if (param < 0 || sema_literal_bounds_loop(sh->lit, param))
+        if (param < 0 || sema_literal_param_static(sh->lit, param))
             return false;
         float tmp[4];
-        if (!value_const(g->scene, c->value, tmp))
+        if (!value_const(g->work, c->value, tmp))
             return false;
     }
     return true;
@@ -922,21 +1084,41 @@ static Instance *matnode_instance(Gen *g, const Shape *sh)
 
 /* ---- shapes named inside bodies ---------------------------------------------- */
 
-static const Shape *resolve_shape(Fx *fx, const Expr *e)
+/* The shape a shape expression of a body stands for, without reporting
+ * anything: a name bound to one, else the evaluator's value of e (a shape
+ * built or combined inside the body is a compile-time value, made on the
+ * fork).  NULL when it depends on something not known yet (fx->why). */
+static const Shape *peek_shape(Fx *fx, const Expr *e)
 {
+    fx->why = NULL;
+    fx->why_hard = false;
     if (e->kind == E_NAME) {
         const Binding *bd = fx_binding(fx, e->u.name.sym);
         if (bd && bd->shape)
             return bd->shape;
+        if (bd && bd->unknown) {
+            note_unknown(fx, bd);
+            return NULL;
+        }
         if (e->u.name.sym && e->u.name.sym->kind == SYM_GLOBAL) {
             Value v;
             if (global_value(fx->g, e, &v) && v.type == T_SHAPE && v.shape)
                 return v.shape;
         }
     }
-    fail(fx->g, e->loc, "this shape is built inside a field body; GLSL needs every shape "
-                        "resolved at compile time (bind it outside the sdf literal)");
+    Value v;
+    if (eval_local(fx, e, &v) && v.type == T_SHAPE && v.shape)
+        return v.shape;
     return NULL;
+}
+
+/* ... the same, asking for an unrolling or reporting when there is none. */
+static const Shape *resolve_shape(Fx *fx, const Expr *e)
+{
+    const Shape *sh = peek_shape(fx, e);
+    if (!sh)
+        need_static(fx, e->loc, "this shape");
+    return sh;
 }
 
 static const char *call_text(Gen *g, const char *name, const char *first, const char **rest, int nrest)
@@ -988,18 +1170,12 @@ static bool expr_carries(Fx *fx, const Expr *e)
     case E_CALL: {
         const Symbol *fn = e->u.call.fn;
         if (!fn) {
-            const Expr *c = e->u.call.callee;
-            if (c->kind != E_NAME)
-                return false;
-            const Binding *bd = fx_binding(fx, c->u.name.sym);
-            if (bd && bd->shape)
-                return shape_carries(fx->g, bd->shape);
-            if (c->u.name.sym && c->u.name.sym->kind == SYM_GLOBAL) {
-                Value v;
-                if (global_value(fx->g, c, &v) && v.type == T_SHAPE && v.shape)
-                    return shape_carries(fx->g, v.shape);
-            }
-            return false;
+            const Stmt *why = fx->why;
+            bool hard = fx->why_hard;
+            const Shape *sh = peek_shape(fx, e->u.call.callee);
+            fx->why = why;
+            fx->why_hard = hard;
+            return sh && shape_carries(fx->g, sh);
         }
         if (fn->kind == SYM_BUILTIN) {
             MaterialRule rule = material_rule_builtin(fn->builtin);
@@ -1119,8 +1295,7 @@ static Out emit_binary(Fx *fx, const Expr *e, bool mat)
     int op = e->u.binary.op, prec;
     const char *text = binop_text(op, &prec);
     if (!text || e->type == T_SHAPE) {
-        fail(g, e->loc, "a shape operator inside a field body cannot be lowered to GLSL; "
-                        "combine the shapes outside the sdf literal");
+        fail(g, e->loc, "a shape is not a GLSL value: apply it to a point");
         return out_mk(P_POST, false, "0.0");
     }
     if (mat) {
@@ -1210,8 +1385,11 @@ static Out emit_builtin(Fx *fx, const Expr *e, bool mat)
         return val_lit(g, &v);
     }
     const char *name = builtin_glsl(b);
-    if (!name) {
-        fail(g, e->loc, "'%s' inside a field body cannot be lowered to GLSL", builtin_name(b));
+    if (!name) {                        /* bounds_lo(s), ...: a compile-time value */
+        Val v;
+        if (e->type != T_SHAPE && fold(fx, e, &v))
+            return val_lit(g, &v);
+        need_static(fx, e->loc, arena_printf(g->tmp, "'%s' here", builtin_name(b)));
         return out_mk(P_POST, false, "0.0");
     }
     if (mat && (b == B_ABS || b == B_FLOAT)) {     /* keep the material */
@@ -1276,7 +1454,7 @@ static Instance *fn_instance(Fx *fx, const Expr *call, bool mat, const char ***a
      * (GLSL ES 1.00 needs constant loop bounds; sema knows which) */
     bool *need = arena_alloc(g->tmp, sizeof(bool) * (size_t)(n + 1));
     for (int i = 0; i < n; i++)
-        need[i] = sema_bounds_loop(fn, i);
+        need[i] = sema_param_static(fn, i);
     Binding *binds = arena_alloc(g->tmp, sizeof *binds * (size_t)(n + 1));
     int nbinds = 0;
     const char **a = arena_alloc(g->tmp, sizeof *a * (size_t)(n + 1));
@@ -1297,8 +1475,9 @@ static Instance *fn_instance(Fx *fx, const Expr *call, bool mat, const char ***a
         } else if (need[i]) {
             Val v;
             if (!fold(fx, arg, &v)) {
-                fail(g, arg->loc, "'%s' bounds a loop in '%s', so GLSL ES 1.00 needs this argument "
-                                  "known at compile time", prm->name, fn->name);
+                need_static(fx, arg->loc, arena_printf(g->tmp, "'%s' of '%s' is made at compile "
+                                                      "time (a loop bound, an index or a shape), "
+                                                      "but this argument", prm->name, fn->name));
                 return NULL;
             }
             binds[nbinds].sym = prm->sym;
@@ -1349,8 +1528,7 @@ static Out emit_call(Fx *fx, const Expr *e, bool mat)
     if (fn->kind == SYM_BUILTIN)
         return emit_builtin(fx, e, mat);
     if (fn->kind != SYM_FN || !fn->fn || fn->type == T_SHAPE) {
-        fail(g, e->loc, "a function that makes a shape cannot be called inside a field body in "
-                        "GLSL; make the shape outside the sdf literal");
+        fail(g, e->loc, "a shape is not a GLSL value: apply it to a point");
         return out_mk(P_POST, false, "0.0");
     }
     const char **args;
@@ -1427,7 +1605,7 @@ static Out emit_raw(Fx *fx, const Expr *e, bool mat)
         Out o = emit_expr(fx, e->u.index.obj, false);
         Val v;
         if (!fold(fx, e->u.index.index, &v)) {
-            fail(g, e->u.index.index->loc, "an index must be known at compile time");
+            need_static(fx, e->u.index.index->loc, "this index");
             return o;
         }
         if (type_width(e->u.index.obj->type) == 1)
@@ -1462,7 +1640,7 @@ static void emit_block(Fx *fx, const Stmt *s)
     strbuf_puts(&fx->body, "{\n");
     fx->indent++;
     if (s->kind == S_BLOCK) {
-        for (int i = 0; i < s->u.block.n; i++)
+        for (int i = 0; i < s->u.block.n && !fx->stop; i++)
             emit_stmt(fx, s->u.block.items[i]);
     } else {
         emit_stmt(fx, s);
@@ -1472,18 +1650,224 @@ static void emit_block(Fx *fx, const Stmt *s)
     strbuf_puts(&fx->body, "}");
 }
 
+/* The variables s assigns (the targets of its assignments, nested ones
+ * included): they are known only when the shader runs after a branch or a
+ * loop decided then. */
+static void forget_assigned(Fx *fx, const Stmt *s, const Stmt *cause, bool hard)
+{
+    if (!s)
+        return;
+    switch (s->kind) {
+    case S_BLOCK:
+        for (int i = 0; i < s->u.block.n; i++)
+            forget_assigned(fx, s->u.block.items[i], cause, hard);
+        break;
+    case S_ASSIGN: {
+        const Expr *t = s->u.assign.target;
+        const Expr *base = t->kind == E_MEMBER ? t->u.member.obj : t;
+        if (base->kind == E_NAME && base->u.name.sym)
+            fx_forget(fx, base->u.name.sym, cause, hard);
+        break;
+    }
+    case S_IF:
+        forget_assigned(fx, s->u.if_.then, cause, hard);
+        forget_assigned(fx, s->u.if_.els, cause, hard);
+        break;
+    case S_FOR:
+        forget_assigned(fx, s->u.for_.body, cause, hard);
+        break;
+    default:
+        break;
+    }
+}
+
+/* Whether s breaks or continues the loop it is in (not an inner one). */
+static bool has_break(const Stmt *s, bool *cont)
+{
+    if (!s)
+        return false;
+    switch (s->kind) {
+    case S_BLOCK: {
+        bool any = false;
+        for (int i = 0; i < s->u.block.n; i++)
+            any |= has_break(s->u.block.items[i], cont);
+        return any;
+    }
+    case S_IF: {
+        bool a = has_break(s->u.if_.then, cont);
+        return has_break(s->u.if_.els, cont) || a;
+    }
+    case S_BREAK: return true;
+    case S_CONTINUE: *cont = true; return false;
+    default: return false;
+    }
+}
+
+/* Runs emit on a statement under control decided when the shader runs:
+ * the variables it assigns are unknown from its start on. */
+static void enter_runtime(Fx *fx, const Stmt *body, const Stmt *cause, bool hard,
+                          const Stmt **saved_cause, bool *saved_hard)
+{
+    forget_assigned(fx, body, cause, hard);
+    *saved_cause = fx->rt_cause;
+    *saved_hard = fx->rt_hard;
+    fx->runtime++;
+    fx->rt_cause = cause;
+    fx->rt_hard = hard;
+}
+
+static void leave_runtime(Fx *fx, const Stmt *saved_cause, bool saved_hard)
+{
+    fx->runtime--;
+    fx->rt_cause = saved_cause;
+    fx->rt_hard = saved_hard;
+}
+
+/* An if whose conditions are known now stands for the branch they take:
+ * that branch (NULL: none), or the first if of the chain decided when the
+ * shader runs. */
+static const Stmt *if_taken(Fx *fx, const Stmt *s)
+{
+    Val c;
+    while (s && s->kind == S_IF && fold(fx, s->u.if_.cond, &c))
+        s = c.v[0] != 0.0f ? s->u.if_.then : s->u.if_.els;
+    return s;
+}
+
 static void emit_if(Fx *fx, const Stmt *s)
 {
-    Out c = emit_expr(fx, s->u.if_.cond, false);
-    strbuf_printf(&fx->body, "if (%s) ", c.s);
+    s = if_taken(fx, s);
+    if (!s)
+        return;
+    if (s->kind != S_IF) {              /* decided now: only the branch taken */
+        emit_block(fx, s);
+        return;
+    }
+    fold(fx, s->u.if_.cond, &(Val){0}); /* why it is not */
+    const Stmt *why = fx->why;
+    bool hard = fx->why_hard || !why;
+    const Stmt *sc;
+    bool sh;
+    enter_runtime(fx, s->u.if_.then, why, hard, &sc, &sh);
+    forget_assigned(fx, s->u.if_.els, why, hard);
+    Out o = emit_expr(fx, s->u.if_.cond, false);
+    strbuf_printf(&fx->body, "if (%s) ", o.s);
     emit_block(fx, s->u.if_.then);
     if (s->u.if_.els) {
-        strbuf_puts(&fx->body, " else ");
-        if (s->u.if_.els->kind == S_IF)
-            emit_if(fx, s->u.if_.els);
-        else
-            emit_block(fx, s->u.if_.els);
+        const Stmt *els = if_taken(fx, s->u.if_.els);
+        if (els) {
+            strbuf_puts(&fx->body, " else ");
+            if (els->kind == S_IF)
+                emit_if(fx, els);
+            else
+                emit_block(fx, els);
+        }
     }
+    leave_runtime(fx, sc, sh);
+}
+
+static bool is_unrolled(const Gen *g, const Stmt *s)
+{
+    for (int i = 0; i < g->nunrolled; i++)
+        if (g->unrolled[i] == s)
+            return true;
+    return false;
+}
+
+enum { UNROLL_MAX = 100000 };           /* copies of loop bodies in one emission */
+
+/* A loop whose counter a shape (or an inner loop's bound, or an index)
+ * needs at compile time: one copy of the body per value, the counter a
+ * const in each (docs/glsl.md, "Shapes inside field bodies").  A break or
+ * continue decided at compile time ends the copies or the copy; one
+ * decided when the shader runs runs in a one-pass loop around each copy, a
+ * break setting a flag that the later copies test, and from there on what
+ * the loop assigns is known only when the shader runs (as on the CPU, where
+ * it is assigned under a mask). */
+static void emit_unrolled(Fx *fx, const Stmt *s, int lo, int hi)
+{
+    Gen *g = fx->g;
+    bool cont = false;
+    bool brk = has_break(s->u.for_.body, &cont);
+    const char *flag = brk ? unique_name(g, "brk") : NULL;
+    const char *once = brk || cont ? unique_name(g, "once") : NULL;
+    const char *i = local_name(g, s->u.for_.var);
+    const char *saved_brk = fx->brk;
+    bool saved_in = fx->in_unrolled;
+    const Stmt *saved_loop = fx->unroll_loop;
+    int saved_rt = fx->unroll_rt, saved_broken = fx->rt_broken;
+    strbuf_printf(&fx->body, "{ // for %s in %d..%d, unrolled: what it makes is made at "
+                             "compile time\n", i, lo, hi);
+    fx->indent++;
+    if (flag) {
+        put_indent(fx);
+        strbuf_printf(&fx->body, "bool %s = false;\n", flag);
+    }
+    fx->rt_broken = 0;
+    fx->unroll_loop = s;
+    fx->unroll_rt = fx->runtime;
+    bool broken = false;
+    for (int k = lo; k < hi && !broken && !g->failed && !fx->retry; k++) {
+        if (--g->unroll_left < 0) {
+            fail(g, s->loc, "unrolling this loop makes more than %d copies of loop bodies",
+                 UNROLL_MAX);
+            break;
+        }
+        Val v;
+        memset(&v, 0, sizeof v);
+        v.type = T_INT;
+        for (int j = 0; j < 4; j++)
+            v.v[j] = (float)k;
+        fx_know(fx, s->u.for_.sym, &v, NULL);
+        put_indent(fx);
+        if (flag && k > lo)
+            strbuf_printf(&fx->body, "if (!%s) ", flag);
+        if (once)
+            strbuf_printf(&fx->body, "for (int %s = 0; %s < 1; %s++) ", once, once, once);
+        strbuf_printf(&fx->body, "{\n");
+        fx->indent++;
+        put_indent(fx);
+        strbuf_printf(&fx->body, "const int %s = %d;\n", i, k);
+        fx->brk = flag;
+        fx->in_unrolled = true;
+        fx->unroll_rt = fx->runtime;
+        fx->stop = 0;
+        const Stmt *body = s->u.for_.body;
+        if (body->kind == S_BLOCK)
+            for (int j = 0; j < body->u.block.n && !fx->stop; j++)
+                emit_stmt(fx, body->u.block.items[j]);
+        else
+            emit_stmt(fx, body);
+        broken = fx->stop == 2;
+        fx->stop = 0;
+        fx->indent--;
+        put_indent(fx);
+        strbuf_puts(&fx->body, "}\n");
+    }
+    fx->runtime -= fx->rt_broken;
+    fx->rt_broken = saved_broken;
+    fx->brk = saved_brk;
+    fx->in_unrolled = saved_in;
+    fx->unroll_loop = saved_loop;
+    fx->unroll_rt = saved_rt;
+    fx->indent--;
+    put_indent(fx);
+    strbuf_puts(&fx->body, "}");
+}
+
+/* A break or continue of an unrolled copy (see emit_unrolled): true when
+ * it is decided at compile time (nothing to write). */
+static bool unrolled_jump(Fx *fx, bool is_break)
+{
+    if (fx->runtime == fx->unroll_rt) {
+        fx->stop = is_break ? 2 : 1;
+        return true;
+    }
+    if (!fx->rt_broken) {               /* what the copies assign from here on may not be */
+        fx->runtime++;
+        fx->rt_broken = 1;
+    }
+    return false;
 }
 
 static void emit_for(Fx *fx, const Stmt *s)
@@ -1491,10 +1875,22 @@ static void emit_for(Fx *fx, const Stmt *s)
     Gen *g = fx->g;
     Val lo, hi;
     if (!fold(fx, s->u.for_.lo, &lo) || !fold(fx, s->u.for_.hi, &hi)) {
-        fail(g, s->loc, "the bounds of this loop are not known at compile time here, and "
-                        "GLSL ES 1.00 needs constant bounds");
+        need_static(fx, s->loc, "the bounds of this loop (GLSL ES 1.00 needs constant bounds)");
         return;
     }
+    if (is_unrolled(g, s)) {
+        emit_unrolled(fx, s, (int)lo.v[0], (int)hi.v[0]);
+        return;
+    }
+    const Stmt *sc;
+    bool sh;
+    enter_runtime(fx, s->u.for_.body, s, false, &sc, &sh);
+    fx_forget(fx, s->u.for_.sym, s, false);
+    const char *saved_brk = fx->brk;
+    bool saved_in = fx->in_unrolled;
+    int saved_stop = fx->stop;
+    fx->brk = NULL;
+    fx->in_unrolled = false;
     const char *i = local_name(g, s->u.for_.var);
     const char *los = arena_printf(g->tmp, "%d", (int)lo.v[0]);
     const char *his = arena_printf(g->tmp, "%d", (int)hi.v[0]);
@@ -1506,12 +1902,89 @@ static void emit_for(Fx *fx, const Stmt *s)
     }
     strbuf_printf(&fx->body, "for (int %s = %s; %s < %s; %s++) ", i, los, i, his, i);
     emit_block(fx, s->u.for_.body);
+    fx->brk = saved_brk;
+    fx->in_unrolled = saved_in;
+    fx->stop = saved_stop;
+    leave_runtime(fx, sc, sh);
+}
+
+/* The value of var sym after `sym op= v` (or `sym.xy op= v`), when both
+ * are known. */
+static bool assigned_value(Fx *fx, const Stmt *s, Val *out)
+{
+    const Expr *t = s->u.assign.target;
+    const Expr *base = t->kind == E_MEMBER ? t->u.member.obj : t;
+    int op = s->u.assign.op;
+    Val v;
+    if (!fold(fx, s->u.assign.value, &v))
+        return false;
+    Val old;
+    memset(&old, 0, sizeof old);
+    old.type = base->u.name.sym->type;
+    if (op != '=' || t->kind == E_MEMBER) {
+        const Binding *bd = fx_binding(fx, base->u.name.sym);
+        if (!bd || bd->unknown || bd->shape)
+            return false;
+        old = bd->val;
+    }
+    int idx[4] = {0, 1, 2, 3}, n = type_width(old.type);
+    if (t->kind == E_MEMBER) {
+        const char *name = t->u.member.name;
+        n = (int)strlen(name);
+        for (int k = 0; k < n && k < 4; k++) {
+            const char *pos = strchr("xyzw", name[k]), *col = strchr("rgba", name[k]);
+            idx[k] = pos ? (int)(pos - "xyzw") : col ? (int)(col - "rgba") : 0;
+        }
+    }
+    *out = old;
+    TapeOp top = op == '+' ? TOP_ADD : op == '-' ? TOP_SUB : op == '*' ? TOP_MUL : TOP_DIV;
+    bool isint = old.type == T_INT;
+    int wv = type_width(v.type);
+    for (int k = 0; k < n && k < 4; k++) {
+        float y = v.v[wv == 1 ? 0 : k], x = old.v[idx[k]];
+        float r = y;
+        if (op != '=') {
+            if (top == TOP_DIV && isint && y == 0.0f)
+                return false;
+            r = tape_fold(top, x, y, 0);
+            if (isint)
+                r = truncf(r);
+        }
+        out->v[idx[k]] = r;
+    }
+    return true;
 }
 
 static void emit_stmt(Fx *fx, const Stmt *s)
 {
     Gen *g = fx->g;
     if (s->kind == S_EXPR)             /* expressions have no effects */
+        return;
+    if ((s->kind == S_LET || s->kind == S_VAR) && s->u.let.sym &&
+        s->u.let.sym->type == T_SHAPE) {   /* a compile-time value: no GLSL */
+        const Shape *sh = resolve_shape(fx, s->u.let.init);
+        if (sh)
+            fx_know(fx, s->u.let.sym, NULL, sh);
+        else
+            fx_forget(fx, s->u.let.sym, fx->why, fx->why_hard);
+        return;
+    }
+    if (s->kind == S_ASSIGN && s->u.assign.target->kind == E_NAME &&
+        s->u.assign.target->u.name.sym && s->u.assign.target->u.name.sym->type == T_SHAPE) {
+        const Symbol *sym = s->u.assign.target->u.name.sym;
+        bool rt = fx->runtime || fx->returned;
+        const Shape *sh = rt ? NULL : resolve_shape(fx, s->u.assign.value);
+        if (sh)
+            fx_know(fx, sym, NULL, sh);
+        else
+            fx_forget(fx, sym, rt ? fx->rt_cause : fx->why,
+                      rt ? fx->rt_hard || fx->returned : fx->why_hard);
+        return;
+    }
+    if (s->kind == S_IF && !(s = if_taken(fx, s)))     /* decided now: nothing taken */
+        return;
+    if ((s->kind == S_BREAK || s->kind == S_CONTINUE) && fx->in_unrolled &&
+        unrolled_jump(fx, s->kind == S_BREAK))
         return;
     put_indent(fx);
     switch (s->kind) {
@@ -1522,7 +1995,7 @@ static void emit_stmt(Fx *fx, const Stmt *s)
     case S_VAR: {
         const Symbol *sym = s->u.let.sym;
         Type t = sym ? sym->type : s->u.let.init->type;
-        if (t == T_SHAPE || type_width(t) == 0) {
+        if (type_width(t) == 0) {
             fail(g, s->loc, "a %s local inside a field body cannot be lowered to GLSL; "
                             "bind it outside the sdf literal", type_name(t));
             break;
@@ -1532,15 +2005,16 @@ static void emit_stmt(Fx *fx, const Stmt *s)
             Out v = emit_expr(fx, s->u.let.init, true);
             strbuf_printf(&fx->body, "sdfc_Surface %s = %s;", name, lift(fx, v));
             need_helper(g, H_SURFACE);
-            break;
+        } else {
+            Out v = emit_expr(fx, s->u.let.init, false);
+            strbuf_printf(&fx->body, "%s %s = %s;", glsl_type(t), name, v.s);
         }
-        Out v = emit_expr(fx, s->u.let.init, false);
-        strbuf_printf(&fx->body, "%s %s = %s;", glsl_type(t), name, v.s);
-        Binding known;
-        memset(&known, 0, sizeof known);
-        if (s->kind == S_LET && sym && fold(fx, s->u.let.init, &known.val)) {
-            known.sym = sym;
-            ARRAY_PUSH(g->tmp, fx->consts, fx->nconsts, fx->capconsts, known);
+        if (sym) {                      /* what it holds, when known now */
+            Val known;
+            if (fold(fx, s->u.let.init, &known))
+                fx_know(fx, sym, &known, NULL);
+            else
+                fx_forget(fx, sym, fx->why, fx->why_hard);
         }
         break;
     }
@@ -1548,6 +2022,7 @@ static void emit_stmt(Fx *fx, const Stmt *s)
         const Expr *t = s->u.assign.target;
         int op = s->u.assign.op;
         const char *ops = op == '=' ? "=" : op == '+' ? "+=" : op == '-' ? "-=" : op == '*' ? "*=" : "/=";
+        const Expr *base = t->kind == E_MEMBER ? t->u.member.obj : t;
         if (t->kind == E_NAME && is_matvar(fx, t->u.name.sym)) {
             const char *name = local_name(g, t->u.name.sym->name);
             if (op == '=') {
@@ -1557,11 +2032,20 @@ static void emit_stmt(Fx *fx, const Stmt *s)
                 Out v = emit_expr(fx, s->u.assign.value, false);
                 strbuf_printf(&fx->body, "%s.d %s %s;", name, ops, v.s);
             }
-            break;
+        } else {
+            Out target = emit_raw(fx, t, false);
+            Out v = emit_expr(fx, s->u.assign.value, false);
+            strbuf_printf(&fx->body, "%s %s %s;", target.s, ops, v.s);
         }
-        Out target = emit_raw(fx, t, false);
-        Out v = emit_expr(fx, s->u.assign.value, false);
-        strbuf_printf(&fx->body, "%s %s %s;", target.s, ops, v.s);
+        if (base->kind == E_NAME && base->u.name.sym) {
+            Val known;
+            if (fx->runtime || fx->returned)
+                fx_forget(fx, base->u.name.sym, fx->rt_cause, fx->rt_hard || fx->returned);
+            else if (assigned_value(fx, s, &known))
+                fx_know(fx, base->u.name.sym, &known, NULL);
+            else
+                fx_forget(fx, base->u.name.sym, fx->why, fx->why_hard);
+        }
         break;
     }
     case S_IF:
@@ -1571,12 +2055,17 @@ static void emit_stmt(Fx *fx, const Stmt *s)
         emit_for(fx, s);
         break;
     case S_BREAK:
-        strbuf_puts(&fx->body, "break;");
+        if (fx->brk)
+            strbuf_printf(&fx->body, "{ %s = true; break; }", fx->brk);
+        else
+            strbuf_puts(&fx->body, "break;");
         break;
     case S_CONTINUE:
         strbuf_puts(&fx->body, "continue;");
         break;
     case S_RETURN: {
+        if (fx->runtime)
+            fx->returned = true;
         Out v = emit_expr(fx, s->u.ret, fx->carries);
         strbuf_printf(&fx->body, "return %s;", fx->carries ? lift(fx, v) : v.s);
         break;
@@ -1701,6 +2190,7 @@ static void write_instance(Gen *g, Instance *in)
     }
     Fx fx;
     fx_init(&fx, g, in->binds, in->nbinds, in->mat);
+    fx.fn = in->fn;
     const Stmt *body;
     const char *sig;
     const char *ret;
@@ -1732,8 +2222,30 @@ static void write_instance(Gen *g, Instance *in)
                                    local_name(g, in->fn->params[i].name));
         }
     }
-    declare_bindings(g, &fx, body, in->kind == INST_LIT ? in->lit->u.sdf.param : NULL);
-    write_body(&fx, body);
+    /* A value the body needs at compile time may come from a loop's
+     * counter or from what the loop assigns: that loop is then unrolled
+     * and the body written again (a few times at most: once per loop). */
+    int nconsts = fx.nconsts;
+    for (int attempt = 0;; attempt++) {
+        declare_bindings(g, &fx, body, in->kind == INST_LIT ? in->lit->u.sdf.param : NULL);
+        write_body(&fx, body);
+        if (!fx.retry || g->failed)
+            break;
+        if (is_unrolled(g, fx.retry) || attempt > 64) {
+            fail(g, fx.retry->loc, "unrolling this loop does not make what the body needs known "
+                                   "at compile time");
+            break;
+        }
+        ARRAY_PUSH(g->tmp, g->unrolled, g->nunrolled, g->capunrolled, fx.retry);
+        strbuf_free(&fx.body);
+        fx.nconsts = nconsts;
+        fx.retry = NULL;
+        fx.returned = false;
+        fx.runtime = 0;
+        fx.rt_cause = NULL;
+        fx.brk = NULL;
+        fx.in_unrolled = false;
+    }
     if (fx.carries)
         need_helper(g, H_SURFACE);
     if (in->kind == INST_LIT) {
@@ -1760,6 +2272,8 @@ static void gen_init(Gen *g, const Scene *s, DiagCtx *diag)
     g->scene = s;
     g->diag = diag;
     g->tmp = arena_new();
+    g->work = scene_fork(s, g->tmp);
+    g->unroll_left = UNROLL_MAX;
     g->carry_memo = arena_alloc(g->tmp, (size_t)(s->nshapes + 1));
     memset(g->carry_memo, -1, (size_t)(s->nshapes + 1));
     g->nmemo = s->nshapes;

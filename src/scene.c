@@ -97,6 +97,11 @@ typedef struct Eval {
     SrcLoc user_loc;            /* innermost call written in a user module */
     Stack *frames;              /* bindings of call and application frames (LIFO) */
     bool failed;                /* an error was reported: unwind */
+    /* scene_eval_local: the names of the body the expression stands in,
+     * asked of the caller and bound in base on first use */
+    SceneResolve resolve;
+    void *resolve_ctx;
+    Frame *base;
     /* statement state */
     TNode live;
     TNode returned, broken, continued;
@@ -142,6 +147,8 @@ static void frame_index(Frame *f, int at)
     f->slots[h] = at + 1;
 }
 
+static void bind(Eval *ev, Frame *f, const Symbol *sym, Value v);
+
 static Value *lookup(Eval *ev, const Symbol *sym)
 {
     Frame *f = ev->frame;
@@ -153,7 +160,13 @@ static Value *lookup(Eval *ev, const Symbol *sym)
             if (f->shape->captures[i].sym == sym)
                 return f->shape->captures[i].value;
     at = frame_find(&ev->globals, sym);
-    return at >= 0 ? &ev->globals.items[at].v : NULL;
+    if (at >= 0)
+        return &ev->globals.items[at].v;
+    Value v;
+    if (!ev->resolve || !ev->resolve(ev->resolve_ctx, sym, &v))
+        return NULL;
+    bind(ev, ev->base, sym, v);
+    return &ev->base->items[frame_find(ev->base, sym)].v;
 }
 
 static void bind(Eval *ev, Frame *f, const Symbol *sym, Value v)
@@ -1261,7 +1274,12 @@ static Value eval_builtin(Eval *ev, const Expr *e, Builtin b, Value *a, int n)
     case B_REQUIRE: {
         float c;
         if (!is_const(ev, a[0].c[0], &c)) {
-            eval_error(ev, e->loc, "require() needs a compile-time condition");
+            if (!in_user_code(e->loc) && ev->frame->fn)  /* a stdlib argument check */
+                eval_error(ev, e->loc, "the arguments of '%s' must be known at compile time, but "
+                           "here they depend on the point (a variable assigned after a break, "
+                           "continue or return that the point decides)", ev->frame->fn->name);
+            else
+                eval_error(ev, e->loc, "require() needs a compile-time condition");
         } else if (c == 0 && !ev->failed) {
             /* at the user's call that led here, not at the check itself */
             const char *msg = n > 1 && a[1].str ? a[1].str : "requirement failed";
@@ -2288,6 +2306,41 @@ bool scene_eval_expr(Scene *s, DiagCtx *diag, const Expr *e, Value *out)
     eval_finish(&ev);
     s->state->globals = ev.globals;
     return !ev.failed;
+}
+
+Scene *scene_fork(const Scene *s, Arena *arena)
+{
+    Scene *f = arena_alloc(arena, sizeof *f);
+    *f = *s;
+    f->arena = arena;
+    f->tb = tb_clone(s->tb, arena);
+    int cap = 8;                        /* new_shape grows at powers of two */
+    while (cap < s->nshapes)
+        cap *= 2;
+    f->shapes = arena_alloc(arena, sizeof(Shape *) * (size_t)cap);
+    if (s->nshapes)
+        memcpy(f->shapes, s->shapes, sizeof(Shape *) * (size_t)s->nshapes);
+    return f;
+}
+
+bool scene_eval_local(Scene *fork, const Expr *e, const FnDecl *fn, SceneResolve resolve,
+                      void *ctx, Value *out)
+{
+    DiagCtx *quiet = diag_new();
+    Eval ev;
+    eval_init(&ev, fork, quiet);
+    if (fork->state)
+        ev.globals = fork->state->globals;
+    Frame base = {0};
+    base.fn = fn;
+    ev.frame = ev.base = &base;
+    ev.resolve = resolve;
+    ev.resolve_ctx = ctx;
+    *out = eval_expr(&ev, e);
+    bool ok = !ev.failed && diag_error_count(quiet) == 0;
+    eval_finish(&ev);
+    diag_free(quiet);
+    return ok;
 }
 
 bool scene_define(Scene *s, DiagCtx *diag, Item *let_item)

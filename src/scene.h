@@ -183,5 +183,20 @@ extern const char scene_default_source[];
 bool scene_global_value(const Scene *s, const Expr *e, Value *out);
 
 bool scene_eval_expr(Scene *s, DiagCtx *diag, const Expr *e, Value *out);
+
+/* The GLSL writer's evaluator (docs/glsl.md, "Shapes inside field
+ * bodies").  scene_fork: a copy of s whose builder and list of shapes are
+ * its own, in arena, so that what an evaluation on the copy makes (shapes,
+ * constants) never reaches s; the shapes of s are shared, read-only.
+ * scene_eval_local: the compile-time value of e, an expression of a body
+ * of fn (NULL: a top-level literal), evaluated on a fork as the CPU
+ * lowering does; the body's own names (locals, parameters, loop counters)
+ * are asked of resolve, which gives their compile-time values or says no.
+ * false when a name had none or the evaluation failed; it writes no
+ * diagnostic. */
+typedef bool (*SceneResolve)(void *ctx, const Symbol *sym, Value *out);
+Scene *scene_fork(const Scene *s, Arena *arena);
+bool scene_eval_local(Scene *fork, const Expr *e, const FnDecl *fn, SceneResolve resolve,
+                      void *ctx, Value *out);
 bool scene_define(Scene *s, DiagCtx *diag, Item *let_item);
 #endif

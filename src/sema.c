@@ -302,8 +302,12 @@ static bool shape_made(Checker *C, Frame *F, Dep dep, SrcLoc loc)
         diag_error(C->diag, loc, "a shape cannot depend on the point '%s'", point_name(F));
         return false;
     }
-    if (F->fn)
+    if (F->fn) {
         F->fn->shape_params |= dep & DEP_PARAMS;
+        /* GLSL makes each shape at compile time (docs/glsl.md, "Shapes
+         * inside field bodies"): the writer specialises these parameters */
+        F->fn->static_params |= dep & DEP_PARAMS;
+    }
     return true;
 }
 
@@ -614,7 +618,8 @@ static Dep check_index(Checker *C, Frame *F, Expr *e)
         diag_error(C->diag, ix->loc, "index must be int, found %s", type_name(ix->type));
         return dep | di;
     }
-    must_be_const(C, F, di, false, ix->loc, "index must be a constant int");
+    if (must_be_const(C, F, di, false, ix->loc, "index must be a constant int") && F->fn)
+        F->fn->static_params |= di & DEP_PARAMS;
     if (obj->type == T_ERROR)
         return dep | di;
     if (!is_vec(obj->type)) {
@@ -738,13 +743,13 @@ static Dep check_sdf(Checker *C, Frame *F, Expr *e)
     declare_local(C, &f, SYM_POINT, e->u.sdf.param, ploc, T_VEC3, DEP_POINT);
     /* the parameters this body's loop bounds depend on, kept for the
      * literal (its own) and for the function (with the rest of its body) */
-    Dep outer = F->fn ? F->fn->bound_params : 0;
+    Dep outer = F->fn ? F->fn->static_params : 0;
     if (F->fn)
-        F->fn->bound_params = 0;
+        F->fn->static_params = 0;
     check_body(C, &f, e->u.sdf.body);
     if (F->fn) {
-        e->u.sdf.bound_params = F->fn->bound_params;
-        F->fn->bound_params |= outer;
+        e->u.sdf.static_params = F->fn->static_params;
+        F->fn->static_params |= outer;
     }
     finish_returns(C, &f, e->u.sdf.body, "the sdf body", e->loc);
     C->nlocals = f.base;
@@ -1144,8 +1149,8 @@ static void check_fn_call(Checker *C, Frame *F, Expr *e, Sym *f, bool fold, cons
                      i + 1, name, name);
             if (!must_be_const(C, F, deps[i], false, a->loc, msg))
                 break;
-            if ((fi->bound_params & DEP_PARAM(pi)) && F->fn && !makes_shape)
-                F->fn->bound_params |= deps[i] & DEP_PARAMS;
+            if ((fi->static_params & DEP_PARAM(pi)) && F->fn && !makes_shape)
+                F->fn->static_params |= deps[i] & DEP_PARAMS;
         }
         if (fi->const_params & DEP_PARAM(pi)) {
             snprintf(msg, sizeof msg, "argument %d of '%s' cannot depend on the point '%s'",
@@ -1445,7 +1450,7 @@ static void check_for(Checker *C, Frame *F, Stmt *s)
         }
         if (b->type == T_INT && must_be_const(C, F, d, false, b->loc, "loop bound must be a constant") &&
             F->fn)
-            F->fn->bound_params |= d & DEP_PARAMS;
+            F->fn->static_params |= d & DEP_PARAMS;
         dep |= d;
     }
     int mark = C->nlocals;
@@ -1560,15 +1565,15 @@ static void ensure_fn(Checker *C, FnInfo *fi)
         check_fn(C, fi);
 }
 
-bool sema_literal_bounds_loop(const Expr *sdf, int param)
+bool sema_literal_param_static(const Expr *sdf, int param)
 {
-    return sdf && sdf->kind == E_SDF && param >= 0 && (sdf->u.sdf.bound_params & DEP_PARAM(param));
+    return sdf && sdf->kind == E_SDF && param >= 0 && (sdf->u.sdf.static_params & DEP_PARAM(param));
 }
 
-bool sema_bounds_loop(const FnDecl *fn, int param)
+bool sema_param_static(const FnDecl *fn, int param)
 {
     const Sym *f = fn && fn->sym ? (const Sym *)fn->sym : NULL;
-    return f && f->info && param >= 0 && (f->info->bound_params & DEP_PARAM(param));
+    return f && f->info && param >= 0 && (f->info->static_params & DEP_PARAM(param));
 }
 
 /* A top-level let's initializer, checked in a frame of its own. */

@@ -82,13 +82,14 @@ typedef enum Builtin {
 const char *builtin_name(Builtin b);
 
 /* Whether parameter param of fn (a checked function) flows into the
- * bounds of a loop, directly, through its locals or through the calls it
- * makes: the GLSL writer specialises such parameters to the call's
- * constants (GLSL ES 1.00 needs constant loop bounds). */
-bool sema_bounds_loop(const FnDecl *fn, int param);
+ * bounds of a loop, an index or a shape, directly, through its locals or
+ * through the calls it makes: the GLSL writer specialises such parameters
+ * to the call's constants (GLSL ES 1.00 needs constant loop bounds and
+ * indices, and every shape is made at compile time). */
+bool sema_param_static(const FnDecl *fn, int param);
 /* The same for the body of one sdf literal in a function (sdf an E_SDF),
  * param a parameter of the function that made it. */
-bool sema_literal_bounds_loop(const Expr *sdf, int param);
+bool sema_literal_param_static(const Expr *sdf, int param);
 
 struct Symbol {
     SymKind kind;

@@ -39,8 +39,9 @@ struct FnInfo {
     Dep shape_params;           /* params that flow into a shape */
     Dep const_params;           /* params that flow into a require() condition */
     Dep loop_params;            /* params that flow into a loop bound or an index */
-    Dep bound_params;           /* those that flow into a loop bound (the GLSL writer
-                                   specialises them: sema_bounds_loop) */
+    Dep static_params;          /* those GLSL needs at compile time: they flow into a
+                                   loop bound, an index or a shape (the GLSL writer
+                                   specialises them: sema_param_static) */
     Uses uses;
     int visit;
 };

@@ -124,6 +124,20 @@ TapeBuilder *tb_new(Arena *arena)
     return b;
 }
 
+TapeBuilder *tb_clone(const TapeBuilder *src, Arena *arena)
+{
+    TapeBuilder *b = arena_alloc(arena, sizeof *b);
+    *b = *src;
+    b->arena = arena;
+    b->cap = src->n > 0 ? src->n : 1;
+    b->nodes = arena_alloc(arena, (size_t)b->cap * sizeof *b->nodes);
+    if (src->n)
+        memcpy(b->nodes, src->nodes, (size_t)src->n * sizeof *b->nodes);
+    b->table = arena_alloc(arena, (size_t)src->table_size * sizeof *b->table);
+    memcpy(b->table, src->table, (size_t)src->table_size * sizeof *b->table);
+    return b;
+}
+
 void tb_set_tag(TapeBuilder *b, int tag) { b->tag = tag; }
 int tb_node_count(const TapeBuilder *b) { return b->n; }
 

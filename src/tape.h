@@ -84,6 +84,9 @@ typedef struct TapeBuilder TapeBuilder;
 typedef int32_t TNode;                   /* a node of the builder's DAG */
 
 TapeBuilder *tb_new(Arena *arena);
+/* A copy of src in arena: its nodes keep their numbers, and what is built
+ * on the copy never reaches src. */
+TapeBuilder *tb_clone(const TapeBuilder *src, Arena *arena);
 TNode tb_const(TapeBuilder *b, float v);
 TNode tb_input(TapeBuilder *b, int axis); /* 0 x, 1 y, 2 z */
 TNode tb_op(TapeBuilder *b, TapeOp op, TNode a, TNode b2, TNode c); /* unused operands: -1 */

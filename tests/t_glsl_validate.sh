@@ -1,9 +1,10 @@
 #!/bin/bash
 # t_glsl_validate.sh BUILD_DIR: the emitted GLSL compiles (docs/glsl.md).
 #
-# For every examples/*.sdf and one generated scene per stdlib function that
-# makes a shape (plain and with coloured operands, so both the distance and
-# the material variants are written), checks with glslangValidator:
+# For every examples/*.sdf, tests/scenes/*.sdf and one generated scene per
+# stdlib function that makes a shape (plain and with coloured operands, so
+# both the distance and the material variants are written), checks with
+# glslangValidator:
 #   es100      the paste snippet wrapped as GLSL ES 1.00 (#version 100,
 #              precision highp float, a main calling sdf and sdfColor)
 #   es300      the same snippet wrapped as GLSL ES 3.00
@@ -12,9 +13,7 @@
 #   contract   the snippet has no #version/precision/main/uniform/#extension,
 #              every name it defines at top level is sdf, sdfColor or sdfc_*,
 #              every float literal has a decimal point
-# and --glsl-entry renames the entry; and every tests/glsl_errors/X.sdf (a
-# scene the CPU accepts but GLSL cannot express) fails --emit-glsl with
-# exactly the diagnostics of X.err and no output.  Prints `N passed, M failed`.
+# and --glsl-entry renames the entry.  Prints `N passed, M failed`.
 set -u
 cd "$(dirname "$0")/.."
 . tests/lib.sh
@@ -80,36 +79,16 @@ emit() {
 }
 
 shopt -s nullglob
-scenes=(examples/*.sdf "$tmp"/gen/*.sdf)
+# the examples, the scenes of tests/scenes (shapes built and applied in
+# field bodies among them: every program --check accepts emits GLSL,
+# docs/glsl.md) and the generated ones
+scenes=(examples/*.sdf tests/scenes/*.sdf "$tmp"/gen/*.sdf)
 [ ${#scenes[@]} -gt 0 ] || skip "no scenes"
 for s in "${scenes[@]}"; do
     emit "$(basename "$s" .sdf)" "$s"
 done
 for s in examples/sphere.sdf examples/materials.sdf; do
     [ -f "$s" ] && emit "$(basename "$s" .sdf)@map" "$s" --glsl-entry map
-done
-
-# What GLSL cannot express: tests/glsl_errors/X.sdf is a good scene for the
-# CPU (--check passes) whose --emit-glsl fails with exit status 1, no output,
-# no file for -o, and exactly the diagnostics of X.err.
-for s in tests/glsl_errors/*.sdf; do
-    name=glsl_errors/$(basename "$s" .sdf)
-    if ! "$SDFC" --check "$s" >/dev/null 2>&1; then
-        bad "$name: --check fails, so this is not a GLSL-only limit"
-        continue
-    fi
-    "$SDFC" --emit-glsl "$s" >"$tmp/err.out" 2>"$tmp/err.txt"
-    st=$?
-    if [ $st -ne 1 ] || [ -s "$tmp/err.out" ]; then
-        bad "$name: --emit-glsl exit $st (want 1) with $(wc -c <"$tmp/err.out") bytes of output"
-    elif ! cmp -s "$tmp/err.txt" "${s%.sdf}.err"; then
-        bad "$name: diagnostics differ:"
-        diff "${s%.sdf}.err" "$tmp/err.txt" | head -n 10
-    else
-        ok "$name: exactly its diagnostics"
-    fi
-    "$SDFC" --emit-glsl "$s" -o "$tmp/err.glsl" 2>/dev/null
-    if [ -e "$tmp/err.glsl" ]; then bad "$name: -o left a file"; else ok "$name: -o leaves no file"; fi
 done
 
 # --normals dual has no GLSL form: the full shader says it falls back,

@@ -202,9 +202,11 @@ static void test_loop_bound_specialised(void **state)
     done(&b);
 }
 
-static void test_loop_bound_diagnostic(void **state)
+static void test_loop_unrolled(void **state)
 {
     (void)state;
+    /* the inner bound is the outer counter: GLSL ES 1.00 wants constant
+     * bounds, so the outer loop is written once per value of i */
     Built b = build_ok(
         "fn tri(p: vec3) -> float {\n"
         "    var acc = 0.0;\n"
@@ -214,13 +216,74 @@ static void test_loop_bound_diagnostic(void **state)
         "    return acc;\n"
         "}\n"
         "scene sdf(p) { return length(p) - 1.0 + 0.01 * tri(p); };\n");
-    diag_clear(b.diag);
-    char *t = emit(&b, GLSL_PASTE, NULL);
-    assert_null(t);
-    assert_true(diag_error_count(b.diag) >= 1);
-    const Diag *d = diag_get(b.diag, 0);
-    assert_int_equal(d->loc.line, 4);
-    assert_non_null(strstr(d->msg, "GLSL ES 1.00"));
+    char *t = emit_ok(&b, GLSL_PASTE);
+    assert_snippet_contract(t, "sdf");
+    assert_int_equal(count(t, "for i in 0..3, unrolled"), 1);
+    assert_non_null(strstr(t, "const int i = 2;"));
+    assert_non_null(strstr(t, "for (int j = 0; j < 2; j++)"));
+    assert_null(strstr(t, "const int i = 3;"));
+    done(&b);
+}
+
+/* The idioms of docs/glsl.md, "Shapes inside field bodies": each shape
+ * built or applied inside a body is a call of its own function. */
+static void test_shapes_in_bodies(void **state)
+{
+    (void)state;
+    Built b = build_ok("let s = sdf(p) { return sphere(1)(p); };\nscene s;\n");
+    char *t = emit_ok(&b, GLSL_PASTE);
+    assert_snippet_contract(t, "sdf");
+    assert_non_null(strstr(t, "return sdfc_sphere(p, 1.0);"));
+    done(&b);
+
+    b = build_ok("fn ball(r: float) -> shape { return sphere(r).translate([0, r, 0]); }\n"
+                 "let s = sdf(p) { return smin(ball(0.5)(p), box([1, 0.1, 1])(p - [0, 1, 0]), 0.2); };\n"
+                 "scene s;\n");
+    t = emit_ok(&b, GLSL_PASTE);
+    assert_non_null(strstr(t, "sdfc_sphere(p - v, 0.5)"));
+    assert_non_null(strstr(t, "sdfc_box(p - vec3(0.0, 1.0, 0.0), vec3(1.0, 0.1, 1.0))"));
+    done(&b);
+
+    /* a shape from the counter: the loop is unrolled, one radius per copy */
+    b = build_ok("let s = sdf(p) {\n"
+                 "    var d = 1e9;\n"
+                 "    for i in 0..4 { d = min(d, sphere(0.2 + 0.1 * float(i))(p - [float(i), 0, 0])); }\n"
+                 "    return d;\n"
+                 "};\nscene s;\n");
+    t = emit_ok(&b, GLSL_PASTE);
+    assert_int_equal(count(t, "unrolled"), 1);
+    assert_non_null(strstr(t, "sdfc_sphere(p - vec3(float(i), 0.0, 0.0), 0.2)"));
+    assert_non_null(strstr(t, "sdfc_sphere(p - vec3(float(i), 0.0, 0.0), 0.5)"));
+    done(&b);
+
+    /* ... from a var the loop changes after using it, with a break */
+    b = build_ok("let s = sdf(p) {\n"
+                 "    var d = 1e9;\n"
+                 "    var r = 0.5;\n"
+                 "    for i in 0..3 {\n"
+                 "        if (i == 2 && p.x > 2.0) { break; }\n"
+                 "        d = min(d, sphere(r)(p));\n"
+                 "        r = r * 0.5;\n"
+                 "    }\n"
+                 "    return d;\n"
+                 "};\nscene s;\n");
+    t = emit_ok(&b, GLSL_PASTE);
+    assert_snippet_contract(t, "sdf");
+    assert_non_null(strstr(t, "sdfc_sphere(p, 0.25)"));
+    assert_non_null(strstr(t, "sdfc_brk = true; break;"));
+    done(&b);
+
+    /* ... from a parameter of a point function: one function per value;
+     * a shape let and a shape operator inside the body */
+    b = build_ok("fn bump(q: vec3, r: float) -> float {\n"
+                 "    let c = sphere(r) | box([r, r, r]).translate([1, 0, 0]);\n"
+                 "    return c(q);\n"
+                 "}\n"
+                 "let s = sdf(p) { return min(bump(p, 0.5), bump(p - [0, 2, 0], 0.25)); };\n"
+                 "scene s;\n");
+    t = emit_ok(&b, GLSL_PASTE);
+    assert_int_equal(count(t, "float sdfc_bump"), 2);
+    assert_non_null(strstr(t, "sdfc_sphere(p, 0.25)"));
     done(&b);
 }
 
@@ -370,6 +433,18 @@ static void test_emission_leaves_scene(void **state)
     assert_string_equal(first, other);
     done(&fresh);
     done(&computed);
+    /* shapes made inside a body are made on a fork of the scene */
+    Built inner = build("scene sdf(p) { var d = 1e9; for i in 0..3 { d = min(d, sphere(0.1 * float(i + 1))(p)); } "
+                        "return d; };\n");
+    assert_non_null(inner.scene);
+    nodes = tb_node_count(inner.scene->tb);
+    int shapes = inner.scene->nshapes;
+    first = emit(&inner, GLSL_PASTE, NULL);
+    assert_non_null(first);
+    assert_int_equal(tb_node_count(inner.scene->tb), nodes);
+    assert_int_equal(inner.scene->nshapes, shapes);
+    assert_string_equal(first, emit(&inner, GLSL_PASTE, NULL));
+    done(&inner);
 }
 
 int main(void)
@@ -382,7 +457,8 @@ int main(void)
         cmocka_unit_test(test_generic_primitive_shared),
         cmocka_unit_test(test_user_function_and_loop),
         cmocka_unit_test(test_loop_bound_specialised),
-        cmocka_unit_test(test_loop_bound_diagnostic),
+        cmocka_unit_test(test_loop_unrolled),
+        cmocka_unit_test(test_shapes_in_bodies),
         cmocka_unit_test(test_es100_spellings),
         cmocka_unit_test(test_full_effects_only_declared),
         cmocka_unit_test(test_shadertoy),
