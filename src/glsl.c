@@ -38,6 +38,7 @@
  * shaders.
  */
 #include "glsl_priv.h"
+#include "limit.h"
 
 #include <math.h>
 #include <stdarg.h>
@@ -168,7 +169,9 @@ typedef struct Gen {
     bool normalize[5];                  /* sdfc_safe_normalize needed, by width */
     const Stmt **unrolled;              /* loops written once per value of the counter */
     int nunrolled, capunrolled;
-    long unroll_left;                   /* copies of loop bodies still allowed */
+    long unroll_left;                   /* copies of loop bodies still allowed: the
+                                           CPU's budget (--limit-iterations), which
+                                           unrolls every loop the GLSL unrolls */
     bool failed;
 } Gen;
 
@@ -180,6 +183,8 @@ typedef struct Fx {                     /* one function being written */
     bool *declared;                     /* per binding: written as a const local */
     Binding *consts;                    /* immutable locals with a known value */
     int nconsts, capconsts;
+    int *cindex;                        /* symbol -> 1 + its newest entry in consts */
+    int ncindex;                        /* a power of two, > 2 nconsts; 0: none yet */
     const Symbol **matvars;             /* locals of type sdfc_Surface */
     int nmatvars, capmatvars;
     bool mat;
@@ -517,6 +522,14 @@ static void fx_init(Fx *fx, Gen *g, const Binding *binds, int nbinds, bool mat)
     fx->indent = 1;
 }
 
+static unsigned sym_slot(const Symbol *sym)
+{
+    uintptr_t h = (uintptr_t)sym;
+    h ^= h >> 17;
+    h *= (uintptr_t)0x9E3779B97F4A7C15ull;
+    return (unsigned)(h >> 7);
+}
+
 /* A name the instance replaces by its compile-time value. */
 static const Binding *fx_bound(const Fx *fx, const Symbol *sym)
 {
@@ -532,10 +545,54 @@ static const Binding *fx_binding(const Fx *fx, const Symbol *sym)
     for (int i = 0; i < fx->nbinds; i++)
         if (fx->binds[i].sym == sym)
             return &fx->binds[i];
-    for (int i = fx->nconsts - 1; i >= 0; i--)
-        if (fx->consts[i].sym == sym)
-            return &fx->consts[i];
-    return NULL;
+    if (fx->ncindex == 0)
+        return NULL;
+    unsigned mask = (unsigned)fx->ncindex - 1;
+    for (unsigned h = sym_slot(sym) & mask;; h = (h + 1) & mask) {
+        int at = fx->cindex[h] - 1;
+        if (at < 0)
+            return NULL;
+        if (fx->consts[at].sym == sym)
+            return &fx->consts[at];
+    }
+}
+
+/* Indexes consts[at] as the newest entry of its symbol. */
+static void cindex_put(Fx *fx, int at)
+{
+    unsigned mask = (unsigned)fx->ncindex - 1;
+    unsigned h = sym_slot(fx->consts[at].sym) & mask;
+    while (fx->cindex[h] != 0 && fx->consts[fx->cindex[h] - 1].sym != fx->consts[at].sym)
+        h = (h + 1) & mask;
+    fx->cindex[h] = at + 1;
+}
+
+/* The index over consts[0..nconsts), built anew. */
+static void cindex_rebuild(Fx *fx, int cap)
+{
+    fx->ncindex = cap;
+    fx->cindex = arena_alloc(fx->g->tmp, sizeof(int) * (size_t)cap);
+    memset(fx->cindex, 0, sizeof(int) * (size_t)cap);
+    for (int i = 0; i < fx->nconsts; i++)
+        cindex_put(fx, i);
+}
+
+static void fx_push(Fx *fx, const Binding *b)
+{
+    ARRAY_PUSH(fx->g->tmp, fx->consts, fx->nconsts, fx->capconsts, *b);
+    if (2 * fx->nconsts >= fx->ncindex)
+        cindex_rebuild(fx, fx->ncindex ? 4 * fx->ncindex : 64);
+    else
+        cindex_put(fx, fx->nconsts - 1);
+}
+
+/* Forgets what was learnt since consts held n entries. */
+static void fx_truncate(Fx *fx, int n)
+{
+    if (n == fx->nconsts)
+        return;
+    fx->nconsts = n;
+    cindex_rebuild(fx, fx->ncindex ? fx->ncindex : 64);
 }
 
 /* From here on, sym has the compile-time value v (or is the shape sh). */
@@ -547,7 +604,7 @@ static void fx_know(Fx *fx, const Symbol *sym, const Val *v, const Shape *sh)
     b.shape = sh;
     if (v)
         b.val = *v;
-    ARRAY_PUSH(fx->g->tmp, fx->consts, fx->nconsts, fx->capconsts, b);
+    fx_push(fx, &b);
 }
 
 /* From here on, sym is known only when the shader runs; unrolling cause
@@ -559,7 +616,7 @@ static void fx_forget(Fx *fx, const Symbol *sym, const Stmt *cause, bool hard)
     b.sym = sym;
     b.unknown = true;
     b.cause = hard ? NULL : cause;
-    ARRAY_PUSH(fx->g->tmp, fx->consts, fx->nconsts, fx->capconsts, b);
+    fx_push(fx, &b);
 }
 
 /* fx->why and fx->why_hard for a name with no compile-time value. */
@@ -944,7 +1001,7 @@ static bool analyse_mat(Fx *fx, const Stmt *body)
         changed = false;
         carries = stmt_returns_mat(fx, body, &changed);
     }
-    fx->nconsts = nconsts;              /* the values it assumed: not the writer's */
+    fx_truncate(fx, nconsts);           /* the values it assumed: not the writer's */
     return carries;
 }
 
@@ -1774,7 +1831,6 @@ static bool is_unrolled(const Gen *g, const Stmt *s)
     return false;
 }
 
-enum { UNROLL_MAX = 100000 };           /* copies of loop bodies in one emission */
 
 /* A loop whose counter a shape (or an inner loop's bound, or an index)
  * needs at compile time: one copy of the body per value, the counter a
@@ -1808,9 +1864,9 @@ static void emit_unrolled(Fx *fx, const Stmt *s, int lo, int hi)
     fx->unroll_rt = fx->runtime;
     bool broken = false;
     for (int k = lo; k < hi && !broken && !g->failed && !fx->retry; k++) {
-        if (--g->unroll_left < 0) {
-            fail(g, s->loc, "unrolling this loop makes more than %d copies of loop bodies",
-                 UNROLL_MAX);
+        if (--g->unroll_left < 0) {     /* never before the CPU's own unrolling */
+            fail(g, s->loc, "loops unroll to more than %.0f iterations (the limit; "
+                            "--limit-iterations N raises it)", limits()->iterations);
             break;
         }
         Val v;
@@ -2226,6 +2282,7 @@ static void write_instance(Gen *g, Instance *in)
      * counter or from what the loop assigns: that loop is then unrolled
      * and the body written again (a few times at most: once per loop). */
     int nconsts = fx.nconsts;
+    long unroll_left = g->unroll_left;
     for (int attempt = 0;; attempt++) {
         declare_bindings(g, &fx, body, in->kind == INST_LIT ? in->lit->u.sdf.param : NULL);
         write_body(&fx, body);
@@ -2238,7 +2295,8 @@ static void write_instance(Gen *g, Instance *in)
         }
         ARRAY_PUSH(g->tmp, g->unrolled, g->nunrolled, g->capunrolled, fx.retry);
         strbuf_free(&fx.body);
-        fx.nconsts = nconsts;
+        g->unroll_left = unroll_left;
+        fx_truncate(&fx, nconsts);
         fx.retry = NULL;
         fx.returned = false;
         fx.runtime = 0;
@@ -2273,7 +2331,7 @@ static void gen_init(Gen *g, const Scene *s, DiagCtx *diag)
     g->diag = diag;
     g->tmp = arena_new();
     g->work = scene_fork(s, g->tmp);
-    g->unroll_left = UNROLL_MAX;
+    g->unroll_left = (long)limits()->iterations;
     g->carry_memo = arena_alloc(g->tmp, (size_t)(s->nshapes + 1));
     memset(g->carry_memo, -1, (size_t)(s->nshapes + 1));
     g->nmemo = s->nshapes;
