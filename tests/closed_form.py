@@ -429,6 +429,79 @@ def repeat_polar(f, n):
     return d
 
 
+# ---- 2D shapes (sections of the xy-plane) and what is made of them --------------
+
+
+def polygon_2d(verts):
+    """Signed distance in the xy-plane to a simple polygon (convex or not):
+    the nearest edge, negative inside by the even-odd rule of a ray to +x."""
+    def dist(p):
+        q = (p[0], p[1])
+        n = len(verts)
+        d = min(seg_dist(q, verts[i], verts[(i + 1) % n]) for i in range(n))
+        inside = False
+        for i in range(n):
+            (x1, y1), (x2, y2) = verts[i], verts[(i + 1) % n]
+            if (y1 > q[1]) != (y2 > q[1]):
+                x = x1 + (q[1] - y1) * (x2 - x1) / (y2 - y1)
+                if x > q[0]:
+                    inside = not inside
+        return -d if inside else d
+    return dist
+
+
+def regular_polygon_2d(n, r):
+    # a flat side at the bottom: the vertices either side of -90 degrees
+    return polygon_2d([(r * math.cos(-math.pi / 2 + math.pi / n + 2 * math.pi * k / n),
+                        r * math.sin(-math.pi / 2 + math.pi / n + 2 * math.pi * k / n))
+                       for k in range(n)])
+
+
+def star_2d(n, r, inner):
+    verts = []
+    for k in range(2 * n):
+        rad = r if k % 2 == 0 else inner
+        a = math.pi / 2 - k * math.pi / n       # from +y, clockwise
+        verts.append((rad * math.cos(a), rad * math.sin(a)))
+    return polygon_2d(verts)
+
+
+def arc_2d(R, deg, t):
+    ends = [(R * math.sin(math.radians(s * deg)), R * math.cos(math.radians(s * deg))) for s in (-1, 1)]
+
+    def dist(p):
+        q = (p[0], p[1])
+        off = abs(math.degrees(math.atan2(q[0], q[1])))   # angle from +y
+        if off <= deg:
+            d = abs(math.hypot(*q) - R)
+        else:
+            d = min(norm(sub(q, e)) for e in ends)
+        return d - t
+    return dist
+
+
+def extrude_xy(f2, h):
+    """The solid |z| <= h over a 2D section: the distance to a capped prism,
+    from the section's distance d and the height excess |z| - h."""
+    def dist(p):
+        d, e = f2(p), abs(p[2]) - h
+        if d <= 0 and e <= 0:
+            return max(d, e)
+        return math.hypot(max(d, 0), max(e, 0))
+    return dist
+
+
+def infinite_cone(deg):
+    u = (math.sin(math.radians(deg)), math.cos(math.radians(deg)))
+
+    def dist(p):
+        q = (math.hypot(p[0], p[2]), p[1])
+        d = seg_dist(q, (0, 0), mul(u, 1e4))       # the side, as a long segment
+        inside = q[1] > 0 and math.degrees(math.atan2(q[0], q[1])) < deg
+        return -d if inside else d
+    return dist
+
+
 # ---- the cases: (name, sdfc expression, closed form) ---------------------------------------
 
 S = sphere(0.8)
@@ -525,6 +598,39 @@ CASES = [
     ("bend", "bend(%s, 0.8)" % BX, bend(B, 0.8)),
     ("displace", "displace(%s, 0.1, 4)" % BX,
      lambda p: B(p) + 0.1 * math.sin(4 * p[0]) * math.sin(4 * p[1]) * math.sin(4 * p[2])),
+    # infinite primitives, 2D shapes, revolve and extrude
+    ("infinite_cylinder", "infinite_cylinder(0.6)", lambda p: math.hypot(p[0], p[2]) - 0.6),
+    ("infinite_cone", "infinite_cone(30)", infinite_cone(30)),
+    ("circle", "circle(0.7)", lambda p: math.hypot(p[0], p[1]) - 0.7),
+    ("rectangle", "rectangle([0.8, 0.4])",
+     polygon_2d([(-0.8, -0.4), (0.8, -0.4), (0.8, 0.4), (-0.8, 0.4)])),
+    ("rounded_rectangle", "rounded_rectangle([0.8, 0.5], 0.2)",
+     lambda p: polygon_2d([(-0.6, -0.3), (0.6, -0.3), (0.6, 0.3), (-0.6, 0.3)])(p) - 0.2),
+    ("regular_polygon 3", "regular_polygon(3, 1.1)", regular_polygon_2d(3, 1.1)),
+    ("regular_polygon 6", "regular_polygon(6, 0.9)", regular_polygon_2d(6, 0.9)),
+    ("regular_polygon 7", "regular_polygon(7, 1.0)", regular_polygon_2d(7, 1.0)),
+    ("star 5", "star(5, 1.2, 0.5)", star_2d(5, 1.2, 0.5)),
+    ("star 3", "star(3, 1.0, 0.3)", star_2d(3, 1.0, 0.3)),
+    ("arc", "arc(1.0, 120, 0.1)", arc_2d(1.0, 120, 0.1)),
+    ("arc narrow", "arc(0.8, 35, 0.05)", arc_2d(0.8, 35, 0.05)),
+    ("segment", "segment([-0.5, -0.2], [0.7, 0.6])", lambda p: seg_dist((p[0], p[1]), (-0.5, -0.2), (0.7, 0.6))),
+    ("revolve circle = torus", "revolve(circle(0.3), 1.1)", torus(1.1, 0.3)),
+    ("revolve rectangle", "revolve(rectangle([0.2, 0.5]), 0.8)",
+     revolve(section_polygon([(0.6, -0.5), (1.0, -0.5), (1.0, 0.5), (0.6, 0.5)]))),
+    ("extrude hexagon", "extrude(regular_polygon(6, 0.9), 0.4)", extrude_xy(regular_polygon_2d(6, 0.9), 0.4)),
+    ("extrude star", "extrude(star(5, 1.2, 0.5), 0.3)", extrude_xy(star_2d(5, 1.2, 0.5), 0.3)),
+    # more blends
+    ("smooth_union of three", "smooth_union(%s, %s, torus(1, 0.2), 0.25)" % (AX, CX),
+     lambda p: smooth_min(smooth_min(A(p), C(p), 0.25), torus(1, 0.2)(p), 0.25)),
+    ("xor", "xor(%s, %s)" % (AX, CX), lambda p: max(min(A(p), C(p)), -max(A(p), C(p)))),
+    ("chamfer_union", "chamfer_union(%s, %s, 0.2)" % (AX, CX),
+     lambda p: min(A(p), C(p), (A(p) + C(p) - 0.2) / math.sqrt(2))),
+    ("chamfer_intersect", "chamfer_intersect(%s, %s, 0.2)" % (AX, CX),
+     lambda p: max(A(p), C(p), (A(p) + C(p) + 0.2) / math.sqrt(2))),
+    ("round_union", "round_union(%s, %s, 0.25)" % (AX, CX),
+     lambda p: max(0.25, min(A(p), C(p))) - math.hypot(max(0.25 - A(p), 0), max(0.25 - C(p), 0))),
+    ("round_intersect", "round_intersect(%s, %s, 0.25)" % (AX, CX),
+     lambda p: min(-0.25, max(A(p), C(p))) + math.hypot(max(0.25 + A(p), 0), max(0.25 + C(p), 0))),
 ]
 
 
