@@ -298,6 +298,8 @@ static int scan(Lexer *lx, Token *t)
             "vec2"     { return TK_TY_VEC2; }
             "vec3"     { return TK_TY_VEC3; }
             "vec4"     { return TK_TY_VEC4; }
+            "mat2"     { return TK_TY_MAT2; }
+            "mat3"     { return TK_TY_MAT3; }
             "shape"    { return TK_TY_SHAPE; }
             ident      { t->text = arena_strndup(lx->arena, (const char *)lx->tok,
                                                  (size_t)(lx->cur - lx->tok));

@@ -111,7 +111,7 @@ static bool repl_expr_too_deep(Parser *p, const Expr *e);
 %token <tok> CONTINUE "continue" SDF "sdf" TRUE "true" FALSE "false"
 %token <tok> CAMERA "camera" LIGHT "light" RENDER "render" SCENE "scene"
 %token <tok> TY_FLOAT "float" TY_INT "int" TY_BOOL "bool" TY_VEC2 "vec2"
-%token <tok> TY_VEC3 "vec3" TY_VEC4 "vec4" TY_SHAPE "shape"
+%token <tok> TY_VEC3 "vec3" TY_VEC4 "vec4" TY_SHAPE "shape" TY_MAT2 "mat2" TY_MAT3 "mat3"
 %token <tok> LPAREN "(" RPAREN ")" LBRACKET "[" RBRACKET "]" LBRACE "{" RBRACE "}"
 %token <tok> SEMI ";" COLON ":" COMMA "," DOT "." DOTDOT ".." ARROW "->"
 %token <tok> PLUS "+" MINUS "-" STAR "*" SLASH "/"
@@ -214,7 +214,7 @@ opt_ret
     | "->" type                     { $$ = $2; }
     ;
 
-/* type := 'float' | 'int' | 'bool' | 'vec2' | 'vec3' | 'vec4' | 'shape' */
+/* type := 'float' | 'int' | 'bool' | 'vec2' | 'vec3' | 'vec4' | 'mat2' | 'mat3' | 'shape' */
 type
     : "float"                       { $$ = T_FLOAT; }
     | "int"                         { $$ = T_INT; }
@@ -222,6 +222,8 @@ type
     | "vec2"                        { $$ = T_VEC2; }
     | "vec3"                        { $$ = T_VEC3; }
     | "vec4"                        { $$ = T_VEC4; }
+    | "mat2"                        { $$ = T_MAT2; }
+    | "mat3"                        { $$ = T_MAT3; }
     | "shape"                       { $$ = T_SHAPE; }
     ;
 
@@ -467,7 +469,7 @@ primary
 
 /* a type name used as a conversion: float(i), vec3(1, 2, 3) */
 type_kw
-    : "float" | "int" | "bool" | "vec2" | "vec3" | "vec4" | "shape"
+    : "float" | "int" | "bool" | "vec2" | "vec3" | "vec4" | "mat2" | "mat3" | "shape"
     ;
 
 record

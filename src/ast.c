@@ -8,6 +8,7 @@ static const char *const type_names[T_COUNT] = {
     [T_ERROR] = "<error>", [T_VOID] = "void",   [T_BOOL] = "bool",
     [T_INT] = "int",       [T_FLOAT] = "float", [T_VEC2] = "vec2",
     [T_VEC3] = "vec3",     [T_VEC4] = "vec4",   [T_SHAPE] = "shape",
+    [T_MAT2] = "mat2",     [T_MAT3] = "mat3",
     [T_RECORD] = "record", [T_STRING] = "string", [T_SHADOW] = "shadow",
 };
 
@@ -23,9 +24,13 @@ int type_width(Type t)
     case T_VEC2: return 2;
     case T_VEC3: return 3;
     case T_VEC4: return 4;
+    case T_MAT2: return 4;
+    case T_MAT3: return 9;
     default: return 0;
     }
 }
+
+int type_mat_dim(Type t) { return t == T_MAT2 ? 2 : t == T_MAT3 ? 3 : 0; }
 
 Type type_vec(int width)
 {

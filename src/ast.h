@@ -24,6 +24,8 @@ typedef enum Type {
     T_VEC2,
     T_VEC3,
     T_VEC4,
+    T_MAT2,     /* column-major, as GLSL: 4 components, column by column */
+    T_MAT3,     /* 9 components */
     T_SHAPE,
     T_RECORD,   /* { name: value; ... } argument of material() */
     T_STRING,
@@ -32,7 +34,10 @@ typedef enum Type {
 } Type;
 
 const char *type_name(Type t);           /* "float", "vec3", ... */
-int type_width(Type t);                  /* 1 for bool/int/float, 2..4 for vecN, 0 else */
+int type_width(Type t);                  /* 1 for bool/int/float, 2..4 for vecN, 4 and 9
+                                            for mat2/mat3 (their components), 0 else */
+enum { TYPE_MAX_WIDTH = 9 };             /* the widest value: mat3 */
+int type_mat_dim(Type t);                /* 2 for mat2, 3 for mat3, 0 else */
 Type type_vec(int width);                /* 1 -> T_FLOAT, 2 -> T_VEC2, ... */
 
 typedef struct Expr Expr;

@@ -89,7 +89,7 @@ void glsl_format_float(char *buf, float v)
 
 typedef struct Val {                    /* a compile-time value */
     Type type;
-    float v[4];
+    float v[TYPE_MAX_WIDTH];            /* a matrix column by column */
 } Val;
 
 typedef struct Binding {                /* a name replaced by its compile-time value */
@@ -167,6 +167,7 @@ typedef struct Gen {
     int nmemo;
     bool helper[H_COUNT];
     bool normalize[5];                  /* sdfc_safe_normalize needed, by width */
+    bool transpose[2];                  /* sdfc_transpose2, sdfc_transpose3 needed */
     const Stmt **unrolled;              /* loops written once per value of the counter */
     int nunrolled, capunrolled;
     long unroll_left;                   /* copies of loop bodies still allowed: the
@@ -251,6 +252,8 @@ static const char *glsl_type(Type t)
     case T_VEC2: return "vec2";
     case T_VEC3: return "vec3";
     case T_VEC4: return "vec4";
+    case T_MAT2: return "mat2";
+    case T_MAT3: return "mat3";
     default: return "float";
     }
 }
@@ -419,6 +422,13 @@ static Out val_lit(Gen *g, const Val *v)
     case T_INT:
         return out_mk(v->v[0] < 0 ? P_UNARY : P_POST, false,
                       arena_printf(g->tmp, "%d", (int)v->v[0]));
+    case T_MAT2:
+    case T_MAT3: {                      /* every component, column by column */
+        const char *s = arena_printf(g->tmp, "%s(%s", glsl_type(v->type), float_lit(g, v->v[0]));
+        for (int i = 1; i < type_width(v->type); i++)
+            s = arena_printf(g->tmp, "%s, %s", s, float_lit(g, v->v[i]));
+        return out_mk(P_POST, false, arena_printf(g->tmp, "%s)", s));
+    }
     case T_VEC2:
     case T_VEC3:
     case T_VEC4: {
@@ -463,6 +473,13 @@ static void write_helpers(const Gen *g, StrBuf *b)
         if (g->normalize[w])
             strbuf_printf(b, "%s sdfc_safe_normalize(%s v) { return v / max(length(v), 1.0e-30); }\n",
                         vt[w], vt[w]);
+    /* GLSL ES 1.00 has no transpose() */
+    if (g->transpose[0])
+        strbuf_puts(b, "mat2 sdfc_transpose2(mat2 m) { return mat2(m[0][0], m[1][0], m[0][1], m[1][1]); }\n");
+    if (g->transpose[1])
+        strbuf_puts(b, "mat3 sdfc_transpose3(mat3 m) {\n"
+                       "    return mat3(m[0][0], m[1][0], m[2][0], m[0][1], m[1][1], m[2][1],\n"
+                       "                m[0][2], m[1][2], m[2][2]);\n}\n");
     if (!g->helper[H_SURFACE])
         return;
     const Material *m = &material_default;
@@ -660,6 +677,8 @@ static bool fold_natural(Fx *fx, const Expr *e, Val *out)
     memset(out, 0, sizeof *out);
     out->type = natural_type(e);
     Val a, b;
+    if (type_mat_dim(out->type))        /* matrices: the evaluator's rules (fold) */
+        return false;
     switch (e->kind) {
     case E_NUMBER:
         out->v[0] = (float)e->u.num.value;
@@ -690,6 +709,8 @@ static bool fold_natural(Fx *fx, const Expr *e, Val *out)
         return true;
     case E_BINARY: {
         int bop = e->u.binary.op;
+        if (type_mat_dim(natural_type(e->u.binary.a)) || type_mat_dim(natural_type(e->u.binary.b)))
+            return false;               /* m * v is no componentwise product */
         if (!fold_rec(fx, e->u.binary.a, &a))
             return false;
         if ((bop == OP_AND && a.v[0] == 0.0f) || (bop == OP_OR && a.v[0] != 0.0f)) {
@@ -775,7 +796,7 @@ static bool fold_rec(Fx *fx, const Expr *e, Val *out)
     if (!fold_natural(fx, e, out))
         return false;
     if (type_width(out->type) == 1 && type_width(e->type) > 1)
-        for (int i = 1; i < 4; i++)
+        for (int i = 1; i < TYPE_MAX_WIDTH; i++)
             out->v[i] = out->v[0];
     if (e->type == T_INT)
         for (int i = 0; i < 4; i++)
@@ -803,7 +824,7 @@ static bool resolve_name(void *ctx, const Symbol *sym, Value *out)
     if (w == 0)
         return false;
     out->type = bd->val.type;
-    for (int i = 0; i < 4; i++)
+    for (int i = 0; i < TYPE_MAX_WIDTH; i++)
         out->c[i] = i < w ? tb_const(fx->g->work->tb, bd->val.v[i]) : -1;
     return true;
 }
@@ -1045,7 +1066,7 @@ static bool lit_is_generic(Gen *g, const Shape *sh)
                 param = j;
         if (param < 0 || sema_literal_param_static(sh->lit, param))
             return false;
-        float tmp[4];
+        float tmp[TYPE_MAX_WIDTH];
         if (!value_const(g->work, c->value, tmp))
             return false;
     }
@@ -1426,6 +1447,9 @@ static const char *builtin_glsl(Builtin b)
     case B_VEC2: return "vec2";
     case B_VEC3: return "vec3";
     case B_VEC4: return "vec4";
+    case B_MAT2: return "mat2";
+    case B_MAT3: return "mat3";
+    case B_TRANSPOSE: return "transpose";    /* sdfc_transposeN: ES 1.00 has none */
     default: return NULL;
     }
 }
@@ -1484,6 +1508,11 @@ static Out emit_builtin(Fx *fx, const Expr *e, bool mat)
         if (w >= 1 && w <= 4)
             g->normalize[w] = true;
         name = "sdfc_safe_normalize";
+    }
+    if (b == B_TRANSPOSE && n == 1) {
+        int dim = type_mat_dim(args[0]->type);
+        g->transpose[dim == 3] = true;
+        name = dim == 3 ? "sdfc_transpose3" : "sdfc_transpose2";
     }
     s = arena_printf(g->tmp, "%s(%s)", b == B_ROUND ? "floor" : name, s ? s : "");
     if (int_math)
@@ -1977,6 +2006,13 @@ static bool assigned_value(Fx *fx, const Stmt *s, Val *out)
     Val old;
     memset(&old, 0, sizeof old);
     old.type = base->u.name.sym->type;
+    if (type_mat_dim(old.type) || type_mat_dim(v.type)) {   /* m *= r: a product */
+        if (op != '=')
+            return false;
+        *out = v;
+        out->type = old.type;
+        return true;
+    }
     if (op != '=' || t->kind == E_MEMBER) {
         const Binding *bd = fx_binding(fx, base->u.name.sym);
         if (!bd || bd->unknown || bd->shape)
@@ -2344,7 +2380,7 @@ static void gen_init(Gen *g, const Scene *s, DiagCtx *diag)
         "sdfc_CAM_FROM", "sdfc_CAM_FORWARD", "sdfc_CAM_RIGHT", "sdfc_CAM_UP", "sdfc_TAN_HALF_FOV",
         "sdfc_LIPSCHITZ", "sdfc_EPS", "sdfc_EPS_FLOOR", "sdfc_MAX_STEPS", "sdfc_MAX_DIST",
         "sdfc_RELAX", "sdfc_BACKGROUND", "sdfc_AMBIENT", "sdfc_BOX_LO", "sdfc_BOX_HI",
-        "sdfc_safe_normalize", "sdfc_CAM_INSIDE"};
+        "sdfc_safe_normalize", "sdfc_CAM_INSIDE", "sdfc_transpose2", "sdfc_transpose3"};
     for (size_t i = 0; i < sizeof ours / sizeof ours[0]; i++)
         name_reserve(g, ours[i]);
 }

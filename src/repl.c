@@ -159,8 +159,23 @@ static void print_shape(FILE *out, const Shape *sh)
 static void print_value(Session *s, const Value *v)
 {
     FILE *out = s->out;
-    float c[4];
+    float c[TYPE_MAX_WIDTH];
     switch (v->type) {
+    case T_MAT2:
+    case T_MAT3:                        /* mat2([a, b], [c, d]): its columns */
+        if (!value_const(s->scene, v, c)) {
+            fputs("<depends on the point>", out);
+            break;
+        }
+        fputs(type_name(v->type), out);
+        fputc('(', out);
+        for (int j = 0, n = type_mat_dim(v->type); j < n; j++) {
+            if (j)
+                fputs(", ", out);
+            print_vec(out, c + j * n, n);
+        }
+        fputc(')', out);
+        break;
     case T_BOOL:
     case T_INT:
     case T_FLOAT:
@@ -264,7 +279,7 @@ static bool eval_expr(Session *s, Expr *e, Value *v)
 }
 
 /* A constant value of the given type (int converts to float). */
-static bool eval_const(Session *s, Expr *e, int width, const char *what, float out[4])
+static bool eval_const(Session *s, Expr *e, int width, const char *what, float out[TYPE_MAX_WIDTH])
 {
     Value v;
     if (!eval_expr(s, e, &v))
@@ -289,7 +304,7 @@ static bool eval_point(Session *s, const Expr *call, float p[3])
     int n = call->u.call.nargs;
     Expr **args = call->u.call.args;
     const char *name = call->u.call.callee->u.name.id;
-    float c[4];
+    float c[TYPE_MAX_WIDTH];
     if (n == 1) {
         if (!eval_const(s, args[0], 3, "the point", c))
             return false;
@@ -374,7 +389,7 @@ static void run_gradient(Session *s, const Expr *call, bool unit)
 /* The two vec3 arguments of march(o, dir) and :trace o, dir. */
 static bool eval_ray(Session *s, const Expr *call, float o[3], float dir[3])
 {
-    float c[4];
+    float c[TYPE_MAX_WIDTH];
     if (call->u.call.nargs != 2) {
         repl_error(s, call->loc, "a ray is two vec3: the origin and the direction");
         return false;

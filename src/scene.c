@@ -284,14 +284,16 @@ static Value vnum(Type t, const TNode *c)
     Value v = {0};
     v.type = t;
     int w = type_width(t);
-    for (int i = 0; i < 4; i++)
+    for (int i = 0; i < TYPE_MAX_WIDTH; i++)
         v.c[i] = i < w ? c[i] : -1;
     return v;
 }
 
 static Value vscalar(Type t, TNode c)
 {
-    TNode all[4] = {c, c, c, c};
+    TNode all[TYPE_MAX_WIDTH];
+    for (int i = 0; i < TYPE_MAX_WIDTH; i++)
+        all[i] = c;
     return vnum(t, all);
 }
 
@@ -306,7 +308,7 @@ static bool is_const(Eval *ev, TNode n, float *f)
     return tb_is_const(ev->tb, n, f ? f : &tmp);
 }
 
-bool value_const(const Scene *s, const Value *v, float out[4])
+bool value_const(const Scene *s, const Value *v, float out[TYPE_MAX_WIDTH])
 {
     int w = type_width(v->type);
     if (w == 0)
@@ -374,7 +376,7 @@ static Value convert(Value v, Type to)
     if (wf == 1 && wt >= 1) {
         Value r = v;
         r.type = to;
-        for (int i = 1; i < 4; i++)
+        for (int i = 1; i < TYPE_MAX_WIDTH; i++)
             r.c[i] = i < wt ? v.c[0] : -1;
         if (wt > 1)
             r.mat = NULL;
@@ -1089,7 +1091,7 @@ static Value eval_material_record(Eval *ev, const Expr *call, Value s, Value rec
         const SettingDef *d = setting_find(BLOCK_MATERIAL, f->name);
         if (!d)
             continue;           /* sema reported it */
-        float c[4];
+        float c[TYPE_MAX_WIDTH];
         if (!value_const(ev->s, rec.record->values[i], c)) {
             eval_error(ev, f->loc, "material field '%s' must be a constant", f->name);
             return shape_value(sh);
@@ -1223,6 +1225,33 @@ static Value eval_builtin(Eval *ev, const Expr *e, Builtin b, Value *a, int n)
         }
         return vnum(type_vec(w), c);
     }
+    case B_MAT2:
+    case B_MAT3: {
+        /* one number: on the diagonal; else the components or columns in order */
+        int dim = b == B_MAT2 ? 2 : 3;
+        TNode c[TYPE_MAX_WIDTH];
+        int m = 0;
+        if (n == 1 && type_width(a[0].type) == 1) {
+            for (int j = 0; j < dim; j++)
+                for (int i = 0; i < dim; i++)
+                    c[j * dim + i] = i == j ? a[0].c[0] : ev->zero;
+        } else {
+            for (int i = 0; i < n && m < dim * dim; i++)
+                for (int j = 0; j < type_width(a[i].type) && m < dim * dim; j++)
+                    c[m++] = a[i].c[j];
+            for (; m < dim * dim; m++)
+                c[m] = ev->zero;
+        }
+        return vnum(b == B_MAT2 ? T_MAT2 : T_MAT3, c);
+    }
+    case B_TRANSPOSE: {
+        int dim = type_mat_dim(a[0].type);
+        TNode c[TYPE_MAX_WIDTH];
+        for (int j = 0; j < dim; j++)
+            for (int i = 0; i < dim; i++)
+                c[j * dim + i] = a[0].c[i * dim + j];
+        return vnum(a[0].type, c);
+    }
     case B_COLOR: {
         Value rec = {0};
         rec.type = T_RECORD;
@@ -1300,8 +1329,52 @@ static Value eval_builtin(Eval *ev, const Expr *e, Builtin b, Value *a, int n)
 
 static bool has_material_value(const Value *v) { return type_width(v->type) == 1 && v->mat; }
 
+/* The products of docs/language.md, "Matrices": column-major as GLSL, so
+ * (m v)_i = sum_j m[j]_i v_j, (v m)_j = v . m[j] and (a b)[j]_i = sum_k
+ * a[k]_i b[j]_k.  false when a * b is componentwise (a number takes part). */
+static bool mat_product(Eval *ev, Value a, Value b, Value *out)
+{
+    int da = type_mat_dim(a.type), db = type_mat_dim(b.type);
+    if (!da && !db)
+        return false;
+    if (type_width(a.type) == 1 || type_width(b.type) == 1)
+        return false;
+    int n = da ? da : db;
+    TNode c[TYPE_MAX_WIDTH];
+    if (da && db) {                     /* matrix times matrix */
+        for (int j = 0; j < n; j++)
+            for (int i = 0; i < n; i++) {
+                TNode acc = op2(ev, TOP_MUL, a.c[i], b.c[j * n]);
+                for (int k = 1; k < n; k++)
+                    acc = op2(ev, TOP_ADD, acc, op2(ev, TOP_MUL, a.c[k * n + i], b.c[j * n + k]));
+                c[j * n + i] = acc;
+            }
+        *out = vnum(a.type, c);
+    } else if (da) {                    /* matrix times column vector */
+        for (int i = 0; i < n; i++) {
+            TNode acc = op2(ev, TOP_MUL, a.c[i], b.c[0]);
+            for (int j = 1; j < n; j++)
+                acc = op2(ev, TOP_ADD, acc, op2(ev, TOP_MUL, a.c[j * n + i], b.c[j]));
+            c[i] = acc;
+        }
+        *out = vnum(b.type, c);
+    } else {                            /* row vector times matrix */
+        for (int j = 0; j < n; j++) {
+            TNode acc = op2(ev, TOP_MUL, a.c[0], b.c[j * n]);
+            for (int i = 1; i < n; i++)
+                acc = op2(ev, TOP_ADD, acc, op2(ev, TOP_MUL, a.c[i], b.c[j * n + i]));
+            c[j] = acc;
+        }
+        *out = vnum(a.type, c);
+    }
+    return true;
+}
+
 static Value eval_arith(Eval *ev, int op, Value a, Value b)
 {
+    Value prod;
+    if (op == OP_MUL && mat_product(ev, a, b, &prod))
+        return prod;
     Value r = map2(ev, scene_binary_op(op), a, b);
     if (op == OP_DIV && a.type == T_INT && b.type == T_INT) {
         /* int / int truncates toward zero, as in GLSL */
@@ -1514,11 +1587,14 @@ static Value eval_expr_raw(Eval *ev, const Expr *e)
         Value o = eval_expr(ev, e->u.index.obj);
         Value i = eval_expr(ev, e->u.index.index);
         float f;
-        if (!is_const(ev, i.c[0], &f) || f < 0 || f >= type_width(o.type)) {
-            eval_error(ev, e->u.index.index->loc, "index must be a constant from 0 to %d",
-                       type_width(o.type) - 1);
+        int dim = type_mat_dim(o.type);     /* a matrix's index picks a column */
+        int n = dim ? dim : type_width(o.type);
+        if (!is_const(ev, i.c[0], &f) || f < 0 || f >= n) {
+            eval_error(ev, e->u.index.index->loc, "index must be a constant from 0 to %d", n - 1);
             return r;
         }
+        if (dim)
+            return vnum(type_vec(dim), &o.c[(int)f * dim]);
         return vscalar(T_FLOAT, o.c[(int)f]);
     }
     case E_SDF:
@@ -1777,7 +1853,7 @@ static bool field_vec(Eval *ev, const Field *f, int width, float *out)
     Value v = eval_expr(ev, f->value);
     if (ev->failed)
         return false;
-    float c[4];
+    float c[TYPE_MAX_WIDTH];
     if (!value_const(ev->s, &v, c)) {
         eval_error(ev, f->loc, "'%s' must be a constant", f->name);
         return false;

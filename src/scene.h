@@ -81,7 +81,8 @@ typedef struct Record {
 
 struct Value {
     Type type;
-    TNode c[4];                          /* bool/int/float/vecN: builder nodes (constants at top level) */
+    TNode c[TYPE_MAX_WIDTH];             /* bool/int/float/vecN/matN: builder nodes, a matrix
+                                            column by column (constants at top level) */
     Shape *shape;                        /* T_SHAPE */
     Record *record;                      /* T_RECORD */
     struct MatVal *mat;                  /* a float from a shape: the material it carries
@@ -113,7 +114,7 @@ MaterialRule material_rule_builtin(Builtin b);
 
 /* The constant components of a value known at compile time; false when
  * some component depends on the point. */
-bool value_const(const Scene *s, const Value *v, float out[4]);
+bool value_const(const Scene *s, const Value *v, float out[TYPE_MAX_WIDTH]);
 const Value *shape_capture(const Shape *sh, const Symbol *sym);
 
 /* Camera, Light and RenderSettings, with their defaults and ranges: settings.h */

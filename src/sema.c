@@ -48,6 +48,8 @@
 static bool is_num(Type t) { return t == T_INT || t == T_FLOAT; }
 static bool is_vec(Type t) { return t == T_VEC2 || t == T_VEC3 || t == T_VEC4; }
 static bool is_scalar(Type t) { return t == T_BOOL || is_num(t); }
+static bool is_mat(Type t) { return t == T_MAT2 || t == T_MAT3; }
+static Type mat_column(Type t) { return t == T_MAT2 ? T_VEC2 : T_VEC3; }
 
 static const char *plural(int n) { return n == 1 ? "" : "s"; }
 
@@ -404,6 +406,26 @@ static const char *arith_verb(int op, Type a, Type b, char *buf, size_t size)
     return buf;
 }
 
+/* The type of a op b for + - * / when a matrix takes part, as GLSL has
+ * them: componentwise with a number or a matrix of the same size, except
+ * that * of two matrices, and of a matrix and a vector (either side), is
+ * the linear-algebra product (docs/language.md, "Matrices").  T_VOID:
+ * none. */
+static Type mat_arith_type(int op, Type a, Type b)
+{
+    if (is_mat(a) && is_num(b))
+        return a;
+    if (is_num(a) && is_mat(b))
+        return b;
+    if (is_mat(a) && a == b)
+        return a;
+    if (op == OP_MUL && is_mat(a) && b == mat_column(a))
+        return b;
+    if (op == OP_MUL && is_mat(b) && a == mat_column(b))
+        return a;
+    return T_VOID;
+}
+
 /* The type of a op b for + - * /, or T_VOID when there is none. */
 static Type arith_type(Type a, Type b)
 {
@@ -455,6 +477,17 @@ static Dep check_binary(Checker *C, Frame *F, Expr *e)
     case OP_ADD:
     case OP_MUL:
     case OP_DIV: {
+        if (is_mat(ta) || is_mat(tb)) {
+            Type t = mat_arith_type(op, ta, tb);
+            if (t == T_VOID) {
+                diag_error(C->diag, e->loc, "%s", arith_verb(op, ta, tb, buf, sizeof buf));
+                return dep;
+            }
+            coerce(a, is_num(ta) ? T_FLOAT : ta);
+            coerce(b, is_num(tb) ? T_FLOAT : tb);
+            set_type(e, t);
+            return dep;
+        }
         Type t = arith_type(ta, tb);
         if (t == T_VOID) {
             diag_error(C->diag, e->loc, "%s", arith_verb(op, ta, tb, buf, sizeof buf));
@@ -507,7 +540,7 @@ static Dep check_unary(Checker *C, Frame *F, Expr *e)
             diag_error(C->diag, e->loc, "'!' needs a bool, found %s", type_name(a->type));
         else
             set_type(e, T_BOOL);
-    } else if (is_num(a->type) || is_vec(a->type)) {
+    } else if (is_num(a->type) || is_vec(a->type) || is_mat(a->type)) {
         set_type(e, a->type);
     } else {
         diag_error(C->diag, e->loc, "cannot negate %s", type_name(a->type));
@@ -622,16 +655,19 @@ static Dep check_index(Checker *C, Frame *F, Expr *e)
         F->fn->static_params |= di & DEP_PARAMS;
     if (obj->type == T_ERROR)
         return dep | di;
-    if (!is_vec(obj->type)) {
-        diag_error(C->diag, e->loc, "cannot index %s: '[ ]' needs a vector", type_name(obj->type));
+    if (!is_vec(obj->type) && !is_mat(obj->type)) {
+        diag_error(C->diag, e->loc, "cannot index %s: '[ ]' needs a vector or a matrix",
+                   type_name(obj->type));
         return dep | di;
     }
-    if (ix->kind == E_NUMBER && (ix->u.num.value < 0 || ix->u.num.value >= type_width(obj->type))) {
+    /* a matrix's index picks a column */
+    int n = is_mat(obj->type) ? type_mat_dim(obj->type) : type_width(obj->type);
+    if (ix->kind == E_NUMBER && (ix->u.num.value < 0 || ix->u.num.value >= n)) {
         diag_error(C->diag, ix->loc, "index %g is out of range for %s", ix->u.num.value,
                    type_name(obj->type));
         return dep | di;
     }
-    set_type(e, T_FLOAT);
+    set_type(e, is_mat(obj->type) ? mat_column(obj->type) : T_FLOAT);
     return dep | di;
 }
 
@@ -978,6 +1014,36 @@ static Type check_builtin(Checker *C, Frame *F, Expr *e, Builtin bi, Dep *deps)
         }
         return type_vec(want);
     }
+    case B_MAT2:
+    case B_MAT3: {
+        /* mat(s): s on the diagonal; mat(c0, c1, ...): columns; or every
+         * component, column by column */
+        int dim = bi == B_MAT2 ? 2 : 3, total = 0;
+        Type col = bi == B_MAT2 ? T_VEC2 : T_VEC3;
+        for (int i = 0; i < n; i++) {
+            Type t = args[i]->type;
+            if (!is_num(t) && t != col) {
+                arg_error(C, args[i], i, fname, bi == B_MAT2 ? "a number or a vec2 column"
+                                                            : "a number or a vec3 column");
+                return T_ERROR;
+            }
+            total += type_width(t);
+            if (is_num(t))
+                coerce(args[i], T_FLOAT);
+        }
+        if (total != dim * dim && !(n == 1 && is_num(args[0]->type))) {
+            diag_error(C->diag, e->loc, "'%s' needs %d components (or %d columns, or one number "
+                       "for the diagonal), found %d", fname, dim * dim, dim, total);
+            return T_ERROR;
+        }
+        return bi == B_MAT2 ? T_MAT2 : T_MAT3;
+    }
+    case B_TRANSPOSE:
+        if (!is_mat(args[0]->type)) {
+            arg_error(C, args[0], 0, fname, "a mat2 or a mat3");
+            return T_ERROR;
+        }
+        return args[0]->type;
     case B_COLOR:
         if (!check_arg(C, args[0], 0, fname, T_SHAPE) || !check_arg(C, args[1], 1, fname, T_VEC3))
             return T_ERROR;
@@ -1398,7 +1464,16 @@ static void check_assign(Checker *C, Frame *F, Stmt *s)
     if (tt == T_ERROR || value->type == T_ERROR)
         return;
     int op = s->u.assign.op;
-    if (op != '=') {
+    if (op != '=' && (is_mat(tt) || is_mat(value->type))) {
+        int bop = op == '+' ? OP_ADD : op == '-' ? OP_SUB : op == '*' ? OP_MUL : OP_DIV;
+        Type r = mat_arith_type(bop, tt, value->type);
+        if (r != tt) {
+            char buf[160];
+            diag_error(C->diag, s->loc, "%s", arith_verb(op, tt, value->type, buf, sizeof buf));
+            return;
+        }
+        coerce(value, is_num(value->type) ? T_FLOAT : value->type);
+    } else if (op != '=') {
         Type r = arith_type(tt, value->type);
         if (tt == T_SHAPE || value->type == T_SHAPE || r == T_VOID) {
             char buf[160];

@@ -51,6 +51,8 @@ typedef enum SymKind {
     /* constructors */                                                           \
     B(FLOAT, float, 1, 1) B(INT, int, 1, 1) B(BOOL, bool, 1, 1)                  \
     B(VEC2, vec2, 1, 2) B(VEC3, vec3, 1, 3) B(VEC4, vec4, 1, 4)                  \
+    B(MAT2, mat2, 1, 4) B(MAT3, mat3, 1, 9)   /* column by column, as GLSL */    \
+    B(TRANSPOSE, transpose, 1, 1)                                                \
     /* shapes */                                                                 \
     B(COLOR, color, 2, 2)         /* color(s, rgb) */                            \
     B(MATERIAL, material, 2, 2)   /* material(s, { ... }) */                     \

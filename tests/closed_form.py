@@ -502,6 +502,12 @@ def infinite_cone(deg):
     return dist
 
 
+def mat3_text(m):
+    """An sdfc mat3 of the rows-of-tuples matrix m: its columns, in order."""
+    cols = ["[%.12g, %.12g, %.12g]" % (m[0][j], m[1][j], m[2][j]) for j in range(3)]
+    return "mat3(%s)" % ", ".join(cols)
+
+
 # ---- the cases: (name, sdfc expression, closed form) ---------------------------------------
 
 S = sphere(0.8)
@@ -631,6 +637,13 @@ CASES = [
      lambda p: max(0.25, min(A(p), C(p))) - math.hypot(max(0.25 - A(p), 0), max(0.25 - C(p), 0))),
     ("round_intersect", "round_intersect(%s, %s, 0.25)" % (AX, CX),
      lambda p: min(-0.25, max(A(p), C(p))) + math.hypot(max(0.25 + A(p), 0), max(0.25 + C(p), 0))),
+    # matrices: column-major, m * v the linear map (docs/language.md, "Matrices")
+    ("mat3 rotation", "sdf(p) { return %s(transpose(%s) * p); }" % (BX, mat3_text(rot_axis((1, 2, 3), 40))),
+     moved(B, rot_axis((1, 2, 3), 40))),
+    ("mat3 row vector", "sdf(p) { return %s(p * %s); }" % (BX, mat3_text(rot_axis((1, 2, 3), 40))),
+     moved(B, rot_axis((1, 2, 3), 40))),
+    ("mat2 turn in xz", "sdf(p) { var q = p; let c = cos(radians(-50.0)); let s = sin(radians(-50.0)); "
+     "q.xz = mat2(c, s, -s, c) * q.xz; return %s(q); }" % BX, moved(B, rot_y(-50))),
 ]
 
 

@@ -169,10 +169,46 @@ static void test_repl_eval(void **state)
     assert_true(sema_check_expr(b.scene->prog, b.diag, in.expr));
     Value v;
     assert_true(scene_eval_expr(b.scene, b.diag, in.expr, &v));
-    float c[4];
+    float c[TYPE_MAX_WIDTH];
     assert_true(value_const(b.scene, &v, c));
     assert_float_equal(c[0], 2.0f, 1e-6);
     done(&b);
+}
+
+/* docs/language.md, "Matrices": column-major products, as GLSL has them. */
+static void test_matrices(void **state)
+{
+    (void)state;
+    static const struct { const char *expr; int n; float want[9]; } cases[] = {
+        /* columns (1, 2) and (3, 4): m v = 5 (1, 2) + 6 (3, 4) */
+        {"mat2(1, 2, 3, 4) * [5, 6]", 2, {23, 34}},
+        /* v m = (v . column 0, v . column 1) */
+        {"[5, 6] * mat2(1, 2, 3, 4)", 2, {17, 39}},
+        {"mat2([1, 2], [3, 4]) * mat2(0, 1, 1, 0)", 4, {3, 4, 1, 2}},
+        {"transpose(mat2(1, 2, 3, 4))", 4, {1, 3, 2, 4}},
+        {"mat3(2) * [1, 2, 3]", 3, {2, 4, 6}},
+        {"mat3([0, 1, 0], [-1, 0, 0], [0, 0, 1]) * [1, 0, 0]", 3, {0, 1, 0}},
+        {"mat3(1, 2, 3, 4, 5, 6, 7, 8, 9)[1]", 3, {4, 5, 6}},
+        {"(mat2(1, 2, 3, 4) + 1.0) * 2.0", 4, {4, 6, 8, 10}},
+        {"-mat2(1, 0, 0, 1)", 4, {-1, 0, 0, -1}},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        Built b = build_ok("scene sphere(1);\n");
+        Arena *a = b.arena;
+        ReplInput in = {0};
+        bool incomplete = false;
+        assert_true(parse_repl_input(a, b.diag, "<repl>", cases[i].expr, &in, &incomplete));
+        assert_non_null(in.expr);
+        assert_true(sema_check_expr(b.scene->prog, b.diag, in.expr));
+        Value v;
+        assert_true(scene_eval_expr(b.scene, b.diag, in.expr, &v));
+        assert_int_equal(type_width(v.type), cases[i].n);
+        float c[TYPE_MAX_WIDTH];
+        assert_true(value_const(b.scene, &v, c));
+        for (int k = 0; k < cases[i].n; k++)
+            assert_float_equal(c[k], cases[i].want[k], 1e-6);
+        done(&b);
+    }
 }
 
 static void test_int_division_truncates(void **state)
@@ -352,6 +388,7 @@ int main(void)
         cmocka_unit_test(test_out_of_range),
         cmocka_unit_test(test_repl_eval),
         cmocka_unit_test(test_int_division_truncates),
+        cmocka_unit_test(test_matrices),
         cmocka_unit_test(test_nearest_name_counts_a_swap_once),
         cmocka_unit_test(test_camera_inside),
         cmocka_unit_test(test_local_step_field),
