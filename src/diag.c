@@ -20,6 +20,7 @@ struct DiagCtx {
     Diag *items;
     int n, cap;
     int errors, limit;
+    bool dropping;              /* the last warning was not recorded: nor are its notes */
     Source *sources;
     int nsources, capsources;
 };
@@ -37,6 +38,7 @@ void diag_clear(DiagCtx *d)
         mem_free(d->items[i].msg);
     d->n = 0;
     d->errors = 0;
+    d->dropping = false;
 }
 
 void diag_free(DiagCtx *d)
@@ -65,8 +67,23 @@ void diag_add_source(DiagCtx *d, const char *file, const char *text)
 
 void diag_set_limit(DiagCtx *d, int max_errors) { d->limit = max_errors; }
 
+static DiagPolicy policy;
+
+void diag_set_policy(const DiagPolicy *p)
+{
+    policy = p ? *p : (DiagPolicy){0};
+}
+
+bool diag_flag_on(int flag)
+{
+    return !policy.silent && !(flag >= 0 && flag < 32 && (policy.off & (1u << flag)));
+}
+
 static void add(DiagCtx *d, DiagLevel level, SrcLoc loc, const char *fmt, va_list ap)
 {
+    if (level == DIAG_NOTE && d->dropping)
+        return;
+    d->dropping = false;
     if (level == DIAG_ERROR && d->errors++ >= d->limit)
         return;
     if (level != DIAG_ERROR && d->errors > d->limit)
@@ -111,8 +128,53 @@ static void add(DiagCtx *d, DiagLevel level, SrcLoc loc, const char *fmt, va_lis
         va_end(ap);                                                        \
     }
 DEFINE_LEVEL(diag_error, DIAG_ERROR)
-DEFINE_LEVEL(diag_warning, DIAG_WARNING)
 DEFINE_LEVEL(diag_note, DIAG_NOTE)
+
+static void add_text(DiagCtx *d, DiagLevel level, SrcLoc loc, const char *fmt, ...)
+    __attribute__((format(printf, 4, 5)));
+static void add_text(DiagCtx *d, DiagLevel level, SrcLoc loc, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    add(d, level, loc, fmt, ap);
+    va_end(ap);
+}
+
+/* A warning under the policy: flag < 0 for one without a name. */
+static void add_warning(DiagCtx *d, SrcLoc loc, int flag, const char *name, const char *fmt,
+                        va_list ap)
+{
+    unsigned bit = flag >= 0 && flag < 32 ? 1u << flag : 0;
+    if (policy.silent || (policy.off & bit)) {
+        d->dropping = true;
+        return;
+    }
+    bool error = policy.all_errors || (policy.error & bit);
+    char msg[DIAG_MSG_MAX + 1];
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    char tag[80] = "";
+    if (bit)
+        snprintf(tag, sizeof tag, " [-W%s%s]", error ? "error=" : "", name);
+    else if (error)
+        snprintf(tag, sizeof tag, " [-Werror]");
+    add_text(d, error ? DIAG_ERROR : DIAG_WARNING, loc, "%s%s", msg, tag);
+}
+
+void diag_warning(DiagCtx *d, SrcLoc loc, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    add_warning(d, loc, -1, NULL, fmt, ap);
+    va_end(ap);
+}
+
+void diag_warning_flag(DiagCtx *d, SrcLoc loc, int flag, const char *name, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    add_warning(d, loc, flag, name, fmt, ap);
+    va_end(ap);
+}
 
 void diag_verror(DiagCtx *d, SrcLoc loc, const char *prefix, const char *fmt, va_list ap)
 {

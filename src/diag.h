@@ -10,6 +10,13 @@
  *
  * Sources are registered once (diag_add_source) so that the printer can show
  * the line; the text must outlive the context (it lives in the arena).
+ *
+ * What becomes of a warning is decided when it is recorded, by one policy
+ * for the whole process (the -W options, docs/cli.md "Warnings"): a warning
+ * turned off is not recorded (nor are the notes that follow it), one made
+ * an error is recorded as an error and counts as one.  A named warning
+ * (diag_warning_flag) ends in its option, "[-Wname]", or "[-Werror=name]"
+ * once an error; an unnamed one (diag_warning) obeys only -Werror and -w.
  */
 #ifndef SDFC_DIAG_H
 #define SDFC_DIAG_H
@@ -43,6 +50,24 @@ void diag_warning(DiagCtx *d, SrcLoc loc, const char *fmt, ...)
     __attribute__((format(printf, 3, 4)));
 void diag_note(DiagCtx *d, SrcLoc loc, const char *fmt, ...)
     __attribute__((format(printf, 3, 4)));
+/* A warning of one kind: flag its bit number (0..31), name its option's
+ * name ("int-division"), both from warn.h's table. */
+void diag_warning_flag(DiagCtx *d, SrcLoc loc, int flag, const char *name, const char *fmt, ...)
+    __attribute__((format(printf, 5, 6)));
+
+/* The warning policy: off, bits of flags not reported (-Wno-NAME); error,
+ * bits of flags that are errors (-Werror=NAME); all_errors: every warning
+ * is an error (-Werror); silent: none is reported (-w, which wins).  It
+ * holds for every context, from the call on (main sets it once, before
+ * any thread starts); the default reports every warning as a warning. */
+typedef struct DiagPolicy {
+    unsigned off, error;
+    bool all_errors, silent;
+} DiagPolicy;
+void diag_set_policy(const DiagPolicy *p);     /* NULL: the default */
+/* Whether a warning of flag would be reported (a costly search for one
+ * can be skipped when not). */
+bool diag_flag_on(int flag);
 /* diag_error for the modules' own error helpers, which add a policy (where
  * to report, what to mark failed): prefix (or NULL) goes before the text. */
 void diag_verror(DiagCtx *d, SrcLoc loc, const char *prefix, const char *fmt, va_list ap)
