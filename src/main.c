@@ -21,6 +21,7 @@
 #include "scene.h"
 #include "sema.h"
 #include "sweep.h"
+#include "warn.h"
 
 #include <errno.h>
 #include <math.h>
@@ -68,6 +69,7 @@ typedef struct Options {
     unsigned aov;               /* --aov: bits AOV_DEPTH... */
     int naov;
     Limits limits;              /* --limit-NAME, --sandbox */
+    DiagPolicy warnings;        /* -Wname, -Wno-name, -Werror[=name], -w (warn.h) */
 } Options;
 
 /* --aov's channels (docs/cli.md "AOVs"), in the order they are written */
@@ -130,6 +132,15 @@ static const char usage_knobs_tail[] =
     "untrusted scenes (docs/reliability.md):\n"
     "      --sandbox            imports only from the stdlib and the scene's own folder\n";
 
+static const char usage_warnings_head[] =
+    "warnings (docs/cli.md \"Warnings\"; all are on by default):\n";
+
+static const char usage_warnings_tail[] =
+    "      -Wno-NAME            turn warning NAME off\n"
+    "      -Werror              every warning is an error (exit status 1)\n"
+    "      -Werror=NAME         warning NAME is an error\n"
+    "      -w                   no warnings at all\n";
+
 static const char usage_tail[] =
     "\n"
     "exit status: 0 success, 1 scene errors or a limit reached, 2 bad command line,\n"
@@ -155,6 +166,13 @@ static void print_usage(FILE *out)
         fprintf(out, "      %-20s %s (default %.10g)\n", opt, lo->help,
                 limits_get(&limits_default, lo));
     }
+    fputs(usage_warnings_head, out);
+    for (int i = 0; i < W_COUNT; i++) {
+        char opt[64];
+        snprintf(opt, sizeof opt, "-W%s", warn_names[i]);
+        fprintf(out, "      %-20s %s\n", opt, warn_help[i]);
+    }
+    fputs(usage_warnings_tail, out);
     fputs(usage_tail, out);
 }
 
@@ -301,7 +319,11 @@ typedef struct Parse {
     int at_cap;
 } Parse;
 
-typedef enum { NO_VALUE, VALUE, OPTIONAL_VALUE } OptArg;   /* OPTIONAL: only as --opt=V */
+typedef enum {
+    NO_VALUE, VALUE,
+    OPTIONAL_VALUE,             /* only as --opt=V */
+    GLUED_VALUE                 /* the rest of the argument: -Wname */
+} OptArg;
 
 typedef struct OptDef {
     const char *name, *alias;   /* "--output", "-o" (alias NULL: none) */
@@ -404,6 +426,15 @@ static void opt_aov(Parse *p, const char *v)
         usage_error("--aov needs a list, found '%s'", v);
 }
 
+static void opt_warning(Parse *p, const char *v)
+{
+    char why[200];
+    if (!warn_option(&p->o->warnings, v, why, sizeof why))
+        usage_error("%s", why);
+}
+
+static void opt_no_warnings(Parse *p, const char *v) { (void)v; p->o->warnings.silent = true; }
+
 static void opt_width(Parse *p, const char *v) { p->o->width = (int)parse_setting("--width", v); }
 static void opt_height(Parse *p, const char *v) { p->o->height = (int)parse_setting("--height", v); }
 
@@ -479,6 +510,8 @@ static const OptDef options[] = {
     {"--normals", NULL, VALUE, opt_normals},
     {"--double", NULL, NO_VALUE, opt_double},
     {"--sandbox", NULL, NO_VALUE, opt_sandbox},
+    {"-W", NULL, GLUED_VALUE, opt_warning},     /* -Wname; "-W" alone is --width */
+    {"-w", NULL, NO_VALUE, opt_no_warnings},
 };
 
 /* The row argument a names, and its value (NULL: none); NULL: no row. */
@@ -489,6 +522,13 @@ static const OptDef *find_option(int argc, char **argv, int *i, const char **val
     for (size_t k = 0; k < sizeof options / sizeof options[0]; k++) {
         const OptDef *d = &options[k];
         bool alias = d->alias && !strcmp(a, d->alias);
+        if (d->arg == GLUED_VALUE) {
+            size_t n = strlen(d->name);
+            if (strncmp(a, d->name, n) || !a[n])
+                continue;
+            *value = a + n;
+            return d;
+        }
         if (!alias && !(d->arg == NO_VALUE ? !strcmp(a, d->name) : is_option(a, d->name)))
             continue;
         if (d->arg == VALUE)
@@ -583,6 +623,11 @@ static int load_scene(const Options *o, Loaded *l, bool scene_required)
         diag_print(l->diag, stderr);
         return io_error ? EXIT_IO : EXIT_SCENE;
     }
+    warn_program(l->prog, l->diag);         /* -Werror: an error, not built */
+    if (diag_error_count(l->diag) > 0) {
+        diag_print(l->diag, stderr);
+        return EXIT_SCENE;
+    }
     l->scene = scene_build(l->prog, l->diag, scene_required);
     if (!l->scene) {
         diag_print(l->diag, stderr);
@@ -610,6 +655,19 @@ static RenderSettings settings_with_overrides(const Scene *s, const Options *o)
 }
 
 /* ---- commands ----------------------------------------------------------------- */
+
+/* The scene's own warnings (warn.h: empty shapes; with audit, --check's
+ * gradients), printed; EXIT_SCENE when -Werror made one an error, so that
+ * the command writes nothing. */
+static int scene_warnings(Loaded *l, bool audit)
+{
+    diag_clear(l->diag);                /* the build's warnings are printed already */
+    warn_scene(l->scene, l->diag, audit);
+    diag_print(l->diag, stderr);
+    int rc = diag_error_count(l->diag) > 0 ? EXIT_SCENE : 0;
+    diag_clear(l->diag);
+    return rc;
+}
 
 typedef struct Progress {
     int last;
@@ -640,10 +698,10 @@ static double now_ms(void)
  * saw its field break the declared Lipschitz bound: one warning, at the
  * source of the node that gives the distance where it first happened (the
  * leaf :trace names), pointing to --check (docs/rendering.md). */
-static void warn_overshoot(Loaded *l, const RenderStats *st)
+static bool warn_overshoot(Loaded *l, const RenderStats *st)
 {
     if (st->overshoot == 0)
-        return;
+        return false;
     Probe *pr = probe_new(l->scene);
     float p[3] = { (float)st->overshoot_p[0], (float)st->overshoot_p[1], (float)st->overshoot_p[2] };
     const Shape *leaf = probe_leaf_at(pr, p);
@@ -651,7 +709,7 @@ static void warn_overshoot(Loaded *l, const RenderStats *st)
                         strncmp(leaf->lit->loc.file, "<stdlib>", 8) != 0 ? leaf->lit->loc : leaf->loc)
                      : (SrcLoc){0};
     diag_clear(l->diag);
-    diag_warning(l->diag, at,
+    warn_at(l->diag, W_GRADIENT, at,
                  "the field broke its Lipschitz bound during the render: on %llu ray%s a step "
                  "of d / %.3g crossed the surface by more than the hit threshold, first at "
                  "[%.6g, %.6g, %.6g]; parts of the picture may be missing "
@@ -660,6 +718,7 @@ static void warn_overshoot(Loaded *l, const RenderStats *st)
                  l->scene->lipschitz >= 1 ? l->scene->lipschitz : 1.0, p[0], p[1], p[2]);
     diag_print(l->diag, stderr);
     probe_free(pr);
+    return diag_error_count(l->diag) > 0;
 }
 
 /* The AOV buffers of a render, and the error channel: |t - t_ref| in
@@ -763,6 +822,8 @@ static void load_native(const Options *o, Loaded *l, double *compile_ms)
 static int cmd_render(const Options *o, Loaded *l)
 {
     scene_compute_bounds(l->scene);     /* lets the renderer skip rays that miss the box */
+    if (scene_warnings(l, false))
+        return EXIT_SCENE;
     double jit_ms = 0;
     if (o->jit)
         load_native(o, l, &jit_ms);
@@ -786,6 +847,11 @@ static int cmd_render(const Options *o, Loaded *l)
     st.time_ms = now_ms() - t0;
     if (prog.shown)
         fprintf(stderr, "\r%*s\r", 40, "");
+    if (warn_overshoot(l, &st)) {       /* -Werror=gradient: nothing written */
+        aovs_free(&a);
+        mem_free(rgb);
+        return EXIT_SCENE;
+    }
     char err[512];
     bool ok;
     if (o->aov) {
@@ -804,7 +870,6 @@ static int cmd_render(const Options *o, Loaded *l)
         fprintf(stderr, "sdfc: cannot write '%s': %s\n", o->out, err);
         return EXIT_IO;
     }
-    warn_overshoot(l, &st);
     if (o->stats) {
         render_stats_print(&st, stderr);
         if (o->jit)
@@ -841,10 +906,11 @@ static int cmd_glsl(const Options *o, Loaded *l)
 {
     RenderSettings rs = settings_with_overrides(l->scene, o);
     GlslOptions go = {o->glsl_target, o->glsl_entry, o->scene ? o->scene : "<default>", &rs};
-    diag_clear(l->diag);                /* the build's warnings are printed already */
+    if (scene_warnings(l, false))
+        return EXIT_SCENE;
     char *text = glsl_emit(l->scene, &go, l->diag, l->arena);
     diag_print(l->diag, stderr);
-    if (!text)
+    if (!text || diag_error_count(l->diag) > 0)
         return EXIT_SCENE;
     return write_text(o->out, text);
 }
@@ -887,30 +953,11 @@ static int cmd_at(const Options *o, Loaded *l)
     return 0;
 }
 
-/* --check's lint: every field written in the user's own source (and the
- * root) is sampled over the scene's bounds; a gradient above the declared
- * bound is reported with the bound to declare. */
-/* --check's audit (audit.h): a warning at each user field whose gradient
- * exceeds its declared bound; the stdlib's bounds are derived, not guessed. */
-static void audit_bounds(Loaded *l)
-{
-    Audit a = scene_audit(l->scene, true);
-    for (int i = 0; i < a.n; i++) {
-        const AuditRow *r = &a.rows[i];
-        if (r->verdict == AUDIT_EXCEEDED)
-            diag_warning(l->diag, r->shape->lit->loc,
-                         "field's gradient reaches %.3g, above its bound %.3g; declare .lipschitz(%g)",
-                         r->worst, r->shape->lipschitz, r->suggest);
-    }
-    audit_free(&a);
-}
-
+/* --check: the scene's warnings, the gradient audit among them; exit
+ * status 0 unless -Werror made one an error. */
 static int cmd_check(Loaded *l)
 {
-    diag_clear(l->diag);
-    audit_bounds(l);
-    diag_print(l->diag, stderr);
-    return 0;
+    return scene_warnings(l, true);
 }
 
 static int cmd_crosscheck(const Options *o, Loaded *l)
@@ -918,6 +965,8 @@ static int cmd_crosscheck(const Options *o, Loaded *l)
     CrossCheckReport r = {0};
     char err[2048];
     scene_compute_bounds(l->scene);
+    if (scene_warnings(l, false))
+        return EXIT_SCENE;
     if (!crosscheck_scene(l->scene, 4096, 1e-4, &r, err, sizeof err)) {
         fprintf(stderr, "sdfc: cross-check failed to run: %s\n", err);
         return EXIT_IO;
@@ -946,6 +995,8 @@ static int cmd_crosscheck(const Options *o, Loaded *l)
 static int cmd_gl_render(const Options *o, Loaded *l)
 {
     scene_compute_bounds(l->scene);
+    if (scene_warnings(l, false))
+        return EXIT_SCENE;
     RenderSettings rs = settings_with_overrides(l->scene, o);
     float *rgb = mem_alloc((size_t)rs.width * (size_t)rs.height * 3 * sizeof(float));
     char err[4096];
@@ -1084,6 +1135,8 @@ static int plot_rows(const char *dir, const char *scene_name, const SweepRow *ro
 static int cmd_accuracy(const Options *o, Loaded *l)
 {
     scene_compute_bounds(l->scene);
+    if (scene_warnings(l, false))
+        return EXIT_SCENE;
     RenderSettings rs = settings_with_overrides(l->scene, o);
     SweepKnob defaults[16];
     const SweepKnob *knobs = o->knobs;
@@ -1214,6 +1267,7 @@ int main(int argc, char **argv)
 {
     Options o = parse_args(argc, argv);
     limits_set(&o.limits);
+    diag_set_policy(&o.warnings);
     start_run_limits(&o.limits);
     Job job = {&o, 0};
     if (o.cmd == CMD_REPL)
