@@ -31,6 +31,7 @@
 #include "scene.h"
 #include "sema.h"
 #include "tape.h"
+#include "warn.h"
 
 #include <editline/readline.h>
 
@@ -65,6 +66,7 @@ typedef struct Session {
     bool interactive;
     bool one_line;          /* the current input is a single line (caret) */
     bool replaying;         /* applying defs again: keep errors for the caller */
+    int errors;             /* `error:` lines printed: a script's exit status */
 } Session;
 
 /* ---- printing ------------------------------------------------------------ */
@@ -101,6 +103,7 @@ static void print_diag(Session *s, const Diag *m)
 {
     SrcLoc l = m->loc;
     FILE *out = s->out;
+    s->errors += m->level == DIAG_ERROR;
     bool in_input = l.file && strcmp(l.file, REPL_FILE) == 0 && l.line > 0;
     if (in_input && l.line == 1 && s->interactive && s->one_line && !s->replaying) {
         fprintf(out, "%*s^\n", (int)strlen(PROMPT) + l.col - 1, "");
@@ -597,13 +600,17 @@ static bool session_load(Session *s, const char *path, const char *verb)
     Program *prog = sema_load_with(s->prelude, arena, diag, path, NULL, false, &io_error);
     Scene *scene = NULL;
     if (prog && diag_error_count(diag) == 0)
+        warn_program(prog, diag);       /* the AST's warnings (warn.h) */
+    if (prog && diag_error_count(diag) == 0)
         scene = scene_build(prog, diag, false);
     bool ok = scene && diag_error_count(diag) == 0;
     bool said = diag_error_count(diag) > 0;
     print_all(s, diag);
     if (!ok) {
-        if (!said)
+        if (!said) {
             fprintf(s->out, "error: cannot load %s\n", path ? path : "the prelude");
+            s->errors++;
+        }
         if (verb && s->prog)
             fprintf(s->out, "not %s: the session goes on with the scene it had\n", verb);
         diag_free(diag);
@@ -1120,6 +1127,7 @@ static char *read_line(Session *s, FILE *in, const char *prompt, bool *cancelled
             free(buf);
             return line;
         }
+        s->errors++;
         fprintf(s->out, "error: column %ld: a NUL byte in the input line (is this a text file?); "
                         "the line is skipped\n",
                 (long)(nul - buf) + 1);
@@ -1181,9 +1189,11 @@ int repl_run(const char *scene_path, const Prelude *prelude, FILE *in, FILE *out
             continue;
         }
         if (!line) {
-            if (len > 0)
+            if (len > 0) {
                 fputs("error: unfinished input at the end: an open bracket, brace or comment\n",
                       out);
+                s.errors++;
+            }
             break;
         }
         append(&input, &len, line);
@@ -1218,5 +1228,5 @@ int repl_run(const char *scene_path, const Prelude *prelude, FILE *in, FILE *out
     mem_free(s.defs);
     mem_free(s.path);
     sema_prelude_free(own);
-    return 0;
+    return !interactive && s.errors > 0 ? 1 : 0;   /* a script that had an error fails */
 }

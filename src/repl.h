@@ -12,7 +12,9 @@
 #include <stdbool.h>
 #include <stdio.h>
 
-/* Returns the exit status (0 after :quit or end of input).  prelude: the
+/* Returns the exit status: 0 after :quit or end of input; 1 when the
+ * session is not interactive (a script) and printed an `error:` line, or
+ * when not even the prelude loads (docs/repl.md, "Exit status").  prelude: the
  * checked stdlib prelude (sema.h) that every load of the session starts
  * from; NULL: the session makes one of its own (a caller that runs many
  * sessions, such as tests/fuzz/fuzz_repl.c, passes one). */

@@ -125,15 +125,16 @@ run_gives repl_import "imported \"noise\"
 $want"
 printf 'let a = 1;\0 let b = 2;\nlet c = 3;\n' > "$TMP/repl_nul.in"
 run repl_nul --repl < "$TMP/repl_nul.in"
-run_gives repl_nul "error: column 11: a NUL byte in the input line (is this a text file?); the line is skipped
-c = 3"
+# the line is an error, so the script exits 1 (docs/repl.md "Exit status")
+run_status repl_nul 1 "^error: column 11: a NUL byte in the input line \\(is this a text file\\?\\); the line is skipped$"
+run_status repl_nul 1 "^c = 3$"
 
 # ---- input caps: /dev/zero, big files, non-regular imports ------------------------
 run dev_zero --check /dev/zero
 run_status dev_zero 1 "^/dev/zero:1:1: error: unexpected character '\\\\x00'"
 printf ':load /dev/zero\n1 + 1\n' > "$TMP/repl_zero.in"
 run repl_zero --repl < "$TMP/repl_zero.in"
-run_status repl_zero 0 "^2$"
+run_status repl_zero 1 "^2$"           # the session goes on; the failed :load makes it 1
 ln -s /dev/zero "$TMP/zero.sdf"
 printf 'import "zero";\nscene sphere(1);\n' > "$TMP/import_zero.sdf"
 run import_zero --check "$TMP/import_zero.sdf"

@@ -7,7 +7,9 @@
 #   2. d(p) in the REPL prints exactly what `sdfc --at` prints, for several
 #      scenes and points, in both spellings d(x, y, z) and d([x, y, z]),
 #      and at 300 pseudo-random points;
-#   3. the prompt-less mode: one line of output per input line.
+#   3. the prompt-less mode: one line of output per input line;
+#   4. the exit status of a script: 0 without an error, 1 after one (the
+#      session still runs to its end), warnings alone 0, under -Werror 1.
 # Prints `N passed, M failed`; exit status 1 when something failed.
 set -u
 cd "$(dirname "$0")/.."
@@ -15,6 +17,7 @@ cd "$(dirname "$0")/.."
 SDFC=$(sdfc_bin "${1:-build}")
 need python3
 need_sdfc
+TMP_IN=$(mktemp)
 
 # 1. golden sessions
 for case in tests/repl/*.in; do
@@ -97,5 +100,22 @@ if printf 'd(1, 0, 0)\n' | "$SDFC" --repl tests/repl/basic.sdf >/dev/null 2>&1 &
 else
     bad ":quit or end of input"
 fi
+
+# 4. a script's exit status (docs/repl.md "Exit status")
+expect_status "an error in a script: exit 1, and the session goes on" 1 '^2$' \
+    "$SDFC" --repl <<<$'nosuchname\n1 + 1'
+printf 'sphere(1)([2, 0, 0])\n:nosuchcommand\n' >"$TMP_IN"
+expect_status "sdfc --repl < FILE: a bad command is exit 1" 1 "unknown command ':nosuchcommand'" \
+    "$SDFC" --repl tests/repl/basic.sdf <"$TMP_IN"
+expect_status "a scene that does not load: exit 1" 1 "not loaded: tests/repl/nosuchfile.sdf" \
+    "$SDFC" --repl tests/repl/nosuchfile.sdf <<<'1 + 1'
+expect_status "unfinished input at the end: exit 1" 1 "unfinished input" "$SDFC" --repl <<<'[1, 2'
+expect_status "a script without an error: exit 0" 0 '^1$' "$SDFC" --repl tests/repl/basic.sdf <<<'1'
+expect_status "a scene that warns: exit 0, the warning printed" 0 \
+    '^warning: tests/repl/warned.sdf:3:11: integer division' "$SDFC" --repl tests/repl/warned.sdf <<<'d(0, 0, 0)'
+expect_status "a scene that warns, under -Werror: not loaded, exit 1" 1 \
+    '^error: tests/repl/warned.sdf:3:11: .*\[-Werror=int-division\]' \
+    "$SDFC" -Werror --repl tests/repl/warned.sdf <<<'1'
+rm -f "$TMP_IN"
 
 summary

@@ -619,8 +619,9 @@ static void test_shared_prelude(void **state)
     sema_prelude_free(pre);
 }
 
-/* What one REPL session prints for lines, starting from pre. */
-static char *repl_answers(const Prelude *pre, const char *lines)
+/* What one REPL session prints for lines, starting from pre; its exit
+ * status must be status (1 when a line had an error: a script). */
+static char *repl_answers(const Prelude *pre, const char *lines, int status)
 {
     FILE *in = fmemopen((void *)lines, strlen(lines), "r");
     char *buf = NULL;
@@ -628,7 +629,7 @@ static char *repl_answers(const Prelude *pre, const char *lines)
     FILE *out = open_memstream(&buf, &len);
     assert_non_null(in);
     assert_non_null(out);
-    assert_int_equal(repl_run(NULL, pre, in, out, false), 0);
+    assert_int_equal(repl_run(NULL, pre, in, out, false), status);
     fclose(in);
     fclose(out);
     return buf;
@@ -645,9 +646,9 @@ static void test_repl_sessions_share_prelude(void **state)
     assert_non_null(pre);
     char *first = repl_answers(pre, "fn sphere(r: float) -> shape { return box([r, r, r]); }\n"
                                     "let k = 2;\n"
-                                    "sphere(1)([2, 2, 0])\n");
+                                    "sphere(1)([2, 2, 0])\n", 0);
     assert_non_null(strstr(first, "1.41421354"));   /* the box's corner distance */
-    char *second = repl_answers(pre, "sphere(1)([2, 2, 0])\nk\n");
+    char *second = repl_answers(pre, "sphere(1)([2, 2, 0])\nk\n", 1);
     assert_non_null(strstr(second, "1.82842708"));  /* the stdlib sphere's */
     assert_non_null(strstr(second, "unknown name 'k'"));
     free(first);
