@@ -129,7 +129,7 @@ group() {
 # run_groups: runs the listed groups, SDFC_JOBS at a time, the long ones
 # first (so that they do not end up alone at the end) and the rest in order.
 run_groups() {
-    local jobs_max=${SDFC_JOBS:-2} order=() i h long="t_browser t_crosscheck mutate threads t_glsl_validate"
+    local jobs_max=${SDFC_JOBS:-2} order=() i h long="t_browser t_corpus t_crosscheck mutate threads t_glsl_validate"
     for h in $long; do
         for i in "${!names[@]}"; do [ "${names[i]}" = "$h" ] && order+=("$i"); done
     done
