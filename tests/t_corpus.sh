@@ -80,10 +80,15 @@ keep() {
 }
 
 accepted=0 warned=0 refused=0
-declare -A refused_by refused_ex failed_by
+declare -A refused_by refused_ex failed_by gl_fail
+# glslang's verdicts by program (NAME or NAME@ENTRY): "FAIL NAME CHECK: why"
+while read -r _ gname rest; do
+    gl_fail[$gname]+="FAIL $gname $rest"$'\n'
+done < <(grep -E '^FAIL c_' "$tmp/glslang")
 for f in $(cd "$tmp/progs" && ls c_*.sdf | sort -V); do
     name=${f%.sdf}
-    r=$(cat "$tmp/out/$name.result" 2>/dev/null)
+    r=
+    [ -f "$tmp/out/$name.result" ] && r=$(<"$tmp/out/$name.result")
     if [ -z "$r" ]; then r="fail harness"; fi
     case $r in
     refused\ *)
@@ -95,13 +100,13 @@ for f in $(cd "$tmp/progs" && ls c_*.sdf | sort -V); do
     accepted*)
         accepted=$((accepted + 1))
         [ "$r" = "accepted warned" ] && warned=$((warned + 1))
-        gl=$(grep -E "^FAIL $name " "$tmp/glslang" | head -n 3)
+        gl=${gl_fail[$name]:-}
         if [ -n "$gl" ]; then
             failed_by[glslang]=$(( ${failed_by[glslang]:-0} + 1 ))
             keep "$name"
             for t in paste full shadertoy; do cp "$tmp/out/glsl/$name.$t" "$LOGS/$name.$t" 2>/dev/null; done
             bad "$LOGS/$name.sdf: glslang:"
-            cut -c1-300 <<<"$gl" | sed 's/^/     | /'
+            head -n 3 <<<"$gl" | cut -c1-300 | sed 's/^/     | /'
         else
             ok "$name"
         fi
