@@ -9,6 +9,7 @@
 #   make demo      the paste-box page (docs/demo): its modules, a local server, the URL
 #   make bench     timings (figures printed, never asserted)
 #   make accuracy  docs/accuracy.md: every knob's cost and errors, measured
+#   make docs      docs/images/tutorial/*.png, the pictures of docs/tutorial.md
 #   make fuzz      the libFuzzer targets, built with clang under ASan + UBSan, in
 #                  BUILD/fuzz/ (tests/fuzz/; how to run them: docs/reliability.md)
 #   make install PREFIX=/usr/local DESTDIR=
@@ -55,7 +56,7 @@ FUZZ_OBJ    := $(LIB_OBJ:$(BUILD)/obj/%=$(BUILD)/fuzz/obj/%)
 FUZZ_SRC    := $(wildcard tests/fuzz/fuzz_*.c)
 FUZZ_BIN    := $(FUZZ_SRC:tests/fuzz/%.c=$(BUILD)/fuzz/%)
 
-.PHONY: all deps run test test-fast test-asan bench accuracy install clean unit fuzz demo
+.PHONY: all deps run test test-fast test-asan bench accuracy docs install clean unit fuzz demo
 all: $(BUILD)/sdfc $(BUILD)/sdfc-image.so
 
 $(BUILD)/sdfc: $(OBJ)
@@ -155,6 +156,12 @@ bench: all
 
 accuracy: all
 	@bash tests/accuracy.sh $(BUILD)
+
+# The tutorial's pictures, from its scenes (examples/tutorial/); commit
+# them.  tests/t_tutorial.sh checks that they are what this renders.
+docs: all
+	@bash tests/tutorial_images.sh $(BUILD)/sdfc docs/images/tutorial
+	@echo "rendered docs/images/tutorial/*.png from examples/tutorial/*.sdf"
 
 install: all
 	install -d $(DESTDIR)$(PREFIX)/bin $(DESTDIR)$(PREFIX)/lib/sdfc $(DESTDIR)$(PREFIX)/share/man/man1
