@@ -1,6 +1,6 @@
 #!/bin/bash
 # deps.sh: installs the Debian packages sdfc needs (README.md) and the npm
-# modules of the demo page.  Idempotent: asks dpkg first, and runs
+# modules of the demo page and of the VS Code grammar's test.  Idempotent: asks dpkg first, and runs
 # `apt-get update` and `apt-get install` only for what is missing.
 # Called by `make deps`; needs root (or sudo) only when something is missing.
 set -eu
@@ -18,6 +18,7 @@ packages=(
     libegl-dev libgles-dev libegl-mesa0 libgl1-mesa-dri   # llvmpipe cross-check
     chromium                               # browser test of docs/demo
     tmux                                   # REPL terminal test
+    vim                                    # the Vim syntax file's test (tests/t_editors.sh)
     python3                                # test runners
     imagemagick                            # image comparison in tests
     hyperfine                              # make bench
@@ -59,12 +60,16 @@ else
     $sudo apt-get install -y -q "${missing[@]}"
 fi
 
-# The demo page's modules (three.js), from its lock file.
-if [ -f docs/demo/package-lock.json ]; then
-    if [ -d docs/demo/node_modules ]; then
-        echo "deps: docs/demo/node_modules present"
-    else
-        echo "deps: npm ci in docs/demo"
-        (cd docs/demo && npm ci --no-audit --no-fund)
+# The npm modules, each from its lock file: the demo page's (three.js,
+# playwright-core for its browser test) and the VS Code grammar's test
+# (vscode-textmate, vscode-oniguruma; tests/t_editors.sh).
+for dir in docs/demo lang/editors/vscode; do
+    if [ -f "$dir/package-lock.json" ]; then
+        if [ -d "$dir/node_modules" ]; then
+            echo "deps: $dir/node_modules present"
+        else
+            echo "deps: npm ci in $dir"
+            (cd "$dir" && npm ci --no-audit --no-fund)
+        fi
     fi
-fi
+done
