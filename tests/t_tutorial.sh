@@ -7,6 +7,8 @@
 #              (it breaks its Lipschitz bound on purpose)
 #   commands   every `$ ` command of the tutorial's console blocks runs and
 #              prints what the tutorial shows (tests/doc_commands.py)
+#   excerpts   every line of an `sdf` block of the tutorial is a line of one
+#              of its scenes (the excerpts show the files as they are)
 #   links      every examples/tutorial/*.sdf and images/tutorial/*.png the
 #              tutorial names exists; every scene is named in it and has
 #              its picture
@@ -65,6 +67,26 @@ while IFS= read -r line; do
     *) echo "$line" ;;
     esac
 done < <(python3 tests/doc_commands.py "$DOC" "$SDFC" 2>&1)
+
+# excerpts
+excerpts() {
+    python3 - "$DOC" examples/tutorial/*.sdf <<'PY'
+import sys
+doc, scenes = sys.argv[1], sys.argv[2:]
+have = {line.strip() for f in scenes for line in open(f, encoding='utf-8')}
+inside, missing, blocks = False, 0, 0
+for n, line in enumerate(open(doc, encoding='utf-8'), 1):
+    if line.startswith('```'):
+        inside = line.strip() == '```sdf'
+        blocks += inside
+    elif inside and line.strip() and line.strip() not in have:
+        print(f'{doc}:{n}: not a line of any tutorial scene: {line.strip()}')
+        missing += 1
+print(f'{blocks} sdf blocks')
+sys.exit(1 if missing or not blocks else 0)
+PY
+}
+expect_status "every line of the tutorial's sdf blocks is in its scenes" 0 '' excerpts
 
 # links
 if [ -f "$DOC" ]; then
