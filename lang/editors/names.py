@@ -47,7 +47,7 @@ KEYWORDS = {
     'return': 'statement',
     'true': 'boolean', 'false': 'boolean',
     'float': 'type', 'int': 'type', 'bool': 'type', 'vec2': 'type', 'vec3': 'type',
-    'vec4': 'type', 'shape': 'type',
+    'vec4': 'type', 'mat2': 'type', 'mat3': 'type', 'shape': 'type',
     'camera': 'block', 'light': 'block', 'render': 'block', 'scene': 'block',
 }
 # blocks whose body is a list of fields (scene takes an expression)

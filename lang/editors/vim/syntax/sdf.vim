@@ -24,21 +24,23 @@ syn keyword sdfConditional if else
 syn keyword sdfRepeat for in break continue
 syn keyword sdfStatement return
 syn keyword sdfBoolean true false
-syn keyword sdfType float int bool vec2 vec3 vec4 shape
+syn keyword sdfType float int bool vec2 vec3 vec4 mat2 mat3 shape
 syn keyword sdfBlock nextgroup=sdfBlockBody skipwhite skipnl camera light
       \ render scene
 syn match   sdfBuiltin "\<\%(sin\|cos\|tan\|asin\|acos\|atan\|pow\|exp\)\ze\s*("
 syn match   sdfBuiltin "\<\%(log\|exp2\|log2\|sqrt\|inversesqrt\|abs\|sign\|floor\)\ze\s*("
 syn match   sdfBuiltin "\<\%(ceil\|fract\|round\|mod\|min\|max\|clamp\|mix\)\ze\s*("
 syn match   sdfBuiltin "\<\%(step\|smoothstep\|length\|distance\|dot\|cross\|normalize\|reflect\)\ze\s*("
-syn match   sdfBuiltin "\<\%(radians\|degrees\|color\|material\|lipschitz\|exact\|bound\|preserve\)\ze\s*("
-syn match   sdfBuiltin "\<\%(lip\|bounds_lo\|bounds_hi\|soft\|require\)\ze\s*("
+syn match   sdfBuiltin "\<\%(radians\|degrees\|transpose\|color\|material\|lipschitz\|exact\|bound\)\ze\s*("
+syn match   sdfBuiltin "\<\%(preserve\|lip\|bounds_lo\|bounds_hi\|soft\|require\)\ze\s*("
 syn keyword sdfBuiltinValue hard
 syn match   sdfStdlib "\<\%(segment_distance_2d\|segment_distance\|triangle_distance\|box_distance\|box_distance_2d\|extrude_distance\|trapezoid_distance\|smin\)\ze\s*("
 syn match   sdfStdlib "\<\%(smax\|sphere\|box\|round_box\|box_frame\|torus\|capped_torus\|link\)\ze\s*("
 syn match   sdfStdlib "\<\%(capsule\|cylinder\|rounded_cylinder\|cone\|capped_cone\|round_cone\|triangle\|cut_sphere\)\ze\s*("
 syn match   sdfStdlib "\<\%(plane\|octahedron\|pyramid\|hex_prism\|tri_prism\|rhombus\|solid_angle\|ellipsoid\)\ze\s*("
-syn match   sdfStdlib "\<\%(union\|intersect\|subtract\|smooth_union\|smooth_intersect\|smooth_subtract\|morph\|complement\)\ze\s*("
+syn match   sdfStdlib "\<\%(infinite_cylinder\|infinite_cone\|circle\|rectangle\|rounded_rectangle\|regular_polygon\|star\|arc\)\ze\s*("
+syn match   sdfStdlib "\<\%(segment\|revolve\|extrude\|union\|intersect\|subtract\|smooth_union\|smooth_intersect\)\ze\s*("
+syn match   sdfStdlib "\<\%(smooth_subtract\|xor\|chamfer_union\|chamfer_intersect\|round_union\|round_intersect\|morph\|complement\)\ze\s*("
 syn match   sdfStdlib "\<\%(translate\|rotate\|rotate_x\|rotate_y\|rotate_z\|scale\|stretch\|onion\)\ze\s*("
 syn match   sdfStdlib "\<\%(elongate\|mirror\|repeat\|repeat_polar\|twist\|bend\|displace\|lattice_hash\)\ze\s*("
 syn match   sdfStdlib "\<\%(noise3\|noise2\|fbm3\|fbm2\|noise_bound\|noisy\|rough\|terrain\)\ze\s*("
