@@ -711,7 +711,7 @@ static bool warn_overshoot(Loaded *l, const RenderStats *st)
     diag_clear(l->diag);
     warn_at(l->diag, W_GRADIENT, at,
                  "the field broke its Lipschitz bound during the render: on %llu ray%s a step "
-                 "of d / %.3g crossed the surface by more than the hit threshold, first at "
+                 "of d / %.3g crossed the surface by more than the hit threshold, one at "
                  "[%.6g, %.6g, %.6g]; parts of the picture may be missing "
                  "(sdfc --check suggests a .lipschitz() for it)",
                  (unsigned long long)st->overshoot, st->overshoot == 1 ? "" : "s",

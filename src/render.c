@@ -171,11 +171,22 @@ static bool needs_double(const Scene *s, float footprint, double d_camera)
 
 /* ---- per-thread context ------------------------------------------------------ */
 
+/* The order of the overshoot points a render reports: the least by x, then
+ * y, then z, so that the one it names does not depend on which thread
+ * took which tile. */
+static bool point_before(const double a[3], const double b[3])
+{
+    for (int i = 0; i < 3; i++)
+        if (a[i] != b[i])
+            return a[i] < b[i];
+    return false;
+}
+
 typedef struct Counters {
     uint64_t evals[EV_COUNT];
     uint64_t rays, steps, stuck;
     uint64_t overshoot;                  /* plain steps that crossed the surface by > a pixel */
-    double overshoot_p[3];               /* the first such point */
+    double overshoot_p[3];               /* the least such point (point_before) */
     uint64_t *hist;                      /* primary rays by step count, max_steps + 1 bins */
 } Counters;
 
@@ -1263,9 +1274,11 @@ static void shade_batch(Ctx *c, int n, const double *o, const float *d, int dept
             }
         }
         if (mo[i].overshoot) {
-            if (c->c.overshoot++ == 0)
-                for (int a = 0; a < 3; a++)
-                    c->c.overshoot_p[a] = o[3 * i + a] + mo[i].t * d[3 * i + a];
+            double q[3];
+            for (int a = 0; a < 3; a++)
+                q[a] = o[3 * i + a] + mo[i].t * d[3 * i + a];
+            if (c->c.overshoot++ == 0 || point_before(q, c->c.overshoot_p))
+                memcpy(c->c.overshoot_p, q, sizeof q);
         }
         /* A ray out of steps close to a surface (a grazing ray creeping
          * along a floor towards the horizon) is shaded as a hit there; it
@@ -1523,7 +1536,7 @@ void render_image_aov(const Scene *scene, const RenderSettings *rs, int threads,
         st.evals_ao += c->evals[EV_AO];
         st.evals_reflect += c->evals[EV_REFLECT];
         st.evals_material += c->evals[EV_MATERIAL];
-        if (c->overshoot && st.overshoot == 0)
+        if (c->overshoot && (st.overshoot == 0 || point_before(c->overshoot_p, st.overshoot_p)))
             memcpy(st.overshoot_p, c->overshoot_p, sizeof st.overshoot_p);
         st.overshoot += c->overshoot;
         for (int b = 0; b <= job.mp.max_steps; b++)

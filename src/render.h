@@ -34,7 +34,7 @@ typedef struct RenderStats {
     bool double_precision;    /* marched in double (asked for, or a scene far from the origin) */
     uint64_t overshoot;       /* rays whose plain step crossed the surface by more than the
                                  cone: the field broke its Lipschitz bound there */
-    double overshoot_p[3];    /* the first such point (for the warning) */
+    double overshoot_p[3];    /* one such point, the least by x, y, z (for the warning) */
 } RenderStats;
 
 /* Prints the counters as `name: value` lines, the names of docs/cli.md. */

@@ -30,10 +30,10 @@ applied inside field bodies (`sphere(1)(p)`, `ball(0.5)(p)`, shape lets in
 bodies, shapes sized by the loop counter or by function parameters), the
 min of applied shapes over a loop, `smin(a(p), b(p - c), k)`.
 
-Known GLSL limits that are not about shapes in bodies (docs/glsl.md, "What
-cannot be written": colours and materials inside a field body, loop bounds
-that are not constants) are left out, so that an accepted program is
-expected to pass every step of tests/t_corpus.sh.
+Colours inside field bodies and inner loops bounded by an outer counter
+(which GLSL writes by unrolling the outer loop, docs/glsl.md) are in the
+mix too: every program --check accepts must pass every step of
+tests/t_corpus.sh.
 """
 import math
 import os
@@ -285,8 +285,8 @@ class Gen:
     def shape(self, sc, depth, size=1.0, allow_colour=None, allow_unbounded=True):
         """A shape expression: a primitive, a name, a field literal, an
         operator or method applied to shapes."""
-        if allow_colour is None:
-            allow_colour = not sc.in_field
+        if allow_colour is None:       # colours inside bodies now and then (docs/glsl.md)
+            allow_colour = not sc.in_field or self.chance(0.25)
         roll = self.r.random()
         named = [x for x in sc.all_shapes() if allow_colour or not x[1].coloured]
         if named and roll < 0.2:
@@ -787,6 +787,17 @@ class Gen:
             e = self.combine(inner, d, dE)
             lines.append("%s%s = %s;" % (body_pad, d, e.t))
             L, bounded = e.L, e.bounded
+        if self.chance(0.25):
+            # a loop bounded by the counter: GLSL unrolls the outer one
+            j = self.name("j")
+            r0 = self.u(0.08, 0.15)
+            comp = ["0", "0", "0"]
+            comp[self.pick([0, 1, 2])] = "%s * float(%s) - %s * float(%s)" % (
+                num(self.u(0.2, 0.4)), i, num(self.u(0.1, 0.2)), j)
+            lines.append("%sfor %s in 0..%s { %s = min(%s, %s); }" % (
+                body_pad, j, i, d, d,
+                apply("sphere(%s + 0.01 * float(%s))" % (num(r0), j),
+                      "%s - [%s]" % (sc.point, ", ".join(comp)))))
         if self.chance(0.15):
             lines.append("%sif %s { break; }" % (body_pad, self.cond(inner)))
         lines.append("%s}" % pad)
