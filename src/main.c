@@ -14,6 +14,7 @@
 #include "image.h"
 #include "jit.h"
 #include "limit.h"
+#include "mesh.h"
 #include "outfile.h"
 #include "render.h"
 #include "repl.h"
@@ -68,6 +69,7 @@ typedef struct Options {
     unsigned aov;               /* --aov: bits AOV_DEPTH... */
     int naov;
     Limits limits;              /* --limit-NAME, --sandbox */
+    int mesh_res;               /* --mesh-res: 0 none given (docs/meshes.md) */
 } Options;
 
 /* --aov's channels (docs/cli.md "AOVs"), in the order they are written */
@@ -80,6 +82,7 @@ static const struct { const char *name; unsigned bit; } aov_names[] = {
 static const char usage_text[] =
     "usage: sdfc SCENE.sdf -o OUT.png        render on the CPU (png, exr, jpg, tif)\n"
     "       sdfc -o OUT.png                  render the built-in default scene\n"
+    "       sdfc SCENE.sdf -o OUT.stl        a triangle mesh of the surface (stl, obj, ply)\n"
     "       sdfc --emit-glsl[=paste|full|shadertoy] SCENE.sdf [-o FILE] [--glsl-entry NAME]\n"
     "       sdfc --emit-c SCENE.sdf [-o FILE]   the distance field's tape as a C function\n"
     "       sdfc --at X,Y,Z [--at X,Y,Z ...] SCENE.sdf   print the distance at points\n"
@@ -148,6 +151,7 @@ static void print_usage(FILE *out)
                 knob_lines[i].after);
     }
     fputs(usage_knobs_tail, out);
+    fputs(mesh_usage, out);
     for (int i = 0; i < limit_noptions; i++) {
         const LimitOption *lo = &limit_options[i];
         char opt[64];
@@ -425,6 +429,11 @@ static void opt_size(Parse *p, const char *v)
     p->o->height = (int)h;
 }
 
+static void opt_mesh_res(Parse *p, const char *v)
+{
+    p->o->mesh_res = parse_int("--mesh-res", v, MESH_RES_MIN, MESH_RES_MAX);
+}
+
 static void opt_threads(Parse *p, const char *v) { p->o->threads = parse_int("--threads", v, 1, 1024); }
 static void opt_eps(Parse *p, const char *v) { p->o->eps = (float)parse_setting("--eps", v); }
 
@@ -479,6 +488,7 @@ static const OptDef options[] = {
     {"--normals", NULL, VALUE, opt_normals},
     {"--double", NULL, NO_VALUE, opt_double},
     {"--sandbox", NULL, NO_VALUE, opt_sandbox},
+    {"--mesh-res", NULL, VALUE, opt_mesh_res},
 };
 
 /* The row argument a names, and its value (NULL: none); NULL: no row. */
@@ -526,8 +536,9 @@ static Options parse_args(int argc, char **argv)
     if (o.cmd == CMD_RENDER || o.cmd == CMD_GL_RENDER) {
         if (!o.out)
             usage_error("%s", "no output file: give -o OUT.png (or --emit-glsl, --at, --check, --repl)");
-        if (!image_format_supported(o.out))
-            usage_error("cannot tell the image format of '%s': use .png, .exr, .jpg or .tif", o.out);
+        if (!image_format_supported(o.out) && !(o.cmd == CMD_RENDER && mesh_format_of(o.out)))
+            usage_error("cannot tell the image format of '%s': use .png, .exr, .jpg or .tif "
+                        "(or .stl, .obj, .ply for a mesh)", o.out);
     } else if (o.cmd != CMD_REPL && !o.scene) {
         usage_error("%s", "this command needs a scene file (or '-' for stdin)");
     }
@@ -538,6 +549,8 @@ static Options parse_args(int argc, char **argv)
         usage_error("%s", "--jit is only for rendering");
     if (o.glsl_entry && o.cmd != CMD_GLSL)
         usage_error("%s", "--glsl-entry is only for --emit-glsl");
+    if (o.mesh_res && !(o.cmd == CMD_RENDER && o.out && mesh_format_of(o.out)))
+        usage_error("%s", "--mesh-res is only for meshes (-o OUT.stl, .obj or .ply)");
     if (o.aov && o.cmd != CMD_RENDER)
         usage_error("%s", "--aov is only for rendering");
     if (o.aov && o.out) {
@@ -810,6 +823,33 @@ static int cmd_render(const Options *o, Loaded *l)
         if (o->jit)
             fprintf(stderr, "jit.compile_ms: %.1f\n", jit_ms);
     }
+    return 0;
+}
+
+/* -o OUT.stl, .obj, .ply: the surface as a triangle mesh (docs/meshes.md). */
+static int cmd_mesh(const Options *o, Loaded *l)
+{
+    Mesh mesh;
+    MeshStats st;
+    char err[512];
+    diag_clear(l->diag);                /* the build's warnings are printed already */
+    if (!mesh_build(l->scene, o->mesh_res ? o->mesh_res : MESH_RES_DEFAULT, &mesh, &st, l->diag,
+                    err, sizeof err)) {
+        fprintf(stderr, "sdfc: error: %s\n", err);
+        return EXIT_SCENE;
+    }
+    diag_print(l->diag, stderr);
+    char header[160];
+    snprintf(header, sizeof header, "sdfc %s mesh of %s", SDFC_VERSION,
+             o->scene ? o->scene : "<default>");
+    bool ok = mesh_write(&mesh, mesh_format_of(o->out), o->out, header, err, sizeof err);
+    mesh_free(&mesh);
+    if (!ok) {
+        fprintf(stderr, "sdfc: cannot write '%s': %s\n", o->out, err);
+        return EXIT_IO;
+    }
+    if (o->stats)
+        mesh_stats_print(&st, stderr);
     return 0;
 }
 
@@ -1118,7 +1158,7 @@ static int run_command(Options *o)
      * find at its end that its folder is missing (outfile.h) */
     if (o->out) {
         char err[1024];
-        bool image = o->cmd == CMD_RENDER || o->cmd == CMD_GL_RENDER;
+        bool image = (o->cmd == CMD_RENDER && !mesh_format_of(o->out)) || o->cmd == CMD_GL_RENDER;
         if (!(image ? image_check_output(o->out, err, sizeof err)
                     : outfile_check(o->out, err, sizeof err))) {
             fprintf(stderr, "sdfc: cannot write '%s': %s\n", o->out, err);
@@ -1129,7 +1169,7 @@ static int run_command(Options *o)
     int rc = load_scene(o, &l, true);
     if (rc == 0) {
         switch (o->cmd) {
-        case CMD_RENDER: rc = cmd_render(o, &l); break;
+        case CMD_RENDER: rc = mesh_format_of(o->out) ? cmd_mesh(o, &l) : cmd_render(o, &l); break;
         case CMD_GLSL: rc = cmd_glsl(o, &l); break;
         case CMD_EMIT_C: rc = cmd_emit_c(o, &l); break;
         case CMD_AT: rc = cmd_at(o, &l); break;
