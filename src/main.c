@@ -551,6 +551,8 @@ static Options parse_args(int argc, char **argv)
         usage_error("%s", "--glsl-entry is only for --emit-glsl");
     if (o.mesh_res && !(o.cmd == CMD_RENDER && o.out && mesh_format_of(o.out)))
         usage_error("%s", "--mesh-res is only for meshes (-o OUT.stl, .obj or .ply)");
+    if (o.cmd == CMD_RENDER && o.out && mesh_format_of(o.out) && (o.aov || o.jit))
+        usage_error("%s", "--aov and --jit are only for images, not meshes");
     if (o.aov && o.cmd != CMD_RENDER)
         usage_error("%s", "--aov is only for rendering");
     if (o.aov && o.out) {
