@@ -20,6 +20,7 @@ packages=(
     tmux                                   # REPL terminal test
     python3                                # test runners
     imagemagick                            # image comparison in tests
+    admesh                                 # reads back the STL meshes (tests/t_mesh.sh)
     hyperfine                              # make bench
     gnuplot-nox                            # sdfc --accuracy --plot, make accuracy
 )
