@@ -20,6 +20,10 @@
 #    (--refine off, the cone's answer), as evaluations per pixel, frame
 #    time and their ratios; best of three frames.
 # 4. The effects (tests/bench_effects.sh).
+# 5. Meshes (docs/meshes.md): examples/torus.sdf and the CSG part of
+#    examples/booleans.sdf at --mesh-res 32, 64, 128 and 256: mesh time
+#    (time.ms, best of 3), triangles, cells evaluated against the grid's,
+#    the largest vertex error; one run, one table.
 # BENCH_SIZE=WxH changes the size of part 1.
 set -u
 BUILD_ARG=$(cd "${1:-build}" 2>/dev/null && pwd || echo "${1:-build}")
@@ -177,3 +181,16 @@ done
 echo
 echo "== effects (what each declared effect costs; docs/effects.md)"
 bash tests/bench_effects.sh "$BUILD_ARG" 640 480
+
+echo
+echo "== meshes (docs/meshes.md): dual contouring against --mesh-res, best of 3"
+sed 's/^scene .*/scene part;/; /^    | part/d' examples/booleans.sdf >"$tmp/part.sdf"
+printf '%-8s %6s %10s %10s %12s %12s %12s\n' scene res time_ms triangles cells_eval cells_total vertex_err
+for s in examples/torus.sdf "$tmp/part.sdf"; do
+    for r in 32 64 128 256; do
+        ms=$(best_ms "$SDFC" "$s" -o "$tmp/m.stl" --mesh-res "$r") || { echo "$s $r: failed"; continue; }
+        printf '%-8s %6s %10s %10s %12s %12s %12s\n' "$(basename "$s" .sdf)" "$r" "$ms" \
+            "$(stat_of triangles "$tmp/b")" "$(stat_of cells.evaluated "$tmp/b")" \
+            "$(stat_of cells.total "$tmp/b")" "$(stat_of vertex_error.max "$tmp/b")"
+    done
+done
