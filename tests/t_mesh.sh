@@ -55,9 +55,13 @@ for s in $shapes; do
     for k in triangles vertices time.ms vertex_error.max cells.evaluated cells.interval; do
         [ -n "$(stat_of "$k" "$tmp/$s.stats")" ] || bad "$s: --stats has no $k"
     done
+    # the cost follows the surface: cells evaluated, at most twice those
+    # the surface crosses, and under a fifth of the grid
     evald=$(stat_of cells.evaluated "$tmp/$s.stats") total=$(stat_of cells.total "$tmp/$s.stats")
-    if le "$((evald * 10))" "$total"; then ok "$s: the octree evaluates $evald of $total cells"
-    else bad "$s: the octree evaluates $evald of $total cells"; fi
+    surf=$(stat_of cells.surface "$tmp/$s.stats")
+    if le "$evald" "$((2 * surf))" && le "$((evald * 5))" "$total"; then
+        ok "$s: the octree evaluates $evald of $total cells ($surf crossed)"
+    else bad "$s: the octree evaluates $evald of $total cells ($surf crossed)"; fi
     if grep -q warning "$tmp/$s.stats"; then bad "$s: a warning: $(grep warning "$tmp/$s.stats")"; fi
 
     check_py "$out" --fast --points "$tmp/$s.pts" >"$tmp/$s.check" || { bad "$s: mesh_check failed"; continue; }
