@@ -8,7 +8,7 @@
 # the exact one) and by Debian's admesh (its facet count, no disconnected
 # facets, no holes filled, no facet reversed); every vertex is measured
 # with `sdfc --at` (batched) against 1/1000 of the bounds' diagonal.  At
-# LOW (64; 32) the STL, OBJ and PLY of each are checked in full (the
+# LOW (64; 32) the STL, OBJ and PLY of each are checked again (the STL's
 # vertex fans as well: manifold) and must agree; the PLY of a coloured
 # scene has colours.  The box must keep its corners and edges.  Then the
 # cases around it: a noisy sphere at a low resolution, where loops must be
@@ -113,11 +113,15 @@ for s in $shapes; do
             bad "$s.$f: sdfc failed: $(head -n 2 "$tmp/err")"
             continue
         fi
-        check_py "$out" >"$tmp/c" || { bad "$s.$f: mesh_check failed"; continue; }
+        # the vertex fans (the costly part) once, on the STL: the OBJ and
+        # PLY hold the same triangles, and their counts are compared below
+        fast=--fast fans=
+        if [ "$f" = stl ]; then fast= fans=0; fi
+        check_py "$out" $fast >"$tmp/c" || { bad "$s.$f: mesh_check failed"; continue; }
         if [ "$(stat_of edges.open "$tmp/c")" = 0 ] && [ "$(stat_of edges.over "$tmp/c")" = 0 ] &&
-           [ "$(stat_of vertices.nonmanifold "$tmp/c")" = 0 ] && [ "$(stat_of edges.unoriented "$tmp/c")" = 0 ] &&
+           [ "$(stat_of vertices.nonmanifold "$tmp/c")" = "$fans" ] && [ "$(stat_of edges.unoriented "$tmp/c")" = 0 ] &&
            [ "$(stat_of euler "$tmp/c")" = "${euler[$s]}" ]; then
-            ok "$s.$f at $low: closed, manifold, oriented, V - E + F = ${euler[$s]}"
+            ok "$s.$f at $low: closed, ${fans:+manifold, }oriented, V - E + F = ${euler[$s]}"
         else
             bad "$s.$f at $low: $(tr '\n' ' ' <"$tmp/c")"
         fi
