@@ -21,6 +21,7 @@ packages=(
     vim                                    # the Vim syntax file's test (tests/t_editors.sh)
     python3                                # test runners
     imagemagick                            # image comparison in tests
+    admesh                                 # reads back the STL meshes (tests/t_mesh.sh)
     hyperfine                              # make bench
     gnuplot-nox                            # sdfc --accuracy --plot, make accuracy
 )
