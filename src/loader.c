@@ -64,6 +64,15 @@ const char *sema_folder_of(Arena *a, const char *path)
     return arena_strndup(a, path, (size_t)(slash - path));
 }
 
+void sema_note_file(Checker *C, const char *path)
+{
+    Program *P = C->prog;
+    for (int i = 0; i < P->nfiles; i++)
+        if (strcmp(P->files[i], path) == 0)
+            return;
+    ARRAY_PUSH(C->arena, P->files, P->nfiles, C->capfiles, path);
+}
+
 static Module *find_loaded(Checker *C, const char *key)
 {
     for (int i = 0; i < C->nloaded; i++)
@@ -116,6 +125,8 @@ Module *sema_resolve_import(Checker *C, Module *m, Item *it)
                                                          : sema_folder_of(C->arena, m->path);
         display = file[0] == '/' ? file : arena_printf(C->arena, "%s/%s", dir, file);
         char *real = m->is_stdlib ? NULL : realpath(display, NULL);
+        if (!real && !m->is_stdlib)
+            sema_note_file(C, display);  /* created later, it is what an edit makes */
         if (!real) {
             const char *near = plain ? nearest_module(s) : NULL;
             if (near)
@@ -131,6 +142,7 @@ Module *sema_resolve_import(Checker *C, Module *m, Item *it)
         }
         key = arena_strdup(C->arena, real);
         free(real);
+        sema_note_file(C, key);
         if (!import_allowed(C, loc, s, key))
             return NULL;
     }

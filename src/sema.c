@@ -2146,6 +2146,7 @@ Program *sema_load_with(const Prelude *pre, Arena *arena, DiagCtx *diag, const c
         return start_checker(pre, arena, diag)->prog;
     bool is_stdin = strcmp(path, "-") == 0;
     const char *display = is_stdin ? "<stdin>" : arena_strdup(arena, path);
+    bool from_file = !text && !is_stdin;
     if (!text) {
         errno = 0;
         long nul_at;
@@ -2177,6 +2178,8 @@ Program *sema_load_with(const Prelude *pre, Arena *arena, DiagCtx *diag, const c
             free(real);
         }
     }
+    if (from_file)
+        sema_note_file(C, key);
     /* the main module goes last: it is loaded after the prelude, and its
      * imports are appended before it */
     P->main = sema_load_text(C, display, key, text, false);

@@ -113,6 +113,12 @@ typedef struct Program {
     Symbol **globals;       /* every top-level symbol, in definition order */
     int nglobals;
     struct Scope *scope;    /* the global scope (opaque) */
+    const char **files;     /* every file of the user's that the load read or looked for,
+                               stdlib modules aside: the main file, then each import by
+                               its real path (symlinks resolved) or, when it was not
+                               found, by the path it was looked for at; each once.  What
+                               --watch watches (watch.h) */
+    int nfiles;
 } Program;
 
 /* Loads path (or "-" for stdin: text given) with its imports.  text may be

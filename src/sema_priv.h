@@ -104,7 +104,7 @@ struct Scope {
     bool parse_failed;
     const char *sandbox;        /* --sandbox: the scene's folder, resolved; NULL: imports trusted */
     Item *scene_item, *camera_item, *render_item;
-    int capglobals, capmodules;
+    int capglobals, capmodules, capfiles;
 };
 
 typedef struct Scope Checker;
@@ -144,6 +144,9 @@ Module *sema_load_text(Checker *C, const char *display, const char *key, const c
  * the importing one (regular files only; under --sandbox, within the
  * scene's folder).  NULL, reported, when it cannot be loaded. */
 Module *sema_resolve_import(Checker *C, Module *m, Item *it);
+
+/* Adds path to Program.files unless it is there already. */
+void sema_note_file(Checker *C, const char *path);
 
 /* Loads the prelude module (STDLIB_PRELUDE) into C. */
 void sema_load_prelude(Checker *C);

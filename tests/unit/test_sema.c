@@ -504,6 +504,15 @@ static void test_imports(void **state)
     assert_non_null(strstr(f->prog->modules[2]->path, "lib/more.sdf"));
     assert_ptr_equal(f->prog->modules[4], f->prog->main);
     assert_ptr_equal(item(f, 0)->u.import.module, item(f, 1)->u.import.module);
+    /* the user's files, each once by its real path, stdlib modules aside (--watch) */
+    char want_file[256];
+    assert_int_equal(f->prog->nfiles, 3);
+    snprintf(want_file, sizeof want_file, "%s/main.sdf", tmpdir);
+    assert_string_equal(f->prog->files[0], want_file);
+    snprintf(want_file, sizeof want_file, "%s/lib/shapes.sdf", tmpdir);
+    assert_string_equal(f->prog->files[1], want_file);
+    snprintf(want_file, sizeof want_file, "%s/lib/more.sdf", tmpdir);
+    assert_string_equal(f->prog->files[2], want_file);
 
     write_file("cyc_a.sdf", "import \"cyc_b\";\nlet a = 1;\n");
     write_file("cyc_b.sdf", "import \"cyc_a.sdf\";\nlet b = 1;\n");
@@ -522,6 +531,10 @@ static void test_imports(void **state)
     load_path(f, "missing.sdf");
     snprintf(want, sizeof want, "cannot find module 'foo' (looked in the stdlib and %s/foo.sdf)", tmpdir);
     assert_string_equal(diag_get(f->diag, 0)->msg, want);
+    /* a module not found is listed where it was looked for: creating it is an edit */
+    assert_int_equal(f->prog->nfiles, 2);
+    snprintf(want, sizeof want, "%s/foo.sdf", tmpdir);
+    assert_string_equal(f->prog->files[1], want);
     assert_int_equal(tmpdir_remove(tmpdir), 0);
 }
 
