@@ -34,6 +34,7 @@ typedef struct RefJob {
     CameraView view;
     double footprint, lipschitz, max_dist;
     int next_row;
+    int y0, y1;                 /* the rows rendered (render_reference_rows) */
     pthread_mutex_t lock;
 } RefJob;
 
@@ -206,7 +207,7 @@ static void ref_row(RefJob *job, int j)
     for (int i = 0; i < rs->width; i++) {
         const RefRay *r = &rays[i];
         double t = job->s->dist ? r->result : INFINITY;
-        size_t px = (size_t)j * rs->width + i;
+        size_t px = (size_t)(j - job->y0) * rs->width + i;
         float n[3] = { 0, 0, 0 };
         if (isfinite(t)) {
             double p[3], scale = 1;
@@ -237,7 +238,7 @@ static void *ref_worker(void *arg)
     RefJob *job = arg;
     for (;;) {
         pthread_mutex_lock(&job->lock);
-        int j = job->next_row < job->rs->height ? job->next_row++ : -1;
+        int j = job->next_row < job->y1 ? job->next_row++ : -1;
         pthread_mutex_unlock(&job->lock);
         if (j < 0)
             return NULL;
@@ -247,8 +248,17 @@ static void *ref_worker(void *arg)
 
 void render_reference(const Scene *scene, const RenderSettings *rs, int threads, RenderAov *aov)
 {
+    render_reference_rows(scene, rs, threads, 0, rs->height, aov);
+}
+
+void render_reference_rows(const Scene *scene, const RenderSettings *rs, int threads, int y0,
+                           int y1, RenderAov *aov)
+{
     RefJob job;
     memset(&job, 0, sizeof job);
+    job.y0 = y0 < 0 ? 0 : y0;
+    job.y1 = y1 > rs->height ? rs->height : y1;
+    job.next_row = job.y0;
     job.s = scene;
     job.rs = rs;
     camera_view(&scene->camera, rs->width, rs->height, &job.view);

@@ -1337,8 +1337,10 @@ typedef struct Job {
     const RenderSettings *rs;
     MarchParams mp;
     bool dbl;
-    float *rgb;
+    float *rgb;                 /* rows y0..y1 of the picture, row y0 first (so aov) */
     RenderAov *aov;
+    int y0, y1;                 /* the band rendered (render_rows); the whole: 0, H */
+    int tile_row0;              /* the first row of tiles the band meets */
     int tiles_x, tiles_y, total;
     int next, done;
     pthread_mutex_t lock;
@@ -1350,8 +1352,14 @@ static void render_tile(Ctx *c, const Job *job, int tile)
 {
     const RenderSettings *rs = job->rs;
     int W = rs->width, H = rs->height, aa = rs->aa > 0 ? rs->aa : 1;
-    int x0 = (tile % job->tiles_x) * TILE, y0 = (tile / job->tiles_x) * TILE;
+    /* the tiles of the whole picture's grid, cut to the band: a band's
+     * tiles away from its edges are the whole render's own */
+    int x0 = (tile % job->tiles_x) * TILE, y0 = (job->tile_row0 + tile / job->tiles_x) * TILE;
     int x1 = x0 + TILE < W ? x0 + TILE : W, y1 = y0 + TILE < H ? y0 + TILE : H;
+    if (y0 < job->y0)
+        y0 = job->y0;
+    if (y1 > job->y1)
+        y1 = job->y1;
     int n = (x1 - x0) * (y1 - y0);
     float of[3], d[TILE * TILE * 3], col[TILE * TILE * 3];
     double o[TILE * TILE * 3];
@@ -1380,7 +1388,7 @@ static void render_tile(Ctx *c, const Job *job, int tile)
                 k = 0;
                 for (int j = y0; j < y1; j++)
                     for (int i = x0; i < x1; i++, k++) {
-                        size_t px = (size_t)j * W + i;
+                        size_t px = (size_t)(j - job->y0) * W + i;
                         if (av->depth)
                             av->depth[px] = c->rec->depth[k];
                         if (av->normal)
@@ -1400,7 +1408,7 @@ static void render_tile(Ctx *c, const Job *job, int tile)
         for (int i = x0; i < x1; i++, k++)
             for (int a = 0; a < 3; a++) {
                 float v = (float)(sum[3 * k + a] / nsamples);
-                job->rgb[3 * ((size_t)j * W + i) + a] = isfinite(v) ? v : 0.0f;
+                job->rgb[3 * ((size_t)(j - job->y0) * W + i) + a] = isfinite(v) ? v : 0.0f;
             }
 }
 
@@ -1447,9 +1455,20 @@ void render_image_aov(const Scene *scene, const RenderSettings *rs, int threads,
                       float *rgb, RenderStats *stats, RenderProgress progress, void *user,
                       RenderAov *aov)
 {
+    render_rows(scene, rs, threads, 0, rs->height, rgb, stats, progress, user, aov);
+}
+
+void render_rows(const Scene *scene, const RenderSettings *rs, int threads, int y0, int y1,
+                 float *rgb, RenderStats *stats, RenderProgress progress, void *user,
+                 RenderAov *aov)
+{
     double start = now_ms();
+    y0 = y0 < 0 ? 0 : y0;
+    y1 = y1 > rs->height ? rs->height : y1;
+    if (y1 < y0)
+        y1 = y0;
     if (!scene->dist) {                  /* no geometry: the background */
-        size_t npx = (size_t)rs->width * (size_t)rs->height;
+        size_t npx = (size_t)rs->width * (size_t)(y1 - y0);
         for (size_t k = 0; k < npx; k++) {
             memcpy(rgb + 3 * k, rs->background, 3 * sizeof(float));
             if (aov && aov->depth) aov->depth[k] = INFINITY;
@@ -1474,8 +1493,11 @@ void render_image_aov(const Scene *scene, const RenderSettings *rs, int threads,
     job.dbl = rs->double_precision || needs_double(scene, job.mp.footprint, d_camera);
     job.rgb = rgb;
     job.aov = aov;
+    job.y0 = y0;
+    job.y1 = y1;
     job.tiles_x = (rs->width + TILE - 1) / TILE;
-    job.tiles_y = (rs->height + TILE - 1) / TILE;
+    job.tile_row0 = y0 / TILE;
+    job.tiles_y = y1 > y0 ? (y1 - 1) / TILE + 1 - job.tile_row0 : 0;
     job.total = job.tiles_x * job.tiles_y;
     job.progress = progress;
     job.user = user;

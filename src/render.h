@@ -65,6 +65,16 @@ void render_image_aov(const Scene *scene, const RenderSettings *rs, int threads,
                       float *rgb, RenderStats *stats, RenderProgress progress, void *user,
                       RenderAov *aov);
 
+/* render_image_aov for the band of rows [y0, y1) of the rs->width x
+ * rs->height picture (sdfc --tile, docs/distributed.md): every pixel, AOVs
+ * and all, is bit for bit what the whole render gives it (the same camera,
+ * rays, samples and shading; the tiles are the whole picture's grid, cut
+ * to the band).  rgb and aov hold W*(y1-y0) pixels, row y0 first; the
+ * counters are the band's.  0, H is the whole picture. */
+void render_rows(const Scene *scene, const RenderSettings *rs, int threads, int y0, int y1,
+                 float *rgb, RenderStats *stats, RenderProgress progress, void *user,
+                 RenderAov *aov);
+
 /* The accuracy reference (docs/rendering.md): the centre ray of every pixel
  * marched in double precision by plain steps d / L with a tight threshold
  * and many steps, the sign change bisected, normals by double-precision
@@ -72,6 +82,9 @@ void render_image_aov(const Scene *scene, const RenderSettings *rs, int threads,
  * knobs.  Fills depth, normal, steps and stuck of aov (shading is not
  * computed).  rs gives the size and max_dist; its other knobs are ignored. */
 void render_reference(const Scene *scene, const RenderSettings *rs, int threads, RenderAov *aov);
+/* The same for rows [y0, y1) only, aov holding W*(y1-y0) pixels, row y0 first. */
+void render_reference_rows(const Scene *scene, const RenderSettings *rs, int threads, int y0,
+                           int y1, RenderAov *aov);
 
 /* Pixel footprint at unit distance, 2 tan(fov/2) / H: depth errors are
  * counted in footprint * t. */
