@@ -29,6 +29,7 @@
 #include "outfile.h"
 
 #include <dlfcn.h>
+#include <errno.h>
 #include <limits.h>
 #include <math.h>
 #include <pthread.h>
@@ -252,6 +253,76 @@ bool image_read(const char *path, float **rgb, int *width, int *height,
     *width = w;
     *height = h;
     return true;
+}
+
+
+/* ---- values as stored ------------------------------------------------------------ */
+
+bool image_write_rgb8(const char *path, const unsigned char *rgb8, int width, int height,
+                      char *err, size_t errlen)
+{
+    const char *e = extension(path);
+    if (width <= 0 || height <= 0) {
+        errbuf_printf(err, errlen, "empty image");
+        return false;
+    }
+    if (ext_is(e, "png")) {
+        PngSource src = { NULL, rgb8, width };
+        return write_png(path, &src, width, height, err, errlen);
+    }
+    if (!(ext_is(e, "jpg") || ext_is(e, "jpeg") || ext_is(e, "tif") || ext_is(e, "tiff"))) {
+        errbuf_printf(err, errlen, "8-bit values need an 8-bit format (.png, .jpg or .tif)");
+        return false;
+    }
+    ImagePluginChannel pc[3] = {
+        { "R", NULL, 3, 8, 0, rgb8 + 0 }, { "G", NULL, 3, 8, 0, rgb8 + 1 },
+        { "B", NULL, 3, 8, 0, rgb8 + 2 },
+    };
+    return write_by_plugin(path, width, height, pc, 3, err, errlen);
+}
+
+bool image_read_rgb8(const char *path, unsigned char **rgb8, int *width, int *height,
+                     char *err, size_t errlen)
+{
+    *rgb8 = NULL;
+    if (!png_is_png(path)) {
+        FILE *f = fopen(path, "rb");
+        if (!f) {
+            errbuf_printf(err, errlen, "%s", strerror(errno));
+            return false;
+        }
+        fclose(f);
+        errbuf_printf(err, errlen, "not a PNG file");
+        return false;
+    }
+    return png_read_rgb8(path, rgb8, width, height, err, errlen);
+}
+
+bool image_write_channels(const char *path, const ImageChannels *c, char *err, size_t errlen)
+{
+    if (!image_format_supported(path)) {
+        errbuf_printf(err, errlen, "unknown image format (use .png, .exr, .jpg or .tif)");
+        return false;
+    }
+    if (c->width <= 0 || c->height <= 0 || c->nchannels <= 0) {
+        errbuf_printf(err, errlen, "empty image");
+        return false;
+    }
+    ImagePluginChannel *pc = mem_alloc((size_t)c->nchannels * sizeof *pc);
+    bool ok = true;
+    for (int k = 0; k < c->nchannels && ok; k++) {
+        const char *f = c->formats[k];
+        int bits = !strcmp(f, "half") ? 16 : !strcmp(f, "float") ? 32 : !strcmp(f, "uint8") ? 8 : 0;
+        if (!bits) {
+            errbuf_printf(err, errlen, "channel '%s' is %s, which sdfc does not write", c->names[k], f);
+            ok = false;
+        }
+        pc[k] = (ImagePluginChannel){ c->names[k], c->data + k, c->nchannels, bits, 0, NULL };
+    }
+    if (ok)
+        ok = write_by_plugin(path, c->width, c->height, pc, c->nchannels, err, errlen);
+    mem_free(pc);
+    return ok;
 }
 
 

@@ -46,6 +46,23 @@ bool image_write(const char *path, const float *rgb, int width, int height,
 bool image_read(const char *path, float **rgb, int *width, int *height,
                 char *err, size_t errlen);
 
+/* ---- the values as stored (sdfc --merge, tiles.h) ---------------------------
+ *
+ * image_write_rgb8 writes W*H*3 8-bit values that are sRGB-encoded
+ * already (row 0 on top) to an 8-bit format (.png, .jpg, .tif) as they
+ * are; image_read_rgb8 reads an 8-bit RGB PNG's values back (any other
+ * file is an error).  image_write_channels writes what image_read_channels
+ * (below) read, each channel in the type it had in the file (half, float
+ * or uint8: a value k / 255 written as k), so a file read and written
+ * again holds the same values. */
+bool image_write_rgb8(const char *path, const unsigned char *rgb8, int width, int height,
+                      char *err, size_t errlen);
+bool image_read_rgb8(const char *path, unsigned char **rgb8, int *width, int *height,
+                     char *err, size_t errlen);
+struct ImageChannels;
+bool image_write_channels(const char *path, const struct ImageChannels *c, char *err,
+                          size_t errlen);
+
 /* ---- AOVs: extra channels, heatmaps ---------------------------------------
  *
  * Both are written like image_write (outfile.h, in strips); errors come

@@ -115,10 +115,16 @@ bool png_is_png(const char *path)
     return yes;
 }
 
-bool png_read_rgb(const char *path, float **rgb, int *width, int *height,
-                  char *err, size_t errlen)
+/* Reads a PNG: as linear floats into *rgb, or, when rgb is NULL, as the
+ * 8-bit RGB values stored into *rgb8 (only an 8-bit RGB file, what sdfc
+ * writes, can be read so). */
+static bool read_png(const char *path, float **rgb, unsigned char **rgb8, int *width,
+                     int *height, char *err, size_t errlen)
 {
-    *rgb = NULL;
+    if (rgb)
+        *rgb = NULL;
+    if (rgb8)
+        *rgb8 = NULL;
     if (err && errlen)
         err[0] = '\0';
     FILE *f = fopen(path, "rb");
@@ -145,6 +151,8 @@ bool png_read_rgb(const char *path, float **rgb, int *width, int *height,
         png_read_info(png, info);
         png_uint_32 w = png_get_image_width(png, info), h = png_get_image_height(png, info);
         int depth = png_get_bit_depth(png, info), type = png_get_color_type(png, info);
+        if (!rgb && (depth != 8 || type != PNG_COLOR_TYPE_RGB))
+            png_error(png, "not an 8-bit RGB PNG (what sdfc writes)");
         /* to 8 or 16 bits per channel, grey or RGB, no alpha, no palette */
         if (type == PNG_COLOR_TYPE_PALETTE)
             png_set_palette_to_rgb(png);
@@ -164,17 +172,22 @@ bool png_read_rgb(const char *path, float **rgb, int *width, int *height,
             rows[j] = data + j * rowbytes;
         png_read_image(png, rows);
         png_read_end(png, NULL);
-        float *out = mem_alloc((size_t)w * h * 3 * sizeof *out);
-        float scale = bytes == 2 ? 65535.0f : 255.0f;
-        for (png_uint_32 j = 0; j < h; j++)
-            for (png_uint_32 i = 0; i < w; i++)
-                for (int c = 0; c < 3; c++) {
-                    int k = c < nch ? c : 0;
-                    const unsigned char *q = rows[j] + ((size_t)i * nch + k) * bytes;
-                    unsigned v = bytes == 2 ? (unsigned)(q[0] | q[1] << 8) : q[0];
-                    out[((size_t)j * w + i) * 3 + c] = image_srgb_decode((float)v / scale);
-                }
-        *rgb = out;
+        if (rgb) {
+            float *out = mem_alloc((size_t)w * h * 3 * sizeof *out);
+            float scale = bytes == 2 ? 65535.0f : 255.0f;
+            for (png_uint_32 j = 0; j < h; j++)
+                for (png_uint_32 i = 0; i < w; i++)
+                    for (int c = 0; c < 3; c++) {
+                        int k = c < nch ? c : 0;
+                        const unsigned char *q = rows[j] + ((size_t)i * nch + k) * bytes;
+                        unsigned v = bytes == 2 ? (unsigned)(q[0] | q[1] << 8) : q[0];
+                        out[((size_t)j * w + i) * 3 + c] = image_srgb_decode((float)v / scale);
+                    }
+            *rgb = out;
+        } else {
+            *rgb8 = data;                /* rowbytes is 3 * w: the rows back to back */
+            data = NULL;
+        }
         *width = (int)w;
         *height = (int)h;
         ok = true;
@@ -186,4 +199,16 @@ bool png_read_rgb(const char *path, float **rgb, int *width, int *height,
     mem_free(data);
     fclose(f);
     return ok;
+}
+
+bool png_read_rgb(const char *path, float **rgb, int *width, int *height,
+                  char *err, size_t errlen)
+{
+    return read_png(path, rgb, NULL, width, height, err, errlen);
+}
+
+bool png_read_rgb8(const char *path, unsigned char **rgb8, int *width, int *height,
+                   char *err, size_t errlen)
+{
+    return read_png(path, NULL, rgb8, width, height, err, errlen);
 }

@@ -20,5 +20,9 @@ bool png_is_png(const char *path);
 /* Reads a PNG as linear floats (*rgb from mem_alloc), as image_read does. */
 bool png_read_rgb(const char *path, float **rgb, int *width, int *height,
                   char *err, size_t errlen);
+/* Reads an 8-bit RGB PNG's values as stored (*rgb8: width*height*3 bytes
+ * from mem_alloc, row 0 on top); any other kind of PNG is an error. */
+bool png_read_rgb8(const char *path, unsigned char **rgb8, int *width, int *height,
+                   char *err, size_t errlen);
 
 #endif

@@ -4,11 +4,16 @@
 it).
 
     exr_stats.py FILE.exr
+    exr_stats.py --digest FILE.exr
 
 Prints one line per channel, in the file's order:
 `NAME TYPE min=X max=Y nonfinite=N count=C` (TYPE half, float or uint;
-min and max over the finite values, `none` when there are none).  Exit 0,
-or 2 when the file is not a scanline EXR it can read.
+min and max over the finite values, `none` when there are none); with
+--digest, `NAME TYPE WxH sha256=HEX` instead, HEX the hash of the
+channel's values as stored, rows top to bottom, so that two files with
+the same pixels print the same lines whatever else their headers hold
+(OpenImageIO writes the time of writing).  Exit 0, or 2 when the file is
+not a scanline EXR it can read.
 
 Reads what OpenImageIO writes for sdfc: a single-part scanline image,
 compression NONE, ZIPS or ZIP (OpenEXR's file layout, as its documentation
@@ -16,6 +21,7 @@ describes it: the header's attributes, the offset table, then chunks of
 `y, size, data`; ZIP data is zlib's, with the bytes split in two halves and
 a difference predictor applied before compression).
 """
+import hashlib
 import math
 import struct
 import sys
@@ -64,6 +70,9 @@ def unzip(block, size):
 
 
 def main():
+    digest = len(sys.argv) > 2 and sys.argv[1] == '--digest'
+    if digest:
+        del sys.argv[1]
     with open(sys.argv[1], 'rb') as f:
         data = f.read()
     attrs, pos = header(data)
@@ -76,7 +85,8 @@ def main():
     nchunks = (h + LINES[comp] - 1) // LINES[comp]
     offsets = struct.unpack_from(f'<{nchunks}Q', data, pos)
     stats = [[math.inf, -math.inf, 0, 0] for _ in chans]
-    for off in offsets:
+    hashes = [hashlib.sha256() for _ in chans]
+    for off in sorted(offsets, key=lambda o: struct.unpack_from('<i', data, o)[0]):
         y, size = struct.unpack_from('<ii', data, off)
         rows = min(LINES[comp], y1 - y + 1)
         want = rows * w * sum(TYPES[t][1] for _, t in chans)
@@ -87,6 +97,7 @@ def main():
             for c, (_, t) in enumerate(chans):
                 _, n, fmt = TYPES[t]
                 s = stats[c]
+                hashes[c].update(px[at:at + w * n])
                 for (v,) in struct.iter_unpack(fmt, px[at:at + w * n]):
                     s[3] += 1
                     if math.isfinite(v):
@@ -94,6 +105,10 @@ def main():
                     else:
                         s[2] += 1
                 at += w * n
+    if digest:
+        for (name, t), hsh in zip(chans, hashes):
+            print(f'{name} {TYPES[t][0]} {w}x{h} sha256={hsh.hexdigest()}')
+        return
     for (name, t), (lo, hi, bad, count) in zip(chans, stats):
         rng = f'min={lo:g} max={hi:g}' if lo <= hi else 'min=none max=none'
         print(f'{name} {TYPES[t][0]} {rng} nonfinite={bad} count={count}')
