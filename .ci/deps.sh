@@ -22,6 +22,7 @@ packages=(
     imagemagick                            # image comparison in tests
     hyperfine                              # make bench
     gnuplot-nox                            # sdfc --accuracy --plot, make accuracy
+    parallel bc                            # tests/t_tiles.sh: docs/distributed.md's commands
 )
 
 installed() {

@@ -21,6 +21,7 @@
 #include "scene.h"
 #include "sema.h"
 #include "sweep.h"
+#include "tiles.h"
 #include "warn.h"
 
 #include <errno.h>
@@ -42,7 +43,7 @@ enum { EXIT_SCENE = 1, EXIT_USAGE = 2, EXIT_IO = 3 };
 
 typedef enum {
     CMD_RENDER, CMD_GLSL, CMD_EMIT_C, CMD_AT, CMD_CHECK, CMD_REPL, CMD_CROSSCHECK, CMD_GL_RENDER,
-    CMD_ACCURACY
+    CMD_ACCURACY, CMD_MERGE
 } Command;
 
 typedef struct Options {
@@ -70,6 +71,9 @@ typedef struct Options {
     int naov;
     Limits limits;              /* --limit-NAME, --sandbox */
     DiagPolicy warnings;        /* -Wname, -Wno-name, -Werror[=name], -w (warn.h) */
+    int tile_index, tile_count; /* --tile I/N (tiles.h); count 0: the whole picture */
+    const char **bands;         /* --merge OUT BAND...: the bands, top to bottom */
+    int nbands;
 } Options;
 
 /* --aov's channels (docs/cli.md "AOVs"), in the order they are written */
@@ -93,6 +97,7 @@ static const char usage_text[] =
     "                        [--plot DIR]   what accuracy costs in time: each knob's values\n"
     "                        against a reference (docs/accuracy.md); knobs: eps, refine,\n"
     "                        max_steps, relax, normals, precision, shadow_k, ao, aa\n"
+    "       sdfc --merge OUT BAND...         join the bands of --tile into one image\n"
     "       sdfc --help | --version\n"
     "\n"
     "A SCENE.sdf of '-' reads the scene from stdin.\n"
@@ -111,6 +116,10 @@ static const char usage_text[] =
     "      --aov LIST           also write depth, normal, steps, stuck, error (against the\n"
     "                           reference): named channels of an .exr, or one AOV as a\n"
     "                           heatmap (normal: a normal map) in an 8-bit image\n"
+    "      --tile I/N           only band I of N (0 <= I < N): the rows I*H/N to\n"
+    "                           (I+1)*H/N, full width, as an image of its own; the\n"
+    "                           bands joined by --merge are the whole picture, pixel\n"
+    "                           for pixel (docs/distributed.md)\n"
     "accuracy knobs:\n";
 
 /* The knob options, each with the render field it overrides, whose range
@@ -278,7 +287,7 @@ static void set_command(Options *o, Command c, bool *set)
 {
     if (*set && o->cmd != c)
         usage_error("%s", "only one of --emit-glsl, --emit-c, --at, --check, --repl, --cross-check, "
-                          "--gl-render, --accuracy may be given");
+                          "--gl-render, --accuracy, --merge may be given");
     o->cmd = c;
     *set = true;
 }
@@ -344,7 +353,12 @@ static void opt_version(Parse *p, const char *v)
     print_and_exit("sdfc " SDFC_VERSION "\n");
 }
 
-static void opt_output(Parse *p, const char *v) { p->o->out = v; }
+static void opt_output(Parse *p, const char *v)
+{
+    if (p->o->cmd == CMD_MERGE)
+        usage_error("%s", "--merge OUT names its output; -o does not go with it");
+    p->o->out = v;
+}
 
 static void opt_emit_glsl(Parse *p, const char *v)
 {
@@ -368,6 +382,27 @@ static void opt_quiet(Parse *p, const char *v) { (void)v; p->o->quiet = true; }
 static void opt_double(Parse *p, const char *v) { (void)v; p->o->double_precision = true; }
 static void opt_sandbox(Parse *p, const char *v) { (void)v; p->o->limits.sandbox = true; }
 static void opt_plot(Parse *p, const char *v) { p->o->plot_dir = v; }
+
+static void opt_tile(Parse *p, const char *v)
+{
+    char why[256];
+    if (!tile_parse(v, &p->o->tile_index, &p->o->tile_count, why, sizeof why))
+        usage_error("%s", why);
+}
+
+/* --merge OUT: the scene-file arguments, before it and after, are the bands */
+static void opt_merge(Parse *p, const char *v)
+{
+    if (p->o->out)
+        usage_error("%s", "--merge OUT names its output; -o does not go with it");
+    set_command(p->o, CMD_MERGE, &p->cmd_set);
+    p->o->out = v;
+    if (p->o->scene) {
+        p->o->bands = mem_realloc(p->o->bands, sizeof *p->o->bands * (size_t)(p->o->nbands + 1));
+        p->o->bands[p->o->nbands++] = p->o->scene;
+        p->o->scene = NULL;
+    }
+}
 
 static void opt_glsl_entry(Parse *p, const char *v)
 {
@@ -512,6 +547,8 @@ static const OptDef options[] = {
     {"--sandbox", NULL, NO_VALUE, opt_sandbox},
     {"-W", NULL, GLUED_VALUE, opt_warning},     /* -Wname; "-W" alone is --width */
     {"-w", NULL, NO_VALUE, opt_no_warnings},
+    {"--tile", NULL, VALUE, opt_tile},
+    {"--merge", NULL, VALUE, opt_merge},
 };
 
 /* The row argument a names, and its value (NULL: none); NULL: no row. */
@@ -540,6 +577,19 @@ static const OptDef *find_option(int argc, char **argv, int *i, const char **val
     return NULL;
 }
 
+/* --tile: what it goes with. */
+static void check_jobs(const Options *o)
+{
+    if (o->tile_count && o->cmd != CMD_RENDER)
+        usage_error("%s", "--tile is only for rendering");
+    if (o->tile_count && o->aov && o->out) {
+        const char *dot = strrchr(o->out, '.');
+        if (!dot || strcasecmp(dot, ".exr"))
+            usage_error("%s", "--tile with --aov needs an .exr: an 8-bit AOV is a heatmap "
+                              "scaled to the range of the whole picture");
+    }
+}
+
 static Options parse_args(int argc, char **argv)
 {
     Options o = {0};
@@ -557,6 +607,9 @@ static Options parse_args(int argc, char **argv)
             d->apply(&p, value);
         } else if (a[0] == '-' && a[1] != 0) {
             usage_error("unknown option '%s'", a);
+        } else if (o.cmd == CMD_MERGE) {
+            o.bands = mem_realloc(o.bands, sizeof *o.bands * (size_t)(o.nbands + 1));
+            o.bands[o.nbands++] = a;
         } else {
             if (o.scene)
                 usage_error("only one scene file may be given (also found '%s')", a);
@@ -568,11 +621,14 @@ static Options parse_args(int argc, char **argv)
             usage_error("%s", "no output file: give -o OUT.png (or --emit-glsl, --at, --check, --repl)");
         if (!image_format_supported(o.out))
             usage_error("cannot tell the image format of '%s': use .png, .exr, .jpg or .tif", o.out);
+    } else if (o.cmd == CMD_MERGE) {
+        if (o.nbands == 0)
+            usage_error("%s", "--merge OUT needs the bands to join: sdfc --merge OUT BAND0 BAND1 ...");
     } else if (o.cmd != CMD_REPL && !o.scene) {
         usage_error("%s", "this command needs a scene file (or '-' for stdin)");
     }
     if (o.out && o.cmd != CMD_RENDER && o.cmd != CMD_GLSL && o.cmd != CMD_GL_RENDER &&
-        o.cmd != CMD_EMIT_C)
+        o.cmd != CMD_EMIT_C && o.cmd != CMD_MERGE)
         usage_error("%s", "-o is only for rendering, --emit-glsl and --emit-c");
     if (o.jit && o.cmd != CMD_RENDER)
         usage_error("%s", "--jit is only for rendering");
@@ -588,6 +644,7 @@ static Options parse_args(int argc, char **argv)
     }
     if ((o.nknobs || o.format || o.plot_dir) && o.cmd != CMD_ACCURACY)
         usage_error("%s", "--knob, --format and --plot are only for --accuracy");
+    check_jobs(&o);
     return o;
 }
 
@@ -739,11 +796,12 @@ static void aovs_free(Aovs *a)
     mem_free(a->error);
 }
 
-static void aov_error(const Scene *s, const RenderSettings *rs, int threads, Aovs *a)
+static void aov_error(const Scene *s, const RenderSettings *rs, int threads, int y0, int y1,
+                      Aovs *a)
 {
-    size_t n = (size_t)rs->width * (size_t)rs->height;
+    size_t n = (size_t)rs->width * (size_t)(y1 - y0);
     RenderAov ref = {mem_alloc(n * sizeof(float)), NULL, NULL, NULL};
-    render_reference(s, rs, threads, &ref);
+    render_reference_rows(s, rs, threads, y0, y1, &ref);
     float fp = render_footprint(&s->camera, rs->height);
     a->error = mem_alloc(n * sizeof(float));
     for (size_t k = 0; k < n; k++) {
@@ -828,7 +886,19 @@ static int cmd_render(const Options *o, Loaded *l)
     if (o->jit)
         load_native(o, l, &jit_ms);
     RenderSettings rs = settings_with_overrides(l->scene, o);
-    size_t npx = (size_t)rs.width * (size_t)rs.height, n = npx * 3;
+    /* --tile I/N: its band of rows, an image of its own (tiles.h) */
+    int y0 = 0, y1 = rs.height;
+    if (o->tile_count) {
+        tile_band(o->tile_index, o->tile_count, rs.height, &y0, &y1);
+        if (y0 == y1) {
+            fprintf(stderr, "sdfc: --tile %d/%d: the picture has %d rows, too few for %d bands\n",
+                    o->tile_index, o->tile_count, rs.height, o->tile_count);
+            return EXIT_USAGE;
+        }
+    }
+    RenderSettings band = rs;           /* the size of the image written */
+    band.height = y1 - y0;
+    size_t npx = (size_t)rs.width * (size_t)band.height, n = npx * 3;
     float *rgb = mem_alloc(n * sizeof(float));
     RenderStats st = {0};
     Progress prog = {-1, false};
@@ -842,8 +912,8 @@ static int cmd_render(const Options *o, Loaded *l)
         a.aov.stuck = mem_alloc(npx);
     }
     double t0 = now_ms();
-    render_image_aov(l->scene, &rs, o->threads, rgb, &st, bar ? show_progress : NULL, &prog,
-                     o->aov ? &a.aov : NULL);
+    render_rows(l->scene, &rs, o->threads, y0, y1, rgb, &st, bar ? show_progress : NULL, &prog,
+                o->aov ? &a.aov : NULL);
     st.time_ms = now_ms() - t0;
     if (prog.shown)
         fprintf(stderr, "\r%*s\r", 40, "");
@@ -859,11 +929,11 @@ static int cmd_render(const Options *o, Loaded *l)
         for (size_t k = 0; k < npx; k++)
             a.stuck[k] = a.aov.stuck[k];
         if (o->aov & AOV_ERROR)
-            aov_error(l->scene, &rs, o->threads, &a);
-        ok = write_aovs(o, &rs, rgb, &a, err, sizeof err);
+            aov_error(l->scene, &rs, o->threads, y0, y1, &a);
+        ok = write_aovs(o, &band, rgb, &a, err, sizeof err);
         aovs_free(&a);
     } else {
-        ok = image_write(o->out, rgb, rs.width, rs.height, err, sizeof err);
+        ok = image_write(o->out, rgb, band.width, band.height, err, sizeof err);
     }
     mem_free(rgb);
     if (!ok) {
@@ -1163,6 +1233,17 @@ static int cmd_accuracy(const Options *o, Loaded *l)
     return rc;
 }
 
+/* --merge OUT BAND...: the bands of --tile joined (tiles.h). */
+static int cmd_merge(const Options *o)
+{
+    char err[1024];
+    if (!tiles_merge(o->out, o->bands, o->nbands, err, sizeof err)) {
+        fprintf(stderr, "sdfc: --merge: %s\n", err);
+        return EXIT_IO;
+    }
+    return 0;
+}
+
 static int run_command(Options *o)
 {
     if (o->cmd == CMD_REPL)
@@ -1171,13 +1252,15 @@ static int run_command(Options *o)
      * find at its end that its folder is missing (outfile.h) */
     if (o->out) {
         char err[1024];
-        bool image = o->cmd == CMD_RENDER || o->cmd == CMD_GL_RENDER;
+        bool image = o->cmd == CMD_RENDER || o->cmd == CMD_GL_RENDER || o->cmd == CMD_MERGE;
         if (!(image ? image_check_output(o->out, err, sizeof err)
                     : outfile_check(o->out, err, sizeof err))) {
             fprintf(stderr, "sdfc: cannot write '%s': %s\n", o->out, err);
             return EXIT_IO;
         }
     }
+    if (o->cmd == CMD_MERGE)
+        return cmd_merge(o);
     Loaded l = {0};
     int rc = load_scene(o, &l, true);
     if (rc == 0) {
@@ -1190,7 +1273,7 @@ static int run_command(Options *o)
         case CMD_CROSSCHECK: rc = cmd_crosscheck(o, &l); break;
         case CMD_GL_RENDER: rc = cmd_gl_render(o, &l); break;
         case CMD_ACCURACY: rc = cmd_accuracy(o, &l); break;
-        case CMD_REPL: break;
+        case CMD_REPL: case CMD_MERGE: break;
         }
     }
     loaded_free(&l);
@@ -1276,5 +1359,6 @@ int main(int argc, char **argv)
         deep_run(command_job, &job);
     mem_free(o.at);
     mem_free(o.knobs);
+    mem_free(o.bands);
     return finish_std_streams(job.rc);
 }
