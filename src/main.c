@@ -23,6 +23,7 @@
 #include "sweep.h"
 #include "tiles.h"
 #include "warn.h"
+#include "watch.h"
 
 #include <errno.h>
 #include <math.h>
@@ -71,6 +72,7 @@ typedef struct Options {
     int naov;
     Limits limits;              /* --limit-NAME, --sandbox */
     DiagPolicy warnings;        /* -Wname, -Wno-name, -Werror[=name], -w (warn.h) */
+    bool watch;                 /* --watch: render again on every change (watch.h) */
     int tile_index, tile_count; /* --tile I/N (tiles.h); count 0: the whole picture */
     const char **bands;         /* --merge OUT BAND...: the bands, top to bottom */
     int nbands;
@@ -116,6 +118,8 @@ static const char usage_text[] =
     "      --aov LIST           also write depth, normal, steps, stuck, error (against the\n"
     "                           reference): named channels of an .exr, or one AOV as a\n"
     "                           heatmap (normal: a normal map) in an 8-bit image\n"
+    "      --watch              render again whenever the scene or an import changes;\n"
+    "                           a failed render keeps the last image; Ctrl-C ends\n"
     "      --tile I/N           only band I of N (0 <= I < N): the rows I*H/N to\n"
     "                           (I+1)*H/N, full width, as an image of its own; the\n"
     "                           bands joined by --merge are the whole picture, pixel\n"
@@ -382,6 +386,7 @@ static void opt_quiet(Parse *p, const char *v) { (void)v; p->o->quiet = true; }
 static void opt_double(Parse *p, const char *v) { (void)v; p->o->double_precision = true; }
 static void opt_sandbox(Parse *p, const char *v) { (void)v; p->o->limits.sandbox = true; }
 static void opt_plot(Parse *p, const char *v) { p->o->plot_dir = v; }
+static void opt_watch(Parse *p, const char *v) { (void)v; p->o->watch = true; }
 
 static void opt_tile(Parse *p, const char *v)
 {
@@ -547,6 +552,7 @@ static const OptDef options[] = {
     {"--sandbox", NULL, NO_VALUE, opt_sandbox},
     {"-W", NULL, GLUED_VALUE, opt_warning},     /* -Wname; "-W" alone is --width */
     {"-w", NULL, NO_VALUE, opt_no_warnings},
+    {"--watch", NULL, NO_VALUE, opt_watch},
     {"--tile", NULL, VALUE, opt_tile},
     {"--merge", NULL, VALUE, opt_merge},
 };
@@ -577,11 +583,17 @@ static const OptDef *find_option(int argc, char **argv, int *i, const char **val
     return NULL;
 }
 
-/* --tile: what it goes with. */
+/* --watch and --tile: what they go with. */
 static void check_jobs(const Options *o)
 {
+    if (o->watch && o->cmd != CMD_RENDER)
+        usage_error("%s", "--watch is only for rendering");
     if (o->tile_count && o->cmd != CMD_RENDER)
         usage_error("%s", "--tile is only for rendering");
+    if (o->watch && (!o->scene || !strcmp(o->scene, "-")))
+        usage_error("%s", "--watch needs a scene file to watch (not stdin, not the default scene)");
+    if (o->watch && o->limits.time_s > 0)
+        usage_error("%s", "--watch runs until it is stopped; --limit-time bounds a whole run");
     if (o->tile_count && o->aov && o->out) {
         const char *dot = strrchr(o->out, '.');
         if (!dot || strcasecmp(dot, ".exr"))
@@ -1233,6 +1245,20 @@ static int cmd_accuracy(const Options *o, Loaded *l)
     return rc;
 }
 
+/* --watch: one load and render of the scene, noting its files (watch.h). */
+static int render_watched(void *user, WatchFiles *files)
+{
+    const Options *o = user;
+    Loaded l = {0};
+    int rc = load_scene(o, &l, true);
+    for (int i = 0; l.prog && i < l.prog->nfiles; i++)
+        watch_note(files, l.prog->files[i]);
+    if (rc == 0)
+        rc = cmd_render(o, &l);
+    loaded_free(&l);
+    return rc;
+}
+
 /* --merge OUT BAND...: the bands of --tile joined (tiles.h). */
 static int cmd_merge(const Options *o)
 {
@@ -1261,6 +1287,8 @@ static int run_command(Options *o)
     }
     if (o->cmd == CMD_MERGE)
         return cmd_merge(o);
+    if (o->watch)
+        return watch_run(o->scene, o->out, render_watched, o);
     Loaded l = {0};
     int rc = load_scene(o, &l, true);
     if (rc == 0) {
