@@ -347,6 +347,17 @@ typedef struct OptDef {
 static void opt_help(Parse *p, const char *v)
 {
     (void)p, (void)v;
+    /* made whole first: a text longer than stdout's buffer would meet a
+     * full disk inside fputs, where errno is lost by the time
+     * finish_std_streams looks (it said "write error", not why) */
+    char *text = NULL;
+    size_t len = 0;
+    FILE *f = open_memstream(&text, &len);
+    if (f) {
+        print_usage(f);
+        if (fclose(f) == 0)
+            print_and_exit(text);
+    }
     print_usage(stdout);
     exit(finish_std_streams(0));
 }
