@@ -24,6 +24,7 @@ packages=(
     admesh                                 # reads back the STL meshes (tests/t_mesh.sh)
     hyperfine                              # make bench
     gnuplot-nox                            # sdfc --accuracy --plot, make accuracy
+    parallel bc                            # tests/t_tiles.sh: docs/distributed.md's commands
 )
 
 installed() {
