@@ -611,6 +611,10 @@ static void check_jobs(const Options *o)
         usage_error("%s", "--watch is only for rendering");
     if (o->tile_count && o->cmd != CMD_RENDER)
         usage_error("%s", "--tile is only for rendering");
+    if (o->watch && o->out && mesh_format_of(o->out))
+        usage_error("%s", "--watch renders images; a mesh is not watched yet (docs/meshes.md)");
+    if (o->tile_count && o->out && mesh_format_of(o->out))
+        usage_error("%s", "--tile is for images: a mesh is written whole (docs/meshes.md)");
     if (o->watch && (!o->scene || !strcmp(o->scene, "-")))
         usage_error("%s", "--watch needs a scene file to watch (not stdin, not the default scene)");
     if (o->watch && o->limits.time_s > 0)
