@@ -65,14 +65,6 @@ static float audit_node(Scene *s, const Shape *sh)
 
 /* Marks the nodes reachable from sh (the scene's tree, not the shapes a
  * REPL session made on the side). */
-static void mark_tree(const Shape *sh, int n, bool *seen)
-{
-    if (sh->id < 0 || sh->id >= n || seen[sh->id])
-        return;
-    seen[sh->id] = true;
-    for (int k = 0; k < sh->nkids; k++)
-        mark_tree(sh->kids[k], n, seen);
-}
 
 /* x rounded up to two significant digits: the bound to suggest. */
 static double round_up_2(double x)
@@ -93,7 +85,7 @@ Audit scene_audit(Scene *s, bool user_only)
     a.rows = mem_alloc((size_t)(n + 1) * sizeof *a.rows);
     bool any = false;
     if (s->root)
-        mark_tree(s->root, n, in_tree);
+        scene_mark_tree(s->root, n, in_tree);
     for (int i = 0; i < n; i++) {
         const Shape *sh = s->shapes[i];
         if (in_tree[i] && sh->kind == SHAPE_ALIAS)

@@ -2347,6 +2347,15 @@ Scene *scene_build(Program *prog, DiagCtx *diag, bool scene_required)
     return s;
 }
 
+void scene_mark_tree(const Shape *sh, int n, bool *seen)
+{
+    if (sh->id < 0 || sh->id >= n || seen[sh->id])
+        return;
+    seen[sh->id] = true;
+    for (int k = 0; k < sh->nkids; k++)
+        scene_mark_tree(sh->kids[k], n, seen);
+}
+
 Tape *scene_shape_tape(Scene *s, Shape *sh)
 {
     DiagCtx *diag = diag_new();

@@ -166,6 +166,10 @@ void scene_compute_bounds(Scene *s);
  * earlier command happened to compute them. */
 bool scene_bounds(const Scene *s, float lo[3], float hi[3]);
 
+/* Sets seen[id] for every node reachable from sh with id < n: the scene's
+ * tree, not the shapes a REPL session made on the side (audit, warnings). */
+void scene_mark_tree(const Shape *sh, int n, bool *seen);
+
 /* The distance tape of any node (REPL, audit); tagged by shape id.  NULL
  * when the node's field cannot be compiled (over TAPE_MAX_REGS registers). */
 Tape *scene_shape_tape(Scene *s, Shape *sh);

@@ -657,15 +657,6 @@ static bool is_union_node(const Shape *sh)
            (!strcmp(sh->fn->name, "union") || !strcmp(sh->fn->name, "smooth_union"));
 }
 
-static void mark_tree(const Shape *sh, int n, bool *seen)
-{
-    if (sh->id < 0 || sh->id >= n || seen[sh->id])
-        return;
-    seen[sh->id] = true;
-    for (int k = 0; k < sh->nkids; k++)
-        mark_tree(sh->kids[k], n, seen);
-}
-
 static bool same_loc(SrcLoc a, SrcLoc b)
 {
     return a.file && b.file && !strcmp(a.file, b.file) && a.line == b.line && a.col == b.col;
@@ -683,7 +674,7 @@ static void warn_empty(Scene *s, DiagCtx *d)
     bool *holds_empty = mem_alloc((size_t)n * sizeof *holds_empty);   /* it or a kid was named */
     SrcLoc *said = mem_alloc((size_t)n * sizeof *said);
     int nsaid = 0;
-    mark_tree(s->root, n, in_tree);
+    scene_mark_tree(s->root, n, in_tree);
     candidate[s->root->id] = true;
     for (int i = 0; i < n; i++)
         if (in_tree[i] && is_union_node(s->shapes[i]))
