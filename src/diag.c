@@ -34,8 +34,10 @@ DiagCtx *diag_new(void)
 
 void diag_clear(DiagCtx *d)
 {
-    for (int i = 0; i < d->n; i++)
+    for (int i = 0; i < d->n; i++) {
         mem_free(d->items[i].msg);
+        mem_free(d->items[i].fixit);
+    }
     d->n = 0;
     d->errors = 0;
     d->dropping = false;
@@ -79,15 +81,17 @@ bool diag_flag_on(int flag)
     return !policy.silent && !(flag >= 0 && flag < 32 && (policy.off & (1u << flag)));
 }
 
-static void add(DiagCtx *d, DiagLevel level, SrcLoc loc, const char *fmt, va_list ap)
+/* The message stored, or NULL when it is not (past the limit, or a note of
+ * a warning turned off). */
+static Diag *add(DiagCtx *d, DiagLevel level, SrcLoc loc, const char *fmt, va_list ap)
 {
     if (level == DIAG_NOTE && d->dropping)
-        return;
+        return NULL;
     d->dropping = false;
     if (level == DIAG_ERROR && d->errors++ >= d->limit)
-        return;
+        return NULL;
     if (level != DIAG_ERROR && d->errors > d->limit)
-        return;
+        return NULL;
     char small[DIAG_MSG_MAX + 1];
     va_list ap2;
     va_copy(ap2, ap);
@@ -116,7 +120,8 @@ static void add(DiagCtx *d, DiagLevel level, SrcLoc loc, const char *fmt, va_lis
         d->cap = d->cap ? d->cap * 2 : 16;
         d->items = mem_realloc(d->items, (size_t)d->cap * sizeof(Diag));
     }
-    d->items[d->n++] = (Diag){level, loc, msg};
+    d->items[d->n] = (Diag){level, loc, msg, 0, NULL};
+    return &d->items[d->n++];
 }
 
 #define DEFINE_LEVEL(fn, level)                                            \
@@ -130,14 +135,15 @@ static void add(DiagCtx *d, DiagLevel level, SrcLoc loc, const char *fmt, va_lis
 DEFINE_LEVEL(diag_error, DIAG_ERROR)
 DEFINE_LEVEL(diag_note, DIAG_NOTE)
 
-static void add_text(DiagCtx *d, DiagLevel level, SrcLoc loc, const char *fmt, ...)
+static Diag *add_text(DiagCtx *d, DiagLevel level, SrcLoc loc, const char *fmt, ...)
     __attribute__((format(printf, 4, 5)));
-static void add_text(DiagCtx *d, DiagLevel level, SrcLoc loc, const char *fmt, ...)
+static Diag *add_text(DiagCtx *d, DiagLevel level, SrcLoc loc, const char *fmt, ...)
 {
     va_list ap;
     va_start(ap, fmt);
-    add(d, level, loc, fmt, ap);
+    Diag *m = add(d, level, loc, fmt, ap);
     va_end(ap);
+    return m;
 }
 
 /* A warning under the policy: flag < 0 for one without a name. */
@@ -176,6 +182,16 @@ void diag_warning_flag(DiagCtx *d, SrcLoc loc, int flag, const char *name, const
     va_end(ap);
 }
 
+void diag_fixit(DiagCtx *d, SrcLoc loc, int len, const char *text, const char *why)
+{
+    Diag *m = add_text(d, DIAG_NOTE, loc, "replace with `%s`%s%s%s", text, why ? " (" : "",
+                       why ? why : "", why ? ")" : "");
+    if (!m)
+        return;
+    m->len = len > 0 ? len : 0;
+    m->fixit = mem_strdup(text);
+}
+
 void diag_verror(DiagCtx *d, SrcLoc loc, const char *prefix, const char *fmt, va_list ap)
 {
     if (!prefix) {
@@ -190,6 +206,17 @@ void diag_verror(DiagCtx *d, SrcLoc loc, const char *prefix, const char *fmt, va
 int diag_error_count(const DiagCtx *d) { return d->errors; }
 int diag_count(const DiagCtx *d) { return d->n; }
 const Diag *diag_get(const DiagCtx *d, int i) { return &d->items[i]; }
+
+static const char *find_line(const DiagCtx *d, SrcLoc loc, size_t *len);
+
+const char *diag_source_at(const DiagCtx *d, SrcLoc loc)
+{
+    size_t len;
+    const char *line = find_line(d, loc, &len);
+    if (!line || loc.col < 1 || (size_t)loc.col - 1 > len)
+        return NULL;
+    return line + loc.col - 1;
+}
 
 static const char *find_line(const DiagCtx *d, SrcLoc loc, size_t *len)
 {
@@ -242,7 +269,10 @@ void diag_print_one(const DiagCtx *d, const Diag *m, FILE *out, bool with_source
             from > 0 ? "   " : "");
     for (size_t i = from; i < caret && i < to; i++)
         fputc(line[i] == '\t' ? '\t' : ' ', out);
-    fputs("^\n", out);
+    fputc('^', out);
+    for (size_t i = caret + 1; i < caret + (size_t)m->len && i < to; i++)
+        fputc('~', out);
+    fputc('\n', out);
 }
 
 void diag_print(const DiagCtx *d, FILE *out)

@@ -17,6 +17,13 @@
  * an error is recorded as an error and counts as one.  A named warning
  * (diag_warning_flag) ends in its option, "[-Wname]", or "[-Werror=name]"
  * once an error; an unnamed one (diag_warning) obeys only -Werror and -w.
+ *
+ * A fix-it is a note that carries the text to write instead of the bytes it
+ * underlines:
+ *
+ *     file:line:col: note: replace with `mod(p.x, 2.0)`
+ *         <the source line>
+ *         ^~~~~~~~~
  */
 #ifndef SDFC_DIAG_H
 #define SDFC_DIAG_H
@@ -36,6 +43,8 @@ typedef struct Diag {
     DiagLevel level;
     SrcLoc loc;
     char *msg;
+    int len;            /* bytes from loc underlined with '~'; 0: the caret alone */
+    char *fixit;        /* a fix-it note: the text to write instead of those bytes */
 } Diag;
 
 typedef struct DiagCtx DiagCtx;
@@ -68,6 +77,10 @@ void diag_set_policy(const DiagPolicy *p);     /* NULL: the default */
 /* Whether a warning of flag would be reported (a costly search for one
  * can be skipped when not). */
 bool diag_flag_on(int flag);
+
+/* A fix-it note at loc: the len bytes there (on one line) are better
+ * written as text; why (or NULL) says what that is, in parentheses. */
+void diag_fixit(DiagCtx *d, SrcLoc loc, int len, const char *text, const char *why);
 /* diag_error for the modules' own error helpers, which add a policy (where
  * to report, what to mark failed): prefix (or NULL) goes before the text. */
 void diag_verror(DiagCtx *d, SrcLoc loc, const char *prefix, const char *fmt, va_list ap)
@@ -81,6 +94,10 @@ void diag_clear(DiagCtx *d);                 /* forget the messages, keep source
 /* Once the number of errors reaches the limit, further errors are counted
  * but not stored (default 50). */
 void diag_set_limit(DiagCtx *d, int max_errors);
+
+/* The registered source text at loc (a pointer into it), or NULL when the
+ * file is not registered or loc is past its end. */
+const char *diag_source_at(const DiagCtx *d, SrcLoc loc);
 
 /* Prints every message in order, each with its source line and caret. */
 void diag_print(const DiagCtx *d, FILE *out);
