@@ -41,6 +41,7 @@ struct Parser {
     bool semi_sent;             /* REPL: the ';' implied at the end was sent */
     int last_kind;
     Token look;                 /* the token most recently read */
+    SrcLoc prev_end;            /* just after the token before it */
     const char *prev_ident;     /* the identifier read before it, if it was one */
     Item **items;
     int nitems, capitems;
@@ -753,6 +754,7 @@ static int yylex(YYSTYPE *lval, YYLTYPE *lloc, Parser *p)
     }
     Token t;
     p->lx.quiet_unmatched = p->recovering;
+    p->prev_end = p->lx.end;
     int k = lexer_next(&p->lx, &t);
     if (k == TK_YYerror)
         p->recovering = true;
@@ -973,7 +975,9 @@ static int yyreport_syntax_error(const yypcontext_t *ctx, Parser *p)
         diag_error(p->diag, loc, "expected ':' after %s '%s', found %s", what,
                    p->prev_ident ? p->prev_ident : "?", found);
     } else if (expects(exp, n, YYSYMBOL_SEMI)) {
-        diag_error(p->diag, loc, "expected ';' after %s, found %s", semicolon_context(ctx), found);
+        /* where the ';' goes: right after the token before, as GCC says */
+        diag_error(p->diag, p->prev_end, "expected ';' after %s, found %s", semicolon_context(ctx),
+                   found);
     } else if (expects(exp, n, YYSYMBOL_LET) && expects(exp, n, YYSYMBOL_FN)) {
         diag_error(p->diag, loc,
                    "expected an item (import, let, fn, camera, light, render or scene)%s, found %s",

@@ -310,7 +310,7 @@ static void check_errors(Fixture *f, const char *text, const char *const *want, 
 static void test_error_messages(void **state)
 {
     Fixture *f = *state;
-    CHECK_ERRORS(f, "let a = 1\nscene a;", "2:1: expected ';' after let binding, found 'scene'");
+    CHECK_ERRORS(f, "let a = 1\nscene a;", "1:10: expected ';' after let binding, found 'scene'");
     CHECK_ERRORS(f, "let a = f(1,\n  2;", "2:4: expected ')' to close '(' at 1:10, found ';'");
     CHECK_ERRORS(f, "let a = [1, 2;", "1:14: expected ']' to close '[' at 1:9, found ';'");
     CHECK_ERRORS(f, "fn f() {\n  return 1;\n", "2:12: expected '}' to close '{' at 1:8, found end of file");
@@ -330,7 +330,7 @@ static void test_error_messages(void **state)
     CHECK_ERRORS(f, "let a = 1 < 2 < 3;",
                  "1:15: comparisons do not chain (use '&&' between two of them), found '<'");
     CHECK_ERRORS(f, "let a = [1, 2, 3, 4, 5];", "1:9: a vector literal has 2 to 4 items, not 5");
-    CHECK_ERRORS(f, "fn f() { 1 + 2 = 3; }", "1:16: expected ';' after expression, found '='");
+    CHECK_ERRORS(f, "fn f() { 1 + 2 = 3; }", "1:15: expected ';' after expression, found '='");
     CHECK_ERRORS(f, "fn f() { f(x) = 3; }",
                  "1:10: cannot assign to this expression (expected a name or a swizzle of one)");
     CHECK_ERRORS(f, "camera { 1: 2; }", "1:10: expected field name or '}', found number '1'");
@@ -369,12 +369,12 @@ static void test_recovery(void **state)
         "scene a |;\n"
         "let ok = 1;\n";
     CHECK_ERRORS(f, text,
-                 "2:1: expected ';' after let binding, found 'let'",
+                 "1:10: expected ';' after let binding, found 'let'",
                  "2:11: expected ')' to close '(' at 2:9, found ';'",
                  "3:8: expected ':' after parameter name 'x', found 'float'",
                  "4:14: expected ':' after field name 'fov', found number '3'",
-                 "7:5: expected ';' after let binding, found 'if'",
-                 "7:25: expected ';' after return value, found '}'",
+                 "6:14: expected ';' after let binding, found 'if'",
+                 "7:24: expected ';' after return value, found '}'",
                  "10:11: unexpected character '$'",
                  "11:10: expected expression, found ';'");
     Module *m = parse_module(f->arena, f->diag, "t.sdf", text);
