@@ -5,7 +5,10 @@
  * scanned by hand so that their openers can be reported when they do not
  * end.  Numbers: 1, 1.5, .5, 1., 1e-3, 2.5E+2; `0..4` is 0, '..', 4.
  * The lexer never stops at an error: it reports it, returns TK_YYerror and
- * goes on with the next byte.
+ * goes on with the next byte.  Two habits from C and GLSL are reported and
+ * then read as what they meant, so that the parser carries on without a
+ * message of its own: a float suffix (`1.0f` is the number 1.0) and a line
+ * that starts with '#' (a comment or a preprocessor line, skipped).
  */
 #include "lexer.h"
 
@@ -213,6 +216,20 @@ static int number(Lexer *lx, Token *t)
     return TK_NUMBER;
 }
 
+/* 1.0f, 2f: C's float suffix, reported at the 'f'; the token is the
+ * number without it. */
+static int suffixed_number(Lexer *lx, Token *t)
+{
+    lx->cur--;
+    int kind = number(lx, t);
+    if (kind == TK_NUMBER)
+        lex_error(lx, lx->cur, "no '%c' suffix: floats are plain (%s%s)", *lx->cur, t->text,
+                  t->is_int ? ".0" : "");
+    t->is_int = false;
+    lx->cur++;
+    return kind;
+}
+
 static int bad_number(Lexer *lx)
 {
     char *text = arena_strndup(lx->arena, (const char *)lx->tok, (size_t)(lx->cur - lx->tok));
@@ -239,6 +256,83 @@ static int bad_character(Lexer *lx)
     return lex_error(lx, p, "unexpected character '%s'", text);
 }
 
+/* The length of the word after p and its blanks ("define" in
+ * "#  define X 1"); *word is set to its start. */
+static int directive(const unsigned char *p, const unsigned char **word)
+{
+    while (*p == ' ' || *p == '\t')
+        p++;
+    *word = p;
+    int n = 0;
+    while ((p[n] >= 'a' && p[n] <= 'z') || (p[n] >= 'A' && p[n] <= 'Z') || p[n] == '_')
+        n++;
+    return n;
+}
+
+/* The text of a line from p, blanks trimmed at both ends, at most max bytes
+ * (0 when longer: it is not worth quoting). */
+static int trimmed(const unsigned char **p, const unsigned char *end, int max)
+{
+    while (*p < end && (**p == ' ' || **p == '\t'))
+        (*p)++;
+    while (end > *p && (end[-1] == ' ' || end[-1] == '\t' || end[-1] == '\r'))
+        end--;
+    return end - *p <= max ? (int)(end - *p) : 0;
+}
+
+/* A '#' that starts a line (or follows ';', '{' or '}'): a comment in the
+ * style of a shell, or a preprocessor line.  Reported once; the rest of
+ * the line is skipped.  Elsewhere '#' is a bad character. */
+static int hash_line(Lexer *lx)
+{
+    bool own_line = true;
+    for (const unsigned char *p = lx->line_start; p < lx->tok; p++)
+        if (*p != ' ' && *p != '\t')
+            own_line = false;
+    if (!own_line && lx->last_kind != TK_SEMI && lx->last_kind != TK_LBRACE &&
+        lx->last_kind != TK_RBRACE) {
+        lx->cur = lx->tok + 1;
+        return bad_character(lx);
+    }
+    static const char *const directives[] = {
+        "define", "undef", "if", "ifdef", "ifndef", "elif", "else", "endif", "include",
+        "version", "extension", "pragma", "line", "error",
+    };
+    const unsigned char *word, *end = lx->cur;
+    int n = directive(lx->tok + 1, &word);
+    const char *known = NULL;
+    for (size_t i = 0; i < sizeof directives / sizeof *directives; i++)
+        if ((int)strlen(directives[i]) == n && strncmp(directives[i], (const char *)word, (size_t)n) == 0)
+            known = directives[i];
+    if (!known) {
+        lex_error(lx, lx->tok, "'#' does not start a comment: comments are // or /* */");
+        return -1;
+    }
+    const unsigned char *rest = word + n;
+    char why[200] = "";
+    if (strcmp(known, "define") == 0) {
+        const unsigned char *name;
+        int nn = directive(rest, &name);
+        const unsigned char *value = name + nn;
+        int nv = *value == '(' ? 0 : trimmed(&value, end, 60);
+        if (nn > 0 && nv > 0)
+            snprintf(why, sizeof why, " (a constant is `let %.*s = %.*s;`)", nn, (const char *)name,
+                     nv, (const char *)value);
+        else if (nn > 0 && *value == '(')
+            snprintf(why, sizeof why, " (a function is `fn %.*s(...) { ... }`)", nn, (const char *)name);
+    } else if (strcmp(known, "include") == 0) {
+        const unsigned char *path = rest;
+        int np = trimmed(&path, end, 60);
+        if (np > 2 && (path[0] == '"' || path[0] == '<'))
+            snprintf(why, sizeof why, " (another file is read by `import \"%.*s\";`)", np - 2,
+                     (const char *)path + 1);
+    } else if (strcmp(known, "version") == 0 || strcmp(known, "extension") == 0) {
+        snprintf(why, sizeof why, " (--emit-glsl writes the GLSL header itself)");
+    }
+    lex_error(lx, lx->tok, "'#%s' is not supported: sdfc has no preprocessor%s", known, why);
+    return -1;
+}
+
 static int scan(Lexer *lx, Token *t)
 {
     for (;;) {
@@ -263,6 +357,9 @@ static int scan(Lexer *lx, Token *t)
             [ \t\r\v\f]+        { continue; }
             "\n"                { newline(lx, lx->cur); continue; }
             "//" [^\n]*         { note_line_comment(lx); continue; }
+            "#" [^\n]*          { int k = hash_line(lx);
+                                  if (k < 0) continue;
+                                  return k; }
             "/*"                { lx->doc_open = false;
                                   int k = block_comment(lx);
                                   if (k < 0) continue;
@@ -271,6 +368,7 @@ static int scan(Lexer *lx, Token *t)
 
             num                 { return number(lx, t); }
             (dec | frac) [eE] [+-]?             { return bad_number(lx); }
+            num [fF]                            { return suffixed_number(lx, t); }
             num [a-zA-Z_][a-zA-Z0-9_]*          { return bad_number(lx); }
             dec "." dec "." dec                 { return bad_number(lx); }
 
@@ -321,6 +419,11 @@ static int scan(Lexer *lx, Token *t)
             "-"   { return TK_MINUS; }
             "*"   { return TK_STAR; }
             "/"   { return TK_SLASH; }
+            "%"   { return TK_PERCENT; }
+            "%="  { return TK_PERCENT_ASSIGN; }
+            "++"  { return TK_INCR; }
+            "--" [ \t]* [;)]    { lx->cur = lx->tok + 2;    /* C's i--, before ';' or ')' */
+                                  return TK_DECR; }
             "<"   { return TK_LT; }
             ">"   { return TK_GT; }
             "<="  { return TK_LE; }
@@ -358,6 +461,7 @@ int lexer_next(Lexer *lx, Token *t)
         return 0;
     }
     t->kind = kind;
+    lx->last_kind = kind;
     /* where the token began, even if it went on over several lines */
     t->loc = (SrcLoc){lx->path, lx->tok_line, (int)(lx->tok - lx->tok_line_start) + 1};
     t->start = (const char *)lx->tok;

@@ -26,6 +26,12 @@ typedef struct ExprList { Expr **items; int n, cap; } ExprList;
 typedef struct StmtList { Stmt **items; int n, cap; } StmtList;
 typedef struct FieldList { Field *items; int n, cap; } FieldList;
 typedef struct ParamList { Param *items; int n, cap; } ParamList;
+/* A symbol's location: where it starts, and the source bytes it spans
+ * (for the messages that quote what was written). */
+typedef struct Span { SrcLoc loc; const char *start, *end; } Span;
+/* A part of a C-style for header: `int i = A`, `i < B` or `i++`.  var is
+ * NULL when the part is not of the simple form; up: the step adds 1. */
+typedef struct CForPart { const char *var; int op; Expr *value; Span span; bool up; } CForPart;
 }
 
 %code {
@@ -41,7 +47,7 @@ struct Parser {
     bool semi_sent;             /* REPL: the ';' implied at the end was sent */
     int last_kind;
     Token look;                 /* the token most recently read */
-    SrcLoc prev_end;            /* just after the token before it */
+    SrcLoc prev_loc, prev_end;  /* where the token before it starts and ends */
     const char *prev_ident;     /* the identifier read before it, if it was one */
     Item **items;
     int nitems, capitems;
@@ -50,16 +56,20 @@ struct Parser {
     bool recovering;            /* from an error until 3 tokens are shifted */
 };
 
-/* A nonterminal starts where its first symbol does.  Run at every
+/* A nonterminal starts where its first symbol does and spans up to the
+ * end of its last one (an empty one: from the end of the symbol before).  Run at every
  * reduction, it also tells the lexer whether the parser is still
  * recovering from an error (bison's YYRECOVERING, 3 tokens after it):
  * meanwhile a closer with no opener is a consequence, not news. */
 #define YYLLOC_DEFAULT(Cur, Rhs, N)                                          \
     do {                                                                     \
-        if (N)                                                               \
+        if (N) {                                                             \
             (Cur) = YYRHSLOC(Rhs, 1);                                        \
-        else                                                                 \
-            (Cur) = YYRHSLOC(Rhs, 0);                                        \
+            (Cur).end = YYRHSLOC(Rhs, N).end;                                \
+        } else {                                                             \
+            (Cur).loc = YYRHSLOC(Rhs, 0).loc;                                \
+            (Cur).start = (Cur).end = YYRHSLOC(Rhs, 0).end;                  \
+        }                                                                    \
         p->recovering = YYRECOVERING();                                      \
     } while (0)
 
@@ -71,8 +81,20 @@ static Expr *unary_op(Parser *p, int op, SrcLoc loc, Expr *a);
 static Expr *call(Parser *p, Expr *callee, ExprList args, SrcLoc close);
 static Expr *name_expr(Parser *p, SrcLoc loc, const char *id);
 static Stmt *let_stmt(Parser *p, StmtKind kind, SrcLoc loc, Token name, Type decl, Expr *init);
+static Item *glsl_let_item(Parser *p, Token name, Type decl, Expr *init);
+static Item *glsl_fn(Parser *p, SrcLoc at, Type ret, Token name, ParamList params, Stmt *body);
 static Stmt *assign_stmt(Parser *p, Expr *target, int op, SrcLoc loc, Expr *value);
 static Stmt *block_stmt(Parser *p, SrcLoc open, StmtList list, SrcLoc close);
+static Expr *glsl_decl(Parser *p, SrcLoc at, Token name, Type type, Expr *init, Span init_at,
+                       bool can_var);
+static Stmt *c_for(Parser *p, Token open, CForPart init, CForPart cond, CForPart step, Stmt *body);
+static CForPart c_for_cond(Expr *a, Span as, int op, Expr *b, Span bs);
+static CForPart c_for_step(Token var, int op, Expr *by);
+static Stmt *call_then_block(Parser *p, Expr *e, Span at, Stmt *block);
+static Expr *percent(Parser *p, Expr *a, Span as, Token op, Expr *b, Span bs);
+static Stmt *percent_assign(Parser *p, Expr *target, Span ts, Token op, Expr *value, Span vs);
+static Expr *step_op(Parser *p, Expr *e, Span es, Token op);
+static Stmt *expr_stmt(Parser *p, Expr *e, Span at);
 static Item *field_item(Parser *p, ItemKind kind, SrcLoc loc, FieldList f);
 static void push_item(Parser *p, Item *it);
 static bool depth_ok(Parser *p, const Item *it);
@@ -83,7 +105,7 @@ static bool repl_expr_too_deep(Parser *p, const Expr *e);
 
 %define api.pure full
 %define api.token.prefix {TK_}
-%define api.location.type {SrcLoc}
+%define api.location.type {Span}
 %define parse.error custom
 %define parse.lac full
 %locations
@@ -103,6 +125,7 @@ static bool repl_expr_too_deep(Parser *p, const Expr *e);
     ParamList params;
     Field field;
     Param param;
+    CForPart cpart;
 }
 
 %token START_MODULE START_REPL
@@ -120,6 +143,8 @@ static bool repl_expr_too_deep(Parser *p, const Expr *e);
 %token <tok> ANDAND "&&" OROR "||" BANG "!" QUESTION "?"
 %token <tok> ASSIGN "=" PLUS_ASSIGN "+=" MINUS_ASSIGN "-=" STAR_ASSIGN "*=" SLASH_ASSIGN "/="
 %token <tok> BAR "|" AMP "&"
+/* not sdfc's, read to say what to write instead (C and GLSL habits) */
+%token <tok> PERCENT "%" PERCENT_ASSIGN "%=" INCR "++" DECR "--"
 
 %type <item> item
 %type <stmt> block stmt if_stmt
@@ -129,11 +154,12 @@ static bool repl_expr_too_deep(Parser *p, const Expr *e);
 %type <exprs> args opt_args
 %type <fields> fields field_block
 %type <field> field
-%type <params> params opt_params
-%type <param> param
+%type <params> params opt_params glsl_params opt_glsl_params
+%type <param> param glsl_param
 %type <type> type opt_type opt_ret
 %type <op> cmp_op assign_op
 %type <tok> type_kw
+%type <cpart> c_init c_cond c_step
 
 %%
 
@@ -203,6 +229,34 @@ item
             $$ = ast_item(A, I_SCENE, $1.loc);
             $$->u.scene = $2;
         }
+    /* GLSL's `float k = 2.0;`, `const float k = 2.0;`, `float k;` */
+    | type IDENT "=" expr ";"
+        { $$ = glsl_let_item(p, $2, $1, glsl_decl(p, @1.loc, $2, $1, $4, @4, false)); }
+    | IDENT type IDENT "=" expr ";"
+        { $$ = glsl_let_item(p, $3, $2, glsl_decl(p, @1.loc, $3, $2, $5, @5, false)); }
+    | type IDENT ";"
+        { $$ = glsl_let_item(p, $2, $1, glsl_decl(p, @1.loc, $2, $1, NULL, @2, false)); }
+    | IDENT type IDENT ";"
+        { $$ = glsl_let_item(p, $3, $2, glsl_decl(p, @1.loc, $3, $2, NULL, @3, false)); }
+    /* GLSL's `float f(vec3 p) { ... }` */
+    | type IDENT "(" opt_glsl_params ")" block  { $$ = glsl_fn(p, @1.loc, $1, $2, $4, $6); }
+    ;
+
+opt_glsl_params
+    : %empty                        { $$ = (ParamList){0}; }
+    | glsl_params
+    ;
+
+glsl_params
+    : glsl_param                    { $$ = (ParamList){0}; ARRAY_PUSH(A, $$.items, $$.n, $$.cap, $1); }
+    | glsl_params "," glsl_param    { $$ = $1; ARRAY_PUSH(A, $$.items, $$.n, $$.cap, $3); }
+    ;
+
+/* type IDENT, after GLSL's in, out, inout or const */
+glsl_param
+    : type IDENT                    { $$ = (Param){.name = $2.text, .loc = $2.loc, .type = $1}; }
+    | IN type IDENT                 { $$ = (Param){.name = $3.text, .loc = $3.loc, .type = $2}; }
+    | IDENT type IDENT              { $$ = (Param){.name = $3.text, .loc = $3.loc, .type = $2}; }
     ;
 
 opt_type
@@ -279,7 +333,7 @@ stmts
 stmt
     : LET IDENT opt_type "=" expr ";"   { $$ = let_stmt(p, S_LET, $1.loc, $2, $3, $5); }
     | VAR IDENT opt_type "=" expr ";"   { $$ = let_stmt(p, S_VAR, $1.loc, $2, $3, $5); }
-    | postfix assign_op expr ";"        { $$ = assign_stmt(p, $1, $2, @2, $3); }
+    | postfix assign_op expr ";"        { $$ = assign_stmt(p, $1, $2, @2.loc, $3); }
     | if_stmt
     | FOR IDENT IN expr ".." expr block
         {
@@ -293,7 +347,45 @@ stmt
     | BREAK ";"                         { $$ = ast_stmt(A, S_BREAK, $1.loc); }
     | CONTINUE ";"                      { $$ = ast_stmt(A, S_CONTINUE, $1.loc); }
     | RETURN expr ";"                   { $$ = ast_stmt(A, S_RETURN, $1.loc); $$->u.ret = $2; }
-    | expr ";"                          { $$ = ast_stmt(A, S_EXPR, @1); $$->u.expr = $1; }
+    | expr ";"                          { $$ = expr_stmt(p, $1, @1); }
+    /* C and GLSL habits, each reported once with the sdfc form */
+    | type IDENT "=" expr ";"
+        { $$ = let_stmt(p, S_LET, @1.loc, $2, $1, glsl_decl(p, @1.loc, $2, $1, $4, @4, true)); }
+    | IDENT type IDENT "=" expr ";"
+        { $$ = let_stmt(p, S_LET, @1.loc, $3, $2, glsl_decl(p, @1.loc, $3, $2, $5, @5, false)); }
+    | type IDENT ";"
+        { $$ = let_stmt(p, S_VAR, @1.loc, $2, $1, glsl_decl(p, @1.loc, $2, $1, NULL, @2, true)); }
+    | IDENT type IDENT ";"
+        { $$ = let_stmt(p, S_VAR, @1.loc, $3, $2, glsl_decl(p, @1.loc, $3, $2, NULL, @3, true)); }
+    | FOR "(" c_init ";" c_cond ";" c_step ")" block
+        { $$ = c_for(p, $2, $3, $5, $7, $9); }
+    | FOR "(" error ")" block           { $$ = $5; }
+    | postfix block                     { $$ = call_then_block(p, $1, @1, $2); }
+    | postfix "%=" expr ";"             { $$ = percent_assign(p, $1, @1, $2, $3, @3); }
+    ;
+
+/* C's for (init; cond; step), in the forms that say where a loop goes:
+ * init := type? IDENT '=' expr, cond := add cmp_op add, step := IDENT '++' |
+ * '++' IDENT | IDENT '--' | '-' '-' IDENT | IDENT assign_op expr; each may be
+ * left out.  Any other header is a syntax error, reported as one. */
+c_init
+    : %empty                        { $$ = (CForPart){0}; }
+    | type IDENT "=" expr           { $$ = (CForPart){.var = $2.text, .value = $4, .span = @4}; }
+    | IDENT "=" expr                { $$ = (CForPart){.var = $1.text, .value = $3, .span = @3}; }
+    ;
+
+c_cond
+    : %empty                        { $$ = (CForPart){0}; }
+    | add_expr cmp_op add_expr      { $$ = c_for_cond($1, @1, $2, $3, @3); }
+    ;
+
+c_step
+    : %empty                        { $$ = (CForPart){0}; }
+    | IDENT "++"                    { $$ = c_for_step($1, '+', NULL); }
+    | "++" IDENT                    { $$ = c_for_step($2, '+', NULL); }
+    | IDENT "--"                    { $$ = c_for_step($1, '-', NULL); }
+    | "-" "-" IDENT                 { $$ = c_for_step($3, '-', NULL); }
+    | IDENT assign_op expr          { $$ = c_for_step($1, $2, $3); }
     ;
 
 assign_op
@@ -371,7 +463,7 @@ inter_expr
 /* cmp := add (('==' | '!=' | '<' | '<=' | '>' | '>=') add)? */
 cmp_expr
     : add_expr
-    | add_expr cmp_op add_expr      { $$ = binary(p, $2, @2, $1, $3); }
+    | add_expr cmp_op add_expr      { $$ = binary(p, $2, @2.loc, $1, $3); }
     ;
 
 cmp_op
@@ -395,12 +487,14 @@ mul_expr
     : unary
     | mul_expr "*" unary            { $$ = binary(p, OP_MUL, $2.loc, $1, $3); }
     | mul_expr "/" unary            { $$ = binary(p, OP_DIV, $2.loc, $1, $3); }
+    | mul_expr "%" unary            { $$ = percent(p, $1, @1, $2, $3, @3); }
     ;
 
 /* unary := ('-' | '!') unary | postfix */
 unary
     : "-" unary                     { $$ = unary_op(p, OP_NEG, $1.loc, $2); }
     | "!" unary                     { $$ = unary_op(p, OP_NOT, $1.loc, $2); }
+    | "++" unary                    { $$ = step_op(p, $2, @2, $1); }
     | postfix
     ;
 
@@ -411,17 +505,19 @@ postfix
     | postfix "(" opt_args ")"      { $$ = call(p, $1, $3, $4.loc); }
     | postfix "." IDENT
         {
-            $$ = ast_expr(A, E_MEMBER, @1);
+            $$ = ast_expr(A, E_MEMBER, @1.loc);
             $$->u.member.obj = $1;
             $$->u.member.name = $3.text;
             $$->u.member.name_loc = $3.loc;
         }
     | postfix "[" expr "]"
         {
-            $$ = ast_expr(A, E_INDEX, @1);
+            $$ = ast_expr(A, E_INDEX, @1.loc);
             $$->u.index.obj = $1;
             $$->u.index.index = $3;
         }
+    | postfix "++"                  { $$ = step_op(p, $1, @1, $2); }
+    | postfix "--"                  { $$ = step_op(p, $1, @1, $2); }
     ;
 
 opt_args
@@ -476,7 +572,7 @@ type_kw
 record
     : field_block
         {
-            $$ = ast_expr(A, E_RECORD, @1);
+            $$ = ast_expr(A, E_RECORD, @1.loc);
             $$->u.record.fields = $1.items;
             $$->u.record.n = $1.n;
         }
@@ -573,6 +669,302 @@ static Item *field_item(Parser *p, ItemKind kind, SrcLoc loc, FieldList f)
     it->u.block.fields = f.items;
     it->u.block.n = f.n;
     return it;
+}
+
+static Item *glsl_let_item(Parser *p, Token name, Type decl, Expr *init)
+{
+    Item *it = ast_item(A, I_LET, name.loc);
+    it->u.let.name = name.text;
+    it->u.let.name_loc = name.loc;
+    it->u.let.decl = decl;
+    it->u.let.init = init;
+    return it;
+}
+
+/* ---- habits from C and GLSL ----
+ * Each is read as far as it says what the user meant, reported once with
+ * the sdfc form (quoting what was written, when it is short), and built as
+ * that form so that the parse goes on without a second message. */
+
+enum { QUOTE_MAX = 60 };        /* bytes of source quoted in a message */
+
+/* The source text of a span on one line of at most QUOTE_MAX bytes, else
+ * NULL. */
+static const char *span_text(Parser *p, Span s)
+{
+    if (!s.start || !s.end || s.end < s.start || s.end - s.start > QUOTE_MAX ||
+        memchr(s.start, '\n', (size_t)(s.end - s.start)))
+        return NULL;
+    return arena_strndup(A, s.start, (size_t)(s.end - s.start));
+}
+
+/* The bytes from a to the end of b when they are on one line, else 0. */
+static int span_len(Span a, Span b)
+{
+    if (!a.start || !b.end || b.end <= a.start || memchr(a.start, '\n', (size_t)(b.end - a.start)))
+        return 0;
+    return (int)(b.end - a.start);
+}
+
+static Expr *zero(Parser *p, SrcLoc loc)
+{
+    Expr *e = ast_expr(A, E_NUMBER, loc);
+    e->u.num.is_int = true;
+    e->u.num.text = "0";
+    return e;
+}
+
+static bool is_int_literal(const Expr *e)
+{
+    if (e->kind == E_UNARY && e->u.unary.op == OP_NEG)
+        e = e->u.unary.a;
+    return e->kind == E_NUMBER && e->u.num.is_int;
+}
+
+/* `vec3 q = abs(p);`, `const float k = 2.0;`, `float d;`: a declaration
+ * with the type first.  sdfc declares with let (var for what changes
+ * later), the type inferred; the value is required.  Returns the value of
+ * the let or var the caller builds. */
+static Expr *glsl_decl(Parser *p, SrcLoc at, Token name, Type type, Expr *init, Span init_at,
+                       bool can_var)
+{
+    p->syntax_errors++;
+    if (init) {
+        const char *text = span_text(p, init_at);
+        /* `float x = 1;` would make an int of x */
+        bool keep_type = type == T_FLOAT && is_int_literal(init);
+        diag_error(p->diag, at, "GLSL-style declaration: write `let %s%s = %s;`%s%s%s", name.text,
+                   keep_type ? ": float" : "", text ? text : "...",
+                   can_var ? " (or `var " : "", can_var ? name.text : "",
+                   can_var ? "` to change it later)" : "");
+        return init;
+    }
+    const char *value = type == T_FLOAT ? "0.0" : type == T_INT ? "0" : type == T_BOOL ? "false"
+                      : type == T_VEC2 ? "vec2(0.0)" : type == T_VEC3 ? "vec3(0.0)"
+                      : type == T_VEC4 ? "vec4(0.0)" : NULL;
+    if (can_var && value)
+        diag_error(p->diag, at,
+                   "GLSL-style declaration: a variable starts with a value: write `var %s = %s;`",
+                   name.text, value);
+    else
+        diag_error(p->diag, at, "GLSL-style declaration: write `let %s = ...;` with its value",
+                   name.text);
+    return zero(p, name.loc);
+}
+
+/* `float f(vec3 p) { ... }`: a function in GLSL's form.  sdfc writes
+ * `fn f(p: vec3) -> float { ... }`; the function is built. */
+static Item *glsl_fn(Parser *p, SrcLoc at, Type ret, Token name, ParamList params, Stmt *body)
+{
+    p->syntax_errors++;
+    char list[160] = "";
+    size_t len = 0;
+    for (int i = 0; i < params.n && len < sizeof list; i++)
+        len += (size_t)snprintf(list + len, sizeof list - len, "%s%s: %s", i ? ", " : "",
+                                params.items[i].name, type_name(params.items[i].type));
+    if (len >= sizeof list)
+        snprintf(list, sizeof list, "...");
+    diag_error(p->diag, at, "GLSL-style function: write `fn %s(%s) -> %s { ... }`", name.text, list,
+               type_name(ret));
+    Item *it = ast_item(A, I_FN, name.loc);
+    FnDecl *fn = arena_alloc(A, sizeof *fn);
+    fn->name = name.text;
+    fn->loc = name.loc;
+    fn->params = params.items;
+    fn->nparams = params.n;
+    fn->ret = ret;
+    fn->body = body;
+    fn->module = p->mod;
+    it->u.fn = fn;
+    return it;
+}
+
+/* The condition of a C for, `i < B` (or `B > i`): which variable, up to
+ * where. */
+static CForPart c_for_cond(Expr *a, Span as, int op, Expr *b, Span bs)
+{
+    if (b->kind == E_NAME && (op == OP_GT || op == OP_GE))
+        return (CForPart){.var = b->u.name.id, .op = op == OP_GT ? OP_LT : OP_LE, .value = a, .span = as};
+    if (a->kind == E_NAME && (op == OP_LT || op == OP_LE || op == OP_NE))
+        return (CForPart){.var = a->u.name.id, .op = op, .value = b, .span = bs};
+    return (CForPart){0};
+}
+
+/* The step of a C for: i++, ++i, i += 1 and i = i + 1 count up by one. */
+static CForPart c_for_step(Token var, int op, Expr *by)
+{
+    bool one = by && by->kind == E_NUMBER && by->u.num.is_int && by->u.num.value == 1;
+    bool up = op == '+' && (!by || one);
+    if (op == '=' && by && by->kind == E_BINARY && by->u.binary.op == OP_ADD) {
+        Expr *x = by->u.binary.a, *k = by->u.binary.b;
+        up = x->kind == E_NAME && strcmp(x->u.name.id, var.text) == 0 && k->kind == E_NUMBER &&
+             k->u.num.is_int && k->u.num.value == 1;
+    }
+    return (CForPart){.var = var.text, .up = up};
+}
+
+/* for (int i = A; i < B; i++) { ... }: C's loop.  sdfc's is
+ * `for i in A..B { ... }`; the message quotes A and B when the header
+ * counts one variable up by one, and the loop is built from what there is. */
+static Stmt *c_for(Parser *p, Token open, CForPart init, CForPart cond, CForPart step, Stmt *body)
+{
+    p->syntax_errors++;
+    const char *var = init.var ? init.var : cond.var ? cond.var : step.var ? step.var : "i";
+    bool simple = init.var && cond.var && step.var && step.up && strcmp(init.var, cond.var) == 0 &&
+                  strcmp(init.var, step.var) == 0;
+    const char *lo = simple ? span_text(p, init.span) : NULL;
+    const char *hi = simple ? span_text(p, cond.span) : NULL;
+    if (hi && cond.op == OP_LE) {
+        /* i <= B runs to B + 1 */
+        const Expr *b = cond.value;
+        hi = b->kind == E_NUMBER && b->u.num.is_int
+                 ? arena_printf(A, "%.0f", b->u.num.value + 1)
+                 : arena_printf(A, "%s + 1", hi);
+    }
+    if (lo && hi)
+        diag_error(p->diag, open.loc, "sdfc loops are `for %s in %s..%s { ... }` (end exclusive)",
+                   var, lo, hi);
+    else
+        diag_error(p->diag, open.loc,
+                   "sdfc loops are `for %s in A..B { ... }` (end exclusive, counting up by 1)", var);
+    Stmt *s = ast_stmt(A, S_FOR, open.loc);
+    s->u.for_.var = var;
+    s->u.for_.var_loc = open.loc;
+    s->u.for_.lo = init.value ? init.value : zero(p, open.loc);
+    s->u.for_.hi = cond.value ? cond.value : s->u.for_.lo;
+    s->u.for_.body = body;
+    return s;
+}
+
+/* The comparison that is false exactly when cmp is true. */
+static const char *negated_cmp(int op)
+{
+    switch (op) {
+    case OP_LT: return ">=";
+    case OP_LE: return ">";
+    case OP_GT: return "<=";
+    case OP_GE: return "<";
+    case OP_EQ: return "!=";
+    case OP_NE: return "==";
+    default: return NULL;
+    }
+}
+
+/* `while (c) { ... }` is a call of `while` followed by a block: there are
+ * no while loops (GLSL ES 1.00 needs bounded loops), so the message writes
+ * one as a bounded for with a break.  Any other call followed by a block
+ * is a ';' left out. */
+static Stmt *call_then_block(Parser *p, Expr *e, Span at, Stmt *block)
+{
+    p->syntax_errors++;
+    Expr *callee = e->kind == E_CALL ? e->u.call.callee : NULL;
+    if (!callee || e->u.call.method || callee->kind != E_NAME ||
+        strcmp(callee->u.name.id, "while") != 0 || e->u.call.nargs != 1) {
+        int len = span_len(at, at);
+        SrcLoc end = len ? (SrcLoc){at.loc.file, at.loc.line, at.loc.col + len} : at.loc;
+        diag_error(p->diag, end, "expected ';' after expression, found '{'");
+        return block;
+    }
+    /* the condition: what is between the parentheses */
+    const char *open = memchr(at.start, '(', (size_t)(at.end - at.start));
+    Span cs = {at.loc, open ? open + 1 : NULL, at.end - 1};
+    while (cs.start && cs.start < cs.end && (*cs.start == ' ' || *cs.start == '\t'))
+        cs.start++;
+    while (cs.start && cs.end > cs.start && (cs.end[-1] == ' ' || cs.end[-1] == '\t'))
+        cs.end--;
+    const char *c = span_text(p, cs);
+    const char *stop = NULL;
+    Expr *cond = e->u.call.args[0];
+    /* a comparison is negated by its operator: d > 0.5 stops at d <= 0.5 */
+    const char *neg = cond->kind == E_BINARY ? negated_cmp(cond->u.binary.op) : NULL;
+    int off = c && !memchr(at.start, '\n', (size_t)(cs.start - at.start)) &&
+                      cond->loc.line == at.loc.line
+                  ? cond->loc.col - (at.loc.col + (int)(cs.start - at.start))
+                  : -1;
+    if (neg && off > 0 && off < (int)strlen(c)) {
+        int oplen = strlen(ast_op_text(cond->u.binary.op)) > 1 ? 2 : 1;
+        int lhs = off;
+        while (lhs > 0 && c[lhs - 1] == ' ')
+            lhs--;
+        const char *rhs = c + off + oplen;
+        while (*rhs == ' ')
+            rhs++;
+        stop = arena_printf(A, "%.*s %s %s", lhs, c, neg, rhs);
+    } else if (c && cond->kind == E_UNARY && cond->u.unary.op == OP_NOT) {
+        const char *operand = c + 1;        /* while (!done): stop at done */
+        while (*operand == ' ')
+            operand++;
+        stop = operand;
+    } else if (c) {
+        bool plain = cond->kind == E_NAME || cond->kind == E_CALL || cond->kind == E_MEMBER ||
+                     cond->kind == E_BOOL || cond->kind == E_INDEX;
+        stop = arena_printf(A, plain ? "!%s" : "!(%s)", c);
+    }
+    diag_error(p->diag, callee->loc,
+               "no while loops: use `for i in 0..N { if %s { break; } ... }` (N: the most steps it "
+               "may take)",
+               stop ? stop : "!(c)");
+    return block;
+}
+
+/* a % b: C's remainder.  sdfc has GLSL's mod(a, b) = a - b floor(a / b). */
+static Expr *percent(Parser *p, Expr *a, Span as, Token op, Expr *b, Span bs)
+{
+    p->syntax_errors++;
+    diag_error(p->diag, op.loc, "no '%%' operator: use mod(a, b)");
+    const char *ta = span_text(p, as), *tb = span_text(p, bs);
+    int len = span_len(as, bs);
+    if (ta && tb && len)
+        diag_fixit(p->diag, as.loc, len, arena_printf(A, "mod(%s, %s)", ta, tb), NULL);
+    Expr *e = ast_expr(A, E_CALL, a->loc);
+    Expr **args = arena_alloc(A, 2 * sizeof *args);
+    args[0] = a;
+    args[1] = b;
+    e->u.call.callee = name_expr(p, op.loc, "mod");
+    e->u.call.args = args;
+    e->u.call.nargs = 2;
+    e->u.call.close = op.loc;
+    return e;
+}
+
+/* x %= b: written x = mod(x, b). */
+static Stmt *percent_assign(Parser *p, Expr *target, Span ts, Token op, Expr *value, Span vs)
+{
+    p->syntax_errors++;
+    const char *tt = span_text(p, ts), *tv = span_text(p, vs);
+    if (tt && tv)
+        diag_error(p->diag, op.loc, "no '%%=' operator: write `%s = mod(%s, %s);`", tt, tt, tv);
+    else
+        diag_error(p->diag, op.loc, "no '%%=' operator: write `x = mod(x, b);`");
+    return assign_stmt(p, target, '=', op.loc, value);
+}
+
+/* i++, ++i, i--: sdfc steps a var by a statement, i += 1. */
+static Expr *step_op(Parser *p, Expr *e, Span es, Token op)
+{
+    p->syntax_errors++;
+    const char *t = span_text(p, es);
+    bool up = op.kind == TK_INCR;
+    diag_error(p->diag, op.loc, "no '%s' operator: write `%s %s= 1`", up ? "++" : "--",
+               t ? t : "i", up ? "+" : "-");
+    return e;
+}
+
+/* expr ';' -- and `--i;`, which parses as -(-i) and would do nothing. */
+static Stmt *expr_stmt(Parser *p, Expr *e, Span at)
+{
+    Expr *inner = e->kind == E_UNARY && e->u.unary.op == OP_NEG ? e->u.unary.a : NULL;
+    if (inner && inner->kind == E_UNARY && inner->u.unary.op == OP_NEG &&
+        inner->loc.line == e->loc.line && inner->loc.col == e->loc.col + 1 &&
+        (inner->u.unary.a->kind == E_NAME || inner->u.unary.a->kind == E_MEMBER)) {
+        p->syntax_errors++;
+        Span rest = {at.loc, at.start + 2, at.end};
+        const char *t = span_text(p, rest);
+        diag_error(p->diag, e->loc, "no '--' operator: write `%s -= 1`", t ? t : "i");
+    }
+    Stmt *s = ast_stmt(A, S_EXPR, at.loc);
+    s->u.expr = e;
+    return s;
 }
 
 /* ---- a bound on the depth of the tree ----
@@ -748,7 +1140,8 @@ static int yylex(YYSTYPE *lval, YYLTYPE *lloc, Parser *p)
     if (p->start) {
         int k = p->start;
         p->start = 0;
-        *lloc = (SrcLoc){p->lx.path, 1, 1};
+        const char *at = (const char *)p->lx.cur;
+        *lloc = (Span){{p->lx.path, 1, 1}, at, at};
         memset(&lval->tok, 0, sizeof lval->tok);
         return k;
     }
@@ -764,10 +1157,11 @@ static int yylex(YYSTYPE *lval, YYLTYPE *lloc, Parser *p)
         k = t.kind = TK_SEMI;
     }
     p->prev_ident = p->last_kind == TK_IDENT ? p->look.text : NULL;
+    p->prev_loc = p->look.loc;
     p->look = t;
     p->last_kind = k;
     lval->tok = t;
-    *lloc = t.loc;
+    *lloc = (Span){t.loc, t.start, t.start + t.len};
     return k;
 }
 
@@ -776,9 +1170,9 @@ static void yyerror(YYLTYPE *loc, Parser *p, const char *msg)
 {
     p->syntax_errors++;
     if (strcmp(msg, "memory exhausted") == 0)
-        diag_error(p->diag, *loc, "nested too deeply for the parser (stopped here)");
+        diag_error(p->diag, loc->loc, "nested too deeply for the parser (stopped here)");
     else
-        diag_error(p->diag, *loc, "%s", msg);
+        diag_error(p->diag, loc->loc, "%s", msg);
 }
 
 static bool expects(const yysymbol_kind_t *exp, int n, yysymbol_kind_t k)
@@ -870,6 +1264,7 @@ static const char *semicolon_context(const yypcontext_t *ctx)
         case YYSYMBOL_BREAK: return "'break'";
         case YYSYMBOL_CONTINUE: return "'continue'";
         case YYSYMBOL_assign_op: return "assignment";
+        case YYSYMBOL_type: return "declaration";
         case YYSYMBOL_COLON:
             if (stack_symbol(ctx, i + 1) == YYSYMBOL_IDENT)
                 return "field value";
@@ -924,6 +1319,18 @@ static bool is_comparison(yysymbol_kind_t k)
            k == YYSYMBOL_EQ || k == YYSYMBOL_NE;
 }
 
+/* Inside the parentheses of `for (`: a C loop header. */
+static bool in_c_for(const yypcontext_t *ctx)
+{
+    for (int i = 0;; i++) {
+        yysymbol_kind_t k = stack_symbol(ctx, i);
+        if (k == YYSYMBOL_YYEMPTY || k == YYSYMBOL_LBRACE || k == YYSYMBOL_stmts)
+            return false;
+        if (k == YYSYMBOL_LPAREN && stack_symbol(ctx, i + 1) == YYSYMBOL_FOR)
+            return true;
+    }
+}
+
 static int yyreport_syntax_error(const yypcontext_t *ctx, Parser *p)
 {
     enum { MAX = YYNTOKENS };
@@ -932,12 +1339,16 @@ static int yyreport_syntax_error(const yypcontext_t *ctx, Parser *p)
     if (n < 0)
         n = 0;
     yysymbol_kind_t look = yypcontext_token(ctx);
-    SrcLoc loc = *yypcontext_location(ctx);
+    SrcLoc loc = yypcontext_location(ctx)->loc;
     char found[128], a[64], b[64];
     found_text(p, look, found, sizeof found);
     p->syntax_errors++;
     p->recovering = true;
 
+    if (in_c_for(ctx)) {
+        diag_error(p->diag, loc, "sdfc loops are `for i in A..B { ... }` (end exclusive, counting up by 1)");
+        return 0;
+    }
     const Lexer *lx = &p->lx;
     if (lx->has_before) {
         Opener op = lx->before;
@@ -978,7 +1389,13 @@ static int yyreport_syntax_error(const yypcontext_t *ctx, Parser *p)
         /* where the ';' goes: right after the token before, as GCC says */
         diag_error(p->diag, p->prev_end, "expected ';' after %s, found %s", semicolon_context(ctx),
                    found);
-    } else if (expects(exp, n, YYSYMBOL_LET) && expects(exp, n, YYSYMBOL_FN)) {
+    } else if ((expects(exp, n, YYSYMBOL_LET) && expects(exp, n, YYSYMBOL_FN)) ||
+               (top == YYSYMBOL_IDENT && stack_symbol(ctx, 1) == YYSYMBOL_program)) {
+        /* an identifier starts an item only as a GLSL qualifier (const float) */
+        if (top == YYSYMBOL_IDENT) {
+            loc = p->prev_loc;
+            snprintf(found, sizeof found, "identifier '%.40s'", p->prev_ident ? p->prev_ident : "?");
+        }
         diag_error(p->diag, loc,
                    "expected an item (import, let, fn, camera, light, render or scene)%s, found %s",
                    p->repl ? " or an expression" : "", found);
@@ -1043,8 +1460,10 @@ Module *parse_module(Arena *arena, DiagCtx *diag, const char *path, const char *
 }
 
 /* The REPL's pre-scan, without reporting: unfinished input ends inside an
- * open bracket, a comment or a string, with no closer unmatched. */
-typedef enum { INPUT_NORMAL, INPUT_UNFINISHED, INPUT_EMPTY } InputShape;
+ * open bracket, a comment or a string, with no closer unmatched; input of
+ * no tokens is only comments, or only '#' lines (errors, but nothing to
+ * parse). */
+typedef enum { INPUT_NORMAL, INPUT_UNFINISHED, INPUT_EMPTY, INPUT_HASH_LINES } InputShape;
 
 static InputShape input_shape(Arena *arena, const char *text)
 {
@@ -1056,7 +1475,9 @@ static InputShape input_shape(Arena *arena, const char *text)
         tokens++;
     if ((lx.nopen > 0 || lx.unterminated) && !lx.unmatched)
         return INPUT_UNFINISHED;
-    return tokens == 0 && lx.errors == 0 ? INPUT_EMPTY : INPUT_NORMAL;
+    if (tokens == 0)
+        return lx.errors == 0 ? INPUT_EMPTY : INPUT_HASH_LINES;
+    return INPUT_NORMAL;
 }
 
 bool parse_repl_input(Arena *arena, DiagCtx *diag, const char *path, const char *text,
@@ -1067,6 +1488,16 @@ bool parse_repl_input(Arena *arena, DiagCtx *diag, const char *path, const char 
     InputShape shape = input_shape(arena, text);
     if (shape == INPUT_UNFINISHED)
         *incomplete = true;
+    if (shape == INPUT_HASH_LINES) {
+        /* the lexer's messages alone: an empty parse would add one */
+        diag_add_source(diag, path, text);
+        Lexer lx;
+        lexer_init(&lx, arena, diag, path, text);
+        Token t;
+        while (lexer_next(&lx, &t) != 0)
+            ;
+        return false;
+    }
     if (shape != INPUT_NORMAL)
         return false;               /* nothing to say: more lines, or only comments */
     diag_add_source(diag, path, text);

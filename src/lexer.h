@@ -4,7 +4,9 @@
  * the parser's TK_ constants (build/gen/parser.h).  It reports its own
  * errors (bad character, bad number, unterminated string or comment,
  * unmatched closer) to the DiagCtx and then returns TK_YYerror, so that the
- * parser recovers without a second message for the same spot.  With a NULL
+ * parser recovers without a second message for the same spot.  A C float
+ * suffix (1.0f) and a '#' line are reported and then read as what they
+ * meant (the number; nothing), so the parser says nothing more.  With a NULL
  * DiagCtx it reports nothing (the REPL's pre-scan for unfinished input).
  *
  * It also keeps the stack of open brackets, so that a parser error can name
@@ -51,6 +53,7 @@ typedef struct Lexer {
     bool quiet_unmatched;   /* set by the parser while it recovers from an error:
                              * a closer with no opener is a consequence, not news */
     int errors;             /* errors reported by the lexer */
+    int last_kind;          /* the kind of the last token; 0 before the first */
     SrcLoc end;             /* just after the last lexeme (where EOF is reported) */
     /* doc comment: a run of own-line // comments */
     bool doc_open;

@@ -419,9 +419,14 @@ static void test_repl(void **state)
         assert_null(in.item);
         assert_null(in.expr);
     }
+    /* '#' lines alone: the lexer's message for each, no parser error after */
     diag_clear(f->diag);
     ReplInput in;
     bool incomplete;
+    assert_false(parse_repl_input(f->arena, f->diag, "<repl>", "# note\n#define R 2", &in, &incomplete));
+    assert_false(incomplete);
+    assert_int_equal(diag_error_count(f->diag), 2);
+    diag_clear(f->diag);
     assert_true(parse_repl_input(f->arena, f->diag, "<repl>", "1 + 2 * 3", &in, &incomplete));
     assert_false(incomplete);
     assert_null(in.item);
