@@ -313,19 +313,39 @@ static bool shape_made(Checker *C, Frame *F, Dep dep, SrcLoc loc)
     return true;
 }
 
-/* A value that must be known at compile time (loop bound, index, require). */
+/* Notes where each parameter in dep first reaches a use of this kind. */
+static void note_param_use(Checker *C, FnInfo *fn, ParamUse **at, Dep dep, ParamUse use)
+{
+    int n = fn->decl->nparams;
+    for (int i = 0; i < n; i++) {
+        if (!(dep & DEP_PARAM(i)))
+            continue;
+        if (!*at)
+            *at = arena_alloc(C->arena, sizeof(ParamUse) * (size_t)n);
+        if ((*at)[i].loc.line == 0)
+            (*at)[i] = use;
+    }
+}
+
+/* A value that must be known at compile time (loop bound, index, require):
+ * what says how it is used ("as a loop bound"), via the function it is
+ * passed to when that is where. */
 static bool must_be_const(Checker *C, Frame *F, Dep dep, bool allow_var, SrcLoc loc,
-                          const char *msg)
+                          const char *msg, const char *what, const char *via)
 {
     if ((dep & DEP_POINT) || (!allow_var && (dep & DEP_VAR))) {
         diag_error(C->diag, loc, "%s", msg);
         return false;
     }
     if (F->fn) {
-        if (allow_var)
+        ParamUse use = {loc, what, via};
+        if (allow_var) {
+            note_param_use(C, F->fn, &F->fn->const_at, dep & ~F->fn->const_params, use);
             F->fn->const_params |= dep & DEP_PARAMS;
-        else
+        } else {
+            note_param_use(C, F->fn, &F->fn->loop_at, dep & ~F->fn->loop_params, use);
             F->fn->loop_params |= dep & DEP_PARAMS;
+        }
     }
     return true;
 }
@@ -444,6 +464,25 @@ static Type arith_type(Type a, Type b)
 
 static Sym *shape_operator(Checker *C, Frame *F, const char *name, SrcLoc loc);
 
+/* Arithmetic on shapes: they combine by | & - (docs/language.md, §6). */
+static void shape_operand_hint(Checker *C, const Expr *e, Type ta, Type tb)
+{
+    int op = e->u.binary.op;
+    if (ta == T_SHAPE && tb == T_SHAPE) {
+        if (op == OP_ADD)
+            diag_fixit(C->diag, e->loc, 1, "|", "the union of two shapes; `&` intersects, `-` subtracts");
+        else if (op == OP_MUL)
+            diag_fixit(C->diag, e->loc, 1, "&", "the intersection of two shapes; `|` is the union");
+        else
+            diag_note(C->diag, e->loc,
+                      "shapes combine by `|` (union), `&` (intersection) and `-` (subtraction)");
+    } else if (ta == T_SHAPE || tb == T_SHAPE) {
+        diag_note(C->diag, e->loc,
+                  "a shape is not a number: `round(s, r)` grows it by r, `scale(s, f)` scales it, "
+                  "and `s(p)` is its distance at p");
+    }
+}
+
 static Dep check_binary(Checker *C, Frame *F, Expr *e)
 {
     int op = e->u.binary.op;
@@ -491,6 +530,7 @@ static Dep check_binary(Checker *C, Frame *F, Expr *e)
         Type t = arith_type(ta, tb);
         if (t == T_VOID) {
             diag_error(C->diag, e->loc, "%s", arith_verb(op, ta, tb, buf, sizeof buf));
+            shape_operand_hint(C, e, ta, tb);
             return dep;
         }
         coerce(a, t == T_INT ? T_INT : is_vec(t) && is_num(ta) ? t : is_vec(t) ? ta : T_FLOAT);
@@ -651,7 +691,8 @@ static Dep check_index(Checker *C, Frame *F, Expr *e)
         diag_error(C->diag, ix->loc, "index must be int, found %s", type_name(ix->type));
         return dep | di;
     }
-    if (must_be_const(C, F, di, false, ix->loc, "index must be a constant int") && F->fn)
+    if (must_be_const(C, F, di, false, ix->loc, "index must be a constant int", "as an index", NULL) &&
+        F->fn)
         F->fn->static_params |= di & DEP_PARAMS;
     if (obj->type == T_ERROR)
         return dep | di;
@@ -802,11 +843,12 @@ typedef struct Arities {
     bool fold;                  /* takes 2 or more */
 } Arities;
 
-static void arities_text(Arities a, char *buf, size_t size)
+/* "1 or 2", "2 or more"; fold_from: the count a fold starts at. */
+static void arities_text(Arities a, int fold_from, char *buf, size_t size)
 {
     int list[33], n = 0;
     for (int i = 0; i < 32; i++)
-        if ((a.mask & (1u << i)) && !(a.fold && i >= 2))
+        if ((a.mask & (1u << i)) && !(a.fold && i >= fold_from))
             list[n++] = i;
     size_t len = 0;
     buf[0] = 0;
@@ -817,7 +859,7 @@ static void arities_text(Arities a, char *buf, size_t size)
             return;
     }
     if (a.fold)
-        snprintf(buf + len, size - len, "%s2 or more", n ? " or " : "");
+        snprintf(buf + len, size - len, "%s%d or more", n ? " or " : "", fold_from);
 }
 
 static bool is_fold_fn(Checker *C, Sym *f)
@@ -893,8 +935,43 @@ static Sym *shape_operator(Checker *C, Frame *F, const char *name, SrcLoc loc)
     return f;
 }
 
+/* How argument i of a call is named: the user counts the arguments of a
+ * method call after the '.' (x.f(a) is f(x, a)). */
+static const char *arg_name(Checker *C, const Expr *call, int i)
+{
+    const char *fname = call->u.call.callee->u.name.id;
+    if (!call->u.call.method)
+        return arena_printf(C->arena, "argument %d of '%s'", i + 1, fname);
+    if (i == 0)
+        return arena_printf(C->arena, "the value before '.%s'", fname);
+    return arena_printf(C->arena, "argument %d of '%s'", i, fname);
+}
+
+/* A shape where a number is wanted: min and max of two shapes are their
+ * union and intersection; otherwise a shape gives a number when applied. */
+static void shape_arg_hint(Checker *C, const Expr *call, const char *fname)
+{
+    const Expr *callee = call->u.call.callee;
+    Expr *const *args = call->u.call.args;
+    bool two = call->u.call.nargs == 2 && args[0]->type == T_SHAPE && args[1]->type == T_SHAPE;
+    bool min = strcmp(fname, "min") == 0, max = strcmp(fname, "max") == 0;
+    if (two && (min || max) && !call->u.call.method)
+        diag_fixit(C->diag, callee->loc, (int)strlen(fname), min ? "union" : "intersect",
+                   min ? "the union of two shapes; or `a | b`" : "the intersection of two shapes; or `a & b`");
+    else
+        diag_note(C->diag, callee->loc, "a shape gives a number when applied to a point: `s(p)`");
+}
+
 static void arg_error(Checker *C, Expr *arg, int i, const char *fname, const char *want)
 {
+    const Expr *call = C->call;
+    if (call && i < call->u.call.nargs && call->u.call.args[i] == arg) {
+        diag_error(C->diag, arg->loc, "%s must be %s, found %s", arg_name(C, call, i), want,
+                   type_name(arg->type));
+        if (arg->type == T_SHAPE && strstr(want, "float"))
+            shape_arg_hint(C, call, fname);
+        return;
+    }
     diag_error(C->diag, arg->loc, "argument %d of '%s' must be %s, found %s", i + 1, fname, want,
                type_name(arg->type));
 }
@@ -1082,7 +1159,8 @@ static Type check_builtin(Checker *C, Frame *F, Expr *e, Builtin bi, Dep *deps)
         if (!check_arg(C, args[0], 0, fname, T_BOOL) || !check_arg(C, args[1], 1, fname, T_STRING))
             return T_ERROR;
         must_be_const(C, F, deps[0], true, args[0]->loc,
-                      "the condition of 'require' cannot depend on the point");
+                      "the condition of 'require' cannot depend on the point",
+                      "in a 'require' condition", NULL);
         return T_VOID;
     case B_HARD:
     case B_NONE:
@@ -1176,6 +1254,33 @@ static bool check_value_call(Checker *C, Frame *F, Expr *e, Dep *deps, Dep *dep)
     return false;
 }
 
+/* "argument 2 of 'f' depends on the point 'p', but 'f' uses parameter 'n'
+ * as a loop bound, which must be a constant". */
+static const char *param_const_msg(Checker *C, Frame *F, const Expr *call, int i, const char *param,
+                                   Dep dep, const char *what, const char *rule)
+{
+    const char *fname = call->u.call.callee->u.name.id;
+    char why[80];
+    if (dep & DEP_POINT)
+        snprintf(why, sizeof why, "depends on the point '%s'", point_name(F));
+    else
+        snprintf(why, sizeof why, "depends on a var");
+    return arena_printf(C->arena, "%s %s, but '%s' uses parameter '%s' %s, which %s",
+                        arg_name(C, call, i), why, fname, param, what, rule);
+}
+
+/* The note at the use that made a parameter need a constant. */
+static void param_use_note(Checker *C, const char *param, const ParamUse *use)
+{
+    if (!use || use->loc.line == 0)
+        return;
+    if (use->via)
+        diag_note(C->diag, use->loc, "'%s' is passed to '%s' here, which uses it %s", param, use->via,
+                  use->what);
+    else
+        diag_note(C->diag, use->loc, "'%s' is used %s here", param, use->what);
+}
+
 /* A call of the user or stdlib function f (fold: a two-shape function
  * folded over more arguments): no recursion, the argument types, and
  * what the callee needs constant, checked with this call's arguments (one
@@ -1208,24 +1313,203 @@ static void check_fn_call(Checker *C, Frame *F, Expr *e, Sym *f, bool fold, cons
         Expr *a = e->u.call.args[i];
         if ((makes_shape || (fi->shape_params & DEP_PARAM(pi))) && !shape_made(C, F, deps[i], a->loc))
             break;
-        char msg[160];
         if (fi->loop_params & DEP_PARAM(pi)) {
-            snprintf(msg, sizeof msg,
-                     "argument %d of '%s' must be a constant (a loop bound or an index in '%s')",
-                     i + 1, name, name);
-            if (!must_be_const(C, F, deps[i], false, a->loc, msg))
+            const ParamUse *use = fi->loop_at ? &fi->loop_at[pi] : NULL;
+            const char *what = use && use->what ? use->what : "as a loop bound or an index";
+            if (!must_be_const(C, F, deps[i], false, a->loc,
+                               param_const_msg(C, F, e, i, d->params[pi].name, deps[i], what,
+                                               "must be a constant"),
+                               what, name)) {
+                param_use_note(C, d->params[pi].name, use);
                 break;
+            }
             if ((fi->static_params & DEP_PARAM(pi)) && F->fn && !makes_shape)
                 F->fn->static_params |= deps[i] & DEP_PARAMS;
         }
         if (fi->const_params & DEP_PARAM(pi)) {
-            snprintf(msg, sizeof msg, "argument %d of '%s' cannot depend on the point '%s'",
-                     i + 1, name, point_name(F));
-            if (!must_be_const(C, F, deps[i], true, a->loc, msg))
+            const ParamUse *use = fi->const_at ? &fi->const_at[pi] : NULL;
+            const char *what = use && use->what ? use->what : "in a 'require' condition";
+            if (!must_be_const(C, F, deps[i], true, a->loc,
+                               param_const_msg(C, F, e, i, d->params[pi].name, deps[i], what,
+                                               "cannot depend on the point"),
+                               what, name)) {
+                param_use_note(C, d->params[pi].name, use);
                 break;
+            }
         }
     }
     set_type(e, f->s.type == T_VOID ? T_ERROR : f->s.type);
+}
+
+/* "f(a: float, b: vec3)" */
+static const char *signature(Checker *C, const FnDecl *d)
+{
+    char buf[256];
+    size_t len = (size_t)snprintf(buf, sizeof buf, "%s(", d->name);
+    for (int i = 0; i < d->nparams && len < sizeof buf; i++)
+        len += (size_t)snprintf(buf + len, sizeof buf - len, "%s%s: %s", i ? ", " : "",
+                                d->params[i].name, type_name(d->params[i].type));
+    if (len < sizeof buf)
+        snprintf(buf + len, sizeof buf - len, ")");
+    return arena_strdup(C->arena, buf);
+}
+
+static const char *with_article(Checker *C, Type t)
+{
+    return arena_printf(C->arena, "%s %s", t == T_INT ? "an" : "a", type_name(t));
+}
+
+/* The explicit arguments of call e as written, split at the commas of its
+ * list (skip: those before the '.' of a method call): start and length of
+ * each, trimmed.  False unless the list is on one line, with n pieces. */
+static bool arg_texts(Checker *C, const Expr *e, const char **start, int *len, int n)
+{
+    const Expr *callee = e->u.call.callee;
+    const char *at = diag_source_at(C->diag, callee->loc);
+    const char *close = diag_source_at(C->diag, e->u.call.close);
+    if (!at || !close || callee->loc.line != e->u.call.close.line || close <= at)
+        return false;
+    const char *q = at + strlen(callee->u.name.id);
+    while (q < close && (*q == ' ' || *q == '\t'))
+        q++;
+    if (q >= close || *q != '(')
+        return false;
+    int got = 0, depth = 0;
+    const char *piece = q + 1;
+    for (const char *c = q + 1; c <= close; c++) {
+        if (c < close && (*c == '(' || *c == '[' || *c == '{'))
+            depth++;
+        else if (c < close && (*c == ')' || *c == ']' || *c == '}'))
+            depth--;
+        else if (c == close || (*c == ',' && depth == 0)) {
+            const char *a = piece, *b = c;
+            while (a < b && (*a == ' ' || *a == '\t'))
+                a++;
+            while (b > a && (b[-1] == ' ' || b[-1] == '\t'))
+                b--;
+            if (got == n || a == b)
+                return false;
+            start[got] = a;
+            len[got++] = (int)(b - a);
+            piece = c + 1;
+        }
+    }
+    return got == n;
+}
+
+/* N numbers written where f wants one vecN: the vector literal of them. */
+static void vector_fixit(Checker *C, const Expr *e, const FnDecl *d, int skip)
+{
+    int m = e->u.call.nargs - skip, k = d->nparams - skip;
+    int N = m - k + 1;
+    if (m <= k || N > 4 || m > 16)
+        return;
+    for (int j = 0; j < k; j++) {
+        if (d->params[skip + j].type != type_vec(N))
+            continue;
+        bool numbers = true;
+        for (int t = 0; t < N; t++)
+            numbers = numbers && is_num(e->u.call.args[skip + j + t]->type);
+        const char *start[16];
+        int len[16];
+        if (!numbers || !arg_texts(C, e, start, len, m))
+            return;
+        char text[256];
+        size_t n = 0;
+        for (int t = 0; t < N && n < sizeof text; t++)
+            n += (size_t)snprintf(text + n, sizeof text - n, "%s%.*s", t ? ", " : "[",
+                                  len[j + t], start[j + t]);
+        if (n + 2 > sizeof text)
+            return;
+        snprintf(text + n, sizeof text - n, "]");
+        const char *line = diag_source_at(C->diag, e->u.call.callee->loc);
+        SrcLoc loc = e->u.call.callee->loc;
+        loc.col += (int)(start[j] - line);
+        diag_fixit(C->diag, loc, (int)(start[j + N - 1] + len[j + N - 1] - start[j]), text,
+                   arena_printf(C->arena, "one %s", type_name(type_vec(N))));
+        return;
+    }
+}
+
+/* The builtins on shapes and checks, as if declared in the language (their
+ * types are fixed), for the messages about calls; NULL for the others. */
+static const FnDecl *builtin_decl(Checker *C, Builtin bi)
+{
+    static const struct { Builtin bi; int n; Param params[2]; } decls[] = {
+        {B_COLOR, 2, {{"s", {0}, T_SHAPE, NULL}, {"rgb", {0}, T_VEC3, NULL}}},
+        {B_MATERIAL, 2, {{"s", {0}, T_SHAPE, NULL}, {"r", {0}, T_RECORD, NULL}}},
+        {B_LIPSCHITZ, 2, {{"s", {0}, T_SHAPE, NULL}, {"L", {0}, T_FLOAT, NULL}}},
+        {B_EXACT, 1, {{"s", {0}, T_SHAPE, NULL}}},
+        {B_BOUND, 1, {{"s", {0}, T_SHAPE, NULL}}},
+        {B_PRESERVE, 1, {{"s", {0}, T_SHAPE, NULL}}},
+        {B_LIP, 1, {{"s", {0}, T_SHAPE, NULL}}},
+        {B_BOUNDS_LO, 1, {{"s", {0}, T_SHAPE, NULL}}},
+        {B_BOUNDS_HI, 1, {{"s", {0}, T_SHAPE, NULL}}},
+        {B_SOFT, 1, {{"k", {0}, T_FLOAT, NULL}}},
+        {B_REQUIRE, 2, {{"cond", {0}, T_BOOL, NULL}, {"message", {0}, T_STRING, NULL}}},
+    };
+    for (size_t i = 0; i < sizeof decls / sizeof *decls; i++)
+        if (decls[i].bi == bi) {
+            FnDecl *d = arena_alloc(C->arena, sizeof *d);
+            d->name = builtin_name(bi);
+            d->params = (Param *)decls[i].params;
+            d->nparams = decls[i].n;
+            return d;
+        }
+    return NULL;
+}
+
+/* A call with no overload of its count: "'translate' takes 1 argument (a
+ * vec3), found 3", counted as the user wrote them (the value before the '.'
+ * of a method call is not one); the signatures in a note, and the vector
+ * literal when numbers stand where a vector goes. */
+static void arity_error(Checker *C, Frame *F, const Expr *e, Binding *b, Arities ar)
+{
+    const char *name = e->u.call.callee->u.name.id;
+    int skip = e->u.call.method ? 1 : 0;
+    Arities shown = {ar.mask >> skip, ar.fold};
+    if (shown.mask == 0 && !shown.fold)
+        skip = 0, shown = ar;           /* nothing takes a value before the '.' */
+    char list[96];
+    arities_text(shown, 2 - skip, list, sizeof list);
+    const FnDecl *decls[8], *only = NULL;
+    int overloads = 0;
+    for (int lv = frame_level(F); lv < LV_COUNT; lv++)
+        for (Sym *f = b->fns[lv]; f && overloads < 8; f = f->lnext)
+            decls[overloads++] = f->s.fn;
+    const FnDecl *bd = b->builtin ? builtin_decl(C, b->builtin->s.builtin) : NULL;
+    bool other_builtin = b->builtin && !bd;     /* a builtin of no fixed types */
+    if (bd && overloads < 8)
+        decls[overloads++] = bd;
+    if (overloads == 1 && !other_builtin)
+        only = decls[0];
+    char sigs[400] = "";
+    size_t len = 0;
+    for (int i = 0; i < overloads && len < sizeof sigs; i++)
+        len += (size_t)snprintf(sigs + len, sizeof sigs - len, "%s%s",
+                                i == 0 ? "" : i == overloads - 1 && !other_builtin ? " and " : ", ",
+                                signature(C, decls[i]));
+    char types[128] = "";
+    if (only && !ar.fold && only->nparams > skip) {
+        size_t t = (size_t)snprintf(types, sizeof types, " (");
+        for (int i = skip; i < only->nparams && t < sizeof types; i++)
+            t += (size_t)snprintf(types + t, sizeof types - t, "%s%s",
+                                  i == skip ? "" : i == only->nparams - 1 ? " and " : ", ",
+                                  with_article(C, only->params[i].type));
+        if (t < sizeof types)
+            snprintf(types + t, sizeof types - t, ")");
+    }
+    bool one = !shown.fold && shown.mask == 2;
+    diag_error(C->diag, e->u.call.callee->loc, "'%s' takes %s argument%s%s, found %d", name, list,
+               one ? "" : "s", types, e->u.call.nargs - skip);
+    if (overloads == 0)
+        return;
+    if (other_builtin)
+        diag_note(C->diag, e->u.call.callee->loc, "'%s' is declared %s, and as a builtin", name, sigs);
+    else
+        diag_note(C->diag, e->u.call.callee->loc, "'%s' is declared %s", name, sigs);
+    if (only && !ar.fold)
+        vector_fixit(C, e, only, skip);
 }
 
 static Dep check_call(Checker *C, Frame *F, Expr *e)
@@ -1266,11 +1550,7 @@ static Dep check_call(Checker *C, Frame *F, Expr *e)
         return all;
     }
     if (!f) {
-        char list[96];
-        arities_text(ar, list, sizeof list);
-        bool one = !ar.fold && ar.mask == 2;
-        diag_error(C->diag, callee->loc, "'%s' takes %s argument%s, found %d", name, list,
-                   one ? "" : "s", n);
+        arity_error(C, F, e, b, ar);
         return all;
     }
     callee->u.name.sym = &f->s;
@@ -1282,10 +1562,13 @@ static Dep check_call(Checker *C, Frame *F, Expr *e)
                        "a record can only be the second argument of 'material'");
             return all;
         }
+    Expr *outer = C->call;
+    C->call = e;
     if (f->s.kind == SYM_BUILTIN)
         set_type(e, check_builtin(C, F, e, f->s.builtin, deps));
     else
         check_fn_call(C, F, e, f, fold, deps);
+    C->call = outer;
     return all;
 }
 
@@ -1523,7 +1806,9 @@ static void check_for(Checker *C, Frame *F, Stmt *s)
             diag_error(C->diag, b->loc, "loop bound must be int, found %s", type_name(b->type));
             continue;
         }
-        if (b->type == T_INT && must_be_const(C, F, d, false, b->loc, "loop bound must be a constant") &&
+        if (b->type == T_INT &&
+            must_be_const(C, F, d, false, b->loc, "loop bound must be a constant", "as a loop bound",
+                          NULL) &&
             F->fn)
             F->fn->static_params |= d & DEP_PARAMS;
         dep |= d;

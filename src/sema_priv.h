@@ -32,6 +32,14 @@ typedef struct Uses {
     int ncalls, capcalls;
 } Uses;
 
+/* Where a parameter has to be known at compile time, for the message at a
+ * call that passes one that is not. */
+typedef struct ParamUse {
+    SrcLoc loc;                 /* line 0: no such use */
+    const char *what;           /* "as a loop bound", "as an index", "in a 'require' condition" */
+    const char *via;            /* the function it is passed to there, or NULL */
+} ParamUse;
+
 struct FnInfo {
     Sym *sym;
     FnDecl *decl;
@@ -39,6 +47,7 @@ struct FnInfo {
     Dep shape_params;           /* params that flow into a shape */
     Dep const_params;           /* params that flow into a require() condition */
     Dep loop_params;            /* params that flow into a loop bound or an index */
+    ParamUse *loop_at, *const_at;   /* per param, its first use of the two kinds above */
     Dep static_params;          /* those GLSL needs at compile time: they flow into a
                                    loop bound, an index or a shape (the GLSL writer
                                    specialises them: sema_param_static) */
@@ -100,6 +109,7 @@ struct Scope {
     Loaded *loaded;
     int nloaded, caploaded;
     Module *repl;
+    Expr *call;                 /* the call whose arguments are being checked */
     bool repl_mode;
     bool parse_failed;
     const char *sandbox;        /* --sandbox: the scene's folder, resolved; NULL: imports trusted */

@@ -600,7 +600,7 @@ static void test_shared_prelude(void **state)
     const char *second = "scene sphere(1.0, 2.0) | box(k);\n";
     Program *b = sema_load_with(pre, f->arena, f->diag, "b.sdf", second, true, &io);
     assert_non_null(b);
-    assert_true(has_error(f, "takes 1 argument, found 2"));
+    assert_true(has_error(f, "takes 1 argument (a float), found 2"));
     assert_true(has_error(f, "unknown name 'k'"));
     Symbol *sb = sema_lookup(b, "sphere");
     Program *alone = sema_load_with(pre, f->arena, f->diag, NULL, NULL, false, NULL);
