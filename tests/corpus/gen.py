@@ -30,7 +30,9 @@ applied inside field bodies (`sphere(1)(p)`, `ball(0.5)(p)`, shape lets in
 bodies, shapes sized by the loop counter or by function parameters), the
 min of applied shapes over a loop, `smin(a(p), b(p - c), k)`.
 
-Colours inside field bodies and inner loops bounded by an outer counter
+The 2D shapes with extrude and revolve, xor, the chamfer and fillet blends
+and smooth_union of three shapes are drawn too.  Colours inside field
+bodies and inner loops bounded by an outer counter
 (which GLSL writes by unrolling the outer loop, docs/glsl.md) are in the
 mix too: every program --check accepts must pass every step of
 tests/t_corpus.sh.
@@ -212,7 +214,8 @@ class Gen:
         kinds = ["sphere", "box", "round_box", "box_frame", "torus", "capped_torus", "link",
                  "capsule", "cylinder", "cylinder3", "rounded_cylinder", "cone", "capped_cone",
                  "round_cone", "triangle", "cut_sphere", "octahedron", "pyramid", "hex_prism",
-                 "tri_prism", "rhombus", "solid_angle", "ellipsoid", "sphere", "box"]
+                 "tri_prism", "rhombus", "solid_angle", "ellipsoid", "sphere", "box",
+                 "extrude", "revolve"]
         if self.sfns and sc.loop_depth == 0 and self.chance(0.3):
             return self.call_sfn(sc, s)
         k = self.pick(kinds)
@@ -265,6 +268,21 @@ class Gen:
             return Shape("tri_prism(%s, %s)" % (c(0.2, 0.5), c(0.2, 0.6)), R=1.2 * s)
         if k == "rhombus":
             return Shape("rhombus(%s, %s, %s)" % (c(0.3, 0.7), c(0.2, 0.6), c(0.1, 0.4)), R=s)
+        if k == "extrude":           # a 2D shape of the xy-plane, made a prism
+            sec = self.pick([
+                "star(%d, %s, %s)" % (self.r.randint(3, 7), c(0.5, 0.8), c(0.15, 0.35)),
+                "regular_polygon(%d, %s)" % (self.r.randint(3, 8), c(0.3, 0.7)),
+                "rounded_rectangle([%s, %s], %s)" % (c(0.3, 0.6), c(0.2, 0.5), c(0.02, 0.15)),
+                "arc(%s, %s, %s)" % (c(0.4, 0.7), num(self.u(30, 170)), c(0.04, 0.12)),
+                "circle(%s)" % c(0.3, 0.7),
+                "segment([%s, %s], [%s, %s]).round(%s)" % (c(-0.6, -0.2), c(-0.5, 0.0), c(0.2, 0.6),
+                                                          c(0.0, 0.5), c(0.05, 0.15))])
+            return Shape("extrude(%s, %s)" % (sec, c(0.1, 0.5)), R=1.2 * s)
+        if k == "revolve":           # a section turned about the y axis
+            sec = self.pick(["circle(%s)" % c(0.1, 0.25),
+                             "rectangle([%s, %s])" % (c(0.05, 0.2), c(0.1, 0.4)),
+                             "regular_polygon(%d, %s)" % (self.r.randint(3, 6), c(0.1, 0.25))])
+            return Shape("revolve(%s, %s)" % (sec, c(0.35, 0.6)), R=1.2 * s)
         if k == "solid_angle":
             return Shape("solid_angle(%s, %s)" % (num(self.u(15, 80)), c(0.5, 1.0)), R=s)
         return Shape("ellipsoid(%s)" % self.cvec3(sc, 0.2 * s, 0.8 * s, True).t, R=s)
@@ -307,24 +325,34 @@ class Gen:
             return self.field_literal(sc, depth + 1, size)
         if roll < 0.75:
             op = self.pick(["|", "|", "&", "-", "union", "intersect", "subtract", "smooth_union",
-                            "smooth_union", "smooth_intersect", "smooth_subtract", "morph", "union3", "&comp"])
+                            "smooth_union", "smooth_intersect", "smooth_subtract", "morph", "union3", "&comp",
+                            "xor", "chamfer_union", "round_union", "chamfer_intersect", "round_intersect",
+                            "smooth_union3"])
             a = self.shape(sc, depth + 1, size, allow_colour, allow_unbounded)
             # an intersection keeps something when its second operand is the larger
-            big = op in ("&", "intersect", "smooth_intersect")
+            big = op in ("&", "intersect", "smooth_intersect", "chamfer_intersect", "round_intersect")
             b = self.shape(sc, depth + 1, size * (self.u(1.1, 1.6) if big else self.u(0.5, 1.0)),
                            allow_colour, allow_unbounded)
             L = max(a.L, b.L)
             col = a.coloured or b.coloured
-            if op in ("|", "union", "smooth_union", "morph"):
+            if op in ("chamfer_union", "round_union", "chamfer_intersect", "round_intersect"):
+                L = 1.41421356 * L           # their declared bound (docs/language.md)
+            if op in ("|", "union", "smooth_union", "morph", "xor", "chamfer_union", "round_union",
+                      "smooth_union3"):
                 bounded, R = a.bounded and b.bounded, max(a.R, b.R)
-            elif op in ("&", "intersect", "smooth_intersect"):
+            elif op in ("&", "intersect", "smooth_intersect", "chamfer_intersect", "round_intersect"):
                 bounded, R = a.bounded or b.bounded, min(a.R, b.R)
             else:
                 bounded, R = a.bounded, a.R
             if op in ("|", "&", "-"):
                 return Shape("(%s %s %s)" % (a.t, op, b.t), bounded, R, L, col)
-            if op in ("union", "intersect", "subtract"):
+            if op in ("union", "intersect", "subtract", "xor"):
                 return Shape("%s(%s, %s)" % (op, a.t, b.t), bounded, R, L, col)
+            if op == "smooth_union3":
+                c = self.primitive(sc, size * 0.6)
+                c = self.method(sc, c, translate=True)
+                return Shape("smooth_union(%s, %s, %s, %s)" % (a.t, b.t, c.t, self.cfloat(sc, 0.0, 0.3).t),
+                             bounded and c.bounded, max(R, c.R), max(L, c.L), col)
             if op == "union3":
                 c = self.primitive(sc, size * 0.6)
                 c = self.method(sc, c, translate=True)
