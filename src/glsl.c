@@ -979,6 +979,11 @@ static bool stmt_returns_mat(Fx *fx, const Stmt *s, bool *changed)
                 fx_know(fx, s->u.let.sym, NULL, sh);
             return false;
         }
+        if (s->u.let.sym && type_width(s->u.let.sym->type) > 0 && !fx_binding(fx, s->u.let.sym)) {
+            Val v;                      /* what a shape built below may be made from */
+            if (fold(fx, s->u.let.init, &v))
+                fx_know(fx, s->u.let.sym, &v, NULL);
+        }
         if (s->u.let.sym && !is_matvar(fx, s->u.let.sym) && expr_carries(fx, s->u.let.init)) {
             ARRAY_PUSH(fx->g->tmp, fx->matvars, fx->nmatvars, fx->capmatvars, s->u.let.sym);
             *changed = true;
