@@ -2,7 +2,8 @@
 # t_browser.sh BUILD_DIR: the paste-box page (docs/demo) in headless
 # Chromium: every example's snippet compiles in WebGL 2 and WebGL 1, the
 # picture matches the CPU render of the same camera, a bad paste shows its
-# compile log (tests/browser/demo.test.mjs says how).  Runs `npm ci` in
+# compile log (tests/browser/demo.test.mjs says how).  SDFC_FAST=1 and the
+# sanitizer pass (SDFC_SANITIZE=1) show the first three examples only.  Runs `npm ci` in
 # docs/demo first when its node_modules is missing.  Images go to
 # BUILD/test-logs/browser/.
 set -u

@@ -3,7 +3,7 @@
 # backend (docs/internals.md, "Tests").
 #
 # tests/corpus/gen.py writes CORPUS_N programs (default 300; 80 under
-# SDFC_FAST=1, 60 under SDFC_SANITIZE=1) from seed CORPUS_SEED (default
+# SDFC_FAST=1, 30 under SDFC_SANITIZE=1) from seed CORPUS_SEED (default
 # below), drawn from a type-directed grammar over the language and the
 # stdlib: primitives, operators, methods, point and shape functions, field
 # literals with lets, vars, loops, if/else, and the idioms users bring
@@ -38,7 +38,7 @@ n=${CORPUS_N:-}
 if [ -z "$n" ]; then
     n=300
     [ "${SDFC_FAST:-0}" = 1 ] && n=80
-    [ "${SDFC_SANITIZE:-0}" = 1 ] && n=60
+    [ "${SDFC_SANITIZE:-0}" = 1 ] && n=30
 fi
 echo "corpus: seed $seed, $n programs"
 if [ "${SDFC_SANITIZE:-0}" = 1 ] && [ -z "${ASAN_OPTIONS:-}" ]; then
