@@ -13,7 +13,8 @@
 #            failure the diff image goes beside the test log
 #            (BUILD/test-logs/crosscheck-NAME.diff.png, red = off).
 # CROSSCHECK_EXAMPLES="a.sdf b.sdf" picks the scenes (default: every
-# example; SDFC_FAST=1: the first three).
+# example and tests/scenes; SDFC_FAST=1: the first three; SDFC_SANITIZE=1:
+# the first six).
 set -u
 cd "$(dirname "$0")/.."
 . tests/lib.sh
@@ -29,6 +30,9 @@ else
     # the examples, then one scene per effect and the hard numerical cases
     scenes=(examples/*.sdf tests/scenes/*.sdf)
     [ "${SDFC_FAST:-0}" = 1 ] && scenes=("${scenes[@]:0:3}")
+    # the sanitizer pass: the cross-check's own code under ASan on a few
+    # (the plain pass compares every scene)
+    [ "${SDFC_SANITIZE:-0}" = 1 ] && [ -z "${CROSSCHECK_EXAMPLES:-}" ] && scenes=("${scenes[@]:0:6}")
 fi
 [ ${#scenes[@]} -gt 0 ] || skip "no examples/*.sdf yet"
 
