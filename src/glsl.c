@@ -1816,27 +1816,21 @@ static void leave_runtime(Fx *fx, const Stmt *saved_cause, bool saved_hard)
 
 /* An if whose conditions are known now stands for the branch they take:
  * that branch (NULL: none), or the first if of the chain decided when the
- * shader runs. */
-static const Stmt *if_taken(Fx *fx, const Stmt *s)
+ * shader runs, *why then the loop whose unrolling would decide it (hard:
+ * none would). */
+static const Stmt *if_taken(Fx *fx, const Stmt *s, const Stmt **why, bool *hard)
 {
     Val c;
     while (s && s->kind == S_IF && fold(fx, s->u.if_.cond, &c))
         s = c.v[0] != 0.0f ? s->u.if_.then : s->u.if_.els;
+    *why = fx->why;                     /* of the fold that failed, if one did */
+    *hard = fx->why_hard || !fx->why;
     return s;
 }
 
-static void emit_if(Fx *fx, const Stmt *s)
+/* An if decided when the shader runs (if_taken gave it, and why). */
+static void emit_if(Fx *fx, const Stmt *s, const Stmt *why, bool hard)
 {
-    s = if_taken(fx, s);
-    if (!s)
-        return;
-    if (s->kind != S_IF) {              /* decided now: only the branch taken */
-        emit_block(fx, s);
-        return;
-    }
-    fold(fx, s->u.if_.cond, &(Val){0}); /* why it is not */
-    const Stmt *why = fx->why;
-    bool hard = fx->why_hard || !why;
     const Stmt *sc;
     bool sh;
     enter_runtime(fx, s->u.if_.then, why, hard, &sc, &sh);
@@ -1844,15 +1838,15 @@ static void emit_if(Fx *fx, const Stmt *s)
     Out o = emit_expr(fx, s->u.if_.cond, false);
     strbuf_printf(&fx->body, "if (%s) ", o.s);
     emit_block(fx, s->u.if_.then);
-    if (s->u.if_.els) {
-        const Stmt *els = if_taken(fx, s->u.if_.els);
-        if (els) {
-            strbuf_puts(&fx->body, " else ");
-            if (els->kind == S_IF)
-                emit_if(fx, els);
-            else
-                emit_block(fx, els);
-        }
+    const Stmt *ewhy = NULL;
+    bool ehard = false;
+    const Stmt *els = s->u.if_.els ? if_taken(fx, s->u.if_.els, &ewhy, &ehard) : NULL;
+    if (els) {
+        strbuf_puts(&fx->body, " else ");
+        if (els->kind == S_IF)
+            emit_if(fx, els, ewhy, ehard);
+        else
+            emit_block(fx, els);
     }
     leave_runtime(fx, sc, sh);
 }
@@ -2078,7 +2072,9 @@ static void emit_stmt(Fx *fx, const Stmt *s)
                       rt ? fx->rt_hard || fx->returned : fx->why_hard);
         return;
     }
-    if (s->kind == S_IF && !(s = if_taken(fx, s)))     /* decided now: nothing taken */
+    const Stmt *why = NULL;             /* an if decided when the shader runs: what would */
+    bool hard = false;                  /* decide it (if_taken) */
+    if (s->kind == S_IF && !(s = if_taken(fx, s, &why, &hard)))   /* decided now: nothing taken */
         return;
     if ((s->kind == S_BREAK || s->kind == S_CONTINUE) && fx->in_unrolled &&
         unrolled_jump(fx, s->kind == S_BREAK))
@@ -2146,7 +2142,7 @@ static void emit_stmt(Fx *fx, const Stmt *s)
         break;
     }
     case S_IF:
-        emit_if(fx, s);
+        emit_if(fx, s, why, hard);
         break;
     case S_FOR:
         emit_for(fx, s);
