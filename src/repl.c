@@ -98,7 +98,8 @@ static const char *level_name(DiagLevel l)
 }
 
 /* One diagnostic: `error: column C: msg` for the input just typed (with a
- * caret under it on a terminal), `error: file:line:col: msg` for a file. */
+ * caret under it on a terminal, and '~' under the rest of a fix-it's
+ * bytes), `error: file:line:col: msg` for a file. */
 static void print_diag(Session *s, const Diag *m)
 {
     SrcLoc l = m->loc;
@@ -106,7 +107,10 @@ static void print_diag(Session *s, const Diag *m)
     s->errors += m->level == DIAG_ERROR;
     bool in_input = l.file && strcmp(l.file, REPL_FILE) == 0 && l.line > 0;
     if (in_input && l.line == 1 && s->interactive && s->one_line && !s->replaying) {
-        fprintf(out, "%*s^\n", (int)strlen(PROMPT) + l.col - 1, "");
+        fprintf(out, "%*s^", (int)strlen(PROMPT) + l.col - 1, "");
+        for (int i = 1; i < m->len; i++)
+            fputc('~', out);
+        fputc('\n', out);
     }
     if (in_input && l.line == 1)
         fprintf(out, "%s: column %d: %s\n", level_name(m->level), l.col, m->msg);

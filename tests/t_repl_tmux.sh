@@ -111,6 +111,11 @@ check "Ctrl-C abandons the input" wait_last 'sdf>'
 T send-keys -t repl '6 * 7' Enter
 if wait_for '^42$' && [ "$(T list-panes -t repl -F '#{pane_dead}')" = 0 ]; then ok "the session goes on after Ctrl-C"; else bad "the session goes on after Ctrl-C"; fi
 
+# a fix-it: its bytes underlined, the caret at the first
+T send-keys -t repl 'let a = 5 % 2' Enter
+if wait_for '^note: column 9: replace with `mod\(5, 2\)`' &&
+   screen | grep -qx '             \^~~~~'; then ok "fix-it underlined"; else bad "fix-it underlined"; fi
+
 # an error: caret under the column, after the prompt's width
 T send-keys -t repl 'sphere(1) + foo' Enter
 if wait_for "^error: column 13: unknown name 'foo'" &&
