@@ -34,6 +34,16 @@ skip() {
     exit 77
 }
 
+# temp_dir VAR: a new empty folder in $VAR, removed when the script exits
+# (the script's EXIT trap: a script that needs more cleanup sets its own).
+temp_dir() {
+    local d
+    d=$(mktemp -d) || { echo "FAIL: mktemp -d failed"; exit 1; }
+    printf -v "$1" '%s' "$d"
+    # shellcheck disable=SC2064 # the path is fixed now, on purpose
+    trap "rm -rf '$d'" EXIT
+}
+
 # The binary under test, from $SDFC or the build folder given as $1.
 sdfc_bin() {
     if [ -n "${SDFC:-}" ]; then

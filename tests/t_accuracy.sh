@@ -21,8 +21,7 @@ cd "$(dirname "$0")/.."
 SDFC=$(sdfc_bin "${1:-build}")
 need_sdfc
 need python3
-TMP=$(mktemp -d)
-trap 'rm -rf "$TMP"' EXIT
+temp_dir TMP
 
 cat > "$TMP/ball.sdf" <<'SDF'
 camera { from: [0.4, 0.3, 4]; at: [0, 0, 0]; fov: 40; }

@@ -16,8 +16,7 @@ set -u
 cd "$(dirname "$0")/.."
 . tests/lib.sh
 need clang make
-TMP=$(mktemp -d)
-trap 'rm -rf "$TMP"' EXIT
+temp_dir TMP
 
 if env -u MAKEFLAGS -u MFLAGS -u MAKELEVEL \
         make -s -j2 BUILD="$TMP/build" CC=clang all unit >"$TMP/make.log" 2>&1; then

@@ -51,8 +51,7 @@ fi
 LOGS="$BUILD_ABS/test-logs/corpus"
 rm -rf "$LOGS"
 mkdir -p "$LOGS"
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
+temp_dir tmp
 
 if ! python3 tests/corpus/gen.py "$seed" "$n" "$tmp/progs" >"$tmp/gen.log" 2>&1; then
     bad "tests/corpus/gen.py $seed $n failed:"

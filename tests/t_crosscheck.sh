@@ -38,8 +38,7 @@ fi
 
 LOGS="$BUILD_ABS/test-logs"
 mkdir -p "$LOGS"
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
+temp_dir tmp
 
 worst_rel=0 worst_scene=-
 

@@ -74,8 +74,7 @@ run_counted() {
         tail -n 20 "$tmp/out" | sed 's/^/     | /'
     fi
 }
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
+temp_dir tmp
 run_counted textmate node tests/editors/textmate.test.mjs
 run_counted vim python3 tests/editors/vim_scopes.py vim
 

@@ -10,8 +10,7 @@ cd "$(dirname "$0")/.."
 . tests/lib.sh
 SDFC=$(sdfc_bin "${1:-build}")
 need_sdfc
-TMP=$(mktemp -d)
-trap 'rm -rf "$TMP"' EXIT
+temp_dir TMP
 
 scene() {  # $1 light extras, $2 render extras, $3 floor material extras
     cat <<SDF

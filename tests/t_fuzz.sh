@@ -24,8 +24,7 @@ if [ "${SDFC_SANITIZE:-0}" = 1 ]; then
     exit 0
 fi
 need clang make base64
-TMP=$(mktemp -d)
-trap 'rm -rf "$TMP"' EXIT
+temp_dir TMP
 
 echo 'int LLVMFuzzerTestOneInput(const unsigned char *d, unsigned long n) { (void)d; (void)n; return 0; }' \
     >"$TMP/probe.c"

@@ -21,8 +21,7 @@ SDFC=$(sdfc_bin "${1:-build}")
 need glslangValidator python3
 need_sdfc
 
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
+temp_dir tmp
 
 # One scene per shape-making stdlib function, arguments by parameter type.
 python3 - "$tmp/gen" stdlib/*.sdf <<'EOF'

@@ -11,8 +11,7 @@ set -u
 cd "$(dirname "$0")/.."
 . tests/lib.sh
 SDFC=$(sdfc_bin "${1:-build}")
-TMP=$(mktemp -d)
-trap 'rm -rf "$TMP"' EXIT
+temp_dir TMP
 T=60                                   # seconds before a run counts as hung
 [ "${SDFC_SANITIZE:-0}" = 1 ] && T=240
 

@@ -10,8 +10,7 @@ cd "$(dirname "$0")/.."
 . tests/lib.sh
 SDFC=$(sdfc_bin "${1:-build}")
 need_sdfc
-TMP=$(mktemp -d)
-trap 'rm -rf "$TMP"' EXIT
+temp_dir TMP
 gen_union() {  # n: union(...) of n small spheres along x
     awk -v n="$1" 'BEGIN { printf "scene union("; for (i = 0; i < n; i++) printf "%ssphere(0.1).translate([%d, 0, 0])", i ? ", " : "", i; print ");" }'
 }

@@ -21,8 +21,7 @@ cd "$(dirname "$0")/.."
 SDFC=$(sdfc_bin "${1:-build}")
 need_sdfc
 need python3 admesh xargs
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
+temp_dir tmp
 res=128 low=64
 if [ "${SDFC_SANITIZE:-0}" = 1 ]; then res=64 low=32; fi
 

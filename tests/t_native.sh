@@ -21,8 +21,7 @@ cd "$(dirname "$0")/.."
 SDFC=$(sdfc_bin "${1:-build}")
 need_sdfc
 need python3 cc compare
-TMP=$(mktemp -d)
-trap 'rm -rf "$TMP"' EXIT
+temp_dir TMP
 export XDG_CACHE_HOME="$TMP/cache"
 
 same_pixels() {  # a.png b.png: true when no pixel differs

@@ -6,8 +6,7 @@ set -u
 cd "$(dirname "$0")/.."
 . tests/lib.sh
 SDFC=$(sdfc_bin "${1:-build}")
-TMP=$(mktemp -d)
-trap 'rm -rf "$TMP"' EXIT
+temp_dir TMP
 
 # field option good bad: the scene and the option both take good, both refuse bad
 both() {

@@ -18,8 +18,7 @@ cd "$(dirname "$0")/.."
 SDFC=$(sdfc_bin "${1:-build}")
 need_sdfc
 need python3
-TMP=$(mktemp -d)
-trap 'rm -rf "$TMP"' EXIT
+temp_dir TMP
 
 # 1. two spheres, camera off-axis
 cat > "$TMP/two.sdf" <<'SDF'

@@ -23,8 +23,7 @@ need parallel python3 cmp seq
 SDFC=$(sdfc_bin "${1:-build}")
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 SCENE=$ROOT/tests/tiles/all_effects.sdf
-TMP=$(mktemp -d)
-trap 'rm -rf "$TMP"' EXIT
+temp_dir TMP
 cd "$TMP" || exit 1
 no_temps() { [ -z "$(find . -maxdepth 1 -name '.*.??????*' -print -quit)" ]; }
 png_size() { python3 -c 'import struct,sys; d=open(sys.argv[1],"rb").read(24); print("%dx%d" % struct.unpack(">II", d[16:24]))' "$1"; }

@@ -27,8 +27,7 @@ need python3
 need_sdfc
 
 DOC=docs/tutorial.md
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
+temp_dir tmp
 shopt -s nullglob
 scenes=(examples/tutorial/*.sdf)
 [ ${#scenes[@]} -gt 0 ] || { bad "no examples/tutorial/*.sdf"; summary t_tutorial; exit; }

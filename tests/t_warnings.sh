@@ -20,8 +20,7 @@ cd "$(dirname "$0")/.."
 SDFC=$(sdfc_bin "${1:-build}")
 need_sdfc
 
-TMP=$(mktemp -d)
-trap 'rm -rf "$TMP"' EXIT
+temp_dir TMP
 all=tests/errors/warn_all.sdf
 names=(int-division broadcast empty-shape gradient)
 ast_names=(int-division broadcast)          # found before the scene is built
