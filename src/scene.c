@@ -815,76 +815,320 @@ static Value annotate(Eval *ev, const Expr *call, Builtin b, Value s, float L)
 
 static const Tape *shape_tape(Eval *ev, Shape *sh, SrcLoc at);
 
-/* Bounds of {d <= 0}: for each of the six directions, a branch-and-bound
- * search over an octree of the box, children visited nearest the wanted
- * side first, pruning every cell that cannot push the bound further and
- * every cell whose interval of d is above 0.  A cell that may hold inside
- * points at full depth counts, so the result is conservative. */
-typedef struct BoundSearch {
-    const Tape *t;
-    Interval *out;
-    int axis;
-    bool upper;
-    float best;
-    bool found;
-    long budget;
-} BoundSearch;
+/* Bounds of {d <= 0} in a box: the hull of the leaves of an octree of the
+ * box, `depth` halvings along every axis (each cut at 0.5f * (lo + hi) of
+ * its parent cell), whose interval of d reaches 0 or below.  Every point
+ * of the set lies in such a leaf, so the hull is conservative.
+ *
+ * The search works on boxes of whole leaves (index ranges [a, b) per
+ * axis), evaluated at the leaves' own cuts (grid_cut), so that a box's
+ * interval encloses those of its leaves; a box above 0 then rules out
+ * every leaf in it, and a box <= 0 throughout counts every one:
+ *   1. the box shrinks face by face: a binary search for the widest slab
+ *      at each face whose interval is above 0 (for a sphere or a box one
+ *      interval settles it, however wide the slab), three rounds at most;
+ *   2. a box of at most LEAVES_LISTED leaves left: each leaf is evaluated;
+ *   3. otherwise, for each face, its outermost layers one at a time, while
+ *      a search of the layer (halving its longest side) shows that it has
+ *      no such leaf, FACE_LAYERS layers at most and LAYER_BUDGET cells a
+ *      layer; where that does not settle the face, a branch-and-bound over
+ *      an octree of what is left, children nearest the face first, pruning
+ *      every cell that cannot push the face further or is above 0, and
+ *      FACE_BUDGET cells (out of them, the cell it stands on counts).
+ * The hull is the one a search of the whole octree finds when it ends
+ * within its budget (the leaves are the same floats, and a cell not ruled
+ * out holds every leaf that counts in it), at a fraction of its cost: some 50 intervals for a sphere in ±1e3 at depth
+ * 12, where six descents from the top took 720; and a twist, whose
+ * intervals over the octree's large cubes span every angle, is bounded by
+ * slabs thin in the twist's axis, where the cubes ran out of budget. */
+enum { LEAVES_LISTED = 64, FACE_LAYERS = 4, LAYER_BUDGET = 256, FACE_BUDGET = 20000 };
 
-static void bound_cell(BoundSearch *b, const float lo[3], const float hi[3], int depth)
+typedef struct LeafGrid {
+    const Tape *t;
+    Interval *out;                       /* noutputs scratch */
+    float lo[3], hi[3];                  /* the box */
+    int n;                               /* leaves per axis: 1 << depth */
+    float *cut[3];                       /* the cuts base..top of each axis, once known */
+    int base[3];
+} LeafGrid;
+
+/* Cut i (0..n) of an axis: the float the octree's halvings give it. */
+static float grid_cut(const LeafGrid *g, int axis, int i)
 {
-    if (b->found && (b->upper ? hi[b->axis] <= b->best : lo[b->axis] >= b->best))
-        return;
-    if (--b->budget < 0) {
-        /* out of time: take the cell as it is */
-        b->best = b->found ? (b->upper ? fmaxf(b->best, hi[b->axis]) : fminf(b->best, lo[b->axis]))
-                           : (b->upper ? hi[b->axis] : lo[b->axis]);
-        b->found = true;
-        return;
+    if (g->cut[axis])
+        return g->cut[axis][i - g->base[axis]];
+    int a = 0, b = g->n;
+    float l = g->lo[axis], h = g->hi[axis];
+    for (;;) {
+        if (i == a)
+            return l;
+        if (i == b)
+            return h;
+        int mid = (a + b) / 2;
+        float m = 0.5f * (l + h);
+        if (i == mid)
+            return m;
+        if (i < mid)
+            b = mid, h = m;
+        else
+            a = mid, l = m;
     }
-    Interval x = {lo[0], hi[0]}, y = {lo[1], hi[1]}, z = {lo[2], hi[2]};
-    tape_eval_interval(b->t, x, y, z, b->out);
-    if (b->out[0].lo > 0)
+}
+
+/* The cuts lo..hi of the node [ia, ib] (floats l, h) that lie in [a, b],
+ * into tab[cut - a]: the halvings, visiting the nodes that reach [a, b]. */
+static void grid_fill(float *tab, int a, int b, int ia, int ib, float l, float h)
+{
+    if (ib < a || ia > b)
         return;
-    if (depth == 0 || b->out[0].hi <= 0) {
-        b->best = b->upper ? hi[b->axis] : lo[b->axis];
-        b->found = true;
+    if (ia >= a)
+        tab[ia - a] = l;
+    if (ib <= b)
+        tab[ib - a] = h;
+    if (ib - ia < 2)
         return;
-    }
-    float mid[3];
+    int m = (ia + ib) / 2;
+    float fm = 0.5f * (l + h);
+    grid_fill(tab, a, b, ia, m, l, fm);
+    grid_fill(tab, a, b, m, ib, fm, h);
+}
+
+/* The interval of d on the leaves [a, b). */
+static Interval grid_eval(const LeafGrid *g, const int a[3], const int b[3])
+{
+    Interval c[3];
     for (int i = 0; i < 3; i++)
-        mid[i] = 0.5f * (lo[i] + hi[i]);
-    for (int side = 0; side < 2; side++) {
-        /* the half nearest the wanted side first */
-        bool up = b->upper ? side == 0 : side == 1;
-        for (int k = 0; k < 4; k++) {
-            float clo[3], chi[3];
-            int other = 0;
-            for (int i = 0; i < 3; i++) {
-                bool u = i == b->axis ? up : ((k >> other++) & 1);
-                clo[i] = u ? mid[i] : lo[i];
-                chi[i] = u ? hi[i] : mid[i];
-            }
-            bound_cell(b, clo, chi, depth - 1);
+        c[i] = (Interval){grid_cut(g, i, a[i]), grid_cut(g, i, b[i])};
+    tape_eval_interval(g->t, c[0], c[1], c[2], g->out);
+    return g->out[0];
+}
+
+/* How many leaves of [a, b) the face (upper or lower) along axis moves in:
+ * the thickest slab at the face whose interval is above 0 (thinner ones
+ * are then too, since a slab's interval encloses those of its parts), less
+ * than b - a.  A bisection; after a slab proven empty its interval's lower
+ * bound, taken as a distance (a 1-Lipschitz field's set is at least that
+ * far), guesses the next probe, which moves a sphere's face to its leaf in
+ * three or four probes where bisection takes twelve.  A guess is probed as
+ * any other, so a field that is not 1-Lipschitz only costs probes; one
+ * that fails is followed by a bisection. */
+static int face_settle(const LeafGrid *g, const int a[3], const int b[3], int axis, bool upper)
+{
+    int known = 0, above = b[axis] - a[axis];   /* slab `known` is empty, `above` is not */
+    float dist = 0;                      /* the interval's lower bound on slab `known` */
+    bool guess = false;
+    float span = g->hi[axis] - g->lo[axis];
+    while (above - known > 1) {
+        int k = known + (above - known) / 2;
+        if (guess) {                     /* the leaf the distance reaches, rounded outward */
+            float face = grid_cut(g, axis, upper ? b[axis] - known : a[axis] + known);
+            float t = upper ? face - dist : face + dist;
+            float at = (t - g->lo[axis]) / span * (float)g->n;
+            double i = upper ? ceil(at) : floor(at);
+            double kk = upper ? b[axis] - i : i - a[axis];
+            k = kk > known && kk < above ? (int)kk : kk >= above ? above - 1 : known + 1;
+        }
+        int sa[3] = {a[0], a[1], a[2]}, sb[3] = {b[0], b[1], b[2]};
+        if (upper)
+            sa[axis] = b[axis] - k;
+        else
+            sb[axis] = a[axis] + k;
+        Interval d = grid_eval(g, sa, sb);
+        if (d.lo > 0) {
+            known = k;
+            dist = d.lo;
+            guess = true;
+        } else {
+            above = k;
+            guess = false;
         }
     }
+    return known;
+}
+
+/* Step 1: [a, b) shrunk to the leaves outside every slab proven empty;
+ * false when the whole box is. */
+static bool grid_shrink(const LeafGrid *g, int a[3], int b[3])
+{
+    if (grid_eval(g, a, b).lo > 0)
+        return false;
+    for (int round = 0; round < 3; round++) {
+        bool changed = false;
+        for (int axis = 0; axis < 3; axis++) {
+            int k = face_settle(g, a, b, axis, true);
+            b[axis] -= k;
+            int j = face_settle(g, a, b, axis, false);
+            a[axis] += j;
+            changed |= k > 0 || j > 0;
+        }
+        if (!changed)
+            break;
+    }
+    return true;
+}
+
+typedef enum LeafFind { LEAF_NONE, LEAF_FOUND, LEAF_UNKNOWN } LeafFind;
+
+/* Does some leaf of [a, b) count?  Halving the longest side, within
+ * *budget cells. */
+static LeafFind leaf_in(const LeafGrid *g, const int a[3], const int b[3], long *budget)
+{
+    if (--*budget < 0)
+        return LEAF_UNKNOWN;
+    Interval d = grid_eval(g, a, b);
+    if (d.lo > 0)
+        return LEAF_NONE;
+    int axis = 0;
+    for (int i = 1; i < 3; i++)
+        if (b[i] - a[i] > b[axis] - a[axis])
+            axis = i;
+    if (b[axis] - a[axis] == 1 || d.hi <= 0)
+        return LEAF_FOUND;
+    int mid = a[axis] + (b[axis] - a[axis]) / 2;
+    int ca[3] = {a[0], a[1], a[2]}, cb[3] = {b[0], b[1], b[2]};
+    cb[axis] = mid;
+    LeafFind first = leaf_in(g, ca, cb, budget);
+    if (first == LEAF_FOUND)
+        return first;
+    ca[axis] = mid;
+    cb[axis] = b[axis];
+    LeafFind second = leaf_in(g, ca, cb, budget);
+    return second == LEAF_NONE ? first : second;
+}
+
+typedef struct FaceSearch {
+    const LeafGrid *g;
+    int axis;
+    bool upper;
+    bool found;
+    int best;                            /* the face's cut so far */
+    long budget;
+} FaceSearch;
+
+/* The branch-and-bound of step 3 on the cell [a, b). */
+static void face_cell(FaceSearch *f, const int a[3], const int b[3])
+{
+    int ax = f->axis;
+    if (f->found && (f->upper ? b[ax] <= f->best : a[ax] >= f->best))
+        return;                          /* cannot push the face further */
+    if (--f->budget < 0) {               /* out of time: take the cell as it is */
+        int c = f->upper ? b[ax] : a[ax];
+        f->best = !f->found ? c : f->upper ? (c > f->best ? c : f->best) : (c < f->best ? c : f->best);
+        f->found = true;
+        return;
+    }
+    Interval d = grid_eval(f->g, a, b);
+    if (d.lo > 0)
+        return;
+    bool leaf = b[0] - a[0] == 1 && b[1] - a[1] == 1 && b[2] - a[2] == 1;
+    if (leaf || d.hi <= 0) {
+        f->best = f->upper ? b[ax] : a[ax];
+        f->found = true;
+        return;
+    }
+    /* the halves of each axis (one, for an axis a leaf thick), the face
+     * axis's nearest the face first */
+    int ha[3][2], hb[3][2], nh[3];
+    for (int i = 0; i < 3; i++) {
+        int m = a[i] + (b[i] - a[i]) / 2;
+        nh[i] = b[i] - a[i] > 1 ? 2 : 1;
+        bool flip = i == ax && f->upper && nh[i] == 2;
+        ha[i][flip] = a[i], hb[i][flip] = m;
+        ha[i][!flip] = m, hb[i][!flip] = b[i];
+        if (nh[i] == 1)
+            ha[i][0] = a[i], hb[i][0] = b[i];
+    }
+    int o1 = ax == 0 ? 1 : 0, o2 = ax == 2 ? 1 : 2;
+    for (int p = 0; p < nh[ax]; p++)
+        for (int q = 0; q < nh[o1]; q++)
+            for (int r = 0; r < nh[o2]; r++) {
+                int ca[3], cb[3];
+                ca[ax] = ha[ax][p], cb[ax] = hb[ax][p];
+                ca[o1] = ha[o1][q], cb[o1] = hb[o1][q];
+                ca[o2] = ha[o2][r], cb[o2] = hb[o2][r];
+                face_cell(f, ca, cb);
+            }
+}
+
+/* Step 3 for one face of [a, b): its cut, false when no leaf counts. */
+static bool face_search(const LeafGrid *g, const int a[3], const int b[3], int axis, bool upper,
+                        int *best)
+{
+    int ra[3] = {a[0], a[1], a[2]}, rb[3] = {b[0], b[1], b[2]};
+    for (int k = 0; k < FACE_LAYERS && ra[axis] < rb[axis]; k++) {
+        int la[3] = {ra[0], ra[1], ra[2]}, lb[3] = {rb[0], rb[1], rb[2]};
+        if (upper)
+            la[axis] = rb[axis] - 1;
+        else
+            lb[axis] = ra[axis] + 1;
+        long budget = LAYER_BUDGET;
+        LeafFind r = leaf_in(g, la, lb, &budget);
+        if (r == LEAF_FOUND) {
+            *best = upper ? lb[axis] : la[axis];
+            return true;
+        }
+        if (r == LEAF_UNKNOWN)
+            break;
+        if (upper)                       /* none in the layer: the face is further in */
+            rb[axis]--;
+        else
+            ra[axis]++;
+    }
+    if (ra[axis] >= rb[axis])
+        return false;
+    FaceSearch f = {g, axis, upper, false, 0, FACE_BUDGET};
+    face_cell(&f, ra, rb);
+    *best = f.best;
+    return f.found;
 }
 
 static bool field_bounds_in(const Tape *t, const float lo[3], const float hi[3], int depth,
                             float out_lo[3], float out_hi[3])
 {
-    assert(t && depth >= 0);
+    assert(t && depth >= 0 && depth < 30);
     Interval out[1 + MAT_CHANNELS];
-    Interval *scratch = t->noutputs <= 1 + MAT_CHANNELS ? out : mem_alloc(sizeof(Interval) * (size_t)t->noutputs);
-    bool any = true;
-    for (int axis = 0; axis < 3 && any; axis++)
-        for (int upper = 0; upper < 2 && any; upper++) {
-            BoundSearch b = {t, scratch, axis, upper, 0, false, 20000};
-            bound_cell(&b, lo, hi, depth);
-            any = b.found;
-            (upper ? out_hi : out_lo)[axis] = b.best;
-        }
-    if (scratch != out)
-        mem_free(scratch);
+    LeafGrid g = {.t = t, .n = 1 << depth};
+    g.out = t->noutputs <= 1 + MAT_CHANNELS ? out : mem_alloc(sizeof(Interval) * (size_t)t->noutputs);
+    memcpy(g.lo, lo, sizeof g.lo);
+    memcpy(g.hi, hi, sizeof g.hi);
+    int a[3] = {0, 0, 0}, b[3] = {g.n, g.n, g.n};
+    bool any = grid_shrink(&g, a, b);
+    for (int i = 0; i < 3 && any; i++) {    /* the cuts of the box left, once */
+        float *tab = mem_alloc(sizeof(float) * (size_t)(b[i] - a[i] + 1));
+        grid_fill(tab, a[i], b[i], 0, g.n, lo[i], hi[i]);
+        g.cut[i] = tab;
+        g.base[i] = a[i];
+    }
+    long leaves = (long)(b[0] - a[0]) * (b[1] - a[1]) * (b[2] - a[2]);
+    int best_lo[3], best_hi[3];
+    if (any && leaves <= LEAVES_LISTED) {
+        any = false;                     /* step 2 */
+        int c[3], e[3];
+        for (c[0] = a[0]; c[0] < b[0]; c[0]++)
+            for (c[1] = a[1]; c[1] < b[1]; c[1]++)
+                for (c[2] = a[2]; c[2] < b[2]; c[2]++) {
+                    for (int i = 0; i < 3; i++)
+                        e[i] = c[i] + 1;
+                    if (grid_eval(&g, c, e).lo > 0)
+                        continue;
+                    for (int i = 0; i < 3; i++) {
+                        best_lo[i] = any && best_lo[i] < c[i] ? best_lo[i] : c[i];
+                        best_hi[i] = any && best_hi[i] > e[i] ? best_hi[i] : e[i];
+                    }
+                    any = true;
+                }
+    } else
+        for (int axis = 0; axis < 3 && any; axis++)   /* step 3 */
+            for (int upper = 0; upper < 2 && any; upper++)
+                any = face_search(&g, a, b, axis, upper, upper ? &best_hi[axis] : &best_lo[axis]);
+    for (int i = 0; i < 3 && any; i++) {
+        out_lo[i] = grid_cut(&g, i, best_lo[i]);
+        out_hi[i] = grid_cut(&g, i, best_hi[i]);
+    }
+    for (int i = 0; i < 3; i++)
+        mem_free(g.cut[i]);
+    if (g.out != out)
+        mem_free(g.out);
     for (int i = 0; i < 3 && any; i++)
         assert(lo[i] <= out_lo[i] && out_lo[i] <= out_hi[i] && out_hi[i] <= hi[i]);
     return any;

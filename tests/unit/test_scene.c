@@ -281,16 +281,27 @@ static void test_local_step_field(void **state)
     assert_true(step_at(s, 0, 0, 0) < 0 && at(s, 0, 0, 0) < 0);
     done(&b);
 
-    /* a twist, whose box intervals cannot prove: its f / L where it is,
-     * the plane still at L = 1 */
+    /* a twist: the bounds search proves its box (over slabs a leaf thick
+     * in y, where its angle hardly varies), so inside it the twist is
+     * stepped by f / L with the margin's 5%, the plane still at L = 1 */
     Built w = build("let t = twist(box([0.3, 1, 0.3]), 3);\n"
                     "scene t | plane([0, 1, 0], 2);");
     assert_non_null(w.scene);
     assert_non_null(w.scene->step);
     assert_float_equal(step_at(w.scene, 20, -1.5f, 3), 0.5f, 1e-6f);
     float ft = at(w.scene, 0.4f, 0.2f, 0.1f);
-    assert_float_equal(step_at(w.scene, 0.4f, 0.2f, 0.1f), ft / w.scene->lipschitz, 1e-6f);
+    assert_float_equal(step_at(w.scene, 0.4f, 0.2f, 0.1f), ft / (w.scene->lipschitz * 1.05f), 1e-6f);
     done(&w);
+
+    /* a twisted column has no box: its f / L where it is */
+    Built c = build("let t = twist(infinite_cylinder(0.2).translate([0.5, 0, 0]), 3);\n"
+                    "scene t | plane([0, 1, 0], 2);");
+    assert_non_null(c.scene);
+    assert_non_null(c.scene->step);
+    assert_float_equal(step_at(c.scene, 20, -1.5f, 3), 0.5f, 1e-6f);
+    float fc = at(c.scene, 0.4f, 0.2f, 0.1f);
+    assert_float_equal(step_at(c.scene, 0.4f, 0.2f, 0.1f), fc / c.scene->lipschitz, 1e-6f);
+    done(&c);
 
     /* nothing with L > 1, or a root that is no union: no step field */
     Built e = build("scene sphere(1) | plane([0, 1, 0], 2);");
@@ -375,6 +386,104 @@ static void test_bounds_never_clip(void **state)
     done(&tw);
 }
 
+/* The bounds hold the set {d <= 0}: points sampled where each scene's
+ * shapes are (boxes worked out by hand, the extreme points of spheres
+ * among them) that the distance tape puts inside are inside the bounds,
+ * and the bounds are not far looser than the shapes.  The scenes are the
+ * search's cases (src/scene.c, field_bounds_in): many parts, each found
+ * from ±1e3 (a sphere on the octree's first cuts among them) or from ±1e4;
+ * a twist, bounded only by intervals over thin slabs; a rotated box. */
+typedef struct SampleBox {
+    float lo[3], hi[3];
+} SampleBox;
+
+static unsigned rng_next(unsigned *s)
+{
+    *s = *s * 1664525u + 1013904223u;
+    return *s >> 8;
+}
+
+/* Checks src's bounds against n boxes of samples; the hull of the boxes
+ * padded by `slack` must hold the bounds. */
+static void check_bounds_hold(const char *src, const SampleBox *boxes, int n, float slack)
+{
+    Built b = build(src);
+    assert_non_null(b.scene);
+    scene_compute_bounds(b.scene);
+    if (!b.scene->bounded)
+        fail_msg("%.60s: not bounded", src);
+    const float *lo = b.scene->bounds_lo, *hi = b.scene->bounds_hi;
+    float hlo[3] = {INFINITY, INFINITY, INFINITY}, hhi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    TapeScratch *scr = tape_scratch_new(b.scene->dist);
+    unsigned seed = 12345;
+    long inside = 0;
+    for (int k = 0; k < n; k++) {
+        const SampleBox *x = &boxes[k];
+        for (int i = 0; i < 3; i++) {
+            hlo[i] = fminf(hlo[i], x->lo[i]);
+            hhi[i] = fmaxf(hhi[i], x->hi[i]);
+        }
+        for (int j = 0; j < 400; j++) {
+            float p[3];
+            for (int i = 0; i < 3; i++) {
+                /* the box's corners and face centres first, then at random */
+                float u = j < 27 ? (float)((j / (i == 0 ? 1 : i == 1 ? 3 : 9)) % 3) * 0.5f
+                                 : (float)rng_next(&seed) / 16777216.0f;
+                p[i] = x->lo[i] + (x->hi[i] - x->lo[i]) * u;
+            }
+            if (!(tape_eval1(b.scene->dist, scr, p[0], p[1], p[2]) <= 0))
+                continue;
+            inside++;
+            for (int i = 0; i < 3; i++)
+                if (!(lo[i] <= p[i] && p[i] <= hi[i]))
+                    fail_msg("%.60s: (%.9g, %.9g, %.9g) has d <= 0 outside the bounds, axis %d [%.9g, %.9g]",
+                             src, (double)p[0], (double)p[1], (double)p[2], i, (double)lo[i], (double)hi[i]);
+        }
+    }
+    tape_scratch_free(scr);
+    if (inside < 20 * n)
+        fail_msg("%.60s: only %ld samples inside: the test proves little", src, inside);
+    for (int i = 0; i < 3; i++)
+        if (!(lo[i] >= hlo[i] - slack && hi[i] <= hhi[i] + slack))
+            fail_msg("%.60s: axis %d bounds [%.9g, %.9g], the shapes [%.9g, %.9g]", src, i,
+                     (double)lo[i], (double)hi[i], (double)hlo[i], (double)hhi[i]);
+    done(&b);
+}
+
+static void test_bounds_hold_the_set(void **state)
+{
+    (void)state;
+    enum { N = 200 };
+    static char src[N * 64 + 64];
+    static SampleBox boxes[N];
+    /* spheres of 0.4 at x = 0, 7, ..., 1393: from ±1e3 and, past 1000.4,
+     * from ±1e4; the one at the origin straddles the octree's first cuts.
+     * Samples: each sphere's cube, whose face centres are its extremes. */
+    int len = snprintf(src, sizeof src, "scene union(");
+    for (int k = 0; k < N; k++) {
+        float c[3] = {7.0f * (float)k, k % 3 == 0 ? 0.0f : 0.4f, k % 2 ? -0.25f : 0.0f};
+        len += snprintf(src + len, sizeof src - (size_t)len, "%ssphere(0.4).translate([%g, %g, %g])",
+                        k ? ", " : "", (double)c[0], (double)c[1], (double)c[2]);
+        for (int i = 0; i < 3; i++)
+            boxes[k].lo[i] = c[i] - 0.4f, boxes[k].hi[i] = c[i] + 0.4f;
+    }
+    snprintf(src + len, sizeof src - (size_t)len, ");");
+    check_bounds_hold(src, boxes, N, 0.5f);
+
+    /* a twisted bar: within the radius of its section, sqrt(0.5) */
+    SampleBox bar = {{-0.71f, -1.2f, -0.71f}, {0.71f, 1.2f, 0.71f}};
+    check_bounds_hold("scene twist(box([0.5, 1.2, 0.5]), 2.0);", &bar, 1, 0.2f);
+    SampleBox moved = {{-0.71f, 0.0f, -0.71f}, {0.71f, 2.4f, 0.71f}};
+    check_bounds_hold("scene twist(box([0.5, 1.2, 0.5]), 2.0).translate([0, 1.2, 0]);", &moved, 1, 0.2f);
+
+    /* a box turned 30 degrees about z and one about y, apart */
+    SampleBox turned[2] = {{{-0.84f, -0.84f, -0.3f}, {0.84f, 0.84f, 0.3f}},
+                           {{2.42f, -0.3f, -0.42f}, {3.58f, 0.3f, 0.42f}}};
+    check_bounds_hold("scene box([0.6, 0.4, 0.3]).rotate_z(30) | "
+                      "box([0.5, 0.3, 0.2]).rotate_y(20).translate([3, 0, 0]);",
+                      turned, 2, 0.3f);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -394,6 +503,7 @@ int main(void)
         cmocka_unit_test(test_local_step_field),
         cmocka_unit_test(test_far_bounds),
         cmocka_unit_test(test_bounds_never_clip),
+        cmocka_unit_test(test_bounds_hold_the_set),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
