@@ -1355,10 +1355,14 @@ typedef struct Job {
     int y0, y1;                 /* the band rendered (render_rows); the whole: 0, H */
     int tile_row0;              /* the first row of tiles the band meets */
     int tiles_x, tiles_y, total;
-    int next, done;
-    pthread_mutex_t lock;
     RenderProgress progress;
     void *user;
+    pthread_mutex_t lock;       /* done and the progress callback */
+    int done;
+    /* the next tile to hand out, taken by an atomic add, on a cache line of
+     * its own: the fields above are read for every ray */
+    _Alignas(64) int next;
+    char pad_next[64 - sizeof(int)];
 } Job;
 
 static void render_tile(Ctx *c, const Job *job, int tile)
@@ -1425,29 +1429,43 @@ static void render_tile(Ctx *c, const Job *job, int tile)
             }
 }
 
+/* A thread's state, a whole number of cache lines apart from the next
+ * thread's (its counters are written for every batch). */
 typedef struct Worker {
-    Job *job;
+    _Alignas(64) Job *job;
     Ctx ctx;
     pthread_t thread;
+    double cpu_ms;                       /* the thread's CPU time in worker_main */
 } Worker;
 
+static double thread_cpu_ms(void)
+{
+    struct timespec ts;
+    if (clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts) != 0)
+        return 0;
+    return (double)ts.tv_sec * 1e3 + (double)ts.tv_nsec / 1e6;
+}
+
+/* Tiles are taken one at a time, in order, by whichever thread is free:
+ * a tile's pixels do not depend on the thread, so neither does the image. */
 static void *worker_main(void *arg)
 {
     Worker *w = arg;
     Job *job = w->job;
+    double cpu0 = thread_cpu_ms();
     for (;;) {
-        pthread_mutex_lock(&job->lock);
-        int tile = job->next < job->total ? job->next++ : -1;
-        pthread_mutex_unlock(&job->lock);
-        if (tile < 0)
+        int tile = __atomic_fetch_add(&job->next, 1, __ATOMIC_RELAXED);
+        if (tile >= job->total)
             break;
         render_tile(&w->ctx, job, tile);
-        pthread_mutex_lock(&job->lock);
-        job->done++;
-        if (job->progress)
+        if (job->progress) {
+            pthread_mutex_lock(&job->lock);
+            job->done++;
             job->progress(job->user, job->done, job->total);
-        pthread_mutex_unlock(&job->lock);
+            pthread_mutex_unlock(&job->lock);
+        }
     }
+    w->cpu_ms = thread_cpu_ms() - cpu0;
     return NULL;
 }
 
@@ -1523,7 +1541,9 @@ void render_rows(const Scene *scene, const RenderSettings *rs, int threads, int 
         threads = job.total > 0 ? job.total : 1;
     if (threads > 256)
         threads = 256;
-    Worker *ws = mem_alloc((size_t)threads * sizeof *ws);
+    /* mem_alloc is 16-aligned: the workers from the first 64-byte boundary */
+    void *ws_mem = mem_alloc((size_t)threads * sizeof(Worker) + 64);
+    Worker *ws = (Worker *)(((uintptr_t)ws_mem + 63) & ~(uintptr_t)63);
     for (int k = 0; k < threads; k++) {
         ws[k].job = &job;
         ctx_init(&ws[k].ctx, scene, scene->dist, rs, &job.mp);
@@ -1558,6 +1578,7 @@ void render_rows(const Scene *scene, const RenderSettings *rs, int threads, int 
         st.evals_ao += c->evals[EV_AO];
         st.evals_reflect += c->evals[EV_REFLECT];
         st.evals_material += c->evals[EV_MATERIAL];
+        st.cpu_ms += ws[k].cpu_ms;
         if (c->overshoot && (st.overshoot == 0 || point_before(c->overshoot_p, st.overshoot_p)))
             memcpy(st.overshoot_p, c->overshoot_p, sizeof st.overshoot_p);
         st.overshoot += c->overshoot;
@@ -1565,7 +1586,7 @@ void render_rows(const Scene *scene, const RenderSettings *rs, int threads, int 
             hist[b] += c->hist[b];
         ctx_free(&ws[k].ctx);
     }
-    mem_free(ws);
+    mem_free(ws_mem);
     st.evals_total = st.evals_primary + st.evals_normal + st.evals_shadow + st.evals_ao +
                      st.evals_reflect + st.evals_material;
     st.steps_mean = st.rays ? (double)steps / (double)st.rays : 0.0;
@@ -1598,4 +1619,5 @@ void render_stats_print(const RenderStats *st, FILE *out)
     fprintf(out, "evals.total: %llu\n", (unsigned long long)st->evals_total);
     fprintf(out, "time.ms: %.1f\n", st->time_ms);
     fprintf(out, "evals.material: %llu\n", (unsigned long long)st->evals_material);
+    fprintf(out, "time.cpu_ms: %.1f\n", st->cpu_ms);
 }

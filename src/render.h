@@ -31,6 +31,7 @@ typedef struct RenderStats {
     uint64_t evals_material;  /* material tape evaluations */
     uint64_t evals_total;
     double time_ms;
+    double cpu_ms;            /* the render threads' CPU time, summed (time.cpu_ms) */
     bool double_precision;    /* marched in double (asked for, or a scene far from the origin) */
     uint64_t overshoot;       /* rays whose plain step crossed the surface by more than the
                                  cone: the field broke its Lipschitz bound there */

@@ -3,7 +3,8 @@
 #
 # Renders examples with --threads 1, 2 and 3 (an odd split of the tiles)
 # and requires byte-identical PNGs and identical --stats lines except
-# time.ms.  Also checks that --stats prints every counter of docs/cli.md and
+# the times (time.ms, time.cpu_ms).  Also checks that --stats prints
+# every counter of docs/cli.md and
 # that rays = width * height for a scene without aa.
 # THREADS_EXAMPLES="a.sdf b.sdf" picks the scenes (default: every example;
 # SDFC_SANITIZE=1: every third; SDFC_FAST=1: the first).
@@ -34,7 +35,7 @@ fi
 W=160 H=120
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-names="rays steps.mean steps.p99 rays.stuck evals.primary evals.normal evals.shadow evals.ao evals.reflect evals.total time.ms"
+names="rays steps.mean steps.p99 rays.stuck evals.primary evals.normal evals.shadow evals.ao evals.reflect evals.total time.ms time.cpu_ms"
 
 for s in "${scenes[@]}"; do
     rendered=1 fail0=$fail
@@ -45,7 +46,7 @@ for s in "${scenes[@]}"; do
             rendered=0
             break
         fi
-        grep -v '^time\.ms:' "$tmp/s$n.txt" >"$tmp/c$n.txt"
+        grep -v '^time\.' "$tmp/s$n.txt" >"$tmp/c$n.txt"
     done
     [ $rendered = 1 ] || continue
     for name in $names; do

@@ -230,6 +230,7 @@ static void test_background_exact_and_threads(void **state)
         assert_memory_equal(a, b, n * sizeof(float));
         assert_memory_equal(a, c, n * sizeof(float));
         s1.time_ms = s2.time_ms = s3.time_ms = 0;
+        s1.cpu_ms = s2.cpu_ms = s3.cpu_ms = 0;
         assert_memory_equal(&s1, &s2, sizeof s1);
         assert_memory_equal(&s1, &s3, sizeof s1);
         assert_int_equal(s1.rays, (uint64_t)r->width * r->height * r->aa * r->aa);
