@@ -7,13 +7,17 @@
 #    the --emit-glsl=full shader (--gl-render), on 1 and 2 threads, and
 #    evaluations per second; then N spheres (tests/bench/spheres.sh) from 10
 #    to 1000 (BENCH_PLOT=PREFIX keeps the data for the plot), and every
-#    example's whole run.
+#    example's whole run.  x2 is the 1-thread time over the 2-thread time;
+#    x2cpu the same from the threads' CPU time (time.cpu_ms: 2 c1 / c2),
+#    what 2 threads give with a core each, which a shared machine's wall
+#    time does not show.
 # 2. Start-up: `--at 0,0,0` and `--check` on examples/sphere.sdf and a
 #    64x64 PNG of it: mean wall time (hyperfine when installed) and peak
 #    memory (max RSS of the child, by getrusage), against the targets <= 30
-#    ms and <= 20 MB (<= 50 ms for the PNG); --emit-glsl of 5000 spheres
-#    (<= 1 s) and compile and bounds of 1000 (<= 100 ms).  PASS/FAIL is printed; the exit
-#    status never depends on timings.
+#    ms and <= 20 MB (<= 50 ms for the PNG); --emit-glsl of 5000 spheres,
+#    in the grid and as one union along x = 0..4999 (<= 1 s each), and
+#    compile and bounds of 1000 (<= 100 ms).  PASS/FAIL is printed; the
+#    exit status never depends on timings.
 # 3. What the accuracy defaults cost (docs/rendering.md, "Marching"): every
 #    example and hard case (tests/hard) at 640x480 on one thread, with the
 #    silhouette refinement (the default, --refine 0.01) and without
@@ -37,13 +41,16 @@ trap 'rm -rf "$tmp"' EXIT
 
 now_ms() { date +%s%N | awk '{ printf "%.1f", $1 / 1e6 }'; }
 
-best_ms() {  # command...: the best time.ms of three runs (stderr --stats)
-    local best="" i ms
+best_ms() {  # command...: the best time.ms of three runs (stderr --stats);
+    local best="" i ms   # that run's time.cpu_ms into $tmp/bcpu
     for i in 1 2 3; do
         "$@" --stats >/dev/null 2>"$tmp/b" </dev/null || return 1
         ms=$(stat_of time.ms "$tmp/b")
         [ -n "$ms" ] || return 1         # no time.ms (an older sdfc): not measured
-        best=$(awk -v a="$ms" -v b="$best" 'BEGIN { print (b == "" || a < b) ? a : b }')
+        if [ -z "$best" ] || awk -v a="$ms" -v b="$best" 'BEGIN { exit !(a < b) }'; then
+            best=$ms
+            stat_of time.cpu_ms "$tmp/b" >"$tmp/bcpu"
+        fi
     done
     echo "$best"
 }
@@ -52,20 +59,23 @@ export XDG_CACHE_HOME="$tmp/cache"    # --jit compiles once per scene, into a ca
 echo "== per frame at $size: the interpreter against native code and llvmpipe (docs/performance.md)"
 echo "   sdfc: the tape interpreter; native: --jit (the field compiled by cc, the same marcher);"
 echo "   llvmpipe: --gl-render of the same scene's --emit-glsl=full shader; ratios are time / time"
-printf '%-14s %8s %8s %6s %8s %6s %8s %8s %6s %6s %9s\n' scene sdfc_ms native_ms ratio llvm_ms ratio \
-    sdfc2_ms llvm2_ms ratio2 x2 evals/s
+printf '%-14s %8s %8s %6s %8s %6s %8s %8s %6s %6s %6s %9s\n' scene sdfc_ms native_ms ratio llvm_ms ratio \
+    sdfc2_ms llvm2_ms ratio2 x2 x2cpu evals/s
 shopt -s nullglob
 for s in tests/bench/typical.sdf examples/*.sdf; do
     n=$(basename "$s" .sdf)
     a=$(best_ms "$SDFC" "$s" -o "$tmp/o.png" --size "$size" --threads 1) || { echo "$n: failed"; continue; }
     evals=$(stat_of evals.total "$tmp/b")
+    c1=$(cat "$tmp/bcpu")
     j=$(best_ms "$SDFC" "$s" -o "$tmp/j.png" --size "$size" --threads 1 --jit) || j=nan
     a2=$(best_ms "$SDFC" "$s" -o "$tmp/o.png" --size "$size" --threads 2) || a2=nan
+    c2=$(cat "$tmp/bcpu")
     g=$(LP_NUM_THREADS=1 best_ms "$SDFC" --gl-render "$s" -o "$tmp/g.png" --size "$size") || g=nan
     g2=$(LP_NUM_THREADS=2 best_ms "$SDFC" --gl-render "$s" -o "$tmp/g.png" --size "$size") || g2=nan
-    awk -v n="$n" -v a="$a" -v j="$j" -v g="$g" -v a2="$a2" -v g2="$g2" -v e="$evals" 'BEGIN {
-        printf "%-14s %8.1f %8.1f %6.2f %8.1f %6.2f %8.1f %8.1f %6.2f %6.2f %9.3g\n", n, a, j, a / j, g, a / g,
-               a2, g2, a2 / g2, a / a2, e / (a / 1000) }'
+    awk -v n="$n" -v a="$a" -v j="$j" -v g="$g" -v a2="$a2" -v g2="$g2" -v e="$evals" \
+        -v c1="${c1:-nan}" -v c2="${c2:-nan}" 'BEGIN {
+        printf "%-14s %8.1f %8.1f %6.2f %8.1f %6.2f %8.1f %8.1f %6.2f %6.2f %6.2f %9.3g\n", n, a, j, a / j, g, a / g,
+               a2, g2, a2 / g2, a / a2, (c2 > 0 ? 2 * c1 / c2 : 0), e / (a / 1000) }'
 done
 
 echo
@@ -150,6 +160,13 @@ done
 sh tests/bench/spheres.sh 5000 > "$tmp/s5000.sdf"
 ms=$(mean_ms "$SDFC" --emit-glsl "$tmp/s5000.sdf")
 awk -v ms="$ms" 'BEGIN { printf "%-36s %9.1f %6s\n", "sdfc --emit-glsl (5000 spheres)", ms, (ms <= 1000 ? "PASS" : "FAIL") }'
+# one union(...) of 5000 spheres along x = 0..4999: most parts are found
+# only in the wider search boxes (src/scene.c, field_bounds_ex)
+awk 'BEGIN { printf "scene union("
+             for (i = 0; i < 5000; i++) printf "%ssphere(0.4).translate([%d, 0, 0])", (i ? ", " : ""), i
+             print ");" }' > "$tmp/spread.sdf"
+ms=$(mean_ms "$SDFC" --emit-glsl "$tmp/spread.sdf")
+awk -v ms="$ms" 'BEGIN { printf "%-36s %9.1f %6s\n", "sdfc --emit-glsl (union, x = 0..4999)", ms, (ms <= 1000 ? "PASS" : "FAIL") }'
 sh tests/bench/spheres.sh 1000 > "$tmp/s1000.sdf"
 ms=$(mean_ms "$SDFC" "$tmp/s1000.sdf" -o "$tmp/c.png" --size 1x1 --threads 1)
 awk -v ms="$ms" 'BEGIN { printf "%-36s %9.1f %6s\n", "compile+bounds, 1000 spheres (1x1)", ms, (ms <= 100 ? "PASS" : "FAIL") }' 
