@@ -1191,3 +1191,264 @@ bool tape_bounds(const Tape *t, const float lo[3], const float hi[3], int depth,
             out_lo[i] = out_hi[i] = 0.0f;
     return found;
 }
+
+/* ---- pruning over a box ---------------------------------------------------- */
+
+/* The pruning pass needs more than tape_eval_interval: a min whose loser is
+ * dropped must give the winner at every point of the box, NaN included, so
+ * each register carries its enclosure of the non-NaN values and whether a
+ * NaN is possible.  An op gives NaN from a NaN operand (most ops) or from
+ * operands it cannot combine (the nan_* tests: inf - inf, 0 * inf, a square
+ * root of a negative, ...); comparisons, min, max, select, sign, step and
+ * pow can turn a NaN into a number, so their enclosure grows by that number. */
+static bool has_inf(Interval a) { return a.lo == -INF || a.hi == INF; }
+static bool nan_add(Interval a, Interval b)
+{
+    return (a.hi == INF && b.lo == -INF) || (a.lo == -INF && b.hi == INF);
+}
+static bool nan_sub(Interval a, Interval b)
+{
+    return (a.hi == INF && b.hi == INF) || (a.lo == -INF && b.lo == -INF);
+}
+static bool nan_mul(Interval a, Interval b)
+{
+    return (iv_has(a, 0.0f) && has_inf(b)) || (iv_has(b, 0.0f) && has_inf(a));
+}
+static bool nan_div(Interval a, Interval b)
+{
+    return (iv_has(a, 0.0f) && iv_has(b, 0.0f)) || (has_inf(a) && has_inf(b));
+}
+
+/* Whether op can give NaN from non-NaN operands in a, b, c. */
+static bool nan_made(TapeOp op, Interval a, Interval b, Interval c)
+{
+    switch (op) {
+    case TOP_SQRT: case TOP_INVSQRT: case TOP_LOG: case TOP_LOG2: return a.lo < 0;
+    case TOP_SIN: case TOP_COS: case TOP_TAN: case TOP_FRACT: return has_inf(a);
+    case TOP_ASIN: case TOP_ACOS: return a.lo < -1 || a.hi > 1;
+    case TOP_ADD: return nan_add(a, b);
+    case TOP_SUB: return nan_sub(a, b);
+    case TOP_MUL: return nan_mul(a, b);
+    case TOP_DIV: return nan_div(a, b);
+    case TOP_POW: return a.lo < 0 && !(b.lo == b.hi && opf_floor(b.lo) == b.lo);
+    case TOP_MOD: {                      /* a - b floor(a / b), op by op */
+        Interval f = iv_floor(iv_div(a, b));
+        return nan_div(a, b) || nan_mul(b, f) || nan_sub(a, iv_mul(b, f));
+    }
+    case TOP_MIX: {                      /* a + (b - a) c */
+        Interval d = iv_sub(b, a);
+        return nan_sub(b, a) || nan_mul(d, c) || nan_add(a, iv_mul(d, c));
+    }
+    case TOP_FMA_UNUSED: return nan_mul(a, b) || nan_add(iv_mul(a, b), c);
+    default: return false;
+    }
+}
+
+static Interval iv_clean(Interval r)
+{
+    if (r.lo != r.lo)
+        r.lo = -INF;
+    if (r.hi != r.hi)
+        r.hi = INF;
+    return r.lo > r.hi ? IV_ALL : r;
+}
+
+enum { TAKE_NONE, TAKE_A, TAKE_B, TAKE_C };
+
+/* min (is_min) or max of a, b with NaN flags: the enclosure, *nan, and which
+ * operand is the result everywhere in the box (TAKE_*).  min(a, b) is
+ * b < a ? b : a, so it is a wherever either is NaN: a winning by its
+ * enclosure wins at every point, b only when neither can be NaN. */
+static Interval nan_minmax(bool is_min, Interval a, Interval b, bool na, bool nb, bool *nan,
+                           int *take)
+{
+    bool a_wins = is_min ? a.hi < b.lo : b.hi < a.lo;
+    bool b_wins = is_min ? b.hi < a.lo : a.hi < b.lo;
+    *nan = na;
+    if (a_wins) {
+        *take = TAKE_A;
+        return a;
+    }
+    if (b_wins && !na && !nb) {
+        *take = TAKE_B;
+        return b;
+    }
+    Interval r = iv_clean(is_min ? iv_min(a, b) : iv_max(a, b));
+    return nb ? hull(r, a) : r;
+}
+
+/* One op over enclosures with NaN flags (n[0..2] for a, b, c): its
+ * enclosure, *nan, and *take as nan_minmax's (select too). */
+static Interval nan_apply(TapeOp op, Interval a, Interval b, Interval c, const bool n[3],
+                          bool *nan, int *take)
+{
+    int ar = tape_op_arity(op);
+    bool any = n[0] || (ar > 1 && n[1]) || (ar > 2 && n[2]);
+    *take = TAKE_NONE;
+    switch (op) {
+    case TOP_MIN: case TOP_MAX:
+        return nan_minmax(op == TOP_MIN, a, b, n[0], n[1], nan, take);
+    case TOP_CLAMP: {                    /* min(max(a, b), c) */
+        bool nm;
+        int tk;
+        Interval m = nan_minmax(false, a, b, n[0], n[1], &nm, &tk);
+        return nan_minmax(true, m, c, nm, n[2], nan, &tk);
+    }
+    case TOP_SELECT: {                   /* a != 0 ? b : c; NaN != 0 */
+        int t = truth(a);
+        if (t == 0 && n[0])
+            t = -1;
+        if (t == 1) {
+            *take = TAKE_B;
+            *nan = n[1];
+            return b;
+        }
+        if (t == 0) {
+            *take = TAKE_C;
+            *nan = n[2];
+            return c;
+        }
+        *nan = n[1] || n[2];
+        return hull(b, c);
+    }
+    default: break;
+    }
+    Interval r = iv_clean(iv_apply(op, a, b, c));
+    *nan = any || nan_made(op, a, b, c);
+    if (!any)
+        return r;
+    switch (op) {                        /* what a NaN operand turns into */
+    case TOP_LT: case TOP_LE: case TOP_GT: case TOP_GE: case TOP_EQ: case TOP_SIGN:
+    case TOP_NOT:
+        *nan = false;
+        return hull(r, iv(0.0f, 0.0f));
+    case TOP_NE: case TOP_STEP:
+        *nan = false;
+        return hull(r, iv(1.0f, 1.0f));
+    case TOP_AND: case TOP_OR:
+        *nan = false;
+        return IV_BOOL;
+    case TOP_POW:                        /* pow(NaN, 0) = pow(1, NaN) = 1 */
+        return hull(r, iv(1.0f, 1.0f));
+    default:
+        return r;
+    }
+}
+
+const Tape *tape_prune(const Tape *t, Interval x, Interval y, Interval z, Arena *arena)
+{
+    int n = t->ncode;
+    assert(t->nregs >= 1 && t->nregs <= TAPE_MAX_REGS && n >= 0);
+    Interval *iv_reg = mem_alloc((size_t)t->nregs * sizeof *iv_reg);
+    bool *nan_reg = mem_alloc((size_t)t->nregs * sizeof *nan_reg);
+    int *val = mem_alloc((size_t)t->nregs * sizeof *val);     /* instruction whose value a register holds */
+    int *opnd = mem_alloc(((size_t)n * 3 + 1) * sizeof *opnd);
+    int *alias = mem_alloc(((size_t)n + 1) * sizeof *alias);  /* the instruction whose value k's is */
+    int *last = mem_alloc(((size_t)n + 1) * sizeof *last);    /* last live use; -1: dead */
+    int *outs = mem_alloc(((size_t)t->noutputs + 1) * sizeof *outs);
+    for (int r = 0; r < t->nregs; r++)
+        val[r] = -1;
+    /* forward: enclosures, choices, and the value each operand reads */
+    for (int k = 0; k < n; k++) {
+        const TapeInstr *in = &t->code[k];
+        TapeOp op = (TapeOp)in->op;
+        int ar = tape_op_arity(op);
+        TapeReg regs[3] = { in->a, in->b, in->c };
+        Interval v[3] = { IV_ALL, IV_ALL, IV_ALL };
+        bool nv[3] = { false, false, false };
+        for (int j = 0; j < ar; j++) {
+            assert(regs[j] < (TapeReg)t->nregs && val[regs[j]] >= 0);
+            opnd[3 * k + j] = val[regs[j]];
+            v[j] = iv_reg[regs[j]];
+            nv[j] = nan_reg[regs[j]];
+        }
+        Interval r;
+        bool nan = false;
+        int take = TAKE_NONE;
+        switch (op) {
+        case TOP_CONST: r = iv(in->imm, in->imm); nan = in->imm != in->imm; break;
+        case TOP_X: r = x; break;
+        case TOP_Y: r = y; break;
+        case TOP_Z: r = z; break;
+        default: r = nan_apply(op, v[0], v[1], v[2], nv, &nan, &take); break;
+        }
+        if (r.lo != r.lo || r.hi != r.hi)
+            r = IV_ALL;                  /* a NaN constant */
+        alias[k] = take == TAKE_NONE ? k : alias[opnd[3 * k + take - 1]];
+        last[k] = -1;
+        iv_reg[in->out] = r;
+        nan_reg[in->out] = nan;
+        val[in->out] = k;
+    }
+    /* backward: what the outputs need */
+    for (int j = 0; j < t->noutputs; j++) {
+        assert(t->outputs[j] < (TapeReg)t->nregs && val[t->outputs[j]] >= 0);
+        outs[j] = alias[val[t->outputs[j]]];
+        last[outs[j]] = n + 1;
+    }
+    int nlive = 0;
+    for (int k = n - 1; k >= 0; k--) {
+        if (last[k] < 0 || alias[k] != k)
+            continue;
+        nlive++;
+        int ar = tape_op_arity((TapeOp)t->code[k].op);
+        for (int j = 0; j < ar; j++) {
+            int q = alias[opnd[3 * k + j]];
+            opnd[3 * k + j] = q;
+            if (last[q] < k)
+                last[q] = k;
+        }
+    }
+    const Tape *res = t;
+    if (nlive < n) {
+        /* the live instructions in order, registers by linear scan as in
+         * tape_compile_checked (a result never shares an operand's) */
+        Tape *p = arena_alloc(arena, sizeof *p);
+        p->code = arena_alloc(arena, ((size_t)nlive + 1) * sizeof *p->code);
+        p->tags = arena_alloc(arena, ((size_t)nlive + 1) * sizeof *p->tags);
+        p->noutputs = t->noutputs;
+        p->outputs = arena_alloc(arena, ((size_t)t->noutputs + 1) * sizeof *p->outputs);
+        int *reg = val;                  /* reused: instruction -> new register */
+        reg = mem_realloc(reg, ((size_t)n + 1) * sizeof *reg);
+        int *free_regs = mem_alloc(((size_t)nlive + 1) * sizeof *free_regs);
+        int nfree = 0, nregs = 0, idx = 0;
+        for (int k = 0; k < n; k++) {
+            if (last[k] < 0 || alias[k] != k)
+                continue;
+            const TapeInstr *in = &t->code[k];
+            int ar = tape_op_arity((TapeOp)in->op);
+            reg[k] = nfree > 0 ? free_regs[--nfree] : nregs++;
+            TapeInstr *o = &p->code[idx];
+            *o = *in;
+            TapeReg *slots[3] = { &o->a, &o->b, &o->c };
+            for (int j = 0; j < ar; j++) {
+                int q = opnd[3 * k + j];
+                *slots[j] = (TapeReg)reg[q];
+                bool dup = false;
+                for (int i = 0; i < j; i++)
+                    dup |= opnd[3 * k + i] == q;
+                if (!dup && last[q] == k)
+                    free_regs[nfree++] = reg[q];
+            }
+            o->out = (TapeReg)reg[k];
+            p->tags[idx] = t->tags ? t->tags[k] : -1;
+            idx++;
+        }
+        assert(idx == nlive);
+        p->ncode = nlive;
+        p->nregs = nregs > 0 ? nregs : 1;
+        for (int j = 0; j < t->noutputs; j++)
+            p->outputs[j] = (TapeReg)reg[outs[j]];
+        mem_free(free_regs);
+        val = reg;
+        res = p;
+    }
+    mem_free(iv_reg);
+    mem_free(nan_reg);
+    mem_free(val);
+    mem_free(opnd);
+    mem_free(alias);
+    mem_free(last);
+    mem_free(outs);
+    return res;
+}

@@ -185,6 +185,16 @@ typedef struct Interval { float lo, hi; } Interval;
  * result is unbounded gives [-inf, inf]). */
 void tape_eval_interval(const Tape *t, Interval x, Interval y, Interval z, Interval *out);
 
+/* A tape that gives, at every float point of the box x × y × z, exactly the
+ * bits of every output of t: each min and max whose operands' enclosures do
+ * not overlap is replaced by its winner (and a select whose condition is
+ * known by its arm), then what no output needs any more is dropped and the
+ * registers are assigned again.  The enclosures carry whether a NaN is
+ * possible, so a choice holds at NaN points too (docs/internals.md,
+ * "Pruning").  t itself when nothing could be dropped; else a new tape in
+ * arena. */
+const Tape *tape_prune(const Tape *t, Interval x, Interval y, Interval z, Arena *arena);
+
 /* Axis-aligned bounds of the set {output 0 <= 0} inside the search box
  * [lo, hi], found by interval subdivision to the given depth (conservative:
  * the set is inside the result).  Returns false when the set is empty. */
