@@ -69,6 +69,7 @@ typedef struct Options {
     const char *format;         /* --accuracy: table, csv or json */
     const char *plot_dir;       /* --accuracy: --plot DIR */
     bool jit;                   /* --jit: the field compiled to native code */
+    bool no_prune;              /* --no-prune: no tapes pruned per cell */
     unsigned aov;               /* --aov: bits AOV_DEPTH... */
     int naov;
     Limits limits;              /* --limit-NAME, --sandbox */
@@ -118,6 +119,8 @@ static const char usage_text[] =
     "      --jit                compile the field with the system C compiler (cached in\n"
     "                           ~/.cache/sdfc; the same image; without a compiler: a\n"
     "                           warning, and the interpreter)\n"
+    "      --no-prune           evaluate the whole tape everywhere, not the tape pruned\n"
+    "                           to each cell of space (the same image; slower on big scenes)\n"
     "      --aov LIST           also write depth, normal, steps, stuck, error (against the\n"
     "                           reference): named channels of an .exr, or one AOV as a\n"
     "                           heatmap (normal: a normal map) in an 8-bit image\n"
@@ -396,6 +399,7 @@ static void opt_cross_check(Parse *p, const char *v) { (void)v; set_command(p->o
 static void opt_gl_render(Parse *p, const char *v) { (void)v; set_command(p->o, CMD_GL_RENDER, &p->cmd_set); }
 static void opt_accuracy(Parse *p, const char *v) { (void)v; set_command(p->o, CMD_ACCURACY, &p->cmd_set); }
 static void opt_jit(Parse *p, const char *v) { (void)v; p->o->jit = true; }
+static void opt_no_prune(Parse *p, const char *v) { (void)v; p->o->no_prune = true; }
 static void opt_stats(Parse *p, const char *v) { (void)v; p->o->stats = true; }
 static void opt_quiet(Parse *p, const char *v) { (void)v; p->o->quiet = true; }
 static void opt_double(Parse *p, const char *v) { (void)v; p->o->double_precision = true; }
@@ -545,6 +549,7 @@ static const OptDef options[] = {
     {"--emit-glsl", NULL, OPTIONAL_VALUE, opt_emit_glsl},
     {"--emit-c", NULL, NO_VALUE, opt_emit_c},
     {"--jit", NULL, NO_VALUE, opt_jit},
+    {"--no-prune", NULL, NO_VALUE, opt_no_prune},
     {"--glsl-entry", NULL, VALUE, opt_glsl_entry},
     {"--at", NULL, VALUE, opt_at},
     {"--check", NULL, NO_VALUE, opt_check},
@@ -750,6 +755,7 @@ static RenderSettings settings_with_overrides(const Scene *s, const Options *o)
     if (o->max_dist > 0) rs.max_dist = o->max_dist;
     if (o->normals >= 0) rs.normals = (NormalMethod)o->normals;
     if (o->double_precision) rs.double_precision = true;
+    if (o->no_prune) rs.no_prune = true;
     return rs;
 }
 

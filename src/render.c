@@ -40,6 +40,8 @@
  */
 #include "render.h"
 
+#include "prune.h"
+
 #include <math.h>
 #include <pthread.h>
 #include <stdio.h>
@@ -216,6 +218,8 @@ typedef struct Ctx {
     double *xd, *yd, *zd, *vd;           /* the batch in double: every stage fills these */
     int capd;
     Stack *stk;                          /* per-packet buffers, reused from packet to packet */
+    PruneCache *pdist, *pstep;           /* pruned dist and step tapes (NULL: --no-prune) */
+    PruneStats ps;                       /* the unpruned evaluations' share of prune.* */
 } Ctx;
 
 /* n zeroed bytes from the thread's stack (released by the caller's mark). */
@@ -283,9 +287,18 @@ static void eval_field(Ctx *c, const Tape *t, TapeScratch *scr, int n, int purpo
         const Scene *s = c->scene;
         TapeNativeFn native = !s ? NULL : t == s->dist ? s->native_dist
                             : t == s->step ? s->native_step : NULL;
+        PruneCache *pc = native || c->dbl ? NULL : t == c->dist ? c->pdist
+                       : t == c->mtape ? c->pstep : NULL;
         if (native) {
             native(c->x, c->y, c->z, n, c->v);
+        } else if (pc) {
+            prune_eval(pc, scr, c->x, c->y, c->z, n, c->v);
         } else {
+            if (t == c->dist || t == c->mtape) {
+                c->ps.points += (uint64_t)n;
+                c->ps.instrs += (uint64_t)n * (uint64_t)t->ncode;
+                c->ps.groups++;
+            }
             float *out[1] = { c->v };
             tape_eval(t, scr, c->x, c->y, c->z, n, out);
         }
@@ -336,6 +349,18 @@ static void ctx_init(Ctx *c, const Scene *s, const Tape *dist, const RenderSetti
             c->box_hi[i] = bhi[i] + pad + ext * 1e-5;
         }
     }
+    if (s && !rs->no_prune) {
+        /* the cells' root: the clip box, or as far as a ray reaches */
+        float lo[3], hi[3];
+        for (int i = 0; i < 3; i++) {
+            double reach = (double)mp->max_dist * 1.01 + 1;
+            lo[i] = (float)(c->clip ? c->box_lo[i] : (double)s->camera.from[i] - reach);
+            hi[i] = (float)(c->clip ? c->box_hi[i] : (double)s->camera.from[i] + reach);
+        }
+        c->pdist = prune_cache_new(dist, lo, hi, s->camera.from, c->footprint);
+        if (c->mtape != dist)
+            c->pstep = prune_cache_new(c->mtape, lo, hi, s->camera.from, c->footprint);
+    }
 }
 
 static void ctx_free(Ctx *c)
@@ -344,6 +369,8 @@ static void ctx_free(Ctx *c)
         tape_scratch_free(c->mscr);
     tape_scratch_free(c->ds);
     tape_scratch_free(c->ms);
+    prune_cache_free(c->pdist);
+    prune_cache_free(c->pstep);
     ctx_buffers_free(c);
     mem_free(c->c.hist);
     mem_free(c->rec);
@@ -755,7 +782,14 @@ static void gradients_once(Ctx *c, int n, const double *p, const double *h, Norm
             c->z[i] = (float)p[3 * i + 2];
         }
         float *gx = c->v + n, *gy = c->v + 2 * n, *gz = c->v + 3 * n;
-        tape_eval_grad(c->dist, c->ds, c->x, c->y, c->z, n, NULL, gx, gy, gz);
+        if (c->pdist) {
+            prune_eval_grad(c->pdist, c->ds, c->x, c->y, c->z, n, gx, gy, gz);
+        } else {
+            tape_eval_grad(c->dist, c->ds, c->x, c->y, c->z, n, NULL, gx, gy, gz);
+            c->ps.points += (uint64_t)n;
+            c->ps.instrs += (uint64_t)n * (uint64_t)c->dist->ncode;
+            c->ps.groups++;
+        }
         c->c.evals[purpose] += (uint64_t)n;
         for (int i = 0; i < n; i++) {
             g[3 * i] = gx[i];
@@ -1563,9 +1597,18 @@ void render_rows(const Scene *scene, const RenderSettings *rs, int threads, int 
         st.overshoot += c->overshoot;
         for (int b = 0; b <= job.mp.max_steps; b++)
             hist[b] += c->hist[b];
+        PruneStats ps = ws[k].ctx.ps;
+        prune_stats_add(ws[k].ctx.pdist, &ps);
+        prune_stats_add(ws[k].ctx.pstep, &ps);
+        st.pruned |= ws[k].ctx.pdist != NULL && !job.dbl && !scene->native_dist;
+        st.prune_points += ps.points;
+        st.prune_instrs += ps.instrs;
+        st.prune_tapes += ps.tapes;
+        st.prune_groups += ps.groups;
         ctx_free(&ws[k].ctx);
     }
     mem_free(ws);
+    st.prune_full = scene->dist->ncode;
     st.evals_total = st.evals_primary + st.evals_normal + st.evals_shadow + st.evals_ao +
                      st.evals_reflect + st.evals_material;
     st.steps_mean = st.rays ? (double)steps / (double)st.rays : 0.0;
@@ -1598,4 +1641,11 @@ void render_stats_print(const RenderStats *st, FILE *out)
     fprintf(out, "evals.total: %llu\n", (unsigned long long)st->evals_total);
     fprintf(out, "time.ms: %.1f\n", st->time_ms);
     fprintf(out, "evals.material: %llu\n", (unsigned long long)st->evals_material);
+    fprintf(out, "prune.on: %d\n", st->pruned ? 1 : 0);
+    fprintf(out, "prune.tapes: %llu\n", (unsigned long long)st->prune_tapes);
+    fprintf(out, "prune.length.full: %d\n", st->prune_full);
+    fprintf(out, "prune.length.mean: %.2f\n",
+            st->prune_points ? (double)st->prune_instrs / (double)st->prune_points : 0.0);
+    fprintf(out, "prune.batch.mean: %.2f\n",
+            st->prune_groups ? (double)st->prune_points / (double)st->prune_groups : 0.0);
 }

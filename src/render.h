@@ -35,6 +35,12 @@ typedef struct RenderStats {
     uint64_t overshoot;       /* rays whose plain step crossed the surface by more than the
                                  cone: the field broke its Lipschitz bound there */
     double overshoot_p[3];    /* one such point, the least by x, y, z (for the warning) */
+    bool pruned;              /* the interpreter ran pruned tapes (not --no-prune, --jit, double) */
+    uint64_t prune_points;    /* float evaluations of the distance (or step) tape */
+    uint64_t prune_instrs;    /* instructions they ran: / prune_points, the mean length */
+    uint64_t prune_tapes;     /* pruned tapes built (cells, all threads) */
+    uint64_t prune_groups;    /* tape runs they took */
+    int prune_full;           /* the whole distance tape's length */
 } RenderStats;
 
 /* Prints the counters as `name: value` lines, the names of docs/cli.md. */

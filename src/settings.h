@@ -66,6 +66,8 @@ typedef struct RenderSettings {
     float max_dist;                      /* far clip along the ray */
     NormalMethod normals;
     bool double_precision;               /* march in double (accuracy reference) */
+    bool no_prune;                       /* --no-prune: every evaluation on the whole tape
+                                            (a speed knob: pruning changes no pixel) */
 } RenderSettings;
 
 extern const Camera camera_default;

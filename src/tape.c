@@ -526,6 +526,8 @@ struct TapeScratch {
     float *regs;                         /* nregs rows of TAPE_BATCH */
     float *dual;                         /* tape_eval_grad: 4 rows per register, on first use */
     double *dregs;                       /* tape_eval_double: nregs rows, on first use */
+    void *prune;                         /* tape_prune's work space, prune_bytes of it */
+    size_t prune_bytes;
 };
 
 TapeScratch *tape_scratch_new(const Tape *t)
@@ -558,6 +560,7 @@ void tape_scratch_free(TapeScratch *s)
     mem_free(s->regs);
     mem_free(s->dual);
     mem_free(s->dregs);
+    mem_free(s->prune);
     mem_free(s);
 }
 
@@ -1335,17 +1338,29 @@ static Interval nan_apply(TapeOp op, Interval a, Interval b, Interval c, const b
     }
 }
 
-const Tape *tape_prune(const Tape *t, Interval x, Interval y, Interval z, Arena *arena)
+const Tape *tape_prune(const Tape *t, TapeScratch *s, Interval x, Interval y, Interval z,
+                       Arena *arena)
 {
     int n = t->ncode;
     assert(t->nregs >= 1 && t->nregs <= TAPE_MAX_REGS && n >= 0);
-    Interval *iv_reg = mem_alloc((size_t)t->nregs * sizeof *iv_reg);
-    bool *nan_reg = mem_alloc((size_t)t->nregs * sizeof *nan_reg);
-    int *val = mem_alloc((size_t)t->nregs * sizeof *val);     /* instruction whose value a register holds */
-    int *opnd = mem_alloc(((size_t)n * 3 + 1) * sizeof *opnd);
-    int *alias = mem_alloc(((size_t)n + 1) * sizeof *alias);  /* the instruction whose value k's is */
-    int *last = mem_alloc(((size_t)n + 1) * sizeof *last);    /* last live use; -1: dead */
-    int *outs = mem_alloc(((size_t)t->noutputs + 1) * sizeof *outs);
+    /* work space, from the scratch (kept for the next call) */
+    size_t nr = (size_t)t->nregs, nc = (size_t)n + 1;
+    size_t bytes = nr * (sizeof(Interval) + sizeof(int) + 1) + nc * 7 * sizeof(int) +
+                   ((size_t)t->noutputs + 1) * sizeof(int) + 64;
+    if (s->prune_bytes < bytes) {
+        mem_free(s->prune);
+        s->prune_bytes = bytes + bytes / 2;
+        s->prune = mem_alloc(s->prune_bytes);
+    }
+    Interval *iv_reg = s->prune;
+    int *val = (int *)(iv_reg + nr);     /* instruction whose value a register holds */
+    int *opnd = val + nr;
+    int *alias = opnd + 3 * nc;          /* the instruction whose value k's is */
+    int *last = alias + nc;              /* last live use; -1: dead */
+    int *reg = last + nc;                /* instruction -> new register */
+    int *free_regs = reg + nc;
+    int *outs = free_regs + nc;
+    bool *nan_reg = (bool *)(outs + t->noutputs + 1);
     for (int r = 0; r < t->nregs; r++)
         val[r] = -1;
     /* forward: enclosures, choices, and the value each operand reads */
@@ -1408,9 +1423,6 @@ const Tape *tape_prune(const Tape *t, Interval x, Interval y, Interval z, Arena 
         p->tags = arena_alloc(arena, ((size_t)nlive + 1) * sizeof *p->tags);
         p->noutputs = t->noutputs;
         p->outputs = arena_alloc(arena, ((size_t)t->noutputs + 1) * sizeof *p->outputs);
-        int *reg = val;                  /* reused: instruction -> new register */
-        reg = mem_realloc(reg, ((size_t)n + 1) * sizeof *reg);
-        int *free_regs = mem_alloc(((size_t)nlive + 1) * sizeof *free_regs);
         int nfree = 0, nregs = 0, idx = 0;
         for (int k = 0; k < n; k++) {
             if (last[k] < 0 || alias[k] != k)
@@ -1439,16 +1451,7 @@ const Tape *tape_prune(const Tape *t, Interval x, Interval y, Interval z, Arena 
         p->nregs = nregs > 0 ? nregs : 1;
         for (int j = 0; j < t->noutputs; j++)
             p->outputs[j] = (TapeReg)reg[outs[j]];
-        mem_free(free_regs);
-        val = reg;
         res = p;
     }
-    mem_free(iv_reg);
-    mem_free(nan_reg);
-    mem_free(val);
-    mem_free(opnd);
-    mem_free(alias);
-    mem_free(last);
-    mem_free(outs);
     return res;
 }

@@ -192,8 +192,9 @@ void tape_eval_interval(const Tape *t, Interval x, Interval y, Interval z, Inter
  * registers are assigned again.  The enclosures carry whether a NaN is
  * possible, so a choice holds at NaN points too (docs/internals.md,
  * "Pruning").  t itself when nothing could be dropped; else a new tape in
- * arena. */
-const Tape *tape_prune(const Tape *t, Interval x, Interval y, Interval z, Arena *arena);
+ * arena.  s: work space (any scratch of the thread's). */
+const Tape *tape_prune(const Tape *t, TapeScratch *s, Interval x, Interval y, Interval z,
+                       Arena *arena);
 
 /* Axis-aligned bounds of the set {output 0 <= 0} inside the search box
  * [lo, hi], found by interval subdivision to the given depth (conservative:

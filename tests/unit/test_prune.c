@@ -48,6 +48,8 @@ static Interval random_box_side(void)
 
 /* pts random points of the box (corners and zeros among them): every
  * output of p equals t's, bit for bit; returns false (and prints) if not. */
+static TapeScratch *scr;
+
 static bool agrees(const Tape *t, const Tape *p, const Interval box[3], int pts)
 {
     TapeScratch *st = tape_scratch_new(t), *sp = tape_scratch_new(p);
@@ -117,7 +119,7 @@ static void test_prune_random_tapes(void **state)
             Interval box[3];
             for (int j = 0; j < 3; j++)
                 box[j] = random_box_side();
-            const Tape *p = tape_prune(t, box[0], box[1], box[2], arena);
+            const Tape *p = tape_prune(t, scr, box[0], box[1], box[2], arena);
             boxes++;
             shortened += p->ncode < t->ncode;
             if (!agrees(t, p, box, 60))
@@ -146,7 +148,7 @@ static void test_prune_nan_cases(void **state)
     Interval box[3] = { { -1, 1 }, { 5, 6 }, { 0, 0 } };
     for (int k = 0; k < 4; k++) {
         Tape *t = tape_compile(b, &outs[k], 1, arena);
-        const Tape *p = tape_prune(t, box[0], box[1], box[2], arena);
+        const Tape *p = tape_prune(t, scr, box[0], box[1], box[2], arena);
         assert_true(agrees(t, p, box, 200));
         if (k == 1)
             assert_true(p->ncode < t->ncode);        /* a = sqrt x wins, NaN or not */
@@ -154,7 +156,7 @@ static void test_prune_nan_cases(void **state)
     /* the same boxes with x >= 0: no NaN, and b may win */
     box[0] = (Interval){ 0, 1 };
     Tape *t = tape_compile(b, &outs[0], 1, arena);
-    const Tape *p = tape_prune(t, box[0], box[1], box[2], arena);
+    const Tape *p = tape_prune(t, scr, box[0], box[1], box[2], arena);
     assert_true(p->ncode < t->ncode);
     assert_true(agrees(t, p, box, 200));
     arena_free(arena);
@@ -168,12 +170,12 @@ static void test_prune_spheres(void **state)
                         " | sphere(0.5).translate([0, 4, 0]);");
     const Tape *t = bt.scene->dist;
     Interval box[3] = { { -4, -2 }, { -1, 1 }, { -1, 1 } };
-    const Tape *p = tape_prune(t, box[0], box[1], box[2], bt.arena);
+    const Tape *p = tape_prune(t, scr, box[0], box[1], box[2], bt.arena);
     assert_true(p->ncode * 2 < t->ncode);
     assert_true(agrees(t, p, box, 2000));
     /* a box between them keeps them all */
     Interval mid[3] = { { -3, 3 }, { -1, 4 }, { -1, 1 } };
-    assert_int_equal(tape_prune(t, mid[0], mid[1], mid[2], bt.arena)->ncode, t->ncode);
+    assert_int_equal(tape_prune(t, scr, mid[0], mid[1], mid[2], bt.arena)->ncode, t->ncode);
     done(&bt);
 }
 
@@ -227,7 +229,7 @@ static void test_prune_examples(void **state)
                 float w = (h - l) * frac, a = rng_uniform(l, h - w);
                 box[j] = (Interval){ a, a + w };
             }
-            const Tape *p = tape_prune(t, box[0], box[1], box[2], bt.arena);
+            const Tape *p = tape_prune(t, scr, box[0], box[1], box[2], bt.arena);
             shortened += p->ncode < t->ncode;
             if (!agrees(t, p, box, 200))
                 fail_msg("%s: the pruned tape differs", e->d_name);
@@ -248,5 +250,12 @@ int main(void)
         cmocka_unit_test(test_prune_spheres),
         cmocka_unit_test(test_prune_examples),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    Arena *a = arena_new();
+    TapeBuilder *b = tb_new(a);
+    TNode x = tb_input(b, 0);
+    scr = tape_scratch_new(tape_compile(b, &x, 1, a));
+    int r = cmocka_run_group_tests(tests, NULL, NULL);
+    tape_scratch_free(scr);
+    arena_free(a);
+    return r;
 }

@@ -1,0 +1,429 @@
+/* prune.c: per-cell pruned tapes for the renderer (prune.h).
+ *
+ * The cells form a tree over the root box: a cell splits in two along each
+ * axis at least half as long as its longest, so that cells tend to cubes
+ * whatever the root's shape.  A cell's tape is tape_prune of its parent's
+ * over the cell's own box; a point descends from the root by comparing its
+ * coordinates with the cells' midpoints (p <= mid: the lower child, whose
+ * box ends at mid), so the leaf it reaches holds it.  The boxes are float
+ * boxes and the points float points: the enclosures of tape_prune are for
+ * exactly these.
+ */
+#include "prune.h"
+
+#include <assert.h>
+#include <math.h>
+#include <string.h>
+
+/* A cell is a leaf when its tape is PRUNE_SHORT instructions or fewer, when
+ * it is PRUNE_DEPTH deep, or when its tape is no shorter than 7/8 of the
+ * tape three levels up: levels that prune little cost more cells than they
+ * save.  (Big cells prune little even where small ones prune much, so one
+ * level without progress is not enough to stop.)  Nor is a cell split when
+ * it is narrower than PRUNE_PIXELS pixels at its distance from the eye:
+ * that bounds the cells a frame builds by its pixels, not by its scene.
+ * And a cell that may split does so only once PRUNE_VISITS points have
+ * fallen in it, so that building its children (an interval pass over its
+ * tape each) is paid for by evaluations that their shorter tapes save. */
+enum { PRUNE_DEPTH = 12, PRUNE_SHORT = 12, PRUNE_PIXELS = 8, PRUNE_VISITS = 256 };
+/* A cell whose tape is longer splits at once: one point on it costs about
+ * what building a child does. */
+enum { PRUNE_EAGER = 128 };
+/* A run of the interpreter over m points costs about (PRUNE_RUN + m) times
+ * the tape's length (a dispatch per instruction, then the lanes):
+ * prune_eval runs a group of few points on an ancestor's longer tape when
+ * that costs less. */
+enum { PRUNE_RUN = 16 };
+/* The cache starts again when its tapes outgrow this many instructions
+ * (about 24 bytes each). */
+enum { PRUNE_MAX_INSTRS = 4 << 20 };
+
+typedef struct Cell {
+    float lo[3], hi[3], mid[3];
+    const Tape *tape;
+    int kids[8];                         /* -1: not built yet */
+    unsigned char axes;                  /* bit a: split along axis a; 0: a leaf */
+    unsigned char split_axes;            /* axes once PRUNE_VISITS points came */
+    int visits;
+    unsigned char depth;
+    int parent;                          /* -1 for the root */
+    /* the batch that last used it (mark), its points, the least cost of
+     * running them, whether they run on this cell's tape, their group */
+    unsigned mark;
+    int count;
+    double cost, kids_cost;
+    bool chosen;
+    int target;                          /* the cell whose tape its points run on */
+    int slot;
+} Cell;
+
+struct PruneCache {
+    const Tape *full;
+    bool on;                             /* false: a root box not finite, all on the full tape */
+    float root_lo[3], root_hi[3];
+    float eye[3], footprint;             /* cells narrower than PRUNE_PIXELS there stay whole */
+    Arena *arena;                        /* the cells' tapes */
+    Cell *cells;
+    int ncells, cap;
+    long instrs;                         /* held in the cells' own tapes */
+    unsigned epoch;
+    /* a batch: per point its group and place, the grouped points */
+    int *slot_of, *pos;
+    float *gx, *gy, *gz, *go[3];
+    int bcap;
+    const Tape **gtape;
+    int *gcount, *gstart;
+    int gcap;
+    int *touched;                        /* the cells a batch reached */
+    int tcap;
+    TapeScratch *scratch;                /* tape_prune's work space */
+    PruneStats st;
+};
+
+static void cell_split(const PruneCache *pc, Cell *c, int up_len)
+{
+    float ext[3], big = 0;
+    double d2 = 0;                       /* squared distance from the eye to the cell */
+    for (int a = 0; a < 3; a++) {
+        ext[a] = c->hi[a] - c->lo[a];
+        big = ext[a] > big ? ext[a] : big;
+        c->mid[a] = c->lo[a] + ext[a] * 0.5f;
+        double e = pc->eye[a] < c->lo[a] ? c->lo[a] - pc->eye[a]
+                 : pc->eye[a] > c->hi[a] ? pc->eye[a] - c->hi[a] : 0;
+        d2 += e * e;
+    }
+    c->axes = c->split_axes = 0;
+    double narrow = (double)PRUNE_PIXELS * pc->footprint;
+    if (c->depth >= PRUNE_DEPTH || c->tape->ncode <= PRUNE_SHORT || !(big > 0) ||
+        (double)big * big < narrow * narrow * d2 ||
+        (up_len > 0 && c->tape->ncode <= PRUNE_EAGER && c->tape->ncode * 8 > up_len * 7))
+        return;
+    for (int a = 0; a < 3; a++)
+        if (ext[a] >= 0.5f * big)
+            c->split_axes |= (unsigned char)(1u << a);
+}
+
+static int cell_add(PruneCache *pc, const float lo[3], const float hi[3], const Tape *t,
+                    int depth, int parent)
+{
+    if (pc->ncells == pc->cap) {
+        pc->cap = pc->cap ? pc->cap * 2 : 256;
+        pc->cells = mem_realloc(pc->cells, (size_t)pc->cap * sizeof *pc->cells);
+    }
+    Cell *c = &pc->cells[pc->ncells];
+    memset(c, 0, sizeof *c);
+    memcpy(c->lo, lo, sizeof c->lo);
+    memcpy(c->hi, hi, sizeof c->hi);
+    for (int k = 0; k < 8; k++)
+        c->kids[k] = -1;
+    c->depth = (unsigned char)depth;
+    c->parent = parent;
+    Interval b[3];
+    for (int a = 0; a < 3; a++)
+        b[a] = (Interval){ lo[a], hi[a] };
+    c->tape = tape_prune(t, pc->scratch, b[0], b[1], b[2], pc->arena);
+    if (c->tape != t)
+        pc->instrs += c->tape->ncode;
+    c->mark = 0;
+    int up = parent;                     /* three levels up */
+    for (int k = 0; k < 2 && up >= 0; k++)
+        up = pc->cells[up].parent;
+    cell_split(pc, c, up >= 0 ? pc->cells[up].tape->ncode : 0);
+    pc->st.tapes++;
+    return pc->ncells++;
+}
+
+/* (Re)starts the tree: the root cell alone. */
+static void cache_reset(PruneCache *pc)
+{
+    arena_free(pc->arena);
+    pc->arena = arena_new();
+    pc->ncells = 0;
+    pc->instrs = 0;
+    cell_add(pc, pc->root_lo, pc->root_hi, pc->full, 0, -1);
+}
+
+PruneCache *prune_cache_new(const Tape *t, const float lo[3], const float hi[3],
+                            const float eye[3], float footprint)
+{
+    PruneCache *pc = mem_alloc(sizeof *pc);
+    pc->scratch = tape_scratch_new(t);
+    memcpy(pc->eye, eye, sizeof pc->eye);
+    pc->footprint = footprint;
+    pc->full = t;
+    pc->on = t->noutputs >= 1;
+    for (int a = 0; a < 3; a++) {
+        pc->root_lo[a] = lo[a];
+        pc->root_hi[a] = hi[a];
+        if (!(isfinite(lo[a]) && isfinite(hi[a]) && lo[a] <= hi[a]))
+            pc->on = false;
+    }
+    if (pc->on)
+        cache_reset(pc);
+    return pc;
+}
+
+void prune_cache_free(PruneCache *pc)
+{
+    if (!pc)
+        return;
+    arena_free(pc->arena);
+    mem_free(pc->cells);
+    mem_free(pc->slot_of);
+    mem_free(pc->pos);
+    mem_free(pc->gx);
+    mem_free(pc->gy);
+    mem_free(pc->gz);
+    for (int k = 0; k < 3; k++)
+        mem_free(pc->go[k]);
+    mem_free(pc->gtape);
+    mem_free(pc->gcount);
+    mem_free(pc->gstart);
+    mem_free(pc->touched);
+    tape_scratch_free(pc->scratch);
+    mem_free(pc);
+}
+
+static bool cell_holds(const Cell *c, const float p[3])
+{
+    for (int a = 0; a < 3; a++)
+        if (!(p[a] >= c->lo[a] && p[a] <= c->hi[a]))
+            return false;                /* NaN too */
+    return true;
+}
+
+/* The leaf that holds p, below cell k (which holds it), built on the way
+ * down. */
+static int find_leaf(PruneCache *pc, int k, const float p[3])
+{
+    for (;;) {
+        Cell *c = &pc->cells[k];
+        if (!c->axes) {
+            if (!c->split_axes ||
+                (c->tape->ncode <= PRUNE_EAGER && ++c->visits < PRUNE_VISITS))
+                break;
+            c->axes = c->split_axes;
+        }
+        int ci = 0;
+        for (int a = 0; a < 3; a++)
+            if ((c->axes >> a & 1) && p[a] > c->mid[a])
+                ci |= 1 << a;
+        int kid = c->kids[ci];
+        if (kid < 0) {
+            float lo[3], hi[3];
+            for (int a = 0; a < 3; a++) {
+                bool split = c->axes >> a & 1, up = ci >> a & 1;
+                lo[a] = split && up ? c->mid[a] : c->lo[a];
+                hi[a] = split && !up ? c->mid[a] : c->hi[a];
+            }
+            kid = cell_add(pc, lo, hi, c->tape, c->depth + 1, k);
+            pc->cells[k].kids[ci] = kid;     /* cells may have moved */
+        }
+        k = kid;
+    }
+    return k;
+}
+
+static void batch_fit(PruneCache *pc, int n)
+{
+    if (n > pc->bcap) {
+        int cap = pc->bcap ? pc->bcap : 256;
+        while (cap < n)
+            cap *= 2;
+        pc->slot_of = mem_realloc(pc->slot_of, (size_t)cap * sizeof *pc->slot_of);
+        pc->pos = mem_realloc(pc->pos, (size_t)cap * sizeof *pc->pos);
+        pc->gx = mem_realloc(pc->gx, (size_t)cap * sizeof(float));
+        pc->gy = mem_realloc(pc->gy, (size_t)cap * sizeof(float));
+        pc->gz = mem_realloc(pc->gz, (size_t)cap * sizeof(float));
+        for (int k = 0; k < 3; k++)
+            pc->go[k] = mem_realloc(pc->go[k], (size_t)cap * sizeof(float));
+        pc->bcap = cap;
+    }
+    if (n + 1 > pc->gcap) {
+        pc->gcap = pc->bcap + 1;
+        pc->gtape = mem_realloc(pc->gtape, (size_t)pc->gcap * sizeof *pc->gtape);
+        pc->gcount = mem_realloc(pc->gcount, (size_t)pc->gcap * sizeof *pc->gcount);
+        pc->gstart = mem_realloc(pc->gstart, (size_t)pc->gcap * sizeof *pc->gstart);
+    }
+}
+
+/* Groups the n points: pc->gx.. hold them group by group, pos[i] is point
+ * i's place there; returns the number of groups (gtape, gcount, gstart).
+ * Each point finds its leaf; then, over the cells the batch touched, a
+ * cell's points run on its own tape or on its children's, whichever costs
+ * less (PRUNE_RUN), deepest cells first; a point runs on the one chosen
+ * cell on its path. */
+static int group_points(PruneCache *pc, const float *x, const float *y, const float *z, int n)
+{
+    if (pc->instrs > PRUNE_MAX_INSTRS)
+        cache_reset(pc);
+    batch_fit(pc, n);
+    if (++pc->epoch == 0) {              /* wrapped: no cell may keep an old mark */
+        for (int k = 0; k < pc->ncells; k++)
+            pc->cells[k].mark = 0;
+        pc->epoch = 1;
+    }
+    int *leaf = pc->slot_of, nt = 0, prev = -1;
+    for (int i = 0; i < n; i++) {
+        float p[3] = { x[i], y[i], z[i] };
+        /* neighbouring points are mostly in one cell: look there first */
+        int k = prev >= 0 && cell_holds(&pc->cells[prev], p) ? prev
+              : cell_holds(&pc->cells[0], p) ? 0 : -1;
+        leaf[i] = k < 0 ? -1 : find_leaf(pc, k, p);
+        if (leaf[i] < 0)
+            continue;
+        prev = leaf[i];
+        /* the cell and its ancestors join the batch's cells */
+        for (k = leaf[i]; k >= 0 && pc->cells[k].mark != pc->epoch; k = pc->cells[k].parent) {
+            Cell *c = &pc->cells[k];
+            c->mark = pc->epoch;
+            c->count = 0;
+            c->kids_cost = 0;
+            if (2 * nt + 2 >= pc->tcap) {
+                pc->tcap = pc->tcap ? 2 * pc->tcap : 256;
+                pc->touched = mem_realloc(pc->touched, (size_t)pc->tcap * sizeof *pc->touched);
+            }
+            pc->touched[nt++] = k;
+        }
+        pc->cells[leaf[i]].count++;
+    }
+    /* deepest first: children's counts and costs are summed before their
+     * parent's */
+    int at_depth[PRUNE_DEPTH + 2] = { 0 };
+    for (int j = 0; j < nt; j++)
+        at_depth[pc->cells[pc->touched[j]].depth]++;
+    for (int d = PRUNE_DEPTH, sum = 0; d >= 0; d--) {
+        int m = at_depth[d];
+        at_depth[d] = sum;               /* where depth d starts, deepest first */
+        sum += m;
+    }
+    int *order = pc->touched + nt;
+    for (int j = 0; j < nt; j++)
+        order[at_depth[pc->cells[pc->touched[j]].depth]++] = pc->touched[j];
+    for (int j = 0; j < nt; j++) {
+        Cell *c = &pc->cells[order[j]];
+        double own = (double)c->tape->ncode * (double)(PRUNE_RUN + c->count);
+        bool leafy = c->kids_cost <= 0;
+        c->chosen = leafy || own <= c->kids_cost;
+        c->cost = c->chosen ? own : c->kids_cost;
+        if (c->parent >= 0) {
+            pc->cells[c->parent].kids_cost += c->cost;
+            pc->cells[c->parent].count += c->count;
+        }
+    }
+    /* root first: a cell's points run on the chosen cell nearest the root
+     * above it (slot: that cell's group, made when first needed) */
+    int ng = 0, full_slot = -1;
+    for (int j = nt - 1; j >= 0; j--) {
+        Cell *c = &pc->cells[order[j]];
+        int up = c->parent >= 0 ? pc->cells[c->parent].target : -1;
+        c->target = up >= 0 ? up : c->chosen ? order[j] : -1;
+        c->slot = -1;
+    }
+    int *slot = pc->pos;
+    for (int i = 0; i < n; i++) {
+        int g;
+        if (leaf[i] < 0) {
+            if (full_slot < 0)
+                full_slot = ng++;
+            g = full_slot;
+        } else {
+            int to = pc->cells[leaf[i]].target;
+            /* (-1: a cell that split during the batch, its children chosen;
+             * the points that came before run on its own tape) */
+            Cell *c = &pc->cells[to >= 0 ? to : leaf[i]];
+            if (c->slot < 0)
+                c->slot = ng++;
+            g = c->slot;
+        }
+        slot[i] = g;
+    }
+    /* group tapes, counts and starts */
+    for (int g = 0; g < ng; g++)
+        pc->gcount[g] = 0;
+    for (int j = 0; j < nt; j++) {
+        const Cell *c = &pc->cells[pc->touched[j]];
+        if (c->slot >= 0)
+            pc->gtape[c->slot] = c->tape;
+    }
+    if (full_slot >= 0)
+        pc->gtape[full_slot] = pc->full;
+    for (int i = 0; i < n; i++)
+        pc->gcount[slot[i]]++;
+    int at = 0;
+    for (int g = 0; g < ng; g++) {
+        pc->gstart[g] = at;
+        at += pc->gcount[g];
+        pc->gcount[g] = 0;
+    }
+    for (int i = 0; i < n; i++) {
+        int g = slot[i], j = pc->gstart[g] + pc->gcount[g]++;
+        pc->pos[i] = j;
+        pc->gx[j] = x[i];
+        pc->gy[j] = y[i];
+        pc->gz[j] = z[i];
+    }
+    for (int g = 0; g < ng; g++)
+        pc->st.instrs += (uint64_t)pc->gtape[g]->ncode * (uint64_t)pc->gcount[g];
+    pc->st.points += (uint64_t)n;
+    pc->st.groups += (uint64_t)ng;
+    return ng;
+}
+
+void prune_eval(PruneCache *pc, TapeScratch *s, const float *x, const float *y,
+                const float *z, int n, float *out)
+{
+    if (n <= 0)
+        return;
+    if (!pc->on) {
+        float *outs[1] = { out };
+        tape_eval(pc->full, s, x, y, z, n, outs);
+        pc->st.instrs += (uint64_t)pc->full->ncode * (uint64_t)n;
+        pc->st.points += (uint64_t)n;
+        pc->st.groups++;
+        return;
+    }
+    int ng = group_points(pc, x, y, z, n);
+    for (int g = 0; g < ng; g++) {
+        int a = pc->gstart[g];
+        float *outs[1] = { pc->go[0] + a };
+        tape_eval(pc->gtape[g], s, pc->gx + a, pc->gy + a, pc->gz + a, pc->gcount[g], outs);
+    }
+    for (int i = 0; i < n; i++)
+        out[i] = pc->go[0][pc->pos[i]];
+}
+
+void prune_eval_grad(PruneCache *pc, TapeScratch *s, const float *x, const float *y,
+                     const float *z, int n, float *gx, float *gy, float *gz)
+{
+    if (n <= 0)
+        return;
+    if (!pc->on) {
+        tape_eval_grad(pc->full, s, x, y, z, n, NULL, gx, gy, gz);
+        pc->st.instrs += (uint64_t)pc->full->ncode * (uint64_t)n;
+        pc->st.points += (uint64_t)n;
+        pc->st.groups++;
+        return;
+    }
+    int ng = group_points(pc, x, y, z, n);
+    for (int g = 0; g < ng; g++) {
+        int a = pc->gstart[g];
+        tape_eval_grad(pc->gtape[g], s, pc->gx + a, pc->gy + a, pc->gz + a, pc->gcount[g], NULL,
+                       pc->go[0] + a, pc->go[1] + a, pc->go[2] + a);
+    }
+    for (int i = 0; i < n; i++) {
+        gx[i] = pc->go[0][pc->pos[i]];
+        gy[i] = pc->go[1][pc->pos[i]];
+        gz[i] = pc->go[2][pc->pos[i]];
+    }
+}
+
+void prune_stats_add(const PruneCache *pc, PruneStats *st)
+{
+    if (!pc)
+        return;
+    st->points += pc->st.points;
+    st->instrs += pc->st.instrs;
+    st->tapes += pc->st.tapes;
+    st->groups += pc->st.groups;
+}
