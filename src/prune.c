@@ -25,10 +25,14 @@
  * And a cell that may split does so only once PRUNE_VISITS points have
  * fallen in it, so that building its children (an interval pass over its
  * tape each) is paid for by evaluations that their shorter tapes save. */
-enum { PRUNE_DEPTH = 12, PRUNE_SHORT = 12, PRUNE_PIXELS = 8, PRUNE_VISITS = 256 };
+enum { PRUNE_DEPTH = 12, PRUNE_SHORT = 12, PRUNE_PIXELS = 12, PRUNE_VISITS = 512 };
 /* A cell whose tape is longer splits at once: one point on it costs about
  * what building a child does. */
 enum { PRUNE_EAGER = 128 };
+/* A tape this short is not pruned at all: grouping the points costs more
+ * than the shorter tapes save (10 spheres, 67 instructions: 24% more
+ * instructions per frame pruned than not). */
+enum { PRUNE_MIN_FULL = 128 };
 /* A run of the interpreter over m points costs about (PRUNE_RUN + m) times
  * the tape's length (a dispatch per instruction, then the lanes):
  * prune_eval runs a group of few points on an ancestor's longer tape when
@@ -151,7 +155,7 @@ PruneCache *prune_cache_new(const Tape *t, const float lo[3], const float hi[3],
     memcpy(pc->eye, eye, sizeof pc->eye);
     pc->footprint = footprint;
     pc->full = t;
-    pc->on = t->noutputs >= 1;
+    pc->on = t->noutputs >= 1 && t->ncode > PRUNE_MIN_FULL;
     for (int a = 0; a < 3; a++) {
         pc->root_lo[a] = lo[a];
         pc->root_hi[a] = hi[a];
@@ -266,9 +270,11 @@ static int group_points(PruneCache *pc, const float *x, const float *y, const fl
     int *leaf = pc->slot_of, nt = 0, prev = -1;
     for (int i = 0; i < n; i++) {
         float p[3] = { x[i], y[i], z[i] };
-        /* neighbouring points are mostly in one cell: look there first */
-        int k = prev >= 0 && cell_holds(&pc->cells[prev], p) ? prev
-              : cell_holds(&pc->cells[0], p) ? 0 : -1;
+        /* neighbouring points are mostly in one cell, or near: down from
+         * the last point's leaf's nearest ancestor that holds this one */
+        int k = prev >= 0 ? prev : 0;
+        while (k >= 0 && !cell_holds(&pc->cells[k], p))
+            k = pc->cells[k].parent;
         leaf[i] = k < 0 ? -1 : find_leaf(pc, k, p);
         if (leaf[i] < 0)
             continue;

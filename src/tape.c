@@ -1381,14 +1381,39 @@ const Tape *tape_prune(const Tape *t, TapeScratch *s, Interval x, Interval y, In
         bool nan = false;
         int take = TAKE_NONE;
         switch (op) {
-        case TOP_CONST: r = iv(in->imm, in->imm); nan = in->imm != in->imm; break;
+        case TOP_CONST:
+            nan = in->imm != in->imm;
+            r = nan ? IV_ALL : iv(in->imm, in->imm);
+            break;
         case TOP_X: r = x; break;
         case TOP_Y: r = y; break;
         case TOP_Z: r = z; break;
+        /* the ops of distance fields, inline (the general case below) */
+        case TOP_ADD:
+            r = iv_add(v[0], v[1]);
+            nan = nv[0] || nv[1] || nan_add(v[0], v[1]);
+            break;
+        case TOP_SUB:
+            r = iv_sub(v[0], v[1]);
+            nan = nv[0] || nv[1] || nan_sub(v[0], v[1]);
+            break;
+        case TOP_SQUARE: r = iv_square(v[0]); nan = nv[0]; break;
+        case TOP_NEG: r = iv(-v[0].hi, -v[0].lo); nan = nv[0]; break;
+        case TOP_SQRT:
+            r = v[0].hi < 0 ? IV_ALL : iv(opf_sqrt(fmax2(v[0].lo, 0.0f)), opf_sqrt(v[0].hi));
+            nan = nv[0] || v[0].lo < 0;
+            break;
+        case TOP_MIN: case TOP_MAX:
+            r = nan_minmax(op == TOP_MIN, v[0], v[1], nv[0], nv[1], &nan, &take);
+            break;
         default: r = nan_apply(op, v[0], v[1], v[2], nv, &nan, &take); break;
         }
-        if (r.lo != r.lo || r.hi != r.hi)
-            r = IV_ALL;                  /* a NaN constant */
+        if (r.lo != r.lo)
+            r.lo = -INF;
+        if (r.hi != r.hi)
+            r.hi = INF;
+        if (r.lo > r.hi)
+            r = IV_ALL;
         alias[k] = take == TAKE_NONE ? k : alias[opnd[3 * k + take - 1]];
         last[k] = -1;
         iv_reg[in->out] = r;
