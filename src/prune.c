@@ -13,6 +13,7 @@
 
 #include <assert.h>
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
 /* A cell is a leaf when its tape is PRUNE_SHORT instructions or fewer, when
@@ -155,7 +156,8 @@ PruneCache *prune_cache_new(const Tape *t, const float lo[3], const float hi[3],
     memcpy(pc->eye, eye, sizeof pc->eye);
     pc->footprint = footprint;
     pc->full = t;
-    pc->on = t->noutputs >= 1 && t->ncode > PRUNE_MIN_FULL;
+    const char *all = getenv("SDFC_PRUNE_ALL");          /* tests: short tapes too */
+    pc->on = t->noutputs >= 1 && (t->ncode > PRUNE_MIN_FULL || (all && *all == '1'));
     for (int a = 0; a < 3; a++) {
         pc->root_lo[a] = lo[a];
         pc->root_hi[a] = hi[a];

@@ -10,7 +10,9 @@
  * Every tape gives the full tape's bits at the points of its cell
  * (tape.h), so results are those of tape_eval whatever the cache holds:
  * caches of different threads, built in different orders, give the same
- * image.  Not thread-safe: one cache per thread.
+ * image.  Not thread-safe: one cache per thread.  A tape of PRUNE_MIN_FULL
+ * instructions or fewer is not pruned (all on the full tape) unless the
+ * environment has SDFC_PRUNE_ALL=1 (for the tests: tests/t_prune.sh).
  */
 #ifndef SDFC_PRUNE_H
 #define SDFC_PRUNE_H
