@@ -3,11 +3,12 @@
  * The cells form a tree over the root box: a cell splits in two along each
  * axis at least half as long as its longest, so that cells tend to cubes
  * whatever the root's shape.  A cell's tape is tape_prune of its parent's
- * over the cell's own box; a point descends from the root by comparing its
- * coordinates with the cells' midpoints (p <= mid: the lower child, whose
- * box ends at mid), so the leaf it reaches holds it.  The boxes are float
- * boxes and the points float points: the enclosures of tape_prune are for
- * exactly these.
+ * over the cell's own box.  A point climbs from the last point's leaf to
+ * the nearest cell whose box holds it (the root at worst), then descends by
+ * comparing its coordinates with the cells' midpoints (p <= mid: the lower
+ * child, whose box ends at mid), so the leaf it reaches holds it.  The
+ * boxes are float boxes and the points float points: the enclosures of
+ * tape_prune are for exactly these.
  */
 #include "prune.h"
 
@@ -17,10 +18,11 @@
 #include <string.h>
 
 /* A cell is a leaf when its tape is PRUNE_SHORT instructions or fewer, when
- * it is PRUNE_DEPTH deep, or when its tape is no shorter than 7/8 of the
- * tape three levels up: levels that prune little cost more cells than they
- * save.  (Big cells prune little even where small ones prune much, so one
- * level without progress is not enough to stop.)  Nor is a cell split when
+ * it is PRUNE_DEPTH deep, or when its tape, short (PRUNE_EAGER or fewer), is
+ * no shorter than 7/8 of the tape three levels up: levels that prune little
+ * cost more cells than they save.  (Big cells prune little even where small
+ * ones prune much, so one level without progress is not enough to stop,
+ * and a long tape always splits.)  Nor is a cell split when
  * it is narrower than PRUNE_PIXELS pixels at its distance from the eye:
  * that bounds the cells a frame builds by its pixels, not by its scene.
  * And a cell that may split does so only once PRUNE_VISITS points have
@@ -31,9 +33,10 @@ enum { PRUNE_DEPTH = 12, PRUNE_SHORT = 12, PRUNE_PIXELS = 12, PRUNE_VISITS = 512
  * what building a child does. */
 enum { PRUNE_EAGER = 128 };
 /* A tape this short is not pruned at all: grouping the points costs more
- * than the shorter tapes save (10 spheres, 67 instructions: 24% more
- * instructions per frame pruned than not). */
-enum { PRUNE_MIN_FULL = 128 };
+ * than the shorter tapes save (instructions per 800x600 frame, cachegrind:
+ * 10 spheres, 67 long, 1.21x pruned; 30 spheres, 159 long, 1.20x; 100
+ * spheres, 465 long, 0.96x; 1000 spheres, 4197 long, 0.10x). */
+enum { PRUNE_MIN_FULL = 512 };
 /* A run of the interpreter over m points costs about (PRUNE_RUN + m) times
  * the tape's length (a dispatch per instruction, then the lanes):
  * prune_eval runs a group of few points on an ancestor's longer tape when
@@ -64,7 +67,7 @@ typedef struct Cell {
 
 struct PruneCache {
     const Tape *full;
-    bool on;                             /* false: a root box not finite, all on the full tape */
+    bool on;                             /* false: a short tape or a root box not finite */
     float root_lo[3], root_hi[3];
     float eye[3], footprint;             /* cells narrower than PRUNE_PIXELS there stay whole */
     Arena *arena;                        /* the cells' tapes */
@@ -425,6 +428,8 @@ void prune_eval_grad(PruneCache *pc, TapeScratch *s, const float *x, const float
         gz[i] = pc->go[2][pc->pos[i]];
     }
 }
+
+bool prune_active(const PruneCache *pc) { return pc && pc->on; }
 
 void prune_stats_add(const PruneCache *pc, PruneStats *st)
 {

@@ -19,6 +19,7 @@
 
 #include "tape.h"
 
+#include <stdbool.h>
 #include <stdint.h>
 
 typedef struct PruneCache PruneCache;
@@ -44,6 +45,9 @@ typedef struct PruneStats {
     uint64_t tapes;                          /* cells built (one tape_prune each) */
     uint64_t groups;                         /* tape runs (groups of a batch) */
 } PruneStats;
+/* Whether the cache prunes (false: a short tape or a root box not finite,
+ * every point on the full tape). */
+bool prune_active(const PruneCache *pc);
 /* Adds the cache's counters to *st. */
 void prune_stats_add(const PruneCache *pc, PruneStats *st);
 

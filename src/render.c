@@ -1600,7 +1600,7 @@ void render_rows(const Scene *scene, const RenderSettings *rs, int threads, int 
         PruneStats ps = ws[k].ctx.ps;
         prune_stats_add(ws[k].ctx.pdist, &ps);
         prune_stats_add(ws[k].ctx.pstep, &ps);
-        st.pruned |= ws[k].ctx.pdist != NULL && !job.dbl && !scene->native_dist;
+        st.pruned |= prune_active(ws[k].ctx.pdist) && !job.dbl && !scene->native_dist;
         st.prune_points += ps.points;
         st.prune_instrs += ps.instrs;
         st.prune_tapes += ps.tapes;

@@ -60,6 +60,8 @@ p("What each column means: [cli.md](cli.md#--accuracy-what-accuracy-costs-in-tim
 p("`src/accuracy.h`; the reference: [rendering.md](rendering.md#the-reference). Times are")
 p("frame times on one thread of the machine that ran it (the faster of two renders), so")
 p("compare them within a table; the errors are exact counts and do not depend on the machine.")
+p("One speed knob is not here: `--no-prune` (every evaluation on the whole tape, not the tape")
+p("pruned per cell of space) changes no pixel, only the time ([performance.md](performance.md#pruning)).")
 p("")
 p("The knee of a knob on a scene is its cheapest value whose errors are all within a stated")
 p("distance of the best value's: %s." % ", ".join("%s + %g" % (e, TOL[e]) for e in ERR))

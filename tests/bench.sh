@@ -6,8 +6,9 @@
 #    800x600: the interpreter, the native build (--jit), llvmpipe running
 #    the --emit-glsl=full shader (--gl-render), on 1 and 2 threads, and
 #    evaluations per second; then N spheres (tests/bench/spheres.sh) from 10
-#    to 1000 (BENCH_PLOT=PREFIX keeps the data for the plot), and every
-#    example's whole run.
+#    to 1000, pruned (the default) and --no-prune, with the 1000/10 ratio
+#    against its target (<= 5) (BENCH_PLOT=PREFIX keeps the data for the
+#    plot), and every example's whole run.
 # 2. Start-up: `--at 0,0,0` and `--check` on examples/sphere.sdf and a
 #    64x64 PNG of it: mean wall time (hyperfine when installed) and peak
 #    memory (max RSS of the child, by getrusage), against the targets <= 30
@@ -70,20 +71,25 @@ done
 
 echo
 echo "== scaling with the scene: N spheres (tests/bench/spheres.sh) at $size, 1 thread, ms per frame"
-printf '%-8s %9s %9s %9s %9s %12s\n' spheres sdfc_ms native_ms llvm_ms ratio compile_ms
+echo "   sdfc: the default (tapes pruned per cell, docs/performance.md \"Pruning\"); unpruned: --no-prune;"
+echo "   ratio: sdfc / native; len: the mean tape length evaluated (prune.length.mean) of the full one"
+printf '%-8s %9s %11s %9s %9s %9s %12s %14s\n' spheres sdfc_ms unpruned_ms native_ms llvm_ms ratio compile_ms len
 for k in 10 30 100 300 1000; do
     sh tests/bench/spheres.sh "$k" > "$tmp/s.sdf"
     a=$(best_ms "$SDFC" "$tmp/s.sdf" -o "$tmp/o.png" --size "$size" --threads 1) || { echo "$k: failed"; continue; }
+    len="$(stat_of prune.length.mean "$tmp/b")/$(stat_of prune.length.full "$tmp/b")"
+    np=$(best_ms "$SDFC" "$tmp/s.sdf" -o "$tmp/n.png" --size "$size" --threads 1 --no-prune) || np=nan
     j=$(best_ms "$SDFC" "$tmp/s.sdf" -o "$tmp/j.png" --size "$size" --threads 1 --jit) || j=nan
     g=$(LP_NUM_THREADS=1 best_ms "$SDFC" --gl-render "$tmp/s.sdf" -o "$tmp/g.png" --size "$size") || g=nan
     # compile and bounds: the whole process of a 1x1 render
     t0=$(now_ms); "$SDFC" "$tmp/s.sdf" -o "$tmp/c.png" --size 1x1 --threads 1 </dev/null; t1=$(now_ms)
-    awk -v n="$k" -v a="$a" -v j="$j" -v g="$g" -v c="$t0 $t1" 'BEGIN { split(c, t, " ");
-        printf "%-8s %9.1f %9.1f %9.1f %9.2f %12.1f\n", n, a, j, g, a / j, t[2] - t[1] }'
-    echo "$k $a $j $g" >> "$tmp/scaling.dat"
+    awk -v n="$k" -v a="$a" -v np="$np" -v j="$j" -v g="$g" -v c="$t0 $t1" -v len="$len" 'BEGIN { split(c, t, " ");
+        printf "%-8s %9.1f %11.1f %9.1f %9.1f %9.2f %12.1f %14s\n", n, a, np, j, g, a / j, t[2] - t[1], len }'
+    echo "$k $a $j $g $np" >> "$tmp/scaling.dat"
 done
-awk '{ if ($1 == 10) s10 = $2; if ($1 == 1000) s1000 = $2 }
-     END { if (s10 > 0) printf "1000 spheres / 10 spheres, interpreter: %.1fx (target <= 5)\n", s1000 / s10 }' "$tmp/scaling.dat"
+awk '{ if ($1 == 10) { s10 = $2; n10 = $5 } if ($1 == 1000) { s1000 = $2; n1000 = $5 } }
+     END { if (s10 > 0) printf "1000 spheres / 10 spheres, sdfc (pruned): %.1fx (target <= 5) %s; unpruned: %.1fx\n",
+                               s1000 / s10, (s1000 / s10 <= 5 ? "PASS" : "FAIL"), n1000 / n10 }' "$tmp/scaling.dat"
 if [ -n "${BENCH_PLOT:-}" ]; then
     cp "$tmp/scaling.dat" "$BENCH_PLOT.dat"
     echo "(scaling data in $BENCH_PLOT.dat)"

@@ -3,7 +3,8 @@
 #
 # Renders examples with --threads 1, 2 and 3 (an odd split of the tiles)
 # and requires byte-identical PNGs and identical --stats lines except
-# time.ms.  Also checks that --stats prints every counter of docs/cli.md and
+# time.ms and the pruning's own figures (prune.tapes, prune.length.mean,
+# prune.batch.mean: each thread prunes for itself).  Also checks that --stats prints every counter of docs/cli.md and
 # that rays = width * height for a scene without aa.
 # THREADS_EXAMPLES="a.sdf b.sdf" picks the scenes (default: every example;
 # SDFC_SANITIZE=1: every third; SDFC_FAST=1: the first).
@@ -45,7 +46,7 @@ for s in "${scenes[@]}"; do
             rendered=0
             break
         fi
-        grep -v '^time\.ms:' "$tmp/s$n.txt" >"$tmp/c$n.txt"
+        grep -Ev '^(time\.ms|prune\.(tapes|length\.mean|batch\.mean)):' "$tmp/s$n.txt" >"$tmp/c$n.txt"
     done
     [ $rendered = 1 ] || continue
     for name in $names; do

@@ -1,7 +1,8 @@
 # gnuplot docs/images/performance/scaling.gp (from the repository root):
 # frame time against the number of spheres, from the data `make bench`
 # keeps with BENCH_PLOT=docs/images/performance/scaling (columns: spheres,
-# interpreter ms, native ms, llvmpipe ms; docs/performance.md).
+# interpreter ms (the default: pruned tapes), native ms, llvmpipe ms, the
+# interpreter with --no-prune ms; docs/performance.md).
 set terminal pngcairo size 720,440 font ",10"
 set output "docs/images/performance/scaling.png"
 set title "800x600, 1 thread: time per frame against scene size"
@@ -10,6 +11,7 @@ set ylabel "ms per frame"
 set logscale xy
 set key top left
 set grid
-plot "docs/images/performance/scaling.dat" using 1:2 with linespoints title "sdfc interpreter", \
+plot "docs/images/performance/scaling.dat" using 1:2 with linespoints title "sdfc interpreter, pruned (default)", \
+     "" using 1:5 with linespoints title "sdfc interpreter, --no-prune", \
      "" using 1:3 with linespoints title "sdfc --jit (native field)", \
      "" using 1:4 with linespoints title "llvmpipe (--gl-render)"
