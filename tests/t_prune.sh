@@ -50,8 +50,10 @@ for s in examples/*.sdf tests/hard/*.sdf; do
     fi
 done
 
-# 2. spheres
+# 2. spheres, at a size whose cells are small enough to prune (cells stop
+# at a few pixels: a smaller image has bigger cells)
 sh tests/bench/spheres.sh 300 > "$TMP/s.sdf"
+size=200x150
 render "$TMP/sn.png" "$TMP/s.sdf" --no-prune --threads 1
 for t in 1 2 3; do
     render "$TMP/s$t.png" "$TMP/s.sdf" --threads "$t"
