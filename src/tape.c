@@ -447,6 +447,24 @@ Tape *tape_compile_checked(const TapeBuilder *b, const TNode *outputs, int noutp
     int *owner = mem_alloc(((size_t)nregs + 1) * sizeof *owner);
     for (int r = 0; r <= nregs; r++)
         owner[r] = -1;
+    /* row_reads[q]: the interpreted instructions (and outputs) that read
+     * constant q's register; a binary op with one constant operand takes
+     * it as its imm instead (TapeInstr.imm_operand) */
+    int *row_reads = mem_alloc(((size_t)nlive + 1) * sizeof *row_reads);
+    int *imm_of = mem_alloc(((size_t)nlive + 1) * sizeof *imm_of);
+    for (int i = 0; i < nlive; i++) {
+        const BNode *nd = &b->nodes[list[i]];
+        int ar = tape_op_arity(nd->op);
+        bool ka = ar == 2 && b->nodes[list[opos[3 * i]]].op == TOP_CONST;
+        bool kb = ar == 2 && b->nodes[list[opos[3 * i + 1]]].op == TOP_CONST;
+        imm_of[i] = ka != kb ? (ka ? 1 : 2) : 0;
+        for (int j = 0; j < ar; j++)
+            if (imm_of[i] != j + 1)
+                row_reads[opos[3 * i + j]]++;
+    }
+    for (int k = 0; k < noutputs; k++)
+        if (outputs[k] >= 0 && outputs[k] < n)
+            row_reads[live_pos(list, nlive, outputs[k])]++;
     int idx = 0;
     for (int i = 0; i < nlive; i++) {
         const BNode *nd = &b->nodes[list[i]];
@@ -454,6 +472,10 @@ Tape *tape_compile_checked(const TapeBuilder *b, const TNode *outputs, int noutp
         TapeInstr *in = &t->code[idx];
         in->op = (uint8_t)nd->op;
         in->imm = nd->op == TOP_CONST ? nd->imm : 0.0f;
+        in->imm_operand = (uint8_t)imm_of[i];
+        in->unread = nd->op == TOP_CONST && row_reads[i] == 0;
+        if (imm_of[i])
+            in->imm = b->nodes[list[opos[3 * i + imm_of[i] - 1]]].imm;
         TapeReg *slots[3] = { &in->a, &in->b, &in->c };
         for (int j = 0; j < ar; j++) {
             int q = opos[3 * i + j];
@@ -484,6 +506,8 @@ Tape *tape_compile_checked(const TapeBuilder *b, const TNode *outputs, int noutp
         t->outputs[k] = (TapeReg)reg[q];
     }
     mem_free(owner);
+    mem_free(row_reads);
+    mem_free(imm_of);
     mem_free(list);
     mem_free(opos);
     mem_free(last);

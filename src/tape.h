@@ -106,8 +106,15 @@ typedef uint32_t TapeReg;                /* a register number, < Tape.nregs */
 
 typedef struct TapeInstr {
     uint8_t op;                          /* TapeOp */
+    /* For the interpreter only (tape_eval, tape_eval_double); every other
+     * evaluator reads the registers, which hold the same values:
+     * imm_operand 1 or 2: operand a or b of a binary op is the constant imm
+     * (its register is still written by its TOP_CONST);
+     * unread: a TOP_CONST whose register no interpreted instruction reads
+     * (every use takes it as imm_operand) and that is no output. */
+    uint8_t imm_operand, unread;
     TapeReg out, a, b, c;                /* registers (operands past the arity: 0) */
-    float imm;                           /* TOP_CONST value */
+    float imm;                           /* TOP_CONST value; the imm_operand's value */
 } TapeInstr;
 
 typedef struct Tape {

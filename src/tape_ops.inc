@@ -94,6 +94,13 @@ __attribute__((unused, always_inline)) static inline T FN(apply)(TapeOp op, T a,
     static inline void FN(lanes_##f)(T *restrict o, const T *restrict a,     \
                                      const T *restrict b, int m)             \
     { for (int i = 0; i < m; i++) o[i] = FN(f)(a[i], b[i]); }
+/* A binary op with one operand a constant (TapeInstr.imm_operand): the
+ * same arithmetic on the same values, one row fewer to read. */
+#define LANES2K(f)                                                           \
+    static inline void FN(lanes_##f##_ka)(T *restrict o, T k, const T *restrict b, int m) \
+    { for (int i = 0; i < m; i++) o[i] = FN(f)(k, b[i]); }                  \
+    static inline void FN(lanes_##f##_kb)(T *restrict o, const T *restrict a, T k, int m) \
+    { for (int i = 0; i < m; i++) o[i] = FN(f)(a[i], k); }
 #define LANES3(f)                                                            \
     static inline void FN(lanes_##f)(T *restrict o, const T *restrict a,     \
                                      const T *restrict b, const T *restrict c, int m) \
@@ -105,14 +112,18 @@ LANES1(fract) LANES1(round) LANES1(sign) LANES1(not)
 LANES2(add) LANES2(sub) LANES2(mul) LANES2(div) LANES2(min) LANES2(max)
 LANES2(pow) LANES2(atan2) LANES2(mod) LANES2(step) LANES2(lt) LANES2(le)
 LANES2(gt) LANES2(ge) LANES2(eq) LANES2(ne) LANES2(and) LANES2(or)
+LANES2K(add) LANES2K(sub) LANES2K(mul) LANES2K(div) LANES2K(min) LANES2K(max)
+LANES2K(pow) LANES2K(atan2) LANES2K(mod) LANES2K(step) LANES2K(lt) LANES2K(le)
+LANES2K(gt) LANES2K(ge) LANES2K(eq) LANES2K(ne) LANES2K(and) LANES2K(or)
 LANES3(select) LANES3(clamp) LANES3(mix) LANES3(fma)
 #undef LANES1
 #undef LANES2
+#undef LANES2K
 #undef LANES3
 static inline void FN(lanes_fill)(T *restrict o, T v, int m)
 {
-    for (int j = 0; j < m; j += 8)       /* m is a multiple of 8 */
-        for (int l = 0; l < 8; l++) o[j + l] = v;
+    for (int j = 0; j < m; j += 16)      /* m is a multiple of 16 */
+        for (int l = 0; l < 16; l++) o[j + l] = v;
 }
 static inline void FN(lanes_copy)(T *restrict o, const T *restrict a, int m)
 {
@@ -127,14 +138,25 @@ static void FN(run)(const Tape *t, T *regs, const T *x, const T *y, const T *z, 
 {
 #define R(k) (regs + (size_t)(k) * TAPE_BATCH)
 #define CASE1(OP, f) case OP: FN(lanes_##f)(o, R(in->a), mm); break;
-#define CASE2(OP, f) case OP: FN(lanes_##f)(o, R(in->a), R(in->b), mm); break;
+#define CASE2(OP, f)                                                         \
+    case OP:                                                                 \
+        if (in->imm_operand == 2)                                            \
+            FN(lanes_##f##_kb)(o, R(in->a), (T)in->imm, mm);                 \
+        else if (in->imm_operand == 1)                                       \
+            FN(lanes_##f##_ka)(o, (T)in->imm, R(in->b), mm);                 \
+        else                                                                 \
+            FN(lanes_##f)(o, R(in->a), R(in->b), mm);                        \
+        break;
 #define CASE3(OP, f) case OP: FN(lanes_##f)(o, R(in->a), R(in->b), R(in->c), mm); break;
     int mm = (m + 15) & ~15;
     for (int k = 0; k < t->ncode; k++) {
         const TapeInstr *in = &t->code[k];
         T *o = R(in->out);
         switch ((TapeOp)in->op) {
-        case TOP_CONST: FN(lanes_fill)(o, (T)in->imm, mm); break;
+        case TOP_CONST:
+            if (!in->unread)
+                FN(lanes_fill)(o, (T)in->imm, mm);
+            break;
         case TOP_X: FN(lanes_copy)(o, x, m); break;
         case TOP_Y: FN(lanes_copy)(o, y, m); break;
         case TOP_Z: FN(lanes_copy)(o, z, m); break;

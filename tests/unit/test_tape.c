@@ -114,6 +114,91 @@ static void test_ops_vs_libm(void **state)
     }
 }
 
+/* A binary op with one constant operand reads it as the instruction's
+ * imm (TapeInstr.imm_operand) and the constant's row is not filled
+ * (unread): the same bits as the op on two rows, in float and double, for
+ * the constant on either side, and an unread constant that is also an
+ * output is still written. */
+static void test_constant_operands(void **state)
+{
+    (void)state;
+    enum { N = 600 };
+    static float x[N], y[N], z[N], out[N], out_k[N];
+    static double xd[N], yd[N], zd[N], outd[N];
+    for (int op = TOP_ADD; op < TOP_COUNT; op++) {
+        if (tape_op_arity((TapeOp)op) != 2)
+            continue;
+        for (int side = 1; side <= 2; side++) {
+            Arena *arena = arena_new();
+            float k = rng_value();
+            TapeBuilder *b = tb_new(arena);
+            TNode vx = tb_input(b, 0), kc = tb_const(b, k);
+            TNode r = side == 1 ? tb_op2(b, (TapeOp)op, kc, vx) : tb_op2(b, (TapeOp)op, vx, kc);
+            Tape *t = tape_compile(b, &r, 1, arena);
+            Tape *t2 = op_tape(arena, (TapeOp)op);   /* op(x, y): both rows */
+            int uses = 0;
+            for (int j = 0; j < t->ncode; j++) {
+                if (t->code[j].op == op)
+                    uses += t->code[j].imm_operand == side && same_bits(t->code[j].imm, k);
+                if (t->code[j].op == TOP_CONST)
+                    assert_true(t->code[j].unread);
+            }
+            if (t->ncode == 1)
+                continue;                /* simplified away (x * 1, x - 0) */
+            assert_int_equal(uses, 1);
+            for (int i = 0; i < N; i++) {
+                float v = rng_value();
+                x[i] = side == 1 ? k : v;
+                y[i] = side == 1 ? v : k;
+                z[i] = v;
+                xd[i] = v;
+                yd[i] = zd[i] = 0;
+            }
+            TapeScratch *s = tape_scratch_new(t), *s2 = tape_scratch_new(t2);
+            float *outs[1] = { out }, *outs_k[1] = { out_k };
+            tape_eval(t2, s2, x, y, z, N, outs);
+            tape_eval(t, s, z, z, z, N, outs_k);
+            double *outsd[1] = { outd };
+            tape_eval_double(t, s, xd, yd, zd, N, outsd);
+            for (int i = 0; i < N; i++) {
+                if (!same_bits(out[i], out_k[i]))
+                    fail_msg("%s with a constant %s: %.9g, want %.9g", tape_op_name((TapeOp)op),
+                             side == 1 ? "a" : "b", (double)out_k[i], (double)out[i]);
+                double a = side == 1 ? (double)k : xd[i], bb = side == 1 ? xd[i] : (double)k;
+                double want = 0;
+                double *wants[1] = { &want };
+                double pa[1] = { a }, pb[1] = { bb }, pz[1] = { 0 };
+                if (i < 40) {            /* the double path against two rows */
+                    tape_eval_double(t2, NULL, pa, pb, pz, 1, wants);
+                    assert_memory_equal(&want, &outd[i], sizeof want);
+                }
+            }
+            tape_scratch_free(s);
+            tape_scratch_free(s2);
+            arena_free(arena);
+        }
+    }
+    /* a constant both taken as imm and an output keeps its row */
+    Arena *arena = arena_new();
+    TapeBuilder *b = tb_new(arena);
+    TNode kc = tb_const(b, 2.5f);
+    TNode outs2[2] = { tb_op2(b, TOP_MUL, tb_input(b, 0), kc), kc };
+    Tape *t = tape_compile(b, outs2, 2, arena);
+    for (int j = 0; j < t->ncode; j++)
+        if (t->code[j].op == TOP_CONST)
+            assert_false(t->code[j].unread);
+    TapeScratch *s = tape_scratch_new(t);
+    float px[3] = { 1, 2, 3 }, o0[3], o1[3];
+    float *o[2] = { o0, o1 };
+    tape_eval(t, s, px, px, px, 3, o);
+    for (int i = 0; i < 3; i++) {
+        assert_true(o0[i] == px[i] * 2.5f);
+        assert_true(o1[i] == 2.5f);
+    }
+    tape_scratch_free(s);
+    arena_free(arena);
+}
+
 static void test_double_eval(void **state)
 {
     (void)state;
@@ -656,6 +741,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_ops_vs_libm),
+        cmocka_unit_test(test_constant_operands),
         cmocka_unit_test(test_double_eval),
         cmocka_unit_test(test_fold_equals_eval),
         cmocka_unit_test(test_interval_enclosure),
