@@ -447,24 +447,6 @@ Tape *tape_compile_checked(const TapeBuilder *b, const TNode *outputs, int noutp
     int *owner = mem_alloc(((size_t)nregs + 1) * sizeof *owner);
     for (int r = 0; r <= nregs; r++)
         owner[r] = -1;
-    /* row_reads[q]: the interpreted instructions (and outputs) that read
-     * constant q's register; a binary op with one constant operand takes
-     * it as its imm instead (TapeInstr.imm_operand) */
-    int *row_reads = mem_alloc(((size_t)nlive + 1) * sizeof *row_reads);
-    int *imm_of = mem_alloc(((size_t)nlive + 1) * sizeof *imm_of);
-    for (int i = 0; i < nlive; i++) {
-        const BNode *nd = &b->nodes[list[i]];
-        int ar = tape_op_arity(nd->op);
-        bool ka = ar == 2 && b->nodes[list[opos[3 * i]]].op == TOP_CONST;
-        bool kb = ar == 2 && b->nodes[list[opos[3 * i + 1]]].op == TOP_CONST;
-        imm_of[i] = ka != kb ? (ka ? 1 : 2) : 0;
-        for (int j = 0; j < ar; j++)
-            if (imm_of[i] != j + 1)
-                row_reads[opos[3 * i + j]]++;
-    }
-    for (int k = 0; k < noutputs; k++)
-        if (outputs[k] >= 0 && outputs[k] < n)
-            row_reads[live_pos(list, nlive, outputs[k])]++;
     int idx = 0;
     for (int i = 0; i < nlive; i++) {
         const BNode *nd = &b->nodes[list[i]];
@@ -472,10 +454,8 @@ Tape *tape_compile_checked(const TapeBuilder *b, const TNode *outputs, int noutp
         TapeInstr *in = &t->code[idx];
         in->op = (uint8_t)nd->op;
         in->imm = nd->op == TOP_CONST ? nd->imm : 0.0f;
-        in->imm_operand = (uint8_t)imm_of[i];
-        in->unread = nd->op == TOP_CONST && row_reads[i] == 0;
-        if (imm_of[i])
-            in->imm = b->nodes[list[opos[3 * i + imm_of[i] - 1]]].imm;
+        in->imm_operand = 0;
+        in->run = 0;
         TapeReg *slots[3] = { &in->a, &in->b, &in->c };
         for (int j = 0; j < ar; j++) {
             int q = opos[3 * i + j];
@@ -506,13 +486,85 @@ Tape *tape_compile_checked(const TapeBuilder *b, const TNode *outputs, int noutp
         t->outputs[k] = (TapeReg)reg[q];
     }
     mem_free(owner);
-    mem_free(row_reads);
-    mem_free(imm_of);
+    tape_annotate(t);
     mem_free(list);
     mem_free(opos);
     mem_free(last);
     mem_free(reg);
     return t;
+}
+
+int tape_fuse_kind(const TapeInstr *p, const TapeInstr *c)
+{
+    int ca = tape_op_arity((TapeOp)c->op), tpos = 0;
+    if (c->a == p->out && c->imm_operand != 1)
+        tpos = 1;
+    else if (ca >= 2 && c->b == p->out && c->imm_operand != 2)
+        tpos = 2;
+    if (!tpos || (ca >= 2 && c->a == c->b))
+        return 0;
+    int pk = tape_op_arity((TapeOp)p->op) == 2 ? p->imm_operand : 0;
+    int ck = ca == 2 && c->imm_operand != 0;
+#define PAIR(index, P, par, C, car)                                          \
+    if (p->op == TOP_##P && c->op == TOP_##C && (car == 2 || tpos == 1))     \
+        return TAPE_FUSE_CODE(index, pk, tpos, ck);
+    TAPE_FUSED_PAIRS(PAIR)
+#undef PAIR
+    return 0;
+}
+
+/* The interpreter's annotations (TapeInstr.imm_operand, run),
+ * from the code alone: a scan that knows, for each register, the
+ * instruction whose value it holds. */
+void tape_annotate(Tape *t)
+{
+    int *writer = mem_alloc(((size_t)t->nregs + 1) * sizeof *writer);
+    int *reads = mem_alloc(((size_t)t->ncode + 1) * sizeof *reads);
+    int *reader = mem_alloc(((size_t)t->ncode + 1) * sizeof *reader);
+    for (int r = 0; r < t->nregs; r++)
+        writer[r] = -1;
+    for (int k = 0; k < t->ncode; k++) {
+        TapeInstr *in = &t->code[k];
+        int ar = tape_op_arity((TapeOp)in->op);
+        TapeReg ops[3] = { in->a, in->b, in->c };
+        int w[3] = { -1, -1, -1 };
+        for (int j = 0; j < ar; j++)
+            w[j] = ops[j] < (TapeReg)t->nregs ? writer[ops[j]] : -1;
+        bool ka = ar == 2 && w[0] >= 0 && t->code[w[0]].op == TOP_CONST;
+        bool kb = ar == 2 && w[1] >= 0 && t->code[w[1]].op == TOP_CONST;
+        in->imm_operand = (uint8_t)(ka != kb ? (ka ? 1 : 2) : 0);
+        in->run = (uint16_t)(TAPE_RUN_OP + in->op);
+        if (in->imm_operand)
+            in->imm = t->code[w[in->imm_operand - 1]].imm;
+        for (int j = 0; j < ar; j++)
+            if (in->imm_operand != j + 1 && w[j] >= 0) {
+                reads[w[j]]++;
+                reader[w[j]] = k;
+            }
+        if (in->out < (TapeReg)t->nregs)
+            writer[in->out] = k;
+    }
+    for (int k = 0; k < t->noutputs; k++)
+        if (t->outputs[k] < (TapeReg)t->nregs && writer[t->outputs[k]] >= 0)
+            reads[writer[t->outputs[k]]] += 2;   /* never fused away */
+    for (int k = 0; k < t->ncode; k++) {
+        TapeInstr *in = &t->code[k];
+        if (in->op == TOP_CONST) {
+            if (reads[k] == 0)
+                in->run = TAPE_RUN_SKIP;
+            continue;
+        }
+        /* a pair: k's value is read once, by k + 1 */
+        int kind = k + 1 < t->ncode && reads[k] == 1 && reader[k] == k + 1
+                   ? tape_fuse_kind(in, &t->code[k + 1]) : 0;
+        if (kind) {
+            in->run = (uint16_t)(TAPE_RUN_PAIR + kind - 1);
+            k++;                         /* the consumer keeps its own run */
+        }
+    }
+    mem_free(writer);
+    mem_free(reads);
+    mem_free(reader);
 }
 
 Tape *tape_compile(const TapeBuilder *b, const TNode *outputs, int noutputs, Arena *arena)

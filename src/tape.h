@@ -107,12 +107,13 @@ typedef uint32_t TapeReg;                /* a register number, < Tape.nregs */
 typedef struct TapeInstr {
     uint8_t op;                          /* TapeOp */
     /* For the interpreter only (tape_eval, tape_eval_double); every other
-     * evaluator reads the registers, which hold the same values:
+     * evaluator reads the registers, which hold the same values.
      * imm_operand 1 or 2: operand a or b of a binary op is the constant imm
-     * (its register is still written by its TOP_CONST);
-     * unread: a TOP_CONST whose register no interpreted instruction reads
-     * (every use takes it as imm_operand) and that is no output. */
-    uint8_t imm_operand, unread;
+     * (its register is still written by its TOP_CONST).
+     * run: what the interpreter does (TAPE_RUN_*), set by tape_annotate
+     * from the code; 0 (code made otherwise and not annotated) runs op. */
+    uint8_t imm_operand;
+    uint16_t run;
     TapeReg out, a, b, c;                /* registers (operands past the arity: 0) */
     float imm;                           /* TOP_CONST value; the imm_operand's value */
 } TapeInstr;
@@ -125,6 +126,35 @@ typedef struct Tape {
     TapeReg *outputs;                    /* register of each output after the run */
     int32_t *tags;                       /* per instruction: the shape tag (tb_set_tag) */
 } Tape;
+
+/* TapeInstr.run: the op (TAPE_RUN_OP + op); a TOP_CONST no interpreted
+ * instruction reads (every use takes it as imm, and it is no output),
+ * whose fill is skipped; or a pair, this instruction and the next, whose
+ * only reader it is, in one lane loop without storing this one's value
+ * (TAPE_RUN_PAIR - 1 + tape_fuse_kind). */
+enum {
+    TAPE_RUN_OP = 1,
+    TAPE_RUN_SKIP = TAPE_RUN_OP + TOP_COUNT,
+    TAPE_RUN_PAIR
+};
+
+/* Pairs the interpreter runs as one lane loop (TAPE_RUN_PAIR): a
+ * producer whose value only the next instruction reads, and that
+ * consumer.  PAIR(index, producer, its arity, consumer, its arity); the
+ * most frequent adjacent pairs of the examples' tapes. */
+#define TAPE_FUSED_PAIRS(PAIR)                                                \
+    PAIR(0, SQUARE, 1, ADD, 2) PAIR(1, ADD, 2, SQRT, 1) PAIR(2, MUL, 2, ADD, 2) \
+    PAIR(3, MIN, 2, MIN, 2) PAIR(4, SQRT, 1, SUB, 2) PAIR(5, ADD, 2, DIV, 2)   \
+    PAIR(6, SUB, 2, SQUARE, 1) PAIR(7, ABS, 1, SUB, 2) PAIR(8, ADD, 2, ADD, 2) \
+    PAIR(9, SUB, 2, MIN, 2) PAIR(10, MIN, 2, ADD, 2) PAIR(11, ADD, 2, MIN, 2)  \
+    PAIR(12, ADD, 2, SUB, 2) PAIR(13, MIN, 2, SQUARE, 1) PAIR(14, MUL, 2, SUB, 2) \
+    PAIR(15, SUB, 2, MUL, 2) PAIR(16, ADD, 2, ABS, 1) PAIR(17, SUB, 2, ABS, 1) \
+    PAIR(18, SQRT, 1, ADD, 2) PAIR(19, DIV, 2, ADD, 2)
+/* A pair's tape_fuse_kind: 1 + 12 index + mode, mode (2 pk + tpos - 1) 2
+ * + ck, where pk is the producer's imm_operand, tpos which operand of the
+ * consumer (1 a, 2 b) is the producer's value and ck whether the
+ * consumer's other operand is its imm. */
+#define TAPE_FUSE_CODE(index, pk, tpos, ck) (1 + 12 * (index) + (2 * (pk) + (tpos) - 1) * 2 + (ck))
 
 /* The most registers a tape may use.  Every register is a row of TAPE_BATCH
  * floats in each thread's TapeScratch, so the limit is what bounds the
@@ -151,6 +181,13 @@ Tape *tape_compile_checked(const TapeBuilder *b, const TNode *outputs, int noutp
                            Arena *arena, TapeCompileError *err);
 /* The same without the reason. */
 Tape *tape_compile(const TapeBuilder *b, const TNode *outputs, int noutputs, Arena *arena);
+/* Sets the interpreter's annotations of t's code (TapeInstr.imm_operand,
+ * run); tape_compile does, and code made or changed otherwise must be
+ * annotated again.  Never changes what the code computes. */
+void tape_annotate(Tape *t);
+/* The interpreter's fused loop for instruction p followed by c, whose
+ * operand is p's value (1 + its index), or 0 when there is none. */
+int tape_fuse_kind(const TapeInstr *p, const TapeInstr *c);
 
 /* Human-readable listing, one instruction per line ("r3 = add r1 r2"). */
 char *tape_disassemble(const Tape *t, Arena *arena);

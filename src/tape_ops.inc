@@ -130,6 +130,63 @@ static inline void FN(lanes_copy)(T *restrict o, const T *restrict a, int m)
     for (int i = 0; i < m; i++) o[i] = a[i];
 }
 
+/* One pair (TAPE_FUSED_PAIRS) over m lanes (a multiple of 16), 16 lanes
+ * at a time: the producer's value t stays in vector registers.  o (the
+ * consumer's register) may be one of the producer's operand rows, which is
+ * why a block is read whole (into t and u) before it is written, and
+ * nothing here is restrict.  The ops, operands and order are those of the
+ * two instructions, so the bits are. */
+__attribute__((always_inline)) static inline void FN(pair)(TapeOp P, int par, TapeOp C, int car,
+                                                           int pk, int tpos, int ck, T *o,
+                                                           const T *pa, const T *pb, T pkv,
+                                                           const T *cc, T ckv, int m)
+{
+    for (int j = 0; j < m; j += 16) {
+        T t[16], u[16];
+        for (int l = 0; l < 16; l++) {
+            T x = pk == 1 ? pkv : pa[j + l];
+            T y = par < 2 ? (T)0 : pk == 2 ? pkv : pb[j + l];
+            t[l] = FN(apply)(P, x, y, (T)0);
+            u[l] = car < 2 ? (T)0 : ck ? ckv : cc[j + l];
+        }
+        for (int l = 0; l < 16; l++)
+            o[j + l] = car < 2 ? FN(apply)(C, t[l], (T)0, (T)0)
+                     : tpos == 1 ? FN(apply)(C, t[l], u[l], (T)0) : FN(apply)(C, u[l], t[l], (T)0);
+    }
+}
+
+/* A pair, in[0] and its consumer in[1]: its 200-odd loops are kept out of
+ * the dispatch loop's function. */
+__attribute__((target_clones("arch=x86-64-v4", "avx2", "default"), noinline))
+static void FN(run_pair)(T *regs, const TapeInstr *in, int mm)
+{
+#define R(k) (regs + (size_t)(k) * TAPE_BATCH)
+    switch (in->run) {
+#define PAIR_CASE(index, P, par, C, car, pk, tpos, ck)                       \
+            case TAPE_RUN_PAIR - 1 + TAPE_FUSE_CODE(index, pk, tpos, ck):    \
+                FN(pair)(TOP_##P, par, TOP_##C, car, pk, tpos, ck, R(in[1].out), R(in->a), R(in->b), \
+                         (T)in->imm, R(tpos == 1 ? in[1].b : in[1].a), (T)in[1].imm, mm); \
+                break;
+#define PAIR_C1(index, P, par, C, pk) PAIR_CASE(index, P, par, C, 1, pk, 1, 0)
+#define PAIR_C2(index, P, par, C, pk)                                        \
+    PAIR_CASE(index, P, par, C, 2, pk, 1, 0) PAIR_CASE(index, P, par, C, 2, pk, 1, 1) \
+    PAIR_CASE(index, P, par, C, 2, pk, 2, 0) PAIR_CASE(index, P, par, C, 2, pk, 2, 1)
+#define PAIR_P1(index, P, C, car) PAIR_C##car(index, P, 1, C, 0)
+#define PAIR_P2(index, P, C, car)                                            \
+    PAIR_C##car(index, P, 2, C, 0) PAIR_C##car(index, P, 2, C, 1) PAIR_C##car(index, P, 2, C, 2)
+#define PAIR(index, P, par, C, car) PAIR_P##par(index, P, C, car)
+            TAPE_FUSED_PAIRS(PAIR)
+#undef PAIR
+#undef PAIR_P1
+#undef PAIR_P2
+#undef PAIR_C1
+#undef PAIR_C2
+#undef PAIR_CASE
+    default: break;
+    }
+#undef R
+}
+
 /* The dispatch loop: one switch per instruction, a tight loop over the
  * lanes of the batch inside each case.  regs holds nregs rows of
  * TAPE_BATCH values; x, y, z hold m values (m <= TAPE_BATCH). */
@@ -137,9 +194,9 @@ __attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
 static void FN(run)(const Tape *t, T *regs, const T *x, const T *y, const T *z, int m)
 {
 #define R(k) (regs + (size_t)(k) * TAPE_BATCH)
-#define CASE1(OP, f) case OP: FN(lanes_##f)(o, R(in->a), mm); break;
+#define CASE1(OP, f) case TAPE_RUN_OP + OP: FN(lanes_##f)(o, R(in->a), mm); break;
 #define CASE2(OP, f)                                                         \
-    case OP:                                                                 \
+    case TAPE_RUN_OP + OP:                                                   \
         if (in->imm_operand == 2)                                            \
             FN(lanes_##f##_kb)(o, R(in->a), (T)in->imm, mm);                 \
         else if (in->imm_operand == 1)                                       \
@@ -147,25 +204,31 @@ static void FN(run)(const Tape *t, T *regs, const T *x, const T *y, const T *z, 
         else                                                                 \
             FN(lanes_##f)(o, R(in->a), R(in->b), mm);                        \
         break;
-#define CASE3(OP, f) case OP: FN(lanes_##f)(o, R(in->a), R(in->b), R(in->c), mm); break;
+#define CASE3(OP, f) case TAPE_RUN_OP + OP: FN(lanes_##f)(o, R(in->a), R(in->b), R(in->c), mm); break;
     int mm = (m + 15) & ~15;
     for (int k = 0; k < t->ncode; k++) {
         const TapeInstr *in = &t->code[k];
         T *o = R(in->out);
-        switch ((TapeOp)in->op) {
-        case TOP_CONST:
-            if (!in->unread)
-                FN(lanes_fill)(o, (T)in->imm, mm);
-            break;
-        case TOP_X: FN(lanes_copy)(o, x, m); break;
-        case TOP_Y: FN(lanes_copy)(o, y, m); break;
-        case TOP_Z: FN(lanes_copy)(o, z, m); break;
+        int run = in->run;
+        if (__builtin_expect(run == 0, 0))
+            run = TAPE_RUN_OP + in->op;  /* not annotated */
+        switch (run) {
+        case TAPE_RUN_OP + TOP_CONST: FN(lanes_fill)(o, (T)in->imm, mm); break;
+        case TAPE_RUN_SKIP: break;
+        case TAPE_RUN_OP + TOP_X: FN(lanes_copy)(o, x, m); break;
+        case TAPE_RUN_OP + TOP_Y: FN(lanes_copy)(o, y, m); break;
+        case TAPE_RUN_OP + TOP_Z: FN(lanes_copy)(o, z, m); break;
 #define CASE0(OP, f)
 #define CASE(NAME, name, arity) CASE##arity(TOP_##NAME, name)
         TAPE_OPS(CASE)
 #undef CASE
 #undef CASE0
-        case TOP_COUNT: break;
+        default:
+            if (run >= TAPE_RUN_PAIR) {
+                FN(run_pair)(regs, in, mm);
+                k++;                     /* the consumer is done */
+            }
+            break;
         }
     }
 #undef CASE1

@@ -116,7 +116,7 @@ static void test_ops_vs_libm(void **state)
 
 /* A binary op with one constant operand reads it as the instruction's
  * imm (TapeInstr.imm_operand) and the constant's row is not filled
- * (unread): the same bits as the op on two rows, in float and double, for
+ * (TAPE_RUN_SKIP): the same bits as the op on two rows, in float and double, for
  * the constant on either side, and an unread constant that is also an
  * output is still written. */
 static void test_constant_operands(void **state)
@@ -141,7 +141,7 @@ static void test_constant_operands(void **state)
                 if (t->code[j].op == op)
                     uses += t->code[j].imm_operand == side && same_bits(t->code[j].imm, k);
                 if (t->code[j].op == TOP_CONST)
-                    assert_true(t->code[j].unread);
+                    assert_int_equal(t->code[j].run, TAPE_RUN_SKIP);
             }
             if (t->ncode == 1)
                 continue;                /* simplified away (x * 1, x - 0) */
@@ -186,7 +186,7 @@ static void test_constant_operands(void **state)
     Tape *t = tape_compile(b, outs2, 2, arena);
     for (int j = 0; j < t->ncode; j++)
         if (t->code[j].op == TOP_CONST)
-            assert_false(t->code[j].unread);
+            assert_int_not_equal(t->code[j].run, TAPE_RUN_SKIP);
     TapeScratch *s = tape_scratch_new(t);
     float px[3] = { 1, 2, 3 }, o0[3], o1[3];
     float *o[2] = { o0, o1 };
@@ -197,6 +197,86 @@ static void test_constant_operands(void **state)
     }
     tape_scratch_free(s);
     arena_free(arena);
+}
+
+/* Every pair the interpreter fuses (TAPE_FUSED_PAIRS), with each operand
+ * a row or a constant and the producer's value on either side of the
+ * consumer: the pair is fused (TapeInstr.run), and gives the bits of the
+ * same code run unannotated (one instruction at a time, every operand a
+ * row) and of the reference ops, in float and double. */
+static void test_fused_pairs(void **state)
+{
+    (void)state;
+    enum { N = 300 };
+    static float x[N], y[N], z[N], out[N], plain[N];
+    static double xd[N], yd[N], zd[N], outd[N], plaind[N];
+    struct { TapeOp p, c; int par, car; } pairs[] = {
+#define PAIR(index, P, par, C, car) { TOP_##P, TOP_##C, par, car },
+        TAPE_FUSED_PAIRS(PAIR)
+#undef PAIR
+    };
+    int npairs = (int)(sizeof pairs / sizeof pairs[0]);
+    for (int q = 0; q < npairs; q++)
+        for (int pk = 0; pk < (pairs[q].par == 2 ? 3 : 1); pk++)
+            for (int mode = 0; mode < (pairs[q].car == 2 ? 4 : 1); mode++) {
+                int tpos = 1 + (mode >> 1), ck = mode & 1;
+                Arena *arena = arena_new();
+                TapeBuilder *b = tb_new(arena);
+                TNode vx = tb_input(b, 0), vy = tb_input(b, 1), vz = tb_input(b, 2);
+                float k1 = rng_uniform(0.3f, 3.0f), k2 = rng_uniform(0.3f, 3.0f);
+                TNode c1 = tb_const(b, k1), c2 = tb_const(b, k2);
+                TNode pn = pairs[q].par == 1 ? tb_op1(b, pairs[q].p, vx)
+                         : tb_op2(b, pairs[q].p, pk == 1 ? c1 : vx, pk == 2 ? c1 : vy);
+                TNode other = ck ? c2 : vz;
+                TNode r = pairs[q].car == 1 ? tb_op1(b, pairs[q].c, pn)
+                        : tpos == 1 ? tb_op2(b, pairs[q].c, pn, other)
+                                    : tb_op2(b, pairs[q].c, other, pn);
+                Tape *t = tape_compile(b, &r, 1, arena);
+                int fused = 0;
+                for (int j = 0; j < t->ncode; j++)
+                    fused += t->code[j].run >= TAPE_RUN_PAIR;
+                if (fused != 1)
+                    fail_msg("%s then %s (pk %d, mode %d) is not fused", tape_op_name(pairs[q].p),
+                             tape_op_name(pairs[q].c), pk, mode);
+                /* the same code unannotated */
+                Tape u = *t;
+                u.code = arena_alloc(arena, (size_t)t->ncode * sizeof *u.code);
+                memcpy(u.code, t->code, (size_t)t->ncode * sizeof *u.code);
+                for (int j = 0; j < u.ncode; j++) {
+                    u.code[j].run = 0;
+                    u.code[j].imm_operand = 0;
+                }
+                for (int i = 0; i < N; i++) {
+                    x[i] = rng_value();
+                    y[i] = rng_value();
+                    z[i] = rng_value();
+                    xd[i] = x[i];
+                    yd[i] = y[i];
+                    zd[i] = z[i];
+                }
+                TapeScratch *s = tape_scratch_new(t);
+                float *o1[1] = { out }, *o2[1] = { plain };
+                double *d1[1] = { outd }, *d2[1] = { plaind };
+                tape_eval(t, s, x, y, z, N, o1);
+                tape_eval(&u, s, x, y, z, N, o2);
+                tape_eval_double(t, s, xd, yd, zd, N, d1);
+                tape_eval_double(&u, s, xd, yd, zd, N, d2);
+                for (int i = 0; i < N; i++) {
+                    float pa = pk == 1 ? k1 : x[i], pb = pk == 2 ? k1 : y[i];
+                    float tv = ref_op(pairs[q].p, pa, pb, 0), ov = ck ? k2 : z[i];
+                    float want = pairs[q].car == 1 ? ref_op(pairs[q].c, tv, 0, 0)
+                               : tpos == 1 ? ref_op(pairs[q].c, tv, ov, 0)
+                                           : ref_op(pairs[q].c, ov, tv, 0);
+                    if (!same_bits(out[i], plain[i]) || !same_bits(out[i], want))
+                        fail_msg("%s then %s (pk %d, mode %d) at %.9g %.9g %.9g: %.9g, "
+                                 "unfused %.9g, want %.9g", tape_op_name(pairs[q].p),
+                                 tape_op_name(pairs[q].c), pk, mode, (double)x[i], (double)y[i],
+                                 (double)z[i], (double)out[i], (double)plain[i], (double)want);
+                    assert_memory_equal(&outd[i], &plaind[i], sizeof outd[i]);
+                }
+                tape_scratch_free(s);
+                arena_free(arena);
+            }
 }
 
 static void test_double_eval(void **state)
@@ -742,6 +822,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_ops_vs_libm),
         cmocka_unit_test(test_constant_operands),
+        cmocka_unit_test(test_fused_pairs),
         cmocka_unit_test(test_double_eval),
         cmocka_unit_test(test_fold_equals_eval),
         cmocka_unit_test(test_interval_enclosure),
