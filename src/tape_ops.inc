@@ -157,7 +157,7 @@ __attribute__((always_inline)) static inline void FN(pair)(TapeOp P, int par, Ta
 
 /* A pair, in[0] and its consumer in[1]: its 200-odd loops are kept out of
  * the dispatch loop's function. */
-__attribute__((target_clones("arch=x86-64-v4", "avx2", "default"), noinline))
+__attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
 static void FN(run_pair)(T *regs, const TapeInstr *in, int mm)
 {
 #define R(k) (regs + (size_t)(k) * TAPE_BATCH)

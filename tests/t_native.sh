@@ -5,9 +5,11 @@
 #   1. a PNG needs no image plugin: rendered with SDFC_IMAGE_PLUGIN pointing
 #      nowhere it is written (right size), while an .exr then fails with the
 #      plugin's error (so the check can fail);
-#   2. --jit renders every scene here pixel for pixel as the interpreter
-#      does (the typical scene, smooth blends, a twist marched by its step
-#      field, noise, the Menger sponge), and says it compiled (--stats);
+#   2. --jit renders every example, every hard case (tests/hard) and the
+#      typical scene byte for byte as the interpreter does (the native field
+#      runs every instruction on its own; the interpreter takes constants
+#      as immediates and fuses pairs: docs/performance.md), and says it
+#      compiled (--stats);
 #   3. --emit-c compiles with cc, and a driver written here prints the
 #      same distances as --at, bit for bit (%.9g);
 #   4. --jit without a compiler warns, exits 0 and renders the same image;
@@ -48,15 +50,14 @@ else
 fi
 
 # 2. --jit against the interpreter
-for s in tests/bench/typical.sdf examples/smooth.sdf examples/twist.sdf examples/noise.sdf \
-         examples/menger.sdf; do
-    n=$(basename "$s" .sdf)
+for s in tests/bench/typical.sdf examples/*.sdf tests/hard/*.sdf; do
+    n=$(basename "$(dirname "$s")")_$(basename "$s" .sdf)
     "$SDFC" "$s" -o "$TMP/i_$n.png" --size 200x150 --quiet 2>/dev/null
     if ! "$SDFC" "$s" -o "$TMP/j_$n.png" --size 200x150 --quiet --jit --stats 2>"$TMP/j.err"; then
         bad "$n --jit: $(head -n 1 "$TMP/j.err")"
     elif grep -q "warning: --jit" "$TMP/j.err" || ! grep -q "^jit.compile_ms: " "$TMP/j.err"; then
         bad "$n --jit did not compile: $(grep jit "$TMP/j.err" | head -n 1)"
-    elif same_pixels "$TMP/i_$n.png" "$TMP/j_$n.png"; then
+    elif cmp -s "$TMP/i_$n.png" "$TMP/j_$n.png"; then
         ok "$n: --jit gives the interpreter's image"
     else
         bad "$n: --jit image differs from the interpreter's"
@@ -99,7 +100,7 @@ fi
 # 4. no compiler
 if SDFC_CC=/nonexistent/cc "$SDFC" examples/smooth.sdf -o "$TMP/nc.png" --size 200x150 --quiet --jit \
         2>"$TMP/nc.err" && grep -q "warning: --jit: no C compiler" "$TMP/nc.err" &&
-        same_pixels "$TMP/nc.png" "$TMP/i_smooth.png"; then
+        same_pixels "$TMP/nc.png" "$TMP/i_examples_smooth.png"; then
     ok "--jit without a compiler warns and renders with the interpreter"
 else
     bad "--jit without a compiler: $(head -n 1 "$TMP/nc.err")"
