@@ -1552,6 +1552,9 @@ const Tape *tape_prune(const Tape *t, TapeScratch *s, Interval x, Interval y, In
         p->nregs = nregs > 0 ? nregs : 1;
         for (int j = 0; j < t->noutputs; j++)
             p->outputs[j] = (TapeReg)reg[outs[j]];
+        /* the copies carry t's fused pairs and skipped constants, which
+         * the dropped instructions may have broken */
+        tape_annotate(p);
         res = p;
     }
     return res;

@@ -182,8 +182,8 @@ Tape *tape_compile_checked(const TapeBuilder *b, const TNode *outputs, int noutp
 /* The same without the reason. */
 Tape *tape_compile(const TapeBuilder *b, const TNode *outputs, int noutputs, Arena *arena);
 /* Sets the interpreter's annotations of t's code (TapeInstr.imm_operand,
- * run); tape_compile does, and code made or changed otherwise must be
- * annotated again.  Never changes what the code computes. */
+ * run); tape_compile and tape_prune do, and code made or changed otherwise
+ * must be annotated again.  Never changes what the code computes. */
 void tape_annotate(Tape *t);
 /* The interpreter's fused loop for instruction p followed by c, whose
  * operand is p's value (1 + its index), or 0 when there is none. */
