@@ -121,7 +121,18 @@ struct GlHarness {
     char *eval_key;                     /* entry name + snippet */
     GLuint eval_prog;
     GLuint point_tex, out_tex, fbo;     /* POINT_TEX_W × POINT_TEX_ROWS */
+    float time;                         /* the uniform sdfc_time (gl_set_time) */
 };
+
+void gl_set_time(GlHarness *g, float seconds) { g->time = seconds; }
+
+/* The page's part of the contract (docs/glsl.md): sdfc_time, when read. */
+static void set_time_uniform(GlHarness *g, GLuint prog)
+{
+    GLint loc = g->glGetUniformLocation(prog, "sdfc_time");
+    if (loc >= 0)
+        g->glUniform1f(loc, g->time);
+}
 
 
 /* A function pointer from a data pointer, without the pedantic cast. */
@@ -453,6 +464,7 @@ static bool eval_program(GlHarness *g, const char *snippet, const char *entry,
         "precision highp float;\n"
         "precision highp int;\n"
         "uniform highp sampler2D sdfc_cc_points;\n"
+        "uniform highp float sdfc_time;   // what a page declares when the snippet needs it\n"
         "out vec4 sdfc_cc_out;\n"
         "#line 1\n";
     char tail[512];
@@ -487,6 +499,7 @@ bool gl_eval_points(GlHarness *g, const char *snippet, const char *entry,
         return false;
     g->glUseProgram(g->eval_prog);
     g->glUniform1i(g->glGetUniformLocation(g->eval_prog, "sdfc_cc_points"), 0);
+    set_time_uniform(g, g->eval_prog);
     g->glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
     g->glPixelStorei(GL_PACK_ALIGNMENT, 4);
 
@@ -549,9 +562,7 @@ bool gl_render_full(GlHarness *g, const char *shader, int w, int h, float *rgb,
         GLint loc = g->glGetUniformLocation(prog, "uResolution");
         if (loc >= 0)
             g->glUniform2f(loc, (float)w, (float)h);
-        loc = g->glGetUniformLocation(prog, "uTime");
-        if (loc >= 0)
-            g->glUniform1f(loc, 0.0f);
+        set_time_uniform(g, prog);
         g->glViewport(0, 0, w, h);
         px = mem_alloc((size_t)w * (size_t)h * 4 * sizeof(float));
         g->glPixelStorei(GL_PACK_ALIGNMENT, 4);
@@ -818,6 +829,7 @@ bool crosscheck_scene(const Scene *s, int min_points, double tolerance,
         arena_free(arena);
         return false;
     }
+    gl_set_time(g, s->prog->time);      /* the time the CPU's scene was built at */
     PointSet ps = { 0 };
     scene_points(s, min_points, &ps);
     float *gl = mem_alloc((size_t)ps.n * sizeof(float));
@@ -857,6 +869,7 @@ bool crosscheck_render_gl(const Scene *s, const RenderSettings *rs, float *rgb,
     if (shader) {
         GlHarness *g = gl_open(err, errlen);
         if (g) {
+            gl_set_time(g, s->prog->time);
             ok = gl_render_full(g, shader, rs->width, rs->height, rgb, frame_ms, err, errlen);
             gl_close(g);
         }

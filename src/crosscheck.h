@@ -18,6 +18,9 @@ typedef struct GlHarness GlHarness;
 
 GlHarness *gl_open(char *err, size_t errlen);
 void gl_close(GlHarness *g);
+/* The value of the uniform sdfc_time in what the harness runs from now on
+ * (0 until set): the scene's time, docs/glsl.md. */
+void gl_set_time(GlHarness *g, float seconds);
 
 /* Evaluates `float entry(vec3 p)` of a paste snippet at n points (xyz
  * interleaved) into out; false with the compile log in err. */

@@ -168,6 +168,7 @@ typedef struct Gen {
     bool helper[H_COUNT];
     bool normalize[5];                  /* sdfc_safe_normalize needed, by width */
     bool transpose[2];                  /* sdfc_transpose2, sdfc_transpose3 needed */
+    bool uses_time;                     /* the text reads the uniform sdfc_time */
     const Stmt **unrolled;              /* loops written once per value of the counter */
     int nunrolled, capunrolled;
     long unroll_left;                   /* copies of loop bodies still allowed: the
@@ -667,6 +668,8 @@ static Type natural_type(const Expr *e)
 static bool global_value(Gen *g, const Expr *e, Value *out)
 {
     memset(out, 0, sizeof *out);
+    if (e->kind == E_NAME && e->u.name.sym && e->u.name.sym->reads_time)
+        return false;                   /* known only when the shader runs */
     return scene_global_value(g->scene, e, out);
 }
 
@@ -1326,6 +1329,16 @@ static Out emit_name(Fx *fx, const Expr *e, bool mat)
     if (!sym) {
         fail(g, e->loc, "unresolved name '%s'", e->u.name.id);
         return out_mk(P_POST, false, "0.0");
+    }
+    if (sym->kind == SYM_BUILTIN && sym->builtin == B_TIME) {
+        g->uses_time = true;            /* the page's uniform (docs/glsl.md) */
+        return out_mk(P_POST, false, "sdfc_time");
+    }
+    if (sym->kind == SYM_GLOBAL && sym->reads_time && sym->item) {
+        /* no const can hold it, and ES 1.00 initialises globals with
+         * constants only: its initializer is written where it is read */
+        Out o = emit_expr(fx, sym->item->u.let.init, false);
+        return out_mk(P_POST, false, arena_printf(g->tmp, "(%s)", o.s));
     }
     if (sym->kind == SYM_GLOBAL) {
         Value v;
@@ -2454,6 +2467,8 @@ char *glsl_emit(const Scene *s, const GlslOptions *opt, DiagCtx *diag, Arena *ar
     }
     StrBuf out = {0};
     write_header(&out, opt ? opt->scene_name : NULL);
+    if (g.uses_time && target == GLSL_PASTE)    /* the page declares it and sets it */
+        strbuf_puts(&out, "// needs: uniform float sdfc_time;\n");
     if (strcmp(entry, "sdf") != 0)      /* so a page knows what to call (docs/demo.md) */
         strbuf_printf(&out, "// entry: %s\n", entry);
     /* Hints a paste-box page may use (docs/demo reads them): the bound L
@@ -2469,7 +2484,8 @@ char *glsl_emit(const Scene *s, const GlslOptions *opt, DiagCtx *diag, Arena *ar
     const float *bg = s->render.background;
     strbuf_printf(&out, "// background: [%.6g, %.6g, %.6g]\n", bg[0], bg[1], bg[2]);
     float blo[3], bhi[3];
-    if (scene_bounds(s, blo, bhi)) {
+    /* the bounds were found at one time: a scene that moves has none */
+    if (!g.uses_time && scene_bounds(s, blo, bhi)) {
         float d2 = 0;
         for (int i = 0; i < 3; i++)
             d2 += (bhi[i] - blo[i]) * (bhi[i] - blo[i]);
@@ -2498,10 +2514,13 @@ char *glsl_emit(const Scene *s, const GlslOptions *opt, DiagCtx *diag, Arena *ar
             strbuf_puts(&full, out.s);
             if (target == GLSL_FULL)
                 strbuf_puts(&full, "precision highp float;\nprecision highp int;\n");
+            if (g.uses_time)
+                strbuf_puts(&full, target == GLSL_FULL ? "uniform float sdfc_time;   // seconds\n"
+                                                       : "#define sdfc_time iTime\n");
             strbuf_puts(&full, text.s);
             if (surf)
                 strbuf_printf(&full, "sdfc_Surface sdfc_surface(vec3 p) {\n    return %s;\n}\n", surf);
-            GlslSceneFns fns = {entry, surf ? "sdfc_surface" : NULL};
+            GlslSceneFns fns = {entry, surf ? "sdfc_surface" : NULL, g.uses_time};
             const RenderSettings *rs = opt && opt->rs ? opt->rs : &s->render;
             if (rs->normals == NORMALS_DUAL)
                 diag_warning(diag, (SrcLoc){0},

@@ -21,6 +21,8 @@ void glsl_format_float(char *buf, float v);
 typedef struct GlslSceneFns {
     const char *dist;           /* float NAME(vec3 p) */
     const char *surface;        /* sdfc_Surface NAME(vec3 p), or NULL without materials */
+    bool moving;                /* they read sdfc_time: the bounds (found at one time)
+                                   do not hold, so rays are not clipped */
 } GlslSceneFns;
 
 /* Appends the part of a FULL or SHADERTOY shader after the scene functions. */

@@ -607,6 +607,14 @@ static void write_main(StrBuf *b, const RenderSettings *rs, GlslTarget target)
 void glsl_write_shader(StrBuf *out, const Scene *s, const RenderSettings *rs,
                        GlslTarget target, const GlslSceneFns *fns)
 {
+    Scene moving;
+    if (fns->moving) {          /* bounds found at one time do not hold at another */
+        float lo[3], hi[3];
+        scene_bounds(s, lo, hi);        /* found, so the copy's cache is final */
+        moving = *s;
+        moving.bounded = false;
+        s = &moving;
+    }
     Params p = params(s, rs);
     if (target == GLSL_FULL)
         strbuf_puts(out, "\nuniform vec2 uResolution;\nout vec4 fragColor;\n");

@@ -10,6 +10,7 @@
 #include "audit.h"
 #include "crosscheck.h"
 #include "deep.h"
+#include "frames.h"
 #include "glsl.h"
 #include "image.h"
 #include "jit.h"
@@ -78,6 +79,10 @@ typedef struct Options {
     int tile_index, tile_count; /* --tile I/N (tiles.h); count 0: the whole picture */
     const char **bands;         /* --merge OUT BAND...: the bands, top to bottom */
     int nbands;
+    float time;                 /* --time T: the value of 'time' (docs/language.md) */
+    bool time_set;
+    int frame_lo, frame_hi;     /* --frames A..B: frames A to B-1; hi 0: no frames */
+    int fps;                    /* --fps N: frame k is at time k / N (default 24) */
 } Options;
 
 /* --aov's channels (docs/cli.md "AOVs"), in the order they are written */
@@ -127,6 +132,11 @@ static const char usage_text[] =
     "                           (I+1)*H/N, full width, as an image of its own; the\n"
     "                           bands joined by --merge are the whole picture, pixel\n"
     "                           for pixel (docs/distributed.md)\n"
+    "      --time T             the value of 'time' in seconds (default 0), for every\n"
+    "                           command; T may be a fraction K/N (the float nearest it)\n"
+    "      --frames A..B        frames A to B-1, frame k at time k/N (as --time k/N):\n"
+    "                           -o names them with one %%d or %%0Nd (out_%%04d.png)\n"
+    "      --fps N              frames per second for --frames (default 24)\n"
     "accuracy knobs:\n";
 
 /* The knob options, each with the render field it overrides, whose range
@@ -403,6 +413,56 @@ static void opt_sandbox(Parse *p, const char *v) { (void)v; p->o->limits.sandbox
 static void opt_plot(Parse *p, const char *v) { p->o->plot_dir = v; }
 static void opt_watch(Parse *p, const char *v) { (void)v; p->o->watch = true; }
 
+/* --time T or K/N: K/N is computed as --frames computes frame K's time, so
+ * that the two give the same float (docs/cli.md, "Animation"). */
+static bool parse_time(const char *v, float *out)
+{
+    char *end;
+    errno = 0;
+    const char *slash = strchr(v, '/');
+    if (slash) {
+        long k = strtol(v, &end, 10);
+        if (errno || end != slash || end == v || k < 0 || k > 16777216)
+            return false;
+        long n = strtol(slash + 1, &end, 10);
+        if (errno || *end || end == slash + 1 || n < 1 || n > 16777216)
+            return false;
+        *out = frame_time((int)k, (int)n);
+        return true;
+    }
+    *out = strtof(v, &end);
+    return !errno && !*end && end != v && isfinite(*out);
+}
+
+static void opt_time(Parse *p, const char *v)
+{
+    if (!parse_time(v, &p->o->time))
+        usage_error("--time needs seconds (a number such as 1.5, or a fraction K/N such as "
+                    "1/24), found '%s'", v);
+    p->o->time_set = true;
+}
+
+static void opt_frames(Parse *p, const char *v)
+{
+    const char *dots = strstr(v, "..");
+    char *end;
+    errno = 0;
+    long a = dots ? strtol(v, &end, 10) : -1;
+    bool ok = dots && !errno && end == dots && end != v && a >= 0;
+    long b = ok ? strtol(dots + 2, &end, 10) : -1;
+    ok = ok && !errno && !*end && end != dots + 2 && b <= 16777216;
+    if (!ok)
+        usage_error("--frames needs A..B, whole numbers 0 <= A < B (frames A to B-1, as "
+                    "'for'), found '%s'", v);
+    if (b <= a)
+        usage_error("--frames A..B renders frames A to B-1: B must be greater than A, "
+                    "found '%s'", v);
+    p->o->frame_lo = (int)a;
+    p->o->frame_hi = (int)b;
+}
+
+static void opt_fps(Parse *p, const char *v) { p->o->fps = parse_int("--fps", v, 1, 1000); }
+
 static void opt_tile(Parse *p, const char *v)
 {
     char why[256];
@@ -574,6 +634,9 @@ static const OptDef options[] = {
     {"-w", NULL, NO_VALUE, opt_no_warnings},
     {"--mesh-res", NULL, VALUE, opt_mesh_res},
     {"--watch", NULL, NO_VALUE, opt_watch},
+    {"--time", NULL, VALUE, opt_time},
+    {"--frames", NULL, VALUE, opt_frames},
+    {"--fps", NULL, VALUE, opt_fps},
     {"--tile", NULL, VALUE, opt_tile},
     {"--merge", NULL, VALUE, opt_merge},
 };
@@ -619,6 +682,22 @@ static void check_jobs(const Options *o)
         usage_error("%s", "--watch needs a scene file to watch (not stdin, not the default scene)");
     if (o->watch && o->limits.time_s > 0)
         usage_error("%s", "--watch runs until it is stopped; --limit-time bounds a whole run");
+    if (o->frame_hi && o->cmd != CMD_RENDER)
+        usage_error("%s", "--frames is only for rendering (images or meshes); other commands "
+                          "take --time T");
+    if (o->fps && !o->frame_hi)
+        usage_error("%s", "--fps is only for --frames A..B");
+    if (o->frame_hi && o->time_set)
+        usage_error("%s", "--frames gives each frame its time (k / fps): --time does not go "
+                          "with it");
+    if (o->frame_hi && o->watch)
+        usage_error("%s", "--watch renders one picture again and again; --frames does not go "
+                          "with it");
+    if (o->frame_hi && o->out) {
+        char why[160];
+        if (!frame_pattern_ok(o->out, why, sizeof why))
+            usage_error("%s", why);
+    }
     if (o->tile_count && o->aov && o->out) {
         const char *dot = strrchr(o->out, '.');
         if (!dot || strcasecmp(dot, ".exr"))
@@ -727,6 +806,7 @@ static int load_scene(const Options *o, Loaded *l, bool scene_required)
         diag_print(l->diag, stderr);
         return EXIT_SCENE;
     }
+    l->prog->time = o->time;            /* --time: the scene at that time */
     l->scene = scene_build(l->prog, l->diag, scene_required);
     if (!l->scene) {
         diag_print(l->diag, stderr);
@@ -1316,6 +1396,46 @@ static int render_watched(void *user, WatchFiles *files)
     return rc;
 }
 
+/* --frames A..B: each frame loaded, built at its time and written as a
+ * run of its own would (frames.h); a bar across the frames on a
+ * terminal, nothing otherwise; --stats per frame after a "frame: K" line. */
+static int cmd_frames(const Options *o)
+{
+    int fps = o->fps ? o->fps : 24, total = o->frame_hi - o->frame_lo;
+    bool bar = !o->quiet && isatty(2);
+    Progress prog = {-1, false};
+    for (int k = o->frame_lo; k < o->frame_hi; k++) {
+        char name[4096];
+        if (!frame_name(o->out, k, name, sizeof name)) {
+            fprintf(stderr, "sdfc: -o '%s': the name of frame %d is too long\n", o->out, k);
+            return EXIT_USAGE;
+        }
+        Options fo = *o;
+        fo.out = name;
+        fo.time = frame_time(k, fps);
+        fo.quiet = true;                /* one bar for all frames */
+        Loaded l = {0};
+        int rc = load_scene(&fo, &l, true);
+        if (rc == 0 && o->stats)
+            fprintf(stderr, "frame: %d\n", k);
+        if (rc == 0)
+            rc = mesh_format_of(name) ? cmd_mesh(&fo, &l) : cmd_render(&fo, &l);
+        loaded_free(&l);
+        if (rc != 0) {
+            if (prog.shown)
+                fprintf(stderr, "\n");
+            fprintf(stderr, "sdfc: frame %d (time %.9g) failed; frames %d to %d are written\n",
+                    k, (double)fo.time, o->frame_lo, k - 1);
+            return rc;
+        }
+        if (bar)
+            show_progress(&prog, k - o->frame_lo + 1, total);
+    }
+    if (prog.shown)
+        fprintf(stderr, "\r%*s\r", 40, "");
+    return 0;
+}
+
 /* --merge OUT BAND...: the bands of --tile joined (tiles.h). */
 static int cmd_merge(const Options *o)
 {
@@ -1334,12 +1454,15 @@ static int run_command(Options *o)
     /* the output is judged before any work: a render of minutes must not
      * find at its end that its folder is missing (outfile.h) */
     if (o->out) {
-        char err[1024];
+        char err[1024], first[4096];
+        const char *out = o->out;       /* --frames: the first frame's name stands for all */
+        if (o->frame_hi && frame_name(o->out, o->frame_lo, first, sizeof first))
+            out = first;
         bool image = (o->cmd == CMD_RENDER && !mesh_format_of(o->out)) || o->cmd == CMD_GL_RENDER ||
                      o->cmd == CMD_MERGE;
-        if (!(image ? image_check_output(o->out, err, sizeof err)
-                    : outfile_check(o->out, err, sizeof err))) {
-            fprintf(stderr, "sdfc: cannot write '%s': %s\n", o->out, err);
+        if (!(image ? image_check_output(out, err, sizeof err)
+                    : outfile_check(out, err, sizeof err))) {
+            fprintf(stderr, "sdfc: cannot write '%s': %s\n", out, err);
             return EXIT_IO;
         }
     }
@@ -1347,6 +1470,8 @@ static int run_command(Options *o)
         return cmd_merge(o);
     if (o->watch)
         return watch_run(o->scene, o->out, render_watched, o);
+    if (o->frame_hi)
+        return cmd_frames(o);
     Loaded l = {0};
     int rc = load_scene(o, &l, true);
     if (rc == 0) {

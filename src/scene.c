@@ -102,6 +102,8 @@ typedef struct Eval {
     SceneResolve resolve;
     void *resolve_ctx;
     Frame *base;
+    bool time_unknown;          /* ... where 'time' has no value: the GLSL writer's, for
+                                   which it is the uniform sdfc_time */
     /* statement state */
     TNode live;
     TNode returned, broken, continued;
@@ -1290,6 +1292,10 @@ static Value eval_builtin(Eval *ev, const Expr *e, Builtin b, Value *a, int n)
         v.shadow = SHADOW_HARD;
         return v;
     }
+    case B_TIME:
+        if (ev->time_unknown)
+            eval_error(ev, e->loc, "'time' is known only when the shader runs");
+        return vscalar(T_FLOAT, k(ev, ev->s->prog->time));
     case B_SOFT: {
         Value v = {0};
         v.type = T_SHADOW;
@@ -1538,6 +1544,10 @@ static Value eval_expr_raw(Eval *ev, const Expr *e)
         }
         if (sym->kind == SYM_BUILTIN)
             return eval_builtin(ev, e, sym->builtin, NULL, 0);
+        if (sym->kind == SYM_GLOBAL && sym->reads_time && ev->time_unknown) {
+            eval_error(ev, e->loc, "'%s' depends on 'time'", sym->name);
+            return r;
+        }
         Value *v = lookup(ev, sym);
         if (!v) {
             eval_error(ev, e->loc, "'%s' has no value here", sym->name);
@@ -2421,6 +2431,7 @@ bool scene_eval_local(Scene *fork, const Expr *e, const FnDecl *fn, SceneResolve
     ev.frame = ev.base = &base;
     ev.resolve = resolve;
     ev.resolve_ctx = ctx;
+    ev.time_unknown = true;
     *out = eval_expr(&ev, e);
     bool ok = !ev.failed && diag_error_count(quiet) == 0;
     eval_finish(&ev);

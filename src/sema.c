@@ -304,6 +304,15 @@ static bool shape_made(Checker *C, Frame *F, Dep dep, SrcLoc loc)
         diag_error(C->diag, loc, "a shape cannot depend on the point '%s'", point_name(F));
         return false;
     }
+    if (dep & DEP_TIME) {
+        /* shapes are made at compile time in both lowerings; GLSL knows
+         * the time only when the shader runs (docs/language.md, "Time") */
+        diag_error(C->diag, loc, "a shape cannot depend on 'time' (shapes are made at compile "
+                   "time; GLSL knows the time only when the shader runs)");
+        diag_note(C->diag, loc, "move the motion into a field body: sdf(p) { return "
+                  "s(p - [sin(time), 0, 0]); } moves the shape s");
+        return false;
+    }
     if (F->fn) {
         F->fn->shape_params |= dep & DEP_PARAMS;
         /* GLSL makes each shape at compile time (docs/glsl.md, "Shapes
@@ -337,6 +346,11 @@ static bool must_be_const(Checker *C, Frame *F, Dep dep, bool allow_var, SrcLoc 
         diag_error(C->diag, loc, "%s", msg);
         return false;
     }
+    if (dep & DEP_TIME) {
+        diag_error(C->diag, loc, "a value used %s must be known at compile time; this one "
+                   "depends on 'time', which GLSL knows only when the shader runs", what);
+        return false;
+    }
     if (F->fn) {
         ParamUse use = {loc, what, via};
         if (allow_var) {
@@ -359,6 +373,14 @@ static Expr *set_type(Expr *e, Type t)
 {
     e->type = e->from = t;
     return e;
+}
+
+/* dep, noting in the function being checked that its body reads 'time'. */
+static Dep reads_time(Frame *F, Dep dep)
+{
+    if ((dep & DEP_TIME) && F->fn)
+        F->fn->reads_time = true;
+    return dep;
 }
 
 static Dep check_name(Checker *C, Frame *F, Expr *e)
@@ -390,7 +412,7 @@ static Dep check_name(Checker *C, Frame *F, Expr *e)
             /* state 1: a let that uses itself through a function; the
              * order check at the end reports it */
             set_type(e, g->state == 2 ? g->s.type : (g->s.type != T_VOID ? g->s.type : T_ERROR));
-            return 0;
+            return reads_time(F, g->dep & DEP_TIME);
         }
         if (b->fns[lv]) {
             diag_error(C->diag, e->loc, "'%s' is a function: call it with (...)", name);
@@ -403,7 +425,7 @@ static Dep check_name(Checker *C, Frame *F, Expr *e)
         if (builtin_def(s->s.builtin)->max < 0) {
             e->u.name.sym = &s->s;
             set_type(e, s->s.type);
-            return 0;
+            return reads_time(F, s->s.builtin == B_TIME ? DEP_TIME : 0);
         }
         diag_error(C->diag, e->loc, "'%s' is a function: call it with (...)", name);
         set_type(e, T_ERROR);
@@ -1163,6 +1185,7 @@ static Type check_builtin(Checker *C, Frame *F, Expr *e, Builtin bi, Dep *deps)
                       "in a 'require' condition", NULL);
         return T_VOID;
     case B_HARD:
+    case B_TIME:
     case B_NONE:
     case B_COUNT:
         break;
@@ -1569,6 +1592,8 @@ static Dep check_call(Checker *C, Frame *F, Expr *e)
     else
         check_fn_call(C, F, e, f, fold, deps);
     C->call = outer;
+    if (f->s.kind == SYM_FN && f->info && f->info->reads_time)
+        all |= reads_time(F, DEP_TIME);
     return all;
 }
 
@@ -1913,6 +1938,7 @@ static void check_fn(Checker *C, FnInfo *fi)
     char what[160];
     snprintf(what, sizeof what, "'%s'", d->name);
     Type t = finish_returns(C, &f, d->body, what, d->loc);
+    fi->sym->s.reads_time = fi->reads_time;
     fi->sym->s.type = t;
     C->nlocals = f.base;
     C->block_depth = saved_depth;
@@ -1950,7 +1976,8 @@ static void check_global_let(Checker *C, Sym *g)
     int saved_depth = C->block_depth;
     C->block_depth = 0;
     Expr *init = it->u.let.init;
-    check_expr(C, &f, init);
+    g->dep = check_expr(C, &f, init) & DEP_TIME;
+    g->s.reads_time = g->dep != 0;
     value_ok(C, init, "the initializer");
     Type t = init->type;
     if (it->u.let.decl != T_VOID) {
@@ -2311,7 +2338,7 @@ static Checker *new_checker(Arena *arena, DiagCtx *diag)
     for (int i = 0; i < NBUILTINS; i++) {
         const BuiltinDef *d = &builtin_defs[i];
         SrcLoc none = {NULL, 0, 0};
-        Sym *s = new_sym(C, SYM_BUILTIN, d->name, none, d->b == B_HARD ? T_SHADOW : T_VOID);
+        Sym *s = new_sym(C, SYM_BUILTIN, d->name, none, d->b == B_HARD ? T_SHADOW : d->b == B_TIME ? T_FLOAT : T_VOID);
         s->s.builtin = d->b;
         s->level = LV_COUNT;
         C->builtins[d->b] = s;

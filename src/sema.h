@@ -67,6 +67,8 @@ typedef enum SymKind {
     B(BOUNDS_HI, bounds_hi, 1, 1)                                                \
     /* light blocks */                                                           \
     B(HARD, hard, 0, -1)          /* shadow: hard */                             \
+    /* the scene's clock */                                                      \
+    B(TIME, time, 0, -1)          /* time -> float: seconds (--time, --frames) */ \
     B(SOFT, soft, 1, 1)           /* shadow: soft(k) */                          \
     /* checks */                                                                 \
     B(REQUIRE, require, 2, 2)     /* require(cond: bool, message: string): a     \
@@ -103,6 +105,7 @@ struct Symbol {
     Builtin builtin;        /* SYM_BUILTIN */
     Item *item;             /* SYM_GLOBAL: its let item */
     int index;              /* locals: slot number inside the function (eval uses it) */
+    bool reads_time;        /* SYM_GLOBAL, SYM_FN: its value depends on 'time' */
 };
 
 typedef struct Program {
@@ -119,6 +122,8 @@ typedef struct Program {
                                found, by the path it was looked for at; each once.  What
                                --watch watches (watch.h) */
     int nfiles;
+    float time;             /* the value of 'time' in seconds (--time; 0 unless set):
+                               scene_build evaluates the scene at this time */
 } Program;
 
 /* Loads path (or "-" for stdin: text given) with its imports.  text may be

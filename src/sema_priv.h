@@ -14,8 +14,9 @@
 typedef uint64_t Dep;
 #define DEP_POINT ((Dep)1)
 #define DEP_VAR ((Dep)2)
-#define DEP_PARAM(i) ((i) < 62 ? (Dep)4 << (i) : 0)
-#define DEP_PARAMS (~(Dep)3)
+#define DEP_TIME ((Dep)4)               /* the builtin 'time' (docs/language.md) */
+#define DEP_PARAM(i) ((i) < 61 ? (Dep)8 << (i) : 0)
+#define DEP_PARAMS (~(Dep)7)
 
 /* ---- symbols and scopes ------------------------------------------------ */
 
@@ -53,6 +54,7 @@ struct FnInfo {
                                    specialises them: sema_param_static) */
     Uses uses;
     int visit;
+    bool reads_time;            /* the body reads 'time': so does every call's value */
 };
 
 /* Every Symbol sema makes is the first member of a Sym. */
