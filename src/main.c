@@ -1450,7 +1450,7 @@ static int cmd_merge(const Options *o)
 static int run_command(Options *o)
 {
     if (o->cmd == CMD_REPL)
-        return repl_run(o->scene, NULL, stdin, stdout, isatty(0) && isatty(1));
+        return repl_run_at(o->scene, NULL, stdin, stdout, isatty(0) && isatty(1), o->time);
     /* the output is judged before any work: a render of minutes must not
      * find at its end that its folder is missing (outfile.h) */
     if (o->out) {

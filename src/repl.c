@@ -35,6 +35,7 @@
 
 #include <editline/readline.h>
 
+#include <errno.h>
 #include <math.h>
 #include <signal.h>
 #include <stdarg.h>
@@ -67,6 +68,7 @@ typedef struct Session {
     bool one_line;          /* the current input is a single line (caret) */
     bool replaying;         /* applying defs again: keep errors for the caller */
     int errors;             /* `error:` lines printed: a script's exit status */
+    float time;             /* the value of 'time' (--time, :time T) */
 } Session;
 
 /* ---- printing ------------------------------------------------------------ */
@@ -616,8 +618,10 @@ static bool session_load(Session *s, const char *path, const char *verb)
     Scene *scene = NULL;
     if (prog && diag_error_count(diag) == 0)
         warn_program(prog, diag);       /* the AST's warnings (warn.h) */
-    if (prog && diag_error_count(diag) == 0)
+    if (prog && diag_error_count(diag) == 0) {
+        prog->time = s->time;           /* the scene at the session's time */
         scene = scene_build(prog, diag, false);
+    }
     bool ok = scene && diag_error_count(diag) == 0;
     bool said = diag_error_count(diag) > 0;
     print_all(s, diag);
@@ -851,6 +855,38 @@ static InputStatus cmd_reload(Session *s, char *text, size_t cmd, size_t arg)
     return INPUT_DONE;
 }
 
+/* :time: the session's time; :time T builds the scene again at T (the
+ * session's definitions kept), as --time T would. */
+static InputStatus cmd_time(Session *s, char *text, size_t cmd, size_t arg)
+{
+    (void)cmd;
+    const char *v = text + arg;
+    while (*v == ' ' || *v == '\t')
+        v++;
+    if (!*v || *v == '\n') {
+        fprintf(s->out, "time = ");
+        print_float(s->out, s->time);
+        fprintf(s->out, "\n");
+        return INPUT_DONE;
+    }
+    char *end;
+    errno = 0;
+    float t = strtof(v, &end);
+    while (*end == ' ' || *end == '\t' || *end == '\n')
+        end++;
+    if (errno || end == v || *end || !isfinite(t)) {
+        repl_error(s, (SrcLoc){0}, ":time takes seconds, a number such as 1.5");
+        return INPUT_DONE;
+    }
+    float old = s->time;
+    s->time = t;
+    char *path = s->path ? mem_strdup(s->path) : NULL;
+    if (!session_load(s, path, NULL))
+        s->time = old;                  /* the old scene stays, at its time */
+    mem_free(path);
+    return INPUT_DONE;
+}
+
 static const char help_text[] =
     "  EXPR              evaluate: 1 + 2, sphere(1)([2, 0, 0]), [1, 2, 3].xz\n"
     "  let x = EXPR;     a binding for the session (fn and import too)\n"
@@ -864,6 +900,7 @@ static const char help_text[] =
     "  :audit            largest |grad| of every node against its bound\n"
     "  :load FILE        load a scene (the session's definitions are kept)\n"
     "  :reload           load the scene file again\n"
+    "  :time [T]         the value of 'time'; with T, the scene again at time T\n"
     "  :help             this text\n"
     "  :quit             leave (end of input too)\n";
 
@@ -891,7 +928,7 @@ static const struct Command {
 } commands[] = {
     {"type", cmd_type},   {"glsl", cmd_glsl},     {"trace", cmd_trace},
     {"audit", cmd_audit}, {"load", cmd_load},     {"reload", cmd_reload},
-    {"help", cmd_help},   {"quit", cmd_quit},
+    {"help", cmd_help},   {"quit", cmd_quit},     {"time", cmd_time},
 };
 enum { NCOMMANDS = sizeof commands / sizeof commands[0] };
 
@@ -1163,7 +1200,13 @@ static void append(char **buf, size_t *len, const char *line)
 int repl_run(const char *scene_path, const Prelude *prelude, FILE *in, FILE *out,
              bool interactive)
 {
-    Session s = {.out = out, .interactive = interactive, .prelude = prelude};
+    return repl_run_at(scene_path, prelude, in, out, interactive, 0.0f);
+}
+
+int repl_run_at(const char *scene_path, const Prelude *prelude, FILE *in, FILE *out,
+                bool interactive, float time)
+{
+    Session s = {.out = out, .interactive = interactive, .prelude = prelude, .time = time};
     Prelude *own = NULL;
     if (!prelude) {
         /* :load and :reload check the prelude once; a broken stdlib

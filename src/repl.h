@@ -21,5 +21,9 @@
 struct Prelude;
 int repl_run(const char *scene_path, const struct Prelude *prelude, FILE *in, FILE *out,
              bool interactive);
+/* The same with 'time' at the given seconds (--repl --time T; :time T
+ * changes it in the session). */
+int repl_run_at(const char *scene_path, const struct Prelude *prelude, FILE *in, FILE *out,
+                bool interactive, float time);
 
 #endif
