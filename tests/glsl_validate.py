@@ -63,6 +63,9 @@ def main():
             results.append("ok %s contract" % name)
         colour = " + sdfColor(p)" if re.search(r"^vec3 sdfColor\(vec3 ", text, re.M) else ""
         value = "vec3(%s(p))%s" % (entry, colour)
+        # what the page declares for it: each "// needs: DECL" line (docs/glsl.md)
+        page = "".join(m + "\n" for m in re.findall(r"^// needs: (.*)$", text, re.M))
+        text = page + text
         wrap("es100", name, "#version 100\nprecision highp float;\n" + text +
              "void main() { vec3 p = gl_FragCoord.xyz; gl_FragColor = vec4(%s, 1.0); }\n" % value)
         wrap("es300", name, "#version 300 es\nprecision highp float;\nout vec4 pageColor;\n" + text +

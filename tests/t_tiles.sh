@@ -16,7 +16,7 @@
 #                 and the exit status, nothing written
 #   the doc       the GNU parallel blocks of docs/distributed.md, cut from
 #                 the doc and run as they stand: the merged picture is the
-#                 whole render; the frames block once sdfc has --time
+#                 whole render; the frames block, each frame its --time K/24 render
 set -u
 . "$(dirname "$0")/lib.sh"
 need parallel python3 cmp seq
@@ -120,29 +120,25 @@ else
     bad "docs/distributed.md's GNU parallel block: $(printf '%s' "$block" | head -n 3)"
 fi
 
-if "$SDFC" --help | grep -q -- '--time'; then
-    need bc
-    block=$(doc_block "runs this block once sdfc has --time")
-    rm -f doc/frame-*.png
-    if [ -n "$block" ] && (cd doc && PATH=$TMP/doc/bin:$PATH bash -eu -c "$block"); then
-        same=0 frames=0
-        for f in doc/frame-*.png; do
-            k=${f#doc/frame-}
-            k=${k%.png}
-            frames=$((frames + 1))
-            "$SDFC" doc/scene.sdf -o "direct-$k.png" --time "$(echo "$k / 24" | bc -l)" --quiet &&
-                cmp -s "$f" "direct-$k.png" && same=$((same + 1))
-        done
-        if [ "$frames" -gt 0 ] && [ "$same" -eq "$frames" ]; then
-            ok "docs/distributed.md's GNU parallel frames, as written: $frames frames, each its --time render"
-        else
-            bad "frames: $same of $frames frames equal their direct render"
-        fi
+block=$(doc_block "runs this frames block as it stands")
+rm -f doc/frame-*.png
+if [ -n "$block" ] && grep -q -- '--frames' <<<"$block" &&
+    (cd doc && PATH=$TMP/doc/bin:$PATH bash -eu -c "$block"); then
+    same=0 frames=0
+    for f in doc/frame-*.png; do
+        k=${f#doc/frame-}
+        k=$((10#${k%.png}))
+        frames=$((frames + 1))
+        "$SDFC" doc/scene.sdf -o "direct-$k.png" --time "$k/24" --quiet &&
+            cmp -s "$f" "direct-$k.png" && same=$((same + 1))
+    done
+    if [ "$frames" -eq 24 ] && [ "$same" -eq "$frames" ]; then
+        ok "docs/distributed.md's GNU parallel frames, as written: $frames frames, each its --time render"
     else
-        bad "docs/distributed.md's GNU parallel frames block failed"
+        bad "frames: $same of $frames frames (24 wanted) equal their direct render"
     fi
 else
-    echo "skip the frames block of docs/distributed.md: this sdfc has no --time yet"
+    bad "docs/distributed.md's GNU parallel frames block failed"
 fi
 
 summary tiles
