@@ -13,8 +13,8 @@
  *
  * Only what the scene declares is written: no sdfc_shadow without a light's
  * shadow, no sdfc_ao without ao, no fog without fog, no reflection loop
- * without a reflective material, no sample loop without aa > 1, no uTime
- * (nothing here animates).  The pixel footprint comes from the resolution
+ * without a reflective material, no sample loop without aa > 1; time is
+ * the uniform sdfc_time, declared by glsl.c only when the scene reads it.  The pixel footprint comes from the resolution
  * at run time, so a shader rendered at another size marches like a CPU
  * render at that size.
  *
