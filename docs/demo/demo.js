@@ -13,7 +13,13 @@
 //   setCode(text), render() -> {ok, log}, setCamera(from, at, fov),
 //   setView({background, light, lightColor, ambient, lipschitz, box}), log(),
 //   camera(), mode ('webgl2'|'webgl1'),
-//   canvas().
+//   canvas(), setTime(t) (stops the clock at t seconds), play(), time(),
+//   moving() (whether the snippet reads sdfc_time).
+//
+// Time: the page declares `uniform float sdfc_time;` (what a snippet's
+// `// needs:` line asks for, docs/glsl.md) and, while the pasted snippet
+// reads it, advances it in seconds and draws on every
+// requestAnimationFrame.
 import * as THREE from 'three';
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 
@@ -80,6 +86,7 @@ uniform float uInvLipschitz;
 uniform float uClip;
 uniform vec3 uBoxLo;
 uniform vec3 uBoxHi;
+uniform float sdfc_time;   // seconds: what a snippet's needs line asks for (docs/glsl.md)
 
 #define PI 3.14159265358979
 float sdSphere(vec3 p, float r) { return length(p) - r; }
@@ -400,7 +407,25 @@ function uniformValues() {
     uClip: view.box ? 1 : 0,
     uBoxLo: view.box ? view.box[0] : [0, 0, 0],
     uBoxHi: view.box ? view.box[1] : [0, 0, 0],
+    sdfc_time: clock.now(),
   };
+}
+
+// The scene's clock: seconds since play() (or the page's start), less the
+// time it stood still; setTime(t) stops it at t.
+const clock = {
+  playing: true,
+  start: performance.now(),
+  stopped: 0,
+  now() { return this.playing ? (performance.now() - this.start) / 1000 : this.stopped; },
+  set(t) { this.playing = false; this.stopped = t; },
+  play() { if (!this.playing) { this.start = performance.now() - this.stopped * 1000; this.playing = true; } },
+};
+let moving = false;         // the snippet reads sdfc_time: draw every frame
+
+function tick() {
+  if (moving && clock.playing) backend.draw();
+  requestAnimationFrame(tick);
 }
 
 function toThree(v) {
@@ -591,6 +616,7 @@ function render() {
     syncEye();
   }
   const result = backend.build(codeBox.value);
+  moving = result.ok && /^\s*\/\/\s*needs:\s*uniform\s+float\s+sdfc_time\s*;/m.test(codeBox.value);
   lastLog = result.log;
   logBox.textContent = result.ok ? '' : result.log;
   statusBox.textContent = (result.ok ? 'compiled' : 'compile error') + ` (${mode})`;
@@ -636,6 +662,11 @@ window.sdfcDemo = {
   camera() { return { from: view.from.slice(), at: view.at.slice(), fov: view.fov }; },
   log() { return lastLog; },
   canvas() { return backend.canvas; },
+  setTime(t) { clock.set(t); backend.draw(); },
+  play() { clock.play(); },
+  time() { return clock.now(); },
+  moving() { return moving; },
 };
 
 render();
+requestAnimationFrame(tick);

@@ -16,6 +16,10 @@
 //     direction and colour and its background, without those effects and
 //     with materials reduced to their colour.
 // And a paste that does not compile shows its log in #log, in both modes.
+// Time (docs/glsl.md): the page runs the clock of a snippet whose needs line
+// asks for sdfc_time; two pictures at different times differ for
+// examples/animation.sdf and are equal for a still scene (the examples
+// are compared with the CPU at time 0).
 // Images of every run (page PNG, CPU PNG, diff on failure, a screenshot of
 // the whole page) go to OUT_DIR.  Prints `N passed, M failed`.
 import { createRequire } from 'node:module';
@@ -238,6 +242,7 @@ async function main() {
           // L and the box of the CPU render (its clip box depends on the
           // camera and the image size, so it is the full shader's, not the
           // snippet's camera-free `// bounds:` hint, that matches it)
+          window.sdfcDemo.setTime(0);       // the CPU render's time
           window.sdfcDemo.setView({ background: v.background, light: v.light,
             lightColor: v.lightColor, lipschitz: v.lipschitz, box: v.box || null });
           window.sdfcDemo.setCamera(v.from, v.at, v.fov);
@@ -247,6 +252,31 @@ async function main() {
         const cmp = imgdiff(cpu, shot, path.join(OUT, `${name}.${mode}.diff.png`));
         check(cmp.ok, `${mode} ${name}: the picture matches the CPU render`, cmp.text.split('\n')[0]);
         if (scene === scenes[0]) await page.screenshot({ path: path.join(OUT, `page.${mode}.png`) });
+      }
+
+      // Time: a moving snippet runs the page's clock; at two times its
+      // pictures differ, a still one's do not.
+      for (const [scene, moves] of [['examples/animation.sdf', true], ['examples/sphere.sdf', false]]) {
+        const name = path.basename(scene, '.sdf');
+        const r = await paste(page, run(['--emit-glsl', path.join(ROOT, scene)]));
+        // no clip box (the examples above pinned theirs): a moving scene has none
+        await page.evaluate(() => window.sdfcDemo.setView({ box: null }));
+        await page.evaluate(() => window.sdfcDemo.play());
+        const t1 = await page.evaluate(() => window.sdfcDemo.time());
+        await page.waitForTimeout(300);
+        const t2 = await page.evaluate(() => window.sdfcDemo.time());
+        const reads = await page.evaluate(() => window.sdfcDemo.moving());
+        check(r.log === '' && reads === moves && t2 > t1,
+          `${mode} ${name}: the page ${moves ? 'animates' : 'does not animate'} it (sdfc_time ${t1.toFixed(2)} -> ${t2.toFixed(2)})`);
+        const shots = [];
+        for (const t of [0, 0.5]) {
+          await page.evaluate((tt) => window.sdfcDemo.setTime(tt), t);
+          const file = path.join(OUT, `${name}.${mode}.time${t}.png`);
+          await canvasPng(page, file);
+          shots.push(fs.readFileSync(file));
+        }
+        check(shots[0].length > 0 && shots[0].equals(shots[1]) !== moves,
+          `${mode} ${name}: the pictures at time 0 and 0.5 ${moves ? 'differ' : 'are the same'}`);
       }
 
       // Orbit controls: a drag across the canvas turns the camera about its
