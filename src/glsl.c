@@ -101,6 +101,10 @@ typedef struct Binding {                /* a name replaced by its compile-time v
      * when nothing would (it depends on the point) */
     bool unknown;
     const Stmt *cause;
+    /* a captured number that depends on 'time' (scene_moving): its GLSL
+     * text over sdfc_time, and the value itself for the evaluator */
+    const char *text;
+    const Value *value;
 } Binding;
 
 typedef enum { INST_LIT, INST_FN, INST_MATNODE } InstKind;
@@ -447,6 +451,99 @@ static Out val_lit(Gen *g, const Val *v)
         return out_mk(s[0] == '-' ? P_UNARY : P_POST, false, s);
     }
     }
+}
+
+/* ---- values over time ---------------------------------------------------------
+ * In the scene of scene_moving a number made from 'time' is a DAG of tape
+ * nodes over the leaf TOP_TIME: it is written as a GLSL expression over
+ * sdfc_time, op by op with the tape's GLSL semantics (src/tape.h). */
+
+static const char *node_text(Gen *g, TNode n, int depth)
+{
+    const TapeBuilder *tb = g->work->tb;
+    float c;
+    if (tb_is_const(tb, n, &c))
+        return float_lit(g, c);
+    TNode a[3];
+    TapeOp op = tb_node_op(tb, n, a);
+    if (depth > 200) {                  /* far deeper than any expression written */
+        g->failed = true;
+        return "0.0";
+    }
+    const char *x = tape_op_arity(op) > 0 ? node_text(g, a[0], depth + 1) : NULL;
+    const char *y = tape_op_arity(op) > 1 ? node_text(g, a[1], depth + 1) : NULL;
+    const char *z = tape_op_arity(op) > 2 ? node_text(g, a[2], depth + 1) : NULL;
+    static const char *const fn1[TOP_COUNT] = {
+        [TOP_ABS] = "abs", [TOP_SQRT] = "sqrt", [TOP_INVSQRT] = "inversesqrt",
+        [TOP_SIN] = "sin", [TOP_COS] = "cos", [TOP_TAN] = "tan", [TOP_ASIN] = "asin",
+        [TOP_ACOS] = "acos", [TOP_ATAN] = "atan", [TOP_EXP] = "exp", [TOP_LOG] = "log",
+        [TOP_EXP2] = "exp2", [TOP_LOG2] = "log2", [TOP_FLOOR] = "floor", [TOP_CEIL] = "ceil",
+        [TOP_FRACT] = "fract", [TOP_SIGN] = "sign",
+        [TOP_MIN] = "min", [TOP_MAX] = "max", [TOP_POW] = "pow", [TOP_ATAN2] = "atan",
+        [TOP_MOD] = "mod", [TOP_STEP] = "step", [TOP_CLAMP] = "clamp", [TOP_MIX] = "mix",
+    };
+    static const char *const rel[TOP_COUNT] = {
+        [TOP_LT] = "<", [TOP_LE] = "<=", [TOP_GT] = ">", [TOP_GE] = ">=", [TOP_EQ] = "==",
+        [TOP_NE] = "!=",
+    };
+    switch (op) {
+    case TOP_TIME:
+        g->uses_time = true;
+        return "sdfc_time";
+    case TOP_NEG: return arena_printf(g->tmp, "(-%s)", x);
+    case TOP_SQUARE: return arena_printf(g->tmp, "(%s * %s)", x, x);
+    case TOP_ROUND: return arena_printf(g->tmp, "floor(%s + 0.5)", x);
+    case TOP_NOT: return arena_printf(g->tmp, "(%s == 0.0 ? 1.0 : 0.0)", x);
+    case TOP_ADD: return arena_printf(g->tmp, "(%s + %s)", x, y);
+    case TOP_SUB: return arena_printf(g->tmp, "(%s - %s)", x, y);
+    case TOP_MUL: return arena_printf(g->tmp, "(%s * %s)", x, y);
+    case TOP_DIV: return arena_printf(g->tmp, "(%s / %s)", x, y);
+    case TOP_AND: return arena_printf(g->tmp, "(%s != 0.0 && %s != 0.0 ? 1.0 : 0.0)", x, y);
+    case TOP_OR: return arena_printf(g->tmp, "(%s != 0.0 || %s != 0.0 ? 1.0 : 0.0)", x, y);
+    case TOP_SELECT: return arena_printf(g->tmp, "(%s != 0.0 ? %s : %s)", x, y, z);
+    case TOP_FMA_UNUSED: return arena_printf(g->tmp, "(%s * %s + %s)", x, y, z);
+    default:
+        if (rel[op])
+            return arena_printf(g->tmp, "(%s %s %s ? 1.0 : 0.0)", x, rel[op], y);
+        if (fn1[op] && z)
+            return arena_printf(g->tmp, "%s(%s, %s, %s)", fn1[op], x, y, z);
+        if (fn1[op] && y)
+            return arena_printf(g->tmp, "%s(%s, %s)", fn1[op], x, y);
+        if (fn1[op] && x)
+            return arena_printf(g->tmp, "%s(%s)", fn1[op], x);
+        g->failed = true;               /* the point: sema keeps it out of captures */
+        return "0.0";
+    }
+}
+
+/* The GLSL text of a value that depends on time (and on no point), of its
+ * type: a float, vecN(...), int(...), a bool, matN(...). */
+static const char *value_text(Gen *g, const Value *v)
+{
+    int w = type_width(v->type);
+    if (w == 0)
+        return NULL;
+    const char *parts = NULL;
+    for (int i = 0; i < w; i++) {
+        const char *t = node_text(g, v->c[i], 0);
+        parts = parts ? arena_printf(g->tmp, "%s, %s", parts, t) : t;
+    }
+    switch (v->type) {
+    case T_FLOAT: return parts;
+    case T_INT: return arena_printf(g->tmp, "int(%s)", parts);
+    case T_BOOL: return arena_printf(g->tmp, "(%s != 0.0)", parts);
+    default: return arena_printf(g->tmp, "%s(%s)", glsl_type(v->type), parts);
+    }
+}
+
+/* Whether a captured value depends on time (and not on a point): it has no
+ * constant value but a text over sdfc_time. */
+static bool value_moves(const Gen *g, const Value *v)
+{
+    if (!g->work->time_symbolic || type_width(v->type) == 0)
+        return false;
+    float tmp[TYPE_MAX_WIDTH];
+    return !value_const(g->work, v, tmp);
 }
 
 static bool value_to_val(const Gen *g, const Value *value, Val *out)
@@ -813,6 +910,10 @@ static bool resolve_name(void *ctx, const Symbol *sym, Value *out)
 {
     Fx *fx = ctx;
     const Binding *bd = fx_binding(fx, sym);
+    if (bd && bd->value) {              /* over time: the evaluator takes the nodes */
+        *out = *bd->value;
+        return true;
+    }
     if (!bd || bd->unknown) {
         note_unknown(fx, bd);
         return false;
@@ -882,6 +983,9 @@ static bool binds_equal(const Binding *a, int na, const Binding *b, int nb)
     for (int i = 0; i < na; i++) {
         if (a[i].sym != b[i].sym || a[i].shape != b[i].shape)
             return false;
+        if ((a[i].text || b[i].text) &&
+            (!a[i].text || !b[i].text || strcmp(a[i].text, b[i].text) != 0))
+            return false;
         if (!a[i].shape && (a[i].val.type != b[i].val.type ||
                             memcmp(a[i].val.v, b[i].val.v, sizeof a[i].val.v) != 0))
             return false;
@@ -899,6 +1003,8 @@ static uint64_t instance_hash(InstKind kind, const void *key, bool mat, const Bi
     for (int i = 0; i < nbinds; i++) {   /* what binds_equal compares */
         h = hash_bytes(h, &binds[i].sym, sizeof binds[i].sym);
         h = hash_bytes(h, &binds[i].shape, sizeof binds[i].shape);
+        if (binds[i].text)
+            h = hash_bytes(h, binds[i].text, strlen(binds[i].text));
         if (!binds[i].shape) {
             h = hash_bytes(h, &binds[i].val.type, sizeof binds[i].val.type);
             h = hash_bytes(h, binds[i].val.v, sizeof binds[i].val.v);
@@ -1045,6 +1151,12 @@ static Binding *capture_binds(Gen *g, const Shape *sh, int *n)
         b[k].sym = c->sym;
         if (c->value->type == T_SHAPE) {
             b[k].shape = c->value->shape;
+        } else if (value_moves(g, c->value)) {
+            b[k].val.type = c->value->type;
+            b[k].unknown = true;        /* no loop would make it known */
+            b[k].cause = NULL;
+            b[k].text = value_text(g, c->value);
+            b[k].value = c->value;
         } else if (!value_to_val(g, c->value, &b[k].val)) {
             fail(g, sh->loc, "the value of '%s' captured by this shape is not known at compile time",
                  c->sym->name);
@@ -1075,7 +1187,7 @@ static bool lit_is_generic(Gen *g, const Shape *sh)
         if (param < 0 || sema_literal_param_static(sh->lit, param))
             return false;
         float tmp[TYPE_MAX_WIDTH];
-        if (!value_const(g->work, c->value, tmp))
+        if (!value_const(g->work, c->value, tmp) && !value_moves(g, c->value))
             return false;
     }
     return true;
@@ -1124,6 +1236,10 @@ static Instance *lit_instance(Gen *g, const Shape *sh, bool mat, const char ***a
         for (int j = 0; j < in->nparams; j++) {
             const Value *v = shape_capture(sh, in->params[j]);
             Val val;
+            if (v && value_moves(g, v)) {
+                a[j] = value_text(g, v);
+                continue;
+            }
             if (!v || !value_to_val(g, v, &val)) {
                 fail(g, sh->loc, "no compile-time value for '%s'", in->params[j]->name);
                 a[j] = "0.0";
@@ -1324,6 +1440,8 @@ static Out emit_name(Fx *fx, const Expr *e, bool mat)
         }
         if (fx->declared && fx->declared[bd - fx->binds])
             return out_mk(P_POST, false, local_name(g, sym->name));
+        if (bd->text)
+            return out_mk(P_POST, false, arena_printf(g->tmp, "(%s)", bd->text));
         return val_lit(g, &bd->val);
     }
     if (!sym) {
@@ -2214,8 +2332,12 @@ static void declare_bindings(Gen *g, Fx *fx, const Stmt *body, const char *point
             (point && strcmp(point, bd->sym->name) == 0))
             continue;
         fx->declared[i] = true;
-        strbuf_printf(&fx->body, "    const %s %s = %s;\n", glsl_type(bd->val.type),
-                    local_name(g, bd->sym->name), val_lit(g, &bd->val).s);
+        if (bd->text)                   /* sdfc_time is a uniform: no const */
+            strbuf_printf(&fx->body, "    %s %s = %s;\n", glsl_type(bd->val.type),
+                        local_name(g, bd->sym->name), bd->text);
+        else
+            strbuf_printf(&fx->body, "    const %s %s = %s;\n", glsl_type(bd->val.type),
+                        local_name(g, bd->sym->name), val_lit(g, &bd->val).s);
     }
 }
 
@@ -2447,6 +2569,9 @@ char *glsl_emit(const Scene *s, const GlslOptions *opt, DiagCtx *diag, Arena *ar
                                "(a GLSL identifier, not reserved, not starting with sdfc_)", entry);
         return NULL;
     }
+    s = scene_moving(s, diag);          /* time stays sdfc_time (docs/glsl.md) */
+    if (!s)
+        return NULL;
     Gen g;
     gen_init(&g, s, diag);
     const char *colour = s->has_material ? "sdfColor" : NULL;

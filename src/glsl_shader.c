@@ -609,9 +609,8 @@ void glsl_write_shader(StrBuf *out, const Scene *s, const RenderSettings *rs,
 {
     Scene moving;
     if (fns->moving) {          /* bounds found at one time do not hold at another */
-        float lo[3], hi[3];
-        scene_bounds(s, lo, hi);        /* found, so the copy's cache is final */
         moving = *s;
+        moving.bounds_ready = true;     /* none, and none to search for */
         moving.bounded = false;
         s = &moving;
     }

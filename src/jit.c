@@ -67,7 +67,7 @@ void jit_emit_c(const Tape *t, const char *name, const char *header, FILE *out)
         int a = writer[in->a], b = writer[in->b], c = writer[in->c];
         fprintf(out, "        const float v%d = ", k);
         switch ((TapeOp)in->op) {
-        case TOP_CONST: lit(out, in->imm); break;
+        case TOP_CONST: case TOP_TIME: lit(out, in->imm); break;
         case TOP_X: fputs("x[i]", out); break;
         case TOP_Y: fputs("y[i]", out); break;
         case TOP_Z: fputs("z[i]", out); break;

@@ -814,8 +814,15 @@ static int load_scene(const Options *o, Loaded *l, bool scene_required)
             fprintf(stderr, "sdfc: error: the scene could not be built\n");
         return EXIT_SCENE;
     }
+    /* what GLSL needs of a scene that reads time (scene.h scene_moving),
+     * for every command: one language for both backends (docs/glsl.md) */
     diag_print(l->diag, stderr);    /* warnings */
-    return 0;
+    diag_clear(l->diag);
+    bool ok = scene_moving(l->scene, l->diag) != NULL;
+    if (!ok)
+        diag_print(l->diag, stderr);
+    diag_clear(l->diag);            /* the build's warnings again, when it built */
+    return ok ? 0 : EXIT_SCENE;
 }
 
 static RenderSettings settings_with_overrides(const Scene *s, const Options *o)

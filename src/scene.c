@@ -394,8 +394,14 @@ static Value select_value(Eval *ev, TNode cond, Value a, Value b)
     float c;
     if (is_const(ev, cond, &c))
         return c != 0 ? a : b;
-    if (a.type == T_SHAPE || a.type == T_RECORD || a.type == T_SHADOW)
-        return a;           /* sema forbids point-dependent shapes */
+    if (a.type == T_SHAPE || a.type == T_RECORD || a.type == T_SHADOW) {
+        /* sema forbids shapes chosen by the point or by time; a choice by
+         * time through a path it does not follow is refused, not guessed */
+        if (ev->s->time_symbolic && a.shape != b.shape)
+            eval_error(ev, ev->user_loc, "which shape this is cannot depend on 'time' (GLSL "
+                       "knows the time only when the shader runs)");
+        return a;
+    }
     Value r = a;
     int w = type_width(a.type);
     for (int i = 0; i < w; i++)
@@ -746,13 +752,53 @@ static TNode length_node(Eval *ev, Value a)
     return op1(ev, TOP_SQRT, dot_nodes(ev, a, a));
 }
 
-static bool const_float(Eval *ev, Value v, const Expr *e, const char *what, float *out)
+/* A node that depends on 'time' and not on the point, in the GLSL
+ * writer's scene (time_symbolic): its value at the scene's time (what the
+ * CPU's scene has for it) and, in *all, an enclosure over every time.
+ * false when it depends on the point. */
+static bool time_node(Eval *ev, TNode n, float *value, Interval *all)
 {
-    if (!is_const(ev, v.c[0], out)) {
-        eval_error(ev, e->loc, "%s must be a constant", what);
+    if (!ev->s->time_symbolic)
+        return false;
+    Arena *tmp = arena_new();
+    Tape *t = tape_compile(ev->tb, &n, 1, tmp);
+    bool free_of_point = t != NULL;
+    for (int i = 0; t && i < t->ncode; i++)
+        if (t->code[i].op == TOP_X || t->code[i].op == TOP_Y || t->code[i].op == TOP_Z)
+            free_of_point = false;
+    if (free_of_point) {
+        TapeScratch *sc = tape_scratch_new(t);
+        *value = tape_eval1(t, sc, 0, 0, 0);
+        tape_scratch_free(sc);
+        Interval box = {0, 0};
+        tape_eval_interval(t, box, box, box, all);
+    }
+    arena_free(tmp);
+    return free_of_point;
+}
+
+/* A number needed at compile time.  In the GLSL writer's scene one that
+ * depends on 'time' is taken at the scene's time when at_time (what the
+ * whole shader folds: a light's softness), else refused. */
+static bool const_float_at(Eval *ev, Value v, const Expr *e, const char *what, bool at_time,
+                           float *out)
+{
+    if (is_const(ev, v.c[0], out))
+        return true;
+    Interval all;
+    if (time_node(ev, v.c[0], out, &all)) {
+        if (at_time)
+            return true;
+        eval_error(ev, e->loc, "%s cannot depend on 'time' (GLSL needs it at compile time)", what);
         return false;
     }
-    return true;
+    eval_error(ev, e->loc, "%s must be a constant", what);
+    return false;
+}
+
+static bool const_float(Eval *ev, Value v, const Expr *e, const char *what, float *out)
+{
+    return const_float_at(ev, v, e, what, true, out);
 }
 
 static Value shape_value(Shape *sh)
@@ -1095,7 +1141,11 @@ static Value eval_material_record(Eval *ev, const Expr *call, Value s, Value rec
             continue;           /* sema reported it */
         float c[TYPE_MAX_WIDTH];
         if (!value_const(ev->s, rec.record->values[i], c)) {
-            eval_error(ev, f->loc, "material field '%s' must be a constant", f->name);
+            if (ev->s->time_symbolic)
+                eval_error(ev, f->loc, "material field '%s' cannot depend on 'time' (GLSL "
+                           "writes materials as constants)", f->name);
+            else
+                eval_error(ev, f->loc, "material field '%s' must be a constant", f->name);
             return shape_value(sh);
         }
         int w = type_width(rec.record->values[i]->type), width = type_width(d->type);
@@ -1272,7 +1322,7 @@ static Value eval_builtin(Eval *ev, const Expr *e, Builtin b, Value *a, int n)
     case B_MATERIAL: return eval_material_record(ev, e, a[0], a[1]);
     case B_LIPSCHITZ: {
         float L;
-        if (!const_float(ev, a[1], e->u.call.args[1], "a Lipschitz bound", &L))
+        if (!const_float_at(ev, a[1], e->u.call.args[1], "a Lipschitz bound", false, &L))
             return a[0];
         if (!(L > 0) || isinf(L)) {
             eval_error(ev, e->u.call.args[1]->loc, "Lipschitz bound must be positive and finite, found %g", L);
@@ -1295,6 +1345,8 @@ static Value eval_builtin(Eval *ev, const Expr *e, Builtin b, Value *a, int n)
     case B_TIME:
         if (ev->time_unknown)
             eval_error(ev, e->loc, "'time' is known only when the shader runs");
+        if (ev->s->time_symbolic)       /* the GLSL writer's scene: sdfc_time */
+            return vscalar(T_FLOAT, tb_time(ev->tb, ev->s->prog->time));
         return vscalar(T_FLOAT, k(ev, ev->s->prog->time));
     case B_SOFT: {
         Value v = {0};
@@ -1308,7 +1360,18 @@ static Value eval_builtin(Eval *ev, const Expr *e, Builtin b, Value *a, int n)
     }
     case B_REQUIRE: {
         float c;
-        if (!is_const(ev, a[0].c[0], &c)) {
+        Interval all;
+        if (!is_const(ev, a[0].c[0], &c) && time_node(ev, a[0].c[0], &c, &all)) {
+            /* GLSL cannot check it when it runs: it must hold at every time */
+            if (!(all.lo > 0) && !ev->failed) {
+                const char *msg = n > 1 && a[1].str ? a[1].str : "requirement failed";
+                diag_error(ev->diag, ev->user_loc.file ? ev->user_loc : e->loc,
+                           "%s, at some time (the arguments depend on 'time', and in GLSL "
+                           "they must hold at every time)", msg);
+                ev->failed = true;
+            }
+            c = 1;
+        } else if (!is_const(ev, a[0].c[0], &c)) {
             if (!in_user_code(e->loc) && ev->frame->fn)  /* a stdlib argument check */
                 eval_error(ev, e->loc, "the arguments of '%s' must be known at compile time, but "
                            "here they depend on the point (a variable assigned after a break, "
@@ -1865,8 +1928,13 @@ static bool field_vec(Eval *ev, const Field *f, int width, float *out)
         return false;
     float c[TYPE_MAX_WIDTH];
     if (!value_const(ev->s, &v, c)) {
-        eval_error(ev, f->loc, "'%s' must be a constant", f->name);
-        return false;
+        /* the GLSL writer's scene takes the view at the scene's time */
+        Interval all;
+        for (int i = 0; i < type_width(v.type); i++)
+            if (!tb_is_const(ev->tb, v.c[i], &c[i]) && !time_node(ev, v.c[i], &c[i], &all)) {
+                eval_error(ev, f->loc, "'%s' must be a constant", f->name);
+                return false;
+            }
     }
     int w = type_width(v.type);
     for (int i = 0; i < width; i++)
@@ -2306,10 +2374,28 @@ void scene_compute_bounds(Scene *s)
         assert(s->bounds_lo[i] <= s->bounds_hi[i]);
 }
 
+static Scene *build(Program *prog, DiagCtx *diag, bool scene_required, bool symbolic);
+
 Scene *scene_build(Program *prog, DiagCtx *diag, bool scene_required)
+{
+    return build(prog, diag, scene_required, false);
+}
+
+const Scene *scene_moving(const Scene *s, DiagCtx *diag)
+{
+    if (!s->prog->reads_time || s->time_symbolic)
+        return s;
+    Scene *w = (Scene *)s;              /* a cache, as scene_bounds' */
+    if (!w->moving)
+        w->moving = build(s->prog, diag, s->root != NULL, true);
+    return w->moving;
+}
+
+static Scene *build(Program *prog, DiagCtx *diag, bool scene_required, bool symbolic)
 {
     Scene *s = arena_alloc(prog->arena, sizeof *s);
     s->prog = prog;
+    s->time_symbolic = symbolic;
     s->arena = prog->arena;
     s->tb = tb_new(prog->arena);
     settings_defaults(s);

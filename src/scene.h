@@ -147,11 +147,23 @@ struct Scene {
     bool bounded;                        /* to ±1e7 (valid after scene_compute_bounds); false */
     bool bounds_ready;                   /* when it reaches the search box or none is found */
     struct SceneState *state;            /* the evaluator's globals (REPL) */
+    bool time_symbolic;                  /* built by scene_moving: 'time' a TOP_TIME leaf */
+    Scene *moving;                       /* scene_moving's scene, once built */
 };
 
 /* Builds the scene.  scene_required: false for the REPL without a scene
  * statement (root then NULL).  Returns NULL on error (diagnostics in diag). */
 Scene *scene_build(Program *prog, DiagCtx *diag, bool scene_required);
+
+/* The scene for the GLSL writer (docs/glsl.md, "Time"): s itself when the
+ * program does not read 'time', else the program built again with 'time' a
+ * leaf that is never folded (tb_time), so that the values made from it (a
+ * shape's captured numbers) stay expressions.  Its camera, lights and
+ * render settings are s's (taken at s's time); what GLSL needs at compile
+ * time must not depend on time (a Lipschitz bound, a material: errors
+ * here), and a require that depends on it must hold at every time (by
+ * intervals).  Built once and kept; NULL on error (diagnostics in diag). */
+const Scene *scene_moving(const Scene *s, DiagCtx *diag);
 
 /* Fills bounds_lo/hi and bounded (interval search, part by part for a root
  * union, so its cost grows with the scene's size, not its square; a few ms

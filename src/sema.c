@@ -304,15 +304,6 @@ static bool shape_made(Checker *C, Frame *F, Dep dep, SrcLoc loc)
         diag_error(C->diag, loc, "a shape cannot depend on the point '%s'", point_name(F));
         return false;
     }
-    if (dep & DEP_TIME) {
-        /* shapes are made at compile time in both lowerings; GLSL knows
-         * the time only when the shader runs (docs/language.md, "Time") */
-        diag_error(C->diag, loc, "a shape cannot depend on 'time' (shapes are made at compile "
-                   "time; GLSL knows the time only when the shader runs)");
-        diag_note(C->diag, loc, "move the motion into a field body: sdf(p) { return "
-                  "s(p - [sin(time), 0, 0]); } moves the shape s");
-        return false;
-    }
     if (F->fn) {
         F->fn->shape_params |= dep & DEP_PARAMS;
         /* GLSL makes each shape at compile time (docs/glsl.md, "Shapes
@@ -320,6 +311,34 @@ static bool shape_made(Checker *C, Frame *F, Dep dep, SrcLoc loc)
         F->fn->static_params |= dep & DEP_PARAMS;
     }
     return true;
+}
+
+/* A value GLSL writes as a constant (a colour, a material, a Lipschitz
+ * bound): not from 'time'.  Through a parameter, scene_moving says so. */
+static bool constant_in_glsl(Checker *C, Dep dep, SrcLoc loc, const char *what)
+{
+    if (!(dep & DEP_TIME))
+        return true;
+    diag_error(C->diag, loc, "%s cannot depend on 'time' (GLSL writes it as a constant)", what);
+    return false;
+}
+
+/* A shape chosen by values of mask dep (a ?: or an if): the shapes are
+ * made at compile time in both lowerings, and GLSL knows 'time' only when
+ * the shader runs (docs/language.md, "Time"); its numbers may depend on
+ * time, which shape it is may not. */
+static bool shape_chosen(Checker *C, Frame *F, Dep dep, SrcLoc loc)
+{
+    if (dep & DEP_TIME) {
+        diag_error(C->diag, loc, "which shape this is cannot depend on 'time' (shapes are made "
+                   "at compile time; GLSL knows the time only when the shader runs)");
+        diag_note(C->diag, loc, "a shape's numbers may: sphere(0.5 + 0.1 * sin(time)), "
+                  ".translate([sin(time), 0, 0])");
+        return false;
+    }
+    if (F->fn)
+        F->fn->choice_params |= dep & DEP_PARAMS;
+    return shape_made(C, F, dep, loc);
 }
 
 /* Notes where each parameter in dep first reaches a use of this kind. */
@@ -346,7 +365,9 @@ static bool must_be_const(Checker *C, Frame *F, Dep dep, bool allow_var, SrcLoc 
         diag_error(C->diag, loc, "%s", msg);
         return false;
     }
-    if (dep & DEP_TIME) {
+    /* a require condition may read time: scene_moving checks it over
+     * every time (docs/language.md, "Time") */
+    if ((dep & DEP_TIME) && !allow_var) {
         diag_error(C->diag, loc, "a value used %s must be known at compile time; this one "
                    "depends on 'time', which GLSL knows only when the shader runs", what);
         return false;
@@ -425,6 +446,8 @@ static Dep check_name(Checker *C, Frame *F, Expr *e)
         if (builtin_def(s->s.builtin)->max < 0) {
             e->u.name.sym = &s->s;
             set_type(e, s->s.type);
+            if (s->s.builtin == B_TIME)
+                C->prog->reads_time = true;
             return reads_time(F, s->s.builtin == B_TIME ? DEP_TIME : 0);
         }
         diag_error(C->diag, e->loc, "'%s' is a function: call it with (...)", name);
@@ -630,7 +653,7 @@ static Dep check_ternary(Checker *C, Frame *F, Expr *e)
     coerce(b, t);
     set_type(e, t);
     if (t == T_SHAPE)
-        shape_made(C, F, dc | F->control, c->loc);
+        shape_chosen(C, F, dc | F->control, c->loc);
     return dep;
 }
 
@@ -1146,7 +1169,8 @@ static Type check_builtin(Checker *C, Frame *F, Expr *e, Builtin bi, Dep *deps)
     case B_COLOR:
         if (!check_arg(C, args[0], 0, fname, T_SHAPE) || !check_arg(C, args[1], 1, fname, T_VEC3))
             return T_ERROR;
-        shape_made(C, F, all, e->loc);
+        if (constant_in_glsl(C, deps[1], args[1]->loc, "a colour"))
+            shape_made(C, F, all, e->loc);
         return T_SHAPE;
     case B_MATERIAL:
         if (!check_arg(C, args[0], 0, fname, T_SHAPE))
@@ -1156,12 +1180,14 @@ static Type check_builtin(Checker *C, Frame *F, Expr *e, Builtin bi, Dep *deps)
                 arg_error(C, args[1], 1, fname, "a record { color: ...; }");
             return T_ERROR;
         }
-        shape_made(C, F, all, e->loc);
+        if (constant_in_glsl(C, deps[1], args[1]->loc, "a material"))
+            shape_made(C, F, all, e->loc);
         return T_SHAPE;
     case B_LIPSCHITZ:
         if (!check_arg(C, args[0], 0, fname, T_SHAPE) || !check_arg(C, args[1], 1, fname, T_FLOAT))
             return T_ERROR;
-        shape_made(C, F, all, e->loc);
+        if (constant_in_glsl(C, deps[1], args[1]->loc, "a Lipschitz bound"))
+            shape_made(C, F, all, e->loc);
         return T_SHAPE;
     case B_EXACT:
     case B_BOUND:
@@ -1334,6 +1360,12 @@ static void check_fn_call(Checker *C, Frame *F, Expr *e, Sym *f, bool fold, cons
     for (int i = 0; i < n; i++) {
         int pi = fold ? (i == 0 ? 0 : 1) : i;
         Expr *a = e->u.call.args[i];
+        if ((fi->choice_params & DEP_PARAM(pi)) && (deps[i] & DEP_TIME)) {
+            diag_error(C->diag, a->loc, "'%s' chooses a shape by its parameter '%s', and this "
+                       "argument depends on 'time' (GLSL knows it only when the shader runs)",
+                       name, d->params[pi].name);
+            break;
+        }
         if ((makes_shape || (fi->shape_params & DEP_PARAM(pi))) && !shape_made(C, F, deps[i], a->loc))
             break;
         if (fi->loop_params & DEP_PARAM(pi)) {
@@ -1801,8 +1833,8 @@ static void check_assign(Checker *C, Frame *F, Stmt *s)
         return;
     }
     v->dep |= dv | F->control;
-    if (tt == T_SHAPE)
-        shape_made(C, F, dv | F->control, s->loc);
+    if (tt == T_SHAPE && shape_chosen(C, F, F->control, s->loc))
+        shape_made(C, F, dv, s->loc);
 }
 
 static void check_block(Checker *C, Frame *F, Stmt *s)
@@ -1905,7 +1937,7 @@ static void check_stmt(Checker *C, Frame *F, Stmt *s)
         }
         ARRAY_PUSH(C->arena, F->rets, F->nrets, F->caprets, r);
         if (r->type == T_SHAPE)
-            shape_made(C, F, F->control, r->loc);
+            shape_chosen(C, F, F->control, r->loc);
         break;
     }
     case S_EXPR:

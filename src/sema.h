@@ -124,6 +124,7 @@ typedef struct Program {
     int nfiles;
     float time;             /* the value of 'time' in seconds (--time; 0 unless set):
                                scene_build evaluates the scene at this time */
+    bool reads_time;        /* some user code reads 'time' (scene_moving) */
 } Program;
 
 /* Loads path (or "-" for stdin: text given) with its imports.  text may be

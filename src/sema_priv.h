@@ -55,6 +55,7 @@ struct FnInfo {
     Uses uses;
     int visit;
     bool reads_time;            /* the body reads 'time': so does every call's value */
+    Dep choice_params;          /* params that choose a shape (?:, if): never 'time' */
 };
 
 /* Every Symbol sema makes is the first member of a Sym. */

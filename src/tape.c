@@ -77,6 +77,7 @@ struct TapeBuilder {
     TNode *table;                        /* open addressing, -1 empty */
     int table_size;                      /* power of two */
     int32_t tag;
+    float time;                          /* the value of TOP_TIME (tb_time) */
 };
 
 static uint32_t float_bits(float v)
@@ -167,6 +168,12 @@ static TNode intern(TapeBuilder *b, TapeOp op, TNode a, TNode b2, TNode c, float
 }
 
 TNode tb_const(TapeBuilder *b, float v) { return intern(b, TOP_CONST, -1, -1, -1, v); }
+
+TNode tb_time(TapeBuilder *b, float value)
+{
+    b->time = value;
+    return intern(b, TOP_TIME, -1, -1, -1, value);
+}
 
 TNode tb_input(TapeBuilder *b, int axis)
 {
@@ -273,7 +280,8 @@ TNode tb_op(TapeBuilder *b, TapeOp op, TNode a, TNode b2, TNode c)
 {
     int arity = tape_op_arity(op);
     if (op <= TOP_Z || op >= TOP_COUNT)
-        return op == TOP_CONST ? tb_const(b, 0.0f) : tb_input(b, op - TOP_X);
+        return op == TOP_CONST ? tb_const(b, 0.0f) : op == TOP_TIME ? tb_time(b, b->time)
+                                                   : tb_input(b, op - TOP_X);
     if (arity < 2)
         b2 = -1;
     if (arity < 3)
@@ -453,7 +461,7 @@ Tape *tape_compile_checked(const TapeBuilder *b, const TNode *outputs, int noutp
         int ar = tape_op_arity(nd->op);
         TapeInstr *in = &t->code[idx];
         in->op = (uint8_t)nd->op;
-        in->imm = nd->op == TOP_CONST ? nd->imm : 0.0f;
+        in->imm = nd->op == TOP_CONST || nd->op == TOP_TIME ? nd->imm : 0.0f;
         TapeReg *slots[3] = { &in->a, &in->b, &in->c };
         for (int j = 0; j < ar; j++) {
             int q = opos[3 * i + j];
@@ -705,7 +713,7 @@ void tape_eval_grad(const Tape *t, TapeScratch *s, const float *x, const float *
             if (op <= TOP_Z) {
                 const float *src = op == TOP_X ? x + base : op == TOP_Y ? y + base : z + base;
                 for (int i = 0; i < m; i++) {
-                    o[0][i] = op == TOP_CONST ? in->imm : src[i];
+                    o[0][i] = op == TOP_CONST || op == TOP_TIME ? in->imm : src[i];
                     for (int j = 0; j < 3; j++)
                         o[1 + j][i] = (int)op == TOP_X + j ? 1.0f : 0.0f;
                 }
@@ -733,7 +741,7 @@ void tape_eval_grad(const Tape *t, TapeScratch *s, const float *x, const float *
 #undef DCASE1
 #undef DCASE2
 #undef DCASE3
-            case TOP_CONST: case TOP_X: case TOP_Y: case TOP_Z: case TOP_COUNT:
+            case TOP_CONST: case TOP_TIME: case TOP_X: case TOP_Y: case TOP_Z: case TOP_COUNT:
                 break;
             }
         }
@@ -1002,7 +1010,7 @@ static Interval iv_not(Interval a)
 static Interval iv_apply(TapeOp op, Interval a, Interval b, Interval c)
 {
     switch (op) {
-    case TOP_CONST: case TOP_X: case TOP_Y: case TOP_Z: case TOP_COUNT:
+    case TOP_CONST: case TOP_TIME: case TOP_X: case TOP_Y: case TOP_Z: case TOP_COUNT:
         return IV_ALL;
     case TOP_NEG: return iv(-a.hi, -a.lo);
     case TOP_ABS:
@@ -1093,6 +1101,7 @@ void tape_eval_interval(const Tape *t, Interval x, Interval y, Interval z, Inter
         Interval r;
         switch ((TapeOp)in->op) {
         case TOP_CONST: r = iv(in->imm, in->imm); break;
+        case TOP_TIME: r = IV_ALL; break;           /* every time: bounds that hold for all */
         case TOP_X: r = x; break;
         case TOP_Y: r = y; break;
         case TOP_Z: r = z; break;

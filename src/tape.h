@@ -41,7 +41,8 @@
  * those four functions, which the compiler asks for (-Wswitch). */
 #define TAPE_OPS(OP)                                                          \
     /* leaves */                                                              \
-    OP(CONST, const, 0) OP(X, x, 0) OP(Y, y, 0) OP(Z, z, 0)                   \
+    OP(CONST, const, 0) OP(TIME, time, 0) OP(X, x, 0) OP(Y, y, 0)             \
+    OP(Z, z, 0)                                                               \
     /* unary */                                                               \
     OP(NEG, neg, 1) OP(ABS, abs, 1) OP(SQRT, sqrt, 1) OP(INVSQRT, invsqrt, 1) \
     OP(SQUARE, square, 1) OP(SIN, sin, 1) OP(COS, cos, 1) OP(TAN, tan, 1)     \
@@ -89,6 +90,11 @@ TapeBuilder *tb_new(Arena *arena);
 TapeBuilder *tb_clone(const TapeBuilder *src, Arena *arena);
 TNode tb_const(TapeBuilder *b, float v);
 TNode tb_input(TapeBuilder *b, int axis); /* 0 x, 1 y, 2 z */
+/* The scene's time as a leaf that is never folded: the GLSL writer's
+ * scene, where it is the uniform sdfc_time (docs/glsl.md).  The value
+ * (one per builder) is what the evaluators read for it, like a constant;
+ * the interval evaluator takes every time, [-inf, inf]. */
+TNode tb_time(TapeBuilder *b, float value);
 TNode tb_op(TapeBuilder *b, TapeOp op, TNode a, TNode b2, TNode c); /* unused operands: -1 */
 TNode tb_op1(TapeBuilder *b, TapeOp op, TNode a);
 TNode tb_op2(TapeBuilder *b, TapeOp op, TNode a, TNode b2);

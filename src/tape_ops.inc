@@ -76,7 +76,7 @@ __attribute__((unused, always_inline)) static inline T FN(apply)(TapeOp op, T a,
 #undef APPLY1
 #undef APPLY2
 #undef APPLY3
-    case TOP_CONST: case TOP_X: case TOP_Y: case TOP_Z: case TOP_COUNT:
+    case TOP_CONST: case TOP_TIME: case TOP_X: case TOP_Y: case TOP_Z: case TOP_COUNT:
         break;
     }
     return (T)0;
@@ -134,7 +134,7 @@ static void FN(run)(const Tape *t, T *regs, const T *x, const T *y, const T *z, 
         const TapeInstr *in = &t->code[k];
         T *o = R(in->out);
         switch ((TapeOp)in->op) {
-        case TOP_CONST: FN(lanes_fill)(o, (T)in->imm, mm); break;
+        case TOP_CONST: case TOP_TIME: FN(lanes_fill)(o, (T)in->imm, mm); break;
         case TOP_X: FN(lanes_copy)(o, x, m); break;
         case TOP_Y: FN(lanes_copy)(o, y, m); break;
         case TOP_Z: FN(lanes_copy)(o, z, m); break;

@@ -6,7 +6,8 @@
 #   --frames      writes exactly the frames asked, each the --time K/N
 #                 render byte for byte (images and meshes); refusals
 #   GLSL          the snippet of a moving scene heads with the needs line
-#                 and has no bounds, a still one has neither line; the
+#                 and has no bounds, a still one has neither line; numbers
+#                 of shapes made from time are written over sdfc_time; the
 #                 cross-check passes at two times whose fields differ
 set -u
 . "$(dirname "$0")/lib.sh"
@@ -108,10 +109,24 @@ else
     bad "full or shadertoy: no uniform sdfc_time / iTime, or a box"
 fi
 
+PARAMS=$ROOT/tests/scenes/time_params.sdf
+"$SDFC" --emit-glsl "$PARAMS" >params.glsl
+if grep -q 'sdfc_sphere(p - v, (0.5 + (0.1 \* sin(sdfc_time))))' params.glsl &&
+    grep -q '^    vec3 v = vec3(sin(sdfc_time), 0.0, 0.0);$' params.glsl &&
+    grep -q '^    float k = (0.2 + (0.1 \* cos(sdfc_time)));$' params.glsl; then
+    ok "numbers of shapes made from time stay expressions over sdfc_time (radius, offset, blend)"
+else
+    bad "tests/scenes/time_params.sdf: a number made from time was folded: $(grep -c sdfc_time params.glsl) lines name sdfc_time"
+fi
 if "$SDFC" --cross-check "$STILL" >/dev/null 2>&1 || [ "${CI:-}" = true ]; then
     for t in 0 0.75; do
         expect_status "--cross-check --time $t" 0 '^PASS' "$SDFC" --cross-check --time "$t" "$MOVING"
+        expect_status "--cross-check --time $t of time_params" 0 '^PASS' \
+            "$SDFC" --cross-check --time "$t" "$PARAMS"
     done
+    a=$("$SDFC" --at 1,0,0 --time 0 "$PARAMS") b=$("$SDFC" --at 1,0,0 --time 0.75 "$PARAMS")
+    if [ -n "$a" ] && [ "$a" != "$b" ]; then ok "the two times are two fields ($a, $b at [1, 0, 0])"
+    else bad "time_params at [1, 0, 0]: '$a' at 0, '$b' at 0.75"; fi
 else
     echo "skip the cross-checks: no llvmpipe here"
 fi
