@@ -2517,7 +2517,8 @@ bool scene_eval_local(Scene *fork, const Expr *e, const FnDecl *fn, SceneResolve
     ev.frame = ev.base = &base;
     ev.resolve = resolve;
     ev.resolve_ctx = ctx;
-    ev.time_unknown = true;
+    /* time is a leaf of the moving scene's (scene_moving), else unknown */
+    ev.time_unknown = !fork->time_symbolic;
     *out = eval_expr(&ev, e);
     bool ok = !ev.failed && diag_error_count(quiet) == 0;
     eval_finish(&ev);

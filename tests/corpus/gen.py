@@ -30,6 +30,10 @@ applied inside field bodies (`sphere(1)(p)`, `ball(0.5)(p)`, shape lets in
 bodies, shapes sized by the loop counter or by function parameters), the
 min of applied shapes over a loop, `smin(a(p), b(p - c), k)`.
 
+Some compile-time numbers move with `time` (a shape's size, a blend
+radius; docs/language.md "Time"), so the GLSL of numbers over sdfc_time is
+cross-checked too (at time 0).
+
 The 2D shapes with extrude and revolve, xor, the chamfer and fillet blends
 and smooth_union of three shapes are drawn too.  Colours inside field
 bodies and inner loops bounded by an outer counter
@@ -178,6 +182,13 @@ class Gen:
             a = self.cfloat(sc, lo + 0.05, hi - 0.05, depth + 1)
             return E("abs(%s)" % a.t if self.chance(0.5) else "clamp(%s, %s, %s)"
                      % (a.t, num(lo), num(hi)), "float", lo, hi)
+        if hi - lo > 0.1 and self.chance(0.06):
+            # a number that moves with time (docs/language.md "Time"): GLSL
+            # writes it over sdfc_time; not constant, so no shape is chosen by it
+            m, amp = (lo + hi) / 2, self.u(0.2, 0.45) * (hi - lo)
+            w = self.pick(["sin", "cos"])
+            return E("(%s + %s * %s(%s * time))" % (num(m), num(amp), w, num(self.u(0.5, 3.0))),
+                     "float", m - amp, m + amp, const=False)
         v = self.u(lo, hi)
         v = float(num(v))
         v = min(max(v, lo), hi)
