@@ -33,7 +33,7 @@ syn match   sdfBuiltin "\<\%(ceil\|fract\|round\|mod\|min\|max\|clamp\|mix\)\ze\
 syn match   sdfBuiltin "\<\%(step\|smoothstep\|length\|distance\|dot\|cross\|normalize\|reflect\)\ze\s*("
 syn match   sdfBuiltin "\<\%(radians\|degrees\|transpose\|color\|material\|lipschitz\|exact\|bound\)\ze\s*("
 syn match   sdfBuiltin "\<\%(preserve\|lip\|bounds_lo\|bounds_hi\|soft\|require\)\ze\s*("
-syn keyword sdfBuiltinValue hard
+syn keyword sdfBuiltinValue hard time
 syn match   sdfStdlib "\<\%(segment_distance_2d\|segment_distance\|triangle_distance\|box_distance\|box_distance_2d\|extrude_distance\|trapezoid_distance\|smin\)\ze\s*("
 syn match   sdfStdlib "\<\%(smax\|sphere\|box\|round_box\|box_frame\|torus\|capped_torus\|link\)\ze\s*("
 syn match   sdfStdlib "\<\%(capsule\|cylinder\|rounded_cylinder\|cone\|capped_cone\|round_cone\|triangle\|cut_sphere\)\ze\s*("
