@@ -135,7 +135,7 @@ static const char usage_text[] =
     "      --time T             the value of 'time' in seconds (default 0), for every\n"
     "                           command; T may be a fraction K/N (the float nearest it)\n"
     "      --frames A..B        frames A to B-1, frame k at time k/N (as --time k/N):\n"
-    "                           -o names them with one %%d or %%0Nd (out_%%04d.png)\n"
+    "                           -o names them with one %d or %0Nd (out_%04d.png)\n"
     "      --fps N              frames per second for --frames (default 24)\n"
     "accuracy knobs:\n";
 

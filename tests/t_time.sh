@@ -49,7 +49,8 @@ for k in 3 4 5; do
     "$SDFC" "$MOVING" -o "t_$k.png" --time "$k/8" "${R[@]}"
     check "--frames: frame $k is the --time $k/8 render byte for byte" cmp "fr/f_00$k.png" "t_$k.png"
 done
-if ! cmp -s fr/f_003.png fr/f_004.png; then ok "--frames: frames 3 and 4 differ"
+if [ -s fr/f_003.png ] && [ -s fr/f_004.png ] && ! cmp -s fr/f_003.png fr/f_004.png; then
+    ok "--frames: frames 3 and 4 differ"
 else bad "--frames: frames 3 and 4 are the same picture"; fi
 "$SDFC" "$MOVING" -o m_%d.stl --frames 0..2 --mesh-res 24 --quiet 2>/dev/null &&
     "$SDFC" "$MOVING" -o m1.stl --time 1/24 --mesh-res 24 --quiet 2>/dev/null
