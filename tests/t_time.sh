@@ -59,6 +59,9 @@ if [ -s m_0.stl ] && [ -s m_1.stl ] && [ ! -e m_2.stl ] && cmp -s m_1.stl m1.stl
 else
     bad "--frames 0..2 -o m_%d.stl: $(ls m_* 2>&1 | tr '\n' ' ')"
 fi
+for i in 0 1; do "$SDFC" "$MOVING" -o "b${i}_%02d.png" --frames 0..2 --tile "$i/2" "${R[@]}"; done
+"$SDFC" --merge merged.png b0_01.png b1_01.png && "$SDFC" "$MOVING" -o whole1.png --time 1/24 "${R[@]}"
+check "--frames with --tile: frame 1's two bands merged are its --time 1/24 picture" cmp merged.png whole1.png
 "$SDFC" "$MOVING" -o st_%d.png --frames 0..2 --stats "${R[@]}" 2>stats.txt
 if [ "$(grep -c '^frame: ' stats.txt)" -eq 2 ] && grep -q '^frame: 1$' stats.txt &&
     [ "$(grep -c '^rays' stats.txt)" -ge 2 ]; then
