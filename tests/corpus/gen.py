@@ -121,6 +121,9 @@ class Scope:
 class Gen:
     def __init__(self, seed, k):
         self.r = random.Random("sdfc-corpus/%d/%d" % (seed, k))
+        # its own stream, so that the programs are those of the grammar
+        # without time, some numbers moving
+        self.rt = random.Random("sdfc-corpus-time/%d/%d" % (seed, k))
         self.n = 0
         self.noise = self.r.random() < 0.2
         # shapes built or applied inside field bodies (the idioms of IQ's
@@ -182,16 +185,17 @@ class Gen:
             a = self.cfloat(sc, lo + 0.05, hi - 0.05, depth + 1)
             return E("abs(%s)" % a.t if self.chance(0.5) else "clamp(%s, %s, %s)"
                      % (a.t, num(lo), num(hi)), "float", lo, hi)
-        if hi - lo > 0.1 and self.chance(0.06):
-            # a number that moves with time (docs/language.md "Time"): GLSL
-            # writes it over sdfc_time; not constant, so no shape is chosen by it
-            m, amp = (lo + hi) / 2, self.u(0.2, 0.45) * (hi - lo)
-            w = self.pick(["sin", "cos"])
-            return E("(%s + %s * %s(%s * time))" % (num(m), num(amp), w, num(self.u(0.5, 3.0))),
-                     "float", m - amp, m + amp, const=False)
         v = self.u(lo, hi)
         v = float(num(v))
         v = min(max(v, lo), hi)
+        if hi - lo > 0.1 and self.rt.random() < 0.06:
+            # a number that moves with time (docs/language.md "Time"): GLSL
+            # writes it over sdfc_time; not constant, so no shape is chosen by it
+            amp = self.rt.uniform(0.2, 0.45) * (hi - lo)
+            m = min(max(v, lo + amp), hi - amp)
+            w = self.rt.choice(["sin", "cos"])
+            return E("(%s + %s * %s(%s * time))" % (num(m), num(amp), w, num(self.rt.uniform(0.5, 3.0))),
+                     "float", m - amp, m + amp, const=False)
         if v == int(v) and abs(v) < 5 and self.chance(0.3):
             return E(str(int(v)), "float", v, v)      # an int literal where a float goes
         return E(num(v), "float", v, v)
