@@ -1696,6 +1696,21 @@ static Instance *fn_instance(Fx *fx, const Expr *call, bool mat, const char ***a
             binds[nbinds++].shape = sh;
         } else if (need[i]) {
             Val v;
+            Value mv;
+            if (!fold(fx, arg, &v) && g->work->time_symbolic && eval_local(fx, arg, &mv) &&
+                value_moves(g, &mv)) {
+                /* a number over time that makes a shape there: the
+                 * instance takes it as an expression, as a capture */
+                Value *keep = arena_alloc(g->tmp, sizeof *keep);
+                *keep = mv;
+                memset(&binds[nbinds], 0, sizeof binds[nbinds]);
+                binds[nbinds].sym = prm->sym;
+                binds[nbinds].val.type = arg->type;
+                binds[nbinds].unknown = true;
+                binds[nbinds].text = value_text(g, keep);
+                binds[nbinds++].value = keep;
+                continue;
+            }
             if (!fold(fx, arg, &v)) {
                 need_static(fx, arg->loc, arena_printf(g->tmp, "'%s' of '%s' is made at compile "
                                                       "time (a loop bound, an index or a shape), "

@@ -117,8 +117,9 @@ PARAMS=$ROOT/tests/scenes/time_params.sdf
 "$SDFC" --emit-glsl "$PARAMS" >params.glsl
 if grep -q 'sdfc_sphere(p - v, (0.5 + (0.1 \* sin(sdfc_time))))' params.glsl &&
     grep -q '^    vec3 v = vec3(sin(sdfc_time), 0.0, 0.0);$' params.glsl &&
-    grep -q '^    float k = (0.2 + (0.1 \* cos(sdfc_time)));$' params.glsl; then
-    ok "numbers of shapes made from time stay expressions over sdfc_time (radius, offset, blend)"
+    grep -q '^    float k = (0.2 + (0.1 \* cos(sdfc_time)));$' params.glsl &&
+    grep -q '^    float r = (0.3 + (0.05 \* cos(sdfc_time)));$' params.glsl; then
+    ok "numbers of shapes made from time stay expressions over sdfc_time (radius, offset, blend, a point function's argument)"
 else
     bad "tests/scenes/time_params.sdf: a number made from time was folded: $(grep -c sdfc_time params.glsl) lines name sdfc_time"
 fi
