@@ -313,6 +313,34 @@ static bool shape_made(Checker *C, Frame *F, Dep dep, SrcLoc loc)
     return true;
 }
 
+/* A value GLSL writes as a constant (a colour, a material, a Lipschitz
+ * bound): not from 'time'.  Through a parameter, scene_moving says so. */
+static bool constant_in_glsl(Checker *C, Dep dep, SrcLoc loc, const char *what)
+{
+    if (!(dep & DEP_TIME))
+        return true;
+    diag_error(C->diag, loc, "%s cannot depend on 'time' (GLSL writes it as a constant)", what);
+    return false;
+}
+
+/* A shape chosen by values of mask dep (a ?: or an if): the shapes are
+ * made at compile time in both lowerings, and GLSL knows 'time' only when
+ * the shader runs (docs/language.md, "Time"); its numbers may depend on
+ * time, which shape it is may not. */
+static bool shape_chosen(Checker *C, Frame *F, Dep dep, SrcLoc loc)
+{
+    if (dep & DEP_TIME) {
+        diag_error(C->diag, loc, "which shape this is cannot depend on 'time' (shapes are made "
+                   "at compile time; GLSL knows the time only when the shader runs)");
+        diag_note(C->diag, loc, "a shape's numbers may: sphere(0.5 + 0.1 * sin(time)), "
+                  ".translate([sin(time), 0, 0])");
+        return false;
+    }
+    if (F->fn)
+        F->fn->choice_params |= dep & DEP_PARAMS;
+    return shape_made(C, F, dep, loc);
+}
+
 /* Notes where each parameter in dep first reaches a use of this kind. */
 static void note_param_use(Checker *C, FnInfo *fn, ParamUse **at, Dep dep, ParamUse use)
 {
@@ -337,6 +365,13 @@ static bool must_be_const(Checker *C, Frame *F, Dep dep, bool allow_var, SrcLoc 
         diag_error(C->diag, loc, "%s", msg);
         return false;
     }
+    /* a require condition may read time: scene_moving checks it over
+     * every time (docs/language.md, "Time") */
+    if ((dep & DEP_TIME) && !allow_var) {
+        diag_error(C->diag, loc, "a value used %s must be known at compile time; this one "
+                   "depends on 'time', which GLSL knows only when the shader runs", what);
+        return false;
+    }
     if (F->fn) {
         ParamUse use = {loc, what, via};
         if (allow_var) {
@@ -359,6 +394,14 @@ static Expr *set_type(Expr *e, Type t)
 {
     e->type = e->from = t;
     return e;
+}
+
+/* dep, noting in the function being checked that its body reads 'time'. */
+static Dep reads_time(Frame *F, Dep dep)
+{
+    if ((dep & DEP_TIME) && F->fn)
+        F->fn->reads_time = true;
+    return dep;
 }
 
 static Dep check_name(Checker *C, Frame *F, Expr *e)
@@ -390,7 +433,7 @@ static Dep check_name(Checker *C, Frame *F, Expr *e)
             /* state 1: a let that uses itself through a function; the
              * order check at the end reports it */
             set_type(e, g->state == 2 ? g->s.type : (g->s.type != T_VOID ? g->s.type : T_ERROR));
-            return 0;
+            return reads_time(F, g->dep & DEP_TIME);
         }
         if (b->fns[lv]) {
             diag_error(C->diag, e->loc, "'%s' is a function: call it with (...)", name);
@@ -403,7 +446,9 @@ static Dep check_name(Checker *C, Frame *F, Expr *e)
         if (builtin_def(s->s.builtin)->max < 0) {
             e->u.name.sym = &s->s;
             set_type(e, s->s.type);
-            return 0;
+            if (s->s.builtin == B_TIME)
+                C->prog->reads_time = true;
+            return reads_time(F, s->s.builtin == B_TIME ? DEP_TIME : 0);
         }
         diag_error(C->diag, e->loc, "'%s' is a function: call it with (...)", name);
         set_type(e, T_ERROR);
@@ -608,7 +653,7 @@ static Dep check_ternary(Checker *C, Frame *F, Expr *e)
     coerce(b, t);
     set_type(e, t);
     if (t == T_SHAPE)
-        shape_made(C, F, dc | F->control, c->loc);
+        shape_chosen(C, F, dc | F->control, c->loc);
     return dep;
 }
 
@@ -1124,7 +1169,8 @@ static Type check_builtin(Checker *C, Frame *F, Expr *e, Builtin bi, Dep *deps)
     case B_COLOR:
         if (!check_arg(C, args[0], 0, fname, T_SHAPE) || !check_arg(C, args[1], 1, fname, T_VEC3))
             return T_ERROR;
-        shape_made(C, F, all, e->loc);
+        if (constant_in_glsl(C, deps[1], args[1]->loc, "a colour"))
+            shape_made(C, F, all, e->loc);
         return T_SHAPE;
     case B_MATERIAL:
         if (!check_arg(C, args[0], 0, fname, T_SHAPE))
@@ -1134,12 +1180,14 @@ static Type check_builtin(Checker *C, Frame *F, Expr *e, Builtin bi, Dep *deps)
                 arg_error(C, args[1], 1, fname, "a record { color: ...; }");
             return T_ERROR;
         }
-        shape_made(C, F, all, e->loc);
+        if (constant_in_glsl(C, deps[1], args[1]->loc, "a material"))
+            shape_made(C, F, all, e->loc);
         return T_SHAPE;
     case B_LIPSCHITZ:
         if (!check_arg(C, args[0], 0, fname, T_SHAPE) || !check_arg(C, args[1], 1, fname, T_FLOAT))
             return T_ERROR;
-        shape_made(C, F, all, e->loc);
+        if (constant_in_glsl(C, deps[1], args[1]->loc, "a Lipschitz bound"))
+            shape_made(C, F, all, e->loc);
         return T_SHAPE;
     case B_EXACT:
     case B_BOUND:
@@ -1163,6 +1211,7 @@ static Type check_builtin(Checker *C, Frame *F, Expr *e, Builtin bi, Dep *deps)
                       "in a 'require' condition", NULL);
         return T_VOID;
     case B_HARD:
+    case B_TIME:
     case B_NONE:
     case B_COUNT:
         break;
@@ -1311,6 +1360,12 @@ static void check_fn_call(Checker *C, Frame *F, Expr *e, Sym *f, bool fold, cons
     for (int i = 0; i < n; i++) {
         int pi = fold ? (i == 0 ? 0 : 1) : i;
         Expr *a = e->u.call.args[i];
+        if ((fi->choice_params & DEP_PARAM(pi)) && (deps[i] & DEP_TIME)) {
+            diag_error(C->diag, a->loc, "'%s' chooses a shape by its parameter '%s', and this "
+                       "argument depends on 'time' (GLSL knows it only when the shader runs)",
+                       name, d->params[pi].name);
+            break;
+        }
         if ((makes_shape || (fi->shape_params & DEP_PARAM(pi))) && !shape_made(C, F, deps[i], a->loc))
             break;
         if (fi->loop_params & DEP_PARAM(pi)) {
@@ -1569,6 +1624,8 @@ static Dep check_call(Checker *C, Frame *F, Expr *e)
     else
         check_fn_call(C, F, e, f, fold, deps);
     C->call = outer;
+    if (f->s.kind == SYM_FN && f->info && f->info->reads_time)
+        all |= reads_time(F, DEP_TIME);
     return all;
 }
 
@@ -1776,8 +1833,8 @@ static void check_assign(Checker *C, Frame *F, Stmt *s)
         return;
     }
     v->dep |= dv | F->control;
-    if (tt == T_SHAPE)
-        shape_made(C, F, dv | F->control, s->loc);
+    if (tt == T_SHAPE && shape_chosen(C, F, F->control, s->loc))
+        shape_made(C, F, dv, s->loc);
 }
 
 static void check_block(Checker *C, Frame *F, Stmt *s)
@@ -1880,7 +1937,7 @@ static void check_stmt(Checker *C, Frame *F, Stmt *s)
         }
         ARRAY_PUSH(C->arena, F->rets, F->nrets, F->caprets, r);
         if (r->type == T_SHAPE)
-            shape_made(C, F, F->control, r->loc);
+            shape_chosen(C, F, F->control, r->loc);
         break;
     }
     case S_EXPR:
@@ -1913,6 +1970,7 @@ static void check_fn(Checker *C, FnInfo *fi)
     char what[160];
     snprintf(what, sizeof what, "'%s'", d->name);
     Type t = finish_returns(C, &f, d->body, what, d->loc);
+    fi->sym->s.reads_time = fi->reads_time;
     fi->sym->s.type = t;
     C->nlocals = f.base;
     C->block_depth = saved_depth;
@@ -1950,7 +2008,8 @@ static void check_global_let(Checker *C, Sym *g)
     int saved_depth = C->block_depth;
     C->block_depth = 0;
     Expr *init = it->u.let.init;
-    check_expr(C, &f, init);
+    g->dep = check_expr(C, &f, init) & DEP_TIME;
+    g->s.reads_time = g->dep != 0;
     value_ok(C, init, "the initializer");
     Type t = init->type;
     if (it->u.let.decl != T_VOID) {
@@ -2311,7 +2370,7 @@ static Checker *new_checker(Arena *arena, DiagCtx *diag)
     for (int i = 0; i < NBUILTINS; i++) {
         const BuiltinDef *d = &builtin_defs[i];
         SrcLoc none = {NULL, 0, 0};
-        Sym *s = new_sym(C, SYM_BUILTIN, d->name, none, d->b == B_HARD ? T_SHADOW : T_VOID);
+        Sym *s = new_sym(C, SYM_BUILTIN, d->name, none, d->b == B_HARD ? T_SHADOW : d->b == B_TIME ? T_FLOAT : T_VOID);
         s->s.builtin = d->b;
         s->level = LV_COUNT;
         C->builtins[d->b] = s;

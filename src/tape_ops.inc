@@ -76,7 +76,7 @@ __attribute__((unused, always_inline)) static inline T FN(apply)(TapeOp op, T a,
 #undef APPLY1
 #undef APPLY2
 #undef APPLY3
-    case TOP_CONST: case TOP_X: case TOP_Y: case TOP_Z: case TOP_COUNT:
+    case TOP_CONST: case TOP_TIME: case TOP_X: case TOP_Y: case TOP_Z: case TOP_COUNT:
         break;
     }
     return (T)0;
@@ -213,7 +213,9 @@ static void FN(run)(const Tape *t, T *regs, const T *x, const T *y, const T *z, 
         if (__builtin_expect(run == 0, 0))
             run = TAPE_RUN_OP + in->op;  /* not annotated */
         switch (run) {
-        case TAPE_RUN_OP + TOP_CONST: FN(lanes_fill)(o, (T)in->imm, mm); break;
+        case TAPE_RUN_OP + TOP_CONST: case TAPE_RUN_OP + TOP_TIME:
+            FN(lanes_fill)(o, (T)in->imm, mm);
+            break;
         case TAPE_RUN_SKIP: break;
         case TAPE_RUN_OP + TOP_X: FN(lanes_copy)(o, x, m); break;
         case TAPE_RUN_OP + TOP_Y: FN(lanes_copy)(o, y, m); break;

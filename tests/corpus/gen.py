@@ -30,6 +30,10 @@ applied inside field bodies (`sphere(1)(p)`, `ball(0.5)(p)`, shape lets in
 bodies, shapes sized by the loop counter or by function parameters), the
 min of applied shapes over a loop, `smin(a(p), b(p - c), k)`.
 
+Some compile-time numbers move with `time` (a shape's size, a blend
+radius; docs/language.md "Time"), so the GLSL of numbers over sdfc_time is
+cross-checked too (at time 0).
+
 The 2D shapes with extrude and revolve, xor, the chamfer and fillet blends
 and smooth_union of three shapes are drawn too.  Colours inside field
 bodies and inner loops bounded by an outer counter
@@ -117,6 +121,9 @@ class Scope:
 class Gen:
     def __init__(self, seed, k):
         self.r = random.Random("sdfc-corpus/%d/%d" % (seed, k))
+        # its own stream, so that the programs are those of the grammar
+        # without time, some numbers moving
+        self.rt = random.Random("sdfc-corpus-time/%d/%d" % (seed, k))
         self.n = 0
         self.noise = self.r.random() < 0.2
         # shapes built or applied inside field bodies (the idioms of IQ's
@@ -181,6 +188,14 @@ class Gen:
         v = self.u(lo, hi)
         v = float(num(v))
         v = min(max(v, lo), hi)
+        if hi - lo > 0.1 and self.rt.random() < 0.06:
+            # a number that moves with time (docs/language.md "Time"): GLSL
+            # writes it over sdfc_time; not constant, so no shape is chosen by it
+            amp = self.rt.uniform(0.2, 0.45) * (hi - lo)
+            m = min(max(v, lo + amp), hi - amp)
+            w = self.rt.choice(["sin", "cos"])
+            return E("(%s + %s * %s(%s * time))" % (num(m), num(amp), w, num(self.rt.uniform(0.5, 3.0))),
+                     "float", m - amp, m + amp, const=False)
         if v == int(v) and abs(v) < 5 and self.chance(0.3):
             return E(str(int(v)), "float", v, v)      # an int literal where a float goes
         return E(num(v), "float", v, v)
