@@ -719,12 +719,19 @@ static void scene_points(const Scene *s, int min_points, PointSet *ps)
     int k = (int)ceil(cbrt((double)ngrid));
     if (k < 2)
         k = 2;
+    /* Off the cells' centres, by a different fraction on each axis: a grid
+     * of centres over a symmetric box lies on the planes x = 0, x = z and
+     * x = -z, where repeat_polar's sectors and repeat's cells meet.  A field
+     * may jump there (a copy off its sector's centre line), and which side
+     * a point on the seam falls is decided by the last bit of an atan or a
+     * floor, so the two backends could each be right and still differ. */
+    static const float frac[3] = { 0.41f, 0.53f, 0.29f };
     for (int iz = 0; iz < k; iz++)
         for (int iy = 0; iy < k; iy++)
             for (int ix = 0; ix < k; ix++)
-                push_point(ps, lo[0] + (hi[0] - lo[0]) * ((float)ix + 0.5f) / (float)k,
-                           lo[1] + (hi[1] - lo[1]) * ((float)iy + 0.5f) / (float)k,
-                           lo[2] + (hi[2] - lo[2]) * ((float)iz + 0.5f) / (float)k);
+                push_point(ps, lo[0] + (hi[0] - lo[0]) * ((float)ix + frac[0]) / (float)k,
+                           lo[1] + (hi[1] - lo[1]) * ((float)iy + frac[1]) / (float)k,
+                           lo[2] + (hi[2] - lo[2]) * ((float)iz + frac[2]) / (float)k);
     int want = min_points - ps->n;
     if (want < min_points / 2)
         want = min_points / 2;

@@ -237,6 +237,32 @@ static void test_scene_points(void **state)
     done(&b);
 }
 
+/* Over a symmetric box no point lies on a plane of symmetry (x = 0, x = z,
+ * x = -z, and the same with y), where repeat_polar's sectors and repeat's
+ * cells meet and a field may jump: a grid of cell centres did, and two
+ * right backends disagreed there (src/crosscheck.c). */
+static void test_points_off_seams(void **state)
+{
+    (void)state;
+    Built b = build_ok("camera { from: [0, 3, 4]; at: [0, 0, 0]; }\n"
+                       "scene box(1);\n");
+    float *xyz = NULL;
+    int n = crosscheck_points(b.scene, 4096, &xyz);
+    assert_true(n >= 4096);
+    int on_seam = 0;
+    for (int i = 0; i < n; i++) {
+        const float *p = xyz + 3 * i;
+        for (int a = 0; a < 3; a++) {
+            on_seam += fabsf(p[a]) < 1e-6f;
+            for (int c = a + 1; c < 3; c++)
+                on_seam += fabsf(p[a] - p[c]) < 1e-6f || fabsf(p[a] + p[c]) < 1e-6f;
+        }
+    }
+    assert_int_equal(on_seam, 0);
+    mem_free(xyz);
+    done(&b);
+}
+
 /* Without the libraries: a message that says what to install. */
 static void test_missing_libraries(void **state)
 {
@@ -266,6 +292,7 @@ int main(void)
         cmocka_unit_test(test_render_full),
         cmocka_unit_test(test_compare),
         cmocka_unit_test(test_scene_points),
+        cmocka_unit_test(test_points_off_seams),
         cmocka_unit_test(test_missing_libraries),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
