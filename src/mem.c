@@ -7,11 +7,13 @@
 #include "mem.h"
 
 #include <stdarg.h>
+#include <stdbool.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <malloc.h>
+#include <sys/mman.h>
 
 static void out_of_memory(size_t size)
 {
@@ -87,6 +89,7 @@ char *mem_strdup(const char *s)
 }
 
 enum { ARENA_BLOCK = 64 * 1024, ARENA_ALIGN = 16 };
+#define ARENA_HUGE ((size_t)2 << 20)              /* a huge page of x86-64 */
 
 typedef struct Block {
     struct Block *next;
@@ -97,9 +100,31 @@ typedef struct Block {
 struct Arena {
     Block *head;
     size_t bytes;
+    bool huge;                           /* blocks of ARENA_HUGE, huge pages */
 };
 
 Arena *arena_new(void) { return mem_alloc(sizeof(Arena)); }
+
+Arena *arena_new_huge(void)
+{
+    Arena *a = mem_alloc(sizeof(Arena));
+    a->huge = true;
+    return a;
+}
+
+/* A block of cap bytes of data: for a huge arena a whole number of huge
+ * pages, aligned to them, which the kernel is asked to back by huge pages
+ * (one fault where 512 would be). */
+static Block *block_new(const Arena *a, size_t cap)
+{
+    if (!a->huge)
+        return counted(malloc(sizeof(Block) + cap));
+    size_t bytes = (sizeof(Block) + cap + ARENA_HUGE - 1) & ~(size_t)(ARENA_HUGE - 1);
+    Block *b = counted(aligned_alloc(ARENA_HUGE, bytes));
+    if (b)
+        (void)madvise(b, bytes, MADV_HUGEPAGE);
+    return b;
+}
 
 void arena_free(Arena *a)
 {
@@ -117,13 +142,14 @@ void *arena_alloc(Arena *a, size_t size)
     size = (size + ARENA_ALIGN - 1) & ~(size_t)(ARENA_ALIGN - 1);
     Block *b = a->head;
     if (!b || b->size - b->used < size) {
-        size_t cap = size > ARENA_BLOCK ? size : ARENA_BLOCK;
-        Block *nb = counted(malloc(sizeof(Block) + cap));
+        size_t block = a->huge ? ARENA_HUGE - sizeof(Block) : ARENA_BLOCK;
+        size_t cap = size > block ? size : block;
+        Block *nb = block_new(a, cap);
         if (!nb)
             out_of_memory(cap);
         nb->used = 0;
         nb->size = cap;
-        if (b && size > ARENA_BLOCK) {
+        if (b && size > block) {
             /* keep bumping from the current block afterwards */
             nb->next = b->next;
             b->next = nb;

@@ -27,6 +27,10 @@ size_t mem_in_use(void);
 typedef struct Arena Arena;
 
 Arena *arena_new(void);
+/* An arena of 2 MiB blocks backed by huge pages where the kernel allows
+ * (madvise): for arenas that grow to many megabytes in a hurry, such as
+ * the renderer's pruned tapes, whose page faults were a fifth of a frame. */
+Arena *arena_new_huge(void);
 void arena_free(Arena *a);                  /* frees every block; NULL is fine */
 void *arena_alloc(Arena *a, size_t size);   /* zeroed, aligned for any type */
 char *arena_strdup(Arena *a, const char *s);

@@ -28,15 +28,19 @@
  * And a cell that may split does so only once PRUNE_VISITS points have
  * fallen in it, so that building its children (an interval pass over its
  * tape each) is paid for by evaluations that their shorter tapes save. */
-enum { PRUNE_DEPTH = 12, PRUNE_SHORT = 12, PRUNE_PIXELS = 12, PRUNE_VISITS = 512 };
+/* (PRUNE_PIXELS: 20 was the quickest of 8 to 32 for 1000 spheres at
+ * 800x600, docs/performance.md.) */
+enum { PRUNE_DEPTH = 12, PRUNE_SHORT = 12, PRUNE_PIXELS = 20, PRUNE_VISITS = 512 };
 /* A cell whose tape is longer splits at once: one point on it costs about
  * what building a child does. */
 enum { PRUNE_EAGER = 128 };
 /* A tape this short is not pruned at all: grouping the points costs more
  * than the shorter tapes save (instructions per 800x600 frame, cachegrind:
  * 10 spheres, 67 long, 1.21x pruned; 30 spheres, 159 long, 1.20x; 100
- * spheres, 465 long, 0.96x; 1000 spheres, 4197 long, 0.10x). */
-enum { PRUNE_MIN_FULL = 512 };
+ * spheres, 465 long, 0.96x; 1000 spheres, 4197 long, 0.10x), and in time
+ * the examples just above 512 lost (noise.sdf, 588 long, 2.3x slower
+ * pruned; primitives.sdf, 721 long, 2.2x): docs/performance.md. */
+enum { PRUNE_MIN_FULL = 1024 };
 /* A run of the interpreter over m points costs about (PRUNE_RUN + m) times
  * the tape's length (a dispatch per instruction, then the lanes):
  * prune_eval runs a group of few points on an ancestor's longer tape when
@@ -145,7 +149,7 @@ static int cell_add(PruneCache *pc, const float lo[3], const float hi[3], const 
 static void cache_reset(PruneCache *pc)
 {
     arena_free(pc->arena);
-    pc->arena = arena_new();
+    pc->arena = arena_new_huge();
     pc->ncells = 0;
     pc->instrs = 0;
     cell_add(pc, pc->root_lo, pc->root_hi, pc->full, 0, -1);
