@@ -2606,9 +2606,11 @@ char *glsl_emit(const Scene *s, const GlslOptions *opt, DiagCtx *diag, Arena *ar
         surf = lift(&fx, m);
     }
     StrBuf out = {0};
-    write_header(&out, opt ? opt->scene_name : NULL);
-    if (g.uses_time && target == GLSL_PASTE)    /* the page declares it and sets it */
+    /* first of all, so a page sees at once what it must declare and set
+     * (docs/glsl.md, "Time") */
+    if (g.uses_time && target == GLSL_PASTE)
         strbuf_puts(&out, "// needs: uniform float sdfc_time;\n");
+    write_header(&out, opt ? opt->scene_name : NULL);
     if (strcmp(entry, "sdf") != 0)      /* so a page knows what to call (docs/demo.md) */
         strbuf_printf(&out, "// entry: %s\n", entry);
     /* Hints a paste-box page may use (docs/demo reads them): the bound L

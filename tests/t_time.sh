@@ -93,7 +93,7 @@ cd .. || exit 1
 # ---- GLSL --------------------------------------------------------------------------
 "$SDFC" --emit-glsl "$MOVING" >moving.glsl
 "$SDFC" --emit-glsl "$STILL" >still.glsl
-if [ "$(sed -n 2p moving.glsl)" = "// needs: uniform float sdfc_time;" ] &&
+if [ "$(sed -n 1p moving.glsl)" = "// needs: uniform float sdfc_time;" ] &&
     grep -q 'sdfc_time' <(grep -v '^//' moving.glsl) && ! grep -q '^// bounds:' moving.glsl; then
     ok "the moving snippet: '// needs: uniform float sdfc_time;', reads it, no bounds line"
 else
