@@ -385,6 +385,14 @@ static int group_points(PruneCache *pc, const float *x, const float *y, const fl
     return ng;
 }
 
+/* The figures of n points run on the whole tape. */
+static void count_whole(PruneCache *pc, int n)
+{
+    pc->st.instrs += (uint64_t)pc->full->ncode * (uint64_t)n;
+    pc->st.points += (uint64_t)n;
+    pc->st.groups++;
+}
+
 void prune_eval(PruneCache *pc, TapeScratch *s, const float *x, const float *y,
                 const float *z, int n, float *out)
 {
@@ -393,9 +401,7 @@ void prune_eval(PruneCache *pc, TapeScratch *s, const float *x, const float *y,
     if (!pc->on) {
         float *outs[1] = { out };
         tape_eval(pc->full, s, x, y, z, n, outs);
-        pc->st.instrs += (uint64_t)pc->full->ncode * (uint64_t)n;
-        pc->st.points += (uint64_t)n;
-        pc->st.groups++;
+        count_whole(pc, n);
         return;
     }
     int ng = group_points(pc, x, y, z, n);
@@ -415,9 +421,7 @@ void prune_eval_grad(PruneCache *pc, TapeScratch *s, const float *x, const float
         return;
     if (!pc->on) {
         tape_eval_grad(pc->full, s, x, y, z, n, NULL, gx, gy, gz);
-        pc->st.instrs += (uint64_t)pc->full->ncode * (uint64_t)n;
-        pc->st.points += (uint64_t)n;
-        pc->st.groups++;
+        count_whole(pc, n);
         return;
     }
     int ng = group_points(pc, x, y, z, n);

@@ -22,18 +22,6 @@
 #include "test_fixtures.h"
 #include "test_values.h"
 
-static float sample_in(Interval a, int k)
-{
-    if (k == 0)
-        return a.lo;
-    if (k == 1)
-        return a.hi;
-    if (k == 2 && a.lo <= 0 && a.hi >= 0)
-        return rng_next() % 2 ? 0.0f : -0.0f;
-    float v = rng_uniform(a.lo, a.hi);
-    return v < a.lo ? a.lo : v > a.hi ? a.hi : v;
-}
-
 static Interval random_box_side(void)
 {
     float c = rng_uniform(-6.0f, 6.0f);
@@ -57,7 +45,8 @@ static bool agrees(const Tape *t, const Tape *p, const Interval box[3], int pts)
     for (int k = 0; k < pts && ok; k++) {
         float q[3];
         for (int j = 0; j < 3; j++)
-            q[j] = k < 8 ? ((k >> j) & 1 ? box[j].hi : box[j].lo) : sample_in(box[j], (k + j) % 12);
+            q[j] = k < 8 ? ((k >> j) & 1 ? box[j].hi : box[j].lo)
+                         : sample_between(box[j], (k + j) % 12);
         float vt = tape_eval1(t, st, q[0], q[1], q[2]);
         float vp = tape_eval1(p, sp, q[0], q[1], q[2]);
         if (!same_bits(vt, vp)) {

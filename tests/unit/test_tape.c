@@ -368,18 +368,6 @@ static Interval rng_box(TapeOp op, int arg)
     return r;
 }
 
-static float sample_in(Interval a, int k)
-{
-    if (k == 0)
-        return a.lo;
-    if (k == 1)
-        return a.hi;
-    if (k == 2 && a.lo <= 0 && a.hi >= 0)
-        return rng_next() % 2 ? 0.0f : -0.0f;
-    float v = rng_uniform(a.lo, a.hi);
-    return v < a.lo ? a.lo : v > a.hi ? a.hi : v;
-}
-
 static void test_interval_enclosure(void **state)
 {
     (void)state;
@@ -404,7 +392,7 @@ static void test_interval_enclosure(void **state)
             for (int k = 0; k < 40; k++) {
                 float p[3];
                 for (int j = 0; j < 3; j++)
-                    p[j] = j < ar ? sample_in(in[j], (k + j) % 40) : in[j].lo;
+                    p[j] = j < ar ? sample_between(in[j], (k + j) % 40) : in[j].lo;
                 float v = tape_eval1(t, s, p[0], p[1], p[2]);
                 if (isnan(v))
                     continue;            /* intervals enclose the non-NaN values */

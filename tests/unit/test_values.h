@@ -25,6 +25,21 @@ __attribute__((unused)) static float rng_uniform(float lo, float hi)
     return lo + (hi - lo) * (float)(rng_next() & 0xffffff) / (float)0xffffff;
 }
 
+/* A point of [a.lo, a.hi] (an Interval of tape.h): k 0 its low end, 1 its
+ * high end, 2 a zero of either sign when it holds one, else uniform. */
+#define sample_between(a, k) sample_lo_hi((a).lo, (a).hi, (k))
+__attribute__((unused)) static float sample_lo_hi(float lo, float hi, int k)
+{
+    if (k == 0)
+        return lo;
+    if (k == 1)
+        return hi;
+    if (k == 2 && lo <= 0 && hi >= 0)
+        return rng_next() % 2 ? 0.0f : -0.0f;
+    float v = rng_uniform(lo, hi);
+    return v < lo ? lo : v > hi ? hi : v;
+}
+
 /* A test value: mostly moderate, sometimes special (0, -0, integers, halves,
  * large, tiny). */
 __attribute__((unused)) static float rng_value(void)
