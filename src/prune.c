@@ -385,12 +385,11 @@ static int group_points(PruneCache *pc, const float *x, const float *y, const fl
     return ng;
 }
 
-/* The figures of n points run on the whole tape. */
-static void count_whole(PruneCache *pc, int n)
+void prune_stats_whole(PruneStats *st, const Tape *t, int n)
 {
-    pc->st.instrs += (uint64_t)pc->full->ncode * (uint64_t)n;
-    pc->st.points += (uint64_t)n;
-    pc->st.groups++;
+    st->instrs += (uint64_t)t->ncode * (uint64_t)n;
+    st->points += (uint64_t)n;
+    st->groups++;
 }
 
 void prune_eval(PruneCache *pc, TapeScratch *s, const float *x, const float *y,
@@ -401,7 +400,7 @@ void prune_eval(PruneCache *pc, TapeScratch *s, const float *x, const float *y,
     if (!pc->on) {
         float *outs[1] = { out };
         tape_eval(pc->full, s, x, y, z, n, outs);
-        count_whole(pc, n);
+        prune_stats_whole(&pc->st, pc->full, n);
         return;
     }
     int ng = group_points(pc, x, y, z, n);
@@ -421,7 +420,7 @@ void prune_eval_grad(PruneCache *pc, TapeScratch *s, const float *x, const float
         return;
     if (!pc->on) {
         tape_eval_grad(pc->full, s, x, y, z, n, NULL, gx, gy, gz);
-        count_whole(pc, n);
+        prune_stats_whole(&pc->st, pc->full, n);
         return;
     }
     int ng = group_points(pc, x, y, z, n);

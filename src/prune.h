@@ -48,6 +48,8 @@ typedef struct PruneStats {
 /* Whether the cache prunes (false: a short tape or a root box not finite,
  * every point on the full tape). */
 bool prune_active(const PruneCache *pc);
+/* Counts in *st n points run on the whole tape t (unpruned). */
+void prune_stats_whole(PruneStats *st, const Tape *t, int n);
 /* Adds the cache's counters to *st. */
 void prune_stats_add(const PruneCache *pc, PruneStats *st);
 

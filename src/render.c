@@ -294,11 +294,8 @@ static void eval_field(Ctx *c, const Tape *t, TapeScratch *scr, int n, int purpo
         } else if (pc) {
             prune_eval(pc, scr, c->x, c->y, c->z, n, c->v);
         } else {
-            if (t == c->dist || t == c->mtape) {
-                c->ps.points += (uint64_t)n;
-                c->ps.instrs += (uint64_t)n * (uint64_t)t->ncode;
-                c->ps.groups++;
-            }
+            if (t == c->dist || t == c->mtape)
+                prune_stats_whole(&c->ps, t, n);
             float *out[1] = { c->v };
             tape_eval(t, scr, c->x, c->y, c->z, n, out);
         }
@@ -786,9 +783,7 @@ static void gradients_once(Ctx *c, int n, const double *p, const double *h, Norm
             prune_eval_grad(c->pdist, c->ds, c->x, c->y, c->z, n, gx, gy, gz);
         } else {
             tape_eval_grad(c->dist, c->ds, c->x, c->y, c->z, n, NULL, gx, gy, gz);
-            c->ps.points += (uint64_t)n;
-            c->ps.instrs += (uint64_t)n * (uint64_t)c->dist->ncode;
-            c->ps.groups++;
+            prune_stats_whole(&c->ps, c->dist, n);
         }
         c->c.evals[purpose] += (uint64_t)n;
         for (int i = 0; i < n; i++) {

@@ -1169,6 +1169,17 @@ static Interval iv_apply(TapeOp op, Interval a, Interval b, Interval c)
     return IV_ALL;
 }
 
+/* An enclosure made NaN-free: a NaN end is unbounded, and an empty
+ * (reversed) one is everything. */
+static Interval iv_clean(Interval r)
+{
+    if (r.lo != r.lo)
+        r.lo = -INF;
+    if (r.hi != r.hi)
+        r.hi = INF;
+    return r.lo > r.hi ? IV_ALL : r;
+}
+
 void tape_eval_interval(const Tape *t, Interval x, Interval y, Interval z, Interval *out)
 {
     Interval regs_small[64];
@@ -1194,13 +1205,7 @@ void tape_eval_interval(const Tape *t, Interval x, Interval y, Interval z, Inter
             r = iv_apply((TapeOp)in->op, a, b, c);
         }
         }
-        if (r.lo != r.lo)                /* NaN-free */
-            r.lo = -INF;
-        if (r.hi != r.hi)
-            r.hi = INF;
-        if (r.lo > r.hi)
-            r = IV_ALL;
-        regs[in->out] = r;
+        regs[in->out] = iv_clean(r);
     }
     for (int k = 0; k < t->noutputs; k++) {
         assert(t->outputs[k] < (TapeReg)t->nregs);
@@ -1330,15 +1335,6 @@ static bool nan_made(TapeOp op, Interval a, Interval b, Interval c)
     case TOP_FMA_UNUSED: return nan_mul(a, b) || nan_add(iv_mul(a, b), c);
     default: return false;
     }
-}
-
-static Interval iv_clean(Interval r)
-{
-    if (r.lo != r.lo)
-        r.lo = -INF;
-    if (r.hi != r.hi)
-        r.hi = INF;
-    return r.lo > r.hi ? IV_ALL : r;
 }
 
 enum { TAKE_NONE, TAKE_A, TAKE_B, TAKE_C };
@@ -1493,12 +1489,7 @@ const Tape *tape_prune(const Tape *t, TapeScratch *s, Interval x, Interval y, In
             break;
         default: r = nan_apply(op, v[0], v[1], v[2], nv, &nan, &take); break;
         }
-        if (r.lo != r.lo)
-            r.lo = -INF;
-        if (r.hi != r.hi)
-            r.hi = INF;
-        if (r.lo > r.hi)
-            r = IV_ALL;
+        r = iv_clean(r);
         alias[k] = take == TAKE_NONE ? k : alias[opnd[3 * k + take - 1]];
         last[k] = -1;
         iv_reg[in->out] = r;
