@@ -37,8 +37,7 @@ cd "$(dirname "$0")/.."
 SDFC=$(sdfc_bin "$BUILD_ARG")
 need_sdfc
 size=${BENCH_SIZE:-800x600}
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
+temp_dir tmp
 
 now_ms() { date +%s%N | awk '{ printf "%.1f", $1 / 1e6 }'; }
 

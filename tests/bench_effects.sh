@@ -14,8 +14,7 @@ cd "$(dirname "$0")/.."
 . tests/lib.sh
 SDFC=$(sdfc_bin "$BUILD")
 need_sdfc
-TMP=$(mktemp -d)
-trap 'rm -rf "$TMP"' EXIT
+temp_dir TMP
 
 # The scene: a template with one marker line per effect.
 scene() {  # $1 light-shadow, $2 render extras, $3 floor extras

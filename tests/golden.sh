@@ -30,8 +30,7 @@ if [ ${#files[@]} -eq 0 ]; then
 fi
 need_sdfc
 
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
+temp_dir tmp
 limit=20
 [ "${SDFC_SANITIZE:-0}" = 1 ] && limit=60
 

@@ -15,8 +15,7 @@ cd "$(dirname "$0")/.."
 . tests/lib.sh
 SDFC=$(sdfc_bin "${1:-build}")
 need_sdfc
-TMP=$(mktemp -d)
-trap 'rm -rf "$TMP"' EXIT
+temp_dir TMP
 size=160x120
 [ "${SDFC_SANITIZE:-0}" = 1 ] && size=96x72
 

@@ -17,8 +17,7 @@ need_sdfc
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 MOVING=$ROOT/examples/animation.sdf
 STILL=$ROOT/examples/sphere.sdf
-TMP=$(mktemp -d)
-trap 'rm -rf "$TMP"' EXIT
+temp_dir TMP
 cd "$TMP" || exit 1
 R=(--size 64x48 --quiet)
 

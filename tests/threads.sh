@@ -35,8 +35,7 @@ fi
 [ ${#scenes[@]} -gt 0 ] || skip "no examples/*.sdf yet"
 
 W=160 H=120
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
+temp_dir tmp
 names="rays steps.mean steps.p99 rays.stuck evals.primary evals.normal evals.shadow evals.ao evals.reflect evals.total time.ms time.cpu_ms"
 
 for s in "${scenes[@]}"; do
