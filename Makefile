@@ -29,7 +29,7 @@ PREFIX   ?= /usr/local
 DESTDIR  ?=
 
 WARN     := -Wall -Wextra -Werror -Wshadow -Wstrict-prototypes -Wmissing-prototypes
-PROJ     := -std=c11 -D_GNU_SOURCE -ffp-contract=off -fno-math-errno -MMD -MP \
+PROJ     := -std=c11 -D_GNU_SOURCE -ffp-contract=off -fno-math-errno -fno-trapping-math -MMD -MP \
             -Isrc -I$(BUILD)
 LIBS     := -lm -lpthread -ldl -ledit $(shell pkg-config --libs libpng 2>/dev/null || echo -lpng16)
 
@@ -66,6 +66,12 @@ $(BUILD)/sdfc-image.so: src/image_oiio.cpp src/image.h
 	@mkdir -p $(dir $@)
 	$(CXX) $(CXXFLAGS) -std=c++17 -Wall -Wextra -Werror -fPIC -shared -Isrc $(OIIO_CFLAGS) \
 	    -o $@ src/image_oiio.cpp $(OIIO_LIBS)
+
+# The interpreter's lane loops (src/tape_ops.inc) are vectorised by GCC;
+# floor, ceil, fract and mod only under the dynamic cost model (-O3's) and
+# -fno-trapping-math (in PROJ: sdfc never reads the floating-point
+# exception flags, and no value changes).  docs/performance.md.
+$(BUILD)/obj/tape.o: PROJ += -fvect-cost-model=dynamic
 
 $(BUILD)/obj/%.o: src/%.c | $(GEN_HDR)
 	@mkdir -p $(dir $@)

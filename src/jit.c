@@ -6,8 +6,9 @@
  * Every op is written as tape_ops.inc defines it, with the float functions
  * of <math.h> that <tgmath.h> picks there; constants are hexadecimal float
  * literals, exact.  The compiler runs with -ffp-contract=off (no fused
- * multiply-add the interpreter would not do) and -fno-math-errno, as the
- * project's own build, so the compiled field gives the interpreter's bits
+ * multiply-add the interpreter would not do), -fno-math-errno and
+ * -fno-trapping-math (so that floor vectorises), as the project's own
+ * build, so the compiled field gives the interpreter's bits
  * (tests/unit/test_jit.c checks every op).
  *
  * The cache: NAME = jit-<hash>.so, the hash (64-bit FNV-1a) over the
@@ -203,7 +204,7 @@ static void first_line(const char *path, char *buf, size_t len)
 }
 
 static const char *const cc_flags[] = { "-O3", "-march=native", "-ffp-contract=off",
-                                        "-fno-math-errno", "-fPIC", "-shared", "-w" };
+                                        "-fno-math-errno", "-fno-trapping-math", "-fPIC", "-shared", "-w" };
 enum { NFLAGS = sizeof cc_flags / sizeof cc_flags[0] };
 
 /* Compiles the source into the shared object `out` in dir: the source
