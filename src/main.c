@@ -1034,16 +1034,16 @@ static int cmd_render(const Options *o, Loaded *l)
     RenderSettings band = rs;           /* the size of the image written */
     band.height = y1 - y0;
     size_t npx = (size_t)rs.width * (size_t)band.height, n = npx * 3;
-    float *rgb = mem_alloc(n * sizeof(float));
+    float *rgb = mem_alloc_huge(n * sizeof(float));
     RenderStats st = {0};
     Progress prog = {-1, false};
     bool bar = !o->quiet && isatty(2);
     Aovs a;
     memset(&a, 0, sizeof a);
     if (o->aov) {
-        a.aov.depth = mem_alloc(npx * sizeof(float));
-        a.aov.normal = mem_alloc(3 * npx * sizeof(float));
-        a.aov.steps = mem_alloc(npx * sizeof(float));
+        a.aov.depth = mem_alloc_huge(npx * sizeof(float));
+        a.aov.normal = mem_alloc_huge(3 * npx * sizeof(float));
+        a.aov.steps = mem_alloc_huge(npx * sizeof(float));
         a.aov.stuck = mem_alloc(npx);
     }
     double t0 = now_ms();

@@ -65,6 +65,20 @@ void *mem_alloc(size_t size)
     return counted(p);
 }
 
+void *mem_alloc_huge(size_t size)
+{
+    enum { HUGE_PAGE = 2 << 20 };
+    if (size < HUGE_PAGE / 2)
+        return mem_alloc(size);
+    size_t bytes = (size + HUGE_PAGE - 1) & ~(size_t)(HUGE_PAGE - 1);
+    void *p = aligned_alloc(HUGE_PAGE, bytes);
+    if (!p)
+        out_of_memory(size);
+    (void)madvise(p, bytes, MADV_HUGEPAGE);
+    memset(p, 0, bytes);
+    return counted(p);
+}
+
 void *mem_realloc(void *p, size_t size)
 {
     uncount(p);

@@ -13,6 +13,10 @@
 #include <stddef.h>
 
 void *mem_alloc(size_t size);               /* zeroed */
+/* The same for a buffer of megabytes written in a hurry (an image): from
+ * 1 MiB on, whole huge pages the kernel is asked to back as such
+ * (madvise), one page fault where 512 would be; freed by mem_free. */
+void *mem_alloc_huge(size_t size);
 void *mem_realloc(void *p, size_t size);
 void mem_free(void *p);
 char *mem_strdup(const char *s);

@@ -1,0 +1,71 @@
+/* test_mem.c: the allocation family's large and huge-page paths
+ * (src/mem.h): they hand out zeroed, writable memory of the size asked,
+ * aligned as promised, counted in mem_in_use until freed.
+ */
+#include <stdarg.h>
+#include <stddef.h>
+#include <setjmp.h>
+#include <stdint.h>
+#include <cmocka.h>
+
+#include <string.h>
+
+#include "mem.h"
+
+/* Every byte of a fresh buffer is zero, and the whole of it can be
+ * written; held bytes grow by at least its size and come back on free. */
+static void check_buffer(unsigned char *p, size_t n, size_t before)
+{
+    assert_non_null(p);
+    for (size_t i = 0; i < n; i += 4093)
+        assert_int_equal(p[i], 0);
+    assert_int_equal(p[n - 1], 0);
+    assert_true(mem_in_use() >= before + n);
+    memset(p, 0xab, n);
+    mem_free(p);
+    assert_int_equal(mem_in_use(), before);
+}
+
+static void test_alloc_huge_sizes(void **state)
+{
+    (void)state;
+    /* below the huge threshold (plain calloc), at it, between and above
+     * whole huge pages: an 800x600 RGB float image is 5,760,000 bytes */
+    const size_t sizes[] = {1, 4096, (1u << 20) - 1, 1u << 20, (2u << 20) + 3, 5760000};
+    for (size_t k = 0; k < sizeof sizes / sizeof sizes[0]; k++) {
+        size_t before = mem_in_use();
+        unsigned char *p = mem_alloc_huge(sizes[k]);
+        if (sizes[k] >= (1u << 20))
+            assert_int_equal((uintptr_t)p % (2u << 20), 0);   /* whole huge pages */
+        check_buffer(p, sizes[k], before);
+    }
+}
+
+/* A huge arena's allocations are zeroed and its blocks all go back. */
+static void test_huge_arena(void **state)
+{
+    (void)state;
+    size_t before = mem_in_use();
+    Arena *a = arena_new_huge();
+    size_t total = 0;
+    for (int i = 0; i < 200; i++) {
+        size_t n = 1000 + 37 * (size_t)i * (size_t)i;
+        unsigned char *p = arena_alloc(a, n);
+        assert_int_equal(p[0], 0);
+        assert_int_equal(p[n - 1], 0);
+        memset(p, 0xcd, n);
+        total += n;
+    }
+    assert_true(arena_bytes(a) >= total);
+    arena_free(a);
+    assert_int_equal(mem_in_use(), before);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_alloc_huge_sizes),
+        cmocka_unit_test(test_huge_arena),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
