@@ -72,6 +72,8 @@ $(BUILD)/sdfc-image.so: src/image_oiio.cpp src/image.h
 # -fno-trapping-math (in PROJ: sdfc never reads the floating-point
 # exception flags, and no value changes).  docs/performance.md.
 $(BUILD)/obj/tape.o: PROJ += -fvect-cost-model=dynamic
+# The renderer's loops over rays (camera_view_rays) likewise.
+$(BUILD)/obj/render.o: PROJ += -fvect-cost-model=dynamic
 
 $(BUILD)/obj/%.o: src/%.c | $(GEN_HDR)
 	@mkdir -p $(dir $@)

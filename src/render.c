@@ -88,18 +88,35 @@ void camera_view(const Camera *cam, int width, int height, CameraView *v)
     memcpy(v->from, cam->from, sizeof v->from);
 }
 
+/* One loop over the rays, which the compiler vectorises (render.o is built
+ * with the dynamic cost model; cloned per instruction set as
+ * src/tape_ops.inc's loops are): camera_normalize's arithmetic, with its
+ * fallback (a direction of zero or infinite length stays as it is) as a
+ * select. */
+__attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
+void camera_view_rays(const CameraView *v, int n, const float *px, const float *py, float *dir)
+{
+    const double w = v->w, h = v->h, tf = v->tf, aspect = v->w / v->h;
+    for (int k = 0; k < n; k++) {
+        double x = (2.0 * px[k] / w - 1.0) * aspect * tf;
+        double y = (1.0 - 2.0 * py[k] / h) * tf;
+        double d0 = v->fw[0] + x * v->rt[0] + y * v->up[0];
+        double d1 = v->fw[1] + x * v->rt[1] + y * v->up[1];
+        double d2 = v->fw[2] + x * v->rt[2] + y * v->up[2];
+        double l = sqrt(d0 * d0 + d1 * d1 + d2 * d2);
+        bool ok = l > 0 && l < INFINITY;
+        double s = ok ? l : 1.0;
+        dir[3 * k] = (float)(d0 / s);
+        dir[3 * k + 1] = (float)(d1 / s);
+        dir[3 * k + 2] = (float)(d2 / s);
+    }
+}
+
 void camera_view_ray(const CameraView *v, float px, float py, float origin[3], float dir[3])
 {
-    double x = (2.0 * px / v->w - 1.0) * (v->w / v->h) * v->tf;
-    double y = (1.0 - 2.0 * py / v->h) * v->tf;
-    double d[3];
+    camera_view_rays(v, 1, &px, &py, dir);
     for (int i = 0; i < 3; i++)
-        d[i] = v->fw[i] + x * v->rt[i] + y * v->up[i];
-    camera_normalize(d);
-    for (int i = 0; i < 3; i++) {
         origin[i] = v->from[i];
-        dir[i] = (float)d[i];
-    }
 }
 
 void camera_ray(const Camera *cam, int width, int height, float px, float py,
@@ -1407,7 +1424,7 @@ static void render_tile(Ctx *c, const Job *job, int tile)
     if (y1 > job->y1)
         y1 = job->y1;
     int n = (x1 - x0) * (y1 - y0);
-    float of[3], d[TILE * TILE * 3], col[TILE * TILE * 3];
+    float sx_px[TILE * TILE], sy_px[TILE * TILE], d[TILE * TILE * 3], col[TILE * TILE * 3];
     double o[TILE * TILE * 3];
     double sum[TILE * TILE * 3];         /* exact for equal samples: a missed pixel stays the background */
     memset(sum, 0, sizeof sum);
@@ -1416,11 +1433,12 @@ static void render_tile(Ctx *c, const Job *job, int tile)
             int k = 0;
             for (int j = y0; j < y1; j++)
                 for (int i = x0; i < x1; i++, k++) {
-                    camera_view_ray(&job->view, (float)i + ((float)sx + 0.5f) / (float)aa,
-                                    (float)j + ((float)sy + 0.5f) / (float)aa, of, d + 3 * k);
+                    sx_px[k] = (float)i + ((float)sx + 0.5f) / (float)aa;
+                    sy_px[k] = (float)j + ((float)sy + 0.5f) / (float)aa;
                     for (int a = 0; a < 3; a++)
-                        o[3 * k + a] = of[a];
+                        o[3 * k + a] = job->view.from[a];
                 }
+            camera_view_rays(&job->view, n, sx_px, sy_px, d);
             bool record = job->aov && sx == aa / 2 && sy == aa / 2;
             if (record && !c->rec)
                 c->rec = mem_alloc(sizeof *c->rec);

@@ -111,6 +111,9 @@ typedef struct CameraView {
 } CameraView;
 void camera_view(const Camera *cam, int width, int height, CameraView *v);
 void camera_view_ray(const CameraView *v, float px, float py, float origin[3], float dir[3]);
+/* The directions of n rays (pixel coordinates px[k], py[k]) into dir[3k..3k+2]:
+ * camera_view_ray's, for a tile at once. */
+void camera_view_rays(const CameraView *v, int n, const float *px, const float *py, float *dir);
 
 /* ---- marching one ray (REPL march / :trace, tests) -------------------- */
 
