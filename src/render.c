@@ -390,35 +390,40 @@ static void ctx_free(Ctx *c)
     mem_free(c->rec);
 }
 
-/* [t0, t1] of the ray inside the clip box; false when it misses. */
-static bool clip_ray(const Ctx *c, const double o[3], const float d[3], double *t0, double *t1)
+/* One axis of clip_rays: narrows [*lo, *hi] to the slab [blo, bhi] of a
+ * ray from o along d; where d is 0, the whole line or (*out) nothing. */
+static inline void clip_slab(double blo, double bhi, double o, double d, double *lo, double *hi,
+                             int *out)
 {
-    double lo = 0, hi = *t1;
-    if (!c->clip) {
-        *t0 = 0;
-        return true;
+    double a = (blo - o) / d, b = (bhi - o) / d;
+    double near = a > b ? b : a, far = a > b ? a : b;
+    int flat = d == 0;
+    *out |= flat & ((o < blo) | (o > bhi));
+    near = flat ? -INFINITY : near;
+    far = flat ? INFINITY : far;
+    *lo = near > *lo ? near : *lo;
+    *hi = far < *hi ? far : *hi;
+}
+
+/* [t0[k], t1[k]] of ray k < n inside the clip box (t1 given as the
+ * ray's end), t0[k] = +inf when it misses: one branch-free loop the
+ * compiler vectorises. */
+__attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
+static void clip_rays(const double box_lo[3], const double box_hi[3], int n, const double *o,
+                      const float *d, double *t0, double *t1)
+{
+    const double l0 = box_lo[0], l1 = box_lo[1], l2 = box_lo[2];
+    const double h0 = box_hi[0], h1 = box_hi[1], h2 = box_hi[2];
+    for (int k = 0; k < n; k++) {
+        double lo = 0, hi = t1[k];
+        int out = 0;
+        clip_slab(l0, h0, o[3 * k], d[3 * k], &lo, &hi, &out);
+        clip_slab(l1, h1, o[3 * k + 1], d[3 * k + 1], &lo, &hi, &out);
+        clip_slab(l2, h2, o[3 * k + 2], d[3 * k + 2], &lo, &hi, &out);
+        int miss = out | !(lo <= hi);
+        t0[k] = miss ? INFINITY : lo;
+        t1[k] = miss ? t1[k] : hi;
     }
-    for (int i = 0; i < 3; i++) {
-        if (d[i] == 0) {
-            if (o[i] < c->box_lo[i] || o[i] > c->box_hi[i])
-                return false;
-            continue;
-        }
-        double a = (c->box_lo[i] - o[i]) / d[i];
-        double b = (c->box_hi[i] - o[i]) / d[i];
-        if (a > b) {
-            double tmp = a;
-            a = b;
-            b = tmp;
-        }
-        lo = a > lo ? a : lo;
-        hi = b < hi ? b : hi;
-    }
-    if (!(lo <= hi))
-        return false;
-    *t0 = lo;
-    *t1 = hi;
-    return true;
 }
 
 /* ---- the packet marcher -------------------------------------------------------- */
@@ -717,6 +722,11 @@ static void march_packet(Ctx *c, const MarchParams *mp, int n, const double *o, 
     size_t mark = stack_mark(c->stk);
     RayState *st = salloc(c, (size_t)n * sizeof *st);
     int *act = salloc(c, (size_t)n * sizeof *act);
+    double *t0s = salloc(c, (size_t)n * sizeof *t0s), *t1s = salloc(c, (size_t)n * sizeof *t1s);
+    for (int i = 0; i < n; i++)
+        t1s[i] = tmax ? tmax[i] : mp->max_dist;
+    if (c->clip)
+        clip_rays(c->box_lo, c->box_hi, n, o, d, t0s, t1s);
     int nact = 0, next = 0;
     while (nact > 0 || next < n) {
         /* refill: rays start as others finish, so that every pass through
@@ -725,10 +735,10 @@ static void march_packet(Ctx *c, const MarchParams *mp, int n, const double *o, 
          * the typical scene's tape, 256 rays 1.4 us) */
         while (nact < MARCH_WINDOW && next < n) {
             int i = next++;
-            double t0 = 0, t1 = tmax ? tmax[i] : mp->max_dist;
+            double t0 = t0s[i], t1 = t1s[i];
             memset(&out[i], 0, sizeof out[i]);
             out[i].d = out[i].d_prev = INFINITY;
-            if (!clip_ray(c, o + 3 * i, d + 3 * i, &t0, &t1)) {
+            if (t0 == INFINITY) {
                 out[i].outcome = MARCH_MISS_FAR;
                 out[i].t = tmax ? tmax[i] : mp->max_dist;
                 continue;
@@ -1035,12 +1045,17 @@ static void shadow_packet(Ctx *c, const Light *light, int n, const double *o, co
     size_t mark = stack_mark(c->stk);
     RayState *st = salloc(c, (size_t)n * sizeof *st);
     int *act = salloc(c, (size_t)n * sizeof *act);
+    double *t0s = salloc(c, (size_t)n * sizeof *t0s), *t1s = salloc(c, (size_t)n * sizeof *t1s);
     int nact = 0;
     const MarchParams *mp = &c->mp;
+    for (int i = 0; i < n; i++)
+        t1s[i] = tmax[i];
+    if (c->clip)
+        clip_rays(c->box_lo, c->box_hi, n, o, l, t0s, t1s);
     for (int i = 0; i < n; i++) {
-        double t0 = 0, t1 = tmax[i];
+        double t0 = t0s[i], t1 = t1s[i];
         vis[i] = 1.0f;
-        if (!clip_ray(c, o + 3 * i, l + 3 * i, &t0, &t1))
+        if (t0 == INFINITY)
             continue;
         st[i].t = t0 > bias[i] ? t0 : bias[i];
         st[i].tmax = t1;
