@@ -73,7 +73,7 @@ static void normalize_or(float v[3], const float fallback[3])
 
 /* fmax without the libm call (GCC calls it for its NaN rule, which this
  * keeps: a NaN operand gives the other). */
-static inline double maxd(double a, double b) { return (a < b || a != a) ? b : a; }
+static inline double maxd(double a, double b) { return ((a < b) | (a != a)) ? b : a; }
 
 static float clampf(float v, float lo, float hi) { return v < lo ? lo : v > hi ? hi : v; }
 
@@ -712,17 +712,123 @@ static bool march_update(const MarchParams *mp, RayState *st, double d, MarchOut
     return false;
 }
 
+/* The rays being marched, by slot (0..nact-1), structure of arrays: what
+ * a plain MARCH step reads and writes, so that march_fast_steps can do
+ * those steps for a whole batch in one loop the compiler vectorises (rows
+ * of one array, which the compiler knows do not overlap).  A ray's
+ * RayState and MarchOut hold the rest, and are brought up to date
+ * (slot_to_state) before march_update takes any other step. */
+enum { SL_OX, SL_OY, SL_OZ, SL_DX, SL_DY, SL_DZ, SL_T, SL_T_PREV, SL_R_PREV, SL_STEP, SL_OMEGA,
+       SL_TMAX, SL_D_PREV, SL_OUT_D, SL_OUT_D_PREV, SL_STEPS, SL_FAST, SL_GLIDE_FAILED, SL_BOOSTED,
+       SL_NDBL };
+/* All doubles, so that the loop has one width: OUT_D, OUT_D_PREV are
+ * MarchOut.d and d_prev (floats), STEPS a count, FAST (1: in MARCH,
+ * marching forwards, not traced), GLIDE_FAILED and BOOSTED 0 or 1. */
+typedef struct Slots {
+    double v[SL_NDBL][MARCH_WINDOW];
+    int ray[MARCH_WINDOW];               /* the ray's index in the packet */
+} Slots;
+
+/* Slot j takes slot k's ray. */
+static void slots_move(Slots *sl, int j, int k)
+{
+    for (int f = 0; f < SL_NDBL; f++)
+        sl->v[f][j] = sl->v[f][k];
+    sl->ray[j] = sl->ray[k];
+}
+
+static void state_to_slot(Slots *sl, int k, const RayState *st, const MarchOut *out, bool trace)
+{
+    sl->v[SL_FAST][k] = !trace && st->phase == PH_MARCH && st->sign == 1;
+    sl->v[SL_STEPS][k] = st->steps;
+    sl->v[SL_GLIDE_FAILED][k] = st->glide_failed;
+    sl->v[SL_BOOSTED][k] = st->boosted;
+    sl->v[SL_T][k] = st->t, sl->v[SL_T_PREV][k] = st->t_prev, sl->v[SL_R_PREV][k] = st->r_prev;
+    sl->v[SL_STEP][k] = st->step, sl->v[SL_OMEGA][k] = st->omega, sl->v[SL_TMAX][k] = st->tmax;
+    sl->v[SL_D_PREV][k] = st->d_prev;
+    sl->v[SL_OUT_D][k] = out->d, sl->v[SL_OUT_D_PREV][k] = out->d_prev;
+}
+
+static void slot_to_state(const Slots *sl, int k, RayState *st, MarchOut *out)
+{
+    st->steps = (int)sl->v[SL_STEPS][k];
+    st->glide_failed = sl->v[SL_GLIDE_FAILED][k] != 0;
+    st->boosted = sl->v[SL_BOOSTED][k] != 0;
+    st->t = sl->v[SL_T][k], st->t_prev = sl->v[SL_T_PREV][k], st->r_prev = sl->v[SL_R_PREV][k];
+    st->step = sl->v[SL_STEP][k], st->omega = sl->v[SL_OMEGA][k], st->tmax = sl->v[SL_TMAX][k];
+    st->d_prev = sl->v[SL_D_PREV][k];
+    out->d = (float)sl->v[SL_OUT_D][k], out->d_prev = (float)sl->v[SL_OUT_D_PREV][k];
+}
+
+/* march_update's plain MARCH step, for every slot where it is what
+ * march_update would do with distance d[k]: d >= 0 (not NaN), the
+ * over-relaxation check passes, d is at least the cone threshold (so at
+ * least the silhouette one), steps remain and the new t is within tmax.
+ * Those slots take the step, bit for bit as march_update takes it, and
+ * ok[k] is 1; the others are left as they were for march_update. */
+__attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
+static void march_fast_steps(const MarchParams *mp, Slots *restrict sl, int n,
+                             const double *restrict d, int *restrict ok)
+{
+    /* cone_thr's maxd(maxd(eps t, floor), 1e-30) as maxd(eps t, maxd(floor,
+     * 1e-30)): the same for every t (max is associative, and a NaN eps t
+     * gives the other operand either way) */
+    const double L = mp->lipschitz, eps = mp->eps;
+    const double floor30 = maxd((double)mp->eps_floor, 1e-30);
+    const double max_steps = mp->max_steps;
+    double (*v)[MARCH_WINDOW] = sl->v;
+    for (int k = 0; k < n; k++) {
+        double dk = d[k], t = v[SL_T][k], step = v[SL_STEP][k];
+        double r_prev = v[SL_R_PREV][k], d_prev = v[SL_D_PREV][k], omega0 = v[SL_OMEGA][k];
+        double r = fabs(dk) / L;
+        bool relaxed = step > r_prev * (1 + 1e-12);
+        double thr = maxd(eps * t, floor30);                          /* cone_thr */
+        bool glide_failed = v[SL_GLIDE_FAILED][k] != 0;
+        double omega = (!glide_failed & (dk > d_prev) & (omega0 < BOOST)) ? BOOST : omega0;
+        double stp = omega * r, tn = t + stp;
+        double steps = v[SL_STEPS][k] + 1;
+        bool fast = (v[SL_FAST][k] != 0) & (dk >= 0) & !(relaxed & (r + r_prev < step))
+                  & !(dk < thr) & (steps < max_steps) & !(tn > v[SL_TMAX][k]);
+        ok[k] = fast;
+        v[SL_T][k] = fast ? tn : t;
+        v[SL_T_PREV][k] = fast ? t : v[SL_T_PREV][k];
+        v[SL_D_PREV][k] = fast ? dk : d_prev;
+        v[SL_R_PREV][k] = fast ? r : r_prev;
+        v[SL_STEP][k] = fast ? stp : step;
+        v[SL_STEPS][k] = fast ? steps : v[SL_STEPS][k];
+        v[SL_BOOSTED][k] = fast ? (omega > omega0 ? 1.0 : 0.0) : v[SL_BOOSTED][k];
+        v[SL_GLIDE_FAILED][k] = fast ? 0.0 : v[SL_GLIDE_FAILED][k];
+        v[SL_OUT_D_PREV][k] = fast ? v[SL_OUT_D][k] : v[SL_OUT_D_PREV][k];
+        v[SL_OUT_D][k] = fast ? (double)(float)dk : v[SL_OUT_D][k];
+    }
+}
+
+/* The points of slots 0..n-1. */
+__attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
+static void slot_points(const Slots *restrict sl, int n, double *restrict x, double *restrict y,
+                        double *restrict z)
+{
+    for (int k = 0; k < n; k++) {
+        double t = sl->v[SL_T][k];
+        x[k] = sl->v[SL_OX][k] + t * sl->v[SL_DX][k];
+        y[k] = sl->v[SL_OY][k] + t * sl->v[SL_DY][k];
+        z[k] = sl->v[SL_OZ][k] + t * sl->v[SL_DZ][k];
+    }
+}
+
 /* Marches n rays (o: 3n doubles, d: 3n floats; tmax per ray or NULL for
  * max_dist) as one packet.  trace (single rays) records up to max_trace
- * steps. */
+ * steps.  The plain steps of MARCH are taken by march_fast_steps for the
+ * whole batch, every other step by march_update, ray by ray. */
 static void march_packet(Ctx *c, const MarchParams *mp, int n, const double *o, const float *d,
                          const float *tmax, int purpose, MarchOut *out,
                          MarchStep *trace, int max_trace)
 {
     size_t mark = stack_mark(c->stk);
     RayState *st = salloc(c, (size_t)n * sizeof *st);
-    int *act = salloc(c, (size_t)n * sizeof *act);
     double *t0s = salloc(c, (size_t)n * sizeof *t0s), *t1s = salloc(c, (size_t)n * sizeof *t1s);
+    Slots *sl = salloc(c, sizeof *sl);
+    int *ok = salloc(c, MARCH_WINDOW * sizeof *ok), *slow = salloc(c, MARCH_WINDOW * sizeof *slow);
     for (int i = 0; i < n; i++)
         t1s[i] = tmax ? tmax[i] : mp->max_dist;
     if (c->clip)
@@ -750,29 +856,45 @@ static void march_packet(Ctx *c, const MarchParams *mp, int n, const double *o, 
             st[i].tmax = t1;
             st[i].phase = PH_MARCH;
             st[i].sign = 1;
-            act[nact++] = i;
+            int k = nact++;
+            sl->ray[k] = i;
+            for (int a = 0; a < 3; a++) {
+                sl->v[SL_OX + a][k] = o[3 * i + a];
+                sl->v[SL_DX + a][k] = d[3 * i + a];
+            }
+            state_to_slot(sl, k, &st[i], &out[i], trace != NULL);
         }
         if (nact == 0)
             break;
         ensure_points_d(c, nact);
-        for (int k = 0; k < nact; k++)
-            set_point(c, k, o + 3 * act[k], d + 3 * act[k], st[act[k]].t);
+        slot_points(sl, nact, c->xd, c->yd, c->zd);
         eval_field(c, c->mtape, c->mscr, nact, purpose);
-        int keep = 0;
-        for (int k = 0; k < nact; k++) {
-            int i = act[k];
+        march_fast_steps(mp, sl, nact, c->vd, ok);
+        int nslow = 0, ndone = 0;
+        for (int k = 0; k < nact; k++) {  /* the other slots, in order, without a branch */
+            slow[nslow] = k;
+            nslow += !ok[k];
+        }
+        for (int j = 0; j < nslow; j++) {
+            int k = slow[j], i = sl->ray[k];
             double dv = c->vd[k];
+            slot_to_state(sl, k, &st[i], &out[i]);
             if (trace && st[i].steps < max_trace) {
                 trace[st[i].steps].t = (float)st[i].t;
                 trace[st[i].steps].d = (float)dv;
             }
             if (march_update(mp, &st[i], dv, &out[i])) {
                 out[i].steps = st[i].steps;
+                slow[ndone++] = k;       /* finished (slow[] is read ahead of this) */
             } else {
-                act[keep++] = i;
+                state_to_slot(sl, k, &st[i], &out[i], trace != NULL);
             }
         }
-        nact = keep;
+        /* finished rays leave, the last first: the last slot, alive, takes
+         * each one's place */
+        for (int j = ndone - 1; j >= 0; j--)
+            if (slow[j] != --nact)
+                slots_move(sl, slow[j], nact);
     }
     stack_release(c->stk, mark);
 }
