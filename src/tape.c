@@ -754,27 +754,43 @@ __attribute__((always_inline)) static inline float dual_partials(TapeOp op, floa
 /* One instruction over m lanes: value and gradient rows o[0..3] from the
  * operands' rows A, B, C (value, d/dx, d/dy, d/dz).  Inlined with a
  * constant op and arity, so each op gets a loop of its own. */
-__attribute__((always_inline)) static inline void dual_lanes(TapeOp op, int ar, float *const o[4],
-                                                             const float *const A[4],
-                                                             const float *const B[4],
-                                                             const float *const C[4], int m)
+/* One op over m lanes: value and gradient rows out, operands' rows in.
+ * The result rows are never an operand's (the register allocator's rule),
+ * so the pointers are restrict and the loop vectorises; the sums are
+ * those of the scalar form, in its order. */
+__attribute__((always_inline)) static inline void dual_lanes(
+    TapeOp op, int ar, float *restrict o0, float *restrict o1, float *restrict o2,
+    float *restrict o3, const float *restrict a0, const float *restrict a1,
+    const float *restrict a2, const float *restrict a3, const float *restrict b0,
+    const float *restrict b1, const float *restrict b2, const float *restrict b3,
+    const float *restrict c0, const float *restrict c1, const float *restrict c2,
+    const float *restrict c3, int m)
 {
     for (int i = 0; i < m; i++) {
         float d[3];
-        float r = dual_partials(op, A[0][i], ar > 1 ? B[0][i] : 0.0f, ar > 2 ? C[0][i] : 0.0f, d);
-        for (int c = 0; c < 3; c++) {
-            float g = 0;
-            g += dprod(d[0], A[1 + c][i]);
-            if (ar > 1)
-                g += dprod(d[1], B[1 + c][i]);
-            if (ar > 2)
-                g += dprod(d[2], C[1 + c][i]);
-            o[1 + c][i] = g;
+        float r = dual_partials(op, a0[i], ar > 1 ? b0[i] : 0.0f, ar > 2 ? c0[i] : 0.0f, d);
+        float gx = 0, gy = 0, gz = 0;
+        gx += dprod(d[0], a1[i]);
+        gy += dprod(d[0], a2[i]);
+        gz += dprod(d[0], a3[i]);
+        if (ar > 1) {
+            gx += dprod(d[1], b1[i]);
+            gy += dprod(d[1], b2[i]);
+            gz += dprod(d[1], b3[i]);
         }
-        o[0][i] = r;
+        if (ar > 2) {
+            gx += dprod(d[2], c1[i]);
+            gy += dprod(d[2], c2[i]);
+            gz += dprod(d[2], c3[i]);
+        }
+        o0[i] = r;
+        o1[i] = gx;
+        o2[i] = gy;
+        o3[i] = gz;
     }
 }
 
+__attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
 void tape_eval_grad(const Tape *t, TapeScratch *s, const float *x, const float *y,
                     const float *z, int n, float *value, float *gx, float *gy, float *gz)
 {
@@ -810,9 +826,12 @@ void tape_eval_grad(const Tape *t, TapeScratch *s, const float *x, const float *
             }
             switch (op) {
 #define DCASE0(OP)
-#define DCASE1(OP) case OP: dual_lanes(OP, 1, o, A, B, C, m); break;
-#define DCASE2(OP) case OP: dual_lanes(OP, 2, o, A, B, C, m); break;
-#define DCASE3(OP) case OP: dual_lanes(OP, 3, o, A, B, C, m); break;
+#define DLANES(OP, ar)                                                      \
+    dual_lanes(OP, ar, o[0], o[1], o[2], o[3], A[0], A[1], A[2], A[3], B[0], B[1], B[2], B[3], \
+               C[0], C[1], C[2], C[3], m)
+#define DCASE1(OP) case OP: DLANES(OP, 1); break;
+#define DCASE2(OP) case OP: DLANES(OP, 2); break;
+#define DCASE3(OP) case OP: DLANES(OP, 3); break;
 #define DCASE(NAME, name, arity) DCASE##arity(TOP_##NAME)
             TAPE_OPS(DCASE)
 #undef DCASE
@@ -820,6 +839,7 @@ void tape_eval_grad(const Tape *t, TapeScratch *s, const float *x, const float *
 #undef DCASE1
 #undef DCASE2
 #undef DCASE3
+#undef DLANES
             case TOP_CONST: case TOP_TIME: case TOP_X: case TOP_Y: case TOP_Z: case TOP_COUNT:
                 break;
             }
