@@ -1155,6 +1155,70 @@ MarchResult march_ray(const Tape *dist, TapeScratch *scratch, const MarchParams 
 
 /* ---- shading -------------------------------------------------------------------------- */
 
+/* Shadow rays by slot, structure of arrays, as Slots are for march_packet. */
+enum { SH_ON, SH_DONE, SH_BLOCKED };
+typedef struct ShadowSlots {
+    int *ray, *status;                   /* status: SH_ON, SH_DONE (lit as vis says) or SH_BLOCKED */
+    double *o[3], *l[3], *t, *tmax, *steps;
+    float *hit, *vis;
+} ShadowSlots;
+
+static void shadow_slots_alloc(Ctx *c, ShadowSlots *sl, int n)
+{
+    size_t nd = (size_t)n * sizeof(double), nf = (size_t)n * sizeof(float);
+    sl->ray = salloc(c, (size_t)n * sizeof(int));
+    sl->status = salloc(c, (size_t)n * sizeof(int));
+    for (int a = 0; a < 3; a++) {
+        sl->o[a] = salloc(c, nd);
+        sl->l[a] = salloc(c, nd);
+    }
+    sl->t = salloc(c, nd), sl->tmax = salloc(c, nd), sl->steps = salloc(c, nd);
+    sl->hit = salloc(c, nf), sl->vis = salloc(c, nf);
+}
+
+static void shadow_slots_move(ShadowSlots *sl, int j, int k)
+{
+    sl->ray[j] = sl->ray[k];
+    for (int a = 0; a < 3; a++) {
+        sl->o[a][j] = sl->o[a][k];
+        sl->l[a][j] = sl->l[a][k];
+    }
+    sl->t[j] = sl->t[k], sl->tmax[j] = sl->tmax[k], sl->steps[j] = sl->steps[k];
+    sl->hit[j] = sl->hit[k], sl->vis[j] = sl->vis[k];
+}
+
+__attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
+static void shadow_points(const ShadowSlots *sl, int n, double *restrict x, double *restrict y,
+                          double *restrict z)
+{
+    const double *restrict ox = sl->o[0], *restrict oy = sl->o[1], *restrict oz = sl->o[2];
+    const double *restrict lx = sl->l[0], *restrict ly = sl->l[1], *restrict lz = sl->l[2];
+    const double *restrict t = sl->t;
+    for (int k = 0; k < n; k++) {
+        x[k] = ox[k] + t[k] * lx[k];
+        y[k] = oy[k] + t[k] * ly[k];
+        z[k] = oz[k] + t[k] * lz[k];
+    }
+}
+
+/* One step of every shadow ray: a NaN leaves the point lit, a distance
+ * below the ray's hit level blocks it, else t moves on by d / L and the
+ * ray goes on while within its end and the step limit. */
+__attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
+static void shadow_steps(int n, const double *restrict vd, double *restrict t,
+                         const double *restrict tmax, double *restrict steps,
+                         const float *restrict hit, int *restrict status, float L, double max_steps)
+{
+    for (int k = 0; k < n; k++) {
+        float f = (float)vd[k], d = f / L;
+        double s = steps[k] + 1, tn = t[k] + d;
+        bool nan = d != d, blocked = !nan & (f < hit[k]), on = !nan & !blocked;
+        steps[k] = s;
+        t[k] = on ? tn : t[k];
+        status[k] = blocked ? SH_BLOCKED : (on & (tn < tmax[k]) & (s < max_steps)) ? SH_ON : SH_DONE;
+    }
+}
+
 /* Visibility of a light from n points (origins o, directions l towards the
  * light, tmax the distance to it): 0 or 1 for hard shadows, the penumbra
  * min(k d / t) for soft ones.  bias: the start offset per point; hit: the
@@ -1165,9 +1229,9 @@ static void shadow_packet(Ctx *c, const Light *light, int n, const double *o, co
                           const float *tmax, const float *bias, const float *hit, float *vis)
 {
     size_t mark = stack_mark(c->stk);
-    RayState *st = salloc(c, (size_t)n * sizeof *st);
-    int *act = salloc(c, (size_t)n * sizeof *act);
     double *t0s = salloc(c, (size_t)n * sizeof *t0s), *t1s = salloc(c, (size_t)n * sizeof *t1s);
+    ShadowSlots sl;
+    shadow_slots_alloc(c, &sl, n);
     int nact = 0;
     const MarchParams *mp = &c->mp;
     for (int i = 0; i < n; i++)
@@ -1179,37 +1243,38 @@ static void shadow_packet(Ctx *c, const Light *light, int n, const double *o, co
         vis[i] = 1.0f;
         if (t0 == INFINITY)
             continue;
-        st[i].t = t0 > bias[i] ? t0 : bias[i];
-        st[i].tmax = t1;
-        st[i].steps = 0;
-        if (st[i].t < st[i].tmax)
-            act[nact++] = i;
+        double t = t0 > bias[i] ? t0 : bias[i];
+        if (!(t < t1))
+            continue;
+        int k = nact++;
+        sl.ray[k] = i;
+        for (int a = 0; a < 3; a++) {
+            sl.o[a][k] = o[3 * i + a];
+            sl.l[a][k] = l[3 * i + a];
+        }
+        sl.t[k] = t, sl.tmax[k] = t1, sl.steps[k] = 0, sl.hit[k] = hit[i], sl.vis[k] = 1.0f;
     }
     bool soft = light->shadow == SHADOW_SOFT;
     float k = light->shadow_k > 0 ? light->shadow_k : 16.0f;
     while (nact > 0) {
         ensure_points_d(c, nact);
-        for (int j = 0; j < nact; j++)
-            set_point(c, j, o + 3 * act[j], l + 3 * act[j], st[act[j]].t);
+        shadow_points(&sl, nact, c->xd, c->yd, c->zd);
         eval_points(c, nact, EV_SHADOW);
-        int keep = 0;
-        for (int j = 0; j < nact; j++) {
-            int i = act[j];
-            float f = (float)c->vd[j], d = f / mp->lipschitz;
-            st[i].steps++;
-            if (d != d)
-                continue;                /* NaN: leave the point lit */
-            if (f < hit[i]) {
-                vis[i] = 0.0f;
-                continue;
+        if (soft)                        /* the penumbra, from t before the step */
+            for (int j = 0; j < nact; j++) {
+                float f = (float)c->vd[j], d = f / mp->lipschitz;
+                if (d == d && !(f < sl.hit[j]))
+                    sl.vis[j] = fminf(sl.vis[j], clampf(k * d / (float)sl.t[j], 0.0f, 1.0f));
             }
-            if (soft)
-                vis[i] = fminf(vis[i], clampf(k * d / (float)st[i].t, 0.0f, 1.0f));
-            st[i].t += d;
-            if (st[i].t < st[i].tmax && st[i].steps < mp->max_steps)
-                act[keep++] = i;
+        shadow_steps(nact, c->vd, sl.t, sl.tmax, sl.steps, sl.hit, sl.status, mp->lipschitz,
+                     (double)mp->max_steps);
+        for (int j = nact - 1; j >= 0; j--) {
+            if (sl.status[j] == SH_ON)
+                continue;
+            vis[sl.ray[j]] = sl.status[j] == SH_BLOCKED ? 0.0f : sl.vis[j];
+            if (j != --nact)
+                shadow_slots_move(&sl, j, nact);
         }
-        nact = keep;
     }
     stack_release(c->stk, mark);
 }
