@@ -71,9 +71,13 @@ $(BUILD)/sdfc-image.so: src/image_oiio.cpp src/image.h
 # floor, ceil, fract and mod only under the dynamic cost model (-O3's) and
 # -fno-trapping-math (in PROJ: sdfc never reads the floating-point
 # exception flags, and no value changes).  docs/performance.md.
-$(BUILD)/obj/tape.o: PROJ += -fvect-cost-model=dynamic
-# The renderer's loops over rays (camera_view_rays) likewise.
-$(BUILD)/obj/render.o: PROJ += -fvect-cost-model=dynamic
+# (GCC's flag; a compiler without it, such as clang, vectorises by its own
+# cost model.)
+VECT_COST := $(shell $(CC) -fvect-cost-model=dynamic -E -x c /dev/null >/dev/null 2>&1 && \
+                     echo -fvect-cost-model=dynamic)
+$(BUILD)/obj/tape.o: PROJ += $(VECT_COST)
+# The renderer's loops over rays (camera_view_rays, march_fast_steps) likewise.
+$(BUILD)/obj/render.o: PROJ += $(VECT_COST)
 
 $(BUILD)/obj/%.o: src/%.c | $(GEN_HDR)
 	@mkdir -p $(dir $@)

@@ -94,7 +94,7 @@ void camera_view(const Camera *cam, int width, int height, CameraView *v)
  * fallback (a direction of zero or infinite length stays as it is) as a
  * select. */
 __attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
-void camera_view_rays(const CameraView *v, int n, const float *px, const float *py, float *dir)
+static void view_rays(const CameraView *v, int n, const float *px, const float *py, float *dir)
 {
     const double w = v->w, h = v->h, tf = v->tf, aspect = v->w / v->h;
     for (int k = 0; k < n; k++) {
@@ -110,6 +110,11 @@ void camera_view_rays(const CameraView *v, int n, const float *px, const float *
         dir[3 * k + 1] = (float)(d1 / s);
         dir[3 * k + 2] = (float)(d2 / s);
     }
+}
+
+void camera_view_rays(const CameraView *v, int n, const float *px, const float *py, float *dir)
+{
+    view_rays(v, n, px, py, dir);        /* static: see tape.c's eval_grad */
 }
 
 void camera_view_ray(const CameraView *v, float px, float py, float origin[3], float dir[3])

@@ -790,9 +790,11 @@ __attribute__((always_inline)) static inline void dual_lanes(
     }
 }
 
+/* tape_eval_grad's work, cloned per instruction set (a static function:
+ * clang resolves the clones of an external one only within its file). */
 __attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
-void tape_eval_grad(const Tape *t, TapeScratch *s, const float *x, const float *y,
-                    const float *z, int n, float *value, float *gx, float *gy, float *gz)
+static void eval_grad(const Tape *t, TapeScratch *s, const float *x, const float *y,
+                      const float *z, int n, float *value, float *gx, float *gy, float *gz)
 {
     scratch_fit(t, s);
     if (!s->dual)
@@ -851,6 +853,12 @@ void tape_eval_grad(const Tape *t, TapeScratch *s, const float *x, const float *
                 memcpy(dst[c] + base, DROW(out, c), (size_t)m * sizeof(float));
     }
 #undef DROW
+}
+
+void tape_eval_grad(const Tape *t, TapeScratch *s, const float *x, const float *y,
+                    const float *z, int n, float *value, float *gx, float *gy, float *gz)
+{
+    eval_grad(t, s, x, y, z, n, value, gx, gy, gz);
 }
 
 /* ---- interval evaluation ------------------------------------------------- */
