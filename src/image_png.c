@@ -84,8 +84,14 @@ bool png_write_rgb8_rows(FILE *f, int width, int height, PngRowFn row, void *use
     if (info && !setjmp(png_jmpbuf(png))) {
         png_set_write_fn(png, f, write_data, flush_data);
         /* level 6 is zlib's own default: a render compresses to about what
-         * the plugin wrote, in a fraction of level 9's time */
+         * the plugin wrote, in a fraction of level 9's time.  One filter,
+         * each row less the row above, instead of libpng's trial of all
+         * five per row: a render's rows are smooth from one to the next.
+         * examples/sphere.sdf at 800x600 takes 55 ms of the process's CPU
+         * against 70 and 31.6 KB against 32.7; the examples at 400x300 are
+         * 3% larger in all (matrices.sdf 25%). */
         png_set_compression_level(png, 6);
+        png_set_filter(png, 0, PNG_FILTER_UP);
         png_set_IHDR(png, info, (png_uint_32)width, (png_uint_32)height, 8, PNG_COLOR_TYPE_RGB,
                      PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
         png_set_sRGB_gAMA_and_cHRM(png, info, PNG_sRGB_INTENT_PERCEPTUAL);
