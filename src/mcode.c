@@ -1,0 +1,767 @@
+/* mcode.c: tapes compiled to x86-64 AVX2 machine code (see mcode.h).
+ *
+ * One pass over the tape.  A tape register is reused once its value is
+ * dead, so the pass follows values (value k is what instruction k
+ * computes), not registers: each value has the instruction of its next use
+ * (a backward scan first), and lives in one of the ymm registers
+ * YMM_ALLOC, or in a spill slot of the stack frame, or, for constants, in
+ * the pool of 8-lane copies placed after the code (read RIP-relative), or,
+ * for x, y and z, in the frame's input slots.  A value needing a register
+ * when none is free evicts the one used furthest ahead (Belady), stored
+ * once to its slot and read from there as a memory operand from then on.
+ * The two scratch registers S0 and S1 take operands that must be in a
+ * register but are in memory, and the steps of the ops that take several.
+ * A result never shares a register with an operand, so a sequence may
+ * write its result register before it reads its last operand.
+ *
+ * The function's loop: per group of 8 points (fewer at the end, under a
+ * mask from the pool), x, y, z are loaded masked into the input slots, the
+ * body runs once, and output 0 is stored under the mask.  Nothing lives in
+ * a register from one group to the next.  An op calling libm stores every
+ * held register, calls a C helper over the 8 lanes (the same float
+ * function tape_ops.inc calls), and loads them back: the SysV ABI saves no
+ * ymm register, and the loop's state is in callee-saved rbx, r12-r15.
+ *
+ * The encoder writes VEX instructions from the Intel manual's tables:
+ * prefix (2 bytes when it can, else 3), opcode, ModRM, SIB for rsp-based
+ * slots, disp32, then an immediate.  Code is written to a growable buffer,
+ * copied into mmap'd pages and made executable (read + execute, never
+ * write + execute) before it is returned.
+ */
+#include "mcode.h"
+
+#include "mem.h"
+
+#include <math.h>
+#include <stdint.h>
+#include <string.h>
+
+#if defined(__x86_64__) && defined(__GNUC__)
+#define MCODE_X86 1
+#include <sys/mman.h>
+#endif
+
+struct Mcode {
+    void *mem;                           /* the mapping: code, then the pool */
+    size_t size;
+    TapeNativeFn fn;
+};
+
+TapeNativeFn mcode_fn(const Mcode *m) { return m ? m->fn : NULL; }
+size_t mcode_size(const Mcode *m) { return m ? m->size : 0; }
+
+#ifndef MCODE_X86
+
+bool mcode_available(void) { return false; }
+Mcode *mcode_compile(const Tape *t) { (void)t; return NULL; }
+void mcode_free(Mcode *m) { (void)m; }
+
+#else
+
+bool mcode_available(void)
+{
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx2");
+}
+
+void mcode_free(Mcode *m)
+{
+    if (!m)
+        return;
+    munmap(m->mem, m->size);
+    mem_free(m);
+}
+
+/* ---- the libm ops' helpers: 8 lanes, in place in a ------------------------------ */
+
+typedef void (*LaneHelper)(float *a, const float *b);
+#define HELPER1(name, f)                                                     \
+    static void name(float *a, const float *b)                               \
+    { (void)b; for (int i = 0; i < 8; i++) a[i] = f(a[i]); }
+#define HELPER2(name, f)                                                     \
+    static void name(float *a, const float *b)                               \
+    { for (int i = 0; i < 8; i++) a[i] = f(a[i], b[i]); }
+HELPER1(lanes_sin, sinf) HELPER1(lanes_cos, cosf) HELPER1(lanes_tan, tanf)
+HELPER1(lanes_asin, asinf) HELPER1(lanes_acos, acosf) HELPER1(lanes_atan, atanf)
+HELPER1(lanes_exp, expf) HELPER1(lanes_log, logf) HELPER1(lanes_exp2, exp2f)
+HELPER1(lanes_log2, log2f)
+HELPER2(lanes_pow, powf) HELPER2(lanes_atan2, atan2f)
+#undef HELPER1
+#undef HELPER2
+
+static LaneHelper helper_of(TapeOp op)
+{
+    switch (op) {
+    case TOP_SIN: return lanes_sin;
+    case TOP_COS: return lanes_cos;
+    case TOP_TAN: return lanes_tan;
+    case TOP_ASIN: return lanes_asin;
+    case TOP_ACOS: return lanes_acos;
+    case TOP_ATAN: return lanes_atan;
+    case TOP_EXP: return lanes_exp;
+    case TOP_LOG: return lanes_log;
+    case TOP_EXP2: return lanes_exp2;
+    case TOP_LOG2: return lanes_log2;
+    case TOP_POW: return lanes_pow;
+    case TOP_ATAN2: return lanes_atan2;
+    default: return NULL;
+    }
+}
+
+/* ---- the encoder ------------------------------------------------------------------ */
+
+enum { RAX = 0, RCX = 1, RDX = 2, RBX = 3, RSP = 4, RBP = 5, RSI = 6, RDI = 7,
+       R8 = 8, R12 = 12, R13 = 13, R14 = 14, R15 = 15 };
+/* ymm0..YMM_ALLOC-1 hold values; S0, S1 are scratch */
+enum { YMM_ALLOC = 14, S0 = 14, S1 = 15 };
+
+/* The pool: fixed 8-lane constants, then the mask table, then the tape's. */
+enum { P_SIGN = 0, P_ABS = 32, P_ONE = 64, P_MONE = 96, P_ZERO = 128, P_HALF = 160,
+       P_MASK = 192 /* 8 lanes of -1 then 8 of 0 */, P_CONSTS = 256 };
+
+/* The frame, from the 32-byte aligned rsp. */
+enum { F_MASK = 0, F_IN = 32, F_ARG0 = 128, F_ARG1 = 160, F_SAVE = 192,
+       F_SPILL = F_SAVE + 32 * YMM_ALLOC };
+
+/* An operand: a register, [base + disp], or [rip + the pool's byte disp]. */
+typedef enum { K_REG, K_BASE, K_POOL } OpndKind;
+typedef struct Opnd { OpndKind kind; int reg; int32_t disp; } Opnd;
+
+typedef struct Fixup { size_t at, end; int32_t pool; } Fixup;
+
+typedef struct Asm {
+    uint8_t *p;
+    size_t n, cap;
+    Fixup *fix;
+    int nfix, capfix;
+} Asm;
+
+static void put(Asm *as, int byte)
+{
+    if (as->n == as->cap) {
+        as->cap = as->cap ? 2 * as->cap : 4096;
+        as->p = mem_realloc(as->p, as->cap);
+    }
+    as->p[as->n++] = (uint8_t)byte;
+}
+
+static void put32(Asm *as, uint32_t v)
+{
+    for (int i = 0; i < 4; i++)
+        put(as, (int)(v >> 8 * i & 0xff));
+}
+
+static void patch32(Asm *as, size_t at, uint32_t v)
+{
+    for (int i = 0; i < 4; i++)
+        as->p[at + (size_t)i] = (uint8_t)(v >> 8 * i);
+}
+
+static Opnd reg_op(int r) { return (Opnd){ K_REG, r, 0 }; }
+static Opnd rsp_op(int32_t disp) { return (Opnd){ K_BASE, RSP, disp }; }
+static Opnd pool_op(int32_t off) { return (Opnd){ K_POOL, 0, off }; }
+
+/* ModRM (+ SIB, disp32) for reg field `reg` and operand rm; nimm: bytes
+ * of immediate that follow (a RIP-relative disp counts from their end). */
+static void modrm(Asm *as, int reg, Opnd rm, int nimm)
+{
+    reg &= 7;
+    switch (rm.kind) {
+    case K_REG:
+        put(as, 0xC0 | reg << 3 | (rm.reg & 7));
+        break;
+    case K_BASE:
+        put(as, 0x80 | reg << 3 | (rm.reg & 7));
+        if ((rm.reg & 7) == RSP)
+            put(as, 0x24);               /* SIB: no index, base rsp / r12 */
+        put32(as, (uint32_t)rm.disp);
+        break;
+    case K_POOL:
+        put(as, reg << 3 | 5);
+        if (as->nfix == as->capfix) {
+            as->capfix = as->capfix ? 2 * as->capfix : 256;
+            as->fix = mem_realloc(as->fix, (size_t)as->capfix * sizeof *as->fix);
+        }
+        as->fix[as->nfix++] = (Fixup){ as->n, as->n + 4 + (size_t)nimm, rm.disp };
+        put32(as, 0);
+        break;
+    }
+}
+
+/* A VEX instruction: map 1 0F, 2 0F38, 3 0F3A; pp 0 none, 1 66; L = 1
+ * (256 bits).  vvvv 0 when unused (encoded 1111). */
+static void vex(Asm *as, int map, int pp, int w, int opc, int reg, int vvvv, Opnd rm, int nimm)
+{
+    int r = reg >> 3 & 1, b = rm.kind != K_POOL ? rm.reg >> 3 & 1 : 0;
+    int tail = w << 7 | (~vvvv & 15) << 3 | 1 << 2 | pp;
+    if (map == 1 && !w && !b) {
+        put(as, 0xC5);
+        put(as, (!r) << 7 | (tail & 0x7f));
+    } else {
+        put(as, 0xC4);
+        put(as, (!r) << 7 | 1 << 6 /* no index */ | (!b) << 5 | map);
+        put(as, tail);
+    }
+    put(as, opc);
+    modrm(as, reg, rm, nimm);
+}
+
+/* packed single, map 0F, no prefix: dst = src1 OP src2 */
+enum { V_SQRT = 0x51, V_AND = 0x54, V_ANDN = 0x55, V_OR = 0x56, V_XOR = 0x57, V_ADD = 0x58,
+       V_MUL = 0x59, V_SUB = 0x5C, V_MIN = 0x5D, V_DIV = 0x5E, V_MAX = 0x5F };
+/* vcmpps predicates (quiet) */
+enum { C_EQ_OQ = 0x00, C_NEQ_UQ = 0x04, C_LT_OQ = 0x11, C_LE_OQ = 0x12, C_NLT_UQ = 0x15,
+       C_GE_OQ = 0x1D, C_GT_OQ = 0x1E };
+enum { R_FLOOR = 0x09, R_CEIL = 0x0A };  /* vroundps: mode, precision exception suppressed */
+
+static void v_op(Asm *as, int opc, int dst, int src1, Opnd src2) { vex(as, 1, 0, 0, opc, dst, src1, src2, 0); }
+static void v_load(Asm *as, int dst, Opnd src) { vex(as, 1, 0, 0, 0x10, dst, 0, src, 0); }
+static void v_store(Asm *as, Opnd dst, int src) { vex(as, 1, 0, 0, 0x11, src, 0, dst, 0); }
+static void v_sqrt(Asm *as, int dst, Opnd src) { vex(as, 1, 0, 0, V_SQRT, dst, 0, src, 0); }
+static void v_cmp(Asm *as, int dst, int src1, Opnd src2, int pred)
+{
+    vex(as, 1, 0, 0, 0xC2, dst, src1, src2, 1);
+    put(as, pred);
+}
+static void v_round(Asm *as, int dst, Opnd src, int mode)
+{
+    vex(as, 3, 1, 0, 0x08, dst, 0, src, 1);
+    put(as, mode);
+}
+/* dst = mask's sign bit ? src2 : src1 */
+static void v_blendv(Asm *as, int dst, int src1, Opnd src2, int mask)
+{
+    vex(as, 3, 1, 0, 0x4A, dst, src1, src2, 1);
+    put(as, mask << 4);
+}
+static void v_maskload(Asm *as, int dst, int mask, Opnd src) { vex(as, 2, 1, 0, 0x2C, dst, mask, src, 0); }
+static void v_maskstore(Asm *as, Opnd dst, int mask, int src) { vex(as, 2, 1, 0, 0x2E, src, mask, dst, 0); }
+static void vzeroupper(Asm *as) { put(as, 0xC5); put(as, 0xF8); put(as, 0x77); }
+
+/* 64-bit general-purpose instructions: REX.W, opcode, ModRM reg, rm */
+static void rex_op(Asm *as, int opc, int reg, Opnd rm)
+{
+    put(as, 0x48 | (reg >> 3 & 1) << 2 | (rm.kind == K_POOL ? 0 : rm.reg >> 3 & 1));
+    if (opc > 0xff)
+        put(as, opc >> 8);
+    put(as, opc & 0xff);
+    modrm(as, reg, rm, 0);
+}
+static void mov_rr(Asm *as, int dst, int src) { rex_op(as, 0x89, src, reg_op(dst)); }
+static void add_rr(Asm *as, int dst, int src) { rex_op(as, 0x01, src, reg_op(dst)); }
+static void sub_rr(Asm *as, int dst, int src) { rex_op(as, 0x29, src, reg_op(dst)); }
+static void cmp_rr(Asm *as, int a, int b) { rex_op(as, 0x39, b, reg_op(a)); }    /* a - b */
+static void test_rr(Asm *as, int a, int b) { rex_op(as, 0x85, b, reg_op(a)); }
+static void cmovl_rr(Asm *as, int dst, int src) { rex_op(as, 0x0F4C, dst, reg_op(src)); }
+static void movsxd_rr(Asm *as, int dst, int src) { rex_op(as, 0x63, dst, reg_op(src)); }
+static void lea(Asm *as, int dst, Opnd m) { rex_op(as, 0x8D, dst, m); }
+/* add (digit 0), and (4), sub (5) with a sign-extended byte */
+static void alu_ri8(Asm *as, int digit, int r, int imm)
+{
+    rex_op(as, 0x83, digit, reg_op(r));
+    put(as, imm & 0xff);
+}
+static void shl_ri(Asm *as, int r, int imm)
+{
+    rex_op(as, 0xC1, 4, reg_op(r));
+    put(as, imm);
+}
+static void mov_ri32(Asm *as, int r, uint32_t imm)
+{
+    if (r >= 8)
+        put(as, 0x41);
+    put(as, 0xB8 + (r & 7));
+    put32(as, imm);
+}
+static void mov_ri64(Asm *as, int r, uint64_t imm)
+{
+    put(as, 0x48 | (r >> 3 & 1));
+    put(as, 0xB8 + (r & 7));
+    put32(as, (uint32_t)imm);
+    put32(as, (uint32_t)(imm >> 32));
+}
+static void push_r(Asm *as, int r)
+{
+    if (r >= 8)
+        put(as, 0x41);
+    put(as, 0x50 + (r & 7));
+}
+static void pop_r(Asm *as, int r)
+{
+    if (r >= 8)
+        put(as, 0x41);
+    put(as, 0x58 + (r & 7));
+}
+
+/* ---- values and their places ------------------------------------------------------ */
+
+enum { NEVER = 0x7fffffff };
+
+typedef enum { L_NONE, L_REG, L_SPILL, L_POOL, L_INPUT } LocKind;
+typedef struct Val {
+    LocKind kind;
+    int where;                           /* register, slot, pool offset or axis */
+    int next;                            /* the instruction of its next use; NEVER */
+} Val;
+
+typedef struct Gen {
+    Asm as;
+    const Tape *t;
+    Val *v;
+    int holder[YMM_ALLOC];               /* the value in each register, -1 none */
+    int *free_slots, nfree, nslots;
+    uint32_t *pool;                      /* the tape's constants' bits */
+    int npool, cappool;
+    int32_t *hash;                       /* constant bits -> pool index + 1 */
+    uint32_t hmask;
+    bool failed;
+} Gen;
+
+static int32_t pool_const(Gen *g, float f)
+{
+    uint32_t bits;
+    memcpy(&bits, &f, sizeof bits);
+    uint32_t h = (bits * 2654435761u) & g->hmask;
+    while (g->hash[h]) {
+        if (g->pool[g->hash[h] - 1] == bits)
+            return P_CONSTS + 32 * (g->hash[h] - 1);
+        h = (h + 1) & g->hmask;
+    }
+    if (g->npool == g->cappool) {
+        g->cappool = g->cappool ? 2 * g->cappool : 64;
+        g->pool = mem_realloc(g->pool, (size_t)g->cappool * sizeof *g->pool);
+    }
+    g->pool[g->npool++] = bits;
+    g->hash[h] = g->npool;
+    return P_CONSTS + 32 * (g->npool - 1);
+}
+
+static Opnd loc(const Gen *g, int v)
+{
+    const Val *x = &g->v[v];
+    switch (x->kind) {
+    case L_REG: return reg_op(x->where);
+    case L_SPILL: return rsp_op(F_SPILL + 32 * x->where);
+    case L_POOL: return pool_op(x->where);
+    case L_INPUT: return rsp_op(F_IN + 32 * x->where);
+    case L_NONE: break;
+    }
+    return pool_op(P_ZERO);
+}
+
+/* Value v in a register: its own, or loaded into scratch s. */
+static int in_reg(Gen *g, int v, int s)
+{
+    if (g->v[v].kind == L_REG)
+        return g->v[v].where;
+    v_load(&g->as, s, loc(g, v));
+    return s;
+}
+
+static int slot_new(Gen *g)
+{
+    return g->nfree ? g->free_slots[--g->nfree] : g->nslots++;
+}
+
+/* A free register for value k, evicting the held value used furthest
+ * ahead (never one of instruction k's operands: their next use is k). */
+static int reg_new(Gen *g, int k)
+{
+    int best = -1;
+    for (int r = 0; r < YMM_ALLOC; r++) {
+        if (g->holder[r] < 0) {
+            best = r;
+            break;
+        }
+        if (best < 0 || g->v[g->holder[r]].next > g->v[g->holder[best]].next)
+            best = r;
+    }
+    int old = g->holder[best];
+    if (old >= 0) {
+        int s = slot_new(g);
+        v_store(&g->as, rsp_op(F_SPILL + 32 * s), best);
+        g->v[old].kind = L_SPILL;
+        g->v[old].where = s;
+    }
+    g->holder[best] = k;
+    g->v[k].kind = L_REG;
+    g->v[k].where = best;
+    return best;
+}
+
+/* Value v is dead: its register or slot is free again. */
+static void val_drop(Gen *g, int v)
+{
+    Val *x = &g->v[v];
+    if (x->kind == L_REG)
+        g->holder[x->where] = -1;
+    else if (x->kind == L_SPILL)
+        g->free_slots[g->nfree++] = x->where;
+    x->kind = L_NONE;
+}
+
+/* ---- the ops ------------------------------------------------------------------- */
+
+/* A mask (all ones / zeros per lane) in register d as 1.0 / 0.0. */
+static void mask_to_one(Gen *g, int d) { v_op(&g->as, V_AND, d, d, pool_op(P_ONE)); }
+
+/* One libm op: operands to the frame's argument rows, every held register
+ * saved around the call, the result in a new register. */
+static void emit_call(Gen *g, int k, TapeOp op, int a, int b)
+{
+    Asm *as = &g->as;
+    v_store(as, rsp_op(F_ARG0), in_reg(g, a, S0));
+    if (b >= 0)
+        v_store(as, rsp_op(F_ARG1), in_reg(g, b, S1));
+    for (int r = 0; r < YMM_ALLOC; r++)
+        if (g->holder[r] >= 0)
+            v_store(as, rsp_op(F_SAVE + 32 * r), r);
+    vzeroupper(as);                      /* libm's SSE code: no transition penalty */
+    lea(as, RDI, rsp_op(F_ARG0));
+    lea(as, RSI, rsp_op(F_ARG1));
+    LaneHelper h = helper_of(op);
+    uint64_t addr;
+    memcpy(&addr, &h, sizeof addr);
+    mov_ri64(as, RAX, addr);
+    put(as, 0xFF);                       /* call rax */
+    put(as, 0xD0);
+    for (int r = 0; r < YMM_ALLOC; r++)
+        if (g->holder[r] >= 0)
+            v_load(as, r, rsp_op(F_SAVE + 32 * r));
+    int d = reg_new(g, k);
+    v_load(as, d, rsp_op(F_ARG0));
+}
+
+/* Instruction k, op, operands a, b, c (values; -1 past the arity): the
+ * sequences of tape_ops.inc's expressions (docs/internals.md, "Machine
+ * code"). */
+static void emit_op(Gen *g, int k, TapeOp op, int a, int b, int c)
+{
+    Asm *as = &g->as;
+    if (helper_of(op)) {
+        emit_call(g, k, op, a, b);
+        return;
+    }
+    int d = reg_new(g, k), A, B;
+    switch (op) {
+    case TOP_NEG: v_op(as, V_XOR, d, in_reg(g, a, S0), pool_op(P_SIGN)); break;
+    case TOP_ABS: v_op(as, V_AND, d, in_reg(g, a, S0), pool_op(P_ABS)); break;
+    case TOP_SQRT: v_sqrt(as, d, loc(g, a)); break;
+    case TOP_INVSQRT:                    /* 1 / sqrt(a) */
+        v_sqrt(as, d, loc(g, a));
+        v_load(as, S0, pool_op(P_ONE));
+        v_op(as, V_DIV, d, S0, reg_op(d));
+        break;
+    case TOP_SQUARE: A = in_reg(g, a, S0); v_op(as, V_MUL, d, A, reg_op(A)); break;
+    case TOP_FLOOR: v_round(as, d, loc(g, a), R_FLOOR); break;
+    case TOP_CEIL: v_round(as, d, loc(g, a), R_CEIL); break;
+    case TOP_FRACT:                      /* a - floor(a) */
+        v_round(as, d, loc(g, a), R_FLOOR);
+        v_op(as, V_SUB, d, in_reg(g, a, S0), reg_op(d));
+        break;
+    case TOP_ROUND:                      /* floor(a + 0.5) */
+        v_op(as, V_ADD, d, in_reg(g, a, S0), pool_op(P_HALF));
+        v_round(as, d, reg_op(d), R_FLOOR);
+        break;
+    case TOP_SIGN:                       /* a > 0 ? 1 : a < 0 ? -1 : 0 */
+        A = in_reg(g, a, S0);
+        v_cmp(as, d, A, pool_op(P_ZERO), C_GT_OQ);
+        mask_to_one(g, d);
+        v_cmp(as, S1, A, pool_op(P_ZERO), C_LT_OQ);
+        v_op(as, V_AND, S1, S1, pool_op(P_MONE));
+        v_op(as, V_OR, d, d, reg_op(S1));
+        break;
+    case TOP_NOT:                        /* a == 0 ? 1 : 0 */
+        v_cmp(as, d, in_reg(g, a, S0), pool_op(P_ZERO), C_EQ_OQ);
+        mask_to_one(g, d);
+        break;
+    case TOP_ADD: v_op(as, V_ADD, d, in_reg(g, a, S0), loc(g, b)); break;
+    case TOP_SUB: v_op(as, V_SUB, d, in_reg(g, a, S0), loc(g, b)); break;
+    case TOP_MUL: v_op(as, V_MUL, d, in_reg(g, a, S0), loc(g, b)); break;
+    case TOP_DIV: v_op(as, V_DIV, d, in_reg(g, a, S0), loc(g, b)); break;
+    /* vminps/vmaxps give src2 when either is NaN or both are zero: with
+     * src1 = b, src2 = a they are b < a ? b : a and a < b ? b : a */
+    case TOP_MIN: v_op(as, V_MIN, d, in_reg(g, b, S0), loc(g, a)); break;
+    case TOP_MAX: v_op(as, V_MAX, d, in_reg(g, b, S0), loc(g, a)); break;
+    case TOP_MOD:                        /* a - b * floor(a / b) */
+        A = in_reg(g, a, S0);
+        B = in_reg(g, b, S1);
+        v_op(as, V_DIV, d, A, reg_op(B));
+        v_round(as, d, reg_op(d), R_FLOOR);
+        v_op(as, V_MUL, d, B, reg_op(d));
+        v_op(as, V_SUB, d, A, reg_op(d));
+        break;
+    case TOP_STEP:                       /* b < a ? 0 : 1, true for NaN */
+        v_cmp(as, d, in_reg(g, b, S0), loc(g, a), C_NLT_UQ);
+        mask_to_one(g, d);
+        break;
+    case TOP_LT: v_cmp(as, d, in_reg(g, a, S0), loc(g, b), C_LT_OQ); mask_to_one(g, d); break;
+    case TOP_LE: v_cmp(as, d, in_reg(g, a, S0), loc(g, b), C_LE_OQ); mask_to_one(g, d); break;
+    case TOP_GT: v_cmp(as, d, in_reg(g, a, S0), loc(g, b), C_GT_OQ); mask_to_one(g, d); break;
+    case TOP_GE: v_cmp(as, d, in_reg(g, a, S0), loc(g, b), C_GE_OQ); mask_to_one(g, d); break;
+    case TOP_EQ: v_cmp(as, d, in_reg(g, a, S0), loc(g, b), C_EQ_OQ); mask_to_one(g, d); break;
+    case TOP_NE: v_cmp(as, d, in_reg(g, a, S0), loc(g, b), C_NEQ_UQ); mask_to_one(g, d); break;
+    case TOP_AND: case TOP_OR:           /* (a != 0) & (b != 0), | */
+        v_cmp(as, d, in_reg(g, a, S0), pool_op(P_ZERO), C_NEQ_UQ);
+        B = in_reg(g, b, S1);
+        v_cmp(as, S1, B, pool_op(P_ZERO), C_NEQ_UQ);
+        v_op(as, op == TOP_AND ? V_AND : V_OR, d, d, reg_op(S1));
+        mask_to_one(g, d);
+        break;
+    case TOP_SELECT:                     /* a != 0 ? b : c */
+        v_cmp(as, d, in_reg(g, a, S0), pool_op(P_ZERO), C_NEQ_UQ);
+        v_blendv(as, d, in_reg(g, c, S1), loc(g, b), d);
+        break;
+    case TOP_CLAMP:                      /* min(max(a, b), c) */
+        v_op(as, V_MAX, d, in_reg(g, b, S0), loc(g, a));
+        v_op(as, V_MIN, d, in_reg(g, c, S1), reg_op(d));
+        break;
+    case TOP_MIX:                        /* a + (b - a) * c */
+        v_op(as, V_SUB, d, in_reg(g, b, S0), loc(g, a));
+        v_op(as, V_MUL, d, d, loc(g, c));
+        v_op(as, V_ADD, d, in_reg(g, a, S1), reg_op(d));
+        break;
+    case TOP_FMA_UNUSED:                 /* a * b + c, two roundings */
+        v_op(as, V_MUL, d, in_reg(g, a, S0), loc(g, b));
+        v_op(as, V_ADD, d, d, loc(g, c));
+        break;
+    default:
+        g->failed = true;                /* an op this file does not know */
+        break;
+    }
+}
+
+/* ---- the function ---------------------------------------------------------------- */
+
+static const int saved_gprs[] = { RBX, R12, R13, R14, R15 };
+enum { NSAVED = 5 };
+
+static void emit_prologue(Asm *as, size_t *frame_at)
+{
+    push_r(as, RBP);
+    mov_rr(as, RBP, RSP);
+    for (int i = 0; i < NSAVED; i++)
+        push_r(as, saved_gprs[i]);
+    rex_op(as, 0x81, 5, reg_op(RSP));    /* sub rsp, frame */
+    *frame_at = as->n;
+    put32(as, 0);
+    alu_ri8(as, 4, RSP, -32);            /* and rsp, -32 */
+    mov_rr(as, RBX, RDI);
+    mov_rr(as, R12, RSI);
+    mov_rr(as, R13, RDX);
+    movsxd_rr(as, R14, RCX);
+    mov_rr(as, R15, R8);
+}
+
+static void emit_epilogue(Asm *as)
+{
+    lea(as, RSP, (Opnd){ K_BASE, RBP, -8 * NSAVED });
+    for (int i = NSAVED - 1; i >= 0; i--)
+        pop_r(as, saved_gprs[i]);
+    pop_r(as, RBP);
+    vzeroupper(as);
+    put(as, 0xC3);
+}
+
+/* The top of the loop over groups of 8: returns where the exit jump's
+ * rel32 is.  rem = min(n left, 8); the mask: the pool's table from lane
+ * 8 - rem. */
+static size_t emit_group_start(Asm *as, const bool uses[3])
+{
+    test_rr(as, R14, R14);
+    put(as, 0x0F);                       /* jle done */
+    put(as, 0x8E);
+    size_t exit_at = as->n;
+    put32(as, 0);
+    mov_ri32(as, RAX, 8);
+    cmp_rr(as, R14, RAX);
+    cmovl_rr(as, RAX, R14);
+    mov_ri32(as, RCX, 8);
+    sub_rr(as, RCX, RAX);
+    shl_ri(as, RCX, 2);
+    lea(as, RAX, pool_op(P_MASK));
+    add_rr(as, RAX, RCX);
+    v_load(as, S1, (Opnd){ K_BASE, RAX, 0 });
+    v_store(as, rsp_op(F_MASK), S1);
+    const int base[3] = { RBX, R12, R13 };
+    for (int a = 0; a < 3; a++)
+        if (uses[a]) {
+            v_maskload(as, S0, S1, (Opnd){ K_BASE, base[a], 0 });
+            v_store(as, rsp_op(F_IN + 32 * a), S0);
+        }
+    return exit_at;
+}
+
+static void emit_group_end(Asm *as, size_t top)
+{
+    const int ptrs[4] = { RBX, R12, R13, R15 };
+    for (int i = 0; i < 4; i++)
+        alu_ri8(as, 0, ptrs[i], 32);
+    alu_ri8(as, 5, R14, 8);
+    put(as, 0xE9);                       /* jmp top */
+    put32(as, (uint32_t)(int32_t)((long)top - (long)(as->n + 4)));
+}
+
+/* The fixed part of the pool, then the tape's constants, 8 lanes each. */
+static void write_pool(const Gen *g, uint8_t *p)
+{
+    const uint32_t fixed[6] = { 0x80000000u, 0x7fffffffu, 0x3f800000u, 0xbf800000u, 0, 0x3f000000u };
+    uint32_t *w = (uint32_t *)(void *)p;
+    for (int e = 0; e < 6; e++)
+        for (int l = 0; l < 8; l++)
+            w[8 * e + l] = fixed[e];
+    for (int l = 0; l < 16; l++)
+        w[P_MASK / 4 + l] = l < 8 ? 0xffffffffu : 0;
+    for (int e = 0; e < g->npool; e++)
+        for (int l = 0; l < 8; l++)
+            w[P_CONSTS / 4 + 8 * e + l] = g->pool[e];
+}
+
+static void gen_free(Gen *g)
+{
+    mem_free(g->as.p);
+    mem_free(g->as.fix);
+    mem_free(g->v);
+    mem_free(g->free_slots);
+    mem_free(g->pool);
+    mem_free(g->hash);
+}
+
+Mcode *mcode_compile(const Tape *t)
+{
+    if (!t || t->noutputs < 1 || !mcode_available())
+        return NULL;
+    int n = t->ncode;
+    Gen g;
+    memset(&g, 0, sizeof g);
+    g.t = t;
+    /* values of the operands, and each use's next use (a backward scan) */
+    int *ops = mem_alloc((size_t)(3 * n + 1) * sizeof *ops);
+    int *nextuse = mem_alloc((size_t)(3 * n + 1) * sizeof *nextuse);
+    int *writer = mem_alloc((size_t)t->nregs * sizeof *writer);
+    for (int r = 0; r < t->nregs; r++)
+        writer[r] = -1;
+    for (int k = 0; k < n && !g.failed; k++) {
+        const TapeInstr *in = &t->code[k];
+        if (in->op >= TOP_COUNT) {
+            g.failed = true;
+            break;
+        }
+        int ar = tape_op_arity((TapeOp)in->op);
+        const TapeReg rr[3] = { in->a, in->b, in->c };
+        for (int j = 0; j < 3; j++) {
+            ops[3 * k + j] = j < ar ? writer[rr[j]] : -1;
+            if (j < ar && ops[3 * k + j] < 0)
+                g.failed = true;         /* read before written */
+        }
+        writer[in->out] = k;
+    }
+    int result = n > 0 && t->outputs[0] < (TapeReg)t->nregs ? writer[t->outputs[0]] : -1;
+    mem_free(writer);
+    g.v = mem_alloc((size_t)(n + 1) * sizeof *g.v);
+    for (int k = 0; k < n; k++)
+        g.v[k].next = NEVER;
+    if (result >= 0)
+        g.v[result].next = n;
+    for (int k = n - 1; k >= 0 && !g.failed; k--) {
+        for (int j = 0; j < 3; j++)
+            if (ops[3 * k + j] >= 0)
+                nextuse[3 * k + j] = g.v[ops[3 * k + j]].next;
+        for (int j = 0; j < 3; j++)
+            if (ops[3 * k + j] >= 0)
+                g.v[ops[3 * k + j]].next = k;
+    }
+    g.free_slots = mem_alloc((size_t)(n + 1) * sizeof *g.free_slots);
+    uint32_t hsize = 64;
+    while (hsize < 2u * (uint32_t)n)
+        hsize *= 2;
+    g.hash = mem_alloc(hsize * sizeof *g.hash);
+    g.hmask = hsize - 1;
+    for (int r = 0; r < YMM_ALLOC; r++)
+        g.holder[r] = -1;
+
+    bool uses[3] = { false, false, false };
+    for (int k = 0; k < n; k++) {
+        int op = t->code[k].op;
+        if (op >= TOP_X && op <= TOP_Z && g.v[k].next != NEVER)
+            uses[op - TOP_X] = true;
+    }
+    Asm *as = &g.as;
+    size_t frame_at;
+    emit_prologue(as, &frame_at);
+    size_t top = as->n;
+    size_t exit_at = g.failed ? 0 : emit_group_start(as, uses);
+    for (int k = 0; k < n && !g.failed; k++) {
+        const TapeInstr *in = &t->code[k];
+        TapeOp op = (TapeOp)in->op;
+        switch (g.v[k].next == NEVER ? TOP_COUNT : op) {   /* TOP_COUNT: nothing reads it */
+        case TOP_COUNT:
+            break;
+        case TOP_CONST: case TOP_TIME:
+            g.v[k].kind = L_POOL;
+            g.v[k].where = pool_const(&g, in->imm);
+            break;
+        case TOP_X: case TOP_Y: case TOP_Z:
+            g.v[k].kind = L_INPUT;
+            g.v[k].where = op - TOP_X;
+            break;
+        default:
+            emit_op(&g, k, op, ops[3 * k], ops[3 * k + 1], ops[3 * k + 2]);
+            break;
+        }
+        for (int j = 0; j < 3; j++) {
+            int v = ops[3 * k + j];
+            if (v >= 0 && g.v[v].kind != L_NONE) {
+                g.v[v].next = nextuse[3 * k + j];
+                if (g.v[v].next == NEVER)
+                    val_drop(&g, v);
+            }
+        }
+    }
+    mem_free(ops);
+    mem_free(nextuse);
+    if (g.failed) {
+        gen_free(&g);
+        return NULL;
+    }
+    /* output 0 under the mask */
+    int res = result >= 0 ? in_reg(&g, result, S0) : S0;
+    if (result < 0)
+        v_load(as, S0, pool_op(P_ZERO));
+    v_load(as, S1, rsp_op(F_MASK));
+    v_maskstore(as, (Opnd){ K_BASE, R15, 0 }, S1, res);
+    emit_group_end(as, top);
+    patch32(as, exit_at, (uint32_t)(as->n - (exit_at + 4)));
+    emit_epilogue(as);
+    uint32_t frame = (uint32_t)(F_SPILL + 32 * g.nslots + 32);
+    patch32(as, frame_at, frame);
+
+    size_t pool_at = (as->n + 31) & ~(size_t)31;
+    size_t size = pool_at + P_CONSTS + 32 * (size_t)g.npool;
+    long page = 4096;
+    size = (size + (size_t)page - 1) & ~(size_t)(page - 1);
+    for (int i = 0; i < as->nfix; i++) {
+        const Fixup *f = &as->fix[i];
+        patch32(as, f->at, (uint32_t)(int32_t)((long)pool_at + f->pool - (long)f->end));
+    }
+    void *mem = mmap(NULL, size, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    if (mem == MAP_FAILED) {
+        gen_free(&g);
+        return NULL;
+    }
+    memcpy(mem, as->p, as->n);
+    memset((uint8_t *)mem + as->n, 0xCC, pool_at - as->n);   /* int3 padding */
+    write_pool(&g, (uint8_t *)mem + pool_at);
+    gen_free(&g);
+    if (mprotect(mem, size, PROT_READ | PROT_EXEC) != 0) {
+        munmap(mem, size);
+        return NULL;
+    }
+    Mcode *m = mem_alloc(sizeof *m);
+    m->mem = mem;
+    m->size = size;
+    *(void **)&m->fn = mem;
+    return m;
+}
+
+#endif

@@ -1,0 +1,42 @@
+/* mcode.h: a tape compiled in-process to x86-64 AVX2 machine code.
+ *
+ * mcode_compile turns output 0 of a Tape into a function with the
+ * TapeNativeFn signature (tape.h), written straight into executable memory
+ * by this module's own instruction encoder: no C compiler, no files,
+ * microseconds per tape.  The function gives, at every point, exactly the
+ * bits tape_eval gives (the same operations in the same order as
+ * tape_ops.inc, one instruction or a short fixed sequence per op;
+ * docs/internals.md, "Machine code", argues each op).  It runs 8 points at
+ * a time in ymm registers; a last group of fewer than 8 is loaded and
+ * stored under a mask, so nothing past n is read or written.
+ *
+ * It returns NULL, and the caller keeps the interpreter, when the build is
+ * not for x86-64, when the CPU has no AVX2, when the tape has no output or
+ * uses an op it does not know, or when executable memory cannot be had.
+ * The ops that call libm (sin, pow, ...) are run by a C helper over the 8
+ * lanes with the very float functions the interpreter calls.
+ *
+ * An Mcode is immutable once made and may be called by many threads at
+ * once; it owns its code pages, freed by mcode_free.
+ */
+#ifndef SDFC_MCODE_H
+#define SDFC_MCODE_H
+
+#include "tape.h"
+
+#include <stdbool.h>
+#include <stddef.h>
+
+typedef struct Mcode Mcode;
+
+/* Whether this build and this CPU can run machine code at all. */
+bool mcode_available(void);
+/* Output 0 of t as machine code, or NULL (see above). */
+Mcode *mcode_compile(const Tape *t);
+/* The function: out[i] = output 0 at (x[i], y[i], z[i]), i < n. */
+TapeNativeFn mcode_fn(const Mcode *m);
+/* Bytes of code and constants (for --stats). */
+size_t mcode_size(const Mcode *m);
+void mcode_free(Mcode *m);       /* NULL is fine */
+
+#endif

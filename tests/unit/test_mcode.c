@@ -1,0 +1,339 @@
+/* test_mcode.c: the in-process machine code (src/mcode.c) gives the
+ * interpreter's bits.
+ *
+ * Every op, alone, with its operands in each place the code generator
+ * puts values (the input rows, registers, the constant pool, the same
+ * value twice), over special values (signed zeros, infinities, NaNs,
+ * denormals, the largest floats, values at and next to integers and
+ * halves) and random ones, for counts 1, 7, 8, 9, 255 and 1000 (the masked
+ * last group): the output compared bit for bit with tape_eval, a NaN with
+ * any NaN.  (Which NaN a + b gives for two NaNs is the first operand's on
+ * x86, and GCC, vectorising the interpreter's commutative a + b, picks
+ * either order: the payload is no part of tape_ops.inc's semantics, and no
+ * op turns a NaN's payload or sign into a number, so no image can differ.)  The inputs end at a page with no access, so a read
+ * past n would crash the test, and a word after the output must stay as
+ * it was.  Then a tape with more live values than registers (spills)
+ * around libm calls, and the distance and step tapes of every example and
+ * hard case.  On a machine without AVX2 the tests skip.
+ */
+#include <stdarg.h>
+#include <stddef.h>
+#include <setjmp.h>
+#include <stdint.h>
+#include <cmocka.h>
+
+#include <dirent.h>
+#include <float.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/mman.h>
+#include <unistd.h>
+
+#include "mcode.h"
+#include "tape.h"
+#include "test_fixtures.h"
+#include "test_values.h"
+
+enum { NMAX = 1000 };
+
+static uint32_t bits_of(float f)
+{
+    uint32_t u;
+    memcpy(&u, &f, sizeof u);
+    return u;
+}
+
+static float from_bits(uint32_t u)
+{
+    float f;
+    memcpy(&f, &u, sizeof f);
+    return f;
+}
+
+/* The special values, then random ones. */
+static float test_value(int i)
+{
+    static const uint32_t special[] = {
+        0x00000000u, 0x80000000u,                           /* +-0 */
+        0x7f800000u, 0xff800000u,                           /* +-inf */
+        0x7fc00000u, 0xffc00000u, 0x7fa00001u, 0x7fc12345u, /* NaNs, one signalling */
+        0x00000001u, 0x80000001u, 0x007fffffu, 0x00400000u, /* denormals */
+        0x7f7fffffu, 0xff7fffffu, 0x00800000u,              /* largest, smallest normal */
+        0x3effffffu, 0x3f000000u, 0x3f000001u, 0xbf000000u, /* 0.5 and next to it */
+        0x3f7fffffu, 0x3f800000u, 0x3f800001u, 0xbf800000u, /* 1 and next to it */
+        0x3fc00000u, 0xbfc00000u, 0x40200000u, 0xc0200000u, /* +-1.5, +-2.5 */
+        0x4b000000u, 0x4afffffeu, 0x4affffffu, 0xcaffffffu, /* 2^23 and next below */
+        0x4b800001u, 0x3dcccccdu, 0x40490fdbu, 0xc0490fdbu, /* 2^24 + 2, 0.1, +-pi */
+    };
+    int ns = (int)(sizeof special / sizeof special[0]);
+    if (i < ns)
+        return from_bits(special[i]);
+    return rng_value();
+}
+
+/* n floats ending where a page without access starts. */
+typedef struct Guarded { void *map; size_t len; float *p; } Guarded;
+
+static Guarded guarded(int n)
+{
+    long page = sysconf(_SC_PAGESIZE);
+    size_t bytes = (size_t)n * sizeof(float);
+    size_t pages = (bytes + (size_t)page - 1) / (size_t)page + 1;
+    Guarded g;
+    g.len = pages * (size_t)page;
+    g.map = mmap(NULL, g.len, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    assert_true(g.map != MAP_FAILED);
+    uint8_t *end = (uint8_t *)g.map + (pages - 1) * (size_t)page;
+    assert_int_equal(mprotect(end, (size_t)page, PROT_NONE), 0);
+    g.p = (float *)(void *)(end - bytes);
+    return g;
+}
+
+static void unguard(Guarded *g) { munmap(g->map, g->len); }
+
+/* t through the machine code and the interpreter at n points, bit for bit. */
+static void check_points(const Tape *t, const float *x, const float *y, const float *z, int n,
+                         const char *what)
+{
+    Mcode *m = mcode_compile(t);
+    if (!m)
+        fail_msg("%s: mcode_compile refused the tape", what);
+    Guarded gx = guarded(n), gy = guarded(n), gz = guarded(n);
+    memcpy(gx.p, x, (size_t)n * sizeof(float));
+    memcpy(gy.p, y, (size_t)n * sizeof(float));
+    memcpy(gz.p, z, (size_t)n * sizeof(float));
+    float *want = malloc((size_t)n * sizeof(float)), *got = malloc((size_t)(n + 8) * sizeof(float));
+    for (int i = 0; i < n + 8; i++)
+        got[i] = from_bits(0x7fbadbadu);
+    TapeScratch *s = tape_scratch_new(t);
+    float *outs[1] = { want };
+    tape_eval(t, s, x, y, z, n, outs);
+    tape_scratch_free(s);
+    mcode_fn(m)(gx.p, gy.p, gz.p, n, got);
+    for (int i = 0; i < n; i++)
+        if (bits_of(want[i]) != bits_of(got[i]) && !(isnan(want[i]) && isnan(got[i])))
+            fail_msg("%s, n %d, point %d (%a, %a, %a): interpreter %a (0x%08x), machine code %a "
+                     "(0x%08x)", what, n, i, (double)x[i], (double)y[i], (double)z[i],
+                     (double)want[i], bits_of(want[i]), (double)got[i], bits_of(got[i]));
+    for (int i = n; i < n + 8; i++)
+        if (bits_of(got[i]) != 0x7fbadbadu)
+            fail_msg("%s, n %d: wrote out[%d]", what, n, i);
+    free(want);
+    free(got);
+    unguard(&gx);
+    unguard(&gy);
+    unguard(&gz);
+    mcode_free(m);
+}
+
+static const int counts[] = { 1, 7, 8, 9, 255, 1000 };
+
+/* Operand forms: the inputs themselves (memory), computed values
+ * (registers), constants (the pool), one value in every place. */
+enum { FORM_INPUTS, FORM_REGS, FORM_CONST_A, FORM_CONST_B, FORM_CONST_C, FORM_SAME, NFORMS };
+
+static void test_every_op(void **state)
+{
+    (void)state;
+    if (!mcode_available())
+        skip();
+    static float x[NMAX], y[NMAX], z[NMAX];
+    rng_state = 0x2545f4914f6cdd1dull;
+    /* every pair of special values in (x, y), z special too */
+    int ns = 35;
+    for (int i = 0; i < NMAX; i++) {
+        x[i] = test_value(i < ns * ns ? i % ns : ns);
+        y[i] = test_value(i < ns * ns ? i / ns : ns);
+        z[i] = test_value(i < ns * ns ? (i * 7) % ns : ns);
+    }
+    const float consts[] = { 0.0f, -0.0f, 1.5f, -2.0f, 0.3f, from_bits(0x7fc00000u), INFINITY };
+    for (int op = TOP_NEG; op < TOP_COUNT; op++) {
+        int ar = tape_op_arity((TapeOp)op);
+        for (int form = 0; form < NFORMS; form++) {
+            if ((form == FORM_CONST_B && ar < 2) || (form == FORM_CONST_C && ar < 3))
+                continue;
+            for (size_t ci = 0; ci < sizeof consts / sizeof consts[0]; ci++) {
+                if (form < FORM_CONST_A || form > FORM_CONST_C) {
+                    if (ci > 0)
+                        break;
+                }
+                Arena *a = arena_new();
+                TapeBuilder *b = tb_new(a);
+                TNode in[3] = { tb_input(b, 0), tb_input(b, 1), tb_input(b, 2) };
+                if (form == FORM_REGS)
+                    for (int j = 0; j < 3; j++)
+                        in[j] = tb_op1(b, TOP_NEG, in[j]);
+                if (form == FORM_SAME)
+                    in[1] = in[2] = in[0];
+                if (form >= FORM_CONST_A && form <= FORM_CONST_C)
+                    in[form - FORM_CONST_A] = tb_const(b, consts[ci]);
+                TNode n = tb_op(b, (TapeOp)op, in[0], ar > 1 ? in[1] : -1, ar > 2 ? in[2] : -1);
+                Tape *t = tape_compile(b, &n, 1, a);
+                assert_non_null(t);
+                char what[96];
+                snprintf(what, sizeof what, "%s, form %d, constant %a", tape_op_name((TapeOp)op),
+                         form, (double)consts[ci]);
+                for (size_t c = 0; c < sizeof counts / sizeof counts[0]; c++)
+                    check_points(t, x, y, z, counts[c], what);
+                arena_free(a);
+            }
+        }
+    }
+}
+
+/* More live values than registers, kept across libm calls: spills, the
+ * saved registers around a call, values read back from their slots. */
+static void test_pressure(void **state)
+{
+    (void)state;
+    if (!mcode_available())
+        skip();
+    Arena *a = arena_new();
+    TapeBuilder *b = tb_new(a);
+    TNode px = tb_input(b, 0), py = tb_input(b, 1), pz = tb_input(b, 2);
+    enum { K = 40 };
+    TNode v[K];
+    for (int i = 0; i < K; i++)
+        v[i] = tb_op2(b, TOP_ADD, tb_op2(b, TOP_MUL, px, tb_const(b, 0.25f + (float)i)),
+                      i % 2 ? py : pz);
+    TNode acc = tb_const(b, 0.0f);
+    for (int i = 0; i < K; i++) {
+        TNode s = i % 3 == 0 ? tb_op1(b, TOP_SIN, v[i])
+                : i % 3 == 1 ? tb_op2(b, TOP_ATAN2, v[i], v[K - 1 - i]) : tb_op1(b, TOP_FLOOR, v[i]);
+        acc = tb_op2(b, TOP_ADD, acc, tb_op2(b, TOP_MUL, s, v[K - 1 - i]));
+        acc = tb_op2(b, TOP_MIN, acc, tb_op3(b, TOP_CLAMP, v[i], v[(i + 7) % K], v[(i + 3) % K]));
+    }
+    Tape *t = tape_compile(b, &acc, 1, a);
+    assert_non_null(t);
+    static float x[NMAX], y[NMAX], z[NMAX];
+    for (int i = 0; i < NMAX; i++) {
+        x[i] = rng_value();
+        y[i] = rng_value();
+        z[i] = rng_value();
+    }
+    for (size_t c = 0; c < sizeof counts / sizeof counts[0]; c++)
+        check_points(t, x, y, z, counts[c], "forty live values");
+    arena_free(a);
+}
+
+/* The empty tape (no instruction: output 0) and a constant one. */
+static void test_constant_tapes(void **state)
+{
+    (void)state;
+    if (!mcode_available())
+        skip();
+    Arena *a = arena_new();
+    TapeBuilder *b = tb_new(a);
+    TNode k = tb_const(b, -3.25f);
+    Tape *t = tape_compile(b, &k, 1, a);
+    float x[9] = { 0 }, y[9] = { 0 }, z[9] = { 0 };
+    check_points(t, x, y, z, 9, "a constant");
+    TNode px = tb_input(b, 0);
+    t = tape_compile(b, &px, 1, a);
+    for (int i = 0; i < 9; i++)
+        x[i] = (float)i - 4.5f;
+    check_points(t, x, y, z, 9, "x itself");
+    arena_free(a);
+}
+
+static char *read_text(const char *path)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f)
+        return NULL;
+    fseek(f, 0, SEEK_END);
+    long len = ftell(f);
+    fseek(f, 0, SEEK_SET);
+    char *s = malloc((size_t)len + 1);
+    size_t got = fread(s, 1, (size_t)len, f);
+    s[got] = '\0';
+    fclose(f);
+    return s;
+}
+
+/* Random points in a box around the scene (and some far outside). */
+static void scene_points(const Scene *s, float *x, float *y, float *z, int n)
+{
+    float lo[3] = { -4, -4, -4 }, hi[3] = { 4, 4, 4 };
+    if (s->bounded)
+        for (int a = 0; a < 3; a++) {
+            float pad = 0.25f * (s->bounds_hi[a] - s->bounds_lo[a]) + 0.1f;
+            lo[a] = s->bounds_lo[a] - pad;
+            hi[a] = s->bounds_hi[a] + pad;
+        }
+    for (int i = 0; i < n; i++) {
+        x[i] = i % 50 == 0 ? rng_value() * 100 : rng_uniform(lo[0], hi[0]);
+        y[i] = rng_uniform(lo[1], hi[1]);
+        z[i] = rng_uniform(lo[2], hi[2]);
+    }
+}
+
+static int check_folder(const char *dir)
+{
+    DIR *d = opendir(dir);
+    if (!d)
+        return 0;
+    int done_n = 0;
+    struct dirent *e;
+    static float x[NMAX], y[NMAX], z[NMAX];
+    while ((e = readdir(d))) {
+        size_t l = strlen(e->d_name);
+        if (l < 5 || strcmp(e->d_name + l - 4, ".sdf") != 0 || e->d_name[0] == '.')
+            continue;
+        char path[1024];
+        snprintf(path, sizeof path, "%s/%s", dir, e->d_name);
+        char *src = read_text(path);
+        assert_non_null(src);
+        Built bt = build(src);
+        free(src);
+        if (!bt.scene) {
+            done(&bt);
+            continue;                    /* (a scene that needs its own folder's imports) */
+        }
+        scene_compute_bounds(bt.scene);
+        const Tape *tapes[2] = { bt.scene->dist, bt.scene->step };
+        for (int k = 0; k < 2; k++) {
+            if (!tapes[k])
+                continue;
+            scene_points(bt.scene, x, y, z, NMAX);
+            char what[1200];
+            snprintf(what, sizeof what, "%s, %s tape", path, k ? "step" : "distance");
+            check_points(tapes[k], x, y, z, NMAX, what);
+            check_points(tapes[k], x, y, z, 13, what);
+        }
+        done(&bt);
+        done_n++;
+    }
+    closedir(d);
+    return done_n;
+}
+
+static void test_scenes(void **state)
+{
+    (void)state;
+    if (!mcode_available())
+        skip();
+    const char *root = getenv("SDFC_ROOT");
+    char dir[512];
+    int total = 0;
+    const char *folders[] = { "examples", "tests/hard", "tests/scenes", "tests/bench" };
+    for (int f = 0; f < 4; f++) {
+        snprintf(dir, sizeof dir, "%s/%s", root && *root ? root : ".", folders[f]);
+        total += check_folder(dir);
+    }
+    printf("test_mcode: %d scenes' tapes compared\n", total);
+    assert_true(total >= 30);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_every_op),
+        cmocka_unit_test(test_pressure),
+        cmocka_unit_test(test_constant_tapes),
+        cmocka_unit_test(test_scenes),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
