@@ -14,6 +14,7 @@
 #include "glsl.h"
 #include "image.h"
 #include "jit.h"
+#include "mcode.h"
 #include "limit.h"
 #include "mesh.h"
 #include "outfile.h"
@@ -70,6 +71,7 @@ typedef struct Options {
     const char *format;         /* --accuracy: table, csv or json */
     const char *plot_dir;       /* --accuracy: --plot DIR */
     bool jit;                   /* --jit: the field compiled to native code */
+    bool interpret;             /* --interpret: no machine code (mcode.h), the interpreter */
     bool no_prune;              /* --no-prune: no tapes pruned per cell */
     unsigned aov;               /* --aov: bits AOV_DEPTH... */
     int naov;
@@ -124,6 +126,9 @@ static const char usage_text[] =
     "      --jit                compile the field with the system C compiler (cached in\n"
     "                           ~/.cache/sdfc; the same image; without a compiler: a\n"
     "                           warning, and the interpreter)\n"
+    "      --interpret          evaluate the field with the tape interpreter, not the\n"
+    "                           machine code compiled in-process for AVX2 CPUs (the\n"
+    "                           default there; the same image, slower)\n"
     "      --no-prune           evaluate the whole tape everywhere, not the tape pruned\n"
     "                           to each cell of space (the same image; slower on big scenes)\n"
     "      --aov LIST           also write depth, normal, steps, stuck, error (against the\n"
@@ -409,6 +414,7 @@ static void opt_cross_check(Parse *p, const char *v) { (void)v; set_command(p->o
 static void opt_gl_render(Parse *p, const char *v) { (void)v; set_command(p->o, CMD_GL_RENDER, &p->cmd_set); }
 static void opt_accuracy(Parse *p, const char *v) { (void)v; set_command(p->o, CMD_ACCURACY, &p->cmd_set); }
 static void opt_jit(Parse *p, const char *v) { (void)v; p->o->jit = true; }
+static void opt_interpret(Parse *p, const char *v) { (void)v; p->o->interpret = true; }
 static void opt_no_prune(Parse *p, const char *v) { (void)v; p->o->no_prune = true; }
 static void opt_stats(Parse *p, const char *v) { (void)v; p->o->stats = true; }
 static void opt_quiet(Parse *p, const char *v) { (void)v; p->o->quiet = true; }
@@ -609,6 +615,7 @@ static const OptDef options[] = {
     {"--emit-glsl", NULL, OPTIONAL_VALUE, opt_emit_glsl},
     {"--emit-c", NULL, NO_VALUE, opt_emit_c},
     {"--jit", NULL, NO_VALUE, opt_jit},
+    {"--interpret", NULL, NO_VALUE, opt_interpret},
     {"--no-prune", NULL, NO_VALUE, opt_no_prune},
     {"--glsl-entry", NULL, VALUE, opt_glsl_entry},
     {"--at", NULL, VALUE, opt_at},
@@ -754,6 +761,8 @@ static Options parse_args(int argc, char **argv)
         usage_error("%s", "-o is only for rendering, --emit-glsl and --emit-c");
     if (o.jit && o.cmd != CMD_RENDER)
         usage_error("%s", "--jit is only for rendering");
+    if (o.interpret && o.cmd != CMD_RENDER)
+        usage_error("%s", "--interpret is only for rendering");
     if (o.glsl_entry && o.cmd != CMD_GLSL)
         usage_error("%s", "--glsl-entry is only for --emit-glsl");
     if (o.mesh_res && !(o.cmd == CMD_RENDER && o.out && mesh_format_of(o.out)))
@@ -1012,7 +1021,51 @@ static void load_native(const Options *o, Loaded *l, double *compile_ms)
     }
 }
 
+/* The machine code of the distance and step tapes (mcode.h), unless --jit
+ * or --interpret; what cannot be compiled stays interpreted. */
+typedef struct McodeSet {
+    Mcode *code[2];
+    double compile_ms;
+    size_t bytes;
+    int tapes;
+} McodeSet;
+
+static void load_mcode(const Options *o, Scene *s, McodeSet *m)
+{
+    memset(m, 0, sizeof *m);
+    if (o->jit || o->interpret || !mcode_available())
+        return;
+    const Tape *tapes[2] = { s->dist, s->step };
+    TapeNativeFn *fns[2] = { &s->mcode_dist, &s->mcode_step };
+    double t0 = now_ms();
+    for (int k = 0; k < 2; k++) {
+        m->code[k] = tapes[k] ? mcode_compile(tapes[k]) : NULL;
+        *fns[k] = mcode_fn(m->code[k]);
+        m->bytes += mcode_size(m->code[k]);
+        m->tapes += m->code[k] != NULL;
+    }
+    m->compile_ms = now_ms() - t0;
+}
+
+static void free_mcode(Scene *s, McodeSet *m)
+{
+    s->mcode_dist = s->mcode_step = NULL;
+    mcode_free(m->code[0]);
+    mcode_free(m->code[1]);
+}
+
+static int render_to_file(const Options *o, Loaded *l, const McodeSet *mc);
+
 static int cmd_render(const Options *o, Loaded *l)
+{
+    McodeSet mc;
+    load_mcode(o, l->scene, &mc);
+    int rc = render_to_file(o, l, &mc);
+    free_mcode(l->scene, &mc);
+    return rc;
+}
+
+static int render_to_file(const Options *o, Loaded *l, const McodeSet *mc)
 {
     scene_compute_bounds(l->scene);     /* lets the renderer skip rays that miss the box */
     if (scene_warnings(l, false))
@@ -1079,6 +1132,11 @@ static int cmd_render(const Options *o, Loaded *l)
         render_stats_print(&st, stderr);
         if (o->jit)
             fprintf(stderr, "jit.compile_ms: %.1f\n", jit_ms);
+        if (mc->tapes) {
+            fprintf(stderr, "mcode.tapes: %d\n", mc->tapes);
+            fprintf(stderr, "mcode.bytes: %zu\n", mc->bytes);
+            fprintf(stderr, "mcode.compile_ms: %.3f\n", mc->compile_ms);
+        }
     }
     return 0;
 }

@@ -289,8 +289,14 @@ static void eval_field(Ctx *c, const Tape *t, TapeScratch *scr, int n, int purpo
                             : t == s->step ? s->native_step : NULL;
         PruneCache *pc = native || c->dbl ? NULL : t == c->dist ? c->pdist
                        : t == c->mtape ? c->pstep : NULL;
+        /* the machine code (mcode.h) where the tape is not pruned */
+        TapeNativeFn mcode = native || !s || prune_active(pc) ? NULL
+                           : t == s->dist ? s->mcode_dist : t == s->step ? s->mcode_step : NULL;
         if (native) {
             native(c->x, c->y, c->z, n, c->v);
+        } else if (mcode) {
+            prune_stats_whole(&c->ps, t, n);
+            mcode(c->x, c->y, c->z, n, c->v);
         } else if (pc) {
             prune_eval(pc, scr, c->x, c->y, c->z, n, c->v);
         } else {

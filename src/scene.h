@@ -142,6 +142,10 @@ struct Scene {
                                             (docs/rendering.md, "Local bounds") */
     /* the compiled forms of dist and step (--jit, jit.h), NULL: interpreted */
     TapeNativeFn native_dist, native_step;
+    /* dist and step as in-process machine code (mcode.h), used where
+     * native_* is NULL and the tape is not pruned; NULL: interpreted.  The
+     * caller that compiles them frees them (main.c, cmd_render). */
+    TapeNativeFn mcode_dist, mcode_step;
     int32_t dist_node;                   /* output 0 of dist, as a node of tb */
     float bounds_lo[3], bounds_hi[3];    /* of the root's {d <= 0}, searched in ±1e3, then up */
     bool bounded;                        /* to ±1e7 (valid after scene_compute_bounds); false */

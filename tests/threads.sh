@@ -3,7 +3,7 @@
 #
 # Renders examples with --threads 1, 2 and 3 (an odd split of the tiles)
 # and requires byte-identical PNGs and identical --stats lines except
-# the times (time.ms, time.cpu_ms) and the pruning's own figures
+# the times (time.ms, time.cpu_ms, mcode.compile_ms) and the pruning's own figures
 # (prune.tapes, prune.length.mean, prune.batch.mean: each thread prunes
 # for itself).  Also checks that --stats prints every counter of
 # docs/cli.md and
@@ -47,7 +47,7 @@ for s in "${scenes[@]}"; do
             rendered=0
             break
         fi
-        grep -Ev '^(time\.|prune\.(tapes|length\.mean|batch\.mean):)' "$tmp/s$n.txt" >"$tmp/c$n.txt"
+        grep -Ev '^(time\.|mcode\.compile_ms:|prune\.(tapes|length\.mean|batch\.mean):)' "$tmp/s$n.txt" >"$tmp/c$n.txt"
     done
     [ $rendered = 1 ] || continue
     for name in $names; do

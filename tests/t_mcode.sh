@@ -1,0 +1,93 @@
+#!/bin/bash
+# t_mcode.sh BUILD: the in-process machine code (src/mcode.c, the default
+# on an AVX2 CPU) renders the interpreter's bytes (docs/internals.md,
+# "Machine code"):
+#
+#   1. every example, every hard case (tests/hard) and the typical scene
+#      render to the same PNG bytes by default and with --interpret, on 1
+#      and on 2 threads, and with SDFC_PRUNE_ALL=1 (every tape pruned per
+#      cell, the cells' tapes compiled too); --stats says the default run
+#      compiled (mcode.tapes) and the --interpret run did not;
+#   2. 300 spheres (pruned: their cells' tapes compiled) the same bytes
+#      both ways on 1 and 2 threads;
+#   3. --jit wins over the machine code (no mcode lines), and --interpret
+#      is refused outside rendering.
+# On a CPU without AVX2 (or not x86-64) the default is the interpreter:
+# the images must still match, and the mcode lines are not asked for.
+set -u
+cd "$(dirname "$0")/.."
+. tests/lib.sh
+SDFC=$(sdfc_bin "${1:-build}")
+need_sdfc
+need cmp
+temp_dir TMP
+export XDG_CACHE_HOME="$TMP/cache"
+size=200x150
+[ "${SDFC_SANITIZE:-0}" = 1 ] && size=96x72
+avx2=0
+if [ "$(uname -m)" = x86_64 ] && grep -qw avx2 /proc/cpuinfo 2>/dev/null; then avx2=1; fi
+
+render() {  # OUT SCENE ARGS...: a PNG, --stats in OUT.stats
+    local out=$1 scene=$2
+    shift 2
+    "$SDFC" "$scene" -o "$out" --size "$size" --quiet --stats "$@" 2>"$out.stats" </dev/null
+}
+
+# 1. every scene, both ways
+for s in tests/bench/typical.sdf examples/*.sdf tests/hard/*.sdf; do
+    n=$(basename "$(dirname "$s")")_$(basename "$s" .sdf)
+    if ! render "$TMP/i.png" "$s" --interpret --threads 1; then
+        bad "$n --interpret: $(head -n 1 "$TMP/i.png.stats")"
+        continue
+    fi
+    why=""
+    for t in 1 2; do
+        render "$TMP/m$t.png" "$s" --threads "$t" || why="$why; the default run failed ($t threads)"
+        cmp -s "$TMP/i.png" "$TMP/m$t.png" || why="$why; $t threads: the image differs"
+        SDFC_PRUNE_ALL=1 render "$TMP/p$t.png" "$s" --threads "$t" || why="$why; SDFC_PRUNE_ALL=1 failed"
+        cmp -s "$TMP/i.png" "$TMP/p$t.png" || why="$why; SDFC_PRUNE_ALL=1, $t threads: the image differs"
+    done
+    if [ $avx2 = 1 ] && ! grep -q '^mcode.tapes: [12]$' "$TMP/m1.png.stats"; then
+        why="$why; no mcode.tapes line by default"
+    fi
+    grep -q '^mcode\.' "$TMP/i.png.stats" && why="$why; --interpret printed mcode lines"
+    if [ -z "$why" ]; then
+        ok "$n: the machine code gives the interpreter's bytes (1, 2 threads, pruned or not)"
+    else
+        bad "$n:${why#;}"
+    fi
+done
+
+# 2. many spheres: pruned, cells' tapes compiled
+sh tests/bench/spheres.sh 300 > "$TMP/s.sdf"
+render "$TMP/si.png" "$TMP/s.sdf" --interpret --threads 1
+why=""
+for t in 1 2; do
+    render "$TMP/sm$t.png" "$TMP/s.sdf" --threads "$t"
+    cmp -s "$TMP/si.png" "$TMP/sm$t.png" || why="$why; $t threads: the image differs"
+done
+[ "$(stat_of prune.on "$TMP/sm1.png.stats")" = 1 ] || why="$why; not pruned"
+if [ -z "$why" ]; then
+    ok "300 spheres, pruned: the machine code gives the interpreter's bytes"
+else
+    bad "300 spheres:${why#;}"
+fi
+
+# 3. --jit first; --interpret only for rendering
+if command -v cc >/dev/null 2>&1; then
+    render "$TMP/j.png" examples/smooth.sdf --jit
+    if grep -q '^jit.compile_ms' "$TMP/j.png.stats" && ! grep -q '^mcode\.' "$TMP/j.png.stats"; then
+        ok "--jit renders with the C compiler's code, not the machine code"
+    else
+        bad "--jit: $(grep -E '^(jit|mcode)' "$TMP/j.png.stats" | tr '\n' ' ')"
+    fi
+fi
+"$SDFC" --check examples/smooth.sdf --interpret >/dev/null 2>"$TMP/c.err"
+st=$?
+if [ $st = 2 ] && grep -q -- "--interpret is only for rendering" "$TMP/c.err"; then
+    ok "--interpret outside rendering: a usage error (exit 2)"
+else
+    bad "--check --interpret: exit $st, $(head -n 1 "$TMP/c.err")"
+fi
+
+summary mcode
