@@ -38,6 +38,7 @@
 
 #if defined(__x86_64__) && defined(__GNUC__)
 #define MCODE_X86 1
+#include <immintrin.h>
 #include <sys/mman.h>
 #endif
 
@@ -74,13 +75,30 @@ void mcode_free(Mcode *m)
 
 /* ---- the libm ops' helpers: 8 lanes, in place in a ------------------------------ */
 
-typedef void (*LaneHelper)(float *a, const float *b);
+/* The vector calling convention: a in ymm0, b in ymm1, the result in
+ * ymm0.  The lanes' results are gathered from scalars (_mm256_setr_ps),
+ * not read back as one 32-byte load of eight 4-byte stores, which no CPU
+ * forwards from its store buffer. */
+typedef __m256 (*LaneHelper)(__m256 a, __m256 b);
 #define HELPER1(name, f)                                                     \
-    static void name(float *a, const float *b)                               \
-    { (void)b; for (int i = 0; i < 8; i++) a[i] = f(a[i]); }
+    __attribute__((target("avx2"))) static __m256 name(__m256 a, __m256 b)  \
+    {                                                                        \
+        (void)b;                                                             \
+        float v[8];                                                          \
+        _mm256_storeu_ps(v, a);                                              \
+        return _mm256_setr_ps(f(v[0]), f(v[1]), f(v[2]), f(v[3]), f(v[4]),   \
+                              f(v[5]), f(v[6]), f(v[7]));                    \
+    }
 #define HELPER2(name, f)                                                     \
-    static void name(float *a, const float *b)                               \
-    { for (int i = 0; i < 8; i++) a[i] = f(a[i], b[i]); }
+    __attribute__((target("avx2"))) static __m256 name(__m256 a, __m256 b)  \
+    {                                                                        \
+        float v[8], w[8];                                                    \
+        _mm256_storeu_ps(v, a);                                              \
+        _mm256_storeu_ps(w, b);                                              \
+        return _mm256_setr_ps(f(v[0], w[0]), f(v[1], w[1]), f(v[2], w[2]),   \
+                              f(v[3], w[3]), f(v[4], w[4]), f(v[5], w[5]),   \
+                              f(v[6], w[6]), f(v[7], w[7]));                 \
+    }
 HELPER1(lanes_sin, sinf) HELPER1(lanes_cos, cosf) HELPER1(lanes_tan, tanf)
 HELPER1(lanes_asin, asinf) HELPER1(lanes_acos, acosf) HELPER1(lanes_atan, atanf)
 HELPER1(lanes_exp, expf) HELPER1(lanes_log, logf) HELPER1(lanes_exp2, exp2f)
@@ -297,13 +315,18 @@ static void pop_r(Asm *as, int r)
 
 enum { NEVER = 0x7fffffff };
 
-typedef enum { L_NONE, L_REG, L_SPILL, L_POOL, L_INPUT } LocKind;
+/* A value's home in memory, besides the register it may be in: none (a
+ * result not spilled yet), its spill slot, its constant in the pool, or
+ * its input row.  A value with a home leaves its register without a
+ * store. */
+typedef enum { M_NONE, M_SPILL, M_POOL, M_INPUT } MemKind;
 typedef struct Val {
-    LocKind kind;
-    int where;                           /* register, slot, pool offset or axis */
+    int reg;                             /* its register, -1 none */
+    MemKind mem;
+    int where;                           /* slot, pool offset or axis */
     int next;                            /* the instruction of its next use; NEVER */
+    bool live;                           /* computed and not yet dead */
 } Val;
-
 typedef struct Gen {
     Asm as;
     const Tape *t;
@@ -312,6 +335,7 @@ typedef struct Gen {
     int *free_slots, nfree, nslots;
     uint32_t *pool;                      /* the tape's constants' bits */
     int npool, cappool;
+    const int *ops, *nextuse;            /* per instruction: operand values, their next uses */
     int32_t *hash;                       /* constant bits -> pool index + 1 */
     uint32_t hmask;
     bool failed;
@@ -339,23 +363,38 @@ static int32_t pool_const(Gen *g, float f)
 static Opnd loc(const Gen *g, int v)
 {
     const Val *x = &g->v[v];
-    switch (x->kind) {
-    case L_REG: return reg_op(x->where);
-    case L_SPILL: return rsp_op(F_SPILL + 32 * x->where);
-    case L_POOL: return pool_op(x->where);
-    case L_INPUT: return rsp_op(F_IN + 32 * x->where);
-    case L_NONE: break;
+    if (x->reg >= 0)
+        return reg_op(x->reg);
+    switch (x->mem) {
+    case M_SPILL: return rsp_op(F_SPILL + 32 * x->where);
+    case M_POOL: return pool_op(x->where);
+    case M_INPUT: return rsp_op(F_IN + 32 * x->where);
+    case M_NONE: break;
     }
-    return pool_op(P_ZERO);
+    return pool_op(P_ZERO);              /* (not reached: a live value has a place) */
 }
 
-/* Value v in a register: its own, or loaded into scratch s. */
+static void bind(Gen *g, int v, int r)
+{
+    g->holder[r] = v;
+    g->v[v].reg = r;
+}
+
+/* Value v in a register: its own; else loaded into a free register, where
+ * it stays for its next uses; else (none free) into scratch s. */
 static int in_reg(Gen *g, int v, int s)
 {
-    if (g->v[v].kind == L_REG)
-        return g->v[v].where;
-    v_load(&g->as, s, loc(g, v));
-    return s;
+    if (g->v[v].reg >= 0)
+        return g->v[v].reg;
+    int r = 0;
+    while (r < YMM_ALLOC && g->holder[r] >= 0)
+        r++;
+    if (r == YMM_ALLOC)
+        r = s;
+    v_load(&g->as, r, loc(g, v));
+    if (r != s)
+        bind(g, v, r);
+    return r;
 }
 
 static int slot_new(Gen *g)
@@ -363,8 +402,23 @@ static int slot_new(Gen *g)
     return g->nfree ? g->free_slots[--g->nfree] : g->nslots++;
 }
 
+/* Value v leaves its register: stored to a new slot first when it has no
+ * home in memory. */
+static void unbind(Gen *g, int v)
+{
+    Val *x = &g->v[v];
+    if (x->mem == M_NONE) {
+        x->mem = M_SPILL;
+        x->where = slot_new(g);
+        v_store(&g->as, rsp_op(F_SPILL + 32 * x->where), x->reg);
+    }
+    g->holder[x->reg] = -1;
+    x->reg = -1;
+}
+
 /* A free register for value k, evicting the held value used furthest
- * ahead (never one of instruction k's operands: their next use is k). */
+ * ahead (never one of instruction k's operands: their next use is k), of
+ * equals one with a home in memory. */
 static int reg_new(Gen *g, int k)
 {
     int best = -1;
@@ -373,31 +427,31 @@ static int reg_new(Gen *g, int k)
             best = r;
             break;
         }
-        if (best < 0 || g->v[g->holder[r]].next > g->v[g->holder[best]].next)
+        const Val *c = &g->v[g->holder[r]];
+        if (best < 0)
+            best = r;
+        const Val *b = &g->v[g->holder[best]];
+        if (c->next > b->next || (c->next == b->next && c->mem != M_NONE))
             best = r;
     }
-    int old = g->holder[best];
-    if (old >= 0) {
-        int s = slot_new(g);
-        v_store(&g->as, rsp_op(F_SPILL + 32 * s), best);
-        g->v[old].kind = L_SPILL;
-        g->v[old].where = s;
-    }
-    g->holder[best] = k;
-    g->v[k].kind = L_REG;
-    g->v[k].where = best;
+    if (g->holder[best] >= 0)
+        unbind(g, g->holder[best]);
+    bind(g, k, best);
+    g->v[k].mem = M_NONE;
     return best;
 }
 
-/* Value v is dead: its register or slot is free again. */
+/* Value v is dead: its register and slot are free again. */
 static void val_drop(Gen *g, int v)
 {
     Val *x = &g->v[v];
-    if (x->kind == L_REG)
-        g->holder[x->where] = -1;
-    else if (x->kind == L_SPILL)
+    if (x->reg >= 0)
+        g->holder[x->reg] = -1;
+    if (x->mem == M_SPILL)
         g->free_slots[g->nfree++] = x->where;
-    x->kind = L_NONE;
+    x->reg = -1;
+    x->mem = M_NONE;
+    x->live = false;
 }
 
 /* ---- the ops ------------------------------------------------------------------- */
@@ -405,31 +459,54 @@ static void val_drop(Gen *g, int v)
 /* A mask (all ones / zeros per lane) in register d as 1.0 / 0.0. */
 static void mask_to_one(Gen *g, int d) { v_op(&g->as, V_AND, d, d, pool_op(P_ONE)); }
 
-/* One libm op: operands to the frame's argument rows, every held register
- * saved around the call, the result in a new register. */
+/* Whether register r's value is read after instruction k (operands whose
+ * last use k is are not). */
+static bool live_after(const Gen *g, int k, int r)
+{
+    int v = g->holder[r];
+    if (v < 0)
+        return false;
+    for (int j = 0; j < 3; j++)
+        if (g->ops[3 * k + j] == v && g->nextuse[3 * k + j] == NEVER)
+            return false;
+    return true;
+}
+
+/* One libm op: the registers live after it saved, the operands in ymm0
+ * (and ymm1), the helper called, the result moved to S0 before the saved
+ * registers come back, then to a new register. */
 static void emit_call(Gen *g, int k, TapeOp op, int a, int b)
 {
     Asm *as = &g->as;
-    v_store(as, rsp_op(F_ARG0), in_reg(g, a, S0));
-    if (b >= 0)
-        v_store(as, rsp_op(F_ARG1), in_reg(g, b, S1));
-    for (int r = 0; r < YMM_ALLOC; r++)
-        if (g->holder[r] >= 0)
+    bool saved[YMM_ALLOC];
+    for (int r = 0; r < YMM_ALLOC; r++) {
+        saved[r] = live_after(g, k, r) && g->v[g->holder[r]].mem == M_NONE;
+        if (saved[r])
             v_store(as, rsp_op(F_SAVE + 32 * r), r);
-    vzeroupper(as);                      /* libm's SSE code: no transition penalty */
-    lea(as, RDI, rsp_op(F_ARG0));
-    lea(as, RSI, rsp_op(F_ARG1));
+    }
+    /* b through S1: a may be in ymm1, b in ymm0 */
+    if (b >= 0)
+        v_load(as, S1, loc(g, b));
+    v_load(as, 0, loc(g, a));
+    if (b >= 0)
+        v_load(as, 1, reg_op(S1));
     LaneHelper h = helper_of(op);
     uint64_t addr;
     memcpy(&addr, &h, sizeof addr);
     mov_ri64(as, RAX, addr);
     put(as, 0xFF);                       /* call rax */
     put(as, 0xD0);
-    for (int r = 0; r < YMM_ALLOC; r++)
-        if (g->holder[r] >= 0)
+    v_load(as, S0, reg_op(0));
+    for (int r = 0; r < YMM_ALLOC; r++) {
+        if (saved[r]) {
             v_load(as, r, rsp_op(F_SAVE + 32 * r));
+        } else if (g->holder[r] >= 0) {  /* a copy of its home, or dead: let go */
+            g->v[g->holder[r]].reg = -1;
+            g->holder[r] = -1;
+        }
+    }
     int d = reg_new(g, k);
-    v_load(as, d, rsp_op(F_ARG0));
+    v_load(as, d, reg_op(S0));
 }
 
 /* Instruction k, op, operands a, b, c (values; -1 past the arity): the
@@ -659,8 +736,10 @@ Mcode *mcode_compile(const Tape *t)
     int result = n > 0 && t->outputs[0] < (TapeReg)t->nregs ? writer[t->outputs[0]] : -1;
     mem_free(writer);
     g.v = mem_alloc((size_t)(n + 1) * sizeof *g.v);
-    for (int k = 0; k < n; k++)
+    for (int k = 0; k < n; k++) {
         g.v[k].next = NEVER;
+        g.v[k].reg = -1;
+    }
     if (result >= 0)
         g.v[result].next = n;
     for (int k = n - 1; k >= 0 && !g.failed; k--) {
@@ -671,6 +750,8 @@ Mcode *mcode_compile(const Tape *t)
             if (ops[3 * k + j] >= 0)
                 g.v[ops[3 * k + j]].next = k;
     }
+    g.ops = ops;
+    g.nextuse = nextuse;
     g.free_slots = mem_alloc((size_t)(n + 1) * sizeof *g.free_slots);
     uint32_t hsize = 64;
     while (hsize < 2u * (uint32_t)n)
@@ -698,20 +779,21 @@ Mcode *mcode_compile(const Tape *t)
         case TOP_COUNT:
             break;
         case TOP_CONST: case TOP_TIME:
-            g.v[k].kind = L_POOL;
+            g.v[k].mem = M_POOL;
             g.v[k].where = pool_const(&g, in->imm);
             break;
         case TOP_X: case TOP_Y: case TOP_Z:
-            g.v[k].kind = L_INPUT;
+            g.v[k].mem = M_INPUT;
             g.v[k].where = op - TOP_X;
             break;
         default:
             emit_op(&g, k, op, ops[3 * k], ops[3 * k + 1], ops[3 * k + 2]);
             break;
         }
+        g.v[k].live = g.v[k].next != NEVER;
         for (int j = 0; j < 3; j++) {
             int v = ops[3 * k + j];
-            if (v >= 0 && g.v[v].kind != L_NONE) {
+            if (v >= 0 && g.v[v].live) {
                 g.v[v].next = nextuse[3 * k + j];
                 if (g.v[v].next == NEVER)
                     val_drop(&g, v);
