@@ -35,6 +35,7 @@
 #include <math.h>
 #include <stdint.h>
 #include <string.h>
+#include <unistd.h>
 
 #if defined(__x86_64__) && defined(__GNUC__)
 #define MCODE_X86 1
@@ -56,6 +57,10 @@ size_t mcode_size(const Mcode *m) { return m ? m->size : 0; }
 bool mcode_available(void) { return false; }
 Mcode *mcode_compile(const Tape *t) { (void)t; return NULL; }
 void mcode_free(Mcode *m) { (void)m; }
+McodeHeap *mcode_heap_new(void) { return mem_alloc(1); }
+void mcode_heap_free(McodeHeap *h) { mem_free(h); }
+size_t mcode_heap_bytes(const McodeHeap *h) { (void)h; return 0; }
+TapeNativeFn mcode_compile_into(McodeHeap *h, const Tape *t) { (void)h; (void)t; return NULL; }
 
 #else
 
@@ -704,10 +709,12 @@ static void gen_free(Gen *g)
     mem_free(g->hash);
 }
 
-Mcode *mcode_compile(const Tape *t)
+/* The code of output 0 of t in g->as (fixups applied) with its pool to
+ * follow at *pool_at, *image bytes in all; false when it cannot be made. */
+static bool generate(const Tape *t, Gen *gout, size_t *pool_at_out, size_t *image)
 {
     if (!t || t->noutputs < 1 || !mcode_available())
-        return NULL;
+        return false;
     int n = t->ncode;
     Gen g;
     memset(&g, 0, sizeof g);
@@ -804,7 +811,7 @@ Mcode *mcode_compile(const Tape *t)
     mem_free(nextuse);
     if (g.failed) {
         gen_free(&g);
-        return NULL;
+        return false;
     }
     /* output 0 under the mask */
     int res = result >= 0 ? in_reg(&g, result, S0) : S0;
@@ -819,21 +826,45 @@ Mcode *mcode_compile(const Tape *t)
     patch32(as, frame_at, frame);
 
     size_t pool_at = (as->n + 31) & ~(size_t)31;
-    size_t size = pool_at + P_CONSTS + 32 * (size_t)g.npool;
-    long page = 4096;
-    size = (size + (size_t)page - 1) & ~(size_t)(page - 1);
     for (int i = 0; i < as->nfix; i++) {
         const Fixup *f = &as->fix[i];
         patch32(as, f->at, (uint32_t)(int32_t)((long)pool_at + f->pool - (long)f->end));
     }
+    *pool_at_out = pool_at;
+    *image = pool_at + P_CONSTS + 32 * (size_t)g.npool;
+    *gout = g;
+    return true;
+}
+
+/* The code, int3 padding to the pool, the pool. */
+static void write_image(const Gen *g, uint8_t *dst, size_t pool_at)
+{
+    memcpy(dst, g->as.p, g->as.n);
+    memset(dst + g->as.n, 0xCC, pool_at - g->as.n);
+    write_pool(g, dst + pool_at);
+}
+
+static size_t page_size(void)
+{
+    static size_t page;
+    if (!page)
+        page = (size_t)sysconf(_SC_PAGESIZE);
+    return page;
+}
+
+Mcode *mcode_compile(const Tape *t)
+{
+    Gen g;
+    size_t pool_at, image;
+    if (!generate(t, &g, &pool_at, &image))
+        return NULL;
+    size_t size = (image + page_size() - 1) & ~(page_size() - 1);
     void *mem = mmap(NULL, size, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
     if (mem == MAP_FAILED) {
         gen_free(&g);
         return NULL;
     }
-    memcpy(mem, as->p, as->n);
-    memset((uint8_t *)mem + as->n, 0xCC, pool_at - as->n);   /* int3 padding */
-    write_pool(&g, (uint8_t *)mem + pool_at);
+    write_image(&g, mem, pool_at);
     gen_free(&g);
     if (mprotect(mem, size, PROT_READ | PROT_EXEC) != 0) {
         munmap(mem, size);
@@ -844,6 +875,78 @@ Mcode *mcode_compile(const Tape *t)
     m->size = size;
     *(void **)&m->fn = mem;
     return m;
+}
+
+/* ---- a heap of code --------------------------------------------------------------- */
+
+enum { HEAP_CHUNK = 1 << 20 };
+
+typedef struct HeapChunk {
+    struct HeapChunk *next;
+    uint8_t *mem;
+    size_t size, used;
+} HeapChunk;
+
+struct McodeHeap {
+    HeapChunk *chunks;                   /* the newest first */
+    size_t bytes;
+};
+
+McodeHeap *mcode_heap_new(void) { return mem_alloc(sizeof(McodeHeap)); }
+
+void mcode_heap_free(McodeHeap *h)
+{
+    if (!h)
+        return;
+    for (HeapChunk *c = h->chunks, *next; c; c = next) {
+        next = c->next;
+        munmap(c->mem, c->size);
+        mem_free(c);
+    }
+    mem_free(h);
+}
+
+size_t mcode_heap_bytes(const McodeHeap *h) { return h ? h->bytes : 0; }
+
+TapeNativeFn mcode_compile_into(McodeHeap *h, const Tape *t)
+{
+    Gen g;
+    size_t pool_at, image;
+    if (!generate(t, &g, &pool_at, &image))
+        return NULL;
+    HeapChunk *c = h->chunks;
+    if (!c || c->used + image > c->size) {
+        size_t size = image > HEAP_CHUNK ? (image + page_size() - 1) & ~(page_size() - 1)
+                                         : HEAP_CHUNK;
+        void *mem = mmap(NULL, size, PROT_READ | PROT_EXEC, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+        if (mem == MAP_FAILED) {
+            gen_free(&g);
+            return NULL;
+        }
+        c = mem_alloc(sizeof *c);
+        c->mem = mem;
+        c->size = size;
+        c->next = h->chunks;
+        h->chunks = c;
+    }
+    /* the pages it takes writable while it is written (no other code of
+     * the heap runs meanwhile: a heap is one thread's), then executable */
+    uint8_t *at = c->mem + c->used;
+    uintptr_t lo = (uintptr_t)at & ~(uintptr_t)(page_size() - 1);
+    uintptr_t hi = ((uintptr_t)at + image + page_size() - 1) & ~(uintptr_t)(page_size() - 1);
+    bool ok = mprotect((void *)lo, hi - lo, PROT_READ | PROT_WRITE) == 0;
+    if (ok) {
+        write_image(&g, at, pool_at);
+        ok = mprotect((void *)lo, hi - lo, PROT_READ | PROT_EXEC) == 0;
+    }
+    gen_free(&g);
+    if (!ok)
+        return NULL;
+    c->used = (c->used + image + 63) & ~(size_t)63;
+    h->bytes += image;
+    TapeNativeFn fn;
+    *(void **)&fn = at;
+    return fn;
 }
 
 #endif

@@ -39,4 +39,15 @@ TapeNativeFn mcode_fn(const Mcode *m);
 size_t mcode_size(const Mcode *m);
 void mcode_free(Mcode *m);       /* NULL is fine */
 
+/* Executable pages for the code of many tapes, freed all at once: one
+ * thread's (a PruneCache's cells), cheaper per tape than an Mcode each
+ * (no mapping per tape; the pages a tape's code takes are made writable
+ * while it is written, then executable again). */
+typedef struct McodeHeap McodeHeap;
+McodeHeap *mcode_heap_new(void);
+void mcode_heap_free(McodeHeap *h);       /* NULL is fine; the code of every tape goes */
+size_t mcode_heap_bytes(const McodeHeap *h);
+/* Output 0 of t as machine code in h, or NULL (as mcode_compile). */
+TapeNativeFn mcode_compile_into(McodeHeap *h, const Tape *t);
+
 #endif

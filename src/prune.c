@@ -12,10 +12,13 @@
  */
 #include "prune.h"
 
+#include "mcode.h"
+
 #include <assert.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 /* A cell is a leaf when its tape is PRUNE_SHORT instructions or fewer, when
  * it is PRUNE_DEPTH deep, or when its tape, short (PRUNE_EAGER or fewer), is
@@ -49,6 +52,13 @@ enum { PRUNE_RUN = 16 };
 /* The cache starts again when its tapes outgrow this many instructions
  * (about 24 bytes each). */
 enum { PRUNE_MAX_INSTRS = 4 << 20 };
+/* Cells' machine code (prune.h): compiling costs about 0.1 us per
+ * instruction and 10 us per tape; on groups of about 20 points the
+ * machine code saves a fraction of that per point, so a cell would need
+ * thousands of points to pay, and few get them (1000 spheres at 800x600,
+ * 1 thread: 286 ms interpreted, 320 ms compiling every cell, 299 ms
+ * compiling after 2048 points, 287 ms after 8192, when 3 cells of 2389
+ * were compiled). */
 
 typedef struct Cell {
     float lo[3], hi[3], mid[3];
@@ -67,6 +77,11 @@ typedef struct Cell {
     bool chosen;
     int target;                          /* the cell whose tape its points run on */
     int slot;
+    /* machine code of its tape (prune_use_mcode), made by the highest
+     * cell with the same tape (its owner: tape_prune may give a child its
+     * parent's tape), and the points that ran on the tape uncompiled */
+    TapeNativeFn code;
+    long interpreted;
 } Cell;
 
 struct PruneCache {
@@ -89,6 +104,10 @@ struct PruneCache {
     int *touched;                        /* the cells a batch reached */
     int tcap;
     TapeScratch *scratch;                /* tape_prune's work space */
+    bool mcode;                          /* compile cells' tapes (prune_use_mcode) */
+    McodeHeap *heap;                     /* their code, freed with the cells */
+    long mcode_after;                    /* $SDFC_MCODE_AFTER (prune.h) */
+    int *gcell;                          /* per group: the cell whose tape it runs, -1 full */
     PruneStats st;
 };
 
@@ -145,9 +164,16 @@ static int cell_add(PruneCache *pc, const float lo[3], const float hi[3], const 
     return pc->ncells++;
 }
 
+static void free_codes(PruneCache *pc)
+{
+    mcode_heap_free(pc->heap);
+    pc->heap = NULL;
+}
+
 /* (Re)starts the tree: the root cell alone. */
 static void cache_reset(PruneCache *pc)
 {
+    free_codes(pc);
     arena_free(pc->arena);
     pc->arena = arena_new_huge();
     pc->ncells = 0;
@@ -180,8 +206,10 @@ void prune_cache_free(PruneCache *pc)
 {
     if (!pc)
         return;
+    free_codes(pc);
     arena_free(pc->arena);
     mem_free(pc->cells);
+    mem_free(pc->gcell);
     mem_free(pc->slot_of);
     mem_free(pc->pos);
     mem_free(pc->gx);
@@ -257,6 +285,7 @@ static void batch_fit(PruneCache *pc, int n)
         pc->gtape = mem_realloc(pc->gtape, (size_t)pc->gcap * sizeof *pc->gtape);
         pc->gcount = mem_realloc(pc->gcount, (size_t)pc->gcap * sizeof *pc->gcount);
         pc->gstart = mem_realloc(pc->gstart, (size_t)pc->gcap * sizeof *pc->gstart);
+        pc->gcell = mem_realloc(pc->gcell, (size_t)pc->gcap * sizeof *pc->gcell);
     }
 }
 
@@ -358,11 +387,15 @@ static int group_points(PruneCache *pc, const float *x, const float *y, const fl
         pc->gcount[g] = 0;
     for (int j = 0; j < nt; j++) {
         const Cell *c = &pc->cells[pc->touched[j]];
-        if (c->slot >= 0)
+        if (c->slot >= 0) {
             pc->gtape[c->slot] = c->tape;
+            pc->gcell[c->slot] = pc->touched[j];
+        }
     }
-    if (full_slot >= 0)
+    if (full_slot >= 0) {
         pc->gtape[full_slot] = pc->full;
+        pc->gcell[full_slot] = -1;
+    }
     for (int i = 0; i < n; i++)
         pc->gcount[slot[i]]++;
     int at = 0;
@@ -383,6 +416,51 @@ static int group_points(PruneCache *pc, const float *x, const float *y, const fl
     pc->st.points += (uint64_t)n;
     pc->st.groups += (uint64_t)ng;
     return ng;
+}
+
+void prune_use_mcode(PruneCache *pc, bool on)
+{
+    const char *after = getenv("SDFC_MCODE_AFTER");
+    pc->mcode = on && after && *after && mcode_available();
+    pc->mcode_after = pc->mcode ? atol(after) : 0;
+}
+
+static double now_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec * 1e3 + (double)ts.tv_nsec / 1e6;
+}
+
+/* The machine code of cell k's tape about to run on m points, or NULL
+ * (the full tape, k < 0, is interpreted: few points fall outside the
+ * root), compiled once mcode_after points have run on it.  A tape
+ * mcode_compile refuses is not asked again (interpreted is then -1). */
+static TapeNativeFn cell_code(PruneCache *pc, int k, int m)
+{
+    if (k < 0)
+        return NULL;
+    while (pc->cells[k].parent >= 0 && pc->cells[pc->cells[k].parent].tape == pc->cells[k].tape)
+        k = pc->cells[k].parent;         /* the owner */
+    Cell *c = &pc->cells[k];
+    if (c->code)
+        return c->code;
+    if (c->interpreted < 0)
+        return NULL;
+    c->interpreted += m;
+    if (c->interpreted < pc->mcode_after)
+        return NULL;
+    double t0 = now_ms();
+    if (!pc->heap)
+        pc->heap = mcode_heap_new();
+    c->code = mcode_compile_into(pc->heap, c->tape);
+    pc->st.compile_ms += now_ms() - t0;
+    if (!c->code) {
+        c->interpreted = -1;
+        return NULL;
+    }
+    pc->st.compiled++;
+    return c->code;
 }
 
 void prune_stats_whole(PruneStats *st, const Tape *t, int n)
@@ -406,8 +484,13 @@ void prune_eval(PruneCache *pc, TapeScratch *s, const float *x, const float *y,
     int ng = group_points(pc, x, y, z, n);
     for (int g = 0; g < ng; g++) {
         int a = pc->gstart[g];
-        float *outs[1] = { pc->go[0] + a };
-        tape_eval(pc->gtape[g], s, pc->gx + a, pc->gy + a, pc->gz + a, pc->gcount[g], outs);
+        TapeNativeFn fn = pc->mcode ? cell_code(pc, pc->gcell[g], pc->gcount[g]) : NULL;
+        if (fn) {
+            fn(pc->gx + a, pc->gy + a, pc->gz + a, pc->gcount[g], pc->go[0] + a);
+        } else {
+            float *outs[1] = { pc->go[0] + a };
+            tape_eval(pc->gtape[g], s, pc->gx + a, pc->gy + a, pc->gz + a, pc->gcount[g], outs);
+        }
     }
     for (int i = 0; i < n; i++)
         out[i] = pc->go[0][pc->pos[i]];
@@ -446,4 +529,6 @@ void prune_stats_add(const PruneCache *pc, PruneStats *st)
     st->instrs += pc->st.instrs;
     st->tapes += pc->st.tapes;
     st->groups += pc->st.groups;
+    st->compiled += pc->st.compiled;
+    st->compile_ms += pc->st.compile_ms;
 }

@@ -13,6 +13,16 @@
  * image.  Not thread-safe: one cache per thread.  A tape of PRUNE_MIN_FULL
  * instructions or fewer is not pruned (all on the full tape) unless the
  * environment has SDFC_PRUNE_ALL=1 (for the tests: tests/t_prune.sh).
+ *
+ * Cells' tapes may be compiled to machine code (mcode.h): with
+ * prune_use_mcode and SDFC_MCODE_AFTER=N in the environment, a cell's
+ * tape that has run on N points interpreted is compiled and runs as
+ * machine code from then on (N = 0: at once; the tests).  Without
+ * SDFC_MCODE_AFTER nothing is compiled: for the renderer's cells (a few
+ * hundred instructions, a few hundred points each, in groups of about
+ * 20) the compile costs more than it saves at every N measured
+ * (docs/performance.md, "Machine code").  The cache owns that code and
+ * frees it with its cells.
  */
 #ifndef SDFC_PRUNE_H
 #define SDFC_PRUNE_H
@@ -30,6 +40,9 @@ typedef struct PruneCache PruneCache;
 PruneCache *prune_cache_new(const Tape *t, const float lo[3], const float hi[3],
                             const float eye[3], float footprint);
 void prune_cache_free(PruneCache *pc);       /* NULL is fine */
+/* Whether cells' tapes may be compiled to machine code (default: not;
+ * and only with SDFC_MCODE_AFTER set, above). */
+void prune_use_mcode(PruneCache *pc, bool on);
 
 /* out[i] = output 0 of the tape at (x[i], y[i], z[i]), i < n: tape_eval's
  * bits. */
@@ -44,6 +57,8 @@ typedef struct PruneStats {
     uint64_t instrs;                         /* instructions run, summed over points */
     uint64_t tapes;                          /* cells built (one tape_prune each) */
     uint64_t groups;                         /* tape runs (groups of a batch) */
+    uint64_t compiled;                       /* cells' tapes compiled to machine code */
+    double compile_ms;                       /* the time that took */
 } PruneStats;
 /* Whether the cache prunes (false: a short tape or a root box not finite,
  * every point on the full tape). */

@@ -363,6 +363,10 @@ static void ctx_init(Ctx *c, const Scene *s, const Tape *dist, const RenderSetti
         c->pdist = prune_cache_new(dist, lo, hi, s->camera.from, c->footprint);
         if (c->mtape != dist)
             c->pstep = prune_cache_new(c->mtape, lo, hi, s->camera.from, c->footprint);
+        /* cells' tapes as machine code where the whole tapes are (main.c) */
+        prune_use_mcode(c->pdist, dist == s->dist && s->mcode_dist && !s->native_dist);
+        if (c->pstep)
+            prune_use_mcode(c->pstep, s->mcode_step && !s->native_step);
     }
 }
 
@@ -1627,6 +1631,8 @@ void render_rows(const Scene *scene, const RenderSettings *rs, int threads, int 
         st.prune_instrs += ps.instrs;
         st.prune_tapes += ps.tapes;
         st.prune_groups += ps.groups;
+        st.mcode_cells += ps.compiled;
+        st.mcode_cells_ms += ps.compile_ms;
         ctx_free(&ws[k].ctx);
     }
     mem_free(ws_mem);
@@ -1671,4 +1677,8 @@ void render_stats_print(const RenderStats *st, FILE *out)
             st->prune_points ? (double)st->prune_instrs / (double)st->prune_points : 0.0);
     fprintf(out, "prune.batch.mean: %.2f\n",
             st->prune_groups ? (double)st->prune_points / (double)st->prune_groups : 0.0);
+    if (st->mcode_cells) {
+        fprintf(out, "mcode.cells: %llu\n", (unsigned long long)st->mcode_cells);
+        fprintf(out, "mcode.cells_ms: %.3f\n", st->mcode_cells_ms);
+    }
 }

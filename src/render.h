@@ -42,6 +42,8 @@ typedef struct RenderStats {
     uint64_t prune_tapes;     /* pruned tapes built (cells, all threads) */
     uint64_t prune_groups;    /* tape runs they took */
     int prune_full;           /* the whole distance tape's length */
+    uint64_t mcode_cells;     /* cells' tapes compiled to machine code (all threads) */
+    double mcode_cells_ms;    /* the time that took, summed over threads */
 } RenderStats;
 
 /* Prints the counters as `name: value` lines, the names of docs/cli.md. */

@@ -5,11 +5,13 @@
 #
 #   1. every example, every hard case (tests/hard) and the typical scene
 #      render to the same PNG bytes by default and with --interpret, on 1
-#      and on 2 threads, and with SDFC_PRUNE_ALL=1 (every tape pruned per
-#      cell, the cells' tapes compiled too); --stats says the default run
-#      compiled (mcode.tapes) and the --interpret run did not;
-#   2. 300 spheres (pruned: their cells' tapes compiled) the same bytes
-#      both ways on 1 and 2 threads;
+#      and on 2 threads, and with SDFC_PRUNE_ALL=1 SDFC_MCODE_AFTER=0
+#      (every tape pruned per cell, every cell's tape compiled); --stats
+#      says the default run compiled (mcode.tapes), the pruned one its
+#      cells (mcode.cells) and the --interpret run nothing;
+#   2. 300 spheres (pruned by default) the same bytes both ways on 1 and 2
+#      threads, with the cells compiled as the renderer chooses and all
+#      of them;
 #   3. --jit wins over the machine code (no mcode lines), and --interpret
 #      is refused outside rendering.
 # On a CPU without AVX2 (or not x86-64) the default is the interpreter:
@@ -44,11 +46,15 @@ for s in tests/bench/typical.sdf examples/*.sdf tests/hard/*.sdf; do
     for t in 1 2; do
         render "$TMP/m$t.png" "$s" --threads "$t" || why="$why; the default run failed ($t threads)"
         cmp -s "$TMP/i.png" "$TMP/m$t.png" || why="$why; $t threads: the image differs"
-        SDFC_PRUNE_ALL=1 render "$TMP/p$t.png" "$s" --threads "$t" || why="$why; SDFC_PRUNE_ALL=1 failed"
+        SDFC_PRUNE_ALL=1 SDFC_MCODE_AFTER=0 render "$TMP/p$t.png" "$s" --threads "$t" || why="$why; SDFC_PRUNE_ALL=1 failed"
         cmp -s "$TMP/i.png" "$TMP/p$t.png" || why="$why; SDFC_PRUNE_ALL=1, $t threads: the image differs"
     done
     if [ $avx2 = 1 ] && ! grep -q '^mcode.tapes: [12]$' "$TMP/m1.png.stats"; then
         why="$why; no mcode.tapes line by default"
+    fi
+    if [ $avx2 = 1 ] && [ "$(stat_of prune.on "$TMP/p1.png.stats")" = 1 ] &&
+            ! grep -q '^mcode.cells: [1-9]' "$TMP/p1.png.stats"; then
+        why="$why; pruned, no cell compiled"
     fi
     grep -q '^mcode\.' "$TMP/i.png.stats" && why="$why; --interpret printed mcode lines"
     if [ -z "$why" ]; then
@@ -65,7 +71,12 @@ why=""
 for t in 1 2; do
     render "$TMP/sm$t.png" "$TMP/s.sdf" --threads "$t"
     cmp -s "$TMP/si.png" "$TMP/sm$t.png" || why="$why; $t threads: the image differs"
+    SDFC_MCODE_AFTER=0 render "$TMP/sa$t.png" "$TMP/s.sdf" --threads "$t"
+    cmp -s "$TMP/si.png" "$TMP/sa$t.png" || why="$why; every cell compiled, $t threads: the image differs"
 done
+if [ $avx2 = 1 ] && ! grep -q '^mcode.cells: [1-9]' "$TMP/sa1.png.stats"; then
+    why="$why; no cell compiled with SDFC_MCODE_AFTER=0"
+fi
 [ "$(stat_of prune.on "$TMP/sm1.png.stats")" = 1 ] || why="$why; not pruned"
 if [ -z "$why" ]; then
     ok "300 spheres, pruned: the machine code gives the interpreter's bytes"

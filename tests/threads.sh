@@ -4,9 +4,10 @@
 # Renders examples with --threads 1, 2 and 3 (an odd split of the tiles)
 # and requires byte-identical PNGs and identical --stats lines except
 # the times (time.ms, time.cpu_ms, mcode.compile_ms) and the pruning's own figures
-# (prune.tapes, prune.length.mean, prune.batch.mean: each thread prunes
-# for itself).  Also checks that --stats prints every counter of
-# docs/cli.md and
+# (prune.tapes, prune.length.mean, prune.batch.mean, mcode.cells,
+# mcode.cells_ms: each thread prunes, and compiles its cells, for
+# itself).  Also checks that --stats prints every counter of docs/cli.md
+# and
 # that rays = width * height for a scene without aa.
 # THREADS_EXAMPLES="a.sdf b.sdf" picks the scenes (default: every example;
 # SDFC_SANITIZE=1: every third; SDFC_FAST=1: the first).
@@ -47,7 +48,7 @@ for s in "${scenes[@]}"; do
             rendered=0
             break
         fi
-        grep -Ev '^(time\.|mcode\.compile_ms:|prune\.(tapes|length\.mean|batch\.mean):)' "$tmp/s$n.txt" >"$tmp/c$n.txt"
+        grep -Ev '^(time\.|mcode\.(compile_ms|cells|cells_ms):|prune\.(tapes|length\.mean|batch\.mean):)' "$tmp/s$n.txt" >"$tmp/c$n.txt"
     done
     [ $rendered = 1 ] || continue
     for name in $names; do

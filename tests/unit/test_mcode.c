@@ -12,7 +12,8 @@
  * either order: the payload is no part of tape_ops.inc's semantics, and no
  * op turns a NaN's payload or sign into a number, so no image can differ.)  The inputs end at a page with no access, so a read
  * past n would crash the test, and a word after the output must stay as
- * it was.  Then a tape with more live values than registers (spills)
+ * it was; each tape is also compiled into one McodeHeap shared by the
+ * run, and a tape longer than a chunk of it.  Then a tape with more live values than registers (spills)
  * around libm calls, and the distance and step tapes of every example and
  * hard case.  On a machine without AVX2 the tests skip.
  */
@@ -93,13 +94,36 @@ static Guarded guarded(int n)
 
 static void unguard(Guarded *g) { munmap(g->map, g->len); }
 
-/* t through the machine code and the interpreter at n points, bit for bit. */
+/* One heap for every tape of the run: code placed after other code, on
+ * pages that were executable before. */
+static McodeHeap *heap;
+
+static void compare(const float *want, const float *got, const float *x, const float *y,
+                    const float *z, int n, const char *what, const char *how)
+{
+    for (int i = 0; i < n; i++)
+        if (bits_of(want[i]) != bits_of(got[i]) && !(isnan(want[i]) && isnan(got[i])))
+            fail_msg("%s, n %d, point %d (%a, %a, %a): interpreter %a (0x%08x), %s %a "
+                     "(0x%08x)", what, n, i, (double)x[i], (double)y[i], (double)z[i],
+                     (double)want[i], bits_of(want[i]), how, (double)got[i], bits_of(got[i]));
+    for (int i = n; i < n + 8; i++)
+        if (bits_of(got[i]) != 0x7fbadbadu)
+            fail_msg("%s, n %d: %s wrote out[%d]", what, n, how, i);
+}
+
+/* t through the machine code (its own and in the heap) and the
+ * interpreter at n points, bit for bit. */
 static void check_points(const Tape *t, const float *x, const float *y, const float *z, int n,
                          const char *what)
 {
     Mcode *m = mcode_compile(t);
     if (!m)
         fail_msg("%s: mcode_compile refused the tape", what);
+    if (!heap)
+        heap = mcode_heap_new();
+    TapeNativeFn in_heap = mcode_compile_into(heap, t);
+    if (!in_heap)
+        fail_msg("%s: mcode_compile_into refused the tape", what);
     Guarded gx = guarded(n), gy = guarded(n), gz = guarded(n);
     memcpy(gx.p, x, (size_t)n * sizeof(float));
     memcpy(gy.p, y, (size_t)n * sizeof(float));
@@ -112,14 +136,11 @@ static void check_points(const Tape *t, const float *x, const float *y, const fl
     tape_eval(t, s, x, y, z, n, outs);
     tape_scratch_free(s);
     mcode_fn(m)(gx.p, gy.p, gz.p, n, got);
-    for (int i = 0; i < n; i++)
-        if (bits_of(want[i]) != bits_of(got[i]) && !(isnan(want[i]) && isnan(got[i])))
-            fail_msg("%s, n %d, point %d (%a, %a, %a): interpreter %a (0x%08x), machine code %a "
-                     "(0x%08x)", what, n, i, (double)x[i], (double)y[i], (double)z[i],
-                     (double)want[i], bits_of(want[i]), (double)got[i], bits_of(got[i]));
-    for (int i = n; i < n + 8; i++)
-        if (bits_of(got[i]) != 0x7fbadbadu)
-            fail_msg("%s, n %d: wrote out[%d]", what, n, i);
+    compare(want, got, x, y, z, n, what, "machine code");
+    for (int i = 0; i < n + 8; i++)
+        got[i] = from_bits(0x7fbadbadu);
+    in_heap(gx.p, gy.p, gz.p, n, got);
+    compare(want, got, x, y, z, n, what, "machine code in a heap");
     free(want);
     free(got);
     unguard(&gx);
@@ -215,6 +236,32 @@ static void test_pressure(void **state)
     }
     for (size_t c = 0; c < sizeof counts / sizeof counts[0]; c++)
         check_points(t, x, y, z, counts[c], "forty live values");
+    arena_free(a);
+}
+
+/* A tape whose code is longer than a chunk of the heap (1 MiB): a chunk
+ * of its own, and the heap's code before it still runs. */
+static void test_long_tape(void **state)
+{
+    (void)state;
+    if (!mcode_available())
+        skip();
+    Arena *a = arena_new();
+    TapeBuilder *b = tb_new(a);
+    TNode px = tb_input(b, 0), py = tb_input(b, 1);
+    TNode acc = px;
+    for (int i = 0; i < 70000; i++)
+        acc = tb_op2(b, i % 2 ? TOP_MAX : TOP_ADD, acc, tb_op2(b, TOP_MUL, py, tb_const(b, (float)i)));
+    Tape *t = tape_compile(b, &acc, 1, a);
+    assert_non_null(t);
+    static float x[NMAX], y[NMAX], z[NMAX];
+    for (int i = 0; i < NMAX; i++) {
+        x[i] = rng_value();
+        y[i] = rng_value() * 1e-3f;
+    }
+    size_t before = mcode_heap_bytes(heap);
+    check_points(t, x, y, z, 77, "70000 adds and maxes");
+    assert_true(mcode_heap_bytes(heap) - before > (1u << 20));
     arena_free(a);
 }
 
@@ -333,7 +380,10 @@ int main(void)
         cmocka_unit_test(test_every_op),
         cmocka_unit_test(test_pressure),
         cmocka_unit_test(test_constant_tapes),
+        cmocka_unit_test(test_long_tape),
         cmocka_unit_test(test_scenes),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    int failed = cmocka_run_group_tests(tests, NULL, NULL);
+    mcode_heap_free(heap);
+    return failed;
 }
