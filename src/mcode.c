@@ -80,29 +80,26 @@ void mcode_free(Mcode *m)
 
 /* ---- the libm ops' helpers: 8 lanes, in place in a ------------------------------ */
 
-/* The vector calling convention: a in ymm0, b in ymm1, the result in
- * ymm0.  The lanes' results are gathered from scalars (_mm256_setr_ps),
- * not read back as one 32-byte load of eight 4-byte stores, which no CPU
- * forwards from its store buffer. */
-typedef __m256 (*LaneHelper)(__m256 a, __m256 b);
+/* a[i] = f(a[i]) or f(a[i], b[i]) over 8 lanes.  Pointers, not __m256
+ * arguments: compilers disagree on how those are passed to a function of
+ * a file built without -mavx (clang: on the stack).  The results are
+ * gathered from scalars (_mm256_setr_ps) into one 32-byte store, which the
+ * machine code's 32-byte load of them can take from the store buffer (no
+ * CPU forwards one load from eight 4-byte stores). */
+typedef void (*LaneHelper)(float *a, const float *b);
 #define HELPER1(name, f)                                                     \
-    __attribute__((target("avx2"))) static __m256 name(__m256 a, __m256 b)  \
+    __attribute__((target("avx2"))) static void name(float *a, const float *b) \
     {                                                                        \
         (void)b;                                                             \
-        float v[8];                                                          \
-        _mm256_storeu_ps(v, a);                                              \
-        return _mm256_setr_ps(f(v[0]), f(v[1]), f(v[2]), f(v[3]), f(v[4]),   \
-                              f(v[5]), f(v[6]), f(v[7]));                    \
+        _mm256_storeu_ps(a, _mm256_setr_ps(f(a[0]), f(a[1]), f(a[2]), f(a[3]), \
+                                           f(a[4]), f(a[5]), f(a[6]), f(a[7]))); \
     }
 #define HELPER2(name, f)                                                     \
-    __attribute__((target("avx2"))) static __m256 name(__m256 a, __m256 b)  \
+    __attribute__((target("avx2"))) static void name(float *a, const float *b) \
     {                                                                        \
-        float v[8], w[8];                                                    \
-        _mm256_storeu_ps(v, a);                                              \
-        _mm256_storeu_ps(w, b);                                              \
-        return _mm256_setr_ps(f(v[0], w[0]), f(v[1], w[1]), f(v[2], w[2]),   \
-                              f(v[3], w[3]), f(v[4], w[4]), f(v[5], w[5]),   \
-                              f(v[6], w[6]), f(v[7], w[7]));                 \
+        _mm256_storeu_ps(a, _mm256_setr_ps(f(a[0], b[0]), f(a[1], b[1]), f(a[2], b[2]), \
+                                           f(a[3], b[3]), f(a[4], b[4]), f(a[5], b[5]), \
+                                           f(a[6], b[6]), f(a[7], b[7])));  \
     }
 HELPER1(lanes_sin, sinf) HELPER1(lanes_cos, cosf) HELPER1(lanes_tan, tanf)
 HELPER1(lanes_asin, asinf) HELPER1(lanes_acos, acosf) HELPER1(lanes_atan, atanf)
@@ -477,9 +474,10 @@ static bool live_after(const Gen *g, int k, int r)
     return true;
 }
 
-/* One libm op: the registers live after it saved, the operands in ymm0
- * (and ymm1), the helper called, the result moved to S0 before the saved
- * registers come back, then to a new register. */
+/* One libm op: the registers live after it (and not in memory already)
+ * saved, the operands to the frame's argument rows, the helper called on
+ * them, the saved registers back, the result (in the first row) to a new
+ * register. */
 static void emit_call(Gen *g, int k, TapeOp op, int a, int b)
 {
     Asm *as = &g->as;
@@ -489,19 +487,18 @@ static void emit_call(Gen *g, int k, TapeOp op, int a, int b)
         if (saved[r])
             v_store(as, rsp_op(F_SAVE + 32 * r), r);
     }
-    /* b through S1: a may be in ymm1, b in ymm0 */
+    v_store(as, rsp_op(F_ARG0), in_reg(g, a, S0));
     if (b >= 0)
-        v_load(as, S1, loc(g, b));
-    v_load(as, 0, loc(g, a));
-    if (b >= 0)
-        v_load(as, 1, reg_op(S1));
+        v_store(as, rsp_op(F_ARG1), in_reg(g, b, S1));
+    vzeroupper(as);                      /* (libm's SSE code: no transition penalty) */
+    lea(as, RDI, rsp_op(F_ARG0));
+    lea(as, RSI, rsp_op(F_ARG1));
     LaneHelper h = helper_of(op);
     uint64_t addr;
     memcpy(&addr, &h, sizeof addr);
     mov_ri64(as, RAX, addr);
     put(as, 0xFF);                       /* call rax */
     put(as, 0xD0);
-    v_load(as, S0, reg_op(0));
     for (int r = 0; r < YMM_ALLOC; r++) {
         if (saved[r]) {
             v_load(as, r, rsp_op(F_SAVE + 32 * r));
@@ -511,7 +508,7 @@ static void emit_call(Gen *g, int k, TapeOp op, int a, int b)
         }
     }
     int d = reg_new(g, k);
-    v_load(as, d, reg_op(S0));
+    v_load(as, d, rsp_op(F_ARG0));
 }
 
 /* Instruction k, op, operands a, b, c (values; -1 past the arity): the
