@@ -3,7 +3,8 @@
 #
 # 1. docs/performance.md's table: per frame (time.ms, best of 3) of the
 #    typical scene (tests/bench/typical.sdf) and every examples/*.sdf at
-#    800x600: the interpreter, the native build (--jit), llvmpipe running
+#    800x600: sdfc's default (the machine code of src/mcode.c on an AVX2
+#    CPU, else the interpreter), the native build (--jit), llvmpipe running
 #    the --emit-glsl=full shader (--gl-render), on 1 and 2 threads, and
 #    evaluations per second; then N spheres (tests/bench/spheres.sh) from 10
 #    to 1000, pruned (the default) and --no-prune, with the 1000/10 ratio
@@ -56,8 +57,9 @@ best_ms() {  # command...: the best time.ms of three runs (stderr --stats);
 }
 export XDG_CACHE_HOME="$tmp/cache"    # --jit compiles once per scene, into a cache of its own
 
-echo "== per frame at $size: the interpreter against native code and llvmpipe (docs/performance.md)"
-echo "   sdfc: the tape interpreter; native: --jit (the field compiled by cc, the same marcher);"
+echo "== per frame at $size: sdfc against native code and llvmpipe (docs/performance.md)"
+echo "   sdfc: the default (machine code compiled in-process on AVX2, else the tape interpreter);"
+echo "   native: --jit (the field compiled by cc, the same marcher);"
 echo "   llvmpipe: --gl-render of the same scene's --emit-glsl=full shader; ratios are time / time"
 printf '%-14s %8s %8s %6s %8s %6s %8s %8s %6s %6s %6s %9s\n' scene sdfc_ms native_ms ratio llvm_ms ratio \
     sdfc2_ms llvm2_ms ratio2 x2 x2cpu evals/s
