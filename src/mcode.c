@@ -3,30 +3,34 @@
  * One pass over the tape.  A tape register is reused once its value is
  * dead, so the pass follows values (value k is what instruction k
  * computes), not registers: each value has the instruction of its next use
- * (a backward scan first), and lives in one of the ymm registers
- * YMM_ALLOC, or in a spill slot of the stack frame, or, for constants, in
- * the pool of 8-lane copies placed after the code (read RIP-relative), or,
- * for x, y and z, in the frame's input slots.  A value needing a register
- * when none is free evicts the one used furthest ahead (Belady), stored
- * once to its slot and read from there as a memory operand from then on.
- * The two scratch registers S0 and S1 take operands that must be in a
- * register but are in memory, and the steps of the ops that take several.
- * A result never shares a register with an operand, so a sequence may
- * write its result register before it reads its last operand.
+ * (a backward scan first).  A value may be in one of the ymm registers
+ * below YMM_ALLOC and may have a home in memory: a spill slot of the
+ * stack frame, for constants the pool of 8-lane copies placed after the
+ * code (read RIP-relative), for x, y and z the frame's input rows.  A
+ * value needing a register when none is free evicts the one used
+ * furthest ahead (Belady); a result leaving its register is stored once
+ * to a slot, a value with a home just leaves.  An operand in memory is
+ * the instruction's memory operand where the encoding takes one (the
+ * second source), else it is loaded into a free register, where it stays,
+ * or into one of the two scratch registers S0 and S1, which also hold the
+ * steps of the ops that take several.  A result never shares a register
+ * with an operand, so a sequence may write its result register before it
+ * reads its last operand.
  *
  * The function's loop: per group of 8 points (fewer at the end, under a
- * mask from the pool), x, y, z are loaded masked into the input slots, the
+ * mask from the pool), x, y, z are loaded masked into the input rows, the
  * body runs once, and output 0 is stored under the mask.  Nothing lives in
- * a register from one group to the next.  An op calling libm stores every
- * held register, calls a C helper over the 8 lanes (the same float
- * function tape_ops.inc calls), and loads them back: the SysV ABI saves no
- * ymm register, and the loop's state is in callee-saved rbx, r12-r15.
+ * a register from one group to the next.  An op calling libm saves the
+ * registers it must (the SysV ABI saves no ymm register), calls a C helper
+ * over the 8 lanes (the same float function tape_ops.inc calls), and
+ * loads them back; the loop's state is in callee-saved rbx, r12-r15.
  *
  * The encoder writes VEX instructions from the Intel manual's tables:
- * prefix (2 bytes when it can, else 3), opcode, ModRM, SIB for rsp-based
- * slots, disp32, then an immediate.  Code is written to a growable buffer,
- * copied into mmap'd pages and made executable (read + execute, never
- * write + execute) before it is returned.
+ * prefix (2 bytes when it can, else 3), opcode, ModRM, SIB for rsp- and
+ * r12-based operands, disp32, then an immediate.  Code is written to a
+ * growable buffer, copied into mmap'd pages and made executable (read +
+ * execute, never write + execute) before it is returned; an McodeHeap
+ * places many tapes' code in shared chunks instead.
  */
 #include "mcode.h"
 
