@@ -311,8 +311,14 @@ static void eval_field(Ctx *c, const Tape *t, TapeScratch *scr, int n, int purpo
                             : t == s->step ? s->native_step : NULL;
         PruneCache *pc = native || c->dbl ? NULL : t == c->dist ? c->pdist
                        : t == c->mtape ? c->pstep : NULL;
+        /* the machine code (mcode.h) where the tape is not pruned */
+        TapeNativeFn mcode = native || !s || prune_active(pc) ? NULL
+                           : t == s->dist ? s->mcode_dist : t == s->step ? s->mcode_step : NULL;
         if (native) {
             native(c->x, c->y, c->z, n, c->v);
+        } else if (mcode) {
+            prune_stats_whole(&c->ps, t, n);
+            mcode(c->x, c->y, c->z, n, c->v);
         } else if (pc) {
             prune_eval(pc, scr, c->x, c->y, c->z, n, c->v);
         } else {
@@ -379,6 +385,10 @@ static void ctx_init(Ctx *c, const Scene *s, const Tape *dist, const RenderSetti
         c->pdist = prune_cache_new(dist, lo, hi, s->camera.from, c->footprint);
         if (c->mtape != dist)
             c->pstep = prune_cache_new(c->mtape, lo, hi, s->camera.from, c->footprint);
+        /* cells' tapes as machine code where the whole tapes are (main.c) */
+        prune_use_mcode(c->pdist, dist == s->dist && s->mcode_dist && !s->native_dist);
+        if (c->pstep)
+            prune_use_mcode(c->pstep, s->mcode_step && !s->native_step);
     }
 }
 
@@ -1846,6 +1856,8 @@ void render_rows(const Scene *scene, const RenderSettings *rs, int threads, int 
         st.prune_instrs += ps.instrs;
         st.prune_tapes += ps.tapes;
         st.prune_groups += ps.groups;
+        st.mcode_cells += ps.compiled;
+        st.mcode_cells_ms += ps.compile_ms;
         ctx_free(&ws[k].ctx);
     }
     mem_free(ws_mem);
@@ -1890,4 +1902,8 @@ void render_stats_print(const RenderStats *st, FILE *out)
             st->prune_points ? (double)st->prune_instrs / (double)st->prune_points : 0.0);
     fprintf(out, "prune.batch.mean: %.2f\n",
             st->prune_groups ? (double)st->prune_points / (double)st->prune_groups : 0.0);
+    if (st->mcode_cells) {
+        fprintf(out, "mcode.cells: %llu\n", (unsigned long long)st->mcode_cells);
+        fprintf(out, "mcode.cells_ms: %.3f\n", st->mcode_cells_ms);
+    }
 }
