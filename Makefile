@@ -36,7 +36,8 @@ LIBS     := -lm -lpthread -ldl -ledit $(shell pkg-config --libs libpng 2>/dev/nu
 OIIO_CFLAGS := $(shell pkg-config --cflags OpenImageIO 2>/dev/null)
 OIIO_LIBS   := $(shell pkg-config --libs OpenImageIO 2>/dev/null || echo -lOpenImageIO -lOpenImageIO_Util)
 
-GEN_SRC  := $(BUILD)/gen/lexer.c $(BUILD)/gen/parser.c $(BUILD)/gen/stdlib_data.c
+GEN_SRC  := $(BUILD)/gen/lexer.c $(BUILD)/gen/parser.c $(BUILD)/gen/stdlib_data.c \
+            $(BUILD)/gen/tape_math_text.c
 GEN_HDR  := $(BUILD)/gen/parser.h
 SRC      := $(wildcard src/*.c)
 OBJ      := $(SRC:src/%.c=$(BUILD)/obj/%.o) $(GEN_SRC:$(BUILD)/gen/%.c=$(BUILD)/obj/gen_%.o)
@@ -95,6 +96,12 @@ $(BUILD)/gen/parser.c $(BUILD)/gen/parser.h &: lang/parser.y
 $(BUILD)/gen/stdlib_data.c: $(STDLIB) lang/embed.sh
 	@mkdir -p $(dir $@)
 	sh lang/embed.sh $(STDLIB) > $@.tmp && mv $@.tmp $@
+
+# The math functions' one source (src/tape_math.h), as the text jit.c
+# writes into the native field's C.
+$(BUILD)/gen/tape_math_text.c: src/tape_math.h lang/embed_text.sh
+	@mkdir -p $(dir $@)
+	sh lang/embed_text.sh jit_math_text jit.h src/tape_math.h > $@.tmp && mv $@.tmp $@
 
 $(BUILD)/tests/%: tests/unit/%.c $(LIB_OBJ)
 	@mkdir -p $(dir $@)

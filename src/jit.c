@@ -4,8 +4,14 @@
  * instruction (single assignment, so the compiler keeps the values in
  * registers and vectorises the loop: 8 lanes under -march=native on AVX2).
  * Every op is written as tape_ops.inc defines it, with the float functions
- * of <math.h> that <tgmath.h> picks there; constants are hexadecimal float
- * literals, exact.  The compiler runs with -ffp-contract=off (no fused
+ * of <math.h> that <tgmath.h> picks there, and sin, cos, atan and atan2 as
+ * sdfc's own (src/tape_math.h, whose text the build embeds and which is
+ * written into the C); constants are hexadecimal float literals, exact.
+ * With sin or cos, the loop runs over blocks of 256 points in two passes,
+ * as the interpreter's lane loops do: the vectorised one with their fast
+ * forms, which marks the points where one does not hold (|argument| >=
+ * 2^20, inf, NaN), then those points again, one by one, with the full
+ * forms (libm's sinf there), so every point gets the interpreter's bits.  The compiler runs with -ffp-contract=off (no fused
  * multiply-add the interpreter would not do), -fno-math-errno and
  * -fno-trapping-math (so that floor vectorises), as the project's own
  * build, so the compiled field gives the interpreter's bits
@@ -51,38 +57,52 @@ static void lit(FILE *out, float v)
         fprintf(out, "%af", (double)v);
 }
 
-void jit_emit_c(const Tape *t, const char *name, const char *header, FILE *out)
+/* The ops whose C is sdfc's own function (src/tape_math.h), and those of
+ * them whose fast form needs a second pass for some arguments. */
+static bool own_math(TapeOp op)
 {
-    if (header)
-        fprintf(out, "/* %s */\n", header);
-    fputs("/* The field's tape as C, op for op the interpreter's semantics (src/jit.c).\n"
-          " * Compile with -ffp-contract=off to keep the interpreter's bits. */\n"
-          "#include <math.h>\n\n", out);
-    fprintf(out, "void %s(const float *restrict x, const float *restrict y, "
-                 "const float *restrict z, int n, float *restrict out)\n{\n", name);
-    fputs("    for (int i = 0; i < n; i++) {\n", out);
-    /* writer[r]: the instruction whose value register r holds (the last to write it) */
-    int *writer = mem_alloc((size_t)t->nregs * sizeof *writer);
+    return op == TOP_SIN || op == TOP_COS || op == TOP_ATAN || op == TOP_ATAN2;
+}
+
+static bool uses(const Tape *t, bool (*pred)(TapeOp))
+{
+    for (int k = 0; k < t->ncode; k++)
+        if (pred((TapeOp)t->code[k].op))
+            return true;
+    return false;
+}
+
+static bool trig(TapeOp op) { return op == TOP_SIN || op == TOP_COS; }
+
+/* One local per instruction, `const float vK = ...;`, the inputs named
+ * px, py, pz.  fast: sin and cos as their _fast forms, each also marking
+ * `far` when its argument is one they do not hold for (the caller
+ * recomputes those points with the full forms, the interpreter's
+ * tape_ops.inc lane loops' second pass).  writer[r]: the instruction whose
+ * value register r holds. */
+static void emit_body(const Tape *t, int *writer, bool fast, const char *px, const char *py,
+                      const char *pz, const char *indent, FILE *out)
+{
     for (int k = 0; k < t->ncode; k++) {
         const TapeInstr *in = &t->code[k];
         int a = writer[in->a], b = writer[in->b], c = writer[in->c];
-        fprintf(out, "        const float v%d = ", k);
+        fprintf(out, "%sconst float v%d = ", indent, k);
         switch ((TapeOp)in->op) {
         case TOP_CONST: case TOP_TIME: lit(out, in->imm); break;
-        case TOP_X: fputs("x[i]", out); break;
-        case TOP_Y: fputs("y[i]", out); break;
-        case TOP_Z: fputs("z[i]", out); break;
+        case TOP_X: fputs(px, out); break;
+        case TOP_Y: fputs(py, out); break;
+        case TOP_Z: fputs(pz, out); break;
         case TOP_NEG: fprintf(out, "-v%d", a); break;
         case TOP_ABS: fprintf(out, "fabsf(v%d)", a); break;
         case TOP_SQRT: fprintf(out, "sqrtf(v%d)", a); break;
         case TOP_INVSQRT: fprintf(out, "1.0f / sqrtf(v%d)", a); break;
         case TOP_SQUARE: fprintf(out, "v%d * v%d", a, a); break;
-        case TOP_SIN: fprintf(out, "sinf(v%d)", a); break;
-        case TOP_COS: fprintf(out, "cosf(v%d)", a); break;
+        case TOP_SIN: fprintf(out, fast ? "sdfc_sin_fast(v%d)" : "sdfc_sinf(v%d)", a); break;
+        case TOP_COS: fprintf(out, fast ? "sdfc_cos_fast(v%d)" : "sdfc_cosf(v%d)", a); break;
         case TOP_TAN: fprintf(out, "tanf(v%d)", a); break;
         case TOP_ASIN: fprintf(out, "asinf(v%d)", a); break;
         case TOP_ACOS: fprintf(out, "acosf(v%d)", a); break;
-        case TOP_ATAN: fprintf(out, "atanf(v%d)", a); break;
+        case TOP_ATAN: fprintf(out, "sdfc_atanf(v%d)", a); break;
         case TOP_EXP: fprintf(out, "expf(v%d)", a); break;
         case TOP_LOG: fprintf(out, "logf(v%d)", a); break;
         case TOP_EXP2: fprintf(out, "exp2f(v%d)", a); break;
@@ -100,7 +120,7 @@ void jit_emit_c(const Tape *t, const char *name, const char *header, FILE *out)
         case TOP_MIN: fprintf(out, "v%d < v%d ? v%d : v%d", b, a, b, a); break;
         case TOP_MAX: fprintf(out, "v%d < v%d ? v%d : v%d", a, b, b, a); break;
         case TOP_POW: fprintf(out, "powf(v%d, v%d)", a, b); break;
-        case TOP_ATAN2: fprintf(out, "atan2f(v%d, v%d)", a, b); break;
+        case TOP_ATAN2: fprintf(out, "sdfc_atan2f(v%d, v%d)", a, b); break;
         case TOP_MOD: fprintf(out, "v%d - v%d * floorf(v%d / v%d)", a, b, a, b); break;
         case TOP_STEP: fprintf(out, "v%d < v%d ? 0.0f : 1.0f", b, a); break;
         case TOP_LT: fprintf(out, "v%d < v%d ? 1.0f : 0.0f", a, b); break;
@@ -122,13 +142,64 @@ void jit_emit_c(const Tape *t, const char *name, const char *header, FILE *out)
         case TOP_COUNT: fputs("0.0f", out); break;
         }
         fputs(";\n", out);
+        if (fast && trig((TapeOp)in->op))
+            fprintf(out, "%sfar |= sdfc_trig_far(v%d);\n", indent, a);
         writer[in->out] = k;
     }
+}
+
+/* The expression of output 0 after emit_body. */
+static void emit_result(const Tape *t, const int *writer, FILE *out)
+{
     if (t->noutputs > 0 && t->ncode > 0)
-        fprintf(out, "        out[i] = v%d;\n", writer[t->outputs[0]]);
+        fprintf(out, "v%d", writer[t->outputs[0]]);
     else
-        fputs("        out[i] = 0.0f;\n", out);
-    fputs("    }\n}\n", out);
+        fputs("0.0f", out);
+}
+
+void jit_emit_c(const Tape *t, const char *name, const char *header, FILE *out)
+{
+    if (header)
+        fprintf(out, "/* %s */\n", header);
+    fputs("/* The field's tape as C, op for op the interpreter's semantics (src/jit.c).\n"
+          " * Compile with -ffp-contract=off to keep the interpreter's bits. */\n"
+          "#include <math.h>\n\n", out);
+    if (uses(t, own_math))
+        fprintf(out, "/* sdfc's math functions, src/tape_math.h */\n%s\n", jit_math_text);
+    int *writer = mem_alloc((size_t)t->nregs * sizeof *writer);
+    bool two_pass = uses(t, trig);
+    if (two_pass) {
+        /* the full forms, for the points the vectorised loop marks */
+        fprintf(out, "static float %s_far(float px, float py, float pz)\n{\n", name);
+        emit_body(t, writer, false, "px", "py", "pz", "    ", out);
+        fputs("    return ", out);
+        emit_result(t, writer, out);
+        fputs(";\n}\n\n", out);
+    }
+    fprintf(out, "void %s(const float *restrict x, const float *restrict y, "
+                 "const float *restrict z, int n, float *restrict out)\n{\n", name);
+    if (two_pass) {
+        fputs("    for (int i0 = 0; i0 < n; i0 += 256) {\n"
+              "        const int m = n - i0 < 256 ? n - i0 : 256;\n"
+              "        unsigned char redo[256];\n"
+              "        for (int j = 0; j < m; j++) {\n"
+              "            const int i = i0 + j;\n"
+              "            int far = 0;\n", out);
+        emit_body(t, writer, true, "x[i]", "y[i]", "z[i]", "            ", out);
+        fputs("            out[i] = ", out);
+        emit_result(t, writer, out);
+        fputs(";\n            redo[j] = (unsigned char)far;\n        }\n"
+              "        for (int j = 0; j < m; j++)\n"
+              "            if (redo[j])\n", out);
+        fprintf(out, "                out[i0 + j] = %s_far(x[i0 + j], y[i0 + j], z[i0 + j]);\n"
+                     "    }\n}\n", name);
+    } else {
+        fputs("    for (int i = 0; i < n; i++) {\n", out);
+        emit_body(t, writer, false, "x[i]", "y[i]", "z[i]", "        ", out);
+        fputs("        out[i] = ", out);
+        emit_result(t, writer, out);
+        fputs(";\n    }\n}\n", out);
+    }
     mem_free(writer);
 }
 

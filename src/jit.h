@@ -27,6 +27,11 @@
  * header: a comment line put at the top (NULL: none). */
 void jit_emit_c(const Tape *t, const char *name, const char *header, FILE *out);
 
+/* The text of src/tape_math.h, which the emitted C carries when it calls
+ * sdfc's math functions (build/gen/tape_math_text.c, made by
+ * lang/embed_text.sh). */
+extern const char jit_math_text[];
+
 typedef struct JitStats {
     double compile_ms;          /* 0 when the object came from the cache */
     bool cached;

@@ -7,7 +7,9 @@
  * in tape_ops.inc, shared by the folder and both interpreters, so folding
  * is bit-identical to evaluation.  The interval versions are here: each
  * encloses the float results of the op over its argument boxes (ops through
- * libm are widened by two ulps, since libm is not exactly monotonic).
+ * libm, and sin, cos, atan and atan2, sdfc's own in src/tape_math.h, are
+ * widened by two ulps: each is within an ulp of the true function but not
+ * exactly monotonic).
  *
  * Simplifications at build time are only those exact in IEEE float for
  * every input, signed zeros and NaN included: x*1, 1*x, x/1, x-(+0),
@@ -16,6 +18,7 @@
  * x-(-y) -> x+y.  (x+0 is not one: -0 + 0 = +0.)
  */
 #include "tape.h"
+#include "tape_math.h"
 
 #include <assert.h>
 #include <float.h>
@@ -28,14 +31,18 @@
 
 #define T float
 #define FN(name) opf_##name
+#define TAPE_OWN_MATH 1
 #include "tape_ops.inc"
 #undef T
 #undef FN
+#undef TAPE_OWN_MATH
 #define T double
 #define FN(name) opd_##name
+#define TAPE_OWN_MATH 0
 #include "tape_ops.inc"
 #undef T
 #undef FN
+#undef TAPE_OWN_MATH
 
 static const char *const op_names[TOP_COUNT] = {
 #define OP_NAME(NAME, name, arity) #name,
@@ -845,8 +852,9 @@ static float fmax2(float a, float b) { return a > b ? a : b; }
 static Interval hull(Interval a, Interval b) { return iv(fmin2(a.lo, b.lo), fmax2(a.hi, b.hi)); }
 static bool iv_has(Interval a, float v) { return a.lo <= v && v <= a.hi; }
 
-/* Two ulps outward: libm's float functions are within an ulp but not
- * exactly monotonic. */
+/* Two ulps outward: libm's float functions and sdfc's (src/tape_math.h,
+ * tests/unit/test_tape_math.c) are within an ulp but not exactly
+ * monotonic. */
 static Interval widen(Interval a)
 {
     for (int i = 0; i < 2; i++) {
@@ -856,7 +864,7 @@ static Interval widen(Interval a)
     return a;
 }
 
-/* An increasing function from libm on [lo, hi]. */
+/* An increasing function from libm (or src/tape_math.h) on [lo, hi]. */
 static Interval increasing(float (*f)(float), Interval a)
 {
     return widen(iv(f(a.lo), f(a.hi)));

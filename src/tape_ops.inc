@@ -8,6 +8,13 @@
  * -ffp-contract=off, no -ffast-math), a folded constant has exactly the bit
  * pattern the tape would compute at run time.
  *
+ * The float copy (TAPE_OWN_MATH 1) computes sin, cos, atan and atan2 with
+ * sdfc's own functions (src/tape_math.h), which vectorise in the lane
+ * loops and which the native field (src/jit.c) emits too; the double copy
+ * keeps libm's.  sin and cos lanes are computed by the _fast forms for all
+ * lanes, then the few lanes out of their range are patched with libm's, so
+ * that the loop stays branch-free and gives FN(sin)'s value in every lane.
+ *
  * Semantics are GLSL's: min(a, b) = b < a ? b : a, max(a, b) = a < b ? b : a,
  * mod(a, b) = a - b * floor(a / b), comparisons give 1 or 0, select(c, a, b)
  * = c != 0 ? a : b.
@@ -18,12 +25,21 @@ static inline T FN(abs)(T a) { return fabs(a); }
 static inline T FN(sqrt)(T a) { return sqrt(a); }
 static inline T FN(invsqrt)(T a) { return (T)1 / sqrt(a); }
 static inline T FN(square)(T a) { return a * a; }
+#if TAPE_OWN_MATH
+static inline T FN(sin)(T a) { return sdfc_sinf(a); }
+static inline T FN(cos)(T a) { return sdfc_cosf(a); }
+#else
 static inline T FN(sin)(T a) { return sin(a); }
 static inline T FN(cos)(T a) { return cos(a); }
+#endif
 static inline T FN(tan)(T a) { return tan(a); }
 static inline T FN(asin)(T a) { return asin(a); }
 static inline T FN(acos)(T a) { return acos(a); }
+#if TAPE_OWN_MATH
+static inline T FN(atan)(T a) { return sdfc_atanf(a); }
+#else
 static inline T FN(atan)(T a) { return atan(a); }
+#endif
 static inline T FN(exp)(T a) { return exp(a); }
 static inline T FN(log)(T a) { return log(a); }
 static inline T FN(exp2)(T a) { return exp2(a); }
@@ -42,7 +58,11 @@ static inline T FN(div)(T a, T b) { return a / b; }
 static inline T FN(min)(T a, T b) { return b < a ? b : a; }
 static inline T FN(max)(T a, T b) { return a < b ? b : a; }
 static inline T FN(pow)(T a, T b) { return pow(a, b); }
+#if TAPE_OWN_MATH
+static inline T FN(atan2)(T a, T b) { return sdfc_atan2f(a, b); }
+#else
 static inline T FN(atan2)(T a, T b) { return atan2(a, b); }
+#endif
 static inline T FN(mod)(T a, T b) { return a - b * floor(a / b); }
 static inline T FN(step)(T a, T b) { return b < a ? (T)0 : (T)1; }
 static inline T FN(lt)(T a, T b) { return a < b ? (T)1 : (T)0; }
@@ -105,8 +125,27 @@ __attribute__((unused, always_inline)) static inline T FN(apply)(TapeOp op, T a,
     static inline void FN(lanes_##f)(T *restrict o, const T *restrict a,     \
                                      const T *restrict b, const T *restrict c, int m) \
     { for (int i = 0; i < m; i++) o[i] = FN(f)(a[i], b[i], c[i]); }
+/* sin and cos in the float copy: _fast in every lane, then libm's in the
+ * lanes sdfc_trig_far marks (none, nearly always), which is FN(sin). */
+#if TAPE_OWN_MATH
+#define LANES1_TRIG(f)                                                       \
+    __attribute__((always_inline)) static inline void FN(lanes_##f)(T *restrict o, const T *restrict a, int m) \
+    {                                                                        \
+        int far = 0;                                                         \
+        for (int i = 0; i < m; i++) {                                        \
+            o[i] = sdfc_##f##_fast(a[i]);                                    \
+            far |= sdfc_trig_far(a[i]);                                      \
+        }                                                                    \
+        if (__builtin_expect(far, 0))                                        \
+            for (int i = 0; i < m; i++)                                      \
+                if (sdfc_trig_far(a[i]))                                     \
+                    o[i] = FN(f)(a[i]);                                      \
+    }
+#else
+#define LANES1_TRIG(f) LANES1(f)
+#endif
 LANES1(neg) LANES1(abs) LANES1(sqrt) LANES1(invsqrt) LANES1(square)
-LANES1(sin) LANES1(cos) LANES1(tan) LANES1(asin) LANES1(acos) LANES1(atan)
+LANES1_TRIG(sin) LANES1_TRIG(cos) LANES1(tan) LANES1(asin) LANES1(acos) LANES1(atan)
 LANES1(exp) LANES1(log) LANES1(exp2) LANES1(log2) LANES1(floor) LANES1(ceil)
 LANES1(fract) LANES1(round) LANES1(sign) LANES1(not)
 LANES2(add) LANES2(sub) LANES2(mul) LANES2(div) LANES2(min) LANES2(max)
@@ -117,6 +156,7 @@ LANES2K(pow) LANES2K(atan2) LANES2K(mod) LANES2K(step) LANES2K(lt) LANES2K(le)
 LANES2K(gt) LANES2K(ge) LANES2K(eq) LANES2K(ne) LANES2K(and) LANES2K(or)
 LANES3(select) LANES3(clamp) LANES3(mix) LANES3(fma)
 #undef LANES1
+#undef LANES1_TRIG
 #undef LANES2
 #undef LANES2K
 #undef LANES3

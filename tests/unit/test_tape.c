@@ -20,7 +20,11 @@
 #include "tape.h"
 #include "test_values.h"
 
-/* The reference semantics, from libm and the definitions in tape.h. */
+/* The reference semantics, from libm and the definitions in tape.h.  sin,
+ * cos, atan and atan2 are sdfc's own (src/tape_math.h), correctly rounded
+ * where tests/unit/test_tape_math.c finds them so, which is everywhere it
+ * looks: here, the double function rounded once, and libm's float sinf and
+ * cosf past the reduction's range (SDFC_TRIG_LIMIT, 2^20). */
 static float ref_op(TapeOp op, float a, float b, float c)
 {
     switch (op) {
@@ -29,12 +33,12 @@ static float ref_op(TapeOp op, float a, float b, float c)
     case TOP_SQRT: return sqrtf(a);
     case TOP_INVSQRT: return 1.0f / sqrtf(a);
     case TOP_SQUARE: return a * a;
-    case TOP_SIN: return sinf(a);
-    case TOP_COS: return cosf(a);
+    case TOP_SIN: return fabsf(a) < 0x1p20f ? (float)sin((double)a) : sinf(a);
+    case TOP_COS: return fabsf(a) < 0x1p20f ? (float)cos((double)a) : cosf(a);
     case TOP_TAN: return tanf(a);
     case TOP_ASIN: return asinf(a);
     case TOP_ACOS: return acosf(a);
-    case TOP_ATAN: return atanf(a);
+    case TOP_ATAN: return (float)atan((double)a);
     case TOP_EXP: return expf(a);
     case TOP_LOG: return logf(a);
     case TOP_EXP2: return exp2f(a);
@@ -52,7 +56,7 @@ static float ref_op(TapeOp op, float a, float b, float c)
     case TOP_MIN: return b < a ? b : a;
     case TOP_MAX: return a < b ? b : a;
     case TOP_POW: return powf(a, b);
-    case TOP_ATAN2: return atan2f(a, b);
+    case TOP_ATAN2: return (float)atan2((double)a, (double)b);
     case TOP_MOD: return a - b * floorf(a / b);
     case TOP_STEP: return b < a ? 0.0f : 1.0f;
     case TOP_LT: return a < b;
