@@ -126,9 +126,13 @@ static void report(const char *name, const Tally *t)
     if (t->max_ulp > 1.0)
         fail_msg("%s: %.3f ulp from libm's double at (%a, %a)", name, t->max_ulp,
                  (double)t->worst_a, (double)t->worst_b);
-    /* the double result is within a few double ulps: a float not
-     * correctly rounded is a value within 2^-45 of a tie */
-    if ((double)t->not_rounded > 1e-6 * (double)t->n + 2)
+    /* the double result is within a few double ulps, so a float not
+     * correctly rounded is a value within about 2^-50 of a tie: none in
+     * these samples (and none in an exhaustive run over every float below
+     * 2^20 for sin and cos, every float for atan: docs/internals.md).
+     * Dropping C3 from the reduction (an error of 2^20 2^-69 in r) gives
+     * 2 in the 6.7 million floats next to k pi/2; this catches it. */
+    if ((double)t->not_rounded > 1e-7 * (double)t->n)
         fail_msg("%s: %ld of %ld not correctly rounded", name, t->not_rounded, t->n);
 }
 
