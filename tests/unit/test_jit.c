@@ -98,6 +98,37 @@ static void test_every_op(void **state)
     }
 }
 
+/* sin, cos, atan and atan2 (src/tape_math.h) in one field, at points
+ * where sin and cos take their second pass (|x| >= 2^20, inf, NaN) among
+ * ordinary ones, over two blocks of the native loop (509 points): the
+ * interpreter's bits at every point. */
+static void test_math_far_points(void **state)
+{
+    (void)state;
+    if (!have_compiler())
+        skip();
+    static const float odd[] = { 1e8f, -3e30f, 0x1p20f, 0x1.fffffep19f, __builtin_inff(),
+                                 -__builtin_inff(), __builtin_nanf(""), 0.0f, -0.0f,
+                                 0x1p-149f, 1e-30f };
+    enum { NODD = sizeof odd / sizeof odd[0] };
+    float x[NPTS], y[NPTS], z[NPTS];
+    for (int i = 0; i < NPTS; i++) {
+        x[i] = i % 5 == 0 ? odd[(i / 5) % NODD] : rng_value();
+        y[i] = i % 7 == 3 ? odd[(i / 7) % NODD] : rng_value();
+        z[i] = i % 3 == 1 ? odd[(i / 3) % NODD] : rng_value();
+    }
+    Arena *a = arena_new();
+    TapeBuilder *b = tb_new(a);
+    TNode px = tb_input(b, 0), py = tb_input(b, 1), pz = tb_input(b, 2);
+    TNode s1 = tb_op2(b, TOP_MUL, tb_op1(b, TOP_SIN, px), tb_op1(b, TOP_COS, py));
+    TNode s2 = tb_op2(b, TOP_ADD, tb_op2(b, TOP_ATAN2, pz, px), tb_op1(b, TOP_ATAN, py));
+    TNode n = tb_op2(b, TOP_ADD, s1, tb_op2(b, TOP_MUL, s2, tb_op1(b, TOP_SIN, pz)));
+    Tape *t = tape_compile(b, &n, 1, a);
+    assert_non_null(t);
+    check_tape(t, x, y, z, "sin, cos, atan, atan2 at far points");
+    arena_free(a);
+}
+
 /* A field of chained ops with constants, and the cache on a second load. */
 static void test_field_and_cache(void **state)
 {
@@ -163,6 +194,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_every_op),
+        cmocka_unit_test(test_math_far_points),
         cmocka_unit_test(test_field_and_cache),
         cmocka_unit_test(test_no_compiler),
     };
