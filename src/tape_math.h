@@ -31,19 +31,25 @@
  * x = n pi/2 + r, |r| <= pi/4 (a hair more: n is rounded in double), with
  * pi/2 = C1 + C2 + C3: C1 and C2 have 33 bits, so n C1 and n C2 are exact,
  * and x - n C1 is exact (both are multiples of 2^-32 and it is below 1).
- * The quadrant q = (n + shift) mod 4 picks sin r or cos r and the sign;
- * both are a (1 + s p(s)) with s = r^2, a = r or 1 and the coefficients of
- * p chosen per lane, so there is no branch; sin(-0) = -0*(1 + 0) = -0. */
+ * n is x 2/pi rounded to the nearest integer by adding and subtracting
+ * 1.5 2^52 (exact below 2^51, one add where floor is a call or a long
+ * sequence on plain x86-64; no float-to-int conversion, so a NaN is only
+ * a NaN); so is k/4, giving q = k - 4 round(k/4) in -2..2, k = n + shift,
+ * which is k mod 4 (-2 = 2, -1 = 3).  Odd q picks cos r, q of 2, -2 or -1
+ * the minus sign.  Both are a (1 + s p(s)) with s = r^2, a = r or 1 and
+ * the coefficients of p chosen per lane, so there is no branch;
+ * sin(-0) = -0 (1 + 0) = -0. */
 static inline float sdfc_sinus_fast(float xf, double shift)
 {
     const double two_over_pi = 0x1.45f306dc9c883p-1;
     const double c1 = 0x1.921fb544p+0, c2 = 0x1.0b4611a6p-34, c3 = 0x1.3198a2e037073p-69;
+    const double big = 0x1.8p52;        /* (v + big) - big: v to the nearest integer */
     double x = xf;
-    double n = floor(x * two_over_pi + 0.5);
+    double n = (x * two_over_pi + big) - big;
     double r = ((x - n * c1) - n * c2) - n * c3;
     double k = n + shift;
-    double q = k - 4.0 * floor(k * 0.25);
-    int odd = (q == 1.0) | (q == 3.0);   /* cos r */
+    double q = k - 4.0 * ((k * 0.25 + big) - big);   /* -2 .. 2 */
+    int odd = fabs(q) == 1.0;            /* cos r */
     double s = r * r;
     double p = odd ? -0x1.8ff9a50ab914fp-37 : -0x1.ab17a79237a19p-41;
     p = p * s + (odd ? 0x1.1eea7ed58e4c6p-29 : 0x1.61217ec01749dp-33);
@@ -53,7 +59,8 @@ static inline float sdfc_sinus_fast(float xf, double shift)
     p = p * s + (odd ? 0x1.5555555555551p-5 : 0x1.1111111111110p-7);
     p = p * s + (odd ? -0x1.0000000000000p-1 : -0x1.5555555555555p-3);
     double v = (odd ? 1.0 : r) * (1.0 + s * p);
-    return (float)(q >= 2.0 ? -v : v);
+    int minus = (q < 0.0) | (q > 1.0);
+    return (float)(minus ? -v : v);
 }
 
 static inline float sdfc_sin_fast(float x) { return sdfc_sinus_fast(x, 0.0); }
