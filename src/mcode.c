@@ -35,6 +35,7 @@
 #include "mcode.h"
 
 #include "mem.h"
+#include "tape_math.h"
 
 #include <math.h>
 #include <stdint.h>
@@ -105,11 +106,13 @@ typedef void (*LaneHelper)(float *a, const float *b);
                                            f(a[3], b[3]), f(a[4], b[4]), f(a[5], b[5]), \
                                            f(a[6], b[6]), f(a[7], b[7])));  \
     }
-HELPER1(lanes_sin, sinf) HELPER1(lanes_cos, cosf) HELPER1(lanes_tan, tanf)
-HELPER1(lanes_asin, asinf) HELPER1(lanes_acos, acosf) HELPER1(lanes_atan, atanf)
+/* sin, cos, atan and atan2 are sdfc's own (src/tape_math.h), as the
+ * interpreter's (src/tape_ops.inc); the others are libm's */
+HELPER1(lanes_sin, sdfc_sinf) HELPER1(lanes_cos, sdfc_cosf) HELPER1(lanes_tan, tanf)
+HELPER1(lanes_asin, asinf) HELPER1(lanes_acos, acosf) HELPER1(lanes_atan, sdfc_atanf)
 HELPER1(lanes_exp, expf) HELPER1(lanes_log, logf) HELPER1(lanes_exp2, exp2f)
 HELPER1(lanes_log2, log2f)
-HELPER2(lanes_pow, powf) HELPER2(lanes_atan2, atan2f)
+HELPER2(lanes_pow, powf) HELPER2(lanes_atan2, sdfc_atan2f)
 #undef HELPER1
 #undef HELPER2
 
