@@ -79,6 +79,8 @@ VECT_COST := $(shell $(CC) -fvect-cost-model=dynamic -E -x c /dev/null >/dev/nul
 $(BUILD)/obj/tape.o: PROJ += $(VECT_COST)
 # The renderer's loops over rays (camera_view_rays, march_fast_steps) likewise.
 $(BUILD)/obj/render.o: PROJ += $(VECT_COST)
+# The machine code's helpers for sin, cos, atan and atan2 (src/mcode.c).
+$(BUILD)/obj/mcode.o: PROJ += $(VECT_COST)
 
 $(BUILD)/obj/%.o: src/%.c | $(GEN_HDR)
 	@mkdir -p $(dir $@)

@@ -1037,9 +1037,14 @@ static void load_mcode(const Options *o, Scene *s, McodeSet *m)
         return;
     const Tape *tapes[2] = { s->dist, s->step };
     TapeNativeFn *fns[2] = { &s->mcode_dist, &s->mcode_step };
+    /* SDFC_MCODE_ALL=1: every tape, whether it pays or not (mcode.h; for
+     * tests/t_mcode.sh, as SDFC_PRUNE_ALL is for pruning) */
+    const char *env = getenv("SDFC_MCODE_ALL");
+    bool all = env && strcmp(env, "1") == 0;
     double t0 = now_ms();
     for (int k = 0; k < 2; k++) {
-        m->code[k] = tapes[k] ? mcode_compile(tapes[k]) : NULL;
+        bool pays = all || (tapes[k] && mcode_pays(tapes[k]));
+        m->code[k] = tapes[k] && pays ? mcode_compile(tapes[k]) : NULL;
         *fns[k] = mcode_fn(m->code[k]);
         m->bytes += mcode_size(m->code[k]);
         m->tapes += m->code[k] != NULL;

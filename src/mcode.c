@@ -60,6 +60,7 @@ size_t mcode_size(const Mcode *m) { return m ? m->size : 0; }
 #ifndef MCODE_X86
 
 bool mcode_available(void) { return false; }
+bool mcode_pays(const Tape *t) { (void)t; return false; }
 Mcode *mcode_compile(const Tape *t) { (void)t; return NULL; }
 void mcode_free(Mcode *m) { (void)m; }
 McodeHeap *mcode_heap_new(void) { return mem_alloc(1); }
@@ -107,12 +108,48 @@ typedef void (*LaneHelper)(float *a, const float *b);
                                            f(a[6], b[6]), f(a[7], b[7])));  \
     }
 /* sin, cos, atan and atan2 are sdfc's own (src/tape_math.h), as the
- * interpreter's (src/tape_ops.inc); the others are libm's */
-HELPER1(lanes_sin, sdfc_sinf) HELPER1(lanes_cos, sdfc_cosf) HELPER1(lanes_tan, tanf)
-HELPER1(lanes_asin, asinf) HELPER1(lanes_acos, acosf) HELPER1(lanes_atan, sdfc_atanf)
+ * interpreter's (src/tape_ops.inc), in loops over the 8 lanes that the
+ * compiler vectorises: sin and cos by their fast form, the lanes it does
+ * not cover (far, inf, NaN: sdfc_trig_far) then patched by libm, which
+ * is sdfc_sinf lane by lane; the others are libm's */
+#define HELPER_TRIG(name, f)                                                 \
+    __attribute__((target("avx2"))) static void lanes_##name(float *a, const float *b) \
+    {                                                                        \
+        (void)b;                                                             \
+        float r[8];                                                          \
+        int far = 0;                                                         \
+        for (int i = 0; i < 8; i++) {                                        \
+            r[i] = sdfc_##name##_fast(a[i]);                                 \
+            far |= sdfc_trig_far(a[i]);                                      \
+        }                                                                    \
+        if (far)                                                             \
+            for (int i = 0; i < 8; i++)                                      \
+                if (sdfc_trig_far(a[i]))                                     \
+                    r[i] = f(a[i]);                                          \
+        _mm256_storeu_ps(a, _mm256_loadu_ps(r));                             \
+    }
+__attribute__((target("avx2"))) static void lanes_atan(float *a, const float *b)
+{
+    (void)b;
+    float r[8];
+    for (int i = 0; i < 8; i++)
+        r[i] = sdfc_atanf(a[i]);
+    _mm256_storeu_ps(a, _mm256_loadu_ps(r));
+}
+__attribute__((target("avx2"))) static void lanes_atan2(float *a, const float *b)
+{
+    float r[8];
+    for (int i = 0; i < 8; i++)
+        r[i] = sdfc_atan2f(a[i], b[i]);
+    _mm256_storeu_ps(a, _mm256_loadu_ps(r));
+}
+HELPER_TRIG(sin, sinf) HELPER_TRIG(cos, cosf)
+#undef HELPER_TRIG
+HELPER1(lanes_tan, tanf)
+HELPER1(lanes_asin, asinf) HELPER1(lanes_acos, acosf)
 HELPER1(lanes_exp, expf) HELPER1(lanes_log, logf) HELPER1(lanes_exp2, exp2f)
 HELPER1(lanes_log2, log2f)
-HELPER2(lanes_pow, powf) HELPER2(lanes_atan2, sdfc_atan2f)
+HELPER2(lanes_pow, powf)
 #undef HELPER1
 #undef HELPER2
 
@@ -854,6 +891,14 @@ static size_t page_size(void)
     if (!page)
         page = (size_t)sysconf(_SC_PAGESIZE);
     return page;
+}
+
+bool mcode_pays(const Tape *t)
+{
+    for (int k = 0; k < t->ncode; k++)
+        if (helper_of((TapeOp)t->code[k].op))
+            return false;
+    return true;
 }
 
 Mcode *mcode_compile(const Tape *t)

@@ -33,6 +33,15 @@ typedef struct Mcode Mcode;
 bool mcode_available(void);
 /* Output 0 of t as machine code, or NULL (see above). */
 Mcode *mcode_compile(const Tape *t);
+/* Whether the machine code of t is expected to beat the interpreter: not
+ * when t calls a libm helper.  The helper's call, and the registers saved
+ * around it, come every 8 points, where the interpreter's lane loop runs
+ * tape_math.h's vectorised sin and cos over 256 in a row: examples/wave.sdf
+ * at 400x300 took 192 ms of render CPU in machine code against 106
+ * interpreted (--stats time.cpu_ms), twist.sdf 137 against 71 and
+ * sections.sdf 224 against 183.  The renderer then interprets such tapes
+ * (unless the environment has SDFC_MCODE_ALL=1, for the tests). */
+bool mcode_pays(const Tape *t);
 /* The function: out[i] = output 0 at (x[i], y[i], z[i]), i < n. */
 TapeNativeFn mcode_fn(const Mcode *m);
 /* Bytes of code and constants (for --stats). */

@@ -4,11 +4,14 @@
 # "Machine code"):
 #
 #   1. every example, every hard case (tests/hard) and the typical scene
-#      render to the same PNG bytes by default and with --interpret, on 1
-#      and on 2 threads, and with SDFC_PRUNE_ALL=1 SDFC_MCODE_AFTER=0
-#      (every tape pruned per cell, every cell's tape compiled); --stats
-#      says the default run compiled (mcode.tapes), the pruned one its
-#      cells (mcode.cells) and the --interpret run nothing;
+#      render to the same PNG bytes in machine code and with --interpret,
+#      on 1 and on 2 threads, and with SDFC_PRUNE_ALL=1 SDFC_MCODE_AFTER=0
+#      (every tape pruned per cell, every cell's tape compiled); the
+#      machine-code runs have SDFC_MCODE_ALL=1, so that the tapes the
+#      renderer leaves to the interpreter (a libm call: mcode_pays in
+#      src/mcode.h) are compiled and checked too; --stats says the
+#      machine-code run compiled (mcode.tapes), the pruned one its cells
+#      (mcode.cells) and the --interpret run nothing;
 #   2. 300 spheres (pruned by default) the same bytes both ways on 1 and 2
 #      threads, with the cells compiled as the renderer chooses and all
 #      of them;
@@ -44,9 +47,9 @@ for s in tests/bench/typical.sdf examples/*.sdf tests/hard/*.sdf; do
     fi
     why=""
     for t in 1 2; do
-        render "$TMP/m$t.png" "$s" --threads "$t" || why="$why; the default run failed ($t threads)"
+        SDFC_MCODE_ALL=1 render "$TMP/m$t.png" "$s" --threads "$t" || why="$why; the default run failed ($t threads)"
         cmp -s "$TMP/i.png" "$TMP/m$t.png" || why="$why; $t threads: the image differs"
-        SDFC_PRUNE_ALL=1 SDFC_MCODE_AFTER=0 render "$TMP/p$t.png" "$s" --threads "$t" || why="$why; SDFC_PRUNE_ALL=1 failed"
+        SDFC_MCODE_ALL=1 SDFC_PRUNE_ALL=1 SDFC_MCODE_AFTER=0 render "$TMP/p$t.png" "$s" --threads "$t" || why="$why; SDFC_PRUNE_ALL=1 failed"
         cmp -s "$TMP/i.png" "$TMP/p$t.png" || why="$why; SDFC_PRUNE_ALL=1, $t threads: the image differs"
     done
     if [ $avx2 = 1 ] && ! grep -q '^mcode.tapes: [12]$' "$TMP/m1.png.stats"; then

@@ -285,6 +285,29 @@ static void test_constant_tapes(void **state)
     arena_free(a);
 }
 
+/* The renderer compiles a tape only when the machine code pays
+ * (mcode.h): not with a libm helper in it, whatever op it is. */
+static void test_pays(void **state)
+{
+    (void)state;
+    if (!mcode_available())
+        skip();
+    Arena *a = arena_new();
+    TapeBuilder *b = tb_new(a);
+    TNode px = tb_input(b, 0), py = tb_input(b, 1);
+    TNode plain = tb_op2(b, TOP_MIN, tb_op1(b, TOP_SQRT, px), tb_op1(b, TOP_FLOOR, py));
+    assert_true(mcode_pays(tape_compile(b, &plain, 1, a)));
+    const TapeOp calls[] = { TOP_SIN, TOP_COS, TOP_TAN, TOP_ATAN, TOP_EXP, TOP_LOG2 };
+    for (size_t k = 0; k < sizeof calls / sizeof calls[0]; k++) {
+        TNode n = tb_op2(b, TOP_ADD, plain, tb_op1(b, calls[k], py));
+        assert_false(mcode_pays(tape_compile(b, &n, 1, a)));
+    }
+    TNode at = tb_op2(b, TOP_ATAN2, px, py), pw = tb_op2(b, TOP_POW, px, py);
+    assert_false(mcode_pays(tape_compile(b, &at, 1, a)));
+    assert_false(mcode_pays(tape_compile(b, &pw, 1, a)));
+    arena_free(a);
+}
+
 static char *read_text(const char *path)
 {
     FILE *f = fopen(path, "rb");
@@ -380,6 +403,7 @@ int main(void)
         cmocka_unit_test(test_every_op),
         cmocka_unit_test(test_pressure),
         cmocka_unit_test(test_constant_tapes),
+        cmocka_unit_test(test_pays),
         cmocka_unit_test(test_long_tape),
         cmocka_unit_test(test_scenes),
     };
