@@ -5,7 +5,7 @@
 #    typical scene (tests/bench/typical.sdf) and every examples/*.sdf at
 #    800x600: sdfc's default (the machine code of src/mcode.c on an AVX2
 #    CPU, else the interpreter), the native build (--jit), llvmpipe running
-#    the --emit-glsl=full shader (--gl-render), on 1 and 2 threads, and
+#    the --emit-glsl=full shader (--gl-render), each on 1 and 2 threads, and
 #    evaluations per second; then N spheres (tests/bench/spheres.sh) from 10
 #    to 1000, pruned (the default) and --no-prune, with the 1000/10 ratio
 #    against its target (<= 5) (BENCH_PLOT=PREFIX keeps the data for the
@@ -61,8 +61,9 @@ echo "== per frame at $size: sdfc against native code and llvmpipe (docs/perform
 echo "   sdfc: the default (machine code compiled in-process on AVX2, else the tape interpreter);"
 echo "   native: --jit (the field compiled by cc, the same marcher);"
 echo "   llvmpipe: --gl-render of the same scene's --emit-glsl=full shader; ratios are time / time"
-printf '%-14s %8s %8s %6s %8s %6s %8s %8s %6s %6s %6s %9s\n' scene sdfc_ms native_ms ratio llvm_ms ratio \
-    sdfc2_ms llvm2_ms ratio2 x2 x2cpu evals/s
+echo "   columns 2: on two threads (ratio2n: sdfc / native, ratio2: sdfc / llvmpipe)"
+printf '%-14s %8s %8s %6s %8s %6s %8s %8s %6s %8s %6s %6s %6s %9s\n' scene sdfc_ms native_ms ratio llvm_ms ratio \
+    sdfc2_ms native2 ratio2n llvm2_ms ratio2 x2 x2cpu evals/s
 shopt -s nullglob
 for s in tests/bench/typical.sdf examples/*.sdf; do
     n=$(basename "$s" .sdf)
@@ -72,12 +73,13 @@ for s in tests/bench/typical.sdf examples/*.sdf; do
     j=$(best_ms "$SDFC" "$s" -o "$tmp/j.png" --size "$size" --threads 1 --jit) || j=nan
     a2=$(best_ms "$SDFC" "$s" -o "$tmp/o.png" --size "$size" --threads 2) || a2=nan
     c2=$(cat "$tmp/bcpu")
+    j2=$(best_ms "$SDFC" "$s" -o "$tmp/j.png" --size "$size" --threads 2 --jit) || j2=nan
     g=$(LP_NUM_THREADS=1 best_ms "$SDFC" --gl-render "$s" -o "$tmp/g.png" --size "$size") || g=nan
     g2=$(LP_NUM_THREADS=2 best_ms "$SDFC" --gl-render "$s" -o "$tmp/g.png" --size "$size") || g2=nan
-    awk -v n="$n" -v a="$a" -v j="$j" -v g="$g" -v a2="$a2" -v g2="$g2" -v e="$evals" \
+    awk -v n="$n" -v a="$a" -v j="$j" -v g="$g" -v a2="$a2" -v j2="$j2" -v g2="$g2" -v e="$evals" \
         -v c1="${c1:-nan}" -v c2="${c2:-nan}" 'BEGIN {
-        printf "%-14s %8.1f %8.1f %6.2f %8.1f %6.2f %8.1f %8.1f %6.2f %6.2f %6.2f %9.3g\n", n, a, j, a / j, g, a / g,
-               a2, g2, a2 / g2, a / a2, (c2 > 0 ? 2 * c1 / c2 : 0), e / (a / 1000) }'
+        printf "%-14s %8.1f %8.1f %6.2f %8.1f %6.2f %8.1f %8.1f %6.2f %8.1f %6.2f %6.2f %6.2f %9.3g\n", n, a, j, a / j,
+               g, a / g, a2, j2, a2 / j2, g2, a2 / g2, a / a2, (c2 > 0 ? 2 * c1 / c2 : 0), e / (a / 1000) }'
 done
 
 echo
