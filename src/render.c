@@ -441,6 +441,21 @@ static void clip_rays(const double box_lo[3], const double box_hi[3], int n, con
     }
 }
 
+/* The span [t0[i], t1[i]] of each of a packet's n rays: from 0 to its end
+ * (tmax[i], or tend for all when tmax is NULL), clipped to the box when
+ * the scene is bounded; t0[i] = +inf for a ray that misses it.  The
+ * arrays come from the thread's stack. */
+static void packet_spans(Ctx *c, int n, const double *o, const float *d, const float *tmax,
+                         double tend, double **t0, double **t1)
+{
+    *t0 = salloc(c, (size_t)n * sizeof **t0);
+    *t1 = salloc(c, (size_t)n * sizeof **t1);
+    for (int i = 0; i < n; i++)
+        (*t1)[i] = tmax ? tmax[i] : tend;
+    if (c->clip)
+        clip_rays(c->box_lo, c->box_hi, n, o, d, *t0, *t1);
+}
+
 /* ---- the packet marcher -------------------------------------------------------- */
 
 typedef struct MarchOut {
@@ -484,9 +499,14 @@ typedef struct RayState {
     Phase phase;
 } RayState;
 
-static double cone_thr(const MarchParams *mp, double t)
+/* max(eps t, eps_floor, 1e-30), the floor's two terms first: max is
+ * associative, and a NaN eps t gives the other operand either way, so
+ * this is the same value for every t; and in march_fast_steps' loop the
+ * floor's maximum stays outside (a NaN test of the loop-invariant floor
+ * inside the loop kept GCC from vectorising it). */
+static inline double cone_thr(const MarchParams *mp, double t)
 {
-    return maxd(maxd((double)mp->eps * t, (double)mp->eps_floor), 1e-30);
+    return maxd((double)mp->eps * t, maxd((double)mp->eps_floor, 1e-30));
 }
 
 static double refine_thr(const MarchParams *mp, double t)
@@ -785,11 +805,7 @@ __attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
 static void march_fast_steps(const MarchParams *mp, Slots *restrict sl, int n,
                              const double *restrict d, int *restrict ok)
 {
-    /* cone_thr's maxd(maxd(eps t, floor), 1e-30) as maxd(eps t, maxd(floor,
-     * 1e-30)): the same for every t (max is associative, and a NaN eps t
-     * gives the other operand either way) */
-    const double L = mp->lipschitz, eps = mp->eps;
-    const double floor30 = maxd((double)mp->eps_floor, 1e-30);
+    const double L = mp->lipschitz;
     const double max_steps = mp->max_steps;
     double (*v)[MARCH_WINDOW] = sl->v;
     for (int k = 0; k < n; k++) {
@@ -797,7 +813,7 @@ static void march_fast_steps(const MarchParams *mp, Slots *restrict sl, int n,
         double r_prev = v[SL_R_PREV][k], d_prev = v[SL_D_PREV][k], omega0 = v[SL_OMEGA][k];
         double r = fabs(dk) / L;
         bool relaxed = step > r_prev * (1 + 1e-12);
-        double thr = maxd(eps * t, floor30);                          /* cone_thr */
+        double thr = cone_thr(mp, t);
         bool glide_failed = v[SL_GLIDE_FAILED][k] != 0;
         double omega = (!glide_failed & (dk > d_prev) & (omega0 < BOOST)) ? BOOST : omega0;
         double stp = omega * r, tn = t + stp;
@@ -841,13 +857,10 @@ static void march_packet(Ctx *c, const MarchParams *mp, int n, const double *o, 
 {
     size_t mark = stack_mark(c->stk);
     RayState *st = salloc(c, (size_t)n * sizeof *st);
-    double *t0s = salloc(c, (size_t)n * sizeof *t0s), *t1s = salloc(c, (size_t)n * sizeof *t1s);
+    double *t0s, *t1s;
+    packet_spans(c, n, o, d, tmax, mp->max_dist, &t0s, &t1s);
     Slots *sl = salloc(c, sizeof *sl);
     int *ok = salloc(c, MARCH_WINDOW * sizeof *ok), *slow = salloc(c, MARCH_WINDOW * sizeof *slow);
-    for (int i = 0; i < n; i++)
-        t1s[i] = tmax ? tmax[i] : mp->max_dist;
-    if (c->clip)
-        clip_rays(c->box_lo, c->box_hi, n, o, d, t0s, t1s);
     int nact = 0, next = 0;
     while (nact > 0 || next < n) {
         /* refill: rays start as others finish, so that every pass through
@@ -861,7 +874,7 @@ static void march_packet(Ctx *c, const MarchParams *mp, int n, const double *o, 
             out[i].d = out[i].d_prev = INFINITY;
             if (t0 == INFINITY) {
                 out[i].outcome = MARCH_MISS_FAR;
-                out[i].t = tmax ? tmax[i] : mp->max_dist;
+                out[i].t = t1;               /* a miss keeps the ray's end */
                 continue;
             }
             memset(&st[i], 0, sizeof st[i]);
@@ -1244,15 +1257,12 @@ static void shadow_packet(Ctx *c, const Light *light, int n, const double *o, co
                           const float *tmax, const float *bias, const float *hit, float *vis)
 {
     size_t mark = stack_mark(c->stk);
-    double *t0s = salloc(c, (size_t)n * sizeof *t0s), *t1s = salloc(c, (size_t)n * sizeof *t1s);
+    double *t0s, *t1s;
+    packet_spans(c, n, o, l, tmax, 0, &t0s, &t1s);
     ShadowSlots sl;
     shadow_slots_alloc(c, &sl, n);
     int nact = 0;
     const MarchParams *mp = &c->mp;
-    for (int i = 0; i < n; i++)
-        t1s[i] = tmax[i];
-    if (c->clip)
-        clip_rays(c->box_lo, c->box_hi, n, o, l, t0s, t1s);
     for (int i = 0; i < n; i++) {
         double t0 = t0s[i], t1 = t1s[i];
         vis[i] = 1.0f;
