@@ -6,7 +6,7 @@
  *   first_error                    the first error message of a build
  *   dist_at                        one point through a tape
  *   tmpdir_make, tmpdir_remove     a temporary folder of the test's own
- *   write_text                     a file with the given text
+ *   write_text, read_text          a file with the given text; a file's text
  *   assert_near                    |a - b| < tol in double, values printed
  */
 #ifndef SDFC_TEST_FIXTURES_H
@@ -103,6 +103,23 @@ __attribute__((unused)) static void write_text(const char *path, const char *tex
     fputs(text, fp);
     if (fclose(fp) != 0)
         fail_msg("cannot write %s", path);
+}
+
+/* The whole text of the file at path (malloc'ed, NUL-terminated), or NULL
+ * when it cannot be opened. */
+__attribute__((unused)) static char *read_text(const char *path)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f)
+        return NULL;
+    fseek(f, 0, SEEK_END);
+    long len = ftell(f);
+    fseek(f, 0, SEEK_SET);
+    char *s = malloc((size_t)len + 1);
+    size_t got = fread(s, 1, (size_t)len, f);
+    s[got] = '\0';
+    fclose(f);
+    return s;
 }
 
 /* |a - b| < tol, computed in double (NaN fails); on failure the values. */

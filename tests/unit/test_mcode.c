@@ -308,21 +308,6 @@ static void test_pays(void **state)
     arena_free(a);
 }
 
-static char *read_text(const char *path)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f)
-        return NULL;
-    fseek(f, 0, SEEK_END);
-    long len = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    char *s = malloc((size_t)len + 1);
-    size_t got = fread(s, 1, (size_t)len, f);
-    s[got] = '\0';
-    fclose(f);
-    return s;
-}
-
 /* Random points in a box around the scene (and some far outside). */
 static void scene_points(const Scene *s, float *x, float *y, float *z, int n)
 {

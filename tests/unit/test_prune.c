@@ -168,21 +168,6 @@ static void test_prune_spheres(void **state)
     done(&bt);
 }
 
-static char *read_text(const char *path)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f)
-        return NULL;
-    fseek(f, 0, SEEK_END);
-    long n = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    char *s = malloc((size_t)n + 1);
-    size_t got = fread(s, 1, (size_t)n, f);
-    s[got] = 0;
-    fclose(f);
-    return s;
-}
-
 /* Every example's distance tape over random boxes within its bounds (a
  * camera-sized box when unbounded), at sizes from a tile's to the whole. */
 static void test_prune_examples(void **state)
