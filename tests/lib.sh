@@ -53,6 +53,14 @@ sdfc_bin() {
     fi
 }
 
+# render OUT SCENE ARGS...: SCENE rendered by $SDFC at the caller's $size
+# to the PNG OUT, its --stats in OUT.stats (the exit status is sdfc's).
+render() {
+    local out=$1 scene=$2
+    shift 2
+    "$SDFC" "$scene" -o "$out" --size "$size" --quiet --stats "$@" 2>"$out.stats" </dev/null
+}
+
 # need_sdfc: the binary under test ($SDFC) must exist; without it the
 # group fails at once (a missing build is never a skip).
 need_sdfc() {

@@ -32,12 +32,6 @@ size=200x150
 avx2=0
 if [ "$(uname -m)" = x86_64 ] && grep -qw avx2 /proc/cpuinfo 2>/dev/null; then avx2=1; fi
 
-render() {  # OUT SCENE ARGS...: a PNG, --stats in OUT.stats
-    local out=$1 scene=$2
-    shift 2
-    "$SDFC" "$scene" -o "$out" --size "$size" --quiet --stats "$@" 2>"$out.stats" </dev/null
-}
-
 # 1. every scene, both ways
 for s in tests/bench/typical.sdf examples/*.sdf tests/hard/*.sdf; do
     n=$(basename "$(dirname "$s")")_$(basename "$s" .sdf)

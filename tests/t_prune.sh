@@ -19,12 +19,6 @@ temp_dir TMP
 size=160x120
 [ "${SDFC_SANITIZE:-0}" = 1 ] && size=96x72
 
-render() {  # OUT SCENE ARGS...: a PNG, --stats in OUT.stats
-    local out=$1 scene=$2
-    shift 2
-    "$SDFC" "$scene" -o "$out" --size "$size" --quiet --stats "$@" 2>"$out.stats" </dev/null
-}
-
 # 1. examples and hard cases
 for s in examples/*.sdf tests/hard/*.sdf; do
     n=$(basename "$s" .sdf)
