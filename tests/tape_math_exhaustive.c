@@ -7,26 +7,15 @@
  * gives its last results.  Build and run from the repository's root:
  *
  *   cc -O2 -march=native -ffp-contract=off -fno-math-errno -fno-trapping-math \
- *      -Isrc -o /tmp/tme tests/tape_math_exhaustive.c -lm && /tmp/tme
+ *      -Isrc -Itests/unit -o /tmp/tme tests/tape_math_exhaustive.c -lm && /tmp/tme
  */
 #include "tape_math.h"
+#include "test_values.h"
 
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <string.h>
-
-/* |got - want| in ulps of the float nearest want (below 2^-126: 2^-149). */
-static double ulp_error(float got, double want)
-{
-    if (isnan(want))
-        return isnan(got) ? 0.0 : INFINITY;
-    if (isinf(want) || isinf(got))
-        return (double)got == want ? 0.0 : INFINITY;
-    int e;
-    (void)frexp(want, &e);
-    return fabs((double)got - want) / ldexp(1.0, e - 24 < -149 ? -149 : e - 24);
-}
 
 int main(void)
 {

@@ -46,13 +46,6 @@ static uint32_t bits_of(float f)
     return u;
 }
 
-static float from_bits(uint32_t u)
-{
-    float f;
-    memcpy(&f, &u, sizeof f);
-    return f;
-}
-
 /* The special values, then random ones. */
 static float test_value(int i)
 {

@@ -31,26 +31,6 @@
 #include "tape_math.h"
 #include "test_values.h"
 
-static float from_bits(uint32_t u)
-{
-    float f;
-    memcpy(&f, &u, sizeof f);
-    return f;
-}
-
-/* |got - want| in ulps of the float nearest want (below 2^-126: 2^-149). */
-static double ulp_error(float got, double want)
-{
-    if (isnan(want))
-        return isnan(got) ? 0.0 : INFINITY;
-    if (isinf(want) || isinf(got))
-        return (double)got == want ? 0.0 : INFINITY;
-    int e;
-    (void)frexp(want, &e);               /* |want| in [2^(e-1), 2^e) */
-    double ulp = ldexp(1.0, (e - 24 < -149 ? -149 : e - 24));
-    return fabs((double)got - want) / ulp;
-}
-
 /* A tape of op(x) or op(x, y). */
 static Tape *op_tape(Arena *arena, TapeOp op)
 {

@@ -1,6 +1,8 @@
 /* test_values.h: test values for unit tests of float code: a xorshift
  * generator (seeded by assigning rng_state), values mostly moderate with
- * the special ones mixed in, and bit-for-bit float comparison.
+ * the special ones mixed in, bit-for-bit float comparison, a float from its
+ * bits and the error of a float in ulps.  Plain C (no cmocka), so that
+ * tests/tape_math_exhaustive.c uses it too.
  */
 #ifndef SDFC_TEST_VALUES_H
 #define SDFC_TEST_VALUES_H
@@ -64,6 +66,27 @@ __attribute__((unused)) static bool same_bits(float a, float b)
     memcpy(&ua, &a, 4);
     memcpy(&ub, &b, 4);
     return ua == ub;
+}
+
+/* The float whose bits are u. */
+__attribute__((unused)) static float from_bits(uint32_t u)
+{
+    float f;
+    memcpy(&f, &u, sizeof f);
+    return f;
+}
+
+/* |got - want| in ulps of the float nearest want (below 2^-126: 2^-149). */
+__attribute__((unused)) static double ulp_error(float got, double want)
+{
+    if (isnan(want))
+        return isnan(got) ? 0.0 : INFINITY;
+    if (isinf(want) || isinf(got))
+        return (double)got == want ? 0.0 : INFINITY;
+    int e;
+    (void)frexp(want, &e);               /* |want| in [2^(e-1), 2^e) */
+    double ulp = ldexp(1.0, (e - 24 < -149 ? -149 : e - 24));
+    return fabs((double)got - want) / ulp;
 }
 
 #endif
