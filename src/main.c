@@ -785,15 +785,22 @@ static Options parse_args(int argc, char **argv)
 
 /* ---- loading ---------------------------------------------------------------- */
 
+/* The most a render faults in ahead (mem_warm_start): the render threads'
+ * buffers and the cells' tapes of a scene of a thousand parts (about 20
+ * MiB at 800x600) fit in it; what the load leaves time for is less. */
+enum { RENDER_WARM = 24 << 20 };
+
 typedef struct Loaded {
     Arena *arena;
     DiagCtx *diag;
     Program *prog;
     Scene *scene;
+    MemWarm *warm;                       /* pages faulted in while it loads, for a render */
 } Loaded;
 
 static void loaded_free(Loaded *l)
 {
+    mem_warm_stop(l->warm);
     diag_free(l->diag);
     arena_free(l->arena);
 }
@@ -801,6 +808,10 @@ static void loaded_free(Loaded *l)
 /* Loads and builds the scene; on failure prints and returns the exit code. */
 static int load_scene(const Options *o, Loaded *l, bool scene_required)
 {
+    /* a frame's threads fault in their buffers as it starts: on a core the
+     * load leaves idle, fault in pages for them now (mem.h) */
+    if (o->cmd == CMD_RENDER && !(o->out && mesh_format_of(o->out)))
+        l->warm = mem_warm_start(RENDER_WARM);
     l->arena = arena_new();
     l->diag = diag_new();
     const char *path = o->scene;
@@ -1104,6 +1115,8 @@ static int render_to_file(const Options *o, Loaded *l, const McodeSet *mc)
         a.aov.steps = mem_alloc_huge(npx * sizeof(float));
         a.aov.stuck = mem_alloc(npx);
     }
+    mem_warm_stop(l->warm);             /* its pages go to the frame's buffers */
+    l->warm = NULL;
     double t0 = now_ms();
     render_rows(l->scene, &rs, o->threads, y0, y1, rgb, &st, bar ? show_progress : NULL, &prog,
                 o->aov ? &a.aov : NULL);
@@ -1635,6 +1648,7 @@ static void start_run_limits(const Limits *l)
 
 int main(int argc, char **argv)
 {
+    mem_keep_pages();                   /* before any thread: mem.h */
     Options o = parse_args(argc, argv);
     limits_set(&o.limits);
     diag_set_policy(&o.warnings);

@@ -1,6 +1,8 @@
 /* test_mem.c: the allocation family's large and huge-page paths
  * (src/mem.h): they hand out zeroed, writable memory of the size asked,
- * aligned as promised, counted in mem_in_use until freed.
+ * aligned as promised, counted in mem_in_use until freed; and pages
+ * faulted in ahead by mem_warm_start serve the allocations after it
+ * without faults of their own.
  */
 #include <stdarg.h>
 #include <stddef.h>
@@ -9,6 +11,9 @@
 #include <cmocka.h>
 
 #include <string.h>
+#include <sys/resource.h>
+#include <time.h>
+#include <unistd.h>
 
 #include "mem.h"
 
@@ -61,9 +66,49 @@ static void test_huge_arena(void **state)
     assert_int_equal(mem_in_use(), before);
 }
 
+static long faults(int who)
+{
+    struct rusage ru;
+    getrusage(who, &ru);
+    return ru.ru_minflt;
+}
+
+/* mem_warm_start faults in pages on its own thread (the process's faults
+ * grow while this thread's do not); after mem_warm_stop a buffer of a
+ * quarter of them, written through, takes few faults of its own, where
+ * fresh memory would take one a page. */
+static void test_warm_pages(void **state)
+{
+    (void)state;
+#if defined(__SANITIZE_ADDRESS__)
+    skip();                              /* AddressSanitizer's allocator keeps freed memory aside */
+#endif
+    enum { WARM = 4 << 20, USE = 1 << 20 };
+    long page = sysconf(_SC_PAGESIZE);
+    long before = faults(RUSAGE_SELF);
+    MemWarm *w = mem_warm_start(WARM);
+    if (!w) {
+        print_message("skip: one core, mem_warm_start does nothing there\n");
+        skip();
+    }
+    /* until the warm thread has faulted in most of its block, or 5 s */
+    for (int k = 0; k < 500 && faults(RUSAGE_SELF) - before < WARM / page * 3 / 4; k++)
+        nanosleep(&(struct timespec){0, 10 * 1000 * 1000}, NULL);
+    mem_warm_stop(w);
+    assert_true(faults(RUSAGE_SELF) - before >= WARM / page / 2);
+    long mine = faults(RUSAGE_THREAD);
+    unsigned char *p = mem_alloc(USE);
+    memset(p, 0x5a, USE);
+    long taken = faults(RUSAGE_THREAD) - mine;
+    mem_free(p);
+    assert_true(taken < USE / page / 8);
+}
+
 int main(void)
 {
+    mem_keep_pages();                   /* as sdfc's main does, before any thread */
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_warm_pages),   /* first: on a heap no test has warmed */
         cmocka_unit_test(test_alloc_huge_sizes),
         cmocka_unit_test(test_huge_arena),
     };
