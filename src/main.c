@@ -18,6 +18,7 @@
 #include "limit.h"
 #include "mesh.h"
 #include "outfile.h"
+#include "pool.h"
 #include "render.h"
 #include "repl.h"
 #include "repl_probe.h"
@@ -809,9 +810,13 @@ static void loaded_free(Loaded *l)
 static int load_scene(const Options *o, Loaded *l, bool scene_required)
 {
     /* a frame's threads fault in their buffers as it starts: on a core the
-     * load leaves idle, fault in pages for them now (mem.h) */
-    if (o->cmd == CMD_RENDER && !(o->out && mesh_format_of(o->out)))
+     * load leaves idle, fault in pages for them now (mem.h); and make the
+     * threads themselves (pool.h) */
+    if (o->cmd == CMD_RENDER && !(o->out && mesh_format_of(o->out))) {
         l->warm = mem_warm_start(RENDER_WARM);
+        long cpus = sysconf(_SC_NPROCESSORS_ONLN);
+        pool_warm(o->threads > 0 ? o->threads : cpus > 0 ? (int)cpus : 1);   /* pool.h */
+    }
     l->arena = arena_new();
     l->diag = diag_new();
     const char *path = o->scene;
@@ -1658,6 +1663,7 @@ int main(int argc, char **argv)
         command_job(&job);  /* the REPL reads lines here and evaluates each on a deep stack */
     else
         deep_run(command_job, &job);
+    pool_stop();
     mem_free(o.at);
     mem_free(o.knobs);
     mem_free(o.bands);

@@ -40,6 +40,7 @@
  */
 #include "render.h"
 
+#include "pool.h"
 #include "prune.h"
 
 #include <math.h>
@@ -1708,7 +1709,6 @@ static void render_tile(Ctx *c, const Job *job, int tile)
 typedef struct Worker {
     _Alignas(64) Job *job;
     Ctx ctx;
-    pthread_t thread;
     double cpu_ms;                       /* the thread's CPU time in worker_main */
 } Worker;
 
@@ -1722,9 +1722,8 @@ static double thread_cpu_ms(void)
 
 /* Tiles are taken one at a time, in order, by whichever thread is free:
  * a tile's pixels do not depend on the thread, so neither does the image. */
-static void *worker_main(void *arg)
+static void worker_main(Worker *w)
 {
-    Worker *w = arg;
     Job *job = w->job;
     double cpu0 = thread_cpu_ms();
     for (;;) {
@@ -1740,8 +1739,9 @@ static void *worker_main(void *arg)
         }
     }
     w->cpu_ms = thread_cpu_ms() - cpu0;
-    return NULL;
 }
+
+static void worker_run(void *arg, int k) { worker_main((Worker *)arg + k); }
 
 static double now_ms(void)
 {
@@ -1824,15 +1824,7 @@ void render_rows(const Scene *scene, const RenderSettings *rs, int threads, int 
         ws[k].ctx.dbl = job.dbl;
         ws[k].ctx.c.hist = mem_alloc(((size_t)job.mp.max_steps + 1) * sizeof(uint64_t));
     }
-    int started = 0;
-    for (int k = 1; k < threads; k++)
-        if (pthread_create(&ws[k].thread, NULL, worker_main, &ws[k]) == 0)
-            started = k;
-        else
-            break;
-    worker_main(&ws[0]);
-    for (int k = 1; k <= started; k++)
-        pthread_join(ws[k].thread, NULL);
+    pool_run(threads, worker_run, ws);
     pthread_mutex_destroy(&job.lock);
 
     RenderStats st;

@@ -1,0 +1,30 @@
+/* pool.h: worker threads made once and reused by every parallel run.
+ *
+ * A frame's threads had been created when its render began and joined at
+ * its end: the second thread started its first tile 0.3 ms after the
+ * first, and the join took another 0.2 ms, some 4% of a 13 ms frame on two
+ * threads (docs/performance.md, "Threads made ahead").  pool_warm makes
+ * the workers ahead of the work (main.c calls it as a render's scene
+ * loads), and they wait, asleep, for pool_run to hand them one.
+ *
+ * pool_run(n, fn, arg) calls fn(arg, k) once for each k in 0..n-1, k = 0
+ * on the calling thread and the others on workers, and returns when every
+ * call has.  The workers are made on first need if pool_warm did not make
+ * them; one call runs at a time, and a call made while another runs (from
+ * another thread, or from inside fn) gets threads of its own, made and
+ * joined as before.  When no thread can be made, the calls that have no
+ * thread run one after another on the caller: fn must not wait for its
+ * siblings.  The workers block SIGINT, SIGTERM and SIGQUIT, as deep.h's
+ * thread does; they live until pool_stop, or the end of the process. */
+#ifndef SDFC_POOL_H
+#define SDFC_POOL_H
+
+typedef void (*PoolFn)(void *arg, int k);
+
+/* Makes the workers for runs of up to n calls (n - 1 threads) now. */
+void pool_warm(int n);
+void pool_run(int n, PoolFn fn, void *arg);
+/* Ends the workers and waits for them (at exit, or in tests). */
+void pool_stop(void);
+
+#endif
