@@ -25,18 +25,18 @@ char *mem_strdup(const char *s);
  * touch is a fault that clears it, and on a virtual machine whose host
  * backs guest memory lazily it costs far more: about 8 us a 4 KiB page on
  * the machines this project is measured on, a quarter of a second for
- * 128 MiB (docs/performance.md, "Memory given ahead").  The renderer's
- * threads fault in their buffers during the frame; mem_warm_start, called
- * as a scene begins to load, faults in up to bytes of heap on a thread of
- * its own, on a core the load leaves idle, until mem_warm_stop (called as
- * the frame begins) stops it and gives the pages back to malloc, whose
- * next allocations, the render threads' buffers, then take them without a
- * fault.  NULL (and nothing done) on a machine of one core.
- * mem_keep_pages, called once before any thread starts, makes malloc keep
- * what it is given back: one heap for every thread (so that one thread's
- * pages serve another), blocks below MEM_WARM_MAX from that heap rather
- * than from mmap of their own, and no trimming of its top below eight
- * times that. */
+ * 128 MiB (docs/performance.md, "Memory given ahead, threads made
+ * ahead").  The renderer's threads fault in their buffers during the
+ * frame; mem_warm_start, called as a scene begins to load, faults in up
+ * to bytes of heap on a thread of its own, on a core the load leaves
+ * idle, until mem_warm_stop (called as the frame begins) stops it and
+ * gives the pages back to malloc, whose next allocations, the render
+ * threads' buffers, then take them without a fault.  NULL (and nothing
+ * done) on a machine of one core.  mem_keep_pages, called once before any
+ * thread starts, makes malloc keep what it is given back: one heap for
+ * every thread (so that one thread's pages serve another), blocks below
+ * MEM_WARM_MAX from that heap rather than from mmap of their own, and no
+ * trimming of its top below eight times that. */
 enum { MEM_WARM_MAX = 32 << 20 };
 void mem_keep_pages(void);
 typedef struct MemWarm MemWarm;

@@ -3,14 +3,15 @@
  * A frame's threads had been created when its render began and joined at
  * its end: the second thread started its first tile 0.3 ms after the
  * first, and the join took another 0.2 ms, some 4% of a 13 ms frame on two
- * threads (docs/performance.md, "Threads made ahead").  pool_warm makes
- * the workers ahead of the work (main.c calls it as a render's scene
- * loads), and they wait, asleep, for pool_run to hand them one.
+ * threads (docs/performance.md, "Memory given ahead, threads made
+ * ahead").  pool_warm makes the workers ahead of the work (main.c calls
+ * it as a render's scene loads), and they wait, asleep, for pool_run to
+ * hand them one.
  *
  * pool_run(n, fn, arg) calls fn(arg, k) once for each k in 0..n-1, k = 0
  * on the calling thread and the others on workers, and returns when every
  * call has.  The workers are made on first need if pool_warm did not make
- * them; one call runs at a time, and a call made while another runs (from
+ * them; one run is under way at a time, and a run begun during another (from
  * another thread, or from inside fn) gets threads of its own, made and
  * joined as before.  When no thread can be made, the calls that have no
  * thread run one after another on the caller: fn must not wait for its
