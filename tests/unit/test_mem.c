@@ -81,7 +81,8 @@ static void test_warm_pages(void **state)
 {
     (void)state;
 #if defined(__SANITIZE_ADDRESS__)
-    skip();                              /* AddressSanitizer's allocator keeps freed memory aside */
+    print_message("skip: AddressSanitizer's allocator keeps freed memory aside, so no page is reused\n");
+    skip();
 #endif
     enum { WARM = 4 << 20, USE = 1 << 20 };
     long page = sysconf(_SC_PAGESIZE);
