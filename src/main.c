@@ -786,10 +786,12 @@ static Options parse_args(int argc, char **argv)
 
 /* ---- loading ---------------------------------------------------------------- */
 
-/* The most a render faults in ahead (mem_warm_start): the render threads'
- * buffers and the cells' tapes of a scene of a thousand parts (about 20
- * MiB at 800x600) fit in it; what the load leaves time for is less. */
-enum { RENDER_WARM = 24 << 20 };
+/* What a render faults in ahead (mem_warm_start), per thread: a render
+ * thread's buffers take 0.3-0.7 MiB at 800x600 (the sphere: 80 to 190
+ * faults a thread), the cells' tapes of pruning more.  Pages faulted in
+ * and not used stay in the peak memory, so this is kept small; what the
+ * load leaves time for is often less. */
+enum { RENDER_WARM = 2 << 20 };
 
 typedef struct Loaded {
     Arena *arena;
@@ -813,9 +815,10 @@ static int load_scene(const Options *o, Loaded *l, bool scene_required)
      * load leaves idle, fault in pages for them now (mem.h); and make the
      * threads themselves (pool.h) */
     if (o->cmd == CMD_RENDER && !(o->out && mesh_format_of(o->out))) {
-        l->warm = mem_warm_start(RENDER_WARM);
         long cpus = sysconf(_SC_NPROCESSORS_ONLN);
-        pool_warm(o->threads > 0 ? o->threads : cpus > 0 ? (int)cpus : 1);   /* pool.h */
+        int threads = o->threads > 0 ? o->threads : cpus > 0 ? (int)cpus : 1;
+        l->warm = mem_warm_start((size_t)threads * RENDER_WARM);
+        pool_warm(threads);             /* pool.h */
     }
     l->arena = arena_new();
     l->diag = diag_new();
