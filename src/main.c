@@ -1028,6 +1028,7 @@ typedef struct McodeSet {
     double compile_ms;
     size_t bytes;
     int tapes;
+    const char *isa;                     /* the form they are in (mcode_isa) */
 } McodeSet;
 
 static void load_mcode(const Options *o, Scene *s, McodeSet *m)
@@ -1042,6 +1043,7 @@ static void load_mcode(const Options *o, Scene *s, McodeSet *m)
     const char *env = getenv("SDFC_MCODE_ALL");
     bool all = env && strcmp(env, "1") == 0;
     double t0 = now_ms();
+    m->isa = mcode_isa();
     for (int k = 0; k < 2; k++) {
         bool pays = all || (tapes[k] && mcode_pays(tapes[k]));
         m->code[k] = tapes[k] && pays ? mcode_compile(tapes[k]) : NULL;
@@ -1139,6 +1141,7 @@ static int render_to_file(const Options *o, Loaded *l, const McodeSet *mc)
             fprintf(stderr, "jit.compile_ms: %.1f\n", jit_ms);
         if (mc->tapes) {
             fprintf(stderr, "mcode.tapes: %d\n", mc->tapes);
+            fprintf(stderr, "mcode.isa: %s\n", mc->isa);
             fprintf(stderr, "mcode.bytes: %zu\n", mc->bytes);
             fprintf(stderr, "mcode.compile_ms: %.3f\n", mc->compile_ms);
         }

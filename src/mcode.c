@@ -1,36 +1,47 @@
-/* mcode.c: tapes compiled to x86-64 AVX2 machine code (see mcode.h).
+/* mcode.c: tapes compiled to x86-64 machine code, AVX-512 or AVX2 (see
+ * mcode.h).
  *
- * One pass over the tape.  A tape register is reused once its value is
- * dead, so the pass follows values (value k is what instruction k
- * computes), not registers: each value has the instruction of its next use
- * (a backward scan first).  A value may be in one of the ymm registers
- * below YMM_ALLOC and may have a home in memory: a spill slot of the
- * stack frame, for constants the pool of 8-lane copies placed after the
- * code (read RIP-relative), for x, y and z the frame's input rows.  A
- * value needing a register when none is free evicts the one used
- * furthest ahead (Belady); a result leaving its register is stored once
- * to a slot, a value with a home just leaves.  An operand in memory is
- * the instruction's memory operand where the encoding takes one (the
- * second source), else it is loaded into a free register, where it stays,
- * or into one of the two scratch registers S0 and S1, which also hold the
- * steps of the ops that take several.  A result never shares a register
- * with an operand, so a sequence may write its result register before it
- * reads its last operand.
+ * One pass over the tape, in one of two forms chosen when it is compiled
+ * (isa_chosen): AVX-512, 16 points at a time in zmm registers, where the
+ * CPU and OS have it; else AVX2, 8 at a time in ymm.  The pass is the same
+ * for both; the encoder writes each vector instruction in the form's
+ * encoding, and only the ops that compare (their results in opmask
+ * registers under AVX-512, in vector masks under AVX2) and the loop's
+ * masked first and last steps have code of each form's own.
  *
- * The function's loop: per group of 8 points (fewer at the end, under a
- * mask from the pool), x, y, z are loaded masked into the input rows, the
- * body runs once, and output 0 is stored under the mask.  Nothing lives in
- * a register from one group to the next.  An op calling libm saves the
- * registers it must (the SysV ABI saves no ymm register), calls a C helper
- * over the 8 lanes (the same float function tape_ops.inc calls), and
- * loads them back; the loop's state is in callee-saved rbx, r12-r15.
+ * A tape register is reused once its value is dead, so the pass follows
+ * values (value k is what instruction k computes), not registers: each
+ * value has the instruction of its next use (a backward scan first).  A
+ * value may be in one of the registers that hold values (14 ymm, or 30
+ * zmm) and may have a home in memory: a spill slot of the stack frame,
+ * for constants the pool placed after the code (read RIP-relative: 8
+ * copies of each under AVX2, one float broadcast under AVX-512), for x, y
+ * and z the frame's input rows.  A value needing a register when none is
+ * free evicts the one used furthest ahead (Belady); a result leaving its
+ * register is stored once to a slot, a value with a home just leaves.  An
+ * operand in memory is the instruction's memory operand where the
+ * encoding takes one (the second source), else it is loaded into a free
+ * register, where it stays, or into one of the two scratch registers S0
+ * and S1, which also hold the steps of the ops that take several.  A
+ * result never shares a register with an operand, so a sequence may
+ * write its result register before it reads its last operand.
  *
- * The encoder writes VEX instructions from the Intel manual's tables:
- * prefix (2 bytes when it can, else 3), opcode, ModRM, SIB for rsp- and
- * r12-based operands, disp32, then an immediate.  Code is written to a
- * growable buffer, copied into mmap'd pages and made executable (read +
- * execute, never write + execute) before it is returned; an McodeHeap
- * places many tapes' code in shared chunks instead.
+ * The function's loop: per group of points (fewer at the end, under a
+ * mask: from the pool under AVX2, an opmask register under AVX-512), x, y,
+ * z are loaded masked into the input rows, the body runs once, and output
+ * 0 is stored under the mask.  Nothing lives in a register from one group
+ * to the next.  An op calling libm saves the registers it must (the SysV
+ * ABI saves no vector or opmask register), calls a C helper over 8 lanes
+ * (the same float function tape_ops.inc calls; twice under AVX-512, once
+ * per half), and loads them back; the loop's state is in callee-saved
+ * rbx, r12-r15.
+ *
+ * The encoder writes VEX and EVEX instructions from the Intel manual's
+ * tables: prefix (VEX in 2 bytes when it can, else 3; EVEX in 4), opcode,
+ * ModRM, SIB for rsp- and r12-based operands, disp32, then an immediate.
+ * Code is written to a growable buffer, copied into mmap'd pages and made
+ * executable (read + execute, never write + execute) before it is
+ * returned; an McodeHeap places many tapes' code in shared chunks instead.
  */
 #include "mcode.h"
 
@@ -39,11 +50,13 @@
 
 #include <math.h>
 #include <stdint.h>
+#include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
 
 #if defined(__x86_64__) && defined(__GNUC__)
 #define MCODE_X86 1
+#include <cpuid.h>
 #include <immintrin.h>
 #include <sys/mman.h>
 #endif
@@ -60,6 +73,7 @@ size_t mcode_size(const Mcode *m) { return m ? m->size : 0; }
 #ifndef MCODE_X86
 
 bool mcode_available(void) { return false; }
+const char *mcode_isa(void) { return NULL; }
 bool mcode_pays(const Tape *t) { (void)t; return false; }
 Mcode *mcode_compile(const Tape *t) { (void)t; return NULL; }
 void mcode_free(Mcode *m) { (void)m; }
@@ -70,10 +84,62 @@ TapeNativeFn mcode_compile_into(McodeHeap *h, const Tape *t) { (void)h; (void)t;
 
 #else
 
-bool mcode_available(void)
+/* The CPU's best form: AVX-512 when it has AVX2, AVX512F and AVX512DQ
+ * (vandps, vorps, vxorps on zmm) and the OS saves the ymm, opmask and zmm
+ * state (XCR0 bits 1, 2, 5, 6, 7, read by xgetbv once CPUID says OSXSAVE);
+ * else AVX2 when it has that (__builtin_cpu_supports checks the ymm
+ * state); else none.  Found once (a relaxed atomic: every thread finds
+ * the same). */
+typedef enum { ISA_UNKNOWN, ISA_NONE, ISA_AVX2, ISA_AVX512 } Isa;
+
+static Isa cpu_isa_find(void)
 {
     __builtin_cpu_init();
-    return __builtin_cpu_supports("avx2");
+    if (!__builtin_cpu_supports("avx2"))
+        return ISA_NONE;
+    unsigned a, b, c, d;
+    if (!__get_cpuid(1, &a, &b, &c, &d) || !(c & bit_OSXSAVE))
+        return ISA_AVX2;
+    unsigned lo, hi;
+    __asm__("xgetbv" : "=a"(lo), "=d"(hi) : "c"(0));
+    if ((lo & 0xE6) != 0xE6)
+        return ISA_AVX2;
+    if (!__get_cpuid_count(7, 0, &a, &b, &c, &d) || !(b & bit_AVX512F) || !(b & bit_AVX512DQ))
+        return ISA_AVX2;
+    return ISA_AVX512;
+}
+
+static Isa cpu_isa(void)
+{
+    static int found = ISA_UNKNOWN;
+    int isa = __atomic_load_n(&found, __ATOMIC_RELAXED);
+    if (isa == ISA_UNKNOWN) {
+        isa = (int)cpu_isa_find();
+        __atomic_store_n(&found, isa, __ATOMIC_RELAXED);
+    }
+    return (Isa)isa;
+}
+
+/* The form mcode_compile makes now: the CPU's, or AVX2 where the CPU has
+ * AVX-512 and the environment has SDFC_MCODE_ISA=avx2 (mcode.h). */
+static Isa isa_chosen(void)
+{
+    Isa isa = cpu_isa();
+    const char *env = getenv("SDFC_MCODE_ISA");
+    if (isa == ISA_AVX512 && env && strcmp(env, "avx2") == 0)
+        return ISA_AVX2;
+    return isa;
+}
+
+bool mcode_available(void) { return cpu_isa() != ISA_NONE; }
+
+const char *mcode_isa(void)
+{
+    switch (isa_chosen()) {
+    case ISA_AVX512: return "avx512";
+    case ISA_AVX2: return "avx2";
+    default: return NULL;
+    }
 }
 
 void mcode_free(Mcode *m)
@@ -176,16 +242,22 @@ static LaneHelper helper_of(TapeOp op)
 
 enum { RAX = 0, RCX = 1, RDX = 2, RBX = 3, RSP = 4, RBP = 5, RSI = 6, RDI = 7,
        R8 = 8, R12 = 12, R13 = 13, R14 = 14, R15 = 15 };
-/* ymm0..YMM_ALLOC-1 hold values; S0, S1 are scratch */
-enum { YMM_ALLOC = 14, S0 = 14, S1 = 15 };
+/* The two forms.  AVX2: ymm0..13 hold values, ymm14 and ymm15 are
+ * scratch, 8 lanes.  AVX-512: zmm0..29 hold values, zmm30 and zmm31 are
+ * scratch, 16 lanes; k1 holds the last group's mask, k2 and k3 compares'
+ * results. */
+enum { ALLOC_AVX2 = 14, ALLOC_AVX512 = 30, ALLOC_MAX = 30, K_TAIL = 1, K_A = 2, K_B = 3 };
 
-/* The pool: fixed 8-lane constants, then the mask table, then the tape's. */
-enum { P_SIGN = 0, P_ABS = 32, P_ONE = 64, P_MONE = 96, P_ZERO = 128, P_HALF = 160,
-       P_MASK = 192 /* 8 lanes of -1 then 8 of 0 */, P_CONSTS = 256 };
+/* The pool, in entries: fixed constants, then (AVX2) the mask table, then
+ * the tape's.  An entry is a vector of copies of one float in the AVX2
+ * form (32 bytes; the mask table's 8 lanes of -1 then 8 of 0 take two),
+ * the one float in the AVX-512 form, which reads it broadcast (4 bytes). */
+enum { P_SIGN, P_ABS, P_ONE, P_MONE, P_ZERO, P_HALF, P_MASK, P_CONSTS = P_MASK + 2 };
 
-/* The frame, from the 32-byte aligned rsp. */
-enum { F_MASK = 0, F_IN = 32, F_ARG0 = 128, F_ARG1 = 160, F_SAVE = 192,
-       F_SPILL = F_SAVE + 32 * YMM_ALLOC };
+/* The frame, in vector rows (32 or 64 bytes) from the aligned rsp: the
+ * last group's mask, x, y, z, two argument rows of a helper call, the save
+ * area of the registers that hold values, then the spill slots. */
+enum { F_MASK = 0, F_IN = 1, F_ARG0 = 4, F_ARG1 = 5, F_SAVE = 6 };
 
 /* An operand: a register, [base + disp], or [rip + the pool's byte disp]. */
 typedef enum { K_REG, K_BASE, K_POOL } OpndKind;
@@ -198,6 +270,9 @@ typedef struct Asm {
     size_t n, cap;
     Fixup *fix;
     int nfix, capfix;
+    bool evex;                           /* the form: AVX-512 (EVEX), else AVX2 (VEX) */
+    int vb;                              /* bytes of a vector: 32, 64 */
+    int nalloc;                          /* registers that hold values; scratch are the next two */
 } Asm;
 
 static void put(Asm *as, int byte)
@@ -223,7 +298,12 @@ static void patch32(Asm *as, size_t at, uint32_t v)
 
 static Opnd reg_op(int r) { return (Opnd){ K_REG, r, 0 }; }
 static Opnd rsp_op(int32_t disp) { return (Opnd){ K_BASE, RSP, disp }; }
-static Opnd pool_op(int32_t off) { return (Opnd){ K_POOL, 0, off }; }
+/* pool entry e; its byte offset */
+static int32_t pool_bytes(const Asm *as, int e) { return e * (as->evex ? 4 : as->vb); }
+static Opnd pool_op(const Asm *as, int e) { return (Opnd){ K_POOL, 0, pool_bytes(as, e) }; }
+/* frame row r */
+static Opnd row_op(const Asm *as, int r) { return rsp_op(r * as->vb); }
+static int f_spill(const Asm *as) { return F_SAVE + as->nalloc; }
 
 /* ModRM (+ SIB, disp32) for reg field `reg` and operand rm; nimm: bytes
  * of immediate that follow (a RIP-relative disp counts from their end). */
@@ -252,12 +332,14 @@ static void modrm(Asm *as, int reg, Opnd rm, int nimm)
     }
 }
 
-/* A VEX instruction: map 1 0F, 2 0F38, 3 0F3A; pp 0 none, 1 66; L = 1
- * (256 bits).  vvvv 0 when unused (encoded 1111). */
-static void vex(Asm *as, int map, int pp, int w, int opc, int reg, int vvvv, Opnd rm, int nimm)
+/* A VEX instruction: map 1 0F, 2 0F38, 3 0F3A; pp 0 none, 1 66; L 1 (256
+ * bits; the opmask instructions' L1) or 0 (kmovw).  vvvv 0 when unused
+ * (encoded 1111). */
+static void vex_l(Asm *as, int map, int pp, int w, int l, int opc, int reg, int vvvv, Opnd rm,
+                  int nimm)
 {
     int r = reg >> 3 & 1, b = rm.kind != K_POOL ? rm.reg >> 3 & 1 : 0;
-    int tail = w << 7 | (~vvvv & 15) << 3 | 1 << 2 | pp;
+    int tail = w << 7 | (~vvvv & 15) << 3 | l << 2 | pp;
     if (map == 1 && !w && !b) {
         put(as, 0xC5);
         put(as, (!r) << 7 | (tail & 0x7f));
@@ -270,6 +352,43 @@ static void vex(Asm *as, int map, int pp, int w, int opc, int reg, int vvvv, Opn
     modrm(as, reg, rm, nimm);
 }
 
+static void vex(Asm *as, int map, int pp, int w, int opc, int reg, int vvvv, Opnd rm, int nimm)
+{
+    vex_l(as, map, pp, w, 1, opc, reg, vvvv, rm, nimm);
+}
+
+/* An EVEX instruction (Intel SDM vol. 2, 2.7): 62, then P0 = R X B R' 0 0
+ * m m (R, X, B, R' inverted), P1 = W vvvv(inverted) 1 p p, P2 = z L'L b
+ * V'(inverted) aaa; W0 (32-bit elements), L'L = 10 (512 bits).  reg and
+ * vvvv may be 0..31 (bit 3 in R / vvvv, bit 4 in R' / V'); a register rm
+ * has bit 3 in B and bit 4 in X (no index register: X is 1 for memory).
+ * aaa: the opmask (0 none); z: zero the lanes it leaves out (else they
+ * keep the destination's).  A pool operand is read as its one float
+ * broadcast to every lane (b) when bcast; the displacement is always
+ * disp32 (never scaled: the compressed disp8*N is only for disp8). */
+static void evex(Asm *as, int map, int pp, int opc, int reg, int vvvv, Opnd rm, int nimm,
+                 int aaa, bool z, bool bcast)
+{
+    int x = rm.kind == K_REG ? rm.reg >> 4 & 1 : 0;
+    int b = rm.kind != K_POOL ? rm.reg >> 3 & 1 : 0;
+    put(as, 0x62);
+    put(as, !(reg >> 3 & 1) << 7 | !x << 6 | !b << 5 | !(reg >> 4 & 1) << 4 | map);
+    put(as, (~vvvv & 15) << 3 | 1 << 2 | pp);
+    put(as, z << 7 | 2 << 5 | (bcast && rm.kind == K_POOL) << 4 | !(vvvv >> 4 & 1) << 3 | aaa);
+    put(as, opc);
+    modrm(as, reg, rm, nimm);
+}
+
+/* A vector instruction of the form being made: VEX (256 bits) or EVEX (512
+ * bits, a pool operand broadcast). */
+static void vec(Asm *as, int map, int pp, int opc, int reg, int vvvv, Opnd rm, int nimm)
+{
+    if (as->evex)
+        evex(as, map, pp, opc, reg, vvvv, rm, nimm, 0, false, true);
+    else
+        vex(as, map, pp, 0, opc, reg, vvvv, rm, nimm);
+}
+
 /* packed single, map 0F, no prefix: dst = src1 OP src2 */
 enum { V_SQRT = 0x51, V_AND = 0x54, V_ANDN = 0x55, V_OR = 0x56, V_XOR = 0x57, V_ADD = 0x58,
        V_MUL = 0x59, V_SUB = 0x5C, V_MIN = 0x5D, V_DIV = 0x5E, V_MAX = 0x5F };
@@ -278,18 +397,29 @@ enum { C_EQ_OQ = 0x00, C_NEQ_UQ = 0x04, C_LT_OQ = 0x11, C_LE_OQ = 0x12, C_NLT_UQ
        C_GE_OQ = 0x1D, C_GT_OQ = 0x1E };
 enum { R_FLOOR = 0x09, R_CEIL = 0x0A };  /* vroundps: mode, precision exception suppressed */
 
-static void v_op(Asm *as, int opc, int dst, int src1, Opnd src2) { vex(as, 1, 0, 0, opc, dst, src1, src2, 0); }
-static void v_load(Asm *as, int dst, Opnd src) { vex(as, 1, 0, 0, 0x10, dst, 0, src, 0); }
-static void v_store(Asm *as, Opnd dst, int src) { vex(as, 1, 0, 0, 0x11, src, 0, dst, 0); }
-static void v_sqrt(Asm *as, int dst, Opnd src) { vex(as, 1, 0, 0, V_SQRT, dst, 0, src, 0); }
+static void v_op(Asm *as, int opc, int dst, int src1, Opnd src2) { vec(as, 1, 0, opc, dst, src1, src2, 0); }
+/* vmovups; from the pool in the AVX-512 form vbroadcastss (EVEX 66 0F38 18) */
+static void v_load(Asm *as, int dst, Opnd src)
+{
+    if (as->evex && src.kind == K_POOL)
+        evex(as, 2, 1, 0x18, dst, 0, src, 0, 0, false, false);
+    else
+        vec(as, 1, 0, 0x10, dst, 0, src, 0);
+}
+static void v_store(Asm *as, Opnd dst, int src) { vec(as, 1, 0, 0x11, src, 0, dst, 0); }
+static void v_sqrt(Asm *as, int dst, Opnd src) { vec(as, 1, 0, V_SQRT, dst, 0, src, 0); }
+/* vcmpps: a mask register in the AVX2 form, opmask register dst in the
+ * AVX-512 one */
 static void v_cmp(Asm *as, int dst, int src1, Opnd src2, int pred)
 {
-    vex(as, 1, 0, 0, 0xC2, dst, src1, src2, 1);
+    vec(as, 1, 0, 0xC2, dst, src1, src2, 1);
     put(as, pred);
 }
+/* vroundps (AVX2), vrndscaleps with 0 fraction bits (AVX-512): the same
+ * opcode and immediate */
 static void v_round(Asm *as, int dst, Opnd src, int mode)
 {
-    vex(as, 3, 1, 0, 0x08, dst, 0, src, 1);
+    vec(as, 3, 1, 0x08, dst, 0, src, 1);
     put(as, mode);
 }
 /* dst = mask's sign bit ? src2 : src1 */
@@ -300,6 +430,22 @@ static void v_blendv(Asm *as, int dst, int src1, Opnd src2, int mask)
 }
 static void v_maskload(Asm *as, int dst, int mask, Opnd src) { vex(as, 2, 1, 0, 0x2C, dst, mask, src, 0); }
 static void v_maskstore(Asm *as, Opnd dst, int mask, int src) { vex(as, 2, 1, 0, 0x2E, src, mask, dst, 0); }
+/* AVX-512: vmovups dst{k}{z}, [m]; vmovups [m]{k}, src */
+static void z_maskload(Asm *as, int dst, int k, Opnd src) { evex(as, 1, 0, 0x10, dst, 0, src, 0, k, true, false); }
+static void z_maskstore(Asm *as, Opnd dst, int k, int src) { evex(as, 1, 0, 0x11, src, 0, dst, 0, k, false, false); }
+/* vbroadcastss dst{k}, [pool e], zeroing the other lanes or keeping them */
+static void z_fill(Asm *as, int dst, int k, bool zero, int e)
+{
+    evex(as, 2, 1, 0x18, dst, 0, pool_op(as, e), 0, k, zero, false);
+}
+/* vblendmps dst{k}, src1, src2: src2 in the lanes of k, src1 elsewhere */
+static void z_blend(Asm *as, int dst, int k, int src1, Opnd src2)
+{
+    evex(as, 2, 1, 0x65, dst, src1, src2, 0, k, false, true);
+}
+/* kandw, korw (VEX.L1 0F 41, 45); kmovw k, r32 (VEX.L0 0F 92), k, m16 (90) */
+static void k_op(Asm *as, int opc, int dst, int a, int b) { vex(as, 1, 0, 0, opc, dst, a, reg_op(b), 0); }
+static void k_load(Asm *as, int k, Opnd src) { vex_l(as, 1, 0, 0, 0, src.kind == K_REG ? 0x92 : 0x90, k, 0, src, 0); }
 static void vzeroupper(Asm *as) { put(as, 0xC5); put(as, 0xF8); put(as, 0x77); }
 
 /* 64-bit general-purpose instructions: REX.W, opcode, ModRM reg, rm */
@@ -369,7 +515,7 @@ typedef enum { M_NONE, M_SPILL, M_POOL, M_INPUT } MemKind;
 typedef struct Val {
     int reg;                             /* its register, -1 none */
     MemKind mem;
-    int where;                           /* slot, pool offset or axis */
+    int where;                           /* slot, pool entry or axis */
     int next;                            /* the instruction of its next use; NEVER */
     bool live;                           /* computed and not yet dead */
 } Val;
@@ -377,7 +523,7 @@ typedef struct Gen {
     Asm as;
     const Tape *t;
     Val *v;
-    int holder[YMM_ALLOC];               /* the value in each register, -1 none */
+    int holder[ALLOC_MAX];               /* the value in each register, -1 none */
     int *free_slots, nfree, nslots;
     uint32_t *pool;                      /* the tape's constants' bits */
     int npool, cappool;
@@ -394,7 +540,7 @@ static int32_t pool_const(Gen *g, float f)
     uint32_t h = (bits * 2654435761u) & g->hmask;
     while (g->hash[h]) {
         if (g->pool[g->hash[h] - 1] == bits)
-            return P_CONSTS + 32 * (g->hash[h] - 1);
+            return P_CONSTS + g->hash[h] - 1;
         h = (h + 1) & g->hmask;
     }
     if (g->npool == g->cappool) {
@@ -403,7 +549,7 @@ static int32_t pool_const(Gen *g, float f)
     }
     g->pool[g->npool++] = bits;
     g->hash[h] = g->npool;
-    return P_CONSTS + 32 * (g->npool - 1);
+    return P_CONSTS + g->npool - 1;
 }
 
 static Opnd loc(const Gen *g, int v)
@@ -412,12 +558,12 @@ static Opnd loc(const Gen *g, int v)
     if (x->reg >= 0)
         return reg_op(x->reg);
     switch (x->mem) {
-    case M_SPILL: return rsp_op(F_SPILL + 32 * x->where);
-    case M_POOL: return pool_op(x->where);
-    case M_INPUT: return rsp_op(F_IN + 32 * x->where);
+    case M_SPILL: return row_op(&g->as, f_spill(&g->as) + x->where);
+    case M_POOL: return pool_op(&g->as, x->where);
+    case M_INPUT: return row_op(&g->as, F_IN + x->where);
     case M_NONE: break;
     }
-    return pool_op(P_ZERO);              /* (not reached: a live value has a place) */
+    return pool_op(&g->as, P_ZERO);              /* (not reached: a live value has a place) */
 }
 
 static void bind(Gen *g, int v, int r)
@@ -433,9 +579,9 @@ static int in_reg(Gen *g, int v, int s)
     if (g->v[v].reg >= 0)
         return g->v[v].reg;
     int r = 0;
-    while (r < YMM_ALLOC && g->holder[r] >= 0)
+    while (r < g->as.nalloc && g->holder[r] >= 0)
         r++;
-    if (r == YMM_ALLOC)
+    if (r == g->as.nalloc)
         r = s;
     v_load(&g->as, r, loc(g, v));
     if (r != s)
@@ -456,7 +602,7 @@ static void unbind(Gen *g, int v)
     if (x->mem == M_NONE) {
         x->mem = M_SPILL;
         x->where = slot_new(g);
-        v_store(&g->as, rsp_op(F_SPILL + 32 * x->where), x->reg);
+        v_store(&g->as, row_op(&g->as, f_spill(&g->as) + x->where), x->reg);
     }
     g->holder[x->reg] = -1;
     x->reg = -1;
@@ -468,7 +614,7 @@ static void unbind(Gen *g, int v)
 static int reg_new(Gen *g, int k)
 {
     int best = -1;
-    for (int r = 0; r < YMM_ALLOC; r++) {
+    for (int r = 0; r < g->as.nalloc; r++) {
         if (g->holder[r] < 0) {
             best = r;
             break;
@@ -503,7 +649,7 @@ static void val_drop(Gen *g, int v)
 /* ---- the ops ------------------------------------------------------------------- */
 
 /* A mask (all ones / zeros per lane) in register d as 1.0 / 0.0. */
-static void mask_to_one(Gen *g, int d) { v_op(&g->as, V_AND, d, d, pool_op(P_ONE)); }
+static void mask_to_one(Gen *g, int d) { v_op(&g->as, V_AND, d, d, pool_op(&g->as, P_ONE)); }
 
 /* Whether register r's value is read after instruction k (operands whose
  * last use k is are not). */
@@ -520,39 +666,93 @@ static bool live_after(const Gen *g, int k, int r)
 
 /* One libm op: the registers live after it (and not in memory already)
  * saved, the operands to the frame's argument rows, the helper called on
- * them, the saved registers back, the result (in the first row) to a new
- * register. */
+ * them (on each half of the rows in the AVX-512 form: the helpers take 8
+ * lanes), the saved registers back, the result (in the first row) to a
+ * new register.  The ABI saves no vector or opmask register. */
 static void emit_call(Gen *g, int k, TapeOp op, int a, int b)
 {
     Asm *as = &g->as;
-    bool saved[YMM_ALLOC];
-    for (int r = 0; r < YMM_ALLOC; r++) {
+    const int S0 = as->nalloc, S1 = as->nalloc + 1;
+    bool saved[ALLOC_MAX];
+    for (int r = 0; r < as->nalloc; r++) {
         saved[r] = live_after(g, k, r) && g->v[g->holder[r]].mem == M_NONE;
         if (saved[r])
-            v_store(as, rsp_op(F_SAVE + 32 * r), r);
+            v_store(as, row_op(as, F_SAVE + r), r);
     }
-    v_store(as, rsp_op(F_ARG0), in_reg(g, a, S0));
+    v_store(as, row_op(as, F_ARG0), in_reg(g, a, S0));
     if (b >= 0)
-        v_store(as, rsp_op(F_ARG1), in_reg(g, b, S1));
+        v_store(as, row_op(as, F_ARG1), in_reg(g, b, S1));
     vzeroupper(as);                      /* (libm's SSE code: no transition penalty) */
-    lea(as, RDI, rsp_op(F_ARG0));
-    lea(as, RSI, rsp_op(F_ARG1));
     LaneHelper h = helper_of(op);
     uint64_t addr;
     memcpy(&addr, &h, sizeof addr);
-    mov_ri64(as, RAX, addr);
-    put(as, 0xFF);                       /* call rax */
-    put(as, 0xD0);
-    for (int r = 0; r < YMM_ALLOC; r++) {
+    for (int half = 0; half < as->vb / 32; half++) {
+        lea(as, RDI, rsp_op(F_ARG0 * as->vb + 32 * half));
+        lea(as, RSI, rsp_op(F_ARG1 * as->vb + 32 * half));
+        mov_ri64(as, RAX, addr);
+        put(as, 0xFF);                   /* call rax */
+        put(as, 0xD0);
+    }
+    for (int r = 0; r < as->nalloc; r++) {
         if (saved[r]) {
-            v_load(as, r, rsp_op(F_SAVE + 32 * r));
+            v_load(as, r, row_op(as, F_SAVE + r));
         } else if (g->holder[r] >= 0) {  /* a copy of its home, or dead: let go */
             g->v[g->holder[r]].reg = -1;
             g->holder[r] = -1;
         }
     }
     int d = reg_new(g, k);
-    v_load(as, d, rsp_op(F_ARG0));
+    v_load(as, d, row_op(as, F_ARG0));
+}
+
+/* The AVX-512 form of the ops that compare: vcmpps into an opmask
+ * register (the predicates of the AVX2 form), 1.0 and 0.0 by a broadcast
+ * of 1.0 under it that zeroes the other lanes, select by vblendmps.
+ * Returns false for the other ops (the same code in both forms). */
+static bool emit_mask_op(Gen *g, TapeOp op, int d, int a, int b, int c)
+{
+    Asm *as = &g->as;
+    const int S0 = as->nalloc, S1 = as->nalloc + 1;
+    int pred = -1, x = a, y = b;
+    switch (op) {
+    case TOP_LT: pred = C_LT_OQ; break;
+    case TOP_LE: pred = C_LE_OQ; break;
+    case TOP_GT: pred = C_GT_OQ; break;
+    case TOP_GE: pred = C_GE_OQ; break;
+    case TOP_EQ: pred = C_EQ_OQ; break;
+    case TOP_NE: pred = C_NEQ_UQ; break;
+    case TOP_STEP:                       /* b < a ? 0 : 1, true for NaN */
+        pred = C_NLT_UQ;
+        x = b;
+        y = a;
+        break;
+    case TOP_NOT:                        /* a == 0 ? 1 : 0 */
+        v_cmp(as, K_A, in_reg(g, a, S0), pool_op(as, P_ZERO), C_EQ_OQ);
+        z_fill(as, d, K_A, true, P_ONE);
+        return true;
+    case TOP_SIGN:                       /* a > 0 ? 1 : a < 0 ? -1 : 0 */
+        x = in_reg(g, a, S0);
+        v_cmp(as, K_A, x, pool_op(as, P_ZERO), C_GT_OQ);
+        v_cmp(as, K_B, x, pool_op(as, P_ZERO), C_LT_OQ);
+        z_fill(as, d, K_A, true, P_ONE);
+        z_fill(as, d, K_B, false, P_MONE);
+        return true;
+    case TOP_AND: case TOP_OR:           /* (a != 0) & (b != 0), | */
+        v_cmp(as, K_A, in_reg(g, a, S0), pool_op(as, P_ZERO), C_NEQ_UQ);
+        v_cmp(as, K_B, in_reg(g, b, S1), pool_op(as, P_ZERO), C_NEQ_UQ);
+        k_op(as, op == TOP_AND ? 0x41 : 0x45, K_A, K_A, K_B);
+        z_fill(as, d, K_A, true, P_ONE);
+        return true;
+    case TOP_SELECT:                     /* a != 0 ? b : c */
+        v_cmp(as, K_A, in_reg(g, a, S0), pool_op(as, P_ZERO), C_NEQ_UQ);
+        z_blend(as, d, K_A, in_reg(g, c, S1), loc(g, b));
+        return true;
+    default:
+        return false;
+    }
+    v_cmp(as, K_A, in_reg(g, x, S0), loc(g, y), pred);
+    z_fill(as, d, K_A, true, P_ONE);
+    return true;
 }
 
 /* Instruction k, op, operands a, b, c (values; -1 past the arity): the
@@ -561,18 +761,21 @@ static void emit_call(Gen *g, int k, TapeOp op, int a, int b)
 static void emit_op(Gen *g, int k, TapeOp op, int a, int b, int c)
 {
     Asm *as = &g->as;
+    const int S0 = as->nalloc, S1 = as->nalloc + 1;
     if (helper_of(op)) {
         emit_call(g, k, op, a, b);
         return;
     }
     int d = reg_new(g, k), A, B;
+    if (as->evex && emit_mask_op(g, op, d, a, b, c))
+        return;
     switch (op) {
-    case TOP_NEG: v_op(as, V_XOR, d, in_reg(g, a, S0), pool_op(P_SIGN)); break;
-    case TOP_ABS: v_op(as, V_AND, d, in_reg(g, a, S0), pool_op(P_ABS)); break;
+    case TOP_NEG: v_op(as, V_XOR, d, in_reg(g, a, S0), pool_op(as, P_SIGN)); break;
+    case TOP_ABS: v_op(as, V_AND, d, in_reg(g, a, S0), pool_op(as, P_ABS)); break;
     case TOP_SQRT: v_sqrt(as, d, loc(g, a)); break;
     case TOP_INVSQRT:                    /* 1 / sqrt(a) */
         v_sqrt(as, d, loc(g, a));
-        v_load(as, S0, pool_op(P_ONE));
+        v_load(as, S0, pool_op(as, P_ONE));
         v_op(as, V_DIV, d, S0, reg_op(d));
         break;
     case TOP_SQUARE: A = in_reg(g, a, S0); v_op(as, V_MUL, d, A, reg_op(A)); break;
@@ -583,19 +786,19 @@ static void emit_op(Gen *g, int k, TapeOp op, int a, int b, int c)
         v_op(as, V_SUB, d, in_reg(g, a, S0), reg_op(d));
         break;
     case TOP_ROUND:                      /* floor(a + 0.5) */
-        v_op(as, V_ADD, d, in_reg(g, a, S0), pool_op(P_HALF));
+        v_op(as, V_ADD, d, in_reg(g, a, S0), pool_op(as, P_HALF));
         v_round(as, d, reg_op(d), R_FLOOR);
         break;
     case TOP_SIGN:                       /* a > 0 ? 1 : a < 0 ? -1 : 0 */
         A = in_reg(g, a, S0);
-        v_cmp(as, d, A, pool_op(P_ZERO), C_GT_OQ);
+        v_cmp(as, d, A, pool_op(as, P_ZERO), C_GT_OQ);
         mask_to_one(g, d);
-        v_cmp(as, S1, A, pool_op(P_ZERO), C_LT_OQ);
-        v_op(as, V_AND, S1, S1, pool_op(P_MONE));
+        v_cmp(as, S1, A, pool_op(as, P_ZERO), C_LT_OQ);
+        v_op(as, V_AND, S1, S1, pool_op(as, P_MONE));
         v_op(as, V_OR, d, d, reg_op(S1));
         break;
     case TOP_NOT:                        /* a == 0 ? 1 : 0 */
-        v_cmp(as, d, in_reg(g, a, S0), pool_op(P_ZERO), C_EQ_OQ);
+        v_cmp(as, d, in_reg(g, a, S0), pool_op(as, P_ZERO), C_EQ_OQ);
         mask_to_one(g, d);
         break;
     case TOP_ADD: v_op(as, V_ADD, d, in_reg(g, a, S0), loc(g, b)); break;
@@ -625,14 +828,14 @@ static void emit_op(Gen *g, int k, TapeOp op, int a, int b, int c)
     case TOP_EQ: v_cmp(as, d, in_reg(g, a, S0), loc(g, b), C_EQ_OQ); mask_to_one(g, d); break;
     case TOP_NE: v_cmp(as, d, in_reg(g, a, S0), loc(g, b), C_NEQ_UQ); mask_to_one(g, d); break;
     case TOP_AND: case TOP_OR:           /* (a != 0) & (b != 0), | */
-        v_cmp(as, d, in_reg(g, a, S0), pool_op(P_ZERO), C_NEQ_UQ);
+        v_cmp(as, d, in_reg(g, a, S0), pool_op(as, P_ZERO), C_NEQ_UQ);
         B = in_reg(g, b, S1);
-        v_cmp(as, S1, B, pool_op(P_ZERO), C_NEQ_UQ);
+        v_cmp(as, S1, B, pool_op(as, P_ZERO), C_NEQ_UQ);
         v_op(as, op == TOP_AND ? V_AND : V_OR, d, d, reg_op(S1));
         mask_to_one(g, d);
         break;
     case TOP_SELECT:                     /* a != 0 ? b : c */
-        v_cmp(as, d, in_reg(g, a, S0), pool_op(P_ZERO), C_NEQ_UQ);
+        v_cmp(as, d, in_reg(g, a, S0), pool_op(as, P_ZERO), C_NEQ_UQ);
         v_blendv(as, d, in_reg(g, c, S1), loc(g, b), d);
         break;
     case TOP_CLAMP:                      /* min(max(a, b), c) */
@@ -668,7 +871,7 @@ static void emit_prologue(Asm *as, size_t *frame_at)
     rex_op(as, 0x81, 5, reg_op(RSP));    /* sub rsp, frame */
     *frame_at = as->n;
     put32(as, 0);
-    alu_ri8(as, 4, RSP, -32);            /* and rsp, -32 */
+    alu_ri8(as, 4, RSP, -as->vb);        /* and rsp, -32 or -64 */
     mov_rr(as, RBX, RDI);
     mov_rr(as, R12, RSI);
     mov_rr(as, R13, RDX);
@@ -686,58 +889,88 @@ static void emit_epilogue(Asm *as)
     put(as, 0xC3);
 }
 
-/* The top of the loop over groups of 8: returns where the exit jump's
- * rel32 is.  rem = min(n left, 8); the mask: the pool's table from lane
- * 8 - rem. */
+/* The top of the loop over groups of 8 (AVX2) or 16 (AVX-512) points:
+ * returns where the exit jump's rel32 is.  rem = min(n left, lanes).
+ * AVX2: the mask is the pool's table from lane 8 - rem, kept in the
+ * frame's mask row.  AVX-512: it is (1 << rem) - 1 in k1, and in the
+ * frame (a helper call may change k1).  x, y, z are loaded under it (no
+ * lane past n is read: masked lanes do not fault) into the input rows. */
 static size_t emit_group_start(Asm *as, const bool uses[3])
 {
+    const int S0 = as->nalloc, S1 = as->nalloc + 1, lanes = as->vb / 4;
     test_rr(as, R14, R14);
     put(as, 0x0F);                       /* jle done */
     put(as, 0x8E);
     size_t exit_at = as->n;
     put32(as, 0);
-    mov_ri32(as, RAX, 8);
+    mov_ri32(as, RAX, (uint32_t)lanes);
     cmp_rr(as, R14, RAX);
     cmovl_rr(as, RAX, R14);
-    mov_ri32(as, RCX, 8);
-    sub_rr(as, RCX, RAX);
-    shl_ri(as, RCX, 2);
-    lea(as, RAX, pool_op(P_MASK));
-    add_rr(as, RAX, RCX);
-    v_load(as, S1, (Opnd){ K_BASE, RAX, 0 });
-    v_store(as, rsp_op(F_MASK), S1);
+    if (as->evex) {
+        mov_rr(as, RCX, RAX);
+        mov_ri32(as, RAX, 1);
+        rex_op(as, 0xD3, 4, reg_op(RAX));        /* shl rax, cl */
+        alu_ri8(as, 5, RAX, 1);
+        rex_op(as, 0x89, RAX, row_op(as, F_MASK));   /* mov [mask row], rax */
+        k_load(as, K_TAIL, reg_op(RAX));
+    } else {
+        mov_ri32(as, RCX, 8);
+        sub_rr(as, RCX, RAX);
+        shl_ri(as, RCX, 2);
+        lea(as, RAX, pool_op(as, P_MASK));
+        add_rr(as, RAX, RCX);
+        v_load(as, S1, (Opnd){ K_BASE, RAX, 0 });
+        v_store(as, row_op(as, F_MASK), S1);
+    }
     const int base[3] = { RBX, R12, R13 };
     for (int a = 0; a < 3; a++)
         if (uses[a]) {
-            v_maskload(as, S0, S1, (Opnd){ K_BASE, base[a], 0 });
-            v_store(as, rsp_op(F_IN + 32 * a), S0);
+            if (as->evex)
+                z_maskload(as, S0, K_TAIL, (Opnd){ K_BASE, base[a], 0 });
+            else
+                v_maskload(as, S0, S1, (Opnd){ K_BASE, base[a], 0 });
+            v_store(as, row_op(as, F_IN + a), S0);
         }
     return exit_at;
+}
+
+/* The output of the group (register res) stored under the mask. */
+static void emit_group_store(Asm *as, int res)
+{
+    if (as->evex) {
+        k_load(as, K_TAIL, row_op(as, F_MASK));
+        z_maskstore(as, (Opnd){ K_BASE, R15, 0 }, K_TAIL, res);
+    } else {
+        v_load(as, as->nalloc + 1, row_op(as, F_MASK));
+        v_maskstore(as, (Opnd){ K_BASE, R15, 0 }, as->nalloc + 1, res);
+    }
 }
 
 static void emit_group_end(Asm *as, size_t top)
 {
     const int ptrs[4] = { RBX, R12, R13, R15 };
     for (int i = 0; i < 4; i++)
-        alu_ri8(as, 0, ptrs[i], 32);
-    alu_ri8(as, 5, R14, 8);
+        alu_ri8(as, 0, ptrs[i], as->vb);
+    alu_ri8(as, 5, R14, as->vb / 4);
     put(as, 0xE9);                       /* jmp top */
     put32(as, (uint32_t)(int32_t)((long)top - (long)(as->n + 4)));
 }
 
-/* The fixed part of the pool, then the tape's constants, 8 lanes each. */
+/* The fixed part of the pool, then the tape's constants: an entry's
+ * copies of its float (8 in the AVX2 form, 1 in the AVX-512 one). */
 static void write_pool(const Gen *g, uint8_t *p)
 {
     const uint32_t fixed[6] = { 0x80000000u, 0x7fffffffu, 0x3f800000u, 0xbf800000u, 0, 0x3f000000u };
+    int copies = pool_bytes(&g->as, 1) / 4;
     uint32_t *w = (uint32_t *)(void *)p;
     for (int e = 0; e < 6; e++)
-        for (int l = 0; l < 8; l++)
-            w[8 * e + l] = fixed[e];
-    for (int l = 0; l < 16; l++)
-        w[P_MASK / 4 + l] = l < 8 ? 0xffffffffu : 0;
+        for (int l = 0; l < copies; l++)
+            w[copies * e + l] = fixed[e];
+    for (int l = 0; l < 2 * copies; l++)
+        w[copies * P_MASK + l] = l < copies ? 0xffffffffu : 0;
     for (int e = 0; e < g->npool; e++)
-        for (int l = 0; l < 8; l++)
-            w[P_CONSTS / 4 + 8 * e + l] = g->pool[e];
+        for (int l = 0; l < copies; l++)
+            w[copies * (P_CONSTS + e) + l] = g->pool[e];
 }
 
 static void gen_free(Gen *g)
@@ -754,12 +987,16 @@ static void gen_free(Gen *g)
  * follow at *pool_at, *image bytes in all; false when it cannot be made. */
 static bool generate(const Tape *t, Gen *gout, size_t *pool_at_out, size_t *image)
 {
-    if (!t || t->noutputs < 1 || !mcode_available())
+    Isa isa = isa_chosen();
+    if (!t || t->noutputs < 1 || isa == ISA_NONE)
         return false;
     int n = t->ncode;
     Gen g;
     memset(&g, 0, sizeof g);
     g.t = t;
+    g.as.evex = isa == ISA_AVX512;
+    g.as.vb = g.as.evex ? 64 : 32;
+    g.as.nalloc = g.as.evex ? ALLOC_AVX512 : ALLOC_AVX2;
     /* values of the operands, and each use's next use (a backward scan) */
     int *ops = mem_alloc((size_t)(3 * n + 1) * sizeof *ops);
     int *nextuse = mem_alloc((size_t)(3 * n + 1) * sizeof *nextuse);
@@ -806,7 +1043,7 @@ static bool generate(const Tape *t, Gen *gout, size_t *pool_at_out, size_t *imag
         hsize *= 2;
     g.hash = mem_alloc(hsize * sizeof *g.hash);
     g.hmask = hsize - 1;
-    for (int r = 0; r < YMM_ALLOC; r++)
+    for (int r = 0; r < g.as.nalloc; r++)
         g.holder[r] = -1;
 
     bool uses[3] = { false, false, false };
@@ -855,24 +1092,24 @@ static bool generate(const Tape *t, Gen *gout, size_t *pool_at_out, size_t *imag
         return false;
     }
     /* output 0 under the mask */
+    const int S0 = as->nalloc;
     int res = result >= 0 ? in_reg(&g, result, S0) : S0;
     if (result < 0)
-        v_load(as, S0, pool_op(P_ZERO));
-    v_load(as, S1, rsp_op(F_MASK));
-    v_maskstore(as, (Opnd){ K_BASE, R15, 0 }, S1, res);
+        v_load(as, S0, pool_op(as, P_ZERO));
+    emit_group_store(as, res);
     emit_group_end(as, top);
     patch32(as, exit_at, (uint32_t)(as->n - (exit_at + 4)));
     emit_epilogue(as);
-    uint32_t frame = (uint32_t)(F_SPILL + 32 * g.nslots + 32);
+    uint32_t frame = (uint32_t)(as->vb * (f_spill(as) + g.nslots + 1));
     patch32(as, frame_at, frame);
 
-    size_t pool_at = (as->n + 31) & ~(size_t)31;
+    size_t pool_at = (as->n + (size_t)as->vb - 1) & ~(size_t)(as->vb - 1);
     for (int i = 0; i < as->nfix; i++) {
         const Fixup *f = &as->fix[i];
         patch32(as, f->at, (uint32_t)(int32_t)((long)pool_at + f->pool - (long)f->end));
     }
     *pool_at_out = pool_at;
-    *image = pool_at + P_CONSTS + 32 * (size_t)g.npool;
+    *image = pool_at + (size_t)pool_bytes(as, P_CONSTS + g.npool);
     *gout = g;
     return true;
 }

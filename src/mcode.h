@@ -1,4 +1,5 @@
-/* mcode.h: a tape compiled in-process to x86-64 AVX2 machine code.
+/* mcode.h: a tape compiled in-process to x86-64 AVX-512 or AVX2 machine
+ * code.
  *
  * mcode_compile turns output 0 of a Tape into a function with the
  * TapeNativeFn signature (tape.h), written straight into executable memory
@@ -6,15 +7,19 @@
  * microseconds per tape.  The function gives, at every point, exactly the
  * bits tape_eval gives (the same operations in the same order as
  * tape_ops.inc, one instruction or a short fixed sequence per op;
- * docs/internals.md, "Machine code", argues each op).  It runs 8 points at
- * a time in ymm registers; a last group of fewer than 8 is loaded and
- * stored under a mask, so nothing past n is read or written.
+ * docs/internals.md, "Machine code", argues each op).  On a CPU with
+ * AVX512F and AVX512DQ whose OS saves the zmm and opmask registers, it
+ * runs 16 points at a time in zmm registers; else, with AVX2, 8 at a time
+ * in ymm registers (also where the environment has SDFC_MCODE_ISA=avx2:
+ * for the tests and for measuring).  A last group of fewer points is
+ * loaded and stored under a mask, so nothing past n is read or written.
  *
  * It returns NULL, and the caller keeps the interpreter, when the build is
  * not for x86-64, when the CPU has no AVX2, when the tape has no output or
  * uses an op it does not know, or when executable memory cannot be had.
- * The ops that call libm (sin, pow, ...) are run by a C helper over the 8
- * lanes with the very float functions the interpreter calls.
+ * The ops that call libm (sin, pow, ...) are run by a C helper over 8
+ * lanes (twice per group of 16) with the very float functions the
+ * interpreter calls.
  *
  * An Mcode is immutable once made and may be called by many threads at
  * once; it owns its code pages, freed by mcode_free.
@@ -31,6 +36,9 @@ typedef struct Mcode Mcode;
 
 /* Whether this build and this CPU can run machine code at all. */
 bool mcode_available(void);
+/* The form mcode_compile makes now, "avx512" or "avx2" (for --stats), or
+ * NULL when none (see above; SDFC_MCODE_ISA is read at every compile). */
+const char *mcode_isa(void);
 /* Output 0 of t as machine code, or NULL (see above). */
 Mcode *mcode_compile(const Tape *t);
 /* Whether the machine code of t is expected to beat the interpreter: not
