@@ -11,14 +11,21 @@
 #      renderer leaves to the interpreter (a libm call: mcode_pays in
 #      src/mcode.h) are compiled and checked too; --stats says the
 #      machine-code run compiled (mcode.tapes), the pruned one its cells
-#      (mcode.cells) and the --interpret run nothing;
-#   2. 300 spheres (pruned by default) the same bytes both ways on 1 and 2
+#      (mcode.cells) and the --interpret run nothing, and the form is
+#      avx512 where /proc/cpuinfo lists avx512f and avx512dq (mcode.isa);
+#   2. the AVX2 form, forced by SDFC_MCODE_ISA=avx2 (mcode.h), on a few
+#      scenes (one with libm calls): the same bytes, whole and pruned, on 1
+#      and 2 threads, and mcode.isa says avx2 (on an AVX-512 machine both
+#      forms are checked so);
+#   3. 300 spheres (pruned by default) the same bytes both ways on 1 and 2
 #      threads, with the cells compiled as the renderer chooses and all
 #      of them;
-#   3. --jit wins over the machine code (no mcode lines), and --interpret
+#   4. --jit wins over the machine code (no mcode lines), and --interpret
 #      is refused outside rendering.
 # On a CPU without AVX2 (or not x86-64) the default is the interpreter:
 # the images must still match, and the mcode lines are not asked for.
+# (Whether the OS saves the zmm state /proc/cpuinfo does not say; on a
+# kernel that does not, the default is avx2 and that check fails.)
 set -u
 cd "$(dirname "$0")/.."
 . tests/lib.sh
@@ -31,6 +38,10 @@ size=200x150
 [ "${SDFC_SANITIZE:-0}" = 1 ] && size=96x72
 avx2=0
 if [ "$(uname -m)" = x86_64 ] && grep -qw avx2 /proc/cpuinfo 2>/dev/null; then avx2=1; fi
+isa=avx2
+if [ $avx2 = 1 ] && grep -qw avx512f /proc/cpuinfo && grep -qw avx512dq /proc/cpuinfo; then
+    isa=avx512
+fi
 
 # 1. every scene, both ways
 for s in tests/bench/typical.sdf examples/*.sdf tests/hard/*.sdf; do
@@ -53,6 +64,9 @@ for s in tests/bench/typical.sdf examples/*.sdf tests/hard/*.sdf; do
             ! grep -q '^mcode.cells: [1-9]' "$TMP/p1.png.stats"; then
         why="$why; pruned, no cell compiled"
     fi
+    if [ $avx2 = 1 ] && [ "$(stat_of mcode.isa "$TMP/m1.png.stats")" != $isa ]; then
+        why="$why; mcode.isa $(stat_of mcode.isa "$TMP/m1.png.stats"), not $isa"
+    fi
     grep -q '^mcode\.' "$TMP/i.png.stats" && why="$why; --interpret printed mcode lines"
     if [ -z "$why" ]; then
         ok "$n: the machine code gives the interpreter's bytes (1, 2 threads, pruned or not)"
@@ -61,7 +75,31 @@ for s in tests/bench/typical.sdf examples/*.sdf tests/hard/*.sdf; do
     fi
 done
 
-# 2. many spheres: pruned, cells' tapes compiled
+# 2. the AVX2 form, forced
+for s in tests/bench/typical.sdf examples/noise.sdf examples/primitives.sdf examples/wave.sdf \
+         tests/hard/twist_k4.sdf; do
+    n=$(basename "$(dirname "$s")")_$(basename "$s" .sdf)
+    render "$TMP/i.png" "$s" --interpret --threads 1 || { bad "$n --interpret failed"; continue; }
+    why=""
+    for t in 1 2; do
+        SDFC_MCODE_ISA=avx2 SDFC_MCODE_ALL=1 render "$TMP/a$t.png" "$s" --threads "$t" ||
+            why="$why; the run failed ($t threads)"
+        cmp -s "$TMP/i.png" "$TMP/a$t.png" || why="$why; $t threads: the image differs"
+        SDFC_MCODE_ISA=avx2 SDFC_MCODE_ALL=1 SDFC_PRUNE_ALL=1 SDFC_MCODE_AFTER=0 \
+            render "$TMP/q$t.png" "$s" --threads "$t" || why="$why; SDFC_PRUNE_ALL=1 failed"
+        cmp -s "$TMP/i.png" "$TMP/q$t.png" || why="$why; SDFC_PRUNE_ALL=1, $t threads: the image differs"
+    done
+    if [ $avx2 = 1 ] && [ "$(stat_of mcode.isa "$TMP/a1.png.stats")" != avx2 ]; then
+        why="$why; mcode.isa $(stat_of mcode.isa "$TMP/a1.png.stats"), not avx2"
+    fi
+    if [ -z "$why" ]; then
+        ok "$n: the AVX2 form (SDFC_MCODE_ISA=avx2) gives the interpreter's bytes"
+    else
+        bad "$n, SDFC_MCODE_ISA=avx2:${why#;}"
+    fi
+done
+
+# 3. many spheres: pruned, cells' tapes compiled
 sh tests/bench/spheres.sh 300 > "$TMP/s.sdf"
 render "$TMP/si.png" "$TMP/s.sdf" --interpret --threads 1
 why=""
@@ -81,7 +119,7 @@ else
     bad "300 spheres:${why#;}"
 fi
 
-# 3. --jit first; --interpret only for rendering
+# 4. --jit first; --interpret only for rendering
 if command -v cc >/dev/null 2>&1; then
     render "$TMP/j.png" examples/smooth.sdf --jit
     if grep -q '^jit.compile_ms' "$TMP/j.png.stats" && ! grep -q '^mcode\.' "$TMP/j.png.stats"; then

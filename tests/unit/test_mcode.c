@@ -5,8 +5,9 @@
  * puts values (the input rows, registers, the constant pool, the same
  * value twice), over special values (signed zeros, infinities, NaNs,
  * denormals, the largest floats, values at and next to integers and
- * halves) and random ones, for counts 1, 7, 8, 9, 255 and 1000 (the masked
- * last group): the output compared bit for bit with tape_eval, a NaN with
+ * halves) and random ones, for counts 1, 7, 8, 9, 15, 16, 17, 255 and
+ * 1000 (the masked last group of 8 or 16): the output compared bit for
+ * bit with tape_eval, a NaN with
  * any NaN.  (Which NaN a + b gives for two NaNs is the first operand's on
  * x86, and GCC, vectorising the interpreter's commutative a + b, picks
  * either order: the payload is no part of tape_ops.inc's semantics, and no
@@ -15,7 +16,13 @@
  * it was; each tape is also compiled into one McodeHeap shared by the
  * run, and a tape longer than a chunk of it.  Then a tape with more live values than registers (spills)
  * around libm calls, and the distance and step tapes of every example and
- * hard case.  On a machine without AVX2 the tests skip.
+ * hard case.
+ *
+ * Every test runs twice, once per form of the machine code (mcode.h): the
+ * AVX-512 group with SDFC_MCODE_ISA unset, the AVX2 group with
+ * SDFC_MCODE_ISA=avx2.  A group whose form this CPU (or OS) cannot run
+ * skips its tests, saying so: the AVX-512 one without AVX-512, both
+ * without AVX2.
  */
 #include <stdarg.h>
 #include <stddef.h>
@@ -99,7 +106,7 @@ static void compare(const float *want, const float *got, const float *x, const f
             fail_msg("%s, n %d, point %d (%a, %a, %a): interpreter %a (0x%08x), %s %a "
                      "(0x%08x)", what, n, i, (double)x[i], (double)y[i], (double)z[i],
                      (double)want[i], bits_of(want[i]), how, (double)got[i], bits_of(got[i]));
-    for (int i = n; i < n + 8; i++)
+    for (int i = n; i < n + 16; i++)
         if (bits_of(got[i]) != 0x7fbadbadu)
             fail_msg("%s, n %d: %s wrote out[%d]", what, n, how, i);
 }
@@ -121,8 +128,8 @@ static void check_points(const Tape *t, const float *x, const float *y, const fl
     memcpy(gx.p, x, (size_t)n * sizeof(float));
     memcpy(gy.p, y, (size_t)n * sizeof(float));
     memcpy(gz.p, z, (size_t)n * sizeof(float));
-    float *want = malloc((size_t)n * sizeof(float)), *got = malloc((size_t)(n + 8) * sizeof(float));
-    for (int i = 0; i < n + 8; i++)
+    float *want = malloc((size_t)n * sizeof(float)), *got = malloc((size_t)(n + 16) * sizeof(float));
+    for (int i = 0; i < n + 16; i++)
         got[i] = from_bits(0x7fbadbadu);
     TapeScratch *s = tape_scratch_new(t);
     float *outs[1] = { want };
@@ -130,7 +137,7 @@ static void check_points(const Tape *t, const float *x, const float *y, const fl
     tape_scratch_free(s);
     mcode_fn(m)(gx.p, gy.p, gz.p, n, got);
     compare(want, got, x, y, z, n, what, "machine code");
-    for (int i = 0; i < n + 8; i++)
+    for (int i = 0; i < n + 16; i++)
         got[i] = from_bits(0x7fbadbadu);
     in_heap(gx.p, gy.p, gz.p, n, got);
     compare(want, got, x, y, z, n, what, "machine code in a heap");
@@ -142,7 +149,37 @@ static void check_points(const Tape *t, const float *x, const float *y, const fl
     mcode_free(m);
 }
 
-static const int counts[] = { 1, 7, 8, 9, 255, 1000 };
+static const int counts[] = { 1, 7, 8, 9, 15, 16, 17, 255, 1000 };
+
+/* The form the running group tests ("avx512", "avx2"), set by its setup. */
+static const char *want_isa = "avx2";
+
+static int group_avx512(void **state)
+{
+    (void)state;
+    unsetenv("SDFC_MCODE_ISA");
+    want_isa = "avx512";
+    return 0;
+}
+
+static int group_avx2(void **state)
+{
+    (void)state;
+    setenv("SDFC_MCODE_ISA", "avx2", 1);
+    want_isa = "avx2";
+    return 0;
+}
+
+/* The test skips (saying why) unless mcode_compile makes the group's form. */
+static void need_form(void)
+{
+    const char *isa = mcode_isa();
+    if (!isa || strcmp(isa, want_isa) != 0) {
+        print_message("skipped: no %s machine code on this machine (mcode_isa: %s)\n", want_isa,
+                      isa ? isa : "none");
+        skip();
+    }
+}
 
 /* Operand forms: the inputs themselves (memory), computed values
  * (registers), constants (the pool), one value in every place. */
@@ -151,8 +188,7 @@ enum { FORM_INPUTS, FORM_REGS, FORM_CONST_A, FORM_CONST_B, FORM_CONST_C, FORM_SA
 static void test_every_op(void **state)
 {
     (void)state;
-    if (!mcode_available())
-        skip();
+    need_form();
     static float x[NMAX], y[NMAX], z[NMAX];
     rng_state = 0x2545f4914f6cdd1dull;
     /* every pair of special values in (x, y), z special too */
@@ -202,8 +238,7 @@ static void test_every_op(void **state)
 static void test_pressure(void **state)
 {
     (void)state;
-    if (!mcode_available())
-        skip();
+    need_form();
     Arena *a = arena_new();
     TapeBuilder *b = tb_new(a);
     TNode px = tb_input(b, 0), py = tb_input(b, 1), pz = tb_input(b, 2);
@@ -237,8 +272,7 @@ static void test_pressure(void **state)
 static void test_long_tape(void **state)
 {
     (void)state;
-    if (!mcode_available())
-        skip();
+    need_form();
     Arena *a = arena_new();
     TapeBuilder *b = tb_new(a);
     TNode px = tb_input(b, 0), py = tb_input(b, 1);
@@ -262,8 +296,7 @@ static void test_long_tape(void **state)
 static void test_constant_tapes(void **state)
 {
     (void)state;
-    if (!mcode_available())
-        skip();
+    need_form();
     Arena *a = arena_new();
     TapeBuilder *b = tb_new(a);
     TNode k = tb_const(b, -3.25f);
@@ -283,8 +316,7 @@ static void test_constant_tapes(void **state)
 static void test_pays(void **state)
 {
     (void)state;
-    if (!mcode_available())
-        skip();
+    need_form();
     Arena *a = arena_new();
     TapeBuilder *b = tb_new(a);
     TNode px = tb_input(b, 0), py = tb_input(b, 1);
@@ -361,8 +393,7 @@ static int check_folder(const char *dir)
 static void test_scenes(void **state)
 {
     (void)state;
-    if (!mcode_available())
-        skip();
+    need_form();
     const char *root = getenv("SDFC_ROOT");
     char dir[512];
     int total = 0;
@@ -385,7 +416,8 @@ int main(void)
         cmocka_unit_test(test_long_tape),
         cmocka_unit_test(test_scenes),
     };
-    int failed = cmocka_run_group_tests(tests, NULL, NULL);
+    int failed = cmocka_run_group_tests_name("avx512", tests, group_avx512, NULL);
+    failed += cmocka_run_group_tests_name("avx2", tests, group_avx2, NULL);
     mcode_heap_free(heap);
     return failed;
 }
