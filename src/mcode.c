@@ -372,9 +372,9 @@ static void evex(Asm *as, int map, int pp, int opc, int reg, int vvvv, Opnd rm, 
     int x = rm.kind == K_REG ? rm.reg >> 4 & 1 : 0;
     int b = rm.kind != K_POOL ? rm.reg >> 3 & 1 : 0;
     put(as, 0x62);
-    put(as, !(reg >> 3 & 1) << 7 | !x << 6 | !b << 5 | !(reg >> 4 & 1) << 4 | map);
+    put(as, (!(reg >> 3 & 1)) << 7 | (!x) << 6 | (!b) << 5 | (!(reg >> 4 & 1)) << 4 | map);
     put(as, (~vvvv & 15) << 3 | 1 << 2 | pp);
-    put(as, z << 7 | 2 << 5 | (bcast && rm.kind == K_POOL) << 4 | !(vvvv >> 4 & 1) << 3 | aaa);
+    put(as, z << 7 | 2 << 5 | (bcast && rm.kind == K_POOL) << 4 | (!(vvvv >> 4 & 1)) << 3 | aaa);
     put(as, opc);
     modrm(as, reg, rm, nimm);
 }
