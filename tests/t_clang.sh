@@ -7,7 +7,9 @@
 #      the default CFLAGS: any clang warning fails the build, and the test;
 #   2. the clang-built sdfc checks and probes examples/sphere.sdf (the
 #      distance at the origin is -1: inside a unit sphere);
-#   3. the clang-built test_tape and test_scene pass.
+#   3. the clang-built test_tape, test_scene, test_mcode (the machine code
+#      of src/mcode.c, whose encoder is bit-twiddling two compilers may
+#      read differently) and test_pool pass.
 #
 # Without clang it skips (CI installs it: .ci/deps.sh).  The make it runs
 # does not inherit the calling make's variables (make test-asan passes its
@@ -41,7 +43,7 @@ else
     bad "the clang-built sdfc --at 0,0,0 on examples/sphere.sdf said: $d"
 fi
 
-for t in test_tape test_scene; do
+for t in test_tape test_scene test_mcode test_pool; do
     if CMOCKA_MESSAGE_OUTPUT=stdout "$TMP/build/tests/$t" >"$TMP/$t.log" 2>&1; then
         ok "the clang-built $t passes"
     else
