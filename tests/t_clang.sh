@@ -13,10 +13,16 @@
 #
 # Without clang it skips (CI installs it: .ci/deps.sh).  The make it runs
 # does not inherit the calling make's variables (make test-asan passes its
-# BUILD and CFLAGS down through MAKEFLAGS).
+# BUILD and CFLAGS down through MAKEFLAGS), so under SDFC_SANITIZE=1 (make
+# test-asan) it would build and run exactly what the plain suite did: it
+# passes at once there, as t_fuzz.sh does.
 set -u
 cd "$(dirname "$0")/.."
 . tests/lib.sh
+if [ "${SDFC_SANITIZE:-0}" = 1 ]; then
+    echo "t_clang: passed in the plain suite (its clang build takes no flags from the sanitizer pass)"
+    exit 0
+fi
 need clang make
 temp_dir TMP
 
