@@ -14,6 +14,9 @@
 #ifndef SDFC_DEEP_H
 #define SDFC_DEEP_H
 
+#include <pthread.h>
+#include <stdbool.h>
+
 /* The stack: DEEP_STACK, or DEEP_PER_LEVEL bytes for each level the depth
  * limit allows (limit.h) when that is more.  A level of the evaluator
  * takes about 5 KB (measured on a chain of 100,000 calls); the margin is
@@ -21,5 +24,9 @@
 enum { DEEP_STACK = 512 << 20, DEEP_PER_LEVEL = 24 << 10 };
 
 void deep_run(void (*fn)(void *arg), void *arg);
+
+/* pthread_create (attr may be NULL) of a thread that blocks SIGINT,
+ * SIGTERM and SIGQUIT, as deep_run's does (pool.h's workers too). */
+bool deep_spawn(pthread_t *t, const pthread_attr_t *attr, void *(*fn)(void *), void *arg);
 
 #endif

@@ -8,8 +8,9 @@
  */
 #include "pool.h"
 
+#include "deep.h"
+
 #include <pthread.h>
-#include <signal.h>
 #include <stdbool.h>
 #include <stdint.h>
 #include <unistd.h>
@@ -58,21 +59,6 @@ static void *worker(void *p)
     return NULL;
 }
 
-/* Threads blocking the signals deep.h's thread blocks (they inherit the
- * mask), so that those reach the main thread. */
-static bool spawn(pthread_t *t, void *(*fn)(void *), void *arg)
-{
-    sigset_t block, old;
-    sigemptyset(&block);
-    sigaddset(&block, SIGINT);
-    sigaddset(&block, SIGTERM);
-    sigaddset(&block, SIGQUIT);
-    pthread_sigmask(SIG_BLOCK, &block, &old);
-    bool ok = pthread_create(t, NULL, fn, arg) == 0;
-    pthread_sigmask(SIG_SETMASK, &old, NULL);
-    return ok;
-}
-
 /* Up to want workers (under the lock); fewer when threads cannot be made. */
 static void grow(int want)
 {
@@ -80,7 +66,7 @@ static void grow(int want)
     while (pool.nthreads < want) {
         int i = pool.nthreads;
         pool.seen[i] = pool.gen;
-        if (!spawn(&pool.thread[i], worker, (void *)(intptr_t)i))
+        if (!deep_spawn(&pool.thread[i], NULL, worker, (void *)(intptr_t)i))
             break;
         pool.nthreads++;
     }
@@ -114,7 +100,7 @@ static void run_fresh(int n, PoolFn fn, void *arg)
     bool made[POOL_MAX] = { false };
     for (int k = 1; k < n; k++) {
         f[k] = (Fresh){ fn, arg, k };
-        made[k] = spawn(&t[k], fresh_main, &f[k]);
+        made[k] = deep_spawn(&t[k], NULL, fresh_main, &f[k]);
     }
     fn(arg, 0);
     for (int k = 1; k < n; k++)
