@@ -182,6 +182,9 @@ enum { YMM_ALLOC = 14, S0 = 14, S1 = 15 };
 /* The pool: fixed 8-lane constants, then the mask table, then the tape's. */
 enum { P_SIGN = 0, P_ABS = 32, P_ONE = 64, P_MONE = 96, P_ZERO = 128, P_HALF = 160,
        P_MASK = 192 /* 8 lanes of -1 then 8 of 0 */, P_CONSTS = 256 };
+/* A pool offset from P_DOUBLES on is into the doubles the inline math
+ * ops use (4 lanes each), placed after the tape's constants. */
+enum { P_DOUBLES = 1 << 28 };
 
 /* The frame, from the 32-byte aligned rsp. */
 enum { F_MASK = 0, F_IN = 32, F_ARG0 = 128, F_ARG1 = 160, F_SAVE = 192,
@@ -302,6 +305,59 @@ static void v_maskload(Asm *as, int dst, int mask, Opnd src) { vex(as, 2, 1, 0, 
 static void v_maskstore(Asm *as, Opnd dst, int mask, int src) { vex(as, 2, 1, 0, 0x2E, src, mask, dst, 0); }
 static void vzeroupper(Asm *as) { put(as, 0xC5); put(as, 0xF8); put(as, 0x77); }
 
+/* Packed double (4 lanes of 64 bits), for the math ops computed inline:
+ * the same opcodes as packed single (V_ADD ... V_XOR, vcmp's C_
+ * predicates) with the 66 prefix. */
+static void v_opd(Asm *as, int opc, int dst, int src1, Opnd src2) { vex(as, 1, 1, 0, opc, dst, src1, src2, 0); }
+static void v_cmpd(Asm *as, int dst, int src1, Opnd src2, int pred)
+{
+    vex(as, 1, 1, 0, 0xC2, dst, src1, src2, 1);
+    put(as, pred);
+}
+/* dst = bit 63 of mask's lane ? src2 : src1 (vblendvpd) */
+static void v_blendvd(Asm *as, int dst, int src1, Opnd src2, int mask)
+{
+    vex(as, 3, 1, 0, 0x4B, dst, src1, src2, 1);
+    put(as, mask << 4);
+}
+/* vcvtps2pd ymm, xmm/m128: 4 floats to 4 doubles, exact */
+static void v_cvtps2pd(Asm *as, int dst, Opnd src) { vex(as, 1, 0, 0, 0x5A, dst, 0, src, 0); }
+/* vcvtpd2ps xmm, ymm: 4 doubles rounded to floats (MXCSR: to nearest),
+ * the upper half of dst zeroed */
+static void v_cvtpd2ps(Asm *as, int dst, int src) { vex(as, 1, 1, 0, 0x5A, dst, 0, reg_op(src), 0); }
+/* xmm dst = the upper 128 bits of ymm src (vextractf128, imm 1) */
+static void v_extract_hi(Asm *as, int dst, int src)
+{
+    vex(as, 3, 1, 0, 0x19, src, 0, reg_op(dst), 1);
+    put(as, 1);
+}
+/* dst = src1 with its upper 128 bits from src2 (vinsertf128, imm 1) */
+static void v_insert_hi(Asm *as, int dst, int src1, Opnd src2)
+{
+    vex(as, 3, 1, 0, 0x18, dst, src1, src2, 1);
+    put(as, 1);
+}
+/* gpr dst = the 8 sign bits of ymm src (vmovmskps) */
+static void v_movmsk(Asm *as, int dst, int src) { vex(as, 1, 0, 0, 0x50, dst, 0, reg_op(src), 0); }
+/* 4 lanes of 64-bit integers: dst = src1 + src2 (vpaddq), dst = src << imm (vpsllq) */
+static void v_paddq(Asm *as, int dst, int src1, Opnd src2) { vex(as, 1, 1, 0, 0xD4, dst, src1, src2, 0); }
+static void v_psllq(Asm *as, int dst, int src, int imm)
+{
+    vex(as, 1, 1, 0, 0x73, 6, dst, reg_op(src), 1);
+    put(as, imm);
+}
+/* jz / jnz rel32 forward: returns where the rel32 is, for jump_here */
+enum { J_Z = 0x84, J_NZ = 0x85 };
+static size_t jump_fwd(Asm *as, int cc)
+{
+    put(as, 0x0F);
+    put(as, cc);
+    size_t at = as->n;
+    put32(as, 0);
+    return at;
+}
+static void jump_here(Asm *as, size_t at) { patch32(as, at, (uint32_t)(as->n - (at + 4))); }
+
 /* 64-bit general-purpose instructions: REX.W, opcode, ModRM reg, rm */
 static void rex_op(Asm *as, int opc, int reg, Opnd rm)
 {
@@ -372,6 +428,7 @@ typedef struct Val {
     int where;                           /* slot, pool offset or axis */
     int next;                            /* the instruction of its next use; NEVER */
     bool live;                           /* computed and not yet dead */
+    bool early;                          /* computed with an earlier instruction (a cos with its sin) */
 } Val;
 typedef struct Gen {
     Asm as;
@@ -384,6 +441,9 @@ typedef struct Gen {
     const int *ops, *nextuse;            /* per instruction: operand values, their next uses */
     int32_t *hash;                       /* constant bits -> pool index + 1 */
     uint32_t hmask;
+    uint64_t *dpool;                     /* the inline math's double constants' bits */
+    int ndpool, capdpool;
+    int *partner;                        /* per instruction: sinus_partner's, or NULL */
     bool failed;
 } Gen;
 
@@ -404,6 +464,28 @@ static int32_t pool_const(Gen *g, float f)
     g->pool[g->npool++] = bits;
     g->hash[h] = g->npool;
     return P_CONSTS + 32 * (g->npool - 1);
+}
+
+/* The pool offset of 4 lanes of the double with these bits (a few dozen
+ * at most: a linear search). */
+static int32_t pool_bits64(Gen *g, uint64_t bits)
+{
+    for (int e = 0; e < g->ndpool; e++)
+        if (g->dpool[e] == bits)
+            return P_DOUBLES + 32 * e;
+    if (g->ndpool == g->capdpool) {
+        g->capdpool = g->capdpool ? 2 * g->capdpool : 64;
+        g->dpool = mem_realloc(g->dpool, (size_t)g->capdpool * sizeof *g->dpool);
+    }
+    g->dpool[g->ndpool++] = bits;
+    return P_DOUBLES + 32 * (g->ndpool - 1);
+}
+
+static Opnd pool_double(Gen *g, double d)
+{
+    uint64_t bits;
+    memcpy(&bits, &d, sizeof bits);
+    return pool_op(pool_bits64(g, bits));
 }
 
 static Opnd loc(const Gen *g, int v)
@@ -555,12 +637,431 @@ static void emit_call(Gen *g, int k, TapeOp op, int a, int b)
     v_load(as, d, rsp_op(F_ARG0));
 }
 
+/* ---- sin, cos, atan and atan2 inline ------------------------------------------------ */
+
+/* tape_math.h's sdfc_sin_fast / sdfc_cos_fast, sdfc_atanf and sdfc_atan2f,
+ * computed here in packed double, the lanes of a group in two halves of
+ * 4: the same double operations in the same order (no fused
+ * multiply-add: tape_math.h is built with -ffp-contract=off), each
+ * select a vblendvpd on a vcmppd mask (or the and of a mask with a
+ * constant, which is mask ? c : +0), fabs an and, copysign an and and an
+ * or, then vcvtpd2ps rounds to float as the C cast does.  The
+ * coefficients are tape_math.h's (tests/tape_math_constants.py prints
+ * them), in the order its Horner steps use them. */
+static const double sinus_odd[7] = {     /* cos r = 1 + s Q(s): p for odd q */
+    -0x1.8ff9a50ab914fp-37, 0x1.1eea7ed58e4c6p-29, -0x1.27e4f8e43de29p-22, 0x1.a01a019de0bd9p-16,
+    -0x1.6c16c16c15d75p-10, 0x1.5555555555551p-5, -0x1.0000000000000p-1,
+};
+static const double sinus_even[7] = {    /* sin r = r (1 + s P(s)): p for even q */
+    -0x1.ab17a79237a19p-41, 0x1.61217ec01749dp-33, -0x1.ae64541266378p-26, 0x1.71de3a54605eep-19,
+    -0x1.a01a01a019936p-13, 0x1.1111111111110p-7, -0x1.5555555555555p-3,
+};
+/* atan u = u (1 + s A(s)): A's first coefficient, then the magnitudes of
+ * the others; the Horner steps subtract and add them in turn */
+static const double angle_poly[10] = {
+    0x1.74b14fbbd7088p-6, 0x1.6f4179ee88957p-5, 0x1.d5ea20bed209bp-5, 0x1.105e220382a7bp-4,
+    0x1.3b068c111827fp-4, 0x1.745c7f5ac5044p-4, 0x1.c71c6dd082a4ep-4, 0x1.2492491dd22d0p-3,
+    0x1.9999999990a62p-3, 0x1.5555555555546p-2,
+};
+
+#define D_ABS 0x7fffffffffffffffull      /* a double's bits but the sign */
+#define D_SIGN 0x8000000000000000ull     /* its sign bit */
+
+/* A register for a step of instruction k's sequence: a free one, else
+ * the held value used furthest ahead leaves it (as in reg_new), never
+ * k's result or an operand (their next use is k).  It is marked TEMP
+ * (nothing else is allocated while a sequence runs) until temps_drop. */
+enum { TEMP = -2 };
+static int reg_temp(Gen *g, int k)
+{
+    int best = -1;
+    for (int r = 0; r < YMM_ALLOC; r++) {
+        int v = g->holder[r];
+        if (v == -1) {
+            g->holder[r] = TEMP;
+            return r;
+        }
+        if (v == TEMP || v == k || g->v[v].next <= k)
+            continue;
+        const Val *c = &g->v[v];
+        const Val *b = best >= 0 ? &g->v[g->holder[best]] : NULL;
+        if (!b || c->next > b->next || (c->next == b->next && c->mem != M_NONE))
+            best = r;
+    }
+    unbind(g, g->holder[best]);
+    g->holder[best] = TEMP;
+    return best;
+}
+
+static void temps_drop(Gen *g)
+{
+    for (int r = 0; r < YMM_ALLOC; r++)
+        if (g->holder[r] == TEMP)
+            g->holder[r] = -1;
+}
+
+/* The registers of a sequence of instruction k whose result goes to d:
+ * five for each half of the group (half 0, lanes 0-3, and half 1, lanes
+ * 4-7), whose steps alternate, so that the two chains of dependent
+ * operations run side by side (one after the other, the first filled the
+ * scheduler and the second waited).  d (written last), the scratch
+ * pair, seven more. */
+typedef struct Halves { int r[2][5]; } Halves;
+
+static Halves halves_regs(Gen *g, int k, int d)
+{
+    Halves H;
+    H.r[0][0] = d;
+    H.r[1][0] = S0;
+    H.r[0][1] = S1;
+    for (int i = 3; i < 10; i++)
+        H.r[i % 2][i / 2] = reg_temp(g, k);
+    return H;
+}
+
+/* One step in both halves: register i of each = register j op register
+ * l (or op the constant k, the same for both; or op its own frame slot). */
+static void hh_op(Gen *g, const Halves *H, int opc, int i, int j, int l)
+{
+    for (int h = 0; h < 2; h++)
+        v_opd(&g->as, opc, H->r[h][i], H->r[h][j], reg_op(H->r[h][l]));
+}
+static void hh_opk(Gen *g, const Halves *H, int opc, int i, int j, Opnd k)
+{
+    for (int h = 0; h < 2; h++)
+        v_opd(&g->as, opc, H->r[h][i], H->r[h][j], k);
+}
+static void hh_cmp(Gen *g, const Halves *H, int i, int j, int l, int pred)
+{
+    for (int h = 0; h < 2; h++)
+        v_cmpd(&g->as, H->r[h][i], H->r[h][j], reg_op(H->r[h][l]), pred);
+}
+static void hh_cmpk(Gen *g, const Halves *H, int i, int j, Opnd k, int pred)
+{
+    for (int h = 0; h < 2; h++)
+        v_cmpd(&g->as, H->r[h][i], H->r[h][j], k, pred);
+}
+/* register i = register m's sign ? register l (or k) : register j */
+static void hh_blend(Gen *g, const Halves *H, int i, int j, int l, int m)
+{
+    for (int h = 0; h < 2; h++)
+        v_blendvd(&g->as, H->r[h][i], H->r[h][j], reg_op(H->r[h][l]), H->r[h][m]);
+}
+static void hh_blendk(Gen *g, const Halves *H, int i, int j, Opnd k, int m)
+{
+    for (int h = 0; h < 2; h++)
+        v_blendvd(&g->as, H->r[h][i], H->r[h][j], k, H->r[h][m]);
+}
+static void hh_load(Gen *g, const Halves *H, int i, Opnd k)
+{
+    for (int h = 0; h < 2; h++)
+        v_load(&g->as, H->r[h][i], k);
+}
+/* The frame's save area is free during a sequence (it is for calls):
+ * slot s of half h is its row 2 s + h. */
+static Opnd hh_slot(int s, int h) { return rsp_op(F_SAVE + 32 * (2 * s + h)); }
+static void hh_store(Gen *g, const Halves *H, int s, int i)
+{
+    for (int h = 0; h < 2; h++)
+        v_store(&g->as, hh_slot(s, h), H->r[h][i]);
+}
+static void hh_opm(Gen *g, const Halves *H, int opc, int i, int j, int s)
+{
+    for (int h = 0; h < 2; h++)
+        v_opd(&g->as, opc, H->r[h][i], H->r[h][j], hh_slot(s, h));
+}
+static void hh_loadm(Gen *g, const Halves *H, int i, int s)
+{
+    for (int h = 0; h < 2; h++)
+        v_load(&g->as, H->r[h][i], hh_slot(s, h));
+}
+/* register i of half h = the doubles of lanes 4h .. 4h+3 of float value v */
+static void hh_cvt(Gen *g, const Halves *H, int i, int v)
+{
+    for (int h = 0; h < 2; h++) {
+        int r = H->r[h][i];
+        Opnd o = loc(g, v);
+        if (h) {
+            if (o.kind != K_REG) {
+                v_load(&g->as, r, o);
+                o = reg_op(r);
+            }
+            v_extract_hi(&g->as, r, o.reg);
+            o = reg_op(r);
+        }
+        v_cvtps2pd(&g->as, r, o);
+    }
+}
+/* The group's 8 floats in d from each half's register 0 (d is half 0's
+ * register 0, or none of the registers still needed). */
+static void hh_round(Gen *g, const Halves *H, int d)
+{
+    v_cvtpd2ps(&g->as, H->r[1][0], H->r[1][0]);
+    v_cvtpd2ps(&g->as, d, H->r[0][0]);
+    v_insert_hi(&g->as, d, d, reg_op(H->r[1][0]));
+}
+
+/* sdfc_sinus_fast's reduction of a in both halves: r to the frame's
+ * slot 0, the double v + big whose bits hold n (below) to slot 2, s = r r
+ * in register 3 (registers 0-2 are free after it). */
+static void emit_sinus_reduce(Gen *g, const Halves *H, int a)
+{
+    Opnd big = pool_double(g, 0x1.8p52);
+    hh_cvt(g, H, 0, a);                                              /* x */
+    hh_opk(g, H, V_MUL, 1, 0, pool_double(g, 0x1.45f306dc9c883p-1));
+    hh_opk(g, H, V_ADD, 1, 1, big);
+    hh_store(g, H, 2, 1);
+    hh_opk(g, H, V_SUB, 1, 1, big);                                  /* n */
+    const double c[3] = { 0x1.921fb544p+0, 0x1.0b4611a6p-34, 0x1.3198a2e037073p-69 };
+    for (int i = 0; i < 3; i++) {                                    /* r = ((x - n c1) - n c2) - n c3 */
+        hh_opk(g, H, V_MUL, 2, 1, pool_double(g, c[i]));
+        hh_op(g, H, V_SUB, 0, 0, 2);
+    }
+    hh_store(g, H, 0, 0);
+    hh_op(g, H, V_MUL, 3, 0, 0);                                     /* s = r r */
+}
+
+/* sdfc_sinus_fast(a, shift) in both halves from the reduction, as
+ * doubles in register 0 (registers 0-2; s stays in 3).  The quadrant: tape_math.h's
+ * q = k - 4 round(k / 4) is k mod 4 (-2 = 2, -1 = 3), odd q picks cos r
+ * and q of 2, -2 or -1 the minus sign, so odd is bit 0 of k and minus its
+ * bit 1.  Those are the low bits of v + big: for |x| < 2^20 it lies in
+ * [2^52, 2^53), where a double's bits are those of 1.5 2^52 (low bits
+ * 0) plus the integer n it holds; k = n + shift is that plus shift.  The
+ * selects are then tape_math.h's, lane for lane, and every arithmetic
+ * step is its own. */
+static void emit_sinus_finish(Gen *g, const Halves *H, bool cos)
+{
+    Opnd one = pool_double(g, 1.0);
+    hh_loadm(g, H, 0, 2);
+    if (cos)
+        for (int h = 0; h < 2; h++)
+            v_paddq(&g->as, H->r[h][0], H->r[h][0], pool_op(pool_bits64(g, 1)));
+    for (int h = 0; h < 2; h++) {
+        v_psllq(&g->as, H->r[h][1], H->r[h][0], 63);                /* odd: bit 0 to the sign */
+        v_psllq(&g->as, H->r[h][0], H->r[h][0], 62);                /* minus: bit 1 */
+    }
+    hh_opk(g, H, V_AND, 0, 0, pool_op(pool_bits64(g, D_SIGN)));
+    hh_store(g, H, 3, 0);
+    hh_load(g, H, 2, pool_double(g, sinus_even[0]));                 /* p = odd ? .. : .. */
+    hh_blendk(g, H, 2, 2, pool_double(g, sinus_odd[0]), 1);
+    for (int i = 1; i < 7; i++) {                                    /* p = p s + (odd ? .. : ..) */
+        hh_load(g, H, 0, pool_double(g, sinus_even[i]));
+        hh_blendk(g, H, 0, 0, pool_double(g, sinus_odd[i]), 1);
+        hh_op(g, H, V_MUL, 2, 2, 3);
+        hh_op(g, H, V_ADD, 2, 2, 0);
+    }
+    hh_op(g, H, V_MUL, 2, 3, 2);                                     /* 1 + s p */
+    hh_opk(g, H, V_ADD, 2, 2, one);
+    hh_loadm(g, H, 0, 0);
+    hh_blendk(g, H, 0, 0, one, 1);                                   /* (odd ? 1 : r) (1 + s p) */
+    hh_op(g, H, V_MUL, 0, 0, 2);
+    hh_opm(g, H, V_XOR, 0, 0, 3);                                    /* minus ? -v : v */
+}
+
+/* The instruction after k computing the other of sin and cos of k's
+ * operand, whose value is used, or -1: the two share the reduction.
+ * Found for the whole tape at the first sin or cos. */
+static int sinus_partner(Gen *g, int k)
+{
+    int n = g->t->ncode;
+    if (!g->partner) {
+        g->partner = mem_alloc((size_t)n * sizeof *g->partner);
+        int *first = mem_alloc((size_t)n * sizeof *first);  /* value -> its first unpaired sin or cos + 1 */
+        for (int j = 0; j < n; j++) {
+            g->partner[j] = -1;
+            int op = g->t->code[j].op, a = g->ops[3 * j];
+            if ((op != TOP_SIN && op != TOP_COS) || g->v[j].next == NEVER)
+                continue;
+            int f = first[a] - 1;
+            if (f >= 0 && g->t->code[f].op != op && g->partner[f] < 0) {
+                g->partner[f] = j;
+                first[a] = 0;
+            } else if (f < 0) {
+                first[a] = j + 1;
+            }
+        }
+        mem_free(first);
+    }
+    return g->partner[k];
+}
+
+/* Registers of a sequence: four for each half (half 0, lanes 0-3, and
+ * half 1, lanes 4-7), whose steps alternate, so that the two chains of
+ * dependent operations run side by side.  d (the result, written last;
+ * -1: none of them), the scratch pair, the rest taken by reg_temp. */
+static Halves sinus_regs(Gen *g, int k, int d)
+{
+    Halves H;
+    int next = 0;
+    if (d >= 0)
+        H.r[next % 2][next / 2] = d, next++;
+    H.r[next % 2][next / 2] = S0, next++;
+    H.r[next % 2][next / 2] = S1, next++;
+    while (next < 8)
+        H.r[next % 2][next / 2] = reg_temp(g, k), next++;
+    return H;
+}
+
+/* The far lanes of sin or cos of a, of the pair op (result d) and, when
+ * d2 >= 0, its partner (result d2): when a lane of a is far
+ * (sdfc_trig_far: !(|a| < 2^20), so inf and NaN too), the group again
+ * through the C helpers, which are sdfc_sinf / sdfc_cosf lane by lane
+ * (libm's in the far lanes), as the interpreter's lanes (tape_ops.inc).
+ * The rare path keeps every other register's value (it saves and reloads
+ * them all), so the allocation after it is the same. */
+static void emit_sinus_far(Gen *g, TapeOp op, int a, int d, int d2)
+{
+    Asm *as = &g->as;
+    Opnd A = loc(g, a);
+    if (A.kind != K_REG) {
+        v_load(as, S0, A);
+        A = reg_op(S0);
+    }
+    v_op(as, V_AND, S1, A.reg, pool_op(P_ABS));
+    v_cmp(as, S1, S1, pool_op(pool_const(g, SDFC_TRIG_LIMIT)), C_NLT_UQ);
+    v_movmsk(as, RAX, S1);
+    test_rr(as, RAX, RAX);
+    size_t near = jump_fwd(as, J_Z);
+    for (int r = 0; r < YMM_ALLOC; r++)
+        if (g->holder[r] >= 0 && r != d && r != d2)
+            v_store(as, rsp_op(F_SAVE + 32 * r), r);
+    v_store(as, rsp_op(F_ARG0), A.reg);
+    v_store(as, rsp_op(F_ARG1), A.reg);
+    vzeroupper(as);
+    for (int i = 0; i < (d2 >= 0 ? 2 : 1); i++) {   /* op in place in row 0, its partner in row 1 */
+        lea(as, RDI, rsp_op(i ? F_ARG1 : F_ARG0));
+        lea(as, RSI, rsp_op(i ? F_ARG0 : F_ARG1));
+        LaneHelper h = helper_of(i == 0 ? op : op == TOP_SIN ? TOP_COS : TOP_SIN);
+        uint64_t addr;
+        memcpy(&addr, &h, sizeof addr);
+        mov_ri64(as, RAX, addr);
+        put(as, 0xFF);                   /* call rax */
+        put(as, 0xD0);
+    }
+    for (int r = 0; r < YMM_ALLOC; r++)
+        if (g->holder[r] >= 0 && r != d && r != d2)
+            v_load(as, r, rsp_op(F_SAVE + 32 * r));
+    v_load(as, d, rsp_op(F_ARG0));
+    if (d2 >= 0)
+        v_load(as, d2, rsp_op(F_ARG1));
+    jump_here(as, near);
+}
+
+/* sin or cos of a; with its partner (sinus_partner) both, the partner's
+ * value held from here on as if computed (Val.early). */
+static void emit_sinus(Gen *g, int k, TapeOp op, int a)
+{
+    if (g->v[k].early)
+        return;                          /* done with its partner */
+    int k2 = sinus_partner(g, k);
+    int d = reg_new(g, k), d2 = -1;
+    Halves H = sinus_regs(g, k, k2 >= 0 ? -1 : d);
+    if (k2 >= 0) {                       /* after the temps: reg_temp would take it */
+        d2 = reg_temp(g, k);
+        bind(g, k2, d2);
+        g->v[k2].mem = M_NONE;
+        g->v[k2].early = true;
+    }
+    emit_sinus_reduce(g, &H, a);
+    emit_sinus_finish(g, &H, op == TOP_COS);
+    hh_round(g, &H, d);
+    if (k2 >= 0) {
+        emit_sinus_finish(g, &H, op != TOP_COS);
+        hh_round(g, &H, d2);
+    }
+    temps_drop(g);
+    emit_sinus_far(g, op, a, d, d2);
+}
+
+/* sdfc_angle(|x|, |y|) in both halves, then atan2f's reflection for x's
+ * sign and y's sign (sdfc_atan2f; x < 0 means x's sign bit, as
+ * copysign(1, x) < 0), into register 0; x = -1: sdfc_atanf, the angle of
+ * (1, |y|) with y's sign. */
+static void emit_angle_halves(Gen *g, const Halves *H, int y, int x)
+{
+    Opnd one = pool_double(g, 1.0), mag = pool_op(pool_bits64(g, D_ABS));
+    if (x >= 0) {
+        hh_cvt(g, H, 0, x);
+        hh_opk(g, H, V_AND, 0, 0, mag);                              /* ax */
+    } else {
+        hh_load(g, H, 0, one);
+    }
+    hh_cvt(g, H, 1, y);
+    hh_opk(g, H, V_AND, 1, 1, mag);                                  /* ay */
+    hh_cmp(g, H, 2, 1, 0, C_GT_OQ);                                  /* swap = ay > ax */
+    hh_blend(g, H, 3, 0, 1, 2);                                      /* den = swap ? ay : ax */
+    hh_blend(g, H, 1, 1, 0, 2);                                      /* num = swap ? ax : ay */
+    hh_store(g, H, 0, 2);
+    hh_cmp(g, H, 0, 1, 3, C_EQ_OQ);                                  /* same = num == den */
+    hh_cmpk(g, H, 2, 1, pool_op(P_ZERO), C_NEQ_UQ);
+    hh_opk(g, H, V_AND, 2, 2, one);                                  /* num != 0 ? 1 : 0 */
+    hh_blend(g, H, 1, 1, 2, 0);                                      /* num = same ? .. : num */
+    hh_blendk(g, H, 3, 3, one, 0);                                   /* den = same ? 1 : den */
+    hh_opk(g, H, V_MUL, 0, 3, pool_double(g, 0x1.a827999fcef32p-2));
+    hh_cmp(g, H, 0, 1, 0, C_GT_OQ);                                  /* red = num > tan(pi/8) den */
+    hh_op(g, H, V_SUB, 2, 1, 3);
+    hh_op(g, H, V_ADD, 4, 1, 3);
+    hh_blend(g, H, 2, 1, 2, 0);                                      /* red ? num - den : num */
+    hh_blend(g, H, 4, 3, 4, 0);                                      /* red ? num + den : den */
+    hh_op(g, H, V_DIV, 1, 2, 4);                                     /* u */
+    hh_op(g, H, V_MUL, 3, 1, 1);                                     /* s = u u */
+    hh_opk(g, H, V_MUL, 2, 3, pool_double(g, angle_poly[0]));        /* p = p s -+ .. */
+    for (int i = 1; i < 10; i++) {
+        if (i > 1)
+            hh_op(g, H, V_MUL, 2, 2, 3);
+        hh_opk(g, H, i % 2 ? V_SUB : V_ADD, 2, 2, pool_double(g, angle_poly[i]));
+    }
+    hh_op(g, H, V_MUL, 2, 3, 2);                                     /* u (1 + s p) */
+    hh_opk(g, H, V_ADD, 2, 2, one);
+    hh_op(g, H, V_MUL, 2, 1, 2);
+    hh_opk(g, H, V_AND, 0, 0, pool_double(g, 0x1.921fb54442d18p-1)); /* red ? pi/4 : 0 */
+    hh_op(g, H, V_ADD, 0, 0, 2);                                     /* a */
+    hh_load(g, H, 2, pool_double(g, 0x1.921fb54442d18p+0));
+    hh_op(g, H, V_SUB, 2, 2, 0);
+    hh_loadm(g, H, 3, 0);
+    hh_blend(g, H, 0, 0, 2, 3);                                      /* swap ? pi/2 - a : a */
+    if (x >= 0) {
+        hh_load(g, H, 2, pool_double(g, 0x1.921fb54442d18p+1));
+        hh_op(g, H, V_SUB, 2, 2, 0);
+        hh_cvt(g, H, 1, x);
+        hh_blend(g, H, 0, 0, 2, 1);                                  /* x < 0 ? pi - a : a */
+    }
+    hh_cvt(g, H, 1, y);                                              /* copysign(a, y) */
+    hh_opk(g, H, V_AND, 1, 1, pool_op(pool_bits64(g, D_SIGN)));
+    hh_opk(g, H, V_AND, 0, 0, mag);
+    hh_op(g, H, V_OR, 0, 0, 1);
+}
+
+/* atan(a) or atan2(a, b) (a is y, b is x) */
+static void emit_angle(Gen *g, int k, TapeOp op, int a, int b)
+{
+    int d = reg_new(g, k);
+    Halves H = halves_regs(g, k, d);
+    emit_angle_halves(g, &H, a, op == TOP_ATAN2 ? b : -1);
+    hh_round(g, &H, d);
+    temps_drop(g);
+}
+
+/* The math ops computed inline (sin, cos, atan, atan2): whether op is one. */
+static bool math_inline(TapeOp op)
+{
+    return op == TOP_SIN || op == TOP_COS || op == TOP_ATAN || op == TOP_ATAN2;
+}
+
 /* Instruction k, op, operands a, b, c (values; -1 past the arity): the
  * sequences of tape_ops.inc's expressions (docs/internals.md, "Machine
  * code"). */
 static void emit_op(Gen *g, int k, TapeOp op, int a, int b, int c)
 {
     Asm *as = &g->as;
+    if (math_inline(op)) {
+        if (op == TOP_SIN || op == TOP_COS)
+            emit_sinus(g, k, op, a);
+        else
+            emit_angle(g, k, op, a, b);
+        return;
+    }
     if (helper_of(op)) {
         emit_call(g, k, op, a, b);
         return;
@@ -738,6 +1239,10 @@ static void write_pool(const Gen *g, uint8_t *p)
     for (int e = 0; e < g->npool; e++)
         for (int l = 0; l < 8; l++)
             w[P_CONSTS / 4 + 8 * e + l] = g->pool[e];
+    uint64_t *dw = (uint64_t *)(void *)(p + P_CONSTS + 32 * (size_t)g->npool);
+    for (int e = 0; e < g->ndpool; e++)
+        for (int l = 0; l < 4; l++)
+            dw[4 * e + l] = g->dpool[e];
 }
 
 static void gen_free(Gen *g)
@@ -748,6 +1253,8 @@ static void gen_free(Gen *g)
     mem_free(g->free_slots);
     mem_free(g->pool);
     mem_free(g->hash);
+    mem_free(g->dpool);
+    mem_free(g->partner);
 }
 
 /* The code of output 0 of t in g->as (fixups applied) with its pool to
@@ -869,10 +1376,11 @@ static bool generate(const Tape *t, Gen *gout, size_t *pool_at_out, size_t *imag
     size_t pool_at = (as->n + 31) & ~(size_t)31;
     for (int i = 0; i < as->nfix; i++) {
         const Fixup *f = &as->fix[i];
-        patch32(as, f->at, (uint32_t)(int32_t)((long)pool_at + f->pool - (long)f->end));
+        long off = f->pool >= P_DOUBLES ? P_CONSTS + 32L * g.npool + (f->pool - P_DOUBLES) : f->pool;
+        patch32(as, f->at, (uint32_t)(int32_t)((long)pool_at + off - (long)f->end));
     }
     *pool_at_out = pool_at;
-    *image = pool_at + P_CONSTS + 32 * (size_t)g.npool;
+    *image = pool_at + P_CONSTS + 32 * (size_t)g.npool + 32 * (size_t)g.ndpool;
     *gout = g;
     return true;
 }
@@ -896,7 +1404,7 @@ static size_t page_size(void)
 bool mcode_pays(const Tape *t)
 {
     for (int k = 0; k < t->ncode; k++)
-        if (helper_of((TapeOp)t->code[k].op))
+        if (helper_of((TapeOp)t->code[k].op) && !math_inline((TapeOp)t->code[k].op))
             return false;
     return true;
 }

@@ -278,8 +278,86 @@ static void test_constant_tapes(void **state)
     arena_free(a);
 }
 
+/* Inputs for sin, cos, atan and atan2, which the machine code computes
+ * inline (src/mcode.c, tape_math.h's doubles): first every pair of the
+ * special values (so atan2 meets each combination of signs, zeros,
+ * infinities and NaNs, and equal magnitudes), then values within a few
+ * ulps of multiples of pi/4 (small and up to 2^20, where the reduction
+ * stops), then huge ones now and then (the far lanes: the helper's
+ * path, in a group with near lanes) among random ones of every size. */
+static void trig_inputs(float *x, float *y, int n)
+{
+    static const uint32_t special[] = {
+        0x00000000u, 0x80000000u, 0x7f800000u, 0xff800000u,   /* +-0, +-inf */
+        0x7fc00000u, 0xffc00000u, 0x7fa00001u,                /* NaNs */
+        0x00000001u, 0x80000001u, 0x007fffffu, 0x807fffffu,   /* denormals */
+        0x3f800000u, 0xbf800000u, 0x7f7fffffu, 0xff7fffffu,   /* +-1, +-largest */
+        0x49800000u, 0xc9800000u, 0x497fffffu, 0x49800001u,   /* 2^20 and next to it */
+        0x3fc90fdbu, 0x3f490fdbu, 0xbf490fdbu, 0x3ed413cdu,   /* pi/2, +-pi/4, tan(pi/8) */
+        0x4e6e6b28u, 0x00800000u,                             /* 1e9, smallest normal */
+    };
+    int ns = (int)(sizeof special / sizeof special[0]);
+    for (int i = 0; i < n; i++) {
+        int j = i - ns * ns;
+        if (j < 0) {
+            x[i] = from_bits(special[i % ns]);
+            y[i] = from_bits(special[i / ns]);
+        } else if (j < 4000) {                /* k pi/4, a few ulps away */
+            int k = j / 8 - 250;
+            double m = j % 16 < 8 ? (double)k : (double)k * 4099.0;   /* up to ~2^20 */
+            float v = (float)(m * 0.78539816339744830962);
+            uint32_t b = bits_of(v) + (uint32_t)(j % 8) - 4u;
+            x[i] = v == 0 ? from_bits((uint32_t)(j % 8)) : from_bits(b);
+            y[i] = rng_value();
+        } else {
+            uint32_t kind = rng_next() % 16;
+            x[i] = kind == 0 ? from_bits(rng_next())                /* any bits */
+                 : kind == 1 ? rng_uniform(-2e6f, 2e6f)
+                 : kind < 4 ? rng_uniform(-1e3f, 1e3f) : rng_value();
+            y[i] = kind == 5 ? x[i] : kind == 6 ? -x[i] : rng_value();
+        }
+    }
+}
+
+static void test_trig(void **state)
+{
+    (void)state;
+    if (!mcode_available())
+        skip();
+    enum { N = 8000 };
+    static float x[N], y[N], z[N];
+    rng_state = 0x9e3779b97f4a7c15ull;
+    trig_inputs(x, y, N);
+    for (int form = 0; form < 6; form++) {
+        Arena *a = arena_new();
+        TapeBuilder *b = tb_new(a);
+        TNode px = tb_input(b, 0), py = tb_input(b, 1);
+        if (form % 2)                    /* operands in registers, not the input rows */
+            px = tb_op1(b, TOP_NEG, px), py = tb_op1(b, TOP_NEG, py);
+        TNode s = tb_op1(b, TOP_SIN, px), c = tb_op1(b, TOP_COS, px);
+        TNode outs[3] = {
+            form < 2 ? s : form < 4 ? c : tb_op2(b, TOP_ATAN2, px, py),
+            form < 2 ? tb_op1(b, TOP_ATAN, px) : form < 4 ? tb_op2(b, TOP_ATAN2, py, px)
+                     : tb_op2(b, TOP_MUL, s, c),      /* sin and cos of one value */
+            tb_op2(b, TOP_SUB, tb_op1(b, TOP_COS, s), tb_op1(b, TOP_SIN, c)),
+        };
+        for (int o = 0; o < 3; o++) {
+            Tape *t = tape_compile(b, &outs[o], 1, a);
+            assert_non_null(t);
+            char what[64];
+            snprintf(what, sizeof what, "trig form %d, output %d", form, o);
+            for (size_t ci = 0; ci < sizeof counts / sizeof counts[0]; ci++)
+                check_points(t, x, y, z, counts[ci], what);
+            check_points(t, x, y, z, N, what);
+            check_points(t, x + 3, y + 5, z, N - 5, what);   /* other groupings, a tail of 3 */
+        }
+        arena_free(a);
+    }
+}
+
 /* The renderer compiles a tape only when the machine code pays
- * (mcode.h): not with a libm helper in it, whatever op it is. */
+ * (mcode.h): not with a libm helper in it, whatever op it is; sin, cos,
+ * atan and atan2 are no calls. */
 static void test_pays(void **state)
 {
     (void)state;
@@ -290,14 +368,19 @@ static void test_pays(void **state)
     TNode px = tb_input(b, 0), py = tb_input(b, 1);
     TNode plain = tb_op2(b, TOP_MIN, tb_op1(b, TOP_SQRT, px), tb_op1(b, TOP_FLOOR, py));
     assert_true(mcode_pays(tape_compile(b, &plain, 1, a)));
-    const TapeOp calls[] = { TOP_SIN, TOP_COS, TOP_TAN, TOP_ATAN, TOP_EXP, TOP_LOG2 };
+    const TapeOp calls[] = { TOP_TAN, TOP_ASIN, TOP_ACOS, TOP_EXP, TOP_LOG, TOP_EXP2, TOP_LOG2 };
     for (size_t k = 0; k < sizeof calls / sizeof calls[0]; k++) {
         TNode n = tb_op2(b, TOP_ADD, plain, tb_op1(b, calls[k], py));
         assert_false(mcode_pays(tape_compile(b, &n, 1, a)));
     }
-    TNode at = tb_op2(b, TOP_ATAN2, px, py), pw = tb_op2(b, TOP_POW, px, py);
-    assert_false(mcode_pays(tape_compile(b, &at, 1, a)));
+    TNode pw = tb_op2(b, TOP_POW, px, py);
     assert_false(mcode_pays(tape_compile(b, &pw, 1, a)));
+    /* sin, cos, atan and atan2 are computed inline: no call */
+    TNode inl = tb_op2(b, TOP_ADD, tb_op2(b, TOP_ATAN2, px, py),
+                       tb_op2(b, TOP_MUL, tb_op1(b, TOP_SIN, px), tb_op1(b, TOP_COS, tb_op1(b, TOP_ATAN, py))));
+    assert_true(mcode_pays(tape_compile(b, &inl, 1, a)));
+    TNode mixed = tb_op2(b, TOP_ADD, inl, tb_op1(b, TOP_EXP, px));
+    assert_false(mcode_pays(tape_compile(b, &mixed, 1, a)));
     arena_free(a);
 }
 
@@ -380,6 +463,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_every_op),
         cmocka_unit_test(test_pressure),
+        cmocka_unit_test(test_trig),
         cmocka_unit_test(test_constant_tapes),
         cmocka_unit_test(test_pays),
         cmocka_unit_test(test_long_tape),
