@@ -20,10 +20,16 @@
  * The function's loop: per group of 8 points (fewer at the end, under a
  * mask from the pool), x, y, z are loaded masked into the input rows, the
  * body runs once, and output 0 is stored under the mask.  Nothing lives in
- * a register from one group to the next.  An op calling libm saves the
- * registers it must (the SysV ABI saves no ymm register), calls a C helper
- * over the 8 lanes (the same float function tape_ops.inc calls), and
- * loads them back; the loop's state is in callee-saved rbx, r12-r15.
+ * a register from one group to the next.  sin, cos, atan and atan2 are
+ * computed inline, in packed double: tape_math.h's operations in its
+ * order, the group in two halves of 4 lanes (registers taken for the
+ * sequence by reg_temp), a sin and a cos of one value sharing the
+ * reduction; a group with a far sin or cos lane (|x| >= 2^20, inf, NaN)
+ * goes again through the C helper, which gives libm's value there.  An op
+ * calling libm (tan, exp, pow, ...) saves the registers it must (the
+ * SysV ABI saves no ymm register), calls a C helper over the 8 lanes (the
+ * same float function tape_ops.inc calls), and loads them back; the
+ * loop's state is in callee-saved rbx, r12-r15.
  *
  * The encoder writes VEX instructions from the Intel manual's tables:
  * prefix (2 bytes when it can, else 3), opcode, ModRM, SIB for rsp- and
@@ -111,7 +117,10 @@ typedef void (*LaneHelper)(float *a, const float *b);
  * interpreter's (src/tape_ops.inc), in loops over the 8 lanes that the
  * compiler vectorises: sin and cos by their fast form, the lanes it does
  * not cover (far, inf, NaN: sdfc_trig_far) then patched by libm, which
- * is sdfc_sinf lane by lane; the others are libm's */
+ * is sdfc_sinf lane by lane; the others are libm's.  The machine code
+ * computes the four itself (emit_sinus, emit_angle) and calls lanes_sin
+ * and lanes_cos only for a group with a far lane; lanes_atan and
+ * lanes_atan2 are not called (helper_of still names them). */
 #define HELPER_TRIG(name, f)                                                 \
     __attribute__((target("avx2"))) static void lanes_##name(float *a, const float *b) \
     {                                                                        \
@@ -1401,12 +1410,37 @@ static size_t page_size(void)
     return page;
 }
 
+/* See mcode.h: no libm call, no atan or atan2, each sin with the cos of
+ * its value and each cos with the sin (values followed through the
+ * tape's registers as generate does). */
 bool mcode_pays(const Tape *t)
 {
-    for (int k = 0; k < t->ncode; k++)
-        if (helper_of((TapeOp)t->code[k].op) && !math_inline((TapeOp)t->code[k].op))
-            return false;
-    return true;
+    bool pays = true;
+    int *writer = mem_alloc((size_t)(t->nregs + 1) * sizeof *writer);
+    uint8_t *sinus = mem_alloc((size_t)t->ncode + 1);   /* per value: 1 its sin, 2 its cos */
+    for (int r = 0; r < t->nregs; r++)
+        writer[r] = -1;
+    for (int k = 0; k < t->ncode && pays; k++) {
+        const TapeInstr *in = &t->code[k];
+        TapeOp op = (TapeOp)in->op;
+        if (op == TOP_SIN || op == TOP_COS) {
+            int v = in->a < (TapeReg)t->nregs ? writer[in->a] : -1;
+            if (v < 0)
+                pays = false;
+            else
+                sinus[v] |= op == TOP_SIN ? 1 : 2;
+        } else if (helper_of(op)) {
+            pays = false;
+        }
+        if (in->out < (TapeReg)t->nregs)
+            writer[in->out] = k;
+    }
+    for (int k = 0; k < t->ncode && pays; k++)
+        if (sinus[k] && sinus[k] != 3)
+            pays = false;
+    mem_free(writer);
+    mem_free(sinus);
+    return pays;
 }
 
 Mcode *mcode_compile(const Tape *t)

@@ -13,8 +13,11 @@
  * It returns NULL, and the caller keeps the interpreter, when the build is
  * not for x86-64, when the CPU has no AVX2, when the tape has no output or
  * uses an op it does not know, or when executable memory cannot be had.
- * The ops that call libm (sin, pow, ...) are run by a C helper over the 8
- * lanes with the very float functions the interpreter calls.
+ * sin, cos, atan and atan2 are computed inline in packed double, as
+ * src/tape_math.h computes them (a group with a far sin or cos argument,
+ * |x| >= 2^20, inf or NaN, through the helper below); the other ops that
+ * call libm (tan, exp, pow, ...) are run by a C helper over the 8 lanes
+ * with the very float functions the interpreter calls.
  *
  * An Mcode is immutable once made and may be called by many threads at
  * once; it owns its code pages, freed by mcode_free.
@@ -33,14 +36,21 @@ typedef struct Mcode Mcode;
 bool mcode_available(void);
 /* Output 0 of t as machine code, or NULL (see above). */
 Mcode *mcode_compile(const Tape *t);
-/* Whether the machine code of t is expected to beat the interpreter: not
- * when t calls a libm helper.  The helper's call, and the registers saved
- * around it, come every 8 points, where the interpreter's lane loop runs
- * tape_math.h's vectorised sin and cos over 256 in a row: examples/wave.sdf
- * at 400x300 took 192 ms of render CPU in machine code against 106
- * interpreted (--stats time.cpu_ms), twist.sdf 137 against 71 and
- * sections.sdf 224 against 183.  The renderer then interprets such tapes
- * (unless the environment has SDFC_MCODE_ALL=1, for the tests). */
+/* Whether the machine code of t is expected to beat the interpreter.
+ * Not when t calls a libm helper (tan, asin, acos, exp, log, exp2, log2,
+ * pow): the call, and the registers saved around it, come every 8 points,
+ * where the interpreter's lane loop runs over 256 in a row
+ * (examples/wave.sdf at 400x300, when sin was such a call: 192 ms of
+ * render CPU in machine code against 106 interpreted, --stats
+ * time.cpu_ms).  sin, cos, atan and atan2 are computed inline, 4 doubles
+ * an instruction, where the interpreter's clone for AVX-512 computes 8:
+ * measured at 800x600 on one thread (an AVX-512 CPU), a sin and a cos of
+ * one value, which share their reduction, paid (examples/twist.sdf,
+ * user_field.sdf), a lone sin or an atan2 did not (wave.sdf 412 ms of
+ * CPU interpreted against 466 compiled, sections.sdf 573 against 662).
+ * So t pays when each of its sin and cos has its partner and it has no
+ * atan or atan2.  The renderer interprets the others (unless the
+ * environment has SDFC_MCODE_ALL=1, for the tests). */
 bool mcode_pays(const Tape *t);
 /* The function: out[i] = output 0 at (x[i], y[i], z[i]), i < n. */
 TapeNativeFn mcode_fn(const Mcode *m);
