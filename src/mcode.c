@@ -355,8 +355,8 @@ static void v_psllq(Asm *as, int dst, int src, int imm)
     vex(as, 1, 1, 0, 0x73, 6, dst, reg_op(src), 1);
     put(as, imm);
 }
-/* jz / jnz rel32 forward: returns where the rel32 is, for jump_here */
-enum { J_Z = 0x84, J_NZ = 0x85 };
+/* jz rel32 forward: returns where the rel32 is, for jump_here */
+enum { J_Z = 0x84 };
 static size_t jump_fwd(Asm *as, int cc)
 {
     put(as, 0x0F);
@@ -711,10 +711,9 @@ static void temps_drop(Gen *g)
 
 /* The registers of a sequence of instruction k whose result goes to d:
  * five for each half of the group (half 0, lanes 0-3, and half 1, lanes
- * 4-7), whose steps alternate, so that the two chains of dependent
- * operations run side by side (one after the other, the first filled the
- * scheduler and the second waited).  d (written last), the scratch
- * pair, seven more. */
+ * 4-7), whose steps alternate, two independent chains side by side.  d
+ * (written last), the scratch pair, seven more (with k's operands, at
+ * most 10 of the 14 are held: reg_temp always finds one). */
 typedef struct Halves { int r[2][5]; } Halves;
 
 static Halves halves_regs(Gen *g, int k, int d)
