@@ -1410,35 +1410,40 @@ static size_t page_size(void)
 }
 
 /* See mcode.h: no libm call, no atan or atan2, each sin with the cos of
- * its value and each cos with the sin (values followed through the
- * tape's registers as generate does). */
+ * its value and each cos with the sin.  Per register, whether its value
+ * has had its sin (1) and its cos (2), checked when the register is
+ * written again and at the end.  The flags are on the stack for the
+ * usual tapes, not on the heap: an allocation here moved the
+ * interpreter's scratch rows (tape_scratch_new, after it) to another
+ * alignment, and examples/sections.sdf, interpreted, took 10% longer. */
 bool mcode_pays(const Tape *t)
 {
+    enum { ON_STACK = 4096 };
+    uint8_t stack[ON_STACK] = { 0 };
+    uint8_t *sinus = t->nregs <= ON_STACK ? stack : mem_alloc((size_t)t->nregs);
     bool pays = true;
-    int *writer = mem_alloc((size_t)(t->nregs + 1) * sizeof *writer);
-    uint8_t *sinus = mem_alloc((size_t)t->ncode + 1);   /* per value: 1 its sin, 2 its cos */
-    for (int r = 0; r < t->nregs; r++)
-        writer[r] = -1;
     for (int k = 0; k < t->ncode && pays; k++) {
         const TapeInstr *in = &t->code[k];
         TapeOp op = (TapeOp)in->op;
         if (op == TOP_SIN || op == TOP_COS) {
-            int v = in->a < (TapeReg)t->nregs ? writer[in->a] : -1;
-            if (v < 0)
-                pays = false;
+            if (in->a < (TapeReg)t->nregs)
+                sinus[in->a] |= op == TOP_SIN ? 1 : 2;
             else
-                sinus[v] |= op == TOP_SIN ? 1 : 2;
+                pays = false;
         } else if (helper_of(op)) {
             pays = false;
         }
-        if (in->out < (TapeReg)t->nregs)
-            writer[in->out] = k;
+        if (in->out < (TapeReg)t->nregs) {
+            if (sinus[in->out] && sinus[in->out] != 3)
+                pays = false;
+            sinus[in->out] = 0;
+        }
     }
-    for (int k = 0; k < t->ncode && pays; k++)
-        if (sinus[k] && sinus[k] != 3)
+    for (int r = 0; r < t->nregs && pays; r++)
+        if (sinus[r] && sinus[r] != 3)
             pays = false;
-    mem_free(writer);
-    mem_free(sinus);
+    if (sinus != stack)
+        mem_free(sinus);
     return pays;
 }
 
