@@ -44,12 +44,13 @@ Mcode *mcode_compile(const Tape *t);
  * render CPU in machine code against 106 interpreted, --stats
  * time.cpu_ms).  sin, cos, atan and atan2 are computed inline, 4 doubles
  * an instruction, where the interpreter's clone for AVX-512 computes 8:
- * measured at 800x600 on one thread (an AVX-512 CPU), a sin and a cos of
- * one value, which share their reduction, paid (examples/twist.sdf,
- * user_field.sdf), a lone sin or an atan2 did not (wave.sdf 412 ms of
- * CPU interpreted against 466 compiled, sections.sdf 573 against 662).
- * So t pays when each of its sin and cos has its partner and it has no
- * atan or atan2.  The renderer interprets the others (unless the
+ * measured at 800x600 on one thread (an AVX-512 CPU; ms of CPU,
+ * interpreted against compiled), a sin and a cos of one value, which
+ * share their reduction, paid (examples/twist.sdf 290 against 269,
+ * user_field.sdf 246 against 241), lone sins and atan2 did not (wave.sdf
+ * 407 against 461, sections.sdf 569 against 654; repeat.sdf, a pair and
+ * an atan2, 345 against 338, no more than noise).  So t pays when each
+ * of its sin and cos has its partner and it has no atan or atan2.  The renderer interprets the others (unless the
  * environment has SDFC_MCODE_ALL=1, for the tests). */
 bool mcode_pays(const Tape *t);
 /* The function: out[i] = output 0 at (x[i], y[i], z[i]), i < n. */
