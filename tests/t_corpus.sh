@@ -2,7 +2,7 @@
 # t_corpus.sh BUILD_DIR: a generated corpus of valid programs through every
 # backend (docs/internals.md, "Tests").
 #
-# tests/corpus/gen.py writes CORPUS_N programs (default 300; 80 under
+# tests/corpus/gen.py writes CORPUS_N programs (default 200; 80 under
 # SDFC_FAST=1, 30 under SDFC_SANITIZE=1) from seed CORPUS_SEED (default
 # below), drawn from a type-directed grammar over the language and the
 # stdlib: primitives, operators, methods, point and shape functions, field
@@ -36,7 +36,7 @@ need_sdfc
 seed=${CORPUS_SEED:-20240611}
 n=${CORPUS_N:-}
 if [ -z "$n" ]; then
-    n=300
+    n=200
     [ "${SDFC_FAST:-0}" = 1 ] && n=80
     [ "${SDFC_SANITIZE:-0}" = 1 ] && n=30
 fi

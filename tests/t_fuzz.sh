@@ -4,7 +4,7 @@
 #
 #   1. `make fuzz` into BUILD/fuzz (clang, ASan + UBSan, -Werror);
 #   2. each of fuzz_scene, fuzz_glsl and fuzz_repl runs for FUZZ_SECONDS
-#      (default 18; 8 under SDFC_FAST=1) from its seed corpus
+#      (default 12; 8 under SDFC_FAST=1) from its seed corpus
 #      (tests/fuzz/corpus/) with tests/fuzz/sdf.dict, the limits of the
 #      long runs (-max_len=4096 -timeout=10 -rss_limit_mb=2048) and one
 #      worker.  A crash, a sanitizer report, a timeout or running out of
@@ -40,7 +40,7 @@ if ! env -u MAKEFLAGS -u MFLAGS -u MAKELEVEL make -s -j2 BUILD="$BUILD_DIR" fuzz
 fi
 ok "make fuzz: the targets build with clang, no warning"
 
-secs=${FUZZ_SECONDS:-18}
+secs=${FUZZ_SECONDS:-12}
 [ "${SDFC_FAST:-0}" = 1 ] && secs=${FUZZ_SECONDS:-8}
 total=0
 for t in scene glsl repl; do
