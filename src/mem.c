@@ -67,6 +67,16 @@ void *mem_alloc(size_t size)
     return counted(p);
 }
 
+void *mem_alloc_lines(size_t size)
+{
+    size_t bytes = (size + 63) & ~(size_t)63;
+    void *p = aligned_alloc(64, bytes ? bytes : 64);
+    if (!p)
+        out_of_memory(size);
+    memset(p, 0, bytes);
+    return counted(p);
+}
+
 void *mem_alloc_huge(size_t size)
 {
     enum { HUGE_PAGE = 2 << 20 };

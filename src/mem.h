@@ -13,6 +13,9 @@
 #include <stddef.h>
 
 void *mem_alloc(size_t size);               /* zeroed */
+/* The same, from a 64-byte boundary (a cache line, an AVX-512 vector), for
+ * rows that vector loops read and write; freed by mem_free. */
+void *mem_alloc_lines(size_t size);
 /* The same for a buffer of megabytes written in a hurry (an image): from
  * 1 MiB on, whole huge pages the kernel is asked to back as such
  * (madvise), one page fault where 512 would be; freed by mem_free. */

@@ -625,7 +625,7 @@ TapeScratch *tape_scratch_new(const Tape *t)
 {
     TapeScratch *s = mem_alloc(sizeof *s);
     s->nregs = t->nregs;
-    s->regs = mem_alloc((size_t)t->nregs * TAPE_BATCH * sizeof *s->regs);
+    s->regs = mem_alloc_lines((size_t)t->nregs * TAPE_BATCH * sizeof *s->regs);
     return s;
 }
 
@@ -641,7 +641,7 @@ static void scratch_fit(const Tape *t, TapeScratch *s)
     s->dual = NULL;
     s->dregs = NULL;
     s->nregs = t->nregs;
-    s->regs = mem_alloc((size_t)t->nregs * TAPE_BATCH * sizeof *s->regs);
+    s->regs = mem_alloc_lines((size_t)t->nregs * TAPE_BATCH * sizeof *s->regs);
 }
 
 void tape_scratch_free(TapeScratch *s)
@@ -686,7 +686,7 @@ void tape_eval_double(const Tape *t, TapeScratch *s, const double *x, const doub
     if (s) {
         scratch_fit(t, s);
         if (!s->dregs)
-            s->dregs = mem_alloc((size_t)s->nregs * TAPE_BATCH * sizeof *s->dregs);
+            s->dregs = mem_alloc_lines((size_t)s->nregs * TAPE_BATCH * sizeof *s->dregs);
         regs = s->dregs;
     } else {
         regs = mem_alloc((size_t)t->nregs * TAPE_BATCH * sizeof *regs);
@@ -805,7 +805,7 @@ static void eval_grad(const Tape *t, TapeScratch *s, const float *x, const float
 {
     scratch_fit(t, s);
     if (!s->dual)
-        s->dual = mem_alloc((size_t)s->nregs * 4 * TAPE_BATCH * sizeof *s->dual);
+        s->dual = mem_alloc_lines((size_t)s->nregs * 4 * TAPE_BATCH * sizeof *s->dual);
 #define DROW(r, k) (s->dual + ((size_t)(r) * 4 + (k)) * TAPE_BATCH)
     for (int base = 0; base < n; base += TAPE_BATCH) {
         int m = n - base < TAPE_BATCH ? n - base : TAPE_BATCH;

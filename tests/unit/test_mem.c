@@ -1,7 +1,7 @@
-/* test_mem.c: the allocation family's large and huge-page paths
- * (src/mem.h): they hand out zeroed, writable memory of the size asked,
- * aligned as promised, counted in mem_in_use until freed; and pages
- * faulted in ahead by mem_warm_start serve the allocations after it
+/* test_mem.c: the allocation family's large, huge-page and 64-byte
+ * aligned paths (src/mem.h): they hand out zeroed, writable memory of the
+ * size asked, aligned as promised, counted in mem_in_use until freed; and
+ * pages faulted in ahead by mem_warm_start serve the allocations after it
  * without faults of their own.
  */
 #include <stdarg.h>
@@ -42,6 +42,19 @@ static void test_alloc_huge_sizes(void **state)
         unsigned char *p = mem_alloc_huge(sizes[k]);
         if (sizes[k] >= (1u << 20))
             assert_int_equal((uintptr_t)p % (2u << 20), 0);   /* whole huge pages */
+        check_buffer(p, sizes[k], before);
+    }
+}
+
+/* Rows for vector loops start on a 64-byte boundary, whatever the size. */
+static void test_alloc_lines(void **state)
+{
+    (void)state;
+    const size_t sizes[] = {1, 63, 64, 65, 1024, 256 * 4 * 37, 1u << 20};
+    for (size_t k = 0; k < sizeof sizes / sizeof sizes[0]; k++) {
+        size_t before = mem_in_use();
+        unsigned char *p = mem_alloc_lines(sizes[k]);
+        assert_int_equal((uintptr_t)p % 64, 0);
         check_buffer(p, sizes[k], before);
     }
 }
@@ -112,6 +125,7 @@ int main(void)
         cmocka_unit_test(test_warm_pages),   /* first: on a heap no test has warmed */
         cmocka_unit_test(test_alloc_huge_sizes),
         cmocka_unit_test(test_huge_arena),
+        cmocka_unit_test(test_alloc_lines),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
