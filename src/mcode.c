@@ -187,8 +187,8 @@ typedef void (*LaneHelper)(float *a, const float *b);
  * not cover (far, inf, NaN: sdfc_trig_far) then patched by libm, which
  * is sdfc_sinf lane by lane; the others are libm's.  The machine code
  * computes the four itself (emit_sinus, emit_angle) and calls lanes_sin
- * and lanes_cos only for a group with a far lane; lanes_atan and
- * lanes_atan2 are not called (helper_of still names them). */
+ * and lanes_cos only for a group with a far lane; atan and atan2 have no
+ * far lanes and no helper. */
 #define HELPER_TRIG(name, f)                                                 \
     __attribute__((target("avx2"))) static void lanes_##name(float *a, const float *b) \
     {                                                                        \
@@ -205,21 +205,6 @@ typedef void (*LaneHelper)(float *a, const float *b);
                     r[i] = f(a[i]);                                          \
         _mm256_storeu_ps(a, _mm256_loadu_ps(r));                             \
     }
-__attribute__((target("avx2"))) static void lanes_atan(float *a, const float *b)
-{
-    (void)b;
-    float r[8];
-    for (int i = 0; i < 8; i++)
-        r[i] = sdfc_atanf(a[i]);
-    _mm256_storeu_ps(a, _mm256_loadu_ps(r));
-}
-__attribute__((target("avx2"))) static void lanes_atan2(float *a, const float *b)
-{
-    float r[8];
-    for (int i = 0; i < 8; i++)
-        r[i] = sdfc_atan2f(a[i], b[i]);
-    _mm256_storeu_ps(a, _mm256_loadu_ps(r));
-}
 HELPER_TRIG(sin, sinf) HELPER_TRIG(cos, cosf)
 #undef HELPER_TRIG
 HELPER1(lanes_tan, tanf)
@@ -238,13 +223,11 @@ static LaneHelper helper_of(TapeOp op)
     case TOP_TAN: return lanes_tan;
     case TOP_ASIN: return lanes_asin;
     case TOP_ACOS: return lanes_acos;
-    case TOP_ATAN: return lanes_atan;
     case TOP_EXP: return lanes_exp;
     case TOP_LOG: return lanes_log;
     case TOP_EXP2: return lanes_exp2;
     case TOP_LOG2: return lanes_log2;
     case TOP_POW: return lanes_pow;
-    case TOP_ATAN2: return lanes_atan2;
     default: return NULL;
     }
 }
@@ -1687,7 +1670,7 @@ bool mcode_pays(const Tape *t)
                 sinus[in->a] |= op == TOP_SIN ? 1 : 2;
             else
                 pays = false;
-        } else if (helper_of(op)) {
+        } else if (op == TOP_ATAN || op == TOP_ATAN2 || helper_of(op)) {
             pays = false;
         }
         if (in->out < (TapeReg)t->nregs) {
