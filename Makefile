@@ -52,7 +52,8 @@ VERSION  := 0.1.0
 # FUZZ_CFLAGS is yours, as CFLAGS is.
 FUZZ_CC     ?= clang
 FUZZ_CFLAGS ?= -O1 -g
-FUZZ_SAN    := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
+FUZZ_SAN    := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer \
+               -DSDFC_NO_CLONES
 FUZZ_OBJ    := $(LIB_OBJ:$(BUILD)/obj/%=$(BUILD)/fuzz/obj/%)
 FUZZ_SRC    := $(wildcard tests/fuzz/fuzz_*.c)
 FUZZ_BIN    := $(FUZZ_SRC:tests/fuzz/%.c=$(BUILD)/fuzz/%)
@@ -156,9 +157,11 @@ test: deps
 test-fast: all unit
 	@SDFC_FAST=1 bash tests/run.sh $(BUILD)
 
+# The sanitizer build compiles one copy of the lane loops (SDFC_NO_CLONES,
+# src/tape.h).
 test-asan:
 	@$(MAKE) --no-print-directory BUILD=build-asan \
-	    CFLAGS="-O1 -g -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer" \
+	    CFLAGS="-O1 -g -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -DSDFC_NO_CLONES" \
 	    LDFLAGS="-fsanitize=address,undefined" all unit
 	@SDFC_SANITIZE=1 ASAN_OPTIONS=detect_leaks=1 bash tests/run.sh build-asan
 

@@ -94,7 +94,7 @@ void camera_view(const Camera *cam, int width, int height, CameraView *v)
  * src/tape_ops.inc's loops are): camera_normalize's arithmetic, with its
  * fallback (a direction of zero or infinite length stays as it is) as a
  * select. */
-__attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
+SDFC_CLONES
 static void view_rays(const CameraView *v, int n, const float *px, const float *py, float *dir)
 {
     const double w = v->w, h = v->h, tf = v->tf, aspect = v->w / v->h;
@@ -424,7 +424,7 @@ static inline void clip_slab(double blo, double bhi, double o, double d, double 
 /* [t0[k], t1[k]] of ray k < n inside the clip box (t1 given as the
  * ray's end), t0[k] = +inf when it misses: one branch-free loop the
  * compiler vectorises. */
-__attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
+SDFC_CLONES
 static void clip_rays(const double box_lo[3], const double box_hi[3], int n, const double *o,
                       const float *d, double *t0, double *t1)
 {
@@ -802,7 +802,7 @@ static void slot_to_state(const Slots *sl, int k, RayState *st, MarchOut *out)
  * least the silhouette one), steps remain and the new t is within tmax.
  * Those slots take the step, bit for bit as march_update takes it, and
  * ok[k] is 1; the others are left as they were for march_update. */
-__attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
+SDFC_CLONES
 static void march_fast_steps(const MarchParams *mp, Slots *restrict sl, int n,
                              const double *restrict d, int *restrict ok)
 {
@@ -836,7 +836,7 @@ static void march_fast_steps(const MarchParams *mp, Slots *restrict sl, int n,
 }
 
 /* The points of slots 0..n-1. */
-__attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
+SDFC_CLONES
 static void slot_points(const Slots *restrict sl, int n, double *restrict x, double *restrict y,
                         double *restrict z)
 {
@@ -1216,7 +1216,7 @@ static void shadow_slots_move(ShadowSlots *sl, int j, int k)
     sl->hit[j] = sl->hit[k], sl->vis[j] = sl->vis[k];
 }
 
-__attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
+SDFC_CLONES
 static void shadow_points(const ShadowSlots *sl, int n, double *restrict x, double *restrict y,
                           double *restrict z)
 {
@@ -1233,7 +1233,7 @@ static void shadow_points(const ShadowSlots *sl, int n, double *restrict x, doub
 /* One step of every shadow ray: a NaN leaves the point lit, a distance
  * below the ray's hit level blocks it, else t moves on by d / L and the
  * ray goes on while within its end and the step limit. */
-__attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
+SDFC_CLONES
 static void shadow_steps(int n, const double *restrict vd, double *restrict t,
                          const double *restrict tmax, double *restrict steps,
                          const float *restrict hit, int *restrict status, float L, double max_steps)

@@ -799,7 +799,7 @@ __attribute__((always_inline)) static inline void dual_lanes(
 
 /* tape_eval_grad's work, cloned per instruction set (a static function:
  * clang resolves the clones of an external one only within its file). */
-__attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
+SDFC_CLONES
 static void eval_grad(const Tape *t, TapeScratch *s, const float *x, const float *y,
                       const float *z, int n, float *value, float *gx, float *gy, float *gz)
 {

@@ -32,6 +32,19 @@
 #include <stdbool.h>
 #include <stdint.h>
 
+/* The lane loops of the interpreter (tape_ops.inc, tape.c) and of the
+ * renderer are compiled for x86-64-v4 (AVX-512), AVX2 and plain x86-64,
+ * and the loader picks the best the CPU has.  SDFC_NO_CLONES (the
+ * sanitizer and fuzzer builds, Makefile) compiles the plain one only: the
+ * same C, checked the same way, and under UBSan the three copies had made
+ * tape.c alone a minute of gcc's time and two of clang's
+ * (docs/reliability.md, "One copy of the lane loops"). */
+#if defined(__x86_64__) && !defined(SDFC_NO_CLONES)
+#define SDFC_CLONES __attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
+#else
+#define SDFC_CLONES
+#endif
+
 /* Every op, once: OP(NAME, name, arity).  TOP_NAME, tape_op_name's
  * "name", tape_op_arity and the dispatch of both interpreters
  * (tape_ops.inc) and of the dual-number evaluator (tape.c) are made from

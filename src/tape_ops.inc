@@ -197,7 +197,7 @@ __attribute__((always_inline)) static inline void FN(pair)(TapeOp P, int par, Ta
 
 /* A pair, in[0] and its consumer in[1]: its 200-odd loops are kept out of
  * the dispatch loop's function. */
-__attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
+SDFC_CLONES
 static void FN(run_pair)(T *regs, const TapeInstr *in, int mm)
 {
 #define R(k) (regs + (size_t)(k) * TAPE_BATCH)
@@ -230,7 +230,7 @@ static void FN(run_pair)(T *regs, const TapeInstr *in, int mm)
 /* The dispatch loop: one switch per instruction, a tight loop over the
  * lanes of the batch inside each case.  regs holds nregs rows of
  * TAPE_BATCH values; x, y, z hold m values (m <= TAPE_BATCH). */
-__attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
+SDFC_CLONES
 static void FN(run)(const Tape *t, T *regs, const T *x, const T *y, const T *z, int m)
 {
 #define R(k) (regs + (size_t)(k) * TAPE_BATCH)
