@@ -32,12 +32,13 @@
  * 0 is stored under the mask.  Nothing lives in a register from one group
  * to the next.  sin, cos, atan and atan2 are computed inline, in packed
  * double: tape_math.h's operations in its order, the group in two halves
- * of 4 lanes (registers taken for the sequence by reg_temp), a sin and a
- * cos of one value sharing the reduction; a group with a far sin or cos
- * lane (|x| >= 2^20, inf, NaN) goes again through the C helper, which
- * gives libm's value there.  Those sequences are VEX-encoded on ymm
- * registers only, so a tape with one of these ops is always made in the
- * AVX2 form (isa_of).  An op calling libm (tan, exp, pow, ...) saves the
+ * (4 lanes of doubles each in ymm, 8 in zmm; registers taken for the
+ * sequence by reg_temp), a sin and a cos of one value sharing the
+ * reduction; a group with a far sin or cos lane (|x| >= 2^20, inf, NaN)
+ * goes again through the C helper, which gives libm's value there.  The
+ * sequences are the same in both forms but for their masks: a vector's
+ * sign bits and vblendvpd under AVX2, opmask registers and vblendmpd
+ * under AVX-512.  An op calling libm (tan, exp, pow, ...) saves the
  * registers it must (the SysV ABI saves no vector or opmask register),
  * calls a C helper over 8 lanes (the same float function tape_ops.inc
  * calls; twice under AVX-512, once per half), and loads them back; the
@@ -241,6 +242,11 @@ enum { RAX = 0, RCX = 1, RDX = 2, RBX = 3, RSP = 4, RBP = 5, RSI = 6, RDI = 7,
  * scratch, 16 lanes; k1 holds the last group's mask, k2 and k3 compares'
  * results. */
 enum { ALLOC_AVX2 = 14, ALLOC_AVX512 = 30, ALLOC_MAX = 30, K_TAIL = 1, K_A = 2, K_B = 3 };
+/* The inline math's masks in the AVX-512 form, a pair of opmask
+ * registers each (half 0's, then half 1's; K_TAIL is in the frame too
+ * and loaded again for the store): sin and cos's odd quadrant; atan's
+ * swap, same then red, num != 0 then x's sign. */
+enum { K_ODD = 2, K_SWAP = 2, K_SAME = 4, K_RED = 4, K_NZ = 6, K_NEG = 6 };
 
 /* The pool, in entries: fixed constants, then (AVX2) the mask table, then
  * the tape's.  An entry is a vector of copies of one float in the AVX2
@@ -248,8 +254,10 @@ enum { ALLOC_AVX2 = 14, ALLOC_AVX512 = 30, ALLOC_MAX = 30, K_TAIL = 1, K_A = 2, 
  * the one float in the AVX-512 form, which reads it broadcast (4 bytes). */
 enum { P_SIGN, P_ABS, P_ONE, P_MONE, P_ZERO, P_HALF, P_MASK, P_CONSTS = P_MASK + 2 };
 /* An entry from P_DOUBLES on is into the doubles the inline math ops use
- * (AVX2 form only: an entry of 4 lanes, 32 bytes like a float entry),
- * placed after the tape's constants (generate's fixups move them). */
+ * (4 copies of the double in the AVX2 form, 32 bytes like a float entry;
+ * the one double in the AVX-512 form, which reads it broadcast: 8
+ * bytes), placed after the tape's constants on the next 8-byte boundary
+ * (generate's fixups move them). */
 enum { P_DOUBLES = 1 << 24 };
 
 /* The frame, in vector rows (32 or 64 bytes) from the aligned rsp: the
@@ -297,7 +305,13 @@ static void patch32(Asm *as, size_t at, uint32_t v)
 static Opnd reg_op(int r) { return (Opnd){ K_REG, r, 0 }; }
 static Opnd rsp_op(int32_t disp) { return (Opnd){ K_BASE, RSP, disp }; }
 /* pool entry e; its byte offset */
-static int32_t pool_bytes(const Asm *as, int e) { return e * (as->evex ? 4 : as->vb); }
+static int32_t pool_bytes(const Asm *as, int e)
+{
+    int floats = as->evex ? 4 : as->vb;
+    if (e < P_DOUBLES)
+        return e * floats;
+    return P_DOUBLES * floats + (e - P_DOUBLES) * (as->evex ? 8 : 32);
+}
 static Opnd pool_op(const Asm *as, int e) { return (Opnd){ K_POOL, 0, pool_bytes(as, e) }; }
 /* frame row r */
 static Opnd row_op(const Asm *as, int r) { return rsp_op(r * as->vb); }
@@ -361,20 +375,28 @@ static void vex(Asm *as, int map, int pp, int w, int opc, int reg, int vvvv, Opn
  * vvvv may be 0..31 (bit 3 in R / vvvv, bit 4 in R' / V'); a register rm
  * has bit 3 in B and bit 4 in X (no index register: X is 1 for memory).
  * aaa: the opmask (0 none); z: zero the lanes it leaves out (else they
- * keep the destination's).  A pool operand is read as its one float
+ * keep the destination's).  A pool operand is read as its one element
  * broadcast to every lane (b) when bcast; the displacement is always
- * disp32 (never scaled: the compressed disp8*N is only for disp8). */
-static void evex(Asm *as, int map, int pp, int opc, int reg, int vvvv, Opnd rm, int nimm,
-                 int aaa, bool z, bool bcast)
+ * disp32 (never scaled: the compressed disp8*N is only for disp8).
+ * evex_w sets W: W1 for 64-bit elements (packed double, quadwords; a
+ * broadcast then reads one double). */
+static void evex_w(Asm *as, int map, int pp, int w, int opc, int reg, int vvvv, Opnd rm,
+                   int nimm, int aaa, bool z, bool bcast)
 {
     int x = rm.kind == K_REG ? rm.reg >> 4 & 1 : 0;
     int b = rm.kind != K_POOL ? rm.reg >> 3 & 1 : 0;
     put(as, 0x62);
     put(as, (!(reg >> 3 & 1)) << 7 | (!x) << 6 | (!b) << 5 | (!(reg >> 4 & 1)) << 4 | map);
-    put(as, (~vvvv & 15) << 3 | 1 << 2 | pp);
+    put(as, w << 7 | (~vvvv & 15) << 3 | 1 << 2 | pp);
     put(as, z << 7 | 2 << 5 | (bcast && rm.kind == K_POOL) << 4 | (!(vvvv >> 4 & 1)) << 3 | aaa);
     put(as, opc);
     modrm(as, reg, rm, nimm);
+}
+
+static void evex(Asm *as, int map, int pp, int opc, int reg, int vvvv, Opnd rm, int nimm,
+                 int aaa, bool z, bool bcast)
+{
+    evex_w(as, map, pp, 0, opc, reg, vvvv, rm, nimm, aaa, z, bcast);
 }
 
 /* A vector instruction of the form being made: VEX (256 bits) or EVEX (512
@@ -446,10 +468,17 @@ static void k_op(Asm *as, int opc, int dst, int a, int b) { vex(as, 1, 0, 0, opc
 static void k_load(Asm *as, int k, Opnd src) { vex_l(as, 1, 0, 0, 0, src.kind == K_REG ? 0x92 : 0x90, k, 0, src, 0); }
 static void vzeroupper(Asm *as) { put(as, 0xC5); put(as, 0xF8); put(as, 0x77); }
 
-/* Packed double (4 lanes of 64 bits), for the math ops computed inline:
- * the same opcodes as packed single (V_ADD ... V_XOR, vcmp's C_
- * predicates) with the 66 prefix. */
-static void v_opd(Asm *as, int opc, int dst, int src1, Opnd src2) { vex(as, 1, 1, 0, opc, dst, src1, src2, 0); }
+/* Packed double (4 lanes of 64 bits; 8 in the AVX-512 form, W1, a pool
+ * operand one double broadcast), for the math ops computed inline: the
+ * same opcodes as packed single (V_ADD ... V_XOR, vcmp's C_ predicates)
+ * with the 66 prefix. */
+static void v_opd(Asm *as, int opc, int dst, int src1, Opnd src2)
+{
+    if (as->evex)
+        evex_w(as, 1, 1, 1, opc, dst, src1, src2, 0, 0, false, true);
+    else
+        vex(as, 1, 1, 0, opc, dst, src1, src2, 0);
+}
 static void v_cmpd(Asm *as, int dst, int src1, Opnd src2, int pred)
 {
     vex(as, 1, 1, 0, 0xC2, dst, src1, src2, 1);
@@ -480,13 +509,65 @@ static void v_insert_hi(Asm *as, int dst, int src1, Opnd src2)
 }
 /* gpr dst = the 8 sign bits of ymm src (vmovmskps) */
 static void v_movmsk(Asm *as, int dst, int src) { vex(as, 1, 0, 0, 0x50, dst, 0, reg_op(src), 0); }
-/* 4 lanes of 64-bit integers: dst = src1 + src2 (vpaddq), dst = src << imm (vpsllq) */
-static void v_paddq(Asm *as, int dst, int src1, Opnd src2) { vex(as, 1, 1, 0, 0xD4, dst, src1, src2, 0); }
+/* 4 (8) lanes of 64-bit integers: dst = src1 + src2 (vpaddq), dst = src
+ * << imm (vpsllq) */
+static void v_paddq(Asm *as, int dst, int src1, Opnd src2)
+{
+    if (as->evex)
+        evex_w(as, 1, 1, 1, 0xD4, dst, src1, src2, 0, 0, false, true);
+    else
+        vex(as, 1, 1, 0, 0xD4, dst, src1, src2, 0);
+}
 static void v_psllq(Asm *as, int dst, int src, int imm)
 {
-    vex(as, 1, 1, 0, 0x73, 6, dst, reg_op(src), 1);
+    if (as->evex)
+        evex_w(as, 1, 1, 1, 0x73, 6, dst, reg_op(src), 1, 0, false, false);
+    else
+        vex(as, 1, 1, 0, 0x73, 6, dst, reg_op(src), 1);
     put(as, imm);
 }
+
+/* The AVX-512 form's packed double (8 lanes, EVEX.512.W1; a pool operand
+ * is one double broadcast) where it differs from the AVX2 form's:
+ * vcmppd into opmask k; vblendmpd dst{k}, src1, src2 (src2 in the lanes
+ * of k, src1 elsewhere); vbroadcastsd dst{k}, [pool] (the other lanes
+ * zeroed or kept); vptestmq k = (src1 & src2) != 0 per lane. */
+static void z_cmpd(Asm *as, int k, int src1, Opnd src2, int pred)
+{
+    evex_w(as, 1, 1, 1, 0xC2, k, src1, src2, 1, 0, false, true);
+    put(as, pred);
+}
+static void z_blendd(Asm *as, int dst, int k, int src1, Opnd src2)
+{
+    evex_w(as, 2, 1, 1, 0x65, dst, src1, src2, 0, k, false, true);
+}
+static void z_filld(Asm *as, int dst, int k, bool zero, Opnd src)
+{
+    evex_w(as, 2, 1, 1, 0x19, dst, 0, src, 0, k, zero, false);
+}
+static void z_testq(Asm *as, int k, int src1, Opnd src2)
+{
+    evex_w(as, 2, 1, 1, 0x27, k, src1, src2, 0, 0, false, true);
+}
+/* vcvtps2pd zmm, ymm/m256/m32bcst: 8 floats to 8 doubles, exact */
+static void z_cvtps2pd(Asm *as, int dst, Opnd src) { evex_w(as, 1, 0, 0, 0x5A, dst, 0, src, 0, 0, false, true); }
+/* vcvtpd2ps ymm, zmm: 8 doubles rounded to floats (MXCSR: to nearest; no
+ * embedded rounding, b is 0), the upper half of dst zeroed */
+static void z_cvtpd2ps(Asm *as, int dst, int src) { evex_w(as, 1, 1, 1, 0x5A, dst, 0, reg_op(src), 0, 0, false, false); }
+/* ymm dst = the upper 256 bits of zmm src (vextractf64x4, imm 1) */
+static void z_extract_hi(Asm *as, int dst, int src)
+{
+    evex_w(as, 3, 1, 1, 0x1B, src, 0, reg_op(dst), 1, 0, false, false);
+    put(as, 1);
+}
+/* dst = src1 with its upper 256 bits from ymm src2 (vinsertf64x4, imm 1) */
+static void z_insert_hi(Asm *as, int dst, int src1, int src2)
+{
+    evex_w(as, 3, 1, 1, 0x1A, dst, src1, reg_op(src2), 1, 0, false, false);
+    put(as, 1);
+}
+/* kortestw a, b: ZF when a | b is 0 (VEX.L0 0F 98) */
+static void k_test(Asm *as, int a, int b) { vex_l(as, 1, 0, 0, 0, 0x98, a, 0, reg_op(b), 0); }
 /* jz rel32 forward: returns where the rel32 is, for jump_here */
 enum { J_Z = 0x84 };
 static size_t jump_fwd(Asm *as, int cc)
@@ -607,8 +688,8 @@ static int32_t pool_const(Gen *g, float f)
     return P_CONSTS + g->npool - 1;
 }
 
-/* The pool entry of 4 lanes of the double with these bits (a few dozen
- * at most: a linear search). */
+/* The pool entry of the double with these bits (a few dozen at most: a
+ * linear search). */
 static int32_t pool_bits64(Gen *g, uint64_t bits)
 {
     for (int e = 0; e < g->ndpool; e++)
@@ -835,12 +916,14 @@ static bool emit_mask_op(Gen *g, TapeOp op, int d, int a, int b, int c)
 /* ---- sin, cos, atan and atan2 inline ------------------------------------------------ */
 
 /* tape_math.h's sdfc_sin_fast / sdfc_cos_fast, sdfc_atanf and sdfc_atan2f,
- * computed here in packed double, the lanes of a group in two halves of
- * 4: the same double operations in the same order (no fused
- * multiply-add: tape_math.h is built with -ffp-contract=off), each
- * select a vblendvpd on a vcmppd mask (or the and of a mask with a
- * constant, which is mask ? c : +0), fabs an and, copysign an and and an
- * or, then vcvtpd2ps rounds to float as the C cast does.  The
+ * computed here in packed double, the lanes of a group in two halves (of
+ * 4 in the AVX2 form, of 8 in the AVX-512 one): the same double
+ * operations in the same order (no fused multiply-add: tape_math.h is
+ * built with -ffp-contract=off), each select a vblendvpd on a vcmppd
+ * mask (or the and of a mask with a constant, which is mask ? c : +0),
+ * in the AVX-512 form a vblendmpd under a vcmppd opmask (mask ? c : +0 a
+ * zeroing vbroadcastsd), fabs an and, copysign an and and an or, then
+ * vcvtpd2ps rounds to float as the C cast does.  The
  * coefficients are tape_math.h's (tests/tape_math_constants.py prints
  * them), in the order its Horner steps use them. */
 static const double sinus_odd[7] = {     /* cos r = 1 + s Q(s): p for odd q */
@@ -897,7 +980,8 @@ static void temps_drop(Gen *g)
 
 /* The registers of a sequence of instruction k whose result goes to d:
  * five for each half of the group (half 0, lanes 0-3, and half 1, lanes
- * 4-7), whose steps alternate, two independent chains side by side.  d
+ * 4-7; 0-7 and 8-15 in the AVX-512 form), whose steps alternate, two
+ * independent chains side by side.  d
  * (written last), the scratch pair, seven more (with k's operands, at
  * most 10 of the AVX2 form's 14 are held: reg_temp always finds one). */
 typedef struct Halves { int r[2][5]; } Halves;
@@ -949,7 +1033,10 @@ static void hh_blendk(Gen *g, const Halves *H, int i, int j, Opnd k, int m)
 static void hh_load(Gen *g, const Halves *H, int i, Opnd k)
 {
     for (int h = 0; h < 2; h++)
-        v_load(&g->as, H->r[h][i], k);
+        if (g->as.evex)
+            z_filld(&g->as, H->r[h][i], 0, false, k);       /* vbroadcastsd */
+        else
+            v_load(&g->as, H->r[h][i], k);
 }
 /* The frame's save area is free during a sequence (it is for calls):
  * slot s of half h is its row 2 s + h. */
@@ -969,10 +1056,23 @@ static void hh_loadm(Gen *g, const Halves *H, int i, int s)
     for (int h = 0; h < 2; h++)
         v_load(&g->as, H->r[h][i], hh_slot(g, s, h));
 }
-/* register i of half h = the doubles of lanes 4h .. 4h+3 of float value v */
+/* register i of half h = the doubles of lanes 4h .. 4h+3 of float value
+ * v (8h .. 8h+7 in the AVX-512 form: from memory the row's half, from a
+ * register its upper half extracted first, a constant broadcast) */
 static void hh_cvt(Gen *g, const Halves *H, int i, int v)
 {
-    for (int h = 0; h < 2; h++) {
+    for (int h = 0; h < 2 && g->as.evex; h++) {
+        int r = H->r[h][i];
+        Opnd o = loc(g, v);
+        if (h && o.kind == K_REG) {
+            z_extract_hi(&g->as, r, o.reg);
+            o = reg_op(r);
+        } else if (h && o.kind == K_BASE) {
+            o.disp += 32;
+        }
+        z_cvtps2pd(&g->as, r, o);
+    }
+    for (int h = 0; h < 2 && !g->as.evex; h++) {
         int r = H->r[h][i];
         Opnd o = loc(g, v);
         if (h) {
@@ -986,13 +1086,30 @@ static void hh_cvt(Gen *g, const Halves *H, int i, int v)
         v_cvtps2pd(&g->as, r, o);
     }
 }
-/* The group's 8 floats in d from each half's register 0 (d is half 0's
- * register 0, or none of the registers still needed). */
+/* The group's 8 (16) floats in d from each half's register 0 (d is half
+ * 0's register 0, or none of the registers still needed). */
 static void hh_round(Gen *g, const Halves *H, int d)
 {
+    if (g->as.evex) {
+        z_cvtpd2ps(&g->as, H->r[1][0], H->r[1][0]);
+        z_cvtpd2ps(&g->as, d, H->r[0][0]);
+        z_insert_hi(&g->as, d, d, H->r[1][0]);
+        return;
+    }
     v_cvtpd2ps(&g->as, H->r[1][0], H->r[1][0]);
     v_cvtpd2ps(&g->as, d, H->r[0][0]);
     v_insert_hi(&g->as, d, d, reg_op(H->r[1][0]));
+}
+
+/* register i = odd ? k : register i, odd the sign of register 1 (AVX2) or
+ * opmask K_ODD + h (AVX-512) */
+static void hh_odd(Gen *g, const Halves *H, int i, Opnd k)
+{
+    for (int h = 0; h < 2; h++)
+        if (g->as.evex)
+            z_blendd(&g->as, H->r[h][i], K_ODD + h, H->r[h][i], k);
+        else
+            v_blendvd(&g->as, H->r[h][i], H->r[h][i], k, H->r[h][1]);
 }
 
 /* sdfc_sinus_fast's reduction of a in both halves: r to the frame's
@@ -1023,7 +1140,8 @@ static void emit_sinus_reduce(Gen *g, const Halves *H, int a)
  * [2^52, 2^53), where a double's bits are those of 1.5 2^52 (low bits
  * 0) plus the integer n it holds; k = n + shift is that plus shift.  The
  * selects are then tape_math.h's, lane for lane, and every arithmetic
- * step is its own. */
+ * step is its own.  odd: the sign of register 1 (bit 0 shifted there)
+ * under AVX2, opmasks K_ODD (vptestmq of bit 0) under AVX-512. */
 static void emit_sinus_finish(Gen *g, const Halves *H, bool cos)
 {
     Opnd one = pool_double(g, 1.0);
@@ -1032,23 +1150,26 @@ static void emit_sinus_finish(Gen *g, const Halves *H, bool cos)
         for (int h = 0; h < 2; h++)
             v_paddq(&g->as, H->r[h][0], H->r[h][0], pool_op(&g->as, pool_bits64(g, 1)));
     for (int h = 0; h < 2; h++) {
-        v_psllq(&g->as, H->r[h][1], H->r[h][0], 63);                /* odd: bit 0 to the sign */
+        if (g->as.evex)                                              /* odd: bit 0 */
+            z_testq(&g->as, K_ODD + h, H->r[h][0], pool_op(&g->as, pool_bits64(g, 1)));
+        else
+            v_psllq(&g->as, H->r[h][1], H->r[h][0], 63);            /* (to the sign) */
         v_psllq(&g->as, H->r[h][0], H->r[h][0], 62);                /* minus: bit 1 */
     }
     hh_opk(g, H, V_AND, 0, 0, pool_op(&g->as, pool_bits64(g, D_SIGN)));
     hh_store(g, H, 3, 0);
     hh_load(g, H, 2, pool_double(g, sinus_even[0]));                 /* p = odd ? .. : .. */
-    hh_blendk(g, H, 2, 2, pool_double(g, sinus_odd[0]), 1);
+    hh_odd(g, H, 2, pool_double(g, sinus_odd[0]));
     for (int i = 1; i < 7; i++) {                                    /* p = p s + (odd ? .. : ..) */
         hh_load(g, H, 0, pool_double(g, sinus_even[i]));
-        hh_blendk(g, H, 0, 0, pool_double(g, sinus_odd[i]), 1);
+        hh_odd(g, H, 0, pool_double(g, sinus_odd[i]));
         hh_op(g, H, V_MUL, 2, 2, 3);
         hh_op(g, H, V_ADD, 2, 2, 0);
     }
     hh_op(g, H, V_MUL, 2, 3, 2);                                     /* 1 + s p */
     hh_opk(g, H, V_ADD, 2, 2, one);
     hh_loadm(g, H, 0, 0);
-    hh_blendk(g, H, 0, 0, one, 1);                                   /* (odd ? 1 : r) (1 + s p) */
+    hh_odd(g, H, 0, one);                                            /* (odd ? 1 : r) (1 + s p) */
     hh_op(g, H, V_MUL, 0, 0, 2);
     hh_opm(g, H, V_XOR, 0, 0, 3);                                    /* minus ? -v : v */
 }
@@ -1081,7 +1202,7 @@ static int sinus_partner(Gen *g, int k)
 }
 
 /* Registers of a sequence: four for each half (half 0, lanes 0-3, and
- * half 1, lanes 4-7), whose steps alternate, so that the two chains of
+ * half 1, lanes 4-7; 0-7 and 8-15 in the AVX-512 form), whose steps alternate, so that the two chains of
  * dependent operations run side by side.  d (the result, written last;
  * -1: none of them), the scratch pair, the rest taken by reg_temp. */
 static Halves sinus_regs(Gen *g, int k, int d)
@@ -1099,9 +1220,11 @@ static Halves sinus_regs(Gen *g, int k, int d)
 
 /* The far lanes of sin or cos of a, of the pair op (result d) and, when
  * d2 >= 0, its partner (result d2): when a lane of a is far
- * (sdfc_trig_far: !(|a| < 2^20), so inf and NaN too), the group again
- * through the C helpers, which are sdfc_sinf / sdfc_cosf lane by lane
- * (libm's in the far lanes), as the interpreter's lanes (tape_ops.inc).
+ * (sdfc_trig_far: !(|a| < 2^20), so inf and NaN too: vmovmskps of the
+ * compare under AVX2, kortestw of its opmask under AVX-512), the group
+ * again through the C helpers (over 8 lanes: twice per row under
+ * AVX-512), which are sdfc_sinf / sdfc_cosf lane by lane (libm's in the
+ * far lanes), as the interpreter's lanes (tape_ops.inc).
  * The rare path keeps every other register's value (it saves and reloads
  * them all), so the allocation after it is the same. */
 static void emit_sinus_far(Gen *g, TapeOp op, int a, int d, int d2)
@@ -1114,9 +1237,14 @@ static void emit_sinus_far(Gen *g, TapeOp op, int a, int d, int d2)
         A = reg_op(S0);
     }
     v_op(as, V_AND, S1, A.reg, pool_op(as, P_ABS));
-    v_cmp(as, S1, S1, pool_op(as, pool_const(g, SDFC_TRIG_LIMIT)), C_NLT_UQ);
-    v_movmsk(as, RAX, S1);
-    test_rr(as, RAX, RAX);
+    if (as->evex) {
+        v_cmp(as, K_A, S1, pool_op(as, pool_const(g, SDFC_TRIG_LIMIT)), C_NLT_UQ);
+        k_test(as, K_A, K_A);
+    } else {
+        v_cmp(as, S1, S1, pool_op(as, pool_const(g, SDFC_TRIG_LIMIT)), C_NLT_UQ);
+        v_movmsk(as, RAX, S1);
+        test_rr(as, RAX, RAX);
+    }
     size_t near = jump_fwd(as, J_Z);
     for (int r = 0; r < as->nalloc; r++)
         if (g->holder[r] >= 0 && r != d && r != d2)
@@ -1124,16 +1252,17 @@ static void emit_sinus_far(Gen *g, TapeOp op, int a, int d, int d2)
     v_store(as, row_op(as, F_ARG0), A.reg);
     v_store(as, row_op(as, F_ARG1), A.reg);
     vzeroupper(as);
-    for (int i = 0; i < (d2 >= 0 ? 2 : 1); i++) {   /* op in place in row 0, its partner in row 1 */
-        lea(as, RDI, row_op(as, i ? F_ARG1 : F_ARG0));
-        lea(as, RSI, row_op(as, i ? F_ARG0 : F_ARG1));
-        LaneHelper h = helper_of(i == 0 ? op : op == TOP_SIN ? TOP_COS : TOP_SIN);
-        uint64_t addr;
-        memcpy(&addr, &h, sizeof addr);
-        mov_ri64(as, RAX, addr);
-        put(as, 0xFF);                   /* call rax */
-        put(as, 0xD0);
-    }
+    for (int i = 0; i < (d2 >= 0 ? 2 : 1); i++)     /* op in place in row 0, its partner in row 1 */
+        for (int half = 0; half < as->vb / 32; half++) {
+            lea(as, RDI, rsp_op((i ? F_ARG1 : F_ARG0) * as->vb + 32 * half));
+            lea(as, RSI, rsp_op((i ? F_ARG0 : F_ARG1) * as->vb + 32 * half));
+            LaneHelper h = helper_of(i == 0 ? op : op == TOP_SIN ? TOP_COS : TOP_SIN);
+            uint64_t addr;
+            memcpy(&addr, &h, sizeof addr);
+            mov_ri64(as, RAX, addr);
+            put(as, 0xFF);               /* call rax */
+            put(as, 0xD0);
+        }
     for (int r = 0; r < as->nalloc; r++)
         if (g->holder[r] >= 0 && r != d && r != d2)
             v_load(as, r, row_op(as, F_SAVE + r));
@@ -1228,12 +1357,87 @@ static void emit_angle_halves(Gen *g, const Halves *H, int y, int x)
     hh_op(g, H, V_OR, 0, 0, 1);
 }
 
+/* The AVX-512 form's emit_angle_halves: the same double operations in
+ * the same order; the masks in opmask registers (one per half: swap in
+ * k2, k3, same then red in k4, k5, num != 0 then x's sign in k6, k7),
+ * each select a vblendmpd under one, a mask's c : +0 a zeroing
+ * vbroadcastsd, x's sign bit by vptestmq. */
+static void emit_angle_zmm(Gen *g, const Halves *H, int y, int x)
+{
+    Asm *as = &g->as;
+    Opnd one = pool_double(g, 1.0), mag = pool_op(as, pool_bits64(g, D_ABS));
+    Opnd sign = pool_op(as, pool_bits64(g, D_SIGN));
+    if (x >= 0) {
+        hh_cvt(g, H, 0, x);
+        hh_opk(g, H, V_AND, 0, 0, mag);                              /* ax */
+    } else {
+        hh_load(g, H, 0, one);
+    }
+    hh_cvt(g, H, 1, y);
+    hh_opk(g, H, V_AND, 1, 1, mag);                                  /* ay */
+    for (int h = 0; h < 2; h++) {
+        const int *r = H->r[h];
+        z_cmpd(as, K_SWAP + h, r[1], reg_op(r[0]), C_GT_OQ);          /* swap = ay > ax */
+        z_blendd(as, r[3], K_SWAP + h, r[0], reg_op(r[1]));          /* den = swap ? ay : ax */
+        z_blendd(as, r[1], K_SWAP + h, r[1], reg_op(r[0]));          /* num = swap ? ax : ay */
+        z_cmpd(as, K_SAME + h, r[1], reg_op(r[3]), C_EQ_OQ);         /* same = num == den */
+        z_cmpd(as, K_NZ + h, r[1], pool_double(g, 0.0), C_NEQ_UQ);
+        z_filld(as, r[2], K_NZ + h, true, one);                      /* num != 0 ? 1 : 0 */
+        z_blendd(as, r[1], K_SAME + h, r[1], reg_op(r[2]));          /* num = same ? .. : num */
+        z_blendd(as, r[3], K_SAME + h, r[3], one);                   /* den = same ? 1 : den */
+    }
+    hh_opk(g, H, V_MUL, 0, 3, pool_double(g, 0x1.a827999fcef32p-2));
+    for (int h = 0; h < 2; h++)                                      /* red = num > tan(pi/8) den */
+        z_cmpd(as, K_RED + h, H->r[h][1], reg_op(H->r[h][0]), C_GT_OQ);
+    hh_op(g, H, V_SUB, 2, 1, 3);
+    hh_op(g, H, V_ADD, 4, 1, 3);
+    for (int h = 0; h < 2; h++) {
+        const int *r = H->r[h];
+        z_blendd(as, r[2], K_RED + h, r[1], reg_op(r[2]));           /* red ? num - den : num */
+        z_blendd(as, r[4], K_RED + h, r[3], reg_op(r[4]));           /* red ? num + den : den */
+    }
+    hh_op(g, H, V_DIV, 1, 2, 4);                                     /* u */
+    hh_op(g, H, V_MUL, 3, 1, 1);                                     /* s = u u */
+    hh_opk(g, H, V_MUL, 2, 3, pool_double(g, angle_poly[0]));        /* p = p s -+ .. */
+    for (int i = 1; i < 10; i++) {
+        if (i > 1)
+            hh_op(g, H, V_MUL, 2, 2, 3);
+        hh_opk(g, H, i % 2 ? V_SUB : V_ADD, 2, 2, pool_double(g, angle_poly[i]));
+    }
+    hh_op(g, H, V_MUL, 2, 3, 2);                                     /* u (1 + s p) */
+    hh_opk(g, H, V_ADD, 2, 2, one);
+    hh_op(g, H, V_MUL, 2, 1, 2);
+    for (int h = 0; h < 2; h++)                                      /* red ? pi/4 : 0 */
+        z_filld(as, H->r[h][0], K_RED + h, true, pool_double(g, 0x1.921fb54442d18p-1));
+    hh_op(g, H, V_ADD, 0, 0, 2);                                     /* a */
+    hh_load(g, H, 2, pool_double(g, 0x1.921fb54442d18p+0));
+    hh_op(g, H, V_SUB, 2, 2, 0);
+    for (int h = 0; h < 2; h++)                                      /* swap ? pi/2 - a : a */
+        z_blendd(as, H->r[h][0], K_SWAP + h, H->r[h][0], reg_op(H->r[h][2]));
+    if (x >= 0) {
+        hh_load(g, H, 2, pool_double(g, 0x1.921fb54442d18p+1));
+        hh_op(g, H, V_SUB, 2, 2, 0);
+        hh_cvt(g, H, 1, x);
+        for (int h = 0; h < 2; h++) {                                /* x < 0 ? pi - a : a */
+            z_testq(as, K_NEG + h, H->r[h][1], sign);
+            z_blendd(as, H->r[h][0], K_NEG + h, H->r[h][0], reg_op(H->r[h][2]));
+        }
+    }
+    hh_cvt(g, H, 1, y);                                              /* copysign(a, y) */
+    hh_opk(g, H, V_AND, 1, 1, sign);
+    hh_opk(g, H, V_AND, 0, 0, mag);
+    hh_op(g, H, V_OR, 0, 0, 1);
+}
+
 /* atan(a) or atan2(a, b) (a is y, b is x) */
 static void emit_angle(Gen *g, int k, TapeOp op, int a, int b)
 {
     int d = reg_new(g, k);
     Halves H = halves_regs(g, k, d);
-    emit_angle_halves(g, &H, a, op == TOP_ATAN2 ? b : -1);
+    if (g->as.evex)
+        emit_angle_zmm(g, &H, a, op == TOP_ATAN2 ? b : -1);
+    else
+        emit_angle_halves(g, &H, a, op == TOP_ATAN2 ? b : -1);
     hh_round(g, &H, d);
     temps_drop(g);
 }
@@ -1252,7 +1456,6 @@ static void emit_op(Gen *g, int k, TapeOp op, int a, int b, int c)
     Asm *as = &g->as;
     const int S0 = as->nalloc, S1 = as->nalloc + 1;
     if (math_inline(op)) {
-        assert(!as->evex);               /* isa_of chose AVX2 */
         if (op == TOP_SIN || op == TOP_COS)
             emit_sinus(g, k, op, a);
         else
@@ -1453,8 +1656,16 @@ static void emit_group_end(Asm *as, size_t top)
     put32(as, (uint32_t)(int32_t)((long)top - (long)(as->n + 4)));
 }
 
+/* Where in the pool the doubles start: after the tape's constants, on an
+ * 8-byte boundary (the AVX2 form's entries of 32 bytes are on one). */
+static size_t doubles_at(const Gen *g)
+{
+    return ((size_t)pool_bytes(&g->as, P_CONSTS + g->npool) + 7) & ~(size_t)7;
+}
+
 /* The fixed part of the pool, then the tape's constants: an entry's
- * copies of its float (8 in the AVX2 form, 1 in the AVX-512 one). */
+ * copies of its float (8 in the AVX2 form, 1 in the AVX-512 one); then
+ * the doubles (4 copies, 1). */
 static void write_pool(const Gen *g, uint8_t *p)
 {
     const uint32_t fixed[6] = { 0x80000000u, 0x7fffffffu, 0x3f800000u, 0xbf800000u, 0, 0x3f000000u };
@@ -1468,10 +1679,13 @@ static void write_pool(const Gen *g, uint8_t *p)
     for (int e = 0; e < g->npool; e++)
         for (int l = 0; l < copies; l++)
             w[copies * (P_CONSTS + e) + l] = g->pool[e];
-    uint64_t *dw = (uint64_t *)(void *)(p + pool_bytes(&g->as, P_CONSTS + g->npool));
+    size_t floats_end = (size_t)pool_bytes(&g->as, P_CONSTS + g->npool);
+    memset(p + floats_end, 0, doubles_at(g) - floats_end);
+    uint64_t *dw = (uint64_t *)(void *)(p + doubles_at(g));
+    int dcopies = g->as.evex ? 1 : 4;
     for (int e = 0; e < g->ndpool; e++)
-        for (int l = 0; l < 4; l++)
-            dw[4 * e + l] = g->dpool[e];
+        for (int l = 0; l < dcopies; l++)
+            dw[dcopies * e + l] = g->dpool[e];
 }
 
 static void gen_free(Gen *g)
@@ -1487,23 +1701,13 @@ static void gen_free(Gen *g)
 }
 
 /* The code of output 0 of t in g->as (fixups applied) with its pool to
- * follow at *pool_at, *image bytes in all; false when it cannot be made. */
-/* The form t is made in: isa_chosen's, but AVX2 when t computes sin,
- * cos, atan or atan2 inline (those sequences are VEX on ymm0-15 only). */
-static Isa isa_of(const Tape *t)
-{
-    Isa isa = isa_chosen();
-    for (int k = 0; k < t->ncode && isa == ISA_AVX512; k++)
-        if (math_inline((TapeOp)t->code[k].op))
-            isa = ISA_AVX2;
-    return isa;
-}
-
+ * follow at *pool_at, *image bytes in all; false when it cannot be made.
+ * Every tape is made in isa_chosen's form, the inline math too. */
 static bool generate(const Tape *t, Gen *gout, size_t *pool_at_out, size_t *image)
 {
     if (!t || t->noutputs < 1)
         return false;
-    Isa isa = isa_of(t);
+    Isa isa = isa_chosen();
     if (isa == ISA_NONE)
         return false;
     int n = t->ncode;
@@ -1624,11 +1828,12 @@ static bool generate(const Tape *t, Gen *gout, size_t *pool_at_out, size_t *imag
         const Fixup *f = &as->fix[i];
         long off = f->pool;              /* the doubles after the tape's floats */
         if (off >= pool_bytes(as, P_DOUBLES))
-            off += pool_bytes(as, P_CONSTS + g.npool) - pool_bytes(as, P_DOUBLES);
+            off += (long)doubles_at(&g) - pool_bytes(as, P_DOUBLES);
         patch32(as, f->at, (uint32_t)(int32_t)((long)pool_at + off - (long)f->end));
     }
     *pool_at_out = pool_at;
-    *image = pool_at + (size_t)pool_bytes(as, P_CONSTS + g.npool + g.ndpool);
+    *image = pool_at + doubles_at(&g)
+           + (size_t)(pool_bytes(as, P_DOUBLES + g.ndpool) - pool_bytes(as, P_DOUBLES));
     *gout = g;
     return true;
 }

@@ -317,7 +317,10 @@ static void test_constant_tapes(void **state)
  * infinities and NaNs, and equal magnitudes), then values within a few
  * ulps of multiples of pi/4 (small and up to 2^20, where the reduction
  * stops), then huge ones now and then (the far lanes: the helper's
- * path, in a group with near lanes) among random ones of every size. */
+ * path, in a group with near lanes) among random ones of every size.
+ * Like every test, test_trig runs in both forms: the AVX-512 one's
+ * sequences (zmm halves of 8 doubles, opmask selects) and the AVX2
+ * one's. */
 static void trig_inputs(float *x, float *y, int n)
 {
     static const uint32_t special[] = {
@@ -355,8 +358,7 @@ static void trig_inputs(float *x, float *y, int n)
 static void test_trig(void **state)
 {
     (void)state;
-    if (!mcode_available())
-        skip();
+    need_form();
     enum { N = 8000 };
     static float x[N], y[N], z[N];
     rng_state = 0x9e3779b97f4a7c15ull;
