@@ -1854,15 +1854,24 @@ static size_t page_size(void)
     return page;
 }
 
-/* See mcode.h: no libm call, no atan or atan2, each sin with the cos of
- * its value and each cos with the sin.  Per register, whether its value
- * has had its sin (1) and its cos (2), checked when the register is
- * written again and at the end.  The flags are on the stack for the
- * usual tapes, not on the heap: an allocation here moved the
- * interpreter's scratch rows (tape_scratch_new, after it) to another
- * alignment, and examples/sections.sdf, interpreted, took 10% longer. */
+/* See mcode.h: no libm call; in the AVX2 form also no atan or atan2, and
+ * each sin with the cos of its value and each cos with the sin.  Per
+ * register, whether its value has had its sin (1) and its cos (2),
+ * checked when the register is written again and at the end.  The flags
+ * are on the stack for the usual tapes, not on the heap: an allocation
+ * here moved the interpreter's scratch rows (tape_scratch_new, after it)
+ * to another alignment, and examples/sections.sdf, interpreted, took 10%
+ * longer. */
 bool mcode_pays(const Tape *t)
 {
+    if (isa_chosen() == ISA_AVX512) {
+        for (int k = 0; k < t->ncode; k++) {
+            TapeOp op = (TapeOp)t->code[k].op;
+            if (!math_inline(op) && helper_of(op))
+                return false;
+        }
+        return true;
+    }
     enum { ON_STACK = 4096 };
     uint8_t stack[ON_STACK] = { 0 };
     uint8_t *sinus = t->nregs <= ON_STACK ? stack : mem_alloc((size_t)t->nregs);

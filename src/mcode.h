@@ -19,9 +19,8 @@
  * uses an op it does not know, or when executable memory cannot be had.
  * sin, cos, atan and atan2 are computed inline in packed double, as
  * src/tape_math.h computes them (a group with a far sin or cos argument,
- * |x| >= 2^20, inf or NaN, through the helper below); those sequences are
- * written for ymm registers, so a tape with one of these ops is made in
- * the AVX2 form on every CPU.  The other ops that call libm (tan, exp,
+ * |x| >= 2^20, inf or NaN, through the helper below), in either form.
+ * The other ops that call libm (tan, exp,
  * pow, ...) are run by a C helper over 8 lanes (twice per group of 16)
  * with the very float functions the interpreter calls.
  *
@@ -40,8 +39,7 @@ typedef struct Mcode Mcode;
 
 /* Whether this build and this CPU can run machine code at all. */
 bool mcode_available(void);
-/* The form mcode_compile makes now for a tape without sin, cos, atan or
- * atan2 (those are always AVX2), "avx512" or "avx2" (for --stats), or
+/* The form mcode_compile makes now, "avx512" or "avx2" (for --stats), or
  * NULL when none (see above; SDFC_MCODE_ISA is read at every compile). */
 const char *mcode_isa(void);
 /* Output 0 of t as machine code, or NULL (see above). */
@@ -52,16 +50,20 @@ Mcode *mcode_compile(const Tape *t);
  * where the interpreter's lane loop runs over 256 in a row
  * (examples/wave.sdf at 400x300, when sin was such a call: 192 ms of
  * render CPU in machine code against 106 interpreted, --stats
- * time.cpu_ms).  sin, cos, atan and atan2 are computed inline, 4 doubles
- * an instruction, where the interpreter's clone for AVX-512 computes 8:
- * measured at 800x600 on one thread (an AVX-512 CPU; ms of CPU,
- * interpreted against compiled), a sin and a cos of one value, which
- * share their reduction, paid (examples/twist.sdf 290 against 269,
- * user_field.sdf 246 against 241), lone sins and atan2 did not (wave.sdf
- * 407 against 461, sections.sdf 569 against 654; repeat.sdf, a pair and
- * an atan2, 345 against 338, no more than noise).  So t pays when each
- * of its sin and cos has its partner and it has no atan or atan2.  The renderer interprets the others (unless the
- * environment has SDFC_MCODE_ALL=1, for the tests). */
+ * time.cpu_ms).  sin, cos, atan and atan2 are computed inline.  In the
+ * AVX-512 form, 8 doubles an instruction as the interpreter's clone for
+ * AVX-512, every such tape pays: at 800x600 on one thread (--stats
+ * time.ms, best of 5, interpreted against compiled), examples/sections.sdf
+ * (atan2) 524 against 415, repeat.sdf 306 against 253, twist.sdf 267
+ * against 201, wave.sdf (lone sins) 324 against 302, user_field.sdf 231
+ * against 176 (docs/performance.md, "Machine code").  In the AVX2 form,
+ * 4 doubles an instruction, only a sin and a cos of one value, which
+ * share their reduction, break even with that clone (twist.sdf 268,
+ * user_field.sdf 236); lone sins and atan2 lose (wave.sdf 394,
+ * sections.sdf 652, repeat.sdf 331).  So t pays when it calls no libm
+ * helper and, in the AVX2 form, each of its sin and cos has its partner
+ * and it has no atan or atan2.  The renderer interprets the others
+ * (unless the environment has SDFC_MCODE_ALL=1, for the tests). */
 bool mcode_pays(const Tape *t);
 /* The function: out[i] = output 0 at (x[i], y[i], z[i]), i < n. */
 TapeNativeFn mcode_fn(const Mcode *m);

@@ -14,9 +14,14 @@
 #      (mcode.cells) and the --interpret run nothing, and the form is
 #      avx512 where /proc/cpuinfo lists avx512f and avx512dq (mcode.isa);
 #   2. the AVX2 form, forced by SDFC_MCODE_ISA=avx2 (mcode.h), on a few
-#      scenes (one with libm calls): the same bytes, whole and pruned, on 1
-#      and 2 threads, and mcode.isa says avx2 (on an AVX-512 machine both
-#      forms are checked so);
+#      scenes (one with libm calls; sin and cos alone and in pairs, atan
+#      and atan2: wave, twist_k4, sections): the same bytes, whole and
+#      pruned, on 1 and 2 threads, and mcode.isa says avx2 (on an AVX-512
+#      machine both forms are checked so, the inline sin, cos, atan and
+#      atan2 included);
+#   2b. on an AVX-512 machine the scenes with those ops compile by default
+#      (mcode_pays: they pay in that form) and give the interpreter's
+#      bytes;
 #   3. 300 spheres (pruned by default) the same bytes both ways on 1 and 2
 #      threads, with the cells compiled as the renderer chooses and all
 #      of them;
@@ -77,7 +82,7 @@ done
 
 # 2. the AVX2 form, forced
 for s in tests/bench/typical.sdf examples/noise.sdf examples/primitives.sdf examples/wave.sdf \
-         tests/hard/twist_k4.sdf; do
+         tests/hard/twist_k4.sdf examples/sections.sdf; do
     n=$(basename "$(dirname "$s")")_$(basename "$s" .sdf)
     render "$TMP/i.png" "$s" --interpret --threads 1 || { bad "$n --interpret failed"; continue; }
     why=""
@@ -98,6 +103,23 @@ for s in tests/bench/typical.sdf examples/noise.sdf examples/primitives.sdf exam
         bad "$n, SDFC_MCODE_ISA=avx2:${why#;}"
     fi
 done
+
+# 2b. trig scenes: compiled by default in the AVX-512 form
+if [ $isa = avx512 ]; then
+    for s in examples/sections.sdf examples/repeat.sdf examples/twist.sdf examples/wave.sdf \
+             examples/user_field.sdf; do
+        n=examples_$(basename "$s" .sdf)
+        render "$TMP/i.png" "$s" --interpret --threads 1 || { bad "$n --interpret failed"; continue; }
+        render "$TMP/d.png" "$s" --threads 2 || { bad "$n: the default run failed"; continue; }
+        if ! cmp -s "$TMP/i.png" "$TMP/d.png"; then
+            bad "$n, by default: the image differs"
+        elif ! grep -q '^mcode.tapes: [12]$' "$TMP/d.png.stats"; then
+            bad "$n, by default: no tape compiled ($(stat_of mcode.tapes "$TMP/d.png.stats"))"
+        else
+            ok "$n: compiled by default in the AVX-512 form, the interpreter's bytes"
+        fi
+    done
+fi
 
 # 3. many spheres: pruned, cells' tapes compiled
 sh tests/bench/spheres.sh 300 > "$TMP/s.sdf"

@@ -391,9 +391,10 @@ static void test_trig(void **state)
 }
 
 /* The renderer compiles a tape only when the machine code pays
- * (mcode.h): not with a libm helper in it, whatever op it is, nor with
- * atan, atan2 or a sin or cos without its partner; with sin and cos of
- * one value it does. */
+ * (mcode.h): not with a libm helper in it, whatever op it is; in the
+ * AVX2 form not with atan, atan2 or a sin or cos without its partner
+ * either, with sin and cos of one value it does; in the AVX-512 form it
+ * does with any of the four. */
 static void test_pays(void **state)
 {
     (void)state;
@@ -411,7 +412,9 @@ static void test_pays(void **state)
     TNode pw = tb_op2(b, TOP_POW, px, py);
     assert_false(mcode_pays(tape_compile(b, &pw, 1, a)));
     /* sin, cos, atan and atan2 are computed inline: a sin and a cos of
-     * one value pay, a lone sin or cos and atan, atan2 do not */
+     * one value pay, a lone sin or cos and atan, atan2 only in the
+     * AVX-512 form */
+    bool wide = strcmp(want_isa, "avx512") == 0;
     TNode q = tb_op2(b, TOP_MUL, px, py);
     TNode pair = tb_op2(b, TOP_ADD, plain, tb_op2(b, TOP_MUL, tb_op1(b, TOP_SIN, q), tb_op1(b, TOP_COS, q)));
     assert_true(mcode_pays(tape_compile(b, &pair, 1, a)));
@@ -420,12 +423,12 @@ static void test_pays(void **state)
     const TapeOp inl[] = { TOP_SIN, TOP_COS, TOP_ATAN, TOP_EXP };
     for (size_t k = 0; k < sizeof inl / sizeof inl[0]; k++) {
         TNode n = tb_op2(b, TOP_ADD, pair, tb_op1(b, inl[k], py));
-        assert_false(mcode_pays(tape_compile(b, &n, 1, a)));
+        assert_int_equal(mcode_pays(tape_compile(b, &n, 1, a)), wide && inl[k] != TOP_EXP);
     }
     TNode lone = tb_op2(b, TOP_ADD, tb_op1(b, TOP_SIN, px), tb_op1(b, TOP_COS, py));
-    assert_false(mcode_pays(tape_compile(b, &lone, 1, a)));
+    assert_int_equal(mcode_pays(tape_compile(b, &lone, 1, a)), wide);
     TNode at = tb_op2(b, TOP_ADD, pair, tb_op2(b, TOP_ATAN2, px, py));
-    assert_false(mcode_pays(tape_compile(b, &at, 1, a)));
+    assert_int_equal(mcode_pays(tape_compile(b, &at, 1, a)), wide);
     arena_free(a);
 }
 
