@@ -786,7 +786,7 @@ static Options parse_args(int argc, char **argv)
 
 /* ---- loading ---------------------------------------------------------------- */
 
-/* What a render faults in ahead (mem_warm_start), per thread: a render
+/* What a render faults in ahead (pool_warm), per thread: a render
  * thread's buffers take 0.3-0.7 MiB at 800x600 (the sphere: 80 to 190
  * faults a thread), the cells' tapes of pruning more.  Pages faulted in
  * and not used stay in the peak memory, so this is kept small; what the
@@ -798,12 +798,11 @@ typedef struct Loaded {
     DiagCtx *diag;
     Program *prog;
     Scene *scene;
-    MemWarm *warm;                       /* pages faulted in while it loads, for a render */
 } Loaded;
 
 static void loaded_free(Loaded *l)
 {
-    mem_warm_stop(l->warm);
+    pool_warm_end();
     diag_free(l->diag);
     arena_free(l->arena);
 }
@@ -811,14 +810,11 @@ static void loaded_free(Loaded *l)
 /* Loads and builds the scene; on failure prints and returns the exit code. */
 static int load_scene(const Options *o, Loaded *l, bool scene_required)
 {
-    /* a frame's threads fault in their buffers as it starts: on a core the
-     * load leaves idle, fault in pages for them now (mem.h); and make the
-     * threads themselves (pool.h) */
+    /* make a render's threads now, the first of them to fault in pages
+     * for the frame's buffers on the core the load leaves idle (pool.h) */
     if (o->cmd == CMD_RENDER && !(o->out && mesh_format_of(o->out))) {
-        long cpus = sysconf(_SC_NPROCESSORS_ONLN);
-        int threads = o->threads > 0 ? o->threads : cpus > 0 ? (int)cpus : 1;
-        l->warm = mem_warm_start((size_t)threads * RENDER_WARM);
-        pool_warm(threads);             /* pool.h */
+        int threads = render_threads(o->threads);
+        pool_warm(threads, (size_t)threads * RENDER_WARM);
     }
     l->arena = arena_new();
     l->diag = diag_new();
@@ -1125,8 +1121,7 @@ static int render_to_file(const Options *o, Loaded *l, const McodeSet *mc)
         a.aov.steps = mem_alloc_huge(npx * sizeof(float));
         a.aov.stuck = mem_alloc(npx);
     }
-    mem_warm_stop(l->warm);             /* its pages go to the frame's buffers */
-    l->warm = NULL;
+    pool_warm_end();                    /* its pages go to the frame's buffers */
     double t0 = now_ms();
     render_rows(l->scene, &rs, o->threads, y0, y1, rgb, &st, bar ? show_progress : NULL, &prog,
                 o->aov ? &a.aov : NULL);

@@ -13,7 +13,6 @@
 #include <stdlib.h>
 #include <string.h>
 #include <malloc.h>
-#include <pthread.h>
 #include <sys/mman.h>
 #include <unistd.h>
 
@@ -106,7 +105,7 @@ void mem_free(void *p)
     free(p);
 }
 
-/* ---- pages faulted in ahead (mem_warm_start) ------------------------------- */
+/* ---- pages faulted in ahead (mem_warm) ------------------------------------ */
 
 void mem_keep_pages(void)
 {
@@ -115,49 +114,21 @@ void mem_keep_pages(void)
     mallopt(M_TRIM_THRESHOLD, 8 * MEM_WARM_MAX);
 }
 
-struct MemWarm {
-    pthread_t thread;
-    size_t bytes;
-    int stop;                            /* atomic: mem_warm_stop was called */
-};
-
-/* One byte written per page: the fault is what costs, the kernel clears
- * the page.  The block is malloc's, freed at the end for malloc to hand
- * out again (mem_keep_pages keeps it in the heap). */
-static void *warm_main(void *arg)
+/* The block is malloc's, freed at the end for malloc to hand out again
+ * (mem_keep_pages keeps it in the heap); the fault is what costs, the
+ * kernel clears the page. */
+size_t mem_warm(size_t bytes, const int *stop)
 {
-    MemWarm *w = arg;
-    volatile char *p = malloc(w->bytes);
+    bytes = bytes < MEM_WARM_MAX ? bytes : MEM_WARM_MAX - 4096;
+    volatile char *p = malloc(bytes);
     if (!p)
-        return NULL;
+        return 0;
     long page = sysconf(_SC_PAGESIZE);
-    size_t step = page > 0 ? (size_t)page : 4096;
-    for (size_t i = 0; i < w->bytes && !__atomic_load_n(&w->stop, __ATOMIC_RELAXED); i += step)
+    size_t step = page > 0 ? (size_t)page : 4096, i = 0;
+    for (; i < bytes && !__atomic_load_n(stop, __ATOMIC_RELAXED); i += step)
         p[i] = 0;
     free((void *)p);
-    return NULL;
-}
-
-MemWarm *mem_warm_start(size_t bytes)
-{
-    if (sysconf(_SC_NPROCESSORS_ONLN) < 2)
-        return NULL;                     /* it would take the one core from the work */
-    MemWarm *w = mem_alloc(sizeof *w);
-    w->bytes = bytes < MEM_WARM_MAX ? bytes : MEM_WARM_MAX - 4096;
-    if (pthread_create(&w->thread, NULL, warm_main, w) != 0) {
-        mem_free(w);
-        return NULL;
-    }
-    return w;
-}
-
-void mem_warm_stop(MemWarm *w)
-{
-    if (!w)
-        return;
-    __atomic_store_n(&w->stop, 1, __ATOMIC_RELAXED);
-    pthread_join(w->thread, NULL);
-    mem_free(w);
+    return i < bytes ? i : bytes;
 }
 
 char *mem_strdup(const char *s)

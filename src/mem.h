@@ -30,21 +30,19 @@ char *mem_strdup(const char *s);
  * the machines this project is measured on, a quarter of a second for
  * 128 MiB (docs/performance.md, "Memory given ahead, threads made
  * ahead").  The renderer's threads fault in their buffers during the
- * frame; mem_warm_start, called as a scene begins to load, faults in up
- * to bytes of heap on a thread of its own, on a core the load leaves
- * idle, until mem_warm_stop (called as the frame begins) stops it and
- * gives the pages back to malloc, whose next allocations, the render
- * threads' buffers, then take them without a fault.  NULL (and nothing
- * done) on a machine of one core.  mem_keep_pages, called once before any
- * thread starts, makes malloc keep what it is given back: one heap for
- * every thread (so that one thread's pages serve another), blocks below
- * MEM_WARM_MAX from that heap rather than from mmap of their own, and no
- * trimming of its top below eight times that. */
+ * frame; mem_warm, called on a thread the scene's load leaves idle
+ * (pool_warm, pool.h), faults in up to bytes of heap, one write a page,
+ * stopping early once *stop (read atomically) is set, and gives the pages
+ * back to malloc, whose next allocations, the render threads' buffers,
+ * then take them without a fault.  It returns the bytes it faulted in.
+ * mem_keep_pages, called once before any thread starts, makes malloc keep
+ * what it is given back: one heap for every thread (so that one thread's
+ * pages serve another), blocks below MEM_WARM_MAX from that heap rather
+ * than from mmap of their own, and no trimming of its top below eight
+ * times that. */
 enum { MEM_WARM_MAX = 32 << 20 };
 void mem_keep_pages(void);
-typedef struct MemWarm MemWarm;
-MemWarm *mem_warm_start(size_t bytes);
-void mem_warm_stop(MemWarm *w);             /* NULL is fine */
+size_t mem_warm(size_t bytes, const int *stop);
 
 /* A ceiling on the bytes held through this family and the arenas and
  * stacks below (0: none; --limit-memory, docs/reliability.md).  The

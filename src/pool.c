@@ -5,22 +5,42 @@
  * and the last to return wakes the caller.  A worker compares the
  * generation with the last it saw, which is set when it is made, so that
  * one made while a run is under way waits for the next.
+ *
+ * A worker that waits for a run it is expected to take (the last
+ * pool_warm or pool_run asked for that many calls) first spins for
+ * POOL_SPIN_MS, watching the generation (written atomically, under the
+ * lock too), and only then sleeps on the condition variable.  On the
+ * virtual machines this is measured on, a thread asleep on an idle core
+ * took 1 to 5 ms to wake (its core halted, and the host has to run it
+ * again): a sixth of a 14 ms frame on two threads.  The spin is pause
+ * instructions only: with a sched_yield in it, the wake-ups were late as
+ * often as without the spin.
+ *
+ * The first worker that pool_warm makes faults in its pages (mem_warm)
+ * before it waits, so that no second thread competes with it for the
+ * core the load leaves idle; pool_warm_end, or a run, stops it.
  */
 #include "pool.h"
 
 #include "deep.h"
+#include "mem.h"
 
 #include <pthread.h>
 #include <stdbool.h>
 #include <stdint.h>
+#include <time.h>
 #include <unistd.h>
 
-enum { POOL_MAX = 256 };
+/* POOL_SPIN_MS: long enough for the load of most scenes (1000 spheres
+ * take 40 ms to compile and bound) and the writing of a frame between
+ * two of --frames. */
+enum { POOL_MAX = 256, POOL_SPIN_MS = 100 };
 
 static struct {
     pthread_mutex_t lock;
     pthread_cond_t wake;                 /* a run was handed out, or the end */
-    pthread_cond_t done;                 /* the last of a run's workers returned */
+    pthread_cond_t done;                 /* the last of a run's workers returned, or
+                                          * the pages were faulted in */
     pthread_t thread[POOL_MAX];
     unsigned seen[POOL_MAX];             /* the generation a worker was made in */
     int nthreads;
@@ -31,15 +51,67 @@ static struct {
     int pending;                         /* this run's calls on workers not yet returned */
     bool busy;                           /* a run is under way */
     bool stop;
+    int expect;                          /* calls the next run is expected to have */
+    size_t warm;                         /* bytes the first new worker faults in */
+    bool warming;                        /* it is doing so */
+    int warm_stop;                       /* atomic: stop it */
 } pool = { .lock = PTHREAD_MUTEX_INITIALIZER, .wake = PTHREAD_COND_INITIALIZER,
            .done = PTHREAD_COND_INITIALIZER };
+
+static double now_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec * 1e3 + (double)ts.tv_nsec / 1e6;
+}
+
+static void cpu_relax(void)
+{
+#if defined(__x86_64__) || defined(__i386__)
+    __builtin_ia32_pause();
+#endif
+}
+
+/* Spins (without the lock) until a run after seen is handed out, the
+ * pool stops, or POOL_SPIN_MS pass. */
+static void spin_for_run(unsigned seen)
+{
+    double t0 = now_ms();
+    for (;;) {
+        for (int k = 0; k < 64; k++)
+            cpu_relax();
+        if (__atomic_load_n(&pool.gen, __ATOMIC_ACQUIRE) != seen ||
+            __atomic_load_n(&pool.stop, __ATOMIC_ACQUIRE) || now_ms() - t0 > POOL_SPIN_MS)
+            return;
+    }
+}
+
+/* Worker i's pages, when it has them to fault in (under the lock, which
+ * it leaves meanwhile). */
+static void warm_pages(int i)
+{
+    if (i != 0 || !pool.warming)
+        return;
+    size_t bytes = pool.warm;
+    pthread_mutex_unlock(&pool.lock);
+    mem_warm(bytes, &pool.warm_stop);
+    pthread_mutex_lock(&pool.lock);
+    pool.warming = false;
+    pthread_cond_broadcast(&pool.done);
+}
 
 static void *worker(void *p)
 {
     int i = (int)(intptr_t)p;
     pthread_mutex_lock(&pool.lock);
     unsigned seen = pool.seen[i];
+    warm_pages(i);
     for (;;) {
+        if (!pool.stop && pool.gen == seen && i + 1 < pool.expect) {
+            pthread_mutex_unlock(&pool.lock);
+            spin_for_run(seen);
+            pthread_mutex_lock(&pool.lock);
+        }
         while (!pool.stop && pool.gen == seen)
             pthread_cond_wait(&pool.wake, &pool.lock);
         if (pool.stop)
@@ -52,7 +124,7 @@ static void *worker(void *p)
             fn(arg, i + 1);
             pthread_mutex_lock(&pool.lock);
             if (--pool.pending == 0)
-                pthread_cond_signal(&pool.done);
+                pthread_cond_broadcast(&pool.done);
         }
     }
     pthread_mutex_unlock(&pool.lock);
@@ -72,10 +144,35 @@ static void grow(int want)
     }
 }
 
-void pool_warm(int n)
+void pool_warm(int n, size_t warm)
 {
     pthread_mutex_lock(&pool.lock);
-    grow(n - 1);
+    pool.expect = n;
+    bool fresh = pool.nthreads == 0;
+    if (fresh && warm > 0 && sysconf(_SC_NPROCESSORS_ONLN) > 1) {
+        pool.warm = warm;
+        pool.warming = true;             /* before the worker starts: pool_warm_end waits */
+        __atomic_store_n(&pool.warm_stop, 0, __ATOMIC_RELAXED);
+    }
+    grow(n - 1 > 0 ? n - 1 : pool.warming ? 1 : 0);
+    if (pool.nthreads == 0)
+        pool.warming = false;            /* no thread could be made */
+    pthread_mutex_unlock(&pool.lock);
+}
+
+/* Stops the first worker's faulting in (under the lock) and waits until
+ * its block is back with malloc. */
+static void warm_end_locked(void)
+{
+    __atomic_store_n(&pool.warm_stop, 1, __ATOMIC_RELAXED);
+    while (pool.warming)
+        pthread_cond_wait(&pool.done, &pool.lock);
+}
+
+void pool_warm_end(void)
+{
+    pthread_mutex_lock(&pool.lock);
+    warm_end_locked();
     pthread_mutex_unlock(&pool.lock);
 }
 
@@ -126,13 +223,15 @@ void pool_run(int n, PoolFn fn, void *arg)
         return;
     }
     pool.busy = true;
+    warm_end_locked();
+    pool.expect = n;
     grow(n - 1);
     int m = pool.nthreads < n - 1 ? pool.nthreads : n - 1;
     pool.fn = fn;
     pool.arg = arg;
     pool.n = m + 1;
     pool.pending = m;
-    pool.gen++;
+    __atomic_store_n(&pool.gen, pool.gen + 1, __ATOMIC_RELEASE);
     pthread_cond_broadcast(&pool.wake);
     pthread_mutex_unlock(&pool.lock);
     fn(arg, 0);
@@ -148,7 +247,8 @@ void pool_run(int n, PoolFn fn, void *arg)
 void pool_stop(void)
 {
     pthread_mutex_lock(&pool.lock);
-    pool.stop = true;
+    warm_end_locked();
+    __atomic_store_n(&pool.stop, true, __ATOMIC_RELEASE);
     pthread_cond_broadcast(&pool.wake);
     int n = pool.nthreads;
     pthread_mutex_unlock(&pool.lock);
@@ -156,6 +256,6 @@ void pool_stop(void)
         pthread_join(pool.thread[i], NULL);
     pthread_mutex_lock(&pool.lock);
     pool.nthreads = 0;
-    pool.stop = false;
+    __atomic_store_n(&pool.stop, false, __ATOMIC_RELEASE);
     pthread_mutex_unlock(&pool.lock);
 }

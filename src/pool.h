@@ -5,8 +5,9 @@
  * first, and the join took another 0.2 ms, some 4% of a 13 ms frame on two
  * threads (docs/performance.md, "Memory given ahead, threads made
  * ahead").  pool_warm makes the workers ahead of the work (main.c calls
- * it as a render's scene loads), and they wait, asleep, for pool_run to
- * hand them one.
+ * it as a render's scene loads); the first of them faults in the frame's
+ * pages while the load runs (mem_warm, mem.h), and they wait for pool_run
+ * to hand them the work, spinning for a while before they sleep (pool.c).
  *
  * pool_run(n, fn, arg) calls fn(arg, k) once for each k in 0..n-1, k = 0
  * on the calling thread and the others on workers, and returns when every
@@ -20,10 +21,18 @@
 #ifndef SDFC_POOL_H
 #define SDFC_POOL_H
 
+#include <stddef.h>
+
 typedef void (*PoolFn)(void *arg, int k);
 
-/* Makes the workers for runs of up to n calls (n - 1 threads) now. */
-void pool_warm(int n);
+/* Makes the workers for runs of up to n calls (n - 1 threads) now.  When
+ * none was made before and warm > 0 (on a machine of more than one core),
+ * the first of them faults in warm bytes of heap first (one thread is
+ * made for that when n is 1); pool_warm_end stops that and returns once
+ * the pages are back with malloc, to be taken by the allocations after
+ * it.  A run stops it too. */
+void pool_warm(int n, size_t warm);
+void pool_warm_end(void);
 void pool_run(int n, PoolFn fn, void *arg);
 /* Ends the workers and waits for them (at exit, or in tests). */
 void pool_stop(void);

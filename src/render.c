@@ -1750,6 +1750,14 @@ static double now_ms(void)
     return (double)ts.tv_sec * 1e3 + (double)ts.tv_nsec / 1e6;
 }
 
+int render_threads(int threads)
+{
+    if (threads > 0)
+        return threads;
+    long np = sysconf(_SC_NPROCESSORS_ONLN);
+    return np > 0 ? (int)np : 1;
+}
+
 void render_image(const Scene *scene, const RenderSettings *rs, int threads,
                   float *rgb, RenderStats *stats, RenderProgress progress, void *user)
 {
@@ -1807,10 +1815,7 @@ void render_rows(const Scene *scene, const RenderSettings *rs, int threads, int 
     job.progress = progress;
     job.user = user;
     pthread_mutex_init(&job.lock, NULL);
-    if (threads <= 0) {
-        long np = sysconf(_SC_NPROCESSORS_ONLN);
-        threads = np > 0 ? (int)np : 1;
-    }
+    threads = render_threads(threads);
     if (threads > job.total)
         threads = job.total > 0 ? job.total : 1;
     if (threads > 256)

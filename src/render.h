@@ -54,6 +54,10 @@ typedef void (*RenderProgress)(void *user, int done, int total);
  * last row and column of tiles cut to the image); progress counts tiles. */
 enum { RENDER_TILE = 32 };
 
+/* The threads a render of threads uses at most: threads <= 0 is one per
+ * online core. */
+int render_threads(int threads);
+
 /* threads <= 0: all cores.  rgb receives W*H*3 floats. */
 void render_image(const Scene *scene, const RenderSettings *rs, int threads,
                   float *rgb, RenderStats *stats, RenderProgress progress, void *user);

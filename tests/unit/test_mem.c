@@ -1,7 +1,7 @@
 /* test_mem.c: the allocation family's large, huge-page and 64-byte
  * aligned paths (src/mem.h): they hand out zeroed, writable memory of the
  * size asked, aligned as promised, counted in mem_in_use until freed; and
- * pages faulted in ahead by mem_warm_start serve the allocations after it
+ * pages faulted in ahead by mem_warm serve the allocations after it
  * without faults of their own.
  */
 #include <stdarg.h>
@@ -10,6 +10,7 @@
 #include <stdint.h>
 #include <cmocka.h>
 
+#include <pthread.h>
 #include <string.h>
 #include <sys/resource.h>
 #include <time.h>
@@ -86,10 +87,22 @@ static long faults(int who)
     return ru.ru_minflt;
 }
 
-/* mem_warm_start faults in pages on its own thread (the process's faults
- * grow while this thread's do not); after mem_warm_stop a buffer of a
- * quarter of them, written through, takes few faults of its own, where
- * fresh memory would take one a page. */
+/* mem_warm on another thread faults in pages (the process's faults grow
+ * while this thread's do not); after it a buffer of a quarter of them,
+ * written through, takes few faults of its own, where fresh memory would
+ * take one a page.  And it stops at once when told to. */
+typedef struct Warm {
+    size_t bytes, done;
+    int stop;
+} Warm;
+
+static void *warm_thread(void *p)
+{
+    Warm *w = p;
+    w->done = mem_warm(w->bytes, &w->stop);
+    return NULL;
+}
+
 static void test_warm_pages(void **state)
 {
     (void)state;
@@ -99,23 +112,23 @@ static void test_warm_pages(void **state)
 #endif
     enum { WARM = 4 << 20, USE = 1 << 20 };
     long page = sysconf(_SC_PAGESIZE);
-    long before = faults(RUSAGE_SELF);
-    MemWarm *w = mem_warm_start(WARM);
-    if (!w) {
-        print_message("skip: one core, mem_warm_start does nothing there\n");
-        skip();
-    }
-    /* until the warm thread has faulted in most of its block, or 5 s */
-    for (int k = 0; k < 500 && faults(RUSAGE_SELF) - before < WARM / page * 3 / 4; k++)
-        nanosleep(&(struct timespec){0, 10 * 1000 * 1000}, NULL);
-    mem_warm_stop(w);
+    long before = faults(RUSAGE_SELF), mine = faults(RUSAGE_THREAD);
+    Warm w = { WARM, 0, 0 };
+    pthread_t t;
+    assert_int_equal(pthread_create(&t, NULL, warm_thread, &w), 0);
+    pthread_join(t, NULL);
+    assert_int_equal(w.done, WARM);
     assert_true(faults(RUSAGE_SELF) - before >= WARM / page / 2);
-    long mine = faults(RUSAGE_THREAD);
+    assert_true(faults(RUSAGE_THREAD) - mine < WARM / page / 8);
+    mine = faults(RUSAGE_THREAD);
     unsigned char *p = mem_alloc(USE);
     memset(p, 0x5a, USE);
     long taken = faults(RUSAGE_THREAD) - mine;
     mem_free(p);
     assert_true(taken < USE / page / 8);
+    Warm told = { WARM, 1, 1 };          /* stopped before it began */
+    warm_thread(&told);
+    assert_int_equal(told.done, 0);
 }
 
 int main(void)

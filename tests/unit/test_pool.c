@@ -1,6 +1,8 @@
 /* test_pool.c: the worker pool (src/pool.h) calls fn once for each k of
  * a run, on as many threads as it can, and returns only when every call
- * has; a run from inside a run, or from two threads at once, still does.
+ * has; a run from inside a run, or from two threads at once, still does;
+ * the first worker faults in the pages pool_warm asks for, and
+ * pool_warm_end or a run stops it.
  */
 #include <stdarg.h>
 #include <stddef.h>
@@ -11,7 +13,9 @@
 #include <pthread.h>
 #include <stdbool.h>
 #include <string.h>
+#include <sys/resource.h>
 #include <time.h>
+#include <unistd.h>
 
 #include "pool.h"
 
@@ -65,7 +69,7 @@ static void test_run_calls_each_once(void **state)
         for (int k = 1; k < n; k++)
             assert_false(pthread_equal(c.who[k], pthread_self()));
     }
-    pool_warm(8);
+    pool_warm(8, 0);
     for (int r = 0; r < 200; r++) {
         Count c;
         memset(&c, 0, sizeof c);
@@ -135,12 +139,51 @@ static void test_runs_from_two_threads(void **state)
     pool_stop();
 }
 
+static long faults(void)
+{
+    struct rusage ru;
+    getrusage(RUSAGE_SELF, &ru);
+    return ru.ru_minflt;
+}
+
+/* The pages pool_warm asks for are faulted in by a worker; pool_warm_end
+ * returns once it is done (stopped or not), and a run right after
+ * pool_warm, without pool_warm_end, stops it and runs. */
+static void test_warm(void **state)
+{
+    (void)state;
+    if (sysconf(_SC_NPROCESSORS_ONLN) < 2) {
+        print_message("skip: one core, pool_warm faults in nothing there\n");
+        skip();
+    }
+    enum { WARM = 8 << 20 };
+    long page = sysconf(_SC_PAGESIZE), before = faults();
+    pool_warm(1, WARM);                  /* a thread made for the pages alone */
+    for (int k = 0; k < 500 && faults() - before < WARM / page * 3 / 4; k++)
+        nanosleep(&(struct timespec){0, 10 * 1000 * 1000}, NULL);
+    pool_warm_end();
+    pool_warm_end();                     /* again: nothing to wait for */
+    assert_true(faults() - before >= WARM / page / 2);
+    pool_stop();
+    for (int r = 0; r < 20; r++) {
+        pool_warm(2, WARM);
+        Count c;
+        memset(&c, 0, sizeof c);
+        c.expect = 2;
+        pool_run(2, counted, &c);
+        check_once_each(&c, 2);
+        assert_int_equal(c.most, 2);
+        pool_stop();
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_run_calls_each_once),
         cmocka_unit_test(test_run_inside_run),
         cmocka_unit_test(test_runs_from_two_threads),
+        cmocka_unit_test(test_warm),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
