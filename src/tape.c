@@ -1557,7 +1557,7 @@ const Tape *tape_prune(const Tape *t, TapeScratch *s, Interval x, Interval y, In
          * tape_compile_checked (a result never shares an operand's) */
         Tape *p = arena_alloc(arena, sizeof *p);
         p->code = arena_alloc(arena, ((size_t)nlive + 1) * sizeof *p->code);
-        p->tags = arena_alloc(arena, ((size_t)nlive + 1) * sizeof *p->tags);
+        p->tags = NULL;                  /* (tape.h) */
         p->noutputs = t->noutputs;
         p->outputs = arena_alloc(arena, ((size_t)t->noutputs + 1) * sizeof *p->outputs);
         int nfree = 0, nregs = 0, idx = 0;
@@ -1580,7 +1580,6 @@ const Tape *tape_prune(const Tape *t, TapeScratch *s, Interval x, Interval y, In
                     free_regs[nfree++] = reg[q];
             }
             o->out = (TapeReg)reg[k];
-            p->tags[idx] = t->tags ? t->tags[k] : -1;
             idx++;
         }
         assert(idx == nlive);

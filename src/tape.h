@@ -143,7 +143,10 @@ typedef struct Tape {
     int nregs;                           /* 1..TAPE_MAX_REGS */
     int noutputs;
     TapeReg *outputs;                    /* register of each output after the run */
-    int32_t *tags;                       /* per instruction: the shape tag (tb_set_tag) */
+    /* per instruction: the shape tag (tb_set_tag); NULL in tape_prune's
+     * tapes, which the renderer makes by the thousand and which no one
+     * asks which shape an instruction came from */
+    int32_t *tags;
 } Tape;
 
 /* TapeInstr.run: the op (TAPE_RUN_OP + op); a TOP_CONST no interpreted
