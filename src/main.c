@@ -1654,8 +1654,11 @@ static void start_run_limits(const Limits *l)
 
 int main(int argc, char **argv)
 {
-    mem_keep_pages();                   /* before any thread: mem.h */
     Options o = parse_args(argc, argv);
+    /* before any thread (mem.h); not for the REPL, whose session would
+     * keep every page it ever freed */
+    if (o.cmd != CMD_REPL)
+        mem_keep_pages();
     limits_set(&o.limits);
     diag_set_policy(&o.warnings);
     start_run_limits(&o.limits);
