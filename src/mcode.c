@@ -1298,6 +1298,23 @@ static void emit_sinus(Gen *g, int k, TapeOp op, int a)
     emit_sinus_far(g, op, a, d, d2);
 }
 
+/* atan's polynomial, shared by both forms: u = num / den (registers 2
+ * and 4) in register 1, s = u u in 3, u (1 + s p(s)) in 2. */
+static void emit_angle_poly(Gen *g, const Halves *H)
+{
+    hh_op(g, H, V_DIV, 1, 2, 4);                                     /* u */
+    hh_op(g, H, V_MUL, 3, 1, 1);                                     /* s = u u */
+    hh_opk(g, H, V_MUL, 2, 3, pool_double(g, angle_poly[0]));        /* p = p s -+ .. */
+    for (int i = 1; i < 10; i++) {
+        if (i > 1)
+            hh_op(g, H, V_MUL, 2, 2, 3);
+        hh_opk(g, H, i % 2 ? V_SUB : V_ADD, 2, 2, pool_double(g, angle_poly[i]));
+    }
+    hh_op(g, H, V_MUL, 2, 3, 2);                                     /* u (1 + s p) */
+    hh_opk(g, H, V_ADD, 2, 2, pool_double(g, 1.0));
+    hh_op(g, H, V_MUL, 2, 1, 2);
+}
+
 /* sdfc_angle(|x|, |y|) in both halves, then atan2f's reflection for x's
  * sign and y's sign (sdfc_atan2f; x < 0 means x's sign bit, as
  * copysign(1, x) < 0), into register 0; x = -1: sdfc_atanf, the angle of
@@ -1328,17 +1345,7 @@ static void emit_angle_halves(Gen *g, const Halves *H, int y, int x)
     hh_op(g, H, V_ADD, 4, 1, 3);
     hh_blend(g, H, 2, 1, 2, 0);                                      /* red ? num - den : num */
     hh_blend(g, H, 4, 3, 4, 0);                                      /* red ? num + den : den */
-    hh_op(g, H, V_DIV, 1, 2, 4);                                     /* u */
-    hh_op(g, H, V_MUL, 3, 1, 1);                                     /* s = u u */
-    hh_opk(g, H, V_MUL, 2, 3, pool_double(g, angle_poly[0]));        /* p = p s -+ .. */
-    for (int i = 1; i < 10; i++) {
-        if (i > 1)
-            hh_op(g, H, V_MUL, 2, 2, 3);
-        hh_opk(g, H, i % 2 ? V_SUB : V_ADD, 2, 2, pool_double(g, angle_poly[i]));
-    }
-    hh_op(g, H, V_MUL, 2, 3, 2);                                     /* u (1 + s p) */
-    hh_opk(g, H, V_ADD, 2, 2, one);
-    hh_op(g, H, V_MUL, 2, 1, 2);
+    emit_angle_poly(g, H);
     hh_opk(g, H, V_AND, 0, 0, pool_double(g, 0x1.921fb54442d18p-1)); /* red ? pi/4 : 0 */
     hh_op(g, H, V_ADD, 0, 0, 2);                                     /* a */
     hh_load(g, H, 2, pool_double(g, 0x1.921fb54442d18p+0));
@@ -1396,17 +1403,7 @@ static void emit_angle_zmm(Gen *g, const Halves *H, int y, int x)
         z_blendd(as, r[2], K_RED + h, r[1], reg_op(r[2]));           /* red ? num - den : num */
         z_blendd(as, r[4], K_RED + h, r[3], reg_op(r[4]));           /* red ? num + den : den */
     }
-    hh_op(g, H, V_DIV, 1, 2, 4);                                     /* u */
-    hh_op(g, H, V_MUL, 3, 1, 1);                                     /* s = u u */
-    hh_opk(g, H, V_MUL, 2, 3, pool_double(g, angle_poly[0]));        /* p = p s -+ .. */
-    for (int i = 1; i < 10; i++) {
-        if (i > 1)
-            hh_op(g, H, V_MUL, 2, 2, 3);
-        hh_opk(g, H, i % 2 ? V_SUB : V_ADD, 2, 2, pool_double(g, angle_poly[i]));
-    }
-    hh_op(g, H, V_MUL, 2, 3, 2);                                     /* u (1 + s p) */
-    hh_opk(g, H, V_ADD, 2, 2, one);
-    hh_op(g, H, V_MUL, 2, 1, 2);
+    emit_angle_poly(g, H);
     for (int h = 0; h < 2; h++)                                      /* red ? pi/4 : 0 */
         z_filld(as, H->r[h][0], K_RED + h, true, pool_double(g, 0x1.921fb54442d18p-1));
     hh_op(g, H, V_ADD, 0, 0, 2);                                     /* a */
