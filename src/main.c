@@ -947,9 +947,9 @@ typedef struct Aovs {
 
 static void aovs_free(Aovs *a)
 {
-    mem_free(a->aov.depth);
-    mem_free(a->aov.normal);
-    mem_free(a->aov.steps);
+    mem_free_huge(a->aov.depth);
+    mem_free_huge(a->aov.normal);
+    mem_free_huge(a->aov.steps);
     mem_free(a->aov.stuck);
     mem_free(a->stuck);
     mem_free(a->error);
@@ -1130,7 +1130,7 @@ static int render_to_file(const Options *o, Loaded *l, const McodeSet *mc)
         fprintf(stderr, "\r%*s\r", 40, "");
     if (warn_overshoot(l, &st)) {       /* -Werror=gradient: nothing written */
         aovs_free(&a);
-        mem_free(rgb);
+        mem_free_huge(rgb);
         return EXIT_SCENE;
     }
     char err[512];
@@ -1146,7 +1146,7 @@ static int render_to_file(const Options *o, Loaded *l, const McodeSet *mc)
     } else {
         ok = image_write(o->out, rgb, band.width, band.height, err, sizeof err);
     }
-    mem_free(rgb);
+    mem_free_huge(rgb);
     if (!ok) {
         fprintf(stderr, "sdfc: cannot write '%s': %s\n", o->out, err);
         return EXIT_IO;

@@ -13,6 +13,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <malloc.h>
+#include <pthread.h>
 #include <sys/mman.h>
 #include <unistd.h>
 
@@ -76,18 +77,89 @@ void *mem_alloc_lines(size_t size)
     return counted(p);
 }
 
+/* mem_alloc_huge's mappings: a few at a time (an image and its AOVs).
+ * A mapping of their own, not the heap: 2 MiB-aligned blocks carved
+ * from the heap left a gap before each, fresh memory the frame's buffers
+ * were then given in preference to the pages faulted in ahead for them
+ * (best fit takes the smaller free block; docs/performance.md, "Memory
+ * given ahead, threads made ahead"). */
+enum { HUGE_PAGE = 2 << 20, HUGE_SLOTS = 16 };
+static struct {
+    void *p;
+    size_t bytes;
+} huge_maps[HUGE_SLOTS];
+static pthread_mutex_t huge_lock = PTHREAD_MUTEX_INITIALIZER;
+
+static void *huge_map(size_t bytes)
+{
+    pthread_mutex_lock(&huge_lock);
+    int slot = -1;
+    for (int k = 0; k < HUGE_SLOTS && slot < 0; k++)
+        if (!huge_maps[k].p)
+            slot = k;
+    void *p = NULL;
+    if (slot >= 0) {
+        /* HUGE_PAGE more than asked, then the ends cut off at boundaries */
+        char *m = mmap(NULL, bytes + HUGE_PAGE, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS,
+                       -1, 0);
+        if (m != MAP_FAILED) {
+            char *at = (char *)(((uintptr_t)m + HUGE_PAGE - 1) & ~(uintptr_t)(HUGE_PAGE - 1));
+            if (at > m)
+                munmap(m, (size_t)(at - m));
+            if (at + bytes < m + bytes + HUGE_PAGE)
+                munmap(at + bytes, (size_t)(m + bytes + HUGE_PAGE - (at + bytes)));
+            huge_maps[slot].p = p = at;
+            huge_maps[slot].bytes = bytes;
+        }
+    }
+    pthread_mutex_unlock(&huge_lock);
+    return p;
+}
+
 void *mem_alloc_huge(size_t size)
 {
-    enum { HUGE_PAGE = 2 << 20 };
     if (size < HUGE_PAGE / 2)
         return mem_alloc(size);
     size_t bytes = (size + HUGE_PAGE - 1) & ~(size_t)(HUGE_PAGE - 1);
-    void *p = aligned_alloc(HUGE_PAGE, bytes);
-    if (!p)
-        out_of_memory(size);
+    char *p = huge_map(bytes);
+    bool mapped = p != NULL;
+    if (!mapped) {                       /* every slot taken: from the heap */
+        p = aligned_alloc(HUGE_PAGE, bytes);
+        if (!p)
+            out_of_memory(size);
+    }
     (void)madvise(p, bytes, MADV_HUGEPAGE);
-    memset(p, 0, bytes);
-    return counted(p);
+    if (!mapped) {
+        memset(p, 0, bytes);
+        return counted(p);
+    }
+    long page = sysconf(_SC_PAGESIZE);
+    for (size_t i = 0; i < bytes; i += page > 0 ? (size_t)page : 4096)
+        p[i] = 0;                        /* zero already: faulted in now, not by the frame */
+    long now = __atomic_add_fetch(&in_use, (long)bytes, __ATOMIC_RELAXED);
+    if (ceiling && now > (long)ceiling && over_ceiling)
+        over_ceiling(ceiling);
+    return p;
+}
+
+void mem_free_huge(void *p)
+{
+    if (!p)
+        return;
+    pthread_mutex_lock(&huge_lock);
+    size_t bytes = 0;
+    for (int k = 0; k < HUGE_SLOTS && !bytes; k++)
+        if (huge_maps[k].p == p) {
+            bytes = huge_maps[k].bytes;
+            huge_maps[k].p = NULL;
+        }
+    pthread_mutex_unlock(&huge_lock);
+    if (!bytes) {
+        mem_free(p);                     /* the heap's: small, or no slot was free */
+        return;
+    }
+    munmap(p, bytes);
+    __atomic_sub_fetch(&in_use, (long)bytes, __ATOMIC_RELAXED);
 }
 
 void *mem_realloc(void *p, size_t size)

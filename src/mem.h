@@ -17,9 +17,12 @@ void *mem_alloc(size_t size);               /* zeroed */
  * rows that vector loops read and write; freed by mem_free. */
 void *mem_alloc_lines(size_t size);
 /* The same for a buffer of megabytes written in a hurry (an image): from
- * 1 MiB on, whole huge pages the kernel is asked to back as such
- * (madvise), one page fault where 512 would be; freed by mem_free. */
+ * 1 MiB on, whole huge pages of a mapping of its own, which the kernel is
+ * asked to back as such (madvise), one page fault where 512 would be,
+ * faulted in before it returns (past 16 at a time, from the heap).
+ * Freed by mem_free_huge, and only by it. */
 void *mem_alloc_huge(size_t size);
+void mem_free_huge(void *p);
 void *mem_realloc(void *p, size_t size);
 void mem_free(void *p);
 char *mem_strdup(const char *s);

@@ -20,7 +20,7 @@
 
 /* Every byte of a fresh buffer is zero, and the whole of it can be
  * written; held bytes grow by at least its size and come back on free. */
-static void check_buffer(unsigned char *p, size_t n, size_t before)
+static void check_buffer(unsigned char *p, size_t n, size_t before, void (*release)(void *))
 {
     assert_non_null(p);
     for (size_t i = 0; i < n; i += 4093)
@@ -28,7 +28,7 @@ static void check_buffer(unsigned char *p, size_t n, size_t before)
     assert_int_equal(p[n - 1], 0);
     assert_true(mem_in_use() >= before + n);
     memset(p, 0xab, n);
-    mem_free(p);
+    release(p);
     assert_int_equal(mem_in_use(), before);
 }
 
@@ -43,8 +43,30 @@ static void test_alloc_huge_sizes(void **state)
         unsigned char *p = mem_alloc_huge(sizes[k]);
         if (sizes[k] >= (1u << 20))
             assert_int_equal((uintptr_t)p % (2u << 20), 0);   /* whole huge pages */
-        check_buffer(p, sizes[k], before);
+        check_buffer(p, sizes[k], before, mem_free_huge);
     }
+}
+
+/* More huge buffers at once than there are mappings kept track of: the
+ * rest come from the heap, and every one is zeroed, aligned and freed. */
+static void test_alloc_huge_many(void **state)
+{
+    (void)state;
+    enum { N = 20, SIZE = 1u << 20 };
+    size_t before = mem_in_use();
+    unsigned char *p[N];
+    for (int k = 0; k < N; k++) {
+        p[k] = mem_alloc_huge(SIZE);
+        assert_int_equal((uintptr_t)p[k] % (2u << 20), 0);
+        assert_int_equal(p[k][SIZE - 1], 0);
+        memset(p[k], k, SIZE);
+    }
+    assert_true(mem_in_use() >= before + (size_t)N * SIZE);
+    for (int k = 0; k < N; k++) {
+        assert_int_equal(p[k][SIZE / 2], k);
+        mem_free_huge(p[k]);
+    }
+    assert_int_equal(mem_in_use(), before);
 }
 
 /* Rows for vector loops start on a 64-byte boundary, whatever the size. */
@@ -56,7 +78,7 @@ static void test_alloc_lines(void **state)
         size_t before = mem_in_use();
         unsigned char *p = mem_alloc_lines(sizes[k]);
         assert_int_equal((uintptr_t)p % 64, 0);
-        check_buffer(p, sizes[k], before);
+        check_buffer(p, sizes[k], before, mem_free);
     }
 }
 
@@ -137,6 +159,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_warm_pages),   /* first: on a heap no test has warmed */
         cmocka_unit_test(test_alloc_huge_sizes),
+        cmocka_unit_test(test_alloc_huge_many),
         cmocka_unit_test(test_huge_arena),
         cmocka_unit_test(test_alloc_lines),
     };
