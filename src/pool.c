@@ -6,10 +6,11 @@
  * generation with the last it saw, which is set when it is made, so that
  * one made while a run is under way waits for the next.
  *
- * A worker that waits for a run it is expected to take (the last
- * pool_warm or pool_run asked for that many calls) first spins for
- * POOL_SPIN_MS, watching the generation (written atomically, under the
- * lock too), and only then sleeps on the condition variable.  On the
+ * After pool_warm (a run is on its way: the scene is loading), a worker
+ * the run will take first spins for POOL_SPIN_MS, watching the
+ * generation (written atomically, under the lock too), and only then
+ * sleeps on the condition variable; after a run it sleeps at once, so that
+ * a process that renders one frame burns no core once it is done.  On the
  * virtual machines this is measured on, a thread asleep on an idle core
  * took 1 to 5 ms to wake (its core halted, and the host has to run it
  * again): a sixth of a 14 ms frame on two threads.  The spin is pause
@@ -52,6 +53,7 @@ static struct {
     bool busy;                           /* a run is under way */
     bool stop;
     int expect;                          /* calls the next run is expected to have */
+    unsigned spins;                      /* pool_warm calls: each asks the workers to spin */
     size_t warm;                         /* bytes the first new worker faults in */
     bool warming;                        /* it is doing so */
     int warm_stop;                       /* atomic: stop it */
@@ -104,19 +106,25 @@ static void *worker(void *p)
 {
     int i = (int)(intptr_t)p;
     pthread_mutex_lock(&pool.lock);
-    unsigned seen = pool.seen[i];
+    unsigned seen = pool.seen[i], spun = 0;  /* the pool_warm it last spun for */
     warm_pages(i);
     for (;;) {
-        if (!pool.stop && pool.gen == seen && i + 1 < pool.expect) {
+        bool spin = i + 1 < pool.expect && spun != pool.spins;
+        if (!pool.stop && pool.gen == seen && spin) {
+            spun = pool.spins;
             pthread_mutex_unlock(&pool.lock);
             spin_for_run(seen);
             pthread_mutex_lock(&pool.lock);
+            continue;
         }
-        while (!pool.stop && pool.gen == seen)
+        while (!pool.stop && pool.gen == seen && !(i + 1 < pool.expect && spun != pool.spins))
             pthread_cond_wait(&pool.wake, &pool.lock);
         if (pool.stop)
             break;
+        if (pool.gen == seen)
+            continue;                    /* woken by pool_warm: spin */
         seen = pool.gen;
+        spun = pool.spins;               /* the run pool_warm announced came */
         if (i + 1 < pool.n) {
             PoolFn fn = pool.fn;
             void *arg = pool.arg;
@@ -148,6 +156,8 @@ void pool_warm(int n, size_t warm)
 {
     pthread_mutex_lock(&pool.lock);
     pool.expect = n;
+    pool.spins++;
+    pthread_cond_broadcast(&pool.wake);  /* the workers made before: spin */
     bool fresh = pool.nthreads == 0;
     if (fresh && warm > 0 && sysconf(_SC_NPROCESSORS_ONLN) > 1) {
         pool.warm = warm;

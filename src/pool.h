@@ -7,7 +7,8 @@
  * ahead").  pool_warm makes the workers ahead of the work (main.c calls
  * it as a render's scene loads); the first of them faults in the frame's
  * pages while the load runs (mem_warm, mem.h), and they wait for pool_run
- * to hand them the work, spinning for a while before they sleep (pool.c).
+ * to hand them the work awake, spinning for a while before they sleep
+ * (pool.c); after a run they sleep at once.
  *
  * pool_run(n, fn, arg) calls fn(arg, k) once for each k in 0..n-1, k = 0
  * on the calling thread and the others on workers, and returns when every

@@ -177,6 +177,33 @@ static void test_warm(void **state)
     }
 }
 
+static double process_cpu_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return (double)ts.tv_sec * 1e3 + (double)ts.tv_nsec / 1e6;
+}
+
+/* After pool_warm the workers wait for the run awake (they spin); after
+ * the run they sleep: 150 ms of nothing to do cost the process next to
+ * no CPU (a spinning worker would take about 100 ms of it). */
+static void test_asleep_after_run(void **state)
+{
+    (void)state;
+    pool_warm(2, 0);
+    Count c;
+    memset(&c, 0, sizeof c);
+    c.expect = 2;
+    pool_run(2, counted, &c);
+    check_once_each(&c, 2);
+    double cpu0 = process_cpu_ms();
+    nanosleep(&(struct timespec){0, 150 * 1000 * 1000}, NULL);
+    double idle = process_cpu_ms() - cpu0;
+    print_message("CPU while idle after a run: %.1f ms\n", idle);
+    assert_true(idle < 40);
+    pool_stop();
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -184,6 +211,7 @@ int main(void)
         cmocka_unit_test(test_run_inside_run),
         cmocka_unit_test(test_runs_from_two_threads),
         cmocka_unit_test(test_warm),
+        cmocka_unit_test(test_asleep_after_run),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
