@@ -13,7 +13,11 @@
 #   contract   the snippet has no #version/precision/main/uniform/#extension,
 #              every name it defines at top level is sdf, sdfColor or sdfc_*,
 #              every float literal has a decimal point
-# and --glsl-entry renames the entry.  Prints `N passed, M failed`.
+# and --glsl-entry renames the entry.  Under SDFC_SANITIZE=1 (make
+# test-asan) the generated scenes are emitted as the snippet only: the full
+# and Shadertoy shaders wrap the same scene code (the plain pass checks
+# all three), and each emission is a sanitizer process of its own.
+# Prints `N passed, M failed`.
 set -u
 cd "$(dirname "$0")/.."
 . tests/lib.sh
@@ -64,11 +68,13 @@ for path in sys.argv[2:]:
 EOF
 
 # emit NAME SCENE [--glsl-entry E]: the targets into $tmp/out/NAME.{paste,full,shadertoy}
+# (the snippet alone with an entry, or when targets=paste)
 mkdir -p "$tmp/out"
+targets="paste full shadertoy"
 emit() {
     local name=$1 s=$2 t
     shift 2
-    for t in paste full shadertoy; do
+    for t in $targets; do
         [ $# -gt 0 ] && [ $t != paste ] && continue
         if ! "$SDFC" --emit-glsl=$t "$@" "$s" >"$tmp/out/$name.$t" 2>"$tmp/out/$name.$t.err"; then
             bad "$name: --emit-glsl=$t failed: $(head -n 1 "$tmp/out/$name.$t.err")"
@@ -84,7 +90,11 @@ shopt -s nullglob
 scenes=(examples/*.sdf tests/scenes/*.sdf "$tmp"/gen/*.sdf)
 [ ${#scenes[@]} -gt 0 ] || skip "no scenes"
 for s in "${scenes[@]}"; do
-    emit "$(basename "$s" .sdf)" "$s"
+    if [ "${SDFC_SANITIZE:-0}" = 1 ] && [ "${s#"$tmp"/gen/}" != "$s" ]; then
+        targets=paste emit "$(basename "$s" .sdf)" "$s"
+    else
+        emit "$(basename "$s" .sdf)" "$s"
+    fi
 done
 for s in examples/sphere.sdf examples/materials.sdf; do
     [ -f "$s" ] && emit "$(basename "$s" .sdf)@map" "$s" --glsl-entry map

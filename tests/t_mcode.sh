@@ -4,7 +4,7 @@
 # "Machine code"):
 #
 #   1. every example, every hard case (tests/hard) and the typical scene
-#      render to the same PNG bytes in machine code and with --interpret,
+#      (the examples alone under SDFC_SANITIZE=1) render to the same PNG bytes in machine code and with --interpret,
 #      on 1 and on 2 threads, and with SDFC_PRUNE_ALL=1 SDFC_MCODE_AFTER=0
 #      (every tape pruned per cell, every cell's tape compiled); the
 #      machine-code runs have SDFC_MCODE_ALL=1, so that the tapes the
@@ -48,8 +48,12 @@ if [ $avx2 = 1 ] && grep -qw avx512f /proc/cpuinfo && grep -qw avx512dq /proc/cp
     isa=avx512
 fi
 
-# 1. every scene, both ways
-for s in tests/bench/typical.sdf examples/*.sdf tests/hard/*.sdf; do
+# 1. every scene, both ways (the examples alone under SDFC_SANITIZE=1: the
+# machine code itself is not instrumented, its generator is, and the
+# examples' tapes have every kind of op the hard cases have)
+scenes="tests/bench/typical.sdf examples/*.sdf tests/hard/*.sdf"
+[ "${SDFC_SANITIZE:-0}" = 1 ] && scenes="examples/*.sdf"
+for s in $scenes; do
     n=$(basename "$(dirname "$s")")_$(basename "$s" .sdf)
     if ! render "$TMP/i.png" "$s" --interpret --threads 1; then
         bad "$n --interpret: $(head -n 1 "$TMP/i.png.stats")"

@@ -6,7 +6,8 @@
 #      nowhere it is written (right size), while an .exr then fails with the
 #      plugin's error (so the check can fail);
 #   2. --jit renders every example, every hard case (tests/hard) and the
-#      typical scene byte for byte as the interpreter does (the native field
+#      typical scene (the examples alone under SDFC_SANITIZE=1) byte for
+#      byte as the interpreter does (the native field
 #      runs every instruction on its own; the interpreter takes constants
 #      as immediates and fuses pairs: docs/performance.md), and says it
 #      compiled (--stats);
@@ -48,8 +49,12 @@ else
     bad "EXR without the plugin: exit $st, $(head -n 1 "$TMP/e.err")"
 fi
 
-# 2. --jit against the interpreter
-for s in tests/bench/typical.sdf examples/*.sdf tests/hard/*.sdf; do
+# 2. --jit against the interpreter (the examples alone under
+# SDFC_SANITIZE=1: the native field is cc's, not instrumented; what the
+# sanitizers check is the C text's writer and the loader)
+scenes="tests/bench/typical.sdf examples/*.sdf tests/hard/*.sdf"
+[ "${SDFC_SANITIZE:-0}" = 1 ] && scenes="examples/*.sdf"
+for s in $scenes; do
     n=$(basename "$(dirname "$s")")_$(basename "$s" .sdf)
     "$SDFC" "$s" -o "$TMP/i_$n.png" --size 200x150 --quiet 2>/dev/null
     if ! "$SDFC" "$s" -o "$TMP/j_$n.png" --size 200x150 --quiet --jit --stats 2>"$TMP/j.err"; then

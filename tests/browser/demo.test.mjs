@@ -164,9 +164,8 @@ async function main() {
       ? process.env.BROWSER_EXAMPLES.split(/\s+/).filter(Boolean)
       : fs.readdirSync(path.join(ROOT, 'examples')).filter((f) => f.endsWith('.sdf')).sort()
         .map((f) => path.join('examples', f));
-    // a quick run, and the sanitizer pass (the plain pass shows every
-    // example; under ASan only sdfc's own part is new): the first three
-    if (process.env.SDFC_FAST === '1' || process.env.SDFC_SANITIZE === '1') scenes = scenes.slice(0, 3);
+    // a quick run (SDFC_FAST=1): the first three
+    if (process.env.SDFC_FAST === '1') scenes = scenes.slice(0, 3);
     // Without its modules (a copy of the page with no node_modules), the
     // page says what to run instead of staying blank.
     {
