@@ -58,7 +58,7 @@ best_ms() {  # command...: the best time.ms of three runs (stderr --stats);
 export XDG_CACHE_HOME="$tmp/cache"    # --jit compiles once per scene, into a cache of its own
 
 echo "== per frame at $size: sdfc against native code and llvmpipe (docs/performance.md)"
-echo "   sdfc: the default (machine code compiled in-process on AVX2, else the tape interpreter);"
+echo "   sdfc: the default (machine code compiled in-process, AVX2 or AVX-512, else the tape interpreter);"
 echo "   native: --jit (the field compiled by cc, the same marcher);"
 echo "   llvmpipe: --gl-render of the same scene's --emit-glsl=full shader; ratios are time / time"
 echo "   columns 2: on two threads (ratio2n: sdfc / native, ratio2: sdfc / llvmpipe)"
