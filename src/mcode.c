@@ -1298,6 +1298,21 @@ static void emit_sinus(Gen *g, int k, TapeOp op, int a)
     emit_sinus_far(g, op, a, d, d2);
 }
 
+/* |x| (1 when x = -1: atan's) in register 0 and |y| in register 1 of
+ * both halves, for both forms. */
+static void emit_angle_abs(Gen *g, const Halves *H, int y, int x)
+{
+    Opnd one = pool_double(g, 1.0), mag = pool_op(&g->as, pool_bits64(g, D_ABS));
+    if (x >= 0) {
+        hh_cvt(g, H, 0, x);
+        hh_opk(g, H, V_AND, 0, 0, mag);                              /* ax */
+    } else {
+        hh_load(g, H, 0, one);
+    }
+    hh_cvt(g, H, 1, y);
+    hh_opk(g, H, V_AND, 1, 1, mag);                                  /* ay */
+}
+
 /* atan's polynomial, shared by both forms: u = num / den (registers 2
  * and 4) in register 1, s = u u in 3, u (1 + s p(s)) in 2. */
 static void emit_angle_poly(Gen *g, const Halves *H)
@@ -1322,14 +1337,7 @@ static void emit_angle_poly(Gen *g, const Halves *H)
 static void emit_angle_halves(Gen *g, const Halves *H, int y, int x)
 {
     Opnd one = pool_double(g, 1.0), mag = pool_op(&g->as, pool_bits64(g, D_ABS));
-    if (x >= 0) {
-        hh_cvt(g, H, 0, x);
-        hh_opk(g, H, V_AND, 0, 0, mag);                              /* ax */
-    } else {
-        hh_load(g, H, 0, one);
-    }
-    hh_cvt(g, H, 1, y);
-    hh_opk(g, H, V_AND, 1, 1, mag);                                  /* ay */
+    emit_angle_abs(g, H, y, x);
     hh_cmp(g, H, 2, 1, 0, C_GT_OQ);                                  /* swap = ay > ax */
     hh_blend(g, H, 3, 0, 1, 2);                                      /* den = swap ? ay : ax */
     hh_blend(g, H, 1, 1, 0, 2);                                      /* num = swap ? ax : ay */
@@ -1373,15 +1381,8 @@ static void emit_angle_zmm(Gen *g, const Halves *H, int y, int x)
 {
     Asm *as = &g->as;
     Opnd one = pool_double(g, 1.0), mag = pool_op(as, pool_bits64(g, D_ABS));
+    emit_angle_abs(g, H, y, x);
     Opnd sign = pool_op(as, pool_bits64(g, D_SIGN));
-    if (x >= 0) {
-        hh_cvt(g, H, 0, x);
-        hh_opk(g, H, V_AND, 0, 0, mag);                              /* ax */
-    } else {
-        hh_load(g, H, 0, one);
-    }
-    hh_cvt(g, H, 1, y);
-    hh_opk(g, H, V_AND, 1, 1, mag);                                  /* ay */
     for (int h = 0; h < 2; h++) {
         const int *r = H->r[h];
         z_cmpd(as, K_SWAP + h, r[1], reg_op(r[0]), C_GT_OQ);          /* swap = ay > ax */

@@ -53,6 +53,17 @@ static void check_once_each(const Count *c, int n)
     assert_int_equal(c->running, 0);
 }
 
+/* A run of n calls that must all be under way at once: each once. */
+static void run_at_once(int n)
+{
+    Count c;
+    memset(&c, 0, sizeof c);
+    c.expect = n;
+    pool_run(n, counted, &c);
+    check_once_each(&c, n);
+    assert_int_equal(c.most, n);
+}
+
 /* Each k once, k = 0 on the caller, the calls at once on threads of
  * their own; the same with the workers made ahead, and run after run. */
 static void test_run_calls_each_once(void **state)
@@ -167,12 +178,7 @@ static void test_warm(void **state)
     pool_stop();
     for (int r = 0; r < 20; r++) {
         pool_warm(2, WARM);
-        Count c;
-        memset(&c, 0, sizeof c);
-        c.expect = 2;
-        pool_run(2, counted, &c);
-        check_once_each(&c, 2);
-        assert_int_equal(c.most, 2);
+        run_at_once(2);
         pool_stop();
     }
 }
@@ -191,11 +197,7 @@ static void test_asleep_after_run(void **state)
 {
     (void)state;
     pool_warm(2, 0);
-    Count c;
-    memset(&c, 0, sizeof c);
-    c.expect = 2;
-    pool_run(2, counted, &c);
-    check_once_each(&c, 2);
+    run_at_once(2);
     double cpu0 = process_cpu_ms();
     nanosleep(&(struct timespec){0, 150 * 1000 * 1000}, NULL);
     double idle = process_cpu_ms() - cpu0;
