@@ -84,6 +84,17 @@ void *mem_alloc_lines(size_t size)
  * (best fit takes the smaller free block; docs/performance.md, "Memory
  * given ahead, threads made ahead"). */
 enum { HUGE_PAGE = 2 << 20, HUGE_SLOTS = 16 };
+/* Under AddressSanitizer they stay on its heap, where it checks them. */
+#if defined(__SANITIZE_ADDRESS__)
+#define HUGE_MAPPED 0
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define HUGE_MAPPED 0
+#endif
+#endif
+#ifndef HUGE_MAPPED
+#define HUGE_MAPPED 1
+#endif
 static struct {
     void *p;
     size_t bytes;
@@ -121,9 +132,9 @@ void *mem_alloc_huge(size_t size)
     if (size < HUGE_PAGE / 2)
         return mem_alloc(size);
     size_t bytes = (size + HUGE_PAGE - 1) & ~(size_t)(HUGE_PAGE - 1);
-    char *p = huge_map(bytes);
+    char *p = HUGE_MAPPED ? huge_map(bytes) : NULL;
     bool mapped = p != NULL;
-    if (!mapped) {                       /* every slot taken: from the heap */
+    if (!mapped) {                       /* every slot taken, or ASan: from the heap */
         p = aligned_alloc(HUGE_PAGE, bytes);
         if (!p)
             out_of_memory(size);

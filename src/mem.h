@@ -19,7 +19,8 @@ void *mem_alloc_lines(size_t size);
 /* The same for a buffer of megabytes written in a hurry (an image): from
  * 1 MiB on, whole huge pages of a mapping of its own, which the kernel is
  * asked to back as such (madvise), one page fault where 512 would be,
- * faulted in before it returns (past 16 at a time, from the heap).
+ * faulted in before it returns (past 16 at a time, and under
+ * AddressSanitizer, which then checks it, from the heap).
  * Freed by mem_free_huge, and only by it. */
 void *mem_alloc_huge(size_t size);
 void mem_free_huge(void *p);
