@@ -7,7 +7,8 @@
  * one made while a run is under way waits for the next.
  *
  * After pool_warm (a run is on its way: the scene is loading), a worker
- * the run will take first spins for POOL_SPIN_MS, watching the
+ * the run will take first spins for POOL_SPIN_MS (as many workers as
+ * there are cores but one, which the load needs), watching the
  * generation (written atomically, under the lock too), and only then
  * sleeps on the condition variable; after a run it sleeps at once, so that
  * a process that renders one frame burns no core once it is done.  On the
@@ -27,6 +28,7 @@
 #include "mem.h"
 
 #include <pthread.h>
+#include <sched.h>
 #include <stdbool.h>
 #include <stdint.h>
 #include <time.h>
@@ -155,7 +157,12 @@ static void grow(int want)
 void pool_warm(int n, size_t warm)
 {
     pthread_mutex_lock(&pool.lock);
-    pool.expect = n;
+    /* no more spinners than the cores this process may run on, but one:
+     * the load runs on that one */
+    cpu_set_t set;
+    long cpus = sched_getaffinity(0, sizeof set, &set) == 0 ? CPU_COUNT(&set)
+                                                            : sysconf(_SC_NPROCESSORS_ONLN);
+    pool.expect = cpus > 0 && n > cpus ? (int)cpus : n;
     pool.spins++;
     pthread_cond_broadcast(&pool.wake);  /* the workers made before: spin */
     bool fresh = pool.nthreads == 0;
