@@ -43,20 +43,37 @@ size_t mem_in_use(void)
     return n > 0 ? (size_t)n : 0;
 }
 
+/* n more bytes held (fewer when negative), checked against the ceiling */
+static void count_bytes(long n)
+{
+    long now = __atomic_add_fetch(&in_use, n, __ATOMIC_RELAXED);
+    if (n > 0 && ceiling && now > (long)ceiling && over_ceiling)
+        over_ceiling(ceiling);
+}
+
 static void *counted(void *p)
 {
-    if (p) {
-        long now = __atomic_add_fetch(&in_use, (long)malloc_usable_size(p), __ATOMIC_RELAXED);
-        if (ceiling && now > (long)ceiling && over_ceiling)
-            over_ceiling(ceiling);
-    }
+    if (p)
+        count_bytes((long)malloc_usable_size(p));
     return p;
 }
 
 static void uncount(void *p)
 {
     if (p)
-        __atomic_sub_fetch(&in_use, (long)malloc_usable_size(p), __ATOMIC_RELAXED);
+        count_bytes(-(long)malloc_usable_size(p));
+}
+
+/* Writes a byte in each page of [p, p + n) until *stop (NULL: never) is
+ * set: the first touch is the fault, which clears the page.  Returns the
+ * bytes so touched. */
+static size_t touch_pages(volatile char *p, size_t n, const int *stop)
+{
+    long page = sysconf(_SC_PAGESIZE);
+    size_t step = page > 0 ? (size_t)page : 4096, i = 0;
+    for (; i < n && !(stop && __atomic_load_n(stop, __ATOMIC_RELAXED)); i += step)
+        p[i] = 0;
+    return i < n ? i : n;
 }
 
 void *mem_alloc(size_t size)
@@ -144,12 +161,8 @@ void *mem_alloc_huge(size_t size)
         memset(p, 0, bytes);
         return counted(p);
     }
-    long page = sysconf(_SC_PAGESIZE);
-    for (size_t i = 0; i < bytes; i += page > 0 ? (size_t)page : 4096)
-        p[i] = 0;                        /* zero already: faulted in now, not by the frame */
-    long now = __atomic_add_fetch(&in_use, (long)bytes, __ATOMIC_RELAXED);
-    if (ceiling && now > (long)ceiling && over_ceiling)
-        over_ceiling(ceiling);
+    touch_pages(p, bytes, NULL);         /* zero already: faulted in now, not by the frame */
+    count_bytes((long)bytes);
     return p;
 }
 
@@ -170,7 +183,7 @@ void mem_free_huge(void *p)
         return;
     }
     munmap(p, bytes);
-    __atomic_sub_fetch(&in_use, (long)bytes, __ATOMIC_RELAXED);
+    count_bytes(-(long)bytes);
 }
 
 void *mem_realloc(void *p, size_t size)
@@ -206,12 +219,9 @@ size_t mem_warm(size_t bytes, const int *stop)
     volatile char *p = malloc(bytes);
     if (!p)
         return 0;
-    long page = sysconf(_SC_PAGESIZE);
-    size_t step = page > 0 ? (size_t)page : 4096, i = 0;
-    for (; i < bytes && !__atomic_load_n(stop, __ATOMIC_RELAXED); i += step)
-        p[i] = 0;
+    size_t done = touch_pages(p, bytes, stop);
     free((void *)p);
-    return i < bytes ? i : bytes;
+    return done;
 }
 
 char *mem_strdup(const char *s)
