@@ -158,7 +158,7 @@ void pool_warm(int n, size_t warm)
 {
     pthread_mutex_lock(&pool.lock);
     /* no more spinners than the cores this process may run on, but one:
-     * the load runs on that one */
+     * the load runs on that one; nor pages faulted in ahead on it */
     cpu_set_t set;
     long cpus = sched_getaffinity(0, sizeof set, &set) == 0 ? CPU_COUNT(&set)
                                                             : sysconf(_SC_NPROCESSORS_ONLN);
@@ -166,7 +166,7 @@ void pool_warm(int n, size_t warm)
     pool.spins++;
     pthread_cond_broadcast(&pool.wake);  /* the workers made before: spin */
     bool fresh = pool.nthreads == 0;
-    if (fresh && warm > 0 && sysconf(_SC_NPROCESSORS_ONLN) > 1) {
+    if (fresh && warm > 0 && cpus > 1) {
         pool.warm = warm;
         pool.warming = true;             /* before the worker starts: pool_warm_end waits */
         __atomic_store_n(&pool.warm_stop, 0, __ATOMIC_RELAXED);

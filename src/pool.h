@@ -27,11 +27,11 @@
 typedef void (*PoolFn)(void *arg, int k);
 
 /* Makes the workers for runs of up to n calls (n - 1 threads) now.  When
- * none was made before and warm > 0 (on a machine of more than one core),
- * the first of them faults in warm bytes of heap first (one thread is
- * made for that when n is 1); pool_warm_end stops that and returns once
- * the pages are back with malloc, to be taken by the allocations after
- * it.  A run stops it too. */
+ * none was made before, warm > 0 and the process may run on more than one
+ * core, the first of them faults in warm bytes of heap first (one thread
+ * is made for that when n is 1); pool_warm_end stops that and returns
+ * once the pages are back with malloc, to be taken by the allocations
+ * after it.  A run stops it too. */
 void pool_warm(int n, size_t warm);
 void pool_warm_end(void);
 void pool_run(int n, PoolFn fn, void *arg);
