@@ -1455,6 +1455,93 @@ static Interval nan_apply(TapeOp op, Interval a, Interval b, Interval c, const b
     }
 }
 
+/* The clusters of tape_prune: a min whose value only another min reads is
+ * inside that min's cluster, and a cluster's leaves are the values its mins
+ * read from outside it (max likewise).  A cluster is the min of its leaves,
+ * so where no leaf can be NaN, a leaf whose enclosure lies above the least
+ * upper end of all of them is never the least at any point of the box: its
+ * edge is cut, and a min left with one operand becomes an alias of it.
+ * Every value the cluster's root gives is the same, and so is the leaf it
+ * takes it from (docs/internals.md, "Pruning"), where the pairwise choice
+ * of the forward pass sees only a min's two operands.  opnd: resolved, of
+ * the instructions that are their own alias; the aliases it makes are to be
+ * resolved again in order.  work: 5 (ncode + 1) ints. */
+enum { CUT_A = 1, CUT_B = 2, CUT_DEAD = 4, CUT_MEMBER = 8 };
+
+static void prune_clusters(const Tape *t, const int *val, const int *opnd, int *alias,
+                           const Interval *iv_of, const bool *nan_of, unsigned char *cut,
+                           int *work)
+{
+    int n = t->ncode, nc = n + 1;
+    int *uses = work, *user = work + nc, *stack = work + 2 * nc, *edges = work + 3 * nc;
+    bool any = false;
+    for (int k = 0; k < n; k++) {
+        uses[k] = 0;
+        cut[k] = 0;
+    }
+    for (int k = 0; k < n; k++) {
+        if (alias[k] != k)
+            continue;
+        TapeOp op = (TapeOp)t->code[k].op;
+        any |= op == TOP_MIN || op == TOP_MAX;
+        for (int j = 0, ar = tape_op_arity(op); j < ar; j++) {
+            uses[opnd[3 * k + j]]++;
+            user[opnd[3 * k + j]] = k;
+        }
+    }
+    if (!any)
+        return;
+    for (int j = 0; j < t->noutputs; j++)
+        uses[alias[val[t->outputs[j]]]] += 2;
+    for (int r = 0; r < n; r++) {
+        TapeOp op = (TapeOp)t->code[r].op;
+        if ((op != TOP_MIN && op != TOP_MAX) || alias[r] != r ||
+            (uses[r] == 1 && t->code[user[r]].op == op))
+            continue;                    /* not a cluster's root */
+        bool is_min = op == TOP_MIN, nan = false;
+        int top = 0, nedges = 0;
+        float bound = is_min ? INF : -INF;   /* the least upper end (max: greatest lower) */
+        stack[top++] = r;
+        while (top > 0) {
+            int p = stack[--top];
+            cut[p] |= CUT_MEMBER;
+            for (int j = 0; j < 2; j++) {
+                int c = opnd[3 * p + j];
+                if (t->code[c].op == op && alias[c] == c && uses[c] == 1) {
+                    stack[top++] = c;
+                    continue;
+                }
+                edges[nedges++] = 2 * p + j;
+                nan |= nan_of[c];
+                bound = is_min ? fmin2(bound, iv_of[c].hi) : fmax2(bound, iv_of[c].lo);
+            }
+        }
+        if (nan || nedges <= 2)
+            continue;                    /* (two leaves: the forward pass chose) */
+        for (int e = 0; e < nedges; e++) {
+            int p = edges[e] >> 1, j = edges[e] & 1;
+            Interval c = iv_of[opnd[3 * p + j]];
+            if (is_min ? c.lo > bound : c.hi < bound)
+                cut[p] |= (unsigned char)(j ? CUT_B : CUT_A);
+        }
+    }
+    /* operands before their readers: a member with one side cut is the
+     * other side, with both (all its leaves cut) dead to its reader */
+    for (int p = 0; p < n; p++) {
+        if (!(cut[p] & CUT_MEMBER))
+            continue;
+        int a = opnd[3 * p], b = opnd[3 * p + 1];
+        bool da = (cut[p] & CUT_A) || (cut[a] & CUT_DEAD);
+        bool db = (cut[p] & CUT_B) || (cut[b] & CUT_DEAD);
+        if (da && db)
+            cut[p] |= CUT_DEAD;          /* (never the root: its least leaf stays) */
+        else if (da)
+            alias[p] = alias[b];
+        else if (db)
+            alias[p] = alias[a];
+    }
+}
+
 const Tape *tape_prune(const Tape *t, TapeScratch *s, Interval x, Interval y, Interval z,
                        Arena *arena)
 {
@@ -1463,7 +1550,8 @@ const Tape *tape_prune(const Tape *t, TapeScratch *s, Interval x, Interval y, In
     /* work space, from the scratch (kept for the next call) */
     size_t nr = (size_t)t->nregs, nc = (size_t)n + 1;
     size_t bytes = nr * (sizeof(Interval) + sizeof(int) + 1) + nc * 7 * sizeof(int) +
-                   ((size_t)t->noutputs + 1) * sizeof(int) + 64;
+                   ((size_t)t->noutputs + 1) * sizeof(int) + nc * (sizeof(Interval) + 2) +
+                   nc * 5 * sizeof(int) + 64;
     if (s->prune_bytes < bytes) {
         mem_free(s->prune);
         s->prune_bytes = bytes + bytes / 2;
@@ -1477,7 +1565,11 @@ const Tape *tape_prune(const Tape *t, TapeScratch *s, Interval x, Interval y, In
     int *reg = last + nc;                /* instruction -> new register */
     int *free_regs = reg + nc;
     int *outs = free_regs + nc;
-    bool *nan_reg = (bool *)(outs + t->noutputs + 1);
+    Interval *iv_of = (Interval *)(outs + t->noutputs + 1);  /* per instruction */
+    int *cwork = (int *)(iv_of + nc);    /* prune_clusters' 5 nc */
+    bool *nan_of = (bool *)(cwork + 5 * nc);
+    unsigned char *cut = (unsigned char *)(nan_of + nc);
+    bool *nan_reg = (bool *)(cut + nc);
     for (int r = 0; r < t->nregs; r++)
         val[r] = -1;
     /* forward: enclosures, choices, and the value each operand reads */
@@ -1530,8 +1622,19 @@ const Tape *tape_prune(const Tape *t, TapeScratch *s, Interval x, Interval y, In
         last[k] = -1;
         iv_reg[in->out] = r;
         nan_reg[in->out] = nan;
+        iv_of[k] = r;
+        nan_of[k] = nan;
         val[in->out] = k;
     }
+    /* the operands read alias-resolved: these aliases are final, as each
+     * was made from earlier instructions' */
+    for (int k = 0; k < n; k++)
+        if (alias[k] == k)
+            for (int j = 0, ar = tape_op_arity((TapeOp)t->code[k].op); j < ar; j++)
+                opnd[3 * k + j] = alias[opnd[3 * k + j]];
+    prune_clusters(t, val, opnd, alias, iv_of, nan_of, cut, cwork);
+    for (int k = 0; k < n; k++)          /* (alias[k] <= k: in order, each final) */
+        alias[k] = alias[alias[k]];
     /* backward: what the outputs need */
     for (int j = 0; j < t->noutputs; j++) {
         assert(t->outputs[j] < (TapeReg)t->nregs && val[t->outputs[j]] >= 0);

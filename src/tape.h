@@ -254,7 +254,8 @@ void tape_eval_interval(const Tape *t, Interval x, Interval y, Interval z, Inter
 /* A tape that gives, at every float point of the box x × y × z, exactly the
  * bits of every output of t: each min and max whose operands' enclosures do
  * not overlap is replaced by its winner (and a select whose condition is
- * known by its arm), then what no output needs any more is dropped and the
+ * known by its arm), a nest of mins (or maxes) drops each operand that
+ * cannot be the least of them all, then what no output needs any more is dropped and the
  * registers are assigned again.  The enclosures carry whether a NaN is
  * possible, so a choice holds at NaN points too (docs/internals.md,
  * "Pruning").  t itself when nothing could be dropped; else a new tape in

@@ -151,6 +151,58 @@ static void test_prune_nan_cases(void **state)
     arena_free(arena);
 }
 
+/* A cluster of mins: over x in [0, 1.5], a = x + 1 is [1, 2.5], b = x +
+ * 2.5 is [2.5, 4] and c = x is [0, 1.5].  min(min(a, b), c) has no pair
+ * whose enclosures part (a and b touch, min(a, b) = [1, 2.5] meets c), yet
+ * b lies above c's upper end: the cluster drops b and keeps a.  With a NaN
+ * possible in a leaf the cluster is left whole.  The value and the
+ * dual-number gradient are the full tape's at every point. */
+static void test_prune_clusters(void **state)
+{
+    (void)state;
+    Arena *arena = arena_new();
+    TapeBuilder *b = tb_new(arena);
+    TNode x = tb_input(b, 0), y = tb_input(b, 1);
+    TNode la = tb_op2(b, TOP_ADD, x, tb_const(b, 1.0f));
+    TNode lb = tb_op2(b, TOP_ADD, tb_op2(b, TOP_MUL, x, y), tb_const(b, 2.5f));
+    TNode out = tb_op2(b, TOP_MIN, tb_op2(b, TOP_MIN, la, lb), x);
+    /* max mirrors min: -min(-u) */
+    TNode neg = tb_op1(b, TOP_NEG, tb_op2(b, TOP_MAX, tb_op2(b, TOP_MAX, tb_op1(b, TOP_NEG, la),
+                                                                tb_op1(b, TOP_NEG, lb)),
+                                           tb_op1(b, TOP_NEG, x)));
+    Interval box[3] = { { 0, 1.5f }, { 1, 1 }, { 0, 0 } };
+    TNode outs[2] = { out, neg };
+    for (int k = 0; k < 2; k++) {
+        Tape *t = tape_compile(b, &outs[k], 1, arena);
+        const Tape *p = tape_prune(t, scr, box[0], box[1], box[2], arena);
+        /* b's multiply and add are gone (and for max, its negation) */
+        assert_true(p->ncode <= t->ncode - 2);
+        assert_true(agrees(t, p, box, 400));
+        TapeScratch *st = tape_scratch_new(t), *sp = tape_scratch_new(p);
+        for (int i = 0; i <= 64; i++) {
+            float q = 1.5f * (float)i / 64, g[2][3];
+            tape_eval_grad(t, st, &q, &box[1].lo, &box[2].lo, 1, NULL, &g[0][0], &g[0][1], &g[0][2]);
+            tape_eval_grad(p, sp, &q, &box[1].lo, &box[2].lo, 1, NULL, &g[1][0], &g[1][1], &g[1][2]);
+            for (int j = 0; j < 3; j++)
+                assert_true(same_bits(g[0][j], g[1][j]));
+        }
+        tape_scratch_free(st);
+        tape_scratch_free(sp);
+    }
+    /* a leaf that may be NaN keeps the cluster whole: in min(min(b, s), c)
+     * with s = sqrt(y - 1) + 0.5 over y in [0, 2], min(b, NaN) is b, and
+     * the result c; with b dropped it would be min(NaN, c), NaN */
+    TNode s = tb_op2(b, TOP_ADD, tb_op1(b, TOP_SQRT, tb_op2(b, TOP_SUB, y, tb_const(b, 1.0f))),
+                     tb_const(b, 0.5f));
+    TNode withnan = tb_op2(b, TOP_MIN, tb_op2(b, TOP_MIN, lb, s), x);
+    Interval nbox[3] = { { 0, 1.5f }, { 0, 2 }, { 0, 0 } };
+    Tape *t = tape_compile(b, &withnan, 1, arena);
+    const Tape *p = tape_prune(t, scr, nbox[0], nbox[1], nbox[2], arena);
+    assert_int_equal(p->ncode, t->ncode);
+    assert_true(agrees(t, p, nbox, 400));
+    arena_free(arena);
+}
+
 /* Far apart spheres: over a box around one, the other is gone. */
 static void test_prune_spheres(void **state)
 {
@@ -221,6 +273,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_prune_random_tapes),
         cmocka_unit_test(test_prune_nan_cases),
+        cmocka_unit_test(test_prune_clusters),
         cmocka_unit_test(test_prune_spheres),
         cmocka_unit_test(test_prune_examples),
     };
