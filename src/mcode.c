@@ -1928,9 +1928,19 @@ Mcode *mcode_compile(const Tape *t)
 
 enum { HEAP_CHUNK = 1 << 20 };
 
+/* A chunk's pages are mapped twice where the system allows (a memory file,
+ * memfd_create): written through a read-write view and run through a
+ * read-execute one, so that no page is ever writable and executable at
+ * once, and a compile needs no mprotect.  That matters with threads: each
+ * mprotect of a thread's code flushes the TLB of every core the process
+ * runs on, and with cells compiled on two threads at once (prune.c), the
+ * frame of 1000 spheres took 92 ms against 68 without (docs/performance.md,
+ * "Machine code").  Without a memory file, the pages are made writable and
+ * executable in turn, as mcode_compile does. */
 typedef struct HeapChunk {
     struct HeapChunk *next;
-    uint8_t *mem;
+    uint8_t *mem;                        /* read-execute */
+    uint8_t *rw;                         /* its read-write view, or NULL */
     size_t size, used;
 } HeapChunk;
 
@@ -1948,12 +1958,50 @@ void mcode_heap_free(McodeHeap *h)
     for (HeapChunk *c = h->chunks, *next; c; c = next) {
         next = c->next;
         munmap(c->mem, c->size);
+        if (c->rw)
+            munmap(c->rw, c->size);
         mem_free(c);
     }
     mem_free(h);
 }
 
 size_t mcode_heap_bytes(const McodeHeap *h) { return h ? h->bytes : 0; }
+
+/* A chunk of size bytes, both views faulted in at once (a chunk is filled
+ * within the frame, and one call costs less than a fault a page); NULL
+ * when no mapping can be made. */
+static HeapChunk *chunk_new(size_t size)
+{
+    HeapChunk *c = mem_alloc(sizeof *c);
+    c->size = size;
+    c->used = 0;
+    c->rw = NULL;
+    int fd = memfd_create("sdfc-mcode", MFD_CLOEXEC);
+    if (fd >= 0) {
+        void *rw = MAP_FAILED, *rx = MAP_FAILED;
+        if (ftruncate(fd, (off_t)size) == 0) {
+            rw = mmap(NULL, size, PROT_READ | PROT_WRITE, MAP_SHARED | MAP_POPULATE, fd, 0);
+            rx = mmap(NULL, size, PROT_READ | PROT_EXEC, MAP_SHARED | MAP_POPULATE, fd, 0);
+        }
+        close(fd);
+        if (rw != MAP_FAILED && rx != MAP_FAILED) {
+            c->rw = rw;
+            c->mem = rx;
+            return c;
+        }
+        if (rw != MAP_FAILED)
+            munmap(rw, size);
+        if (rx != MAP_FAILED)
+            munmap(rx, size);
+    }
+    void *mem = mmap(NULL, size, PROT_READ | PROT_EXEC, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    if (mem == MAP_FAILED) {
+        mem_free(c);
+        return NULL;
+    }
+    c->mem = mem;
+    return c;
+}
 
 TapeNativeFn mcode_compile_into(McodeHeap *h, const Tape *t)
 {
@@ -1965,26 +2013,29 @@ TapeNativeFn mcode_compile_into(McodeHeap *h, const Tape *t)
     if (!c || c->used + image > c->size) {
         size_t size = image > HEAP_CHUNK ? (image + page_size() - 1) & ~(page_size() - 1)
                                          : HEAP_CHUNK;
-        void *mem = mmap(NULL, size, PROT_READ | PROT_EXEC, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
-        if (mem == MAP_FAILED) {
+        c = chunk_new(size);
+        if (!c) {
             gen_free(&g);
             return NULL;
         }
-        c = mem_alloc(sizeof *c);
-        c->mem = mem;
-        c->size = size;
         c->next = h->chunks;
         h->chunks = c;
     }
-    /* the pages it takes writable while it is written (no other code of
-     * the heap runs meanwhile: a heap is one thread's), then executable */
     uint8_t *at = c->mem + c->used;
-    uintptr_t lo = (uintptr_t)at & ~(uintptr_t)(page_size() - 1);
-    uintptr_t hi = ((uintptr_t)at + image + page_size() - 1) & ~(uintptr_t)(page_size() - 1);
-    bool ok = mprotect((void *)lo, hi - lo, PROT_READ | PROT_WRITE) == 0;
-    if (ok) {
-        write_image(&g, at, pool_at);
-        ok = mprotect((void *)lo, hi - lo, PROT_READ | PROT_EXEC) == 0;
+    bool ok = true;
+    if (c->rw) {
+        write_image(&g, c->rw + c->used, pool_at);
+    } else {
+        /* the pages it takes writable while it is written (no other code
+         * of the heap runs meanwhile: a heap is one thread's), then
+         * executable */
+        uintptr_t lo = (uintptr_t)at & ~(uintptr_t)(page_size() - 1);
+        uintptr_t hi = ((uintptr_t)at + image + page_size() - 1) & ~(uintptr_t)(page_size() - 1);
+        ok = mprotect((void *)lo, hi - lo, PROT_READ | PROT_WRITE) == 0;
+        if (ok) {
+            write_image(&g, at, pool_at);
+            ok = mprotect((void *)lo, hi - lo, PROT_READ | PROT_EXEC) == 0;
+        }
     }
     gen_free(&g);
     if (!ok)

@@ -31,9 +31,10 @@
  * And a cell that may split does so only once PRUNE_VISITS points have
  * fallen in it, so that building its children (an interval pass over its
  * tape each) is paid for by evaluations that their shorter tapes save. */
-/* (PRUNE_PIXELS: 20 was the quickest of 8 to 32 for 1000 spheres at
- * 800x600, docs/performance.md.) */
-enum { PRUNE_DEPTH = 12, PRUNE_SHORT = 12, PRUNE_PIXELS = 20, PRUNE_VISITS = 512 };
+/* (PRUNE_PIXELS: 48 was among the quickest of 20 to 64 for 300 to 2000
+ * spheres at 800x600, with the cells' tapes in machine code;
+ * docs/performance.md, "Pruning".) */
+enum { PRUNE_DEPTH = 12, PRUNE_SHORT = 12, PRUNE_PIXELS = 48, PRUNE_VISITS = 512 };
 /* A cell whose tape is longer splits at once: one point on it costs about
  * what building a child does. */
 enum { PRUNE_EAGER = 128 };
@@ -52,13 +53,10 @@ enum { PRUNE_RUN = 16 };
 /* The cache starts again when its tapes outgrow this many instructions
  * (about 24 bytes each). */
 enum { PRUNE_MAX_INSTRS = 4 << 20 };
-/* Cells' machine code (prune.h): compiling costs about 0.1 us per
- * instruction and 10 us per tape; on groups of about 20 points the
- * machine code saves a fraction of that per point, so a cell would need
- * thousands of points to pay, and few get them (1000 spheres at 800x600,
- * 1 thread: 286 ms interpreted, 320 ms compiling every cell, 299 ms
- * compiling after 2048 points, 287 ms after 8192, when 3 cells of 2389
- * were compiled). */
+/* Cells' machine code (prune.h): compiling costs about 30 us a cell's tape
+ * (1000 spheres at 800x600, 1 thread: 291 cells in 9.1 ms), which the
+ * machine code's speed over the interpreter repays within a few hundred
+ * points; with cells of 48 pixels most cells get thousands. */
 
 typedef struct Cell {
     float lo[3], hi[3], mid[3];
@@ -72,11 +70,11 @@ typedef struct Cell {
     /* the batch that last used it (mark), its points, the least cost of
      * running them, whether they run on this cell's tape, their group */
     unsigned mark;
-    int count;
+    int count, direct;                   /* below it (cost model), in it */
     double cost, kids_cost;
     bool chosen;
     int target;                          /* the cell whose tape its points run on */
-    int slot;
+    int slot, group;
     /* machine code of its tape (prune_use_mcode), made by the highest
      * cell with the same tape (its owner: tape_prune may give a child its
      * parent's tape), and the points that ran on the tape uncompiled */
@@ -295,7 +293,8 @@ static void batch_fit(PruneCache *pc, int n)
  * cell's points run on its own tape or on its children's, whichever costs
  * less (PRUNE_RUN), deepest cells first; a point runs on the one chosen
  * cell on its path. */
-static int group_points(PruneCache *pc, const float *x, const float *y, const float *z, int n)
+static int group_points(PruneCache *pc, const float *x, const float *y, const float *z, int n,
+                        int *hint)
 {
     if (pc->instrs > PRUNE_MAX_INSTRS)
         cache_reset(pc);
@@ -310,10 +309,12 @@ static int group_points(PruneCache *pc, const float *x, const float *y, const fl
         float p[3] = { x[i], y[i], z[i] };
         /* neighbouring points are mostly in one cell, or near: down from
          * the last point's leaf's nearest ancestor that holds this one */
-        int k = prev >= 0 ? prev : 0;
+        int k = hint && hint[i] >= 0 && hint[i] < pc->ncells ? hint[i] : prev >= 0 ? prev : 0;
         while (k >= 0 && !cell_holds(&pc->cells[k], p))
             k = pc->cells[k].parent;
         leaf[i] = k < 0 ? -1 : find_leaf(pc, k, p);
+        if (hint)
+            hint[i] = leaf[i];
         if (leaf[i] < 0)
             continue;
         prev = leaf[i];
@@ -321,7 +322,7 @@ static int group_points(PruneCache *pc, const float *x, const float *y, const fl
         for (k = leaf[i]; k >= 0 && pc->cells[k].mark != pc->epoch; k = pc->cells[k].parent) {
             Cell *c = &pc->cells[k];
             c->mark = pc->epoch;
-            c->count = 0;
+            c->count = c->direct = 0;
             c->kids_cost = 0;
             if (2 * nt + 2 >= pc->tcap) {
                 pc->tcap = pc->tcap ? 2 * pc->tcap : 256;
@@ -330,6 +331,7 @@ static int group_points(PruneCache *pc, const float *x, const float *y, const fl
             pc->touched[nt++] = k;
         }
         pc->cells[leaf[i]].count++;
+        pc->cells[leaf[i]].direct++;
     }
     /* deepest first: children's counts and costs are summed before their
      * parent's */
@@ -356,35 +358,36 @@ static int group_points(PruneCache *pc, const float *x, const float *y, const fl
         }
     }
     /* root first: a cell's points run on the chosen cell nearest the root
-     * above it (slot: that cell's group, made when first needed) */
+     * above it (slot: that cell's group, made when first needed; group:
+     * the group of the points that fell in the cell itself) */
     int ng = 0, full_slot = -1;
     for (int j = nt - 1; j >= 0; j--) {
         Cell *c = &pc->cells[order[j]];
         int up = c->parent >= 0 ? pc->cells[c->parent].target : -1;
         c->target = up >= 0 ? up : c->chosen ? order[j] : -1;
         c->slot = -1;
-    }
-    int *slot = pc->pos;
-    for (int i = 0; i < n; i++) {
-        int g;
-        if (leaf[i] < 0) {
-            if (full_slot < 0)
-                full_slot = ng++;
-            g = full_slot;
-        } else {
-            int to = pc->cells[leaf[i]].target;
+        if (c->direct > 0) {
             /* (-1: a cell that split during the batch, its children chosen;
              * the points that came before run on its own tape) */
-            Cell *c = &pc->cells[to >= 0 ? to : leaf[i]];
-            if (c->slot < 0)
-                c->slot = ng++;
-            g = c->slot;
+            Cell *to = &pc->cells[c->target >= 0 ? c->target : order[j]];
+            if (to->slot < 0) {
+                to->slot = ng++;
+                pc->gcount[to->slot] = 0;
+            }
+            c->group = to->slot;
+            pc->gcount[to->slot] += c->direct;
         }
-        slot[i] = g;
     }
-    /* group tapes, counts and starts */
-    for (int g = 0; g < ng; g++)
-        pc->gcount[g] = 0;
+    int nfull = 0;
+    for (int i = 0; i < n; i++)
+        nfull += leaf[i] < 0;
+    if (nfull > 0) {
+        full_slot = ng++;
+        pc->gcount[full_slot] = nfull;
+        pc->gtape[full_slot] = pc->full;
+        pc->gcell[full_slot] = -1;
+    }
+    /* group tapes and starts */
     for (int j = 0; j < nt; j++) {
         const Cell *c = &pc->cells[pc->touched[j]];
         if (c->slot >= 0) {
@@ -392,12 +395,6 @@ static int group_points(PruneCache *pc, const float *x, const float *y, const fl
             pc->gcell[c->slot] = pc->touched[j];
         }
     }
-    if (full_slot >= 0) {
-        pc->gtape[full_slot] = pc->full;
-        pc->gcell[full_slot] = -1;
-    }
-    for (int i = 0; i < n; i++)
-        pc->gcount[slot[i]]++;
     int at = 0;
     for (int g = 0; g < ng; g++) {
         pc->gstart[g] = at;
@@ -405,7 +402,8 @@ static int group_points(PruneCache *pc, const float *x, const float *y, const fl
         pc->gcount[g] = 0;
     }
     for (int i = 0; i < n; i++) {
-        int g = slot[i], j = pc->gstart[g] + pc->gcount[g]++;
+        int g = leaf[i] < 0 ? full_slot : pc->cells[leaf[i]].group;
+        int j = pc->gstart[g] + pc->gcount[g]++;
         pc->pos[i] = j;
         pc->gx[j] = x[i];
         pc->gy[j] = y[i];
@@ -421,8 +419,8 @@ static int group_points(PruneCache *pc, const float *x, const float *y, const fl
 void prune_use_mcode(PruneCache *pc, bool on)
 {
     const char *after = getenv("SDFC_MCODE_AFTER");
-    pc->mcode = on && after && *after && mcode_available();
-    pc->mcode_after = pc->mcode ? atol(after) : 0;
+    pc->mcode = on && mcode_available();
+    pc->mcode_after = pc->mcode && after && *after ? atol(after) : 0;
 }
 
 static double now_ms(void)
@@ -471,7 +469,7 @@ void prune_stats_whole(PruneStats *st, const Tape *t, int n)
 }
 
 void prune_eval(PruneCache *pc, TapeScratch *s, const float *x, const float *y,
-                const float *z, int n, float *out)
+                const float *z, int n, float *out, int *hint)
 {
     if (n <= 0)
         return;
@@ -481,7 +479,7 @@ void prune_eval(PruneCache *pc, TapeScratch *s, const float *x, const float *y,
         prune_stats_whole(&pc->st, pc->full, n);
         return;
     }
-    int ng = group_points(pc, x, y, z, n);
+    int ng = group_points(pc, x, y, z, n, hint);
     for (int g = 0; g < ng; g++) {
         int a = pc->gstart[g];
         TapeNativeFn fn = pc->mcode ? cell_code(pc, pc->gcell[g], pc->gcount[g]) : NULL;
@@ -506,7 +504,7 @@ void prune_eval_grad(PruneCache *pc, TapeScratch *s, const float *x, const float
         prune_stats_whole(&pc->st, pc->full, n);
         return;
     }
-    int ng = group_points(pc, x, y, z, n);
+    int ng = group_points(pc, x, y, z, n, NULL);
     for (int g = 0; g < ng; g++) {
         int a = pc->gstart[g];
         tape_eval_grad(pc->gtape[g], s, pc->gx + a, pc->gy + a, pc->gz + a, pc->gcount[g], NULL,

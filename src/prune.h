@@ -15,14 +15,10 @@
  * environment has SDFC_PRUNE_ALL=1 (for the tests: tests/t_prune.sh).
  *
  * Cells' tapes may be compiled to machine code (mcode.h): with
- * prune_use_mcode and SDFC_MCODE_AFTER=N in the environment, a cell's
- * tape that has run on N points interpreted is compiled and runs as
- * machine code from then on (N = 0: at once; the tests).  Without
- * SDFC_MCODE_AFTER nothing is compiled: for the renderer's cells (a few
- * hundred instructions, a few hundred points each, in groups of about
- * 20) the compile costs more than it saves at every N measured
- * (docs/performance.md, "Machine code").  The cache owns that code and
- * frees it with its cells.
+ * prune_use_mcode, a cell's tape is compiled when it first runs, or, with
+ * SDFC_MCODE_AFTER=N in the environment, once it has run on N points
+ * interpreted (for measuring: docs/performance.md, "Pruning").  The
+ * cache owns that code and frees it with its cells.
  */
 #ifndef SDFC_PRUNE_H
 #define SDFC_PRUNE_H
@@ -41,13 +37,16 @@ PruneCache *prune_cache_new(const Tape *t, const float lo[3], const float hi[3],
                             const float eye[3], float footprint);
 void prune_cache_free(PruneCache *pc);       /* NULL is fine */
 /* Whether cells' tapes may be compiled to machine code (default: not;
- * and only with SDFC_MCODE_AFTER set, above). */
+ * the renderer asks for it where the whole tape would be, above). */
 void prune_use_mcode(PruneCache *pc, bool on);
 
 /* out[i] = output 0 of the tape at (x[i], y[i], z[i]), i < n: tape_eval's
- * bits. */
+ * bits.  hint (n, or NULL): per point, where to start looking for its cell
+ * (a cell this call gave back for the point's ray's last point, or -1); on
+ * return, the point's cell.  A hint changes no value, only how quickly
+ * the cell is found. */
 void prune_eval(PruneCache *pc, TapeScratch *s, const float *x, const float *y,
-                const float *z, int n, float *out);
+                const float *z, int n, float *out, int *hint);
 /* tape_eval_grad's gradient at the points (value not wanted). */
 void prune_eval_grad(PruneCache *pc, TapeScratch *s, const float *x, const float *y,
                      const float *z, int n, float *gx, float *gy, float *gz);

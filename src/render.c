@@ -293,7 +293,7 @@ static void ensure_points_d(Ctx *c, int n)
 /* Field t (scratch scr) at c->xd/yd/zd[0..n) into c->vd, counted under
  * purpose: in double when c->dbl, else on the float tape (points rounded
  * to float). */
-static void eval_field(Ctx *c, const Tape *t, TapeScratch *scr, int n, int purpose)
+static void eval_field(Ctx *c, const Tape *t, TapeScratch *scr, int n, int purpose, int *hint)
 {
     if (n <= 0)
         return;
@@ -321,7 +321,7 @@ static void eval_field(Ctx *c, const Tape *t, TapeScratch *scr, int n, int purpo
             prune_stats_whole(&c->ps, t, n);
             mcode(c->x, c->y, c->z, n, c->v);
         } else if (pc) {
-            prune_eval(pc, scr, c->x, c->y, c->z, n, c->v);
+            prune_eval(pc, scr, c->x, c->y, c->z, n, c->v, hint);
         } else {
             if (t == c->dist || t == c->mtape)
                 prune_stats_whole(&c->ps, t, n);
@@ -335,7 +335,7 @@ static void eval_field(Ctx *c, const Tape *t, TapeScratch *scr, int n, int purpo
 }
 
 /* The scene's distance (normals, shadows, AO). */
-static void eval_points(Ctx *c, int n, int purpose) { eval_field(c, c->dist, c->ds, n, purpose); }
+static void eval_points(Ctx *c, int n, int purpose) { eval_field(c, c->dist, c->ds, n, purpose, NULL); }
 
 static void set_point(Ctx *c, int k, const double o[3], const float d[3], double t)
 {
@@ -763,6 +763,7 @@ enum { SL_OX, SL_OY, SL_OZ, SL_DX, SL_DY, SL_DZ, SL_T, SL_T_PREV, SL_R_PREV, SL_
 typedef struct Slots {
     double v[SL_NDBL][MARCH_WINDOW];
     int ray[MARCH_WINDOW];               /* the ray's index in the packet */
+    int cell[MARCH_WINDOW];              /* its last point's cell (prune_eval's hint) */
 } Slots;
 
 /* Slot j takes slot k's ray. */
@@ -771,6 +772,7 @@ static void slots_move(Slots *sl, int j, int k)
     for (int f = 0; f < SL_NDBL; f++)
         sl->v[f][j] = sl->v[f][k];
     sl->ray[j] = sl->ray[k];
+    sl->cell[j] = sl->cell[k];
 }
 
 static void state_to_slot(Slots *sl, int k, const RayState *st, const MarchOut *out, bool trace)
@@ -887,6 +889,7 @@ static void march_packet(Ctx *c, const MarchParams *mp, int n, const double *o, 
             st[i].sign = 1;
             int k = nact++;
             sl->ray[k] = i;
+            sl->cell[k] = -1;
             for (int a = 0; a < 3; a++) {
                 sl->v[SL_OX + a][k] = o[3 * i + a];
                 sl->v[SL_DX + a][k] = d[3 * i + a];
@@ -897,7 +900,7 @@ static void march_packet(Ctx *c, const MarchParams *mp, int n, const double *o, 
             break;
         ensure_points_d(c, nact);
         slot_points(sl, nact, c->xd, c->yd, c->zd);
-        eval_field(c, c->mtape, c->mscr, nact, purpose);
+        eval_field(c, c->mtape, c->mscr, nact, purpose, sl->cell);
         march_fast_steps(mp, sl, nact, c->vd, ok);
         int nslow = 0, ndone = 0;
         for (int k = 0; k < nact; k++) {  /* the other slots, in order, without a branch */
