@@ -738,18 +738,22 @@ __attribute__((always_inline)) static inline float dual_partials(TapeOp op, floa
     case TOP_SUB: d[0] = 1; d[1] = -1; break;
     case TOP_MUL: d[0] = b; d[1] = a; break;
     case TOP_DIV: d[0] = 1 / b; d[1] = -v / b; break;
-    case TOP_MIN: d[b < a ? 1 : 0] = 1; break;
-    case TOP_MAX: d[a < b ? 1 : 0] = 1; break;
+    /* (selects, not a store at a chosen index: the lane loop vectorises) */
+    case TOP_MIN: d[0] = b < a ? 0.0f : 1.0f; d[1] = b < a ? 1.0f : 0.0f; break;
+    case TOP_MAX: d[0] = a < b ? 0.0f : 1.0f; d[1] = a < b ? 1.0f : 0.0f; break;
     case TOP_POW:
         d[0] = b == 0 ? 0.0f : b * opf_pow(a, b - 1);
         d[1] = a > 0 ? v * opf_log(a) : 0.0f;
         break;
     case TOP_ATAN2: { float r2 = a * a + b * b; d[0] = b / r2; d[1] = -a / r2; } break;
     case TOP_MOD: d[0] = 1; d[1] = -opf_floor(a / b); break;
-    case TOP_SELECT: d[a != 0 ? 1 : 2] = 1; break;
+    case TOP_SELECT: d[1] = a != 0 ? 1.0f : 0.0f; d[2] = a != 0 ? 0.0f : 1.0f; break;
     case TOP_CLAMP: {
         float m = opf_max(a, b);
-        d[c < m ? 2 : a < b ? 1 : 0] = 1;
+        bool to_c = c < m, to_b = !to_c && a < b;
+        d[0] = to_c || to_b ? 0.0f : 1.0f;
+        d[1] = to_b ? 1.0f : 0.0f;
+        d[2] = to_c ? 1.0f : 0.0f;
     } break;
     case TOP_MIX: d[0] = 1 - c; d[1] = c; d[2] = b - a; break;
     case TOP_FMA_UNUSED: d[0] = b; d[1] = a; d[2] = 1; break;
