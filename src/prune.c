@@ -310,9 +310,17 @@ static int group_points(PruneCache *pc, const float *x, const float *y, const fl
         /* neighbouring points are mostly in one cell, or near: down from
          * the last point's leaf's nearest ancestor that holds this one */
         int k = hint && hint[i] >= 0 && hint[i] < pc->ncells ? hint[i] : prev >= 0 ? prev : 0;
-        while (k >= 0 && !cell_holds(&pc->cells[k], p))
-            k = pc->cells[k].parent;
-        leaf[i] = k < 0 ? -1 : find_leaf(pc, k, p);
+        const Cell *h = &pc->cells[k];
+        /* mostly: in the same leaf, which will not split (one branch) */
+        bool same = (p[0] >= h->lo[0]) & (p[0] <= h->hi[0]) & (p[1] >= h->lo[1]) &
+                    (p[1] <= h->hi[1]) & (p[2] >= h->lo[2]) & (p[2] <= h->hi[2]) &
+                    !(h->axes | h->split_axes);
+        if (!same) {
+            while (k >= 0 && !cell_holds(&pc->cells[k], p))
+                k = pc->cells[k].parent;
+            k = k < 0 ? -1 : find_leaf(pc, k, p);
+        }
+        leaf[i] = k;
         if (hint)
             hint[i] = leaf[i];
         if (leaf[i] < 0)
@@ -330,7 +338,6 @@ static int group_points(PruneCache *pc, const float *x, const float *y, const fl
             }
             pc->touched[nt++] = k;
         }
-        pc->cells[leaf[i]].count++;
         pc->cells[leaf[i]].direct++;
     }
     /* deepest first: children's counts and costs are summed before their
@@ -348,6 +355,7 @@ static int group_points(PruneCache *pc, const float *x, const float *y, const fl
         order[at_depth[pc->cells[pc->touched[j]].depth]++] = pc->touched[j];
     for (int j = 0; j < nt; j++) {
         Cell *c = &pc->cells[order[j]];
+        c->count += c->direct;           /* (its children's are in) */
         double own = (double)c->tape->ncode * (double)(PRUNE_RUN + c->count);
         bool leafy = c->kids_cost <= 0;
         c->chosen = leafy || own <= c->kids_cost;
