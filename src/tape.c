@@ -1213,11 +1213,9 @@ static Interval iv_apply(TapeOp op, Interval a, Interval b, Interval c)
  * (reversed) one is everything. */
 static Interval iv_clean(Interval r)
 {
-    if (r.lo != r.lo)
-        r.lo = -INF;
-    if (r.hi != r.hi)
-        r.hi = INF;
-    return r.lo > r.hi ? IV_ALL : r;
+    float lo = r.lo == r.lo ? r.lo : -INF, hi = r.hi == r.hi ? r.hi : INF;
+    bool empty = lo > hi;                /* (selects: tape_prune's loop runs it every op) */
+    return iv(empty ? -INF : lo, empty ? INF : hi);
 }
 
 void tape_eval_interval(const Tape *t, Interval x, Interval y, Interval z, Interval *out)
@@ -1383,8 +1381,8 @@ enum { TAKE_NONE, TAKE_A, TAKE_B, TAKE_C };
  * operand is the result everywhere in the box (TAKE_*).  min(a, b) is
  * b < a ? b : a, so it is a wherever either is NaN: a winning by its
  * enclosure wins at every point, b only when neither can be NaN. */
-static Interval nan_minmax(bool is_min, Interval a, Interval b, bool na, bool nb, bool *nan,
-                           int *take)
+static inline __attribute__((always_inline)) Interval
+nan_minmax(bool is_min, Interval a, Interval b, bool na, bool nb, bool *nan, int *take)
 {
     bool a_wins = is_min ? a.hi < b.lo : b.hi < a.lo;
     bool b_wins = is_min ? b.hi < a.lo : a.hi < b.lo;
@@ -1469,38 +1467,24 @@ static Interval nan_apply(TapeOp op, Interval a, Interval b, Interval c, const b
  * takes it from (docs/internals.md, "Pruning"), where the pairwise choice
  * of the forward pass sees only a min's two operands.  opnd: resolved, of
  * the instructions that are their own alias; the aliases it makes are to be
- * resolved again in order.  work: 5 (ncode + 1) ints. */
+ * resolved again in order.  uses, user: per instruction, how many of the
+ * instructions that are their own alias read it, and one that does; mm:
+ * those instructions that are mins or maxes, nmm of them, in order; work:
+ * 3 (ncode + 1) ints. */
 enum { CUT_A = 1, CUT_B = 2, CUT_DEAD = 4, CUT_MEMBER = 8 };
 
 static void prune_clusters(const Tape *t, const int *val, const int *opnd, int *alias,
                            const Interval *iv_of, const bool *nan_of, unsigned char *cut,
-                           int *work)
+                           int *uses, const int *user, int *work, const int *mm, int nmm)
 {
-    int n = t->ncode, nc = n + 1;
-    int *uses = work, *user = work + nc, *stack = work + 2 * nc, *edges = work + 3 * nc;
-    bool any = false;
-    for (int k = 0; k < n; k++) {
-        uses[k] = 0;
-        cut[k] = 0;
-    }
-    for (int k = 0; k < n; k++) {
-        if (alias[k] != k)
-            continue;
-        TapeOp op = (TapeOp)t->code[k].op;
-        any |= op == TOP_MIN || op == TOP_MAX;
-        for (int j = 0, ar = tape_op_arity(op); j < ar; j++) {
-            uses[opnd[3 * k + j]]++;
-            user[opnd[3 * k + j]] = k;
-        }
-    }
-    if (!any)
-        return;
+    int nc = t->ncode + 1;
+    int *stack = work, *edges = work + nc;
     for (int j = 0; j < t->noutputs; j++)
         uses[alias[val[t->outputs[j]]]] += 2;
-    for (int r = 0; r < n; r++) {
+    for (int q = 0; q < nmm; q++) {
+        int r = mm[q];
         TapeOp op = (TapeOp)t->code[r].op;
-        if ((op != TOP_MIN && op != TOP_MAX) || alias[r] != r ||
-            (uses[r] == 1 && t->code[user[r]].op == op))
+        if (uses[r] == 1 && t->code[user[r]].op == op)
             continue;                    /* not a cluster's root */
         bool is_min = op == TOP_MIN, nan = false;
         int top = 0, nedges = 0;
@@ -1531,7 +1515,8 @@ static void prune_clusters(const Tape *t, const int *val, const int *opnd, int *
     }
     /* operands before their readers: a member with one side cut is the
      * other side, with both (all its leaves cut) dead to its reader */
-    for (int p = 0; p < n; p++) {
+    for (int q = 0; q < nmm; q++) {
+        int p = mm[q];
         if (!(cut[p] & CUT_MEMBER))
             continue;
         int a = opnd[3 * p], b = opnd[3 * p + 1];
@@ -1570,13 +1555,15 @@ const Tape *tape_prune(const Tape *t, TapeScratch *s, Interval x, Interval y, In
     int *free_regs = reg + nc;
     int *outs = free_regs + nc;
     Interval *iv_of = (Interval *)(outs + t->noutputs + 1);  /* per instruction */
-    int *cwork = (int *)(iv_of + nc);    /* prune_clusters' 5 nc */
+    int *cwork = (int *)(iv_of + nc);    /* prune_clusters: 3 nc; uses, user */
     bool *nan_of = (bool *)(cwork + 5 * nc);
     unsigned char *cut = (unsigned char *)(nan_of + nc);
     bool *nan_reg = (bool *)(cut + nc);
     for (int r = 0; r < t->nregs; r++)
         val[r] = -1;
-    /* forward: enclosures, choices, and the value each operand reads */
+    int *uses = cwork + 3 * nc, *user = cwork + 4 * nc, *mm = reg, nmm = 0;
+    /* forward: enclosures, choices, the value each operand reads (resolved:
+     * the aliases of earlier instructions are final), and who reads it */
     for (int k = 0; k < n; k++) {
         const TapeInstr *in = &t->code[k];
         TapeOp op = (TapeOp)in->op;
@@ -1586,7 +1573,7 @@ const Tape *tape_prune(const Tape *t, TapeScratch *s, Interval x, Interval y, In
         bool nv[3] = { false, false, false };
         for (int j = 0; j < ar; j++) {
             assert(regs[j] < (TapeReg)t->nregs && val[regs[j]] >= 0);
-            opnd[3 * k + j] = val[regs[j]];
+            opnd[3 * k + j] = alias[val[regs[j]]];
             v[j] = iv_reg[regs[j]];
             nv[j] = nan_reg[regs[j]];
         }
@@ -1622,7 +1609,17 @@ const Tape *tape_prune(const Tape *t, TapeScratch *s, Interval x, Interval y, In
         default: r = nan_apply(op, v[0], v[1], v[2], nv, &nan, &take); break;
         }
         r = iv_clean(r);
-        alias[k] = take == TAKE_NONE ? k : alias[opnd[3 * k + take - 1]];
+        alias[k] = take == TAKE_NONE ? k : opnd[3 * k + take - 1];
+        uses[k] = 0;
+        cut[k] = 0;
+        if (take == TAKE_NONE) {
+            for (int j = 0; j < ar; j++) {
+                uses[opnd[3 * k + j]]++;
+                user[opnd[3 * k + j]] = k;
+            }
+            if (op == TOP_MIN || op == TOP_MAX)
+                mm[nmm++] = k;
+        }
         last[k] = -1;
         iv_reg[in->out] = r;
         nan_reg[in->out] = nan;
@@ -1630,13 +1627,8 @@ const Tape *tape_prune(const Tape *t, TapeScratch *s, Interval x, Interval y, In
         nan_of[k] = nan;
         val[in->out] = k;
     }
-    /* the operands read alias-resolved: these aliases are final, as each
-     * was made from earlier instructions' */
-    for (int k = 0; k < n; k++)
-        if (alias[k] == k)
-            for (int j = 0, ar = tape_op_arity((TapeOp)t->code[k].op); j < ar; j++)
-                opnd[3 * k + j] = alias[opnd[3 * k + j]];
-    prune_clusters(t, val, opnd, alias, iv_of, nan_of, cut, cwork);
+    if (nmm > 1)
+        prune_clusters(t, val, opnd, alias, iv_of, nan_of, cut, uses, user, cwork, mm, nmm);
     for (int k = 0; k < n; k++)          /* (alias[k] <= k: in order, each final) */
         alias[k] = alias[alias[k]];
     /* backward: what the outputs need */
