@@ -45,11 +45,6 @@ enum { PRUNE_EAGER = 128 };
  * the examples just above 512 lost (noise.sdf, 588 long, 2.3x slower
  * pruned; primitives.sdf, 721 long, 2.2x): docs/performance.md. */
 enum { PRUNE_MIN_FULL = 1024 };
-/* A run of the interpreter over m points costs about (PRUNE_RUN + m) times
- * the tape's length (a dispatch per instruction, then the lanes):
- * prune_eval runs a group of few points on an ancestor's longer tape when
- * that costs less. */
-enum { PRUNE_RUN = 16 };
 /* The cache starts again when its tapes outgrow this many instructions
  * (about 24 bytes each). */
 enum { PRUNE_MAX_INSTRS = 4 << 20 };
@@ -67,14 +62,9 @@ typedef struct Cell {
     int visits;
     unsigned char depth;
     int parent;                          /* -1 for the root */
-    /* the batch that last used it (mark), its points, the least cost of
-     * running them, whether they run on this cell's tape, their group */
+    /* the batch that last used it (mark), and its points' group there */
     unsigned mark;
-    int count, direct;                   /* below it (cost model), in it */
-    double cost, kids_cost;
-    bool chosen;
-    int target;                          /* the cell whose tape its points run on */
-    int slot, group;
+    int slot;
     /* machine code of its tape (prune_use_mcode), made by the highest
      * cell with the same tape (its owner: tape_prune may give a child its
      * parent's tape), and the points that ran on the tape uncompiled */
@@ -93,14 +83,12 @@ struct PruneCache {
     long instrs;                         /* held in the cells' own tapes */
     unsigned epoch;
     /* a batch: per point its group and place, the grouped points */
-    int *slot_of, *pos;
+    int *pos;
     float *gx, *gy, *gz, *go[3];
     int bcap;
     const Tape **gtape;
     int *gcount, *gstart;
     int gcap;
-    int *touched;                        /* the cells a batch reached */
-    int tcap;
     TapeScratch *scratch;                /* tape_prune's work space */
     bool mcode;                          /* compile cells' tapes (prune_use_mcode) */
     McodeHeap *heap;                     /* their code, freed with the cells */
@@ -208,7 +196,6 @@ void prune_cache_free(PruneCache *pc)
     arena_free(pc->arena);
     mem_free(pc->cells);
     mem_free(pc->gcell);
-    mem_free(pc->slot_of);
     mem_free(pc->pos);
     mem_free(pc->gx);
     mem_free(pc->gy);
@@ -218,7 +205,6 @@ void prune_cache_free(PruneCache *pc)
     mem_free(pc->gtape);
     mem_free(pc->gcount);
     mem_free(pc->gstart);
-    mem_free(pc->touched);
     tape_scratch_free(pc->scratch);
     mem_free(pc);
 }
@@ -269,7 +255,6 @@ static void batch_fit(PruneCache *pc, int n)
         int cap = pc->bcap ? pc->bcap : 256;
         while (cap < n)
             cap *= 2;
-        pc->slot_of = mem_realloc(pc->slot_of, (size_t)cap * sizeof *pc->slot_of);
         pc->pos = mem_realloc(pc->pos, (size_t)cap * sizeof *pc->pos);
         pc->gx = mem_realloc(pc->gx, (size_t)cap * sizeof(float));
         pc->gy = mem_realloc(pc->gy, (size_t)cap * sizeof(float));
@@ -289,10 +274,9 @@ static void batch_fit(PruneCache *pc, int n)
 
 /* Groups the n points: pc->gx.. hold them group by group, pos[i] is point
  * i's place there; returns the number of groups (gtape, gcount, gstart).
- * Each point finds its leaf; then, over the cells the batch touched, a
- * cell's points run on its own tape or on its children's, whichever costs
- * less (PRUNE_RUN), deepest cells first; a point runs on the one chosen
- * cell on its path. */
+ * Each point runs on the tape of the leaf it finds (docs/performance.md,
+ * "Pruning": running a cell's few points on an ancestor's tape with their
+ * neighbours' did not pay for the pass that chose it). */
 static int group_points(PruneCache *pc, const float *x, const float *y, const float *z, int n,
                         int *hint)
 {
@@ -304,11 +288,9 @@ static int group_points(PruneCache *pc, const float *x, const float *y, const fl
             pc->cells[k].mark = 0;
         pc->epoch = 1;
     }
-    int *leaf = pc->slot_of, nt = 0, prev = -1;
+    int ng = 0, full_slot = -1, prev = -1;
     for (int i = 0; i < n; i++) {
         float p[3] = { x[i], y[i], z[i] };
-        /* neighbouring points are mostly in one cell, or near: down from
-         * the last point's leaf's nearest ancestor that holds this one */
         int k = hint && hint[i] >= 0 && hint[i] < pc->ncells ? hint[i] : prev >= 0 ? prev : 0;
         const Cell *h = &pc->cells[k];
         /* mostly: in the same leaf, which will not split (one branch) */
@@ -320,88 +302,31 @@ static int group_points(PruneCache *pc, const float *x, const float *y, const fl
                 k = pc->cells[k].parent;
             k = k < 0 ? -1 : find_leaf(pc, k, p);
         }
-        leaf[i] = k;
         if (hint)
-            hint[i] = leaf[i];
-        if (leaf[i] < 0)
-            continue;
-        prev = leaf[i];
-        /* the cell and its ancestors join the batch's cells */
-        for (k = leaf[i]; k >= 0 && pc->cells[k].mark != pc->epoch; k = pc->cells[k].parent) {
+            hint[i] = k;
+        int g;
+        if (k < 0) {
+            if (full_slot < 0) {
+                full_slot = ng++;
+                pc->gtape[full_slot] = pc->full;
+                pc->gcell[full_slot] = -1;
+                pc->gcount[full_slot] = 0;
+            }
+            g = full_slot;
+        } else {
+            prev = k;
             Cell *c = &pc->cells[k];
-            c->mark = pc->epoch;
-            c->count = c->direct = 0;
-            c->kids_cost = 0;
-            if (2 * nt + 2 >= pc->tcap) {
-                pc->tcap = pc->tcap ? 2 * pc->tcap : 256;
-                pc->touched = mem_realloc(pc->touched, (size_t)pc->tcap * sizeof *pc->touched);
+            if (c->mark != pc->epoch) {  /* the batch's first point in it */
+                c->mark = pc->epoch;
+                c->slot = ng++;
+                pc->gtape[c->slot] = c->tape;
+                pc->gcell[c->slot] = k;
+                pc->gcount[c->slot] = 0;
             }
-            pc->touched[nt++] = k;
+            g = c->slot;
         }
-        pc->cells[leaf[i]].direct++;
-    }
-    /* deepest first: children's counts and costs are summed before their
-     * parent's */
-    int at_depth[PRUNE_DEPTH + 2] = { 0 };
-    for (int j = 0; j < nt; j++)
-        at_depth[pc->cells[pc->touched[j]].depth]++;
-    for (int d = PRUNE_DEPTH, sum = 0; d >= 0; d--) {
-        int m = at_depth[d];
-        at_depth[d] = sum;               /* where depth d starts, deepest first */
-        sum += m;
-    }
-    int *order = pc->touched + nt;
-    for (int j = 0; j < nt; j++)
-        order[at_depth[pc->cells[pc->touched[j]].depth]++] = pc->touched[j];
-    for (int j = 0; j < nt; j++) {
-        Cell *c = &pc->cells[order[j]];
-        c->count += c->direct;           /* (its children's are in) */
-        double own = (double)c->tape->ncode * (double)(PRUNE_RUN + c->count);
-        bool leafy = c->kids_cost <= 0;
-        c->chosen = leafy || own <= c->kids_cost;
-        c->cost = c->chosen ? own : c->kids_cost;
-        if (c->parent >= 0) {
-            pc->cells[c->parent].kids_cost += c->cost;
-            pc->cells[c->parent].count += c->count;
-        }
-    }
-    /* root first: a cell's points run on the chosen cell nearest the root
-     * above it (slot: that cell's group, made when first needed; group:
-     * the group of the points that fell in the cell itself) */
-    int ng = 0, full_slot = -1;
-    for (int j = nt - 1; j >= 0; j--) {
-        Cell *c = &pc->cells[order[j]];
-        int up = c->parent >= 0 ? pc->cells[c->parent].target : -1;
-        c->target = up >= 0 ? up : c->chosen ? order[j] : -1;
-        c->slot = -1;
-        if (c->direct > 0) {
-            /* (-1: a cell that split during the batch, its children chosen;
-             * the points that came before run on its own tape) */
-            Cell *to = &pc->cells[c->target >= 0 ? c->target : order[j]];
-            if (to->slot < 0) {
-                to->slot = ng++;
-                pc->gcount[to->slot] = 0;
-            }
-            c->group = to->slot;
-            pc->gcount[to->slot] += c->direct;
-        }
-    }
-    int nfull = 0;
-    for (int i = 0; i < n; i++)
-        nfull += leaf[i] < 0;
-    if (nfull > 0) {
-        full_slot = ng++;
-        pc->gcount[full_slot] = nfull;
-        pc->gtape[full_slot] = pc->full;
-        pc->gcell[full_slot] = -1;
-    }
-    /* group tapes and starts */
-    for (int j = 0; j < nt; j++) {
-        const Cell *c = &pc->cells[pc->touched[j]];
-        if (c->slot >= 0) {
-            pc->gtape[c->slot] = c->tape;
-            pc->gcell[c->slot] = pc->touched[j];
-        }
+        pc->gcount[g]++;
+        pc->pos[i] = g;
     }
     int at = 0;
     for (int g = 0; g < ng; g++) {
@@ -410,8 +335,7 @@ static int group_points(PruneCache *pc, const float *x, const float *y, const fl
         pc->gcount[g] = 0;
     }
     for (int i = 0; i < n; i++) {
-        int g = leaf[i] < 0 ? full_slot : pc->cells[leaf[i]].group;
-        int j = pc->gstart[g] + pc->gcount[g]++;
+        int g = pc->pos[i], j = pc->gstart[g] + pc->gcount[g]++;
         pc->pos[i] = j;
         pc->gx[j] = x[i];
         pc->gy[j] = y[i];
