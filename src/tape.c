@@ -813,6 +813,10 @@ static void eval_grad(const Tape *t, TapeScratch *s, const float *x, const float
 #define DROW(r, k) (s->dual + ((size_t)(r) * 4 + (k)) * TAPE_BATCH)
     for (int base = 0; base < n; base += TAPE_BATCH) {
         int m = n - base < TAPE_BATCH ? n - base : TAPE_BATCH;
+        /* the lanes to a whole vector (TAPE_BATCH is a multiple of 16): no
+         * loop ends in a scalar tail; the lanes past m start at 0 */
+        int mv = m, mw = (m + 15) & ~15;
+        m = mw;
         for (int k = 0; k < t->ncode; k++) {
             const TapeInstr *in = &t->code[k];
             TapeOp op = (TapeOp)in->op;
@@ -821,7 +825,7 @@ static void eval_grad(const Tape *t, TapeScratch *s, const float *x, const float
             if (op <= TOP_Z) {
                 const float *src = op == TOP_X ? x + base : op == TOP_Y ? y + base : z + base;
                 for (int i = 0; i < m; i++) {
-                    o[0][i] = op == TOP_CONST || op == TOP_TIME ? in->imm : src[i];
+                    o[0][i] = op == TOP_CONST || op == TOP_TIME ? in->imm : i < mv ? src[i] : 0.0f;
                     for (int j = 0; j < 3; j++)
                         o[1 + j][i] = (int)op == TOP_X + j ? 1.0f : 0.0f;
                 }
@@ -861,7 +865,7 @@ static void eval_grad(const Tape *t, TapeScratch *s, const float *x, const float
         float *dst[4] = { value, gx, gy, gz };
         for (int c = 0; c < 4; c++)
             if (dst[c] && t->noutputs > 0)
-                memcpy(dst[c] + base, DROW(out, c), (size_t)m * sizeof(float));
+                memcpy(dst[c] + base, DROW(out, c), (size_t)mv * sizeof(float));
     }
 #undef DROW
 }
