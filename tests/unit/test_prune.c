@@ -18,6 +18,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "prune.h"
 #include "tape.h"
 #include "test_fixtures.h"
 #include "test_values.h"
@@ -203,6 +204,89 @@ static void test_prune_clusters(void **state)
     arena_free(arena);
 }
 
+/* prune_eval over a grid of 144 spheres, as the renderer uses it: batches
+ * of points that move a little from batch to batch along their rays, each
+ * with the cell prune_eval gave it last as its hint; some hints made wrong
+ * on purpose (another cell, past the last, -1); and the same points moved
+ * 4 along x or z with their hints, so that one face of the hint's box is
+ * what tells (with the footprint given, cells stop by their size, and
+ * points take the quick path through their hint's leaf).  Every value is
+ * tape_eval's, bit for bit: a hint only says where to start looking. */
+static void test_prune_eval_hints(void **state)
+{
+    (void)state;
+    char src[16384];
+    int at = snprintf(src, sizeof src, "scene ");
+    for (int i = 0; i < 144; i++)
+        at += snprintf(src + at, sizeof src - (size_t)at, "%ssphere(0.4).translate([%d, 0.4, %d])",
+                       i ? " | " : "", i % 12 - 6, i / 12 - 6);
+    snprintf(src + at, sizeof src - (size_t)at, ";");
+    Built bt = build_ok(src);
+    const Tape *t = bt.scene->dist;
+    float lo[3], hi[3], eye[3] = { 0, 12, 16 };
+    assert_true(scene_bounds(bt.scene, lo, hi));
+    setenv("SDFC_PRUNE_ALL", "1", 1);             /* (a tape this short is not pruned otherwise) */
+    PruneCache *pc = prune_cache_new(t, lo, hi, eye, 0.002f);
+    unsetenv("SDFC_PRUNE_ALL");
+    assert_true(prune_active(pc));
+    enum { N = 256 };
+    float o[3][N], d[3][N], x[N], y[N], z[N], got[N], want[N];
+    int hint[N];
+    rng_state = 0x9e3779b97f4a7c15ull;
+    for (int i = 0; i < N; i++) {
+        /* down through the spheres' slab from above it, any way round */
+        float from[3] = { rng_uniform(-6, 6), 0.9f, rng_uniform(-6, 6) };
+        float dir[3] = { rng_uniform(-1, 1), -1, rng_uniform(-1, 1) };
+        float len = sqrtf(dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]);
+        for (int a = 0; a < 3; a++) {
+            o[a][i] = from[a];
+            d[a][i] = dir[a] / len;
+        }
+        hint[i] = -1;
+    }
+    TapeScratch *ts = tape_scratch_new(t);
+    for (int step = 0; step < 40; step++) {
+        float tt = 0.03f * (float)step;
+        for (int i = 0; i < N; i++) {
+            float ti = tt + 0.005f * (float)(i % 7);
+            x[i] = o[0][i] + ti * d[0][i];
+            y[i] = o[1][i] + ti * d[1][i];
+            z[i] = o[2][i] + ti * d[2][i];
+            if (i % 5 == step % 5)
+                hint[i] = (int)(rng_next() % 400) - 2;  /* wrong, or past the cells */
+        }
+        float *outs[1] = { want };
+        tape_eval(t, ts, x, y, z, N, outs);
+        prune_eval(pc, ts, x, y, z, N, got, hint);
+        for (int i = 0; i < N; i++)
+            if (!same_bits(got[i], want[i]))
+                fail_msg("step %d, point %d (%g, %g, %g): pruned %.9g, full %.9g", step, i,
+                         (double)x[i], (double)y[i], (double)z[i], (double)got[i], (double)want[i]);
+        /* the same points moved 4 along x or z, either way, each with the
+         * hint of where it was: only that face of the hint's box tells */
+        int moved[N];
+        memcpy(moved, hint, sizeof moved);
+        for (int i = 0; i < N; i++) {
+            float by = (i + step) % 4 < 2 ? 4.0f : -4.0f;
+            (i + step) % 2 ? (x[i] += by) : (z[i] += by);
+        }
+        tape_eval(t, ts, x, y, z, N, outs);
+        prune_eval(pc, ts, x, y, z, N, got, moved);
+        for (int i = 0; i < N; i++)
+            if (!same_bits(got[i], want[i]))
+                fail_msg("step %d, point %d moved to (%g, %g, %g): pruned %.9g, full %.9g", step,
+                         i, (double)x[i], (double)y[i], (double)z[i], (double)got[i],
+                         (double)want[i]);
+    }
+    PruneStats st = { 0 };
+    prune_stats_add(pc, &st);
+    assert_true(st.tapes > 40);                   /* it built cells (85 when written) */
+    assert_true(st.instrs < st.points * (uint64_t)t->ncode);   /* and ran shorter tapes */
+    tape_scratch_free(ts);
+    prune_cache_free(pc);
+    done(&bt);
+}
+
 /* Far apart spheres: over a box around one, the other is gone. */
 static void test_prune_spheres(void **state)
 {
@@ -274,6 +358,7 @@ int main(void)
         cmocka_unit_test(test_prune_random_tapes),
         cmocka_unit_test(test_prune_nan_cases),
         cmocka_unit_test(test_prune_clusters),
+        cmocka_unit_test(test_prune_eval_hints),
         cmocka_unit_test(test_prune_spheres),
         cmocka_unit_test(test_prune_examples),
     };
