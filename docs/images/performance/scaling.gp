@@ -2,7 +2,7 @@
 # frame time against the number of spheres, from the data `make bench`
 # keeps with BENCH_PLOT=docs/images/performance/scaling (columns: spheres,
 # the default ms (machine code; tapes over 1024 instructions pruned per
-# cell and interpreted), native ms, llvmpipe ms, --no-prune ms (the whole
+# cell, the cells' tapes compiled too), native ms, llvmpipe ms, --no-prune ms (the whole
 # tape in machine code); docs/performance.md).
 set terminal pngcairo size 720,440 font ",10"
 set output "docs/images/performance/scaling.png"
