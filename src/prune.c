@@ -48,8 +48,8 @@ enum { PRUNE_MIN_FULL = 1024 };
 /* The cache starts again when its tapes outgrow this many instructions
  * (about 24 bytes each). */
 enum { PRUNE_MAX_INSTRS = 4 << 20 };
-/* Cells' machine code (prune.h): compiling costs about 30 us a cell's tape
- * (1000 spheres at 800x600, 1 thread: 291 cells in 9.1 ms), which the
+/* Cells' machine code (prune.h): compiling costs about 15 us a cell's tape
+ * (1000 spheres at 800x600, 1 thread: 291 cells in 4-5 ms), which the
  * machine code's speed over the interpreter repays within a few hundred
  * points; with cells of 48 pixels most cells get thousands. */
 
