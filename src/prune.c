@@ -3,8 +3,9 @@
  * The cells form a tree over the root box: a cell splits in two along each
  * axis at least half as long as its longest, so that cells tend to cubes
  * whatever the root's shape.  A cell's tape is tape_prune of its parent's
- * over the cell's own box.  A point climbs from the last point's leaf to
- * the nearest cell whose box holds it (the root at worst), then descends by
+ * over the cell's own box.  A point climbs from its hint (its ray's last
+ * cell, prune.h) or else the last point's leaf to the nearest cell whose
+ * box holds it (the root at worst), then descends by
  * comparing its coordinates with the cells' midpoints (p <= mid: the lower
  * child, whose box ends at mid), so the leaf it reaches holds it.  The
  * boxes are float boxes and the points float points: the enclosures of
