@@ -154,14 +154,20 @@ static void grow(int want)
     }
 }
 
+int pool_cores(void)
+{
+    cpu_set_t set;
+    long cpus = sched_getaffinity(0, sizeof set, &set) == 0 ? CPU_COUNT(&set)
+                                                            : sysconf(_SC_NPROCESSORS_ONLN);
+    return cpus > 0 ? (int)cpus : 1;
+}
+
 void pool_warm(int n, size_t warm)
 {
     pthread_mutex_lock(&pool.lock);
     /* no more spinners than the cores this process may run on, but one:
      * the load runs on that one; nor pages faulted in ahead on it */
-    cpu_set_t set;
-    long cpus = sched_getaffinity(0, sizeof set, &set) == 0 ? CPU_COUNT(&set)
-                                                            : sysconf(_SC_NPROCESSORS_ONLN);
+    long cpus = pool_cores();
     pool.expect = cpus > 0 && n > cpus ? (int)cpus : n;
     pool.spins++;
     pthread_cond_broadcast(&pool.wake);  /* the workers made before: spin */

@@ -37,5 +37,8 @@ void pool_warm_end(void);
 void pool_run(int n, PoolFn fn, void *arg);
 /* Ends the workers and waits for them (at exit, or in tests). */
 void pool_stop(void);
+/* The cores this process may run on: its affinity mask (taskset, a
+ * container's cpuset), else the cores online; at least 1. */
+int pool_cores(void);
 
 #endif

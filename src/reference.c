@@ -20,10 +20,11 @@
  */
 #include "render.h"
 
+#include "pool.h"
+
 #include <math.h>
 #include <pthread.h>
 #include <string.h>
-#include <unistd.h>
 
 enum { REF_MAX_STEPS = 200000, REF_BISECT = 80 };
 
@@ -267,10 +268,8 @@ void render_reference_rows(const Scene *scene, const RenderSettings *rs, int thr
     job.lipschitz = scene->lipschitz >= 1 ? scene->lipschitz : 1.0;
     job.max_dist = rs->max_dist > 0 ? rs->max_dist : 100.0;
     pthread_mutex_init(&job.lock, NULL);
-    if (threads <= 0) {
-        long np = sysconf(_SC_NPROCESSORS_ONLN);
-        threads = np > 0 ? (int)np : 1;
-    }
+    if (threads <= 0)
+        threads = pool_cores();
     if (threads > 64)
         threads = 64;
     pthread_t th[64];

@@ -48,7 +48,6 @@
 #include <stdio.h>
 #include <string.h>
 #include <time.h>
-#include <unistd.h>
 
 enum { TILE = RENDER_TILE };
 /* Rays marched at once: the batch of one pass through the tape. */
@@ -1755,10 +1754,7 @@ static double now_ms(void)
 
 int render_threads(int threads)
 {
-    if (threads > 0)
-        return threads;
-    long np = sysconf(_SC_NPROCESSORS_ONLN);
-    return np > 0 ? (int)np : 1;
+    return threads > 0 ? threads : pool_cores();
 }
 
 void render_image(const Scene *scene, const RenderSettings *rs, int threads,

@@ -55,7 +55,7 @@ typedef void (*RenderProgress)(void *user, int done, int total);
 enum { RENDER_TILE = 32 };
 
 /* The threads a render of threads uses at most: threads <= 0 is one per
- * online core. */
+ * core the process may run on (pool_cores, pool.h). */
 int render_threads(int threads);
 
 /* threads <= 0: all cores.  rgb receives W*H*3 floats. */

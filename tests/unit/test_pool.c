@@ -11,6 +11,7 @@
 #include <cmocka.h>
 
 #include <pthread.h>
+#include <sched.h>
 #include <stdbool.h>
 #include <string.h>
 #include <sys/resource.h>
@@ -18,6 +19,7 @@
 #include <unistd.h>
 
 #include "pool.h"
+#include "render.h"
 
 enum { MAXN = 16 };
 
@@ -206,6 +208,29 @@ static void test_asleep_after_run(void **state)
     pool_stop();
 }
 
+/* The default thread count follows the affinity mask, as taskset and a
+ * container's cpuset set it: pool_cores counts the mask's cores, and
+ * render_threads(0) makes one thread per core; under one core, one. */
+static void test_cores_follow_affinity(void **state)
+{
+    (void)state;
+    cpu_set_t all, one;
+    assert_int_equal(sched_getaffinity(0, sizeof all, &all), 0);
+    assert_int_equal(pool_cores(), CPU_COUNT(&all));
+    assert_int_equal(render_threads(0), CPU_COUNT(&all));
+    assert_int_equal(render_threads(3), 3);
+    int first = 0;
+    while (!CPU_ISSET(first, &all))
+        first++;
+    CPU_ZERO(&one);
+    CPU_SET(first, &one);
+    assert_int_equal(sched_setaffinity(0, sizeof one, &one), 0);
+    int cores = pool_cores(), threads = render_threads(0);
+    assert_int_equal(sched_setaffinity(0, sizeof all, &all), 0);
+    assert_int_equal(cores, 1);
+    assert_int_equal(threads, 1);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -214,6 +239,7 @@ int main(void)
         cmocka_unit_test(test_runs_from_two_threads),
         cmocka_unit_test(test_warm),
         cmocka_unit_test(test_asleep_after_run),
+        cmocka_unit_test(test_cores_follow_affinity),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
