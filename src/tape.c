@@ -1542,7 +1542,7 @@ const Tape *tape_prune(const Tape *t, TapeScratch *s, Interval x, Interval y, In
     assert(t->nregs >= 1 && t->nregs <= TAPE_MAX_REGS && n >= 0);
     /* work space, from the scratch (kept for the next call) */
     size_t nr = (size_t)t->nregs, nc = (size_t)n + 1;
-    size_t bytes = nr * (sizeof(Interval) + sizeof(int) + 1) + nc * 7 * sizeof(int) +
+    size_t bytes = nr * sizeof(int) + nc * 7 * sizeof(int) +
                    ((size_t)t->noutputs + 1) * sizeof(int) + nc * (sizeof(Interval) + 2) +
                    nc * 5 * sizeof(int) + 64;
     if (s->prune_bytes < bytes) {
@@ -1550,19 +1550,17 @@ const Tape *tape_prune(const Tape *t, TapeScratch *s, Interval x, Interval y, In
         s->prune_bytes = bytes + bytes / 2;
         s->prune = mem_alloc(s->prune_bytes);
     }
-    Interval *iv_reg = s->prune;
-    int *val = (int *)(iv_reg + nr);     /* instruction whose value a register holds */
+    Interval *iv_of = s->prune;          /* per instruction: its enclosure */
+    int *val = (int *)(iv_of + nc);      /* instruction whose value a register holds */
     int *opnd = val + nr;
     int *alias = opnd + 3 * nc;          /* the instruction whose value k's is */
     int *last = alias + nc;              /* last live use; -1: dead */
     int *reg = last + nc;                /* instruction -> new register */
     int *free_regs = reg + nc;
     int *outs = free_regs + nc;
-    Interval *iv_of = (Interval *)(outs + t->noutputs + 1);  /* per instruction */
-    int *cwork = (int *)(iv_of + nc);    /* prune_clusters: 3 nc; uses, user */
-    bool *nan_of = (bool *)(cwork + 5 * nc);
+    int *cwork = outs + t->noutputs + 1; /* prune_clusters: 3 nc; uses, user */
+    bool *nan_of = (bool *)(cwork + 5 * nc);     /* whether it can be NaN */
     unsigned char *cut = (unsigned char *)(nan_of + nc);
-    bool *nan_reg = (bool *)(cut + nc);
     for (int r = 0; r < t->nregs; r++)
         val[r] = -1;
     int *uses = cwork + 3 * nc, *user = cwork + 4 * nc, *mm = reg, nmm = 0;
@@ -1578,8 +1576,8 @@ const Tape *tape_prune(const Tape *t, TapeScratch *s, Interval x, Interval y, In
         for (int j = 0; j < ar; j++) {
             assert(regs[j] < (TapeReg)t->nregs && val[regs[j]] >= 0);
             opnd[3 * k + j] = alias[val[regs[j]]];
-            v[j] = iv_reg[regs[j]];
-            nv[j] = nan_reg[regs[j]];
+            v[j] = iv_of[val[regs[j]]];
+            nv[j] = nan_of[val[regs[j]]];
         }
         Interval r;
         bool nan = false;
@@ -1625,8 +1623,6 @@ const Tape *tape_prune(const Tape *t, TapeScratch *s, Interval x, Interval y, In
                 mm[nmm++] = k;
         }
         last[k] = -1;
-        iv_reg[in->out] = r;
-        nan_reg[in->out] = nan;
         iv_of[k] = r;
         nan_of[k] = nan;
         val[in->out] = k;
