@@ -167,8 +167,8 @@ void pool_warm(int n, size_t warm)
     pthread_mutex_lock(&pool.lock);
     /* no more spinners than the cores this process may run on, but one:
      * the load runs on that one; nor pages faulted in ahead on it */
-    long cpus = pool_cores();
-    pool.expect = cpus > 0 && n > cpus ? (int)cpus : n;
+    int cpus = pool_cores();
+    pool.expect = n > cpus ? cpus : n;
     pool.spins++;
     pthread_cond_broadcast(&pool.wake);  /* the workers made before: spin */
     bool fresh = pool.nthreads == 0;
