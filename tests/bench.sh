@@ -1,18 +1,23 @@
 #!/bin/bash
 # bench.sh BUILD_DIR (make bench): what renders and start-up cost.
 #
-# 1. docs/performance.md's table: per frame (time.ms, best of 3) of the
-#    typical scene (tests/bench/typical.sdf) and every examples/*.sdf at
+# 1. docs/performance.md's table: per frame (time.ms, best of 3; sdfc's
+#    own best of PAIRS, below) of the typical scene
+#    (tests/bench/typical.sdf) and every examples/*.sdf at
 #    800x600: sdfc's default (the machine code of src/mcode.c on an AVX2
 #    CPU, else the interpreter), the native build (--jit), llvmpipe running
 #    the --emit-glsl=full shader (--gl-render), each on 1 and 2 threads, and
 #    evaluations per second; then N spheres (tests/bench/spheres.sh) from 10
 #    to 1000, pruned (the default) and --no-prune, with the 1000/10 ratio
 #    against its target (<= 5) (BENCH_PLOT=PREFIX keeps the data for the
-#    plot), and every example's whole run.  x2 is the 1-thread time over
-#    the 2-thread time; x2cpu the same from the threads' CPU time
-#    (time.cpu_ms: 2 c1 / c2), what 2 threads give with a core each, which
-#    a shared machine's wall time does not show.
+#    plot), and every example's whole run.  The 1- and 2-thread frames
+#    are taken in turn, PAIRS (5) of each, so that both see the same spell
+#    of a shared host; their columns are the best of each.  x2 is the
+#    best 1-thread time over the best 2-thread time, x2med the median of
+#    the pairs' ratios (how much the host moved it), x2cpu the same from
+#    the threads' CPU time (time.cpu_ms: 2 c1 / c2), what 2 threads give
+#    with a core each, which a shared machine's wall time does not show;
+#    a line after the table counts the frames at x2 >= 1.9.
 # 2. Start-up: `--at 0,0,0` and `--check` on examples/sphere.sdf and a
 #    64x64 PNG of it: mean wall time (hyperfine when installed) and peak
 #    memory (max RSS of the child, by getrusage), against the targets <= 30
@@ -42,18 +47,49 @@ temp_dir tmp
 
 now_ms() { date +%s%N | awk '{ printf "%.1f", $1 / 1e6 }'; }
 
-best_ms() {  # command...: the best time.ms of three runs (stderr --stats);
-    local best="" i ms   # that run's time.cpu_ms into $tmp/bcpu
+best_ms() {  # command...: the best time.ms of three runs (stderr --stats)
+    local best="" i ms
     for i in 1 2 3; do
         "$@" --stats >/dev/null 2>"$tmp/b" </dev/null || return 1
         ms=$(stat_of time.ms "$tmp/b")
         [ -n "$ms" ] || return 1         # no time.ms (an older sdfc): not measured
         if [ -z "$best" ] || awk -v a="$ms" -v b="$best" 'BEGIN { exit !(a < b) }'; then
             best=$ms
-            stat_of time.cpu_ms "$tmp/b" >"$tmp/bcpu"
         fi
     done
     echo "$best"
+}
+# pair_ms command...: the command on 1 and on 2 threads in turn, PAIRS
+# runs of each: "best1 best2 x2med cpu1 cpu2", the best time.ms of each,
+# the median of the pairs' ratios (1-thread / 2-thread time) and the
+# time.cpu_ms of each best run; the best 1-thread run's evals.total into
+# $tmp/pevals
+PAIRS=${PAIRS:-5}
+pair_ms() {
+    local i t ms b1="" b2="" c1="" c2="" r1="" ratios=""
+    for i in $(seq "$PAIRS"); do
+        for t in 1 2; do
+            "$@" --threads "$t" --stats >/dev/null 2>"$tmp/b" </dev/null || return 1
+            ms=$(stat_of time.ms "$tmp/b")
+            [ -n "$ms" ] || return 1
+            if [ "$t" = 1 ]; then
+                r1=$ms
+                if [ -z "$b1" ] || awk -v a="$ms" -v b="$b1" 'BEGIN { exit !(a < b) }'; then
+                    b1=$ms; c1=$(stat_of time.cpu_ms "$tmp/b")
+                    stat_of evals.total "$tmp/b" >"$tmp/pevals"
+                fi
+            else
+                ratios="$ratios $(awk -v a="$r1" -v b="$ms" 'BEGIN { print (b > 0 ? a / b : 0) }')"
+                if [ -z "$b2" ] || awk -v a="$ms" -v b="$b2" 'BEGIN { exit !(a < b) }'; then
+                    b2=$ms; c2=$(stat_of time.cpu_ms "$tmp/b")
+                fi
+            fi
+        done
+    done
+    local med
+    med=$(echo "$ratios" | tr ' ' '\n' | sed '/^$/d' | sort -g | awk '{ v[NR] = $1 }
+        END { print (NR % 2 ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2) }')
+    echo "$b1 $b2 $med ${c1:-nan} ${c2:-nan}"
 }
 export XDG_CACHE_HOME="$tmp/cache"    # --jit compiles once per scene, into a cache of its own
 
@@ -62,25 +98,29 @@ echo "   sdfc: the default (machine code compiled in-process, AVX2 or AVX-512, e
 echo "   native: --jit (the field compiled by cc, the same marcher);"
 echo "   llvmpipe: --gl-render of the same scene's --emit-glsl=full shader; ratios are time / time"
 echo "   columns 2: on two threads (ratio2n: sdfc / native, ratio2: sdfc / llvmpipe)"
-printf '%-14s %8s %8s %6s %8s %6s %8s %8s %6s %8s %6s %6s %6s %9s\n' scene sdfc_ms native_ms ratio llvm_ms ratio \
-    sdfc2_ms native2 ratio2n llvm2_ms ratio2 x2 x2cpu evals/s
+printf '%-14s %8s %8s %6s %8s %6s %8s %8s %6s %8s %6s %6s %6s %6s %9s\n' scene sdfc_ms native_ms ratio llvm_ms ratio \
+    sdfc2_ms native2 ratio2n llvm2_ms ratio2 x2 x2med x2cpu evals/s
 shopt -s nullglob
+: >"$tmp/x2.dat"
 for s in tests/bench/typical.sdf examples/*.sdf; do
     n=$(basename "$s" .sdf)
-    a=$(best_ms "$SDFC" "$s" -o "$tmp/o.png" --size "$size" --threads 1) || { echo "$n: failed"; continue; }
-    evals=$(stat_of evals.total "$tmp/b")
-    c1=$(cat "$tmp/bcpu")
+    p=$(pair_ms "$SDFC" "$s" -o "$tmp/o.png" --size "$size") || { echo "$n: failed"; continue; }
+    read -r a a2 x2med c1 c2 <<<"$p"
+    evals=$(cat "$tmp/pevals")
     j=$(best_ms "$SDFC" "$s" -o "$tmp/j.png" --size "$size" --threads 1 --jit) || j=nan
-    a2=$(best_ms "$SDFC" "$s" -o "$tmp/o.png" --size "$size" --threads 2) || a2=nan
-    c2=$(cat "$tmp/bcpu")
     j2=$(best_ms "$SDFC" "$s" -o "$tmp/j.png" --size "$size" --threads 2 --jit) || j2=nan
     g=$(LP_NUM_THREADS=1 best_ms "$SDFC" --gl-render "$s" -o "$tmp/g.png" --size "$size") || g=nan
     g2=$(LP_NUM_THREADS=2 best_ms "$SDFC" --gl-render "$s" -o "$tmp/g.png" --size "$size") || g2=nan
     awk -v n="$n" -v a="$a" -v j="$j" -v g="$g" -v a2="$a2" -v j2="$j2" -v g2="$g2" -v e="$evals" \
-        -v c1="${c1:-nan}" -v c2="${c2:-nan}" 'BEGIN {
-        printf "%-14s %8.1f %8.1f %6.2f %8.1f %6.2f %8.1f %8.1f %6.2f %8.1f %6.2f %6.2f %6.2f %9.3g\n", n, a, j, a / j,
-               g, a / g, a2, j2, a2 / j2, g2, a2 / g2, a / a2, (c2 > 0 ? 2 * c1 / c2 : 0), e / (a / 1000) }'
+        -v m="$x2med" -v c1="$c1" -v c2="$c2" 'BEGIN {
+        printf "%-14s %8.1f %8.1f %6.2f %8.1f %6.2f %8.1f %8.1f %6.2f %8.1f %6.2f %6.2f %6.2f %6.2f %9.3g\n", n, a, j, a / j,
+               g, a / g, a2, j2, a2 / j2, g2, a2 / g2, a / a2, m, (c2 > 0 ? 2 * c1 / c2 : 0), e / (a / 1000) }'
+    echo "$n $a $a2 $x2med" >>"$tmp/x2.dat"
 done
+awk '{ k++; x = $2 / $3; if (x >= 1.9) ok++; if ($4 >= 1.9) okm++
+       if (k == 1 || x < lo) { lo = x; lon = $1 } }
+     END { if (k) printf "2 threads / 1 thread >= 1.9 (x2): %d of %d frames %s (lowest: %s %.2f); by the median pair (x2med): %d of %d\n",
+                         ok, k, (ok == k ? "PASS" : "FAIL"), lon, lo, okm, k }' "$tmp/x2.dat"
 
 echo
 echo "== scaling with the scene: N spheres (tests/bench/spheres.sh) at $size, 1 thread, ms per frame"
