@@ -788,11 +788,10 @@ static Options parse_args(int argc, char **argv)
 /* ---- loading ---------------------------------------------------------------- */
 
 /* What a render faults in ahead (pool_warm), per thread: a render
- * thread's buffers take about 0.3 MiB with 16x16 tiles (the point
- * batches 96 KiB, the packets' stack 192 KiB; the frame then takes 4 to
- * 29 faults a thread at 800x600), the cells' tapes of pruning more.
- * Pages faulted in and not used stay in the peak memory, so this is kept
- * small; what the load leaves time for is often less. */
+ * thread's buffers take 0.3-0.7 MiB at 800x600 (the sphere: 80 to 190
+ * faults a thread), the cells' tapes of pruning more.  Pages faulted in
+ * and not used stay in the peak memory, so this is kept small; what the
+ * load leaves time for is often less. */
 enum { RENDER_WARM = 2 << 20 };
 
 typedef struct Loaded {

@@ -52,6 +52,8 @@
 enum { TILE = RENDER_TILE };
 /* Rays marched at once: the batch of one pass through the tape. */
 enum { MARCH_WINDOW = 256 };
+/* Rays whose hits are shaded at a time (shade_hits). */
+enum { SHADE_CHUNK = 256 };
 
 enum { EV_PRIMARY, EV_NORMAL, EV_SHADOW, EV_AO, EV_REFLECT, EV_MATERIAL, EV_COUNT };
 
@@ -1521,20 +1523,22 @@ static void reflect_hits(Ctx *c, const Hit *hits, int nh, int depth, float *rgb)
     }
 }
 
-/* Colours of n rays (o: 3n doubles, d: 3n floats), depth 0 for primary
- * rays (whose geometry goes to c->rec when AOVs are wanted). */
-static void shade_batch(Ctx *c, int n, const double *o, const float *d, int depth, float *rgb)
+/* The hits among rays k0..k1 of a marched packet (mo), made, lit and
+ * coloured into rgb; the rest get the background.  shade_batch calls it a
+ * SHADE_CHUNK of rays at a time, so that the hits' arrays stay in cache
+ * while the packet is marched whole (docs/performance.md, "The
+ * renderer's own loops"). */
+static void shade_hits(Ctx *c, int k0, int k1, const MarchOut *mo, const double *o,
+                       const float *d, int depth, float *rgb)
 {
     size_t mark = stack_mark(c->stk);
     const RenderSettings *rs = c->rs;
     const Scene *s = c->scene;
     bool primary = depth == 0;
     PrimaryRec *rec = primary ? c->rec : NULL;
-    MarchOut *mo = salloc(c, (size_t)n * sizeof *mo);
-    march_packet(c, &c->mpm, n, o, d, NULL, primary ? EV_PRIMARY : EV_REFLECT, mo, NULL, 0);
-    Hit *hits = salloc(c, (size_t)n * sizeof *hits);
+    Hit *hits = salloc(c, (size_t)(k1 - k0) * sizeof *hits);
     int nh = 0;
-    for (int i = 0; i < n; i++) {
+    for (int i = k0; i < k1; i++) {
         if (primary) {
             c->c.rays++;
             c->c.steps += (uint64_t)mo[i].steps;
@@ -1615,6 +1619,18 @@ static void shade_batch(Ctx *c, int n, const double *o, const float *d, int dept
             }
         }
     }
+    stack_release(c->stk, mark);
+}
+
+/* Colours of n rays (o: 3n doubles, d: 3n floats), depth 0 for primary
+ * rays (whose geometry goes to c->rec when AOVs are wanted). */
+static void shade_batch(Ctx *c, int n, const double *o, const float *d, int depth, float *rgb)
+{
+    size_t mark = stack_mark(c->stk);
+    MarchOut *mo = salloc(c, (size_t)n * sizeof *mo);
+    march_packet(c, &c->mpm, n, o, d, NULL, depth == 0 ? EV_PRIMARY : EV_REFLECT, mo, NULL, 0);
+    for (int k0 = 0; k0 < n; k0 += SHADE_CHUNK)
+        shade_hits(c, k0, n - k0 < SHADE_CHUNK ? n : k0 + SHADE_CHUNK, mo, o, d, depth, rgb);
     stack_release(c->stk, mark);
 }
 

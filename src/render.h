@@ -52,7 +52,7 @@ void render_stats_print(const RenderStats *st, FILE *out);
 typedef void (*RenderProgress)(void *user, int done, int total);
 /* The image is rendered in tiles of RENDER_TILE x RENDER_TILE pixels (the
  * last row and column of tiles cut to the image); progress counts tiles. */
-enum { RENDER_TILE = 16 };
+enum { RENDER_TILE = 32 };
 
 /* The threads a render of threads uses at most: threads <= 0 is one per
  * core the process may run on (pool_cores, pool.h). */
