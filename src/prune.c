@@ -12,11 +12,9 @@
  * tape_prune are for exactly these.
  *
  * The tree is shared (PruneTree): each thread has a PruneCache of its own
- * over it (prune_cache_share), with its batch buffers and its own copy of
- * each cell it has reached (LocalCell: the box, the tape, the batch's
- * mark), so that a cell is built and compiled once, by whichever thread
- * first needs it, and a point's quick path reads one line of the thread's
- * own.  A cell, once published, changes only
+ * over it (prune_cache_share), with its batch buffers and its marks of
+ * which cells a batch uses, so that a cell is built and compiled once
+ * whichever thread first needs it.  A cell, once published, changes only
  * in its atomics: its children (-1 until built, then set once under the
  * tree's lock, release-stored after the child is written), whether it has
  * split (axes: a thread that reads 0 late runs the cell's own tape, which
