@@ -10,17 +10,6 @@
  * child, whose box ends at mid), so the leaf it reaches holds it.  The
  * boxes are float boxes and the points float points: the enclosures of
  * tape_prune are for exactly these.
- *
- * The tree is shared (PruneTree): each thread has a PruneCache of its own
- * over it (prune_cache_share), with its batch buffers and its marks of
- * which cells a batch uses, so that a cell is built and compiled once
- * whichever thread first needs it.  A cell, once published, changes only
- * in its atomics: its children (-1 until built, then set once under the
- * tree's lock, release-stored after the child is written), whether it has
- * split (axes: a thread that reads 0 late runs the cell's own tape, which
- * gives the same bits), its visits and its machine code (set once under
- * the lock).  Cells live in blocks that never move, so a cell index read
- * from a child or a hint stays valid.
  */
 #include "prune.h"
 
@@ -28,7 +17,6 @@
 
 #include <assert.h>
 #include <math.h>
-#include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
@@ -58,11 +46,9 @@ enum { PRUNE_EAGER = 128 };
  * the examples just above 512 lost (noise.sdf, 588 long, 2.3x slower
  * pruned; primitives.sdf, 721 long, 2.2x): docs/performance.md. */
 enum { PRUNE_MIN_FULL = 1024 };
-/* Once the cells' tapes hold this many instructions (about 24 bytes
- * each), new cells take their parent's tape and do not split; and a tree
- * holds at most CELL_BLOCK * CELL_BLOCKS cells (a full tree's points stay
- * in the cells they reach). */
-enum { PRUNE_MAX_INSTRS = 4 << 20, CELL_BLOCK = 1024, CELL_BLOCKS = 1024 };
+/* The cache starts again when its tapes outgrow this many instructions
+ * (about 24 bytes each). */
+enum { PRUNE_MAX_INSTRS = 4 << 20 };
 /* Cells' machine code (prune.h): compiling costs about 15 us a cell's tape
  * (1000 spheres at 800x600, 1 thread: 291 cells in 4-5 ms), which the
  * machine code's speed over the interpreter repays within a few hundred
@@ -71,55 +57,31 @@ enum { PRUNE_MAX_INSTRS = 4 << 20, CELL_BLOCK = 1024, CELL_BLOCKS = 1024 };
 typedef struct Cell {
     float lo[3], hi[3], mid[3];
     const Tape *tape;
-    int kids[8];                         /* atomic: -1, not built yet */
-    unsigned char axes;                  /* atomic; bit a: split along axis a; 0: a leaf */
+    int kids[8];                         /* -1: not built yet */
+    unsigned char axes;                  /* bit a: split along axis a; 0: a leaf */
     unsigned char split_axes;            /* axes once PRUNE_VISITS points came */
+    int visits;
     unsigned char depth;
-    unsigned char refused;               /* atomic: mcode_compile refused the tape */
-    long visits;                         /* atomic */
     int parent;                          /* -1 for the root */
-    /* machine code of its tape (prune_use_mcode; atomic), made by the
-     * highest cell with the same tape (its owner: tape_prune may give a
-     * child its parent's tape), and the points that ran on the tape
-     * uncompiled (atomic) */
+    /* the batch that last used it (mark), and its points' group there */
+    unsigned mark;
+    int slot;
+    /* machine code of its tape (prune_use_mcode), made by the highest
+     * cell with the same tape (its owner: tape_prune may give a child its
+     * parent's tape), and the points that ran on the tape uncompiled */
     TapeNativeFn code;
     long interpreted;
 } Cell;
 
-typedef struct LocalCell {
-    _Alignas(64) float lo[3], hi[3];     /* a line each: a point reads one */
-    const Tape *tape;
-    unsigned mark;
-    int slot;
-    bool may_split;                      /* split_axes != 0 */
-    TapeNativeFn code;                   /* its tape's machine code, once known */
-} LocalCell;
-
-typedef struct PruneTree {
+struct PruneCache {
     const Tape *full;
     bool on;                             /* false: a short tape or a root box not finite */
     float root_lo[3], root_hi[3];
     float eye[3], footprint;             /* cells narrower than PRUNE_PIXELS there stay whole */
-    pthread_mutex_t lock;                /* building cells and compiling their tapes */
     Arena *arena;                        /* the cells' tapes */
-    Cell *block[CELL_BLOCKS];            /* cell k: block[k / CELL_BLOCK][k % CELL_BLOCK] */
-    int ncells;                          /* written under the lock */
-    long instrs;                         /* held in the cells' own tapes; under the lock */
-    TapeScratch *scratch;                /* tape_prune's work space; under the lock */
-    bool mcode;                          /* compile cells' tapes (prune_use_mcode) */
-    McodeHeap *heap;                     /* their code, freed with the cells; under the lock */
-    long mcode_after;                    /* $SDFC_MCODE_AFTER (prune.h) */
-} PruneTree;
-
-struct PruneCache {
-    PruneTree *tree;
-    bool own;                            /* the tree is this cache's (prune_cache_new) */
-    /* per cell this thread has reached: a copy of what a point's leaf is
-     * found by (the tree's cells are shared, these on a line of their own
-     * each), and the batch that last used it (mark) with its points' group
-     * there (slot); tape NULL: not reached yet */
-    LocalCell *local;
-    int lcap;
+    Cell *cells;
+    int ncells, cap;
+    long instrs;                         /* held in the cells' own tapes */
     unsigned epoch;
     /* a batch: per point its group and place, the grouped points */
     int *pos;
@@ -128,27 +90,15 @@ struct PruneCache {
     const Tape **gtape;
     int *gcount, *gstart;
     int gcap;
+    TapeScratch *scratch;                /* tape_prune's work space */
+    bool mcode;                          /* compile cells' tapes (prune_use_mcode) */
+    McodeHeap *heap;                     /* their code, freed with the cells */
+    long mcode_after;                    /* $SDFC_MCODE_AFTER (prune.h) */
     int *gcell;                          /* per group: the cell whose tape it runs, -1 full */
     PruneStats st;
 };
 
-/* *n += by, read and written atomically but not in one atomic step: two
- * threads may count a visit between them once, which delays a split or a
- * compile by a point, where a locked add on every point made the
- * 1000-sphere frame 2-3% slower on one thread. */
-static long count_up(long *n, long by)
-{
-    long v = __atomic_load_n(n, __ATOMIC_RELAXED) + by;
-    __atomic_store_n(n, v, __ATOMIC_RELAXED);
-    return v;
-}
-
-static Cell *cell_at(const PruneTree *tr, int k)
-{
-    return &tr->block[k / CELL_BLOCK][k % CELL_BLOCK];
-}
-
-static void cell_split(const PruneTree *pc, Cell *c, int up_len)
+static void cell_split(const PruneCache *pc, Cell *c, int up_len)
 {
     float ext[3], big = 0;
     double d2 = 0;                       /* squared distance from the eye to the cell */
@@ -171,111 +121,81 @@ static void cell_split(const PruneTree *pc, Cell *c, int up_len)
             c->split_axes |= (unsigned char)(1u << a);
 }
 
-/* A new cell over [lo, hi] pruned from tape t (under the tree's lock, or
- * before any cache runs); its index, or -1 when the tree is full.  The
- * building is counted in *st. */
-static int cell_add(PruneTree *tr, const float lo[3], const float hi[3], const Tape *t,
-                    int depth, int parent, PruneStats *st)
+static int cell_add(PruneCache *pc, const float lo[3], const float hi[3], const Tape *t,
+                    int depth, int parent)
 {
-    int k = tr->ncells;
-    if (k == CELL_BLOCK * CELL_BLOCKS)
-        return -1;
-    if (!tr->block[k / CELL_BLOCK])
-        tr->block[k / CELL_BLOCK] = mem_alloc_lines(CELL_BLOCK * sizeof(Cell));
-    Cell *c = cell_at(tr, k);
+    if (pc->ncells == pc->cap) {
+        pc->cap = pc->cap ? pc->cap * 2 : 256;
+        pc->cells = mem_realloc(pc->cells, (size_t)pc->cap * sizeof *pc->cells);
+    }
+    Cell *c = &pc->cells[pc->ncells];
     memset(c, 0, sizeof *c);
     memcpy(c->lo, lo, sizeof c->lo);
     memcpy(c->hi, hi, sizeof c->hi);
-    for (int j = 0; j < 8; j++)
-        c->kids[j] = -1;
+    for (int k = 0; k < 8; k++)
+        c->kids[k] = -1;
     c->depth = (unsigned char)depth;
     c->parent = parent;
-    bool full = tr->instrs > PRUNE_MAX_INSTRS;
-    if (full) {
-        c->tape = t;
-    } else {
-        Interval b[3];
-        for (int a = 0; a < 3; a++)
-            b[a] = (Interval){ lo[a], hi[a] };
-        c->tape = tape_prune(t, tr->scratch, b[0], b[1], b[2], tr->arena);
-        if (c->tape != t)
-            tr->instrs += c->tape->ncode;
-    }
+    Interval b[3];
+    for (int a = 0; a < 3; a++)
+        b[a] = (Interval){ lo[a], hi[a] };
+    c->tape = tape_prune(t, pc->scratch, b[0], b[1], b[2], pc->arena);
+    if (c->tape != t)
+        pc->instrs += c->tape->ncode;
+    c->mark = 0;
     int up = parent;                     /* three levels up */
-    for (int j = 0; j < 2 && up >= 0; j++)
-        up = cell_at(tr, up)->parent;
-    cell_split(tr, c, up >= 0 ? cell_at(tr, up)->tape->ncode : 0);
-    if (full)
-        c->split_axes = 0;
-    st->tapes++;
-    __atomic_store_n(&tr->ncells, k + 1, __ATOMIC_RELEASE);
-    return k;
+    for (int k = 0; k < 2 && up >= 0; k++)
+        up = pc->cells[up].parent;
+    cell_split(pc, c, up >= 0 ? pc->cells[up].tape->ncode : 0);
+    pc->st.tapes++;
+    return pc->ncells++;
 }
 
-static PruneTree *tree_new(const Tape *t, const float lo[3], const float hi[3],
-                           const float eye[3], float footprint, PruneStats *st)
+static void free_codes(PruneCache *pc)
 {
-    PruneTree *tr = mem_alloc(sizeof *tr);
-    pthread_mutex_init(&tr->lock, NULL);
-    tr->scratch = tape_scratch_new(t);
-    memcpy(tr->eye, eye, sizeof tr->eye);
-    tr->footprint = footprint;
-    tr->full = t;
-    const char *all = getenv("SDFC_PRUNE_ALL");          /* tests: short tapes too */
-    tr->on = t->noutputs >= 1 && (t->ncode > PRUNE_MIN_FULL || (all && *all == '1'));
-    for (int a = 0; a < 3; a++) {
-        tr->root_lo[a] = lo[a];
-        tr->root_hi[a] = hi[a];
-        if (!(isfinite(lo[a]) && isfinite(hi[a]) && lo[a] <= hi[a]))
-            tr->on = false;
-    }
-    if (tr->on) {
-        tr->arena = arena_new_huge();
-        cell_add(tr, tr->root_lo, tr->root_hi, tr->full, 0, -1, st);
-    }
-    return tr;
+    mcode_heap_free(pc->heap);
+    pc->heap = NULL;
 }
 
-static void tree_free(PruneTree *tr)
+/* (Re)starts the tree: the root cell alone. */
+static void cache_reset(PruneCache *pc)
 {
-    mcode_heap_free(tr->heap);
-    arena_free(tr->arena);
-    for (int b = 0; b < CELL_BLOCKS && tr->block[b]; b++)
-        mem_free(tr->block[b]);
-    tape_scratch_free(tr->scratch);
-    pthread_mutex_destroy(&tr->lock);
-    mem_free(tr);
-}
-
-static PruneCache *cache_of(PruneTree *tr, bool own)
-{
-    PruneCache *pc = mem_alloc(sizeof *pc);
-    pc->tree = tr;
-    pc->own = own;
-    return pc;
+    free_codes(pc);
+    arena_free(pc->arena);
+    pc->arena = arena_new_huge();
+    pc->ncells = 0;
+    pc->instrs = 0;
+    cell_add(pc, pc->root_lo, pc->root_hi, pc->full, 0, -1);
 }
 
 PruneCache *prune_cache_new(const Tape *t, const float lo[3], const float hi[3],
                             const float eye[3], float footprint)
 {
-    PruneStats st = {0};
-    PruneCache *pc = cache_of(tree_new(t, lo, hi, eye, footprint, &st), true);
-    pc->st = st;
+    PruneCache *pc = mem_alloc(sizeof *pc);
+    pc->scratch = tape_scratch_new(t);
+    memcpy(pc->eye, eye, sizeof pc->eye);
+    pc->footprint = footprint;
+    pc->full = t;
+    const char *all = getenv("SDFC_PRUNE_ALL");          /* tests: short tapes too */
+    pc->on = t->noutputs >= 1 && (t->ncode > PRUNE_MIN_FULL || (all && *all == '1'));
+    for (int a = 0; a < 3; a++) {
+        pc->root_lo[a] = lo[a];
+        pc->root_hi[a] = hi[a];
+        if (!(isfinite(lo[a]) && isfinite(hi[a]) && lo[a] <= hi[a]))
+            pc->on = false;
+    }
+    if (pc->on)
+        cache_reset(pc);
     return pc;
-}
-
-PruneCache *prune_cache_share(const PruneCache *pc)
-{
-    return cache_of(pc->tree, false);
 }
 
 void prune_cache_free(PruneCache *pc)
 {
     if (!pc)
         return;
-    if (pc->own)
-        tree_free(pc->tree);
-    mem_free(pc->local);
+    free_codes(pc);
+    arena_free(pc->arena);
+    mem_free(pc->cells);
     mem_free(pc->gcell);
     mem_free(pc->pos);
     mem_free(pc->gx);
@@ -286,6 +206,7 @@ void prune_cache_free(PruneCache *pc)
     mem_free(pc->gtape);
     mem_free(pc->gcount);
     mem_free(pc->gstart);
+    tape_scratch_free(pc->scratch);
     mem_free(pc);
 }
 
@@ -297,51 +218,33 @@ static bool cell_holds(const Cell *c, const float p[3])
     return true;
 }
 
-/* Cell k's child ci, built now unless another thread has (under the
- * tree's lock); -1 when the tree is full. */
-static int build_kid(PruneCache *pc, int k, int ci)
-{
-    PruneTree *tr = pc->tree;
-    pthread_mutex_lock(&tr->lock);
-    Cell *c = cell_at(tr, k);
-    int kid = __atomic_load_n(&c->kids[ci], __ATOMIC_ACQUIRE);
-    if (kid < 0) {
-        float lo[3], hi[3];
-        for (int a = 0; a < 3; a++) {
-            bool split = c->axes >> a & 1, up = ci >> a & 1;
-            lo[a] = split && up ? c->mid[a] : c->lo[a];
-            hi[a] = split && !up ? c->mid[a] : c->hi[a];
-        }
-        kid = cell_add(tr, lo, hi, c->tape, c->depth + 1, k, &pc->st);
-        if (kid >= 0)
-            __atomic_store_n(&c->kids[ci], kid, __ATOMIC_RELEASE);
-    }
-    pthread_mutex_unlock(&tr->lock);
-    return kid;
-}
-
 /* The leaf that holds p, below cell k (which holds it), built on the way
  * down. */
 static int find_leaf(PruneCache *pc, int k, const float p[3])
 {
-    const PruneTree *tr = pc->tree;
     for (;;) {
-        Cell *c = cell_at(tr, k);
-        unsigned char axes = __atomic_load_n(&c->axes, __ATOMIC_RELAXED);
-        if (!axes) {
+        Cell *c = &pc->cells[k];
+        if (!c->axes) {
             if (!c->split_axes ||
-                (c->tape->ncode <= PRUNE_EAGER && count_up(&c->visits, 1) < PRUNE_VISITS))
+                (c->tape->ncode <= PRUNE_EAGER && ++c->visits < PRUNE_VISITS))
                 break;
-            axes = c->split_axes;
-            __atomic_store_n(&c->axes, axes, __ATOMIC_RELAXED);
+            c->axes = c->split_axes;
         }
         int ci = 0;
         for (int a = 0; a < 3; a++)
-            if ((axes >> a & 1) && p[a] > c->mid[a])
+            if ((c->axes >> a & 1) && p[a] > c->mid[a])
                 ci |= 1 << a;
-        int kid = __atomic_load_n(&c->kids[ci], __ATOMIC_ACQUIRE);
-        if (kid < 0 && (kid = build_kid(pc, k, ci)) < 0)
-            break;                       /* the tree is full: this cell's tape */
+        int kid = c->kids[ci];
+        if (kid < 0) {
+            float lo[3], hi[3];
+            for (int a = 0; a < 3; a++) {
+                bool split = c->axes >> a & 1, up = ci >> a & 1;
+                lo[a] = split && up ? c->mid[a] : c->lo[a];
+                hi[a] = split && !up ? c->mid[a] : c->hi[a];
+            }
+            kid = cell_add(pc, lo, hi, c->tape, c->depth + 1, k);
+            pc->cells[k].kids[ci] = kid;     /* cells may have moved */
+        }
         k = kid;
     }
     return k;
@@ -375,57 +278,29 @@ static void batch_fit(PruneCache *pc, int n)
  * Each point runs on the tape of the leaf it finds (docs/performance.md,
  * "Pruning": running a cell's few points on an ancestor's tape with their
  * neighbours' did not pay for the pass that chose it). */
-/* This thread's copy of cell k (reached: a child, a parent, a hint of its
- * own), made when first asked for. */
-static LocalCell *local_cell(PruneCache *pc, int k)
-{
-    if (k >= pc->lcap) {
-        int cap = pc->lcap ? pc->lcap : 256;
-        while (cap <= k)
-            cap *= 2;
-        LocalCell *grown = mem_alloc_lines((size_t)cap * sizeof *grown);
-        if (pc->lcap)
-            memcpy(grown, pc->local, (size_t)pc->lcap * sizeof *grown);
-        mem_free(pc->local);
-        pc->local = grown;
-        pc->lcap = cap;
-    }
-    LocalCell *l = &pc->local[k];
-    if (!l->tape) {
-        const Cell *c = cell_at(pc->tree, k);
-        memcpy(l->lo, c->lo, sizeof l->lo);
-        memcpy(l->hi, c->hi, sizeof l->hi);
-        l->may_split = c->split_axes != 0;
-        l->mark = 0;
-        l->tape = c->tape;
-    }
-    return l;
-}
-
 static int group_points(PruneCache *pc, const float *x, const float *y, const float *z, int n,
                         int *hint)
 {
-    const PruneTree *tr = pc->tree;
+    if (pc->instrs > PRUNE_MAX_INSTRS)
+        cache_reset(pc);
     batch_fit(pc, n);
     if (++pc->epoch == 0) {              /* wrapped: no cell may keep an old mark */
-        for (int k = 0; k < pc->lcap; k++)
-            pc->local[k].mark = 0;
+        for (int k = 0; k < pc->ncells; k++)
+            pc->cells[k].mark = 0;
         pc->epoch = 1;
     }
-    local_cell(pc, 0);                   /* the root: every point's last resort */
     int ng = 0, full_slot = -1, prev = -1;
     for (int i = 0; i < n; i++) {
         float p[3] = { x[i], y[i], z[i] };
-        /* a hint is good if this thread has reached that cell */
-        int k = hint && hint[i] >= 0 && hint[i] < pc->lcap && pc->local[hint[i]].tape ? hint[i]
-              : prev >= 0 ? prev : 0;
-        const LocalCell *h = &pc->local[k];
+        int k = hint && hint[i] >= 0 && hint[i] < pc->ncells ? hint[i] : prev >= 0 ? prev : 0;
+        const Cell *h = &pc->cells[k];
         /* mostly: in the same leaf, which will not split (one branch) */
         bool same = (p[0] >= h->lo[0]) & (p[0] <= h->hi[0]) & (p[1] >= h->lo[1]) &
-                    (p[1] <= h->hi[1]) & (p[2] >= h->lo[2]) & (p[2] <= h->hi[2]) & !h->may_split;
+                    (p[1] <= h->hi[1]) & (p[2] >= h->lo[2]) & (p[2] <= h->hi[2]) &
+                    !(h->axes | h->split_axes);
         if (!same) {
-            while (k >= 0 && !cell_holds(cell_at(tr, k), p))
-                k = cell_at(tr, k)->parent;
+            while (k >= 0 && !cell_holds(&pc->cells[k], p))
+                k = pc->cells[k].parent;
             k = k < 0 ? -1 : find_leaf(pc, k, p);
         }
         if (hint)
@@ -434,22 +309,22 @@ static int group_points(PruneCache *pc, const float *x, const float *y, const fl
         if (k < 0) {
             if (full_slot < 0) {
                 full_slot = ng++;
-                pc->gtape[full_slot] = tr->full;
+                pc->gtape[full_slot] = pc->full;
                 pc->gcell[full_slot] = -1;
                 pc->gcount[full_slot] = 0;
             }
             g = full_slot;
         } else {
             prev = k;
-            LocalCell *l = same ? &pc->local[k] : local_cell(pc, k);
-            if (l->mark != pc->epoch) {  /* the batch's first point in it */
-                l->mark = pc->epoch;
-                l->slot = ng++;
-                pc->gtape[l->slot] = l->tape;
-                pc->gcell[l->slot] = k;
-                pc->gcount[l->slot] = 0;
+            Cell *c = &pc->cells[k];
+            if (c->mark != pc->epoch) {  /* the batch's first point in it */
+                c->mark = pc->epoch;
+                c->slot = ng++;
+                pc->gtape[c->slot] = c->tape;
+                pc->gcell[c->slot] = k;
+                pc->gcount[c->slot] = 0;
             }
-            g = l->slot;
+            g = c->slot;
         }
         pc->gcount[g]++;
         pc->pos[i] = g;
@@ -476,10 +351,9 @@ static int group_points(PruneCache *pc, const float *x, const float *y, const fl
 
 void prune_use_mcode(PruneCache *pc, bool on)
 {
-    PruneTree *tr = pc->tree;
     const char *after = getenv("SDFC_MCODE_AFTER");
-    tr->mcode = on && mcode_available();
-    tr->mcode_after = tr->mcode && after && *after ? atol(after) : 0;
+    pc->mcode = on && mcode_available();
+    pc->mcode_after = pc->mcode && after && *after ? atol(after) : 0;
 }
 
 static double now_ms(void)
@@ -491,42 +365,33 @@ static double now_ms(void)
 
 /* The machine code of cell k's tape about to run on m points, or NULL
  * (the full tape, k < 0, is interpreted: few points fall outside the
- * root), compiled once mcode_after points have run on it, under the
- * tree's lock.  A tape mcode_compile refuses is not asked again. */
+ * root), compiled once mcode_after points have run on it.  A tape
+ * mcode_compile refuses is not asked again (interpreted is then -1). */
 static TapeNativeFn cell_code(PruneCache *pc, int k, int m)
 {
-    PruneTree *tr = pc->tree;
     if (k < 0)
         return NULL;
-    LocalCell *l = &pc->local[k];        /* the group's leaf, reached */
-    if (l->code)
-        return l->code;
-    while (cell_at(tr, k)->parent >= 0 && cell_at(tr, cell_at(tr, k)->parent)->tape == cell_at(tr, k)->tape)
-        k = cell_at(tr, k)->parent;      /* the owner */
-    Cell *c = cell_at(tr, k);
-    TapeNativeFn code = __atomic_load_n(&c->code, __ATOMIC_ACQUIRE);
-    if (code || __atomic_load_n(&c->refused, __ATOMIC_RELAXED))
-        return l->code = code;
-    if (count_up(&c->interpreted, m) < tr->mcode_after)
+    while (pc->cells[k].parent >= 0 && pc->cells[pc->cells[k].parent].tape == pc->cells[k].tape)
+        k = pc->cells[k].parent;         /* the owner */
+    Cell *c = &pc->cells[k];
+    if (c->code)
+        return c->code;
+    if (c->interpreted < 0)
         return NULL;
-    pthread_mutex_lock(&tr->lock);
-    code = c->code;
-    if (!code && !c->refused) {
-        double t0 = now_ms();
-        if (!tr->heap)
-            tr->heap = mcode_heap_new();
-        code = mcode_compile_into(tr->heap, c->tape);
-        pc->st.compile_ms += now_ms() - t0;
-        if (code) {
-            pc->st.compiled++;
-            __atomic_store_n(&c->code, code, __ATOMIC_RELEASE);
-        } else {
-            __atomic_store_n(&c->refused, 1, __ATOMIC_RELAXED);
-        }
+    c->interpreted += m;
+    if (c->interpreted < pc->mcode_after)
+        return NULL;
+    double t0 = now_ms();
+    if (!pc->heap)
+        pc->heap = mcode_heap_new();
+    c->code = mcode_compile_into(pc->heap, c->tape);
+    pc->st.compile_ms += now_ms() - t0;
+    if (!c->code) {
+        c->interpreted = -1;
+        return NULL;
     }
-    pthread_mutex_unlock(&tr->lock);
-    l->code = code;
-    return code;
+    pc->st.compiled++;
+    return c->code;
 }
 
 void prune_stats_whole(PruneStats *st, const Tape *t, int n)
@@ -541,16 +406,16 @@ void prune_eval(PruneCache *pc, TapeScratch *s, const float *x, const float *y,
 {
     if (n <= 0)
         return;
-    if (!pc->tree->on) {
+    if (!pc->on) {
         float *outs[1] = { out };
-        tape_eval(pc->tree->full, s, x, y, z, n, outs);
-        prune_stats_whole(&pc->st, pc->tree->full, n);
+        tape_eval(pc->full, s, x, y, z, n, outs);
+        prune_stats_whole(&pc->st, pc->full, n);
         return;
     }
     int ng = group_points(pc, x, y, z, n, hint);
     for (int g = 0; g < ng; g++) {
         int a = pc->gstart[g];
-        TapeNativeFn fn = pc->tree->mcode ? cell_code(pc, pc->gcell[g], pc->gcount[g]) : NULL;
+        TapeNativeFn fn = pc->mcode ? cell_code(pc, pc->gcell[g], pc->gcount[g]) : NULL;
         if (fn) {
             fn(pc->gx + a, pc->gy + a, pc->gz + a, pc->gcount[g], pc->go[0] + a);
         } else {
@@ -567,9 +432,9 @@ void prune_eval_grad(PruneCache *pc, TapeScratch *s, const float *x, const float
 {
     if (n <= 0)
         return;
-    if (!pc->tree->on) {
-        tape_eval_grad(pc->tree->full, s, x, y, z, n, NULL, gx, gy, gz);
-        prune_stats_whole(&pc->st, pc->tree->full, n);
+    if (!pc->on) {
+        tape_eval_grad(pc->full, s, x, y, z, n, NULL, gx, gy, gz);
+        prune_stats_whole(&pc->st, pc->full, n);
         return;
     }
     int ng = group_points(pc, x, y, z, n, NULL);
@@ -585,7 +450,7 @@ void prune_eval_grad(PruneCache *pc, TapeScratch *s, const float *x, const float
     }
 }
 
-bool prune_active(const PruneCache *pc) { return pc && pc->tree->on; }
+bool prune_active(const PruneCache *pc) { return pc && pc->on; }
 
 void prune_stats_add(const PruneCache *pc, PruneStats *st)
 {

@@ -1,18 +1,16 @@
 /* prune.h: the distance tape pruned per cell of space, for the renderer.
  *
- * A PruneCache is one thread's view of a tree of cells over a root box
- * (the scene's clip box, or the camera's reach): each cell holds
- * tape_prune of its parent's tape over the cell, built the first time a
- * point falls in it,
+ * A PruneCache is one thread's tree of cells over a root box (the scene's
+ * clip box, or the camera's reach): each cell holds tape_prune of its
+ * parent's tape over the cell, built the first time a point falls in it,
  * so that a point far from most of a scene's shapes is evaluated by the
  * few near it (prune.c says where cells stop splitting).
  * prune_eval groups a batch of points by leaf and runs each group on its
  * leaf's tape; a point outside the root (or NaN) runs on the full tape.
  * Every tape gives the full tape's bits at the points of its cell
  * (tape.h), so results are those of tape_eval whatever the cache holds:
- * cells built in any order, by any thread, give the same image.  A cache
- * is one thread's; threads share cells through prune_cache_share, so
- * that each cell is built and compiled once.  A tape of PRUNE_MIN_FULL
+ * caches of different threads, built in different orders, give the same
+ * image.  Not thread-safe: one cache per thread.  A tape of PRUNE_MIN_FULL
  * instructions or fewer is not pruned (all on the full tape) unless the
  * environment has SDFC_PRUNE_ALL=1 (for the tests: tests/t_prune.sh).
  *
@@ -37,13 +35,9 @@ typedef struct PruneCache PruneCache;
  * are not split much below a few pixels). */
 PruneCache *prune_cache_new(const Tape *t, const float lo[3], const float hi[3],
                             const float eye[3], float footprint);
-/* Another thread's cache over pc's cells: a cell either builds serves
- * both (prune.c).  Free it before pc, which owns the cells. */
-PruneCache *prune_cache_share(const PruneCache *pc);
 void prune_cache_free(PruneCache *pc);       /* NULL is fine */
 /* Whether cells' tapes may be compiled to machine code (default: not;
- * the renderer asks for it where the whole tape would be, above), for
- * every cache that shares the cells: before any of them runs. */
+ * the renderer asks for it where the whole tape would be, above). */
 void prune_use_mcode(PruneCache *pc, bool on);
 
 /* out[i] = output 0 of the tape at (x[i], y[i], z[i]), i < n: tape_eval's
@@ -60,9 +54,9 @@ void prune_eval_grad(PruneCache *pc, TapeScratch *s, const float *x, const float
 typedef struct PruneStats {
     uint64_t points;                         /* points evaluated */
     uint64_t instrs;                         /* instructions run, summed over points */
-    uint64_t tapes;                          /* cells built by this cache (one tape_prune each) */
+    uint64_t tapes;                          /* cells built (one tape_prune each) */
     uint64_t groups;                         /* tape runs (groups of a batch) */
-    uint64_t compiled;                       /* cells' tapes it compiled to machine code */
+    uint64_t compiled;                       /* cells' tapes compiled to machine code */
     double compile_ms;                       /* the time that took */
 } PruneStats;
 /* Whether the cache prunes (false: a short tape or a root box not finite,

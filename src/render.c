@@ -345,11 +345,8 @@ static void set_point(Ctx *c, int k, const double o[3], const float d[3], double
     c->zd[k] = o[2] + t * d[2];
 }
 
-/* A thread's context; with share (another thread's, made first), its
- * pruned tapes' cells are share's (prune_cache_share), and it is freed
- * before share. */
 static void ctx_init(Ctx *c, const Scene *s, const Tape *dist, const RenderSettings *rs,
-                     const MarchParams *mp, const Ctx *share)
+                     const MarchParams *mp)
 {
     memset(c, 0, sizeof *c);
     c->scene = s;
@@ -379,10 +376,7 @@ static void ctx_init(Ctx *c, const Scene *s, const Tape *dist, const RenderSetti
             c->box_hi[i] = bhi[i] + pad + ext * 1e-5;
         }
     }
-    if (share && share->pdist) {
-        c->pdist = prune_cache_share(share->pdist);
-        c->pstep = share->pstep ? prune_cache_share(share->pstep) : NULL;
-    } else if (s && !rs->no_prune) {
+    if (s && !rs->no_prune) {
         /* the cells' root: the clip box, or as far as a ray reaches */
         float lo[3], hi[3];
         for (int i = 0; i < 3; i++) {
@@ -1846,7 +1840,7 @@ void render_rows(const Scene *scene, const RenderSettings *rs, int threads, int 
     Worker *ws = (Worker *)(((uintptr_t)ws_mem + 63) & ~(uintptr_t)63);
     for (int k = 0; k < threads; k++) {
         ws[k].job = &job;
-        ctx_init(&ws[k].ctx, scene, scene->dist, rs, &job.mp, k > 0 ? &ws[0].ctx : NULL);
+        ctx_init(&ws[k].ctx, scene, scene->dist, rs, &job.mp);
         ws[k].ctx.dbl = job.dbl;
         ws[k].ctx.c.hist = mem_alloc(((size_t)job.mp.max_steps + 1) * sizeof(uint64_t));
     }
@@ -1886,9 +1880,8 @@ void render_rows(const Scene *scene, const RenderSettings *rs, int threads, int 
         st.prune_groups += ps.groups;
         st.mcode_cells += ps.compiled;
         st.mcode_cells_ms += ps.compile_ms;
-    }
-    for (int k = threads - 1; k >= 0; k--)   /* the first owns the cells the others share */
         ctx_free(&ws[k].ctx);
+    }
     mem_free(ws_mem);
     st.prune_full = scene->dist->ncode;
     st.evals_total = st.evals_primary + st.evals_normal + st.evals_shadow + st.evals_ao +

@@ -13,13 +13,11 @@
 #include <cmocka.h>
 
 #include <dirent.h>
-#include <pthread.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
-#include "mcode.h"
 #include "prune.h"
 #include "tape.h"
 #include "test_fixtures.h"
@@ -289,150 +287,6 @@ static void test_prune_eval_hints(void **state)
     done(&bt);
 }
 
-/* The 144-sphere grid of test_prune_eval_hints, a cache over it
- * (SDFC_PRUNE_ALL: a tape this short is not pruned otherwise), and n
- * points of a batch: step k of rays from above the slab. */
-static const char *grid_src(void)
-{
-    static char src[16384];
-    int at = snprintf(src, sizeof src, "scene ");
-    for (int i = 0; i < 144; i++)
-        at += snprintf(src + at, sizeof src - (size_t)at, "%ssphere(0.4).translate([%d, 0.4, %d])",
-                       i ? " | " : "", i % 12 - 6, i / 12 - 6);
-    snprintf(src + at, sizeof src - (size_t)at, ";");
-    return src;
-}
-
-static PruneCache *grid_cache(const Built *bt)
-{
-    float lo[3], hi[3], eye[3] = { 0, 12, 16 };
-    assert_true(scene_bounds(bt->scene, lo, hi));
-    setenv("SDFC_PRUNE_ALL", "1", 1);
-    PruneCache *pc = prune_cache_new(bt->scene->dist, lo, hi, eye, 0.002f);
-    unsetenv("SDFC_PRUNE_ALL");
-    assert_true(prune_active(pc));
-    return pc;
-}
-
-static void grid_batch(uint64_t seed, int step, int n, float *x, float *y, float *z)
-{
-    uint64_t r = seed;
-    for (int i = 0; i < n; i++) {
-        float u[4];
-        for (int a = 0; a < 4; a++) {
-            r = r * 6364136223846793005ull + 1442695040888963407ull;
-            u[a] = (float)(r >> 40) / (float)(1u << 24);
-        }
-        float dir[3] = { 2 * u[2] - 1, -1, 2 * u[3] - 1 };
-        float len = sqrtf(dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]);
-        float t = 0.03f * (float)step + 0.005f * (float)(i % 7);
-        x[i] = 12 * u[0] - 6 + t * dir[0] / len;
-        y[i] = 0.9f + t * dir[1] / len;
-        z[i] = 12 * u[1] - 6 + t * dir[2] / len;
-    }
-}
-
-/* Two caches over one tree (prune_cache_share): what one builds (and
- * compiles, where machine code can be made), the other uses.  The
- * second, given the first's batches, builds no cell and compiles no
- * tape, and every value is still tape_eval's, bit for bit. */
-static void test_prune_shared(void **state)
-{
-    (void)state;
-    Built bt = build_ok(grid_src());
-    const Tape *t = bt.scene->dist;
-    PruneCache *a = grid_cache(&bt);
-    prune_use_mcode(a, true);
-    PruneCache *b = prune_cache_share(a);
-    assert_true(prune_active(b));
-    enum { N = 256 };
-    float x[N], y[N], z[N], got[N], want[N];
-    int hint[N];
-    TapeScratch *ts = tape_scratch_new(t);
-    for (int c = 0; c < 2; c++) {
-        PruneCache *pc = c ? b : a;
-        for (int i = 0; i < N; i++)
-            hint[i] = -1;
-        for (int step = 0; step < 40; step++) {
-            grid_batch(0x1234567ull, step, N, x, y, z);
-            float *outs[1] = { want };
-            tape_eval(t, ts, x, y, z, N, outs);
-            prune_eval(pc, ts, x, y, z, N, got, hint);
-            for (int i = 0; i < N; i++)
-                if (!same_bits(got[i], want[i]))
-                    fail_msg("cache %d, step %d, point %d: pruned %.9g, full %.9g", c, step, i,
-                             (double)got[i], (double)want[i]);
-        }
-    }
-    PruneStats sa = { 0 }, sb = { 0 };
-    prune_stats_add(a, &sa);
-    prune_stats_add(b, &sb);
-    assert_true(sa.tapes > 40);
-    assert_int_equal(sb.tapes, 0);                /* the first's cells served the second */
-    assert_int_equal(sb.compiled, 0);
-    if (mcode_available())
-        assert_true(sa.compiled > 0);
-    assert_true(sb.instrs < sb.points * (uint64_t)t->ncode);  /* on the cells' tapes */
-    tape_scratch_free(ts);
-    prune_cache_free(b);
-    prune_cache_free(a);
-    done(&bt);
-}
-
-/* Two threads on one tree at once, each with its own cache and its own
- * rays: every value is tape_eval's (and, under ThreadSanitizer, no race;
- * under AddressSanitizer, no cell read before it is written). */
-typedef struct SharedRun {
-    PruneCache *pc;
-    const Tape *t;
-    uint64_t seed;
-    int bad;
-} SharedRun;
-
-static void *shared_run(void *arg)
-{
-    SharedRun *r = arg;
-    enum { N = 256 };
-    float x[N], y[N], z[N], got[N], want[N];
-    int hint[N];
-    for (int i = 0; i < N; i++)
-        hint[i] = -1;
-    TapeScratch *ts = tape_scratch_new(r->t);
-    for (int step = 0; step < 60; step++) {
-        grid_batch(r->seed + (uint64_t)(step / 20), step % 20 * 2, N, x, y, z);
-        float *outs[1] = { want };
-        tape_eval(r->t, ts, x, y, z, N, outs);
-        prune_eval(r->pc, ts, x, y, z, N, got, hint);
-        for (int i = 0; i < N; i++)
-            r->bad += !same_bits(got[i], want[i]);
-    }
-    tape_scratch_free(ts);
-    return NULL;
-}
-
-static void test_prune_shared_threads(void **state)
-{
-    (void)state;
-    Built bt = build_ok(grid_src());
-    PruneCache *a = grid_cache(&bt);
-    prune_use_mcode(a, true);
-    PruneCache *b = prune_cache_share(a);
-    SharedRun ra = { a, bt.scene->dist, 11, 0 }, rb = { b, bt.scene->dist, 11, 0 };
-    pthread_t th;
-    assert_int_equal(pthread_create(&th, NULL, shared_run, &rb), 0);
-    shared_run(&ra);
-    pthread_join(th, NULL);
-    assert_int_equal(ra.bad, 0);
-    assert_int_equal(rb.bad, 0);
-    PruneStats st = { 0 };
-    prune_stats_add(a, &st);
-    prune_stats_add(b, &st);
-    assert_true(st.tapes > 40);                   /* between them they built the cells */
-    prune_cache_free(b);
-    prune_cache_free(a);
-    done(&bt);
-}
-
 /* Far apart spheres: over a box around one, the other is gone. */
 static void test_prune_spheres(void **state)
 {
@@ -505,8 +359,6 @@ int main(void)
         cmocka_unit_test(test_prune_nan_cases),
         cmocka_unit_test(test_prune_clusters),
         cmocka_unit_test(test_prune_eval_hints),
-        cmocka_unit_test(test_prune_shared),
-        cmocka_unit_test(test_prune_shared_threads),
         cmocka_unit_test(test_prune_spheres),
         cmocka_unit_test(test_prune_examples),
     };
