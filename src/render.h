@@ -58,7 +58,7 @@ enum { RENDER_TILE = 32 };
  * core the process may run on (pool_cores, pool.h). */
 int render_threads(int threads);
 
-/* threads <= 0: all cores.  rgb receives W*H*3 floats. */
+/* threads <= 0: render_threads' default.  rgb receives W*H*3 floats. */
 void render_image(const Scene *scene, const RenderSettings *rs, int threads,
                   float *rgb, RenderStats *stats, RenderProgress progress, void *user);
 

@@ -35,7 +35,7 @@
 #    examples/booleans.sdf at --mesh-res 32, 64, 128 and 256: mesh time
 #    (time.ms, best of 3), triangles, cells evaluated against the grid's,
 #    the largest vertex error; one run, one table.
-# BENCH_SIZE=WxH changes the size of part 1.
+# BENCH_SIZE=WxH changes the size of part 1, PAIRS=N its pairs.
 set -u
 BUILD_ARG=$(cd "${1:-build}" 2>/dev/null && pwd || echo "${1:-build}")
 cd "$(dirname "$0")/.."
@@ -47,15 +47,15 @@ temp_dir tmp
 
 now_ms() { date +%s%N | awk '{ printf "%.1f", $1 / 1e6 }'; }
 
+better() { [ -z "$2" ] || awk -v a="$1" -v b="$2" 'BEGIN { exit !(a < b) }'; }  # MS BEST: a new best
+
 best_ms() {  # command...: the best time.ms of three runs (stderr --stats)
     local best="" i ms
     for i in 1 2 3; do
         "$@" --stats >/dev/null 2>"$tmp/b" </dev/null || return 1
         ms=$(stat_of time.ms "$tmp/b")
         [ -n "$ms" ] || return 1         # no time.ms (an older sdfc): not measured
-        if [ -z "$best" ] || awk -v a="$ms" -v b="$best" 'BEGIN { exit !(a < b) }'; then
-            best=$ms
-        fi
+        better "$ms" "$best" && best=$ms
     done
     echo "$best"
 }
@@ -74,13 +74,13 @@ pair_ms() {
             [ -n "$ms" ] || return 1
             if [ "$t" = 1 ]; then
                 r1=$ms
-                if [ -z "$b1" ] || awk -v a="$ms" -v b="$b1" 'BEGIN { exit !(a < b) }'; then
+                if better "$ms" "$b1"; then
                     b1=$ms; c1=$(stat_of time.cpu_ms "$tmp/b")
                     stat_of evals.total "$tmp/b" >"$tmp/pevals"
                 fi
             else
                 ratios="$ratios $(awk -v a="$r1" -v b="$ms" 'BEGIN { print (b > 0 ? a / b : 0) }')"
-                if [ -z "$b2" ] || awk -v a="$ms" -v b="$b2" 'BEGIN { exit !(a < b) }'; then
+                if better "$ms" "$b2"; then
                     b2=$ms; c2=$(stat_of time.cpu_ms "$tmp/b")
                 fi
             fi
@@ -233,7 +233,7 @@ best_of3() {  # scene, extra args...: "evals_per_px time_ms stuck" (time: best o
         ms=$(stat_of time.ms "$tmp/acc")
         e=$(stat_of evals.total "$tmp/acc")
         st=$(stat_of rays.stuck "$tmp/acc")
-        best=$(awk -v a="$ms" -v b="$best" 'BEGIN { print (b == "" || a < b) ? a : b }')
+        better "$ms" "$best" && best=$ms
     done
     awk -v e="$e" -v ms="$best" -v st="$st" 'BEGIN { printf "%.2f %.1f %d\n", e / (640 * 480), ms, st }'
 }
