@@ -1324,7 +1324,7 @@ static int cmd_gl_render(const Options *o, Loaded *l)
         fprintf(stderr, "sdfc: cannot write '%s': %s\n", o->out, err);
         rc = EXIT_IO;
     } else if (o->stats) {
-        fprintf(stderr, "time.ms: %.1f\n", frame_ms);   /* one frame, as the CPU's */
+        fprintf(stderr, "time.ms: %.2f\n", frame_ms);   /* one frame, as the CPU's */
     }
     mem_free(rgb);
     return rc;

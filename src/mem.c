@@ -224,6 +224,12 @@ size_t mem_warm(size_t bytes, const int *stop)
     return done;
 }
 
+__attribute__((noinline)) void mem_warm_stack(void)
+{
+    volatile char below[MEM_STACK_WARM];
+    touch_pages(below, sizeof below, NULL);
+}
+
 char *mem_strdup(const char *s)
 {
     size_t n = strlen(s) + 1;

@@ -20,7 +20,10 @@
  *
  * The first worker that pool_warm makes faults in its pages (mem_warm)
  * before it waits, so that no second thread competes with it for the
- * core the load leaves idle; pool_warm_end, or a run, stops it.
+ * core the load leaves idle; pool_warm_end, or a run, stops it.  Every
+ * worker first faults in the top of its own stack (mem_warm_stack), where
+ * a render's tiles keep their rows: some 20 faults that had been in each
+ * worker's first tile.
  */
 #include "pool.h"
 
@@ -107,6 +110,7 @@ static void warm_pages(int i)
 static void *worker(void *p)
 {
     int i = (int)(intptr_t)p;
+    mem_warm_stack();
     pthread_mutex_lock(&pool.lock);
     unsigned seen = pool.seen[i], spun = 0;  /* the pool_warm it last spun for */
     warm_pages(i);

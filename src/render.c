@@ -1739,11 +1739,16 @@ static double thread_cpu_ms(void)
 }
 
 /* Tiles are taken one at a time, in order, by whichever thread is free:
- * a tile's pixels do not depend on the thread, so neither does the image. */
+ * a tile's pixels do not depend on the thread, so neither does the image.
+ * Each thread makes its own Ctx, its buffers first touched where they are
+ * used, and the threads make theirs side by side. */
 static void worker_main(Worker *w)
 {
     Job *job = w->job;
     double cpu0 = thread_cpu_ms();
+    ctx_init(&w->ctx, job->scene, job->scene->dist, job->rs, &job->mp);
+    w->ctx.dbl = job->dbl;
+    w->ctx.c.hist = mem_alloc(((size_t)job->mp.max_steps + 1) * sizeof(uint64_t));
     for (;;) {
         int tile = __atomic_fetch_add(&job->next, 1, __ATOMIC_RELAXED);
         if (tile >= job->total)
@@ -1819,6 +1824,8 @@ void render_rows(const Scene *scene, const RenderSettings *rs, int threads, int 
     double d_camera = camera_field(scene);         /* one evaluation, counted in the stats */
     job.mp.camera_inside = d_camera < 0;
     job.dbl = rs->double_precision || needs_double(scene, job.mp.footprint, d_camera);
+    float blo[3], bhi[3];
+    (void)scene_bounds(scene, blo, bhi); /* its cache filled before the threads' ctx_init read it */
     job.rgb = rgb;
     job.aov = aov;
     job.y0 = y0;
@@ -1838,12 +1845,8 @@ void render_rows(const Scene *scene, const RenderSettings *rs, int threads, int 
     /* mem_alloc is 16-aligned: the workers from the first 64-byte boundary */
     void *ws_mem = mem_alloc((size_t)threads * sizeof(Worker) + 64);
     Worker *ws = (Worker *)(((uintptr_t)ws_mem + 63) & ~(uintptr_t)63);
-    for (int k = 0; k < threads; k++) {
+    for (int k = 0; k < threads; k++)
         ws[k].job = &job;
-        ctx_init(&ws[k].ctx, scene, scene->dist, rs, &job.mp);
-        ws[k].ctx.dbl = job.dbl;
-        ws[k].ctx.c.hist = mem_alloc(((size_t)job.mp.max_steps + 1) * sizeof(uint64_t));
-    }
     pool_run(threads, worker_run, ws);
     pthread_mutex_destroy(&job.lock);
 
@@ -1914,9 +1917,9 @@ void render_stats_print(const RenderStats *st, FILE *out)
     fprintf(out, "evals.ao: %llu\n", (unsigned long long)st->evals_ao);
     fprintf(out, "evals.reflect: %llu\n", (unsigned long long)st->evals_reflect);
     fprintf(out, "evals.total: %llu\n", (unsigned long long)st->evals_total);
-    fprintf(out, "time.ms: %.1f\n", st->time_ms);
+    fprintf(out, "time.ms: %.2f\n", st->time_ms);
     fprintf(out, "evals.material: %llu\n", (unsigned long long)st->evals_material);
-    fprintf(out, "time.cpu_ms: %.1f\n", st->cpu_ms);
+    fprintf(out, "time.cpu_ms: %.2f\n", st->cpu_ms);
     fprintf(out, "prune.on: %d\n", st->pruned ? 1 : 0);
     fprintf(out, "prune.tapes: %llu\n", (unsigned long long)st->prune_tapes);
     fprintf(out, "prune.length.full: %d\n", st->prune_full);
