@@ -11,8 +11,11 @@
 #    to 1000, pruned (the default) and --no-prune, with the 1000/10 ratio
 #    against its target (<= 5) (BENCH_PLOT=PREFIX keeps the data for the
 #    plot), and every example's whole run.  The 1- and 2-thread frames
-#    are taken in turn, PAIRS (5) of each, so that both see the same spell
-#    of a shared host; their columns are the best of each.  x2 is the
+#    are taken in turn, so that both see the same spell of a shared host:
+#    PAIRS (5) of each, and more, up to PAIRS_MAX (40), until the 1-thread
+#    frames have taken PAIR_MS (600) ms, so that a quick frame is timed as
+#    often as its noise needs (a 24 ms frame 25 times); their columns are
+#    the best of each.  x2 is the
 #    best 1-thread time over the best 2-thread time, x2med the median of
 #    the pairs' ratios (how much the host moved it), x2cpu the same from
 #    the threads' CPU time (time.cpu_ms: 2 c1 / c2), what 2 threads give
@@ -35,7 +38,8 @@
 #    examples/booleans.sdf at --mesh-res 32, 64, 128 and 256: mesh time
 #    (time.ms, best of 3), triangles, cells evaluated against the grid's,
 #    the largest vertex error; one run, one table.
-# BENCH_SIZE=WxH changes the size of part 1, PAIRS=N its pairs.
+# BENCH_SIZE=WxH changes the size of part 1; PAIRS, PAIRS_MAX and PAIR_MS
+# its pairs.
 set -u
 BUILD_ARG=$(cd "${1:-build}" 2>/dev/null && pwd || echo "${1:-build}")
 cd "$(dirname "$0")/.."
@@ -60,20 +64,25 @@ best_ms() {  # command...: the best time.ms of three runs (stderr --stats)
     echo "$best"
 }
 # pair_ms command...: the command on 1 and on 2 threads in turn, PAIRS
-# runs of each: "best1 best2 x2med cpu1 cpu2", the best time.ms of each,
-# the median of the pairs' ratios (1-thread / 2-thread time) and the
-# time.cpu_ms of each best run; the best 1-thread run's evals.total into
-# $tmp/pevals
+# runs of each or more (above): "best1 best2 x2med cpu1 cpu2 pairs", the
+# best time.ms of each, the median of the pairs' ratios (1-thread /
+# 2-thread time), the time.cpu_ms of each best run and the pairs taken;
+# the best 1-thread run's evals.total into $tmp/pevals
 PAIRS=${PAIRS:-5}
+PAIRS_MAX=${PAIRS_MAX:-40}
+PAIR_MS=${PAIR_MS:-600}
 pair_ms() {
-    local i t ms b1="" b2="" c1="" c2="" r1="" ratios=""
-    for i in $(seq "$PAIRS"); do
+    local i=0 t ms b1="" b2="" c1="" c2="" r1="" ratios="" spent=0
+    while [ "$i" -lt "$PAIRS" ] ||
+        { [ "$i" -lt "$PAIRS_MAX" ] && awk -v s="$spent" -v b="$PAIR_MS" 'BEGIN { exit !(s < b) }'; }; do
+        i=$((i + 1))
         for t in 1 2; do
             "$@" --threads "$t" --stats >/dev/null 2>"$tmp/b" </dev/null || return 1
             ms=$(stat_of time.ms "$tmp/b")
             [ -n "$ms" ] || return 1
             if [ "$t" = 1 ]; then
                 r1=$ms
+                spent=$(awk -v s="$spent" -v m="$ms" 'BEGIN { print s + m }')
                 if better "$ms" "$b1"; then
                     b1=$ms; c1=$(stat_of time.cpu_ms "$tmp/b")
                     stat_of evals.total "$tmp/b" >"$tmp/pevals"
@@ -89,7 +98,7 @@ pair_ms() {
     local med
     med=$(echo "$ratios" | tr ' ' '\n' | sed '/^$/d' | sort -g | awk '{ v[NR] = $1 }
         END { print (NR % 2 ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2) }')
-    echo "$b1 $b2 $med ${c1:-nan} ${c2:-nan}"
+    echo "$b1 $b2 $med ${c1:-nan} ${c2:-nan} $i"
 }
 export XDG_CACHE_HOME="$tmp/cache"    # --jit compiles once per scene, into a cache of its own
 
@@ -98,23 +107,23 @@ echo "   sdfc: the default (machine code compiled in-process, AVX2 or AVX-512, e
 echo "   native: --jit (the field compiled by cc, the same marcher);"
 echo "   llvmpipe: --gl-render of the same scene's --emit-glsl=full shader; ratios are time / time"
 echo "   columns 2: on two threads (ratio2n: sdfc / native, ratio2: sdfc / llvmpipe)"
-printf '%-14s %8s %8s %6s %8s %6s %8s %8s %6s %8s %6s %6s %6s %6s %9s\n' scene sdfc_ms native_ms ratio llvm_ms ratio \
-    sdfc2_ms native2 ratio2n llvm2_ms ratio2 x2 x2med x2cpu evals/s
+printf '%-14s %8s %8s %6s %8s %6s %8s %8s %6s %8s %6s %6s %6s %6s %5s %9s\n' scene sdfc_ms native_ms ratio llvm_ms ratio \
+    sdfc2_ms native2 ratio2n llvm2_ms ratio2 x2 x2med x2cpu pairs evals/s
 shopt -s nullglob
 : >"$tmp/x2.dat"
 for s in tests/bench/typical.sdf examples/*.sdf; do
     n=$(basename "$s" .sdf)
     p=$(pair_ms "$SDFC" "$s" -o "$tmp/o.png" --size "$size") || { echo "$n: failed"; continue; }
-    read -r a a2 x2med c1 c2 <<<"$p"
+    read -r a a2 x2med c1 c2 npairs <<<"$p"
     evals=$(cat "$tmp/pevals")
     j=$(best_ms "$SDFC" "$s" -o "$tmp/j.png" --size "$size" --threads 1 --jit) || j=nan
     j2=$(best_ms "$SDFC" "$s" -o "$tmp/j.png" --size "$size" --threads 2 --jit) || j2=nan
     g=$(LP_NUM_THREADS=1 best_ms "$SDFC" --gl-render "$s" -o "$tmp/g.png" --size "$size") || g=nan
     g2=$(LP_NUM_THREADS=2 best_ms "$SDFC" --gl-render "$s" -o "$tmp/g.png" --size "$size") || g2=nan
     awk -v n="$n" -v a="$a" -v j="$j" -v g="$g" -v a2="$a2" -v j2="$j2" -v g2="$g2" -v e="$evals" \
-        -v m="$x2med" -v c1="$c1" -v c2="$c2" 'BEGIN {
-        printf "%-14s %8.1f %8.1f %6.2f %8.1f %6.2f %8.1f %8.1f %6.2f %8.1f %6.2f %6.2f %6.2f %6.2f %9.3g\n", n, a, j, a / j,
-               g, a / g, a2, j2, a2 / j2, g2, a2 / g2, a / a2, m, (c2 > 0 ? 2 * c1 / c2 : 0), e / (a / 1000) }'
+        -v m="$x2med" -v c1="$c1" -v c2="$c2" -v np="$npairs" 'BEGIN {
+        printf "%-14s %8.1f %8.1f %6.2f %8.1f %6.2f %8.1f %8.1f %6.2f %8.1f %6.2f %6.2f %6.2f %6.2f %5d %9.3g\n", n, a, j, a / j,
+               g, a / g, a2, j2, a2 / j2, g2, a2 / g2, a / a2, m, (c2 > 0 ? 2 * c1 / c2 : 0), np, e / (a / 1000) }'
     echo "$n $a $a2 $x2med" >>"$tmp/x2.dat"
 done
 awk '{ k++; x = $2 / $3; if (x >= 1.9) ok++; if ($4 >= 1.9) okm++
