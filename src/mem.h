@@ -50,8 +50,8 @@ size_t mem_warm(size_t bytes, const int *stop);
 /* The same for the calling thread's stack: faults in the MEM_STACK_WARM
  * bytes below the caller's frame, where a render thread's tiles put their
  * rows (render_tile's alone take 80 KiB; with 64 KiB warmed a worker
- * still faulted on its stack in its first tile, with 96 or 128 it did not,
- * docs/performance.md, "Threads"). */
+ * still faulted on its stack in its first tile, with 96 or 128 it did not:
+ * docs/performance.md, "Memory given ahead, threads made ahead"). */
 enum { MEM_STACK_WARM = 128 << 10 };
 void mem_warm_stack(void);
 

@@ -15,12 +15,12 @@
 #    PAIRS (5) of each, and more, up to PAIRS_MAX (40), until the 1-thread
 #    frames have taken PAIR_MS (600) ms, so that a quick frame is timed as
 #    often as its noise needs (a 24 ms frame 25 times); their columns are
-#    the best of each.  x2 is the
-#    best 1-thread time over the best 2-thread time, x2med the median of
-#    the pairs' ratios (how much the host moved it), x2cpu the same from
-#    the threads' CPU time (time.cpu_ms: 2 c1 / c2), what 2 threads give
-#    with a core each, which a shared machine's wall time does not show;
-#    a line after the table counts the frames at x2 >= 1.9.
+#    the best of each.  x2 is the best 1-thread time over the best
+#    2-thread time, x2med the median of the pairs' ratios (how much the
+#    host moved it), x2cpu the same from the threads' CPU time
+#    (time.cpu_ms: 2 c1 / c2), what 2 threads give with a core each,
+#    which a shared machine's wall time does not show, and pairs the
+#    pairs taken; a line after the table counts the frames at x2 >= 1.9.
 # 2. Start-up: `--at 0,0,0` and `--check` on examples/sphere.sdf and a
 #    64x64 PNG of it: mean wall time (hyperfine when installed) and peak
 #    memory (max RSS of the child, by getrusage), against the targets <= 30
