@@ -1651,10 +1651,8 @@ typedef struct Job {
     void *user;
     pthread_mutex_t lock;       /* done and the progress callback */
     int done;
-    /* the next tile to hand out, taken by an atomic add, on a cache line of
-     * its own: the fields above are read for every ray */
-    _Alignas(64) int next;
-    char pad_next[64 - sizeof(int)];
+    struct Worker *ws;          /* the threads, whose spans of tiles (take_tile) */
+    int nthreads;
 } Job;
 
 static void render_tile(Ctx *c, const Job *job, int tile)
@@ -1723,12 +1721,62 @@ static void render_tile(Ctx *c, const Job *job, int tile)
 }
 
 /* A thread's state, a whole number of cache lines apart from the next
- * thread's (its counters are written for every batch). */
+ * thread's (its counters are written for every batch).  span: the tiles
+ * [lo, hi) not yet taken of the run the thread was given, lo in the low 32
+ * bits and hi in the high, on a line of its own (the thread writes it for
+ * every tile, the others read it only to steal). */
 typedef struct Worker {
     _Alignas(64) Job *job;
     Ctx ctx;
     double cpu_ms;                       /* the thread's CPU time in worker_main */
+    _Alignas(64) uint64_t span;
+    char pad_span[64 - sizeof(uint64_t)];
 } Worker;
+
+static uint64_t span_of(uint32_t lo, uint32_t hi) { return (uint64_t)hi << 32 | lo; }
+
+/* Takes a tile of w's span, the first (from_end false) or the last, or
+ * returns -1 when none is left. */
+static int span_take(Worker *w, bool from_end)
+{
+    uint64_t v = __atomic_load_n(&w->span, __ATOMIC_RELAXED);
+    for (;;) {
+        uint32_t lo = (uint32_t)v, hi = (uint32_t)(v >> 32);
+        if (lo >= hi)
+            return -1;
+        uint64_t want = from_end ? span_of(lo, hi - 1) : span_of(lo + 1, hi);
+        if (__atomic_compare_exchange_n(&w->span, &v, want, false, __ATOMIC_RELAXED,
+                                        __ATOMIC_RELAXED))
+            return (int)(from_end ? hi - 1 : lo);
+    }
+}
+
+/* The next tile for w: the first of its own span, else the last of the
+ * span with the most left (stolen), else -1.  Each thread is given one
+ * run of consecutive tiles, so that the cells it prunes and compiles
+ * (prune.h) serve its neighbouring tiles rather than the other thread's
+ * too; a thief takes from the far end, next to what it stole before. */
+static int take_tile(Worker *w)
+{
+    int tile = span_take(w, false);
+    while (tile < 0) {
+        const Job *job = w->job;
+        Worker *victim = NULL;
+        uint32_t most = 0;
+        for (int k = 0; k < job->nthreads; k++) {
+            uint64_t v = __atomic_load_n(&job->ws[k].span, __ATOMIC_RELAXED);
+            uint32_t lo = (uint32_t)v, hi = (uint32_t)(v >> 32);
+            if (hi > lo && hi - lo > most) {
+                most = hi - lo;
+                victim = &job->ws[k];
+            }
+        }
+        if (!victim)
+            return -1;
+        tile = span_take(victim, true);
+    }
+    return tile;
+}
 
 static double thread_cpu_ms(void)
 {
@@ -1738,8 +1786,8 @@ static double thread_cpu_ms(void)
     return (double)ts.tv_sec * 1e3 + (double)ts.tv_nsec / 1e6;
 }
 
-/* Tiles are taken one at a time, in order, by whichever thread is free:
- * a tile's pixels do not depend on the thread, so neither does the image.
+/* Tiles are taken one at a time (take_tile): a tile's pixels do not
+ * depend on the thread, so neither does the image.
  * Each thread makes its own Ctx, its buffers first touched where they are
  * used, and the threads make theirs side by side. */
 static void worker_main(Worker *w)
@@ -1750,8 +1798,8 @@ static void worker_main(Worker *w)
     w->ctx.dbl = job->dbl;
     w->ctx.c.hist = mem_alloc(((size_t)job->mp.max_steps + 1) * sizeof(uint64_t));
     for (;;) {
-        int tile = __atomic_fetch_add(&job->next, 1, __ATOMIC_RELAXED);
-        if (tile >= job->total)
+        int tile = take_tile(w);
+        if (tile < 0)
             break;
         render_tile(&w->ctx, job, tile);
         if (job->progress) {
@@ -1845,8 +1893,13 @@ void render_rows(const Scene *scene, const RenderSettings *rs, int threads, int 
     /* mem_alloc is 16-aligned: the workers from the first 64-byte boundary */
     void *ws_mem = mem_alloc((size_t)threads * sizeof(Worker) + 64);
     Worker *ws = (Worker *)(((uintptr_t)ws_mem + 63) & ~(uintptr_t)63);
-    for (int k = 0; k < threads; k++)
+    job.ws = ws;
+    job.nthreads = threads;
+    for (int k = 0; k < threads; k++) {
         ws[k].job = &job;
+        ws[k].span = span_of((uint32_t)((int64_t)job.total * k / threads),
+                             (uint32_t)((int64_t)job.total * (k + 1) / threads));
+    }
     pool_run(threads, worker_run, ws);
     pthread_mutex_destroy(&job.lock);
 

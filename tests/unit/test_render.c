@@ -282,6 +282,34 @@ static void test_background_exact_and_threads(void **state)
     }
 }
 
+/* Each thread is given a run of tiles and the idle ones steal from the far
+ * end of the others' (render.c, take_tile): with 70 tiles and up to 8
+ * threads, every tile is rendered once (the rays are counted once each)
+ * and the image is the one thread's. */
+static void test_every_tile_once_for_any_thread_count(void **state)
+{
+    (void)state;
+    TestScene *ts = scene_new(true, false);
+    RenderSettings *r = &ts->s.render;
+    r->width = 300;
+    r->height = 200;
+    size_t n = (size_t)r->width * r->height * 3;
+    RenderStats s1;
+    float *a = render(ts, 1, &s1);
+    assert_int_equal(s1.rays, (uint64_t)r->width * r->height);
+    const int counts[] = { 2, 3, 5, 8, 69, 70, 71 };
+    for (size_t k = 0; k < sizeof counts / sizeof counts[0]; k++) {
+        RenderStats sk;
+        float *b = render(ts, counts[k], &sk);
+        assert_int_equal(sk.rays, s1.rays);
+        assert_int_equal(sk.evals_total, s1.evals_total);
+        assert_memory_equal(a, b, n * sizeof(float));
+        free(b);
+    }
+    free(a);
+    scene_free(ts);
+}
+
 static void test_effects_cost_only_when_declared(void **state)
 {
     (void)state;
@@ -534,6 +562,7 @@ int main(void)
         cmocka_unit_test(test_centre_ray_hits_closed_form),
         cmocka_unit_test(test_normals_methods),
         cmocka_unit_test(test_background_exact_and_threads),
+        cmocka_unit_test(test_every_tile_once_for_any_thread_count),
         cmocka_unit_test(test_effects_cost_only_when_declared),
         cmocka_unit_test(test_fog_and_aa),
         cmocka_unit_test(test_no_nan_hard_cases),
