@@ -283,9 +283,10 @@ static void test_background_exact_and_threads(void **state)
 }
 
 /* Each thread is given a run of tiles and the idle ones steal from the far
- * end of the others' (render.c, take_tile): with 70 tiles and up to 8
- * threads, every tile is rendered once (the rays are counted once each)
- * and the image is the one thread's. */
+ * end of the others' (render.c, take_tile): with 70 tiles and 1 to 71
+ * threads (more than the tiles: as many as the tiles), every tile is
+ * rendered once (the rays are counted once each) and the image is the one
+ * thread's. */
 static void test_every_tile_once_for_any_thread_count(void **state)
 {
     (void)state;
