@@ -20,7 +20,8 @@
 #    host moved it), x2cpu the same from the threads' CPU time
 #    (time.cpu_ms: 2 c1 / c2), what 2 threads give with a core each,
 #    which a shared machine's wall time does not show, and pairs the
-#    pairs taken; a line after the table counts the frames at x2 >= 1.9.
+#    pairs taken; a line after the table counts the frames at x2 >= 1.9,
+#    and another names those under it where native code was too.
 # 2. Start-up: `--at 0,0,0` and `--check` on examples/sphere.sdf and a
 #    64x64 PNG of it: mean wall time (hyperfine when installed) and peak
 #    memory (max RSS of the child, by getrusage), against the targets <= 30
@@ -124,12 +125,18 @@ for s in tests/bench/typical.sdf examples/*.sdf; do
         -v m="$x2med" -v c1="$c1" -v c2="$c2" -v np="$npairs" 'BEGIN {
         printf "%-14s %8.1f %8.1f %6.2f %8.1f %6.2f %8.1f %8.1f %6.2f %8.1f %6.2f %6.2f %6.2f %6.2f %5d %9.3g\n", n, a, j, a / j,
                g, a / g, a2, j2, a2 / j2, g2, a2 / g2, a / a2, m, (c2 > 0 ? 2 * c1 / c2 : 0), np, e / (a / 1000) }'
-    echo "$n $a $a2 $x2med" >>"$tmp/x2.dat"
+    echo "$n $a $a2 $x2med $j $j2" >>"$tmp/x2.dat"
 done
+# The native build runs the same renderer, llvmpipe none of it: at 800x600,
+# frames sdfc missed where native code missed too, and llvmpipe lost time
+# as well, were minutes when the host gave the run less than two cores
+# (docs/performance.md, "Per frame"); the line names them.
 awk '{ k++; x = $2 / $3; if (x >= 1.9) ok++; if ($4 >= 1.9) okm++
-       if (k == 1 || x < lo) { lo = x; lon = $1 } }
+       if (k == 1 || x < lo) { lo = x; lon = $1 }
+       if (x < 1.9 && $6 > 0 && $5 / $6 < 1.9) { host++; hl = hl " " $1 } }
      END { if (k) printf "2 threads / 1 thread >= 1.9 (x2): %d of %d frames %s (lowest: %s %.2f); by the median pair (x2med): %d of %d\n",
-                         ok, k, (ok == k ? "PASS" : "FAIL"), lon, lo, okm, k }' "$tmp/x2.dat"
+                         ok, k, (ok == k ? "PASS" : "FAIL"), lon, lo, okm, k
+           if (host) printf "   of those under 1.9, %d where native code (the same renderer) was under 1.9 on two threads too:%s\n", host, hl }' "$tmp/x2.dat"
 
 echo
 echo "== scaling with the scene: N spheres (tests/bench/spheres.sh) at $size, 1 thread, ms per frame"
